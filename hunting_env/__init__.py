@@ -1,0 +1,1 @@
+"""hunting_env."""

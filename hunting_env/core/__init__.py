@@ -1,0 +1,42 @@
+"""The simulation core: pure NumPy, batch-first (B environments × N robots).
+
+Imports nothing beyond NumPy and the standard library (a test checks it).
+"""
+
+from .config import (
+    AVOIDANCE_RULES,
+    PAPER_ALPHAS,
+    PREY_MODELS,
+    SCENARIOS,
+    TRACKING_LAWS,
+    GuidanceParams,
+    HuntingConfig,
+    make_config,
+)
+from .guidance import guidance_step
+from .observe import LocalView, decode_obs, encode_view, local_view, robot_obs_layout
+from .sim import HuntingSim, StepOutput
+from .state import MODE_NAMES, GuidanceMemory, Metrics, WorldState
+
+__all__ = [
+    "AVOIDANCE_RULES",
+    "MODE_NAMES",
+    "PAPER_ALPHAS",
+    "PREY_MODELS",
+    "SCENARIOS",
+    "TRACKING_LAWS",
+    "GuidanceMemory",
+    "GuidanceParams",
+    "HuntingConfig",
+    "HuntingSim",
+    "LocalView",
+    "Metrics",
+    "StepOutput",
+    "WorldState",
+    "decode_obs",
+    "encode_view",
+    "guidance_step",
+    "local_view",
+    "make_config",
+    "robot_obs_layout",
+]

@@ -1,0 +1,180 @@
+"""The batched simulator every view (PettingZoo, vector, Gymnasium, evaluation) runs on.
+
+``HuntingSim`` owns B worlds, their controller memory, metrics and generators. Robots are driven
+either by actions (normalised egocentric velocity commands) or by the paper's controller, which
+acts on the very float32 observations an external policy would receive — so a policy that calls
+the same guidance function reproduces the built-in robots exactly.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .config import HuntingConfig
+from .events import StepEvents, update_formation, update_metrics
+from .geometry import angle_of, norm, rotate
+from .guidance import guidance_step
+from .observe import decode_obs, observe_prey, observe_robots
+from .prey import prey_heading_command
+from .rewards import prey_reward_terms, robot_reward_terms
+from .scenarios import draws_per_reset, initial_state
+from .state import GuidanceMemory, Metrics, WorldState
+from .world import step_world
+
+OBS_DTYPE = np.float32
+
+
+@dataclass
+class StepOutput:
+    robot_terms: dict[str, np.ndarray]
+    """Reward terms (B, N) per robot."""
+    robot_reward: np.ndarray
+    """(B, N) sum of the terms."""
+    prey_terms: dict[str, np.ndarray]
+    prey_reward: np.ndarray
+    """(B,)"""
+    terminated: np.ndarray
+    """(B,) bool: enclosure held (capture='enclosure') or first contact (capture='contact')."""
+    truncated: np.ndarray
+    """(B,) bool: max_cycles reached without termination."""
+    events: StepEvents
+
+
+def check_action_array(actions: np.ndarray, shape: tuple[int, ...], who: str) -> np.ndarray:
+    """Validate an action array: right shape, finite. Returns it as float64."""
+    a = np.asarray(actions)
+    if a.shape != shape:
+        raise ValueError(f"{who}: action shape {a.shape} is wrong; expected {shape}")
+    if not np.issubdtype(a.dtype, np.number):
+        raise ValueError(f"{who}: actions must be numeric, got dtype {a.dtype}")
+    a = a.astype(np.float64)
+    if not np.isfinite(a).all():
+        raise ValueError(f"{who}: actions contain NaN or inf; finite values in [-1, 1] expected")
+    return a
+
+
+def clip_unit_disc(a: np.ndarray) -> np.ndarray:
+    """Scale actions (..., 2) longer than 1 back onto the unit disc (direction kept)."""
+    n = norm(a)
+    return a * np.minimum(1.0, 1.0 / np.maximum(n, 1e-12))[..., None]
+
+
+def velocity_to_action(cmd_ego: np.ndarray, max_speed: float) -> np.ndarray:
+    """Egocentric velocity command (m/s) → normalised action in [−1, 1]² (float32)."""
+    return clip_unit_disc(cmd_ego / max_speed).astype(np.float32)
+
+
+class HuntingSim:
+    """B worlds stepping together. Environment b with base seed s draws from
+    ``np.random.default_rng(s + b)``, so it behaves exactly like a single world seeded s + b."""
+
+    def __init__(self, cfg: HuntingConfig, batch_size: int = 1) -> None:
+        if not isinstance(batch_size, (int, np.integer)) or batch_size < 1:
+            raise ValueError(f"batch_size={batch_size!r} is invalid: allowed an integer >= 1")
+        self.cfg = cfg
+        self.batch_size = int(batch_size)
+        self.alpha = np.broadcast_to(np.asarray(cfg.alphas, dtype=float),
+                                     (self.batch_size, cfg.n_robots))
+        self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in
+                                                range(self.batch_size)]
+        self.state: WorldState | None = None
+        self.memory = GuidanceMemory.zeros((self.batch_size, cfg.n_robots))
+        self.metrics = Metrics.fresh(self.batch_size, cfg.n_robots, cfg.n_obstacles_total)
+        self.robot_obs = np.zeros(0, dtype=OBS_DTYPE)
+        self.prey_obs = np.zeros(0, dtype=OBS_DTYPE)
+        self.done = np.ones(self.batch_size, dtype=bool)
+
+    # -- reset ---------------------------------------------------------------------------------
+    def seed(self, seed: int | None, index: np.ndarray | None = None) -> None:
+        """Re-create the generators of environments ``index`` (all by default): env b gets
+        ``default_rng(seed + b)`` (fresh entropy when seed is None)."""
+        idx = np.arange(self.batch_size) if index is None else np.asarray(index)
+        for b in idx:
+            self.rngs[b] = np.random.default_rng(None if seed is None else int(seed) + int(b))
+
+    def reset(self, seed: int | None = None, index: np.ndarray | None = None) -> None:
+        """Reset environments ``index`` (all by default), re-seeding them if ``seed`` is given."""
+        cfg = self.cfg
+        idx = np.arange(self.batch_size) if index is None else np.asarray(index, dtype=np.intp)
+        if seed is not None:
+            self.seed(seed, idx)
+        k = draws_per_reset(cfg)
+        u = np.stack([self.rngs[b].random(k) for b in idx]) if idx.size else np.zeros((0, k))
+        fresh = initial_state(cfg, u)
+        update_formation(fresh, cfg)
+        mem = GuidanceMemory.zeros((idx.size, cfg.n_robots))
+        met = Metrics.fresh(idx.size, cfg.n_robots, cfg.n_obstacles_total)
+        if index is None:
+            self.state, self.memory, self.metrics = fresh, mem, met
+        else:
+            if self.state is None:
+                raise RuntimeError("reset all environments once before a partial reset")
+            self.state.put(idx, fresh)
+            self.memory.put(idx, mem)
+            self.metrics.put(idx, met)
+        self.done[idx] = False
+        self._refresh_obs()
+
+    def _refresh_obs(self) -> None:
+        assert self.state is not None
+        robot = observe_robots(self.state, self.cfg).astype(OBS_DTYPE)
+        prey = observe_prey(self.state, self.cfg).astype(OBS_DTYPE)
+        self.robot_obs, self.prey_obs = robot, prey
+
+    # -- control -------------------------------------------------------------------------------
+    def scripted_actions(self, obs: np.ndarray | None = None,
+                         memory: GuidanceMemory | None = None
+                         ) -> tuple[np.ndarray, GuidanceMemory]:
+        """The paper controller's actions (B, N, 2) float32 from float32 observations."""
+        obs = self.robot_obs if obs is None else obs
+        memory = self.memory if memory is None else memory
+        view = decode_obs(obs, self.cfg)
+        cmd, new_mem = guidance_step(view, memory, self.alpha, self.cfg)
+        return velocity_to_action(cmd, self.cfg.robot_speed), new_mem
+
+    def step(self, robot_actions: np.ndarray | None = None,
+             prey_actions: np.ndarray | None = None) -> StepOutput:
+        """Advance every world one control step.
+
+        ``robot_actions`` (B, N, 2) in [−1, 1]: each robot's desired velocity in its egocentric
+        frame as a fraction of robot_speed (x ahead, y left); vectors longer than 1 are scaled
+        back onto the unit disc. None = the paper's controller. ``prey_actions`` (B, 2): the
+        prey's desired velocity in its own frame as a fraction of prey_speed; None = the
+        configured scripted model.
+        """
+        if self.state is None:
+            raise RuntimeError("step() called before reset()")
+        cfg, s = self.cfg, self.state
+        b, n = self.batch_size, cfg.n_robots
+        if robot_actions is None:
+            acts, self.memory = self.scripted_actions()
+            acts = acts.astype(np.float64)
+        else:
+            acts = check_action_array(robot_actions, (b, n, 2), "robot actions")
+            self.memory.mode[...] = -1  # not driven by the controller
+        acts = clip_unit_disc(acts)
+        cmd_world = rotate(acts * cfg.robot_speed, s.robot_heading)
+        if prey_actions is None:
+            prey_heading = prey_heading_command(s, cfg)
+            prey_speed = np.full(b, cfg.prey_speed)
+        else:
+            pa = clip_unit_disc(check_action_array(prey_actions, (b, 2), "prey actions"))
+            mag = norm(pa)
+            prey_heading = np.where(mag > 1e-9, s.prey_heading + angle_of(pa), s.prey_heading)
+            prey_speed = cfg.prey_speed * mag
+        range_before = norm(s.prey_pos[:, None, :] - s.robot_pos)
+        contacts = step_world(s, cmd_world, prey_heading, prey_speed, cfg)
+        ev = update_metrics(s, self.metrics, contacts, range_before, cfg)
+        rterms = robot_reward_terms(s, ev, cfg)
+        pterms = prey_reward_terms(ev, cfg)
+        if cfg.capture == "enclosure":
+            terminated = ev.enclosed.copy()
+        else:
+            terminated = ev.first_contact.copy()
+        truncated = (s.steps >= cfg.max_cycles) & ~terminated
+        self.done = self.done | terminated | truncated
+        self._refresh_obs()
+        return StepOutput(rterms, sum(rterms.values()), pterms, sum(pterms.values()),
+                          terminated, truncated, ev)

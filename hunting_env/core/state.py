@@ -1,0 +1,181 @@
+"""Explicit, batch-first state: dataclasses of NumPy arrays, shapes (B, N, ...).
+
+B environments × N robots; M obstacles (the same count in every environment of a batch).
+Axis order is always (batch, robot, xy).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from .geometry import unit
+
+MODE_TRACKING = 0
+MODE_OBSTACLE = 1
+MODE_AVOIDANCE = 2
+MODE_FORMATION = 3
+MODE_NAMES = ("tracking", "obstacle", "avoidance", "formation")
+"""Controller modes by code (the paper's four navigation modes, sec 4)."""
+
+
+class _Arrays:
+    """Shared helpers for dataclasses whose fields are arrays with a leading batch axis."""
+
+    def copy(self):
+        return type(self)(**{f.name: getattr(self, f.name).copy() for f in fields(self)})
+
+    def take(self, index: np.ndarray | slice | int):
+        """The sub-batch ``index`` (a copy for fancy indices)."""
+        if isinstance(index, int):
+            index = slice(index, index + 1)
+        return type(self)(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
+
+    def put(self, index: np.ndarray | slice, other) -> None:
+        """Write ``other`` (a sub-batch) into rows ``index``."""
+        for f in fields(self):
+            getattr(self, f.name)[index] = getattr(other, f.name)
+
+    @classmethod
+    def concat(cls, parts: list):
+        return cls(**{f.name: np.concatenate([getattr(p, f.name) for p in parts])
+                      for f in fields(cls)})
+
+
+@dataclass
+class WorldState(_Arrays):
+    """Physical state of B worlds."""
+
+    robot_pos: np.ndarray
+    """(B, N, 2) m."""
+    robot_heading: np.ndarray
+    """(B, N) rad, wrapped."""
+    robot_speed: np.ndarray
+    """(B, N) m/s."""
+    prey_pos: np.ndarray
+    """(B, 2) m."""
+    prey_heading: np.ndarray
+    """(B,) rad, wrapped."""
+    prey_speed: np.ndarray
+    """(B,) m/s."""
+    prey_heading0: np.ndarray
+    """(B,) rad: the prey's initial heading (the sinusoid and turn prey are defined from it)."""
+    obstacle_pos: np.ndarray
+    """(B, M, 2) m: centres of the static circular obstacles."""
+    obstacle_radius: np.ndarray
+    """(B, M) m."""
+    in_formation: np.ndarray
+    """(B, N) bool: robot i is in circle-formation mode (r ≤ l0, latched with hysteresis)."""
+    time: np.ndarray
+    """(B,) s since reset."""
+    steps: np.ndarray
+    """(B,) int: env steps since reset."""
+
+    @property
+    def batch_size(self) -> int:
+        return self.robot_pos.shape[0]
+
+    @property
+    def n_robots(self) -> int:
+        return self.robot_pos.shape[1]
+
+    @property
+    def robot_vel(self) -> np.ndarray:
+        """(B, N, 2) m/s."""
+        return self.robot_speed[..., None] * unit(self.robot_heading)
+
+    @property
+    def prey_vel(self) -> np.ndarray:
+        """(B, 2) m/s."""
+        return self.prey_speed[..., None] * unit(self.prey_heading)
+
+
+@dataclass
+class GuidanceMemory(_Arrays):
+    """The paper controller's small per-robot memory (each robot keeps its own entry).
+
+    Leading axes match the views it goes with: (B, N) in the simulator, rows in a policy.
+    """
+
+    mode: np.ndarray
+    """int8 MODE_* code of the last step."""
+    obstacle_side: np.ndarray
+    """int8 +1 / −1 side chosen around the current obstacle, 0 = none."""
+    avoid_side: np.ndarray
+    """int8 +1 / −1 side of the robot–robot avoidance manoeuvre, 0 = none."""
+    avoid_partner: np.ndarray
+    """int8 index (in the robot's list of others) of the paper rule's partner, −1 = none."""
+
+    @classmethod
+    def zeros(cls, shape: tuple[int, ...]) -> GuidanceMemory:
+        z = np.zeros(shape, dtype=np.int8)
+        return cls(z.copy(), z.copy(), z.copy(), np.full(shape, -1, dtype=np.int8))
+
+
+@dataclass
+class Metrics(_Arrays):
+    """Running episode metrics and event times of B worlds (NaN = not happened yet)."""
+
+    min_separation: np.ndarray
+    """(B,) m: smallest centre distance between two robots (contact below 2d)."""
+    min_obstacle_clearance: np.ndarray
+    """(B,) m: smallest centre distance of a robot to an obstacle minus its radius (contact
+    below d)."""
+    robot_collisions: np.ndarray
+    """(B,) int: robot–robot contact onsets (pairs)."""
+    obstacle_collisions: np.ndarray
+    """(B,) int: robot–obstacle contact onsets."""
+    path_length: np.ndarray
+    """(B, N) m travelled by each robot."""
+    prey_path_length: np.ndarray
+    """(B,) m."""
+    time_to_l0: np.ndarray
+    """(B, N) s: first time r_i ≤ l0."""
+    enclosed_now: np.ndarray
+    """(B,) bool: the enclosure condition (spec §5) holds at this step."""
+    enclosed_steps: np.ndarray
+    """(B,) int: consecutive steps it has held."""
+    time_to_enclose: np.ndarray
+    """(B,) s: start of the first enclosure that held for enclose_hold_time."""
+    time_to_contact: np.ndarray
+    """(B,) s: first robot–prey contact."""
+    robot_contact: np.ndarray
+    """(B, N, N) bool: pairs in contact at the last step (for onsets)."""
+    obstacle_contact: np.ndarray
+    """(B, N, M) bool."""
+
+    @classmethod
+    def fresh(cls, batch: int, n: int, m: int) -> Metrics:
+        nan = np.full(batch, np.nan)
+        return cls(
+            min_separation=np.full(batch, np.inf),
+            min_obstacle_clearance=np.full(batch, np.inf),
+            robot_collisions=np.zeros(batch, dtype=np.int64),
+            obstacle_collisions=np.zeros(batch, dtype=np.int64),
+            path_length=np.zeros((batch, n)),
+            prey_path_length=np.zeros(batch),
+            time_to_l0=np.full((batch, n), np.nan),
+            enclosed_now=np.zeros(batch, dtype=bool),
+            enclosed_steps=np.zeros(batch, dtype=np.int64),
+            time_to_enclose=nan.copy(),
+            time_to_contact=nan.copy(),
+            robot_contact=np.zeros((batch, n, n), dtype=bool),
+            obstacle_contact=np.zeros((batch, n, m), dtype=bool),
+        )
+
+    def summary(self, b: int = 0) -> dict[str, float]:
+        """Plain-Python episode metrics of world ``b`` (for infos and reports)."""
+        return {
+            "enclosed": bool(np.isfinite(self.time_to_enclose[b])),
+            "time_to_enclose": float(self.time_to_enclose[b]),
+            "captured": bool(np.isfinite(self.time_to_contact[b])),
+            "time_to_contact": float(self.time_to_contact[b]),
+            "min_separation": float(self.min_separation[b]),
+            "min_obstacle_clearance": float(self.min_obstacle_clearance[b]),
+            "robot_collisions": int(self.robot_collisions[b]),
+            "obstacle_collisions": int(self.obstacle_collisions[b]),
+            "path_length": float(self.path_length[b].mean()),
+            "prey_path_length": float(self.prey_path_length[b]),
+            "time_to_l0": [float(t) for t in self.time_to_l0[b]],
+        }
