@@ -1,0 +1,41 @@
+"""The ``hunting-env`` command: ``figures``, ``sweep``, ``evaluate``, ``train``.
+
+Each sub-command lives with the code it runs and is imported only when called (``evaluate``
+from ``baselines``, ``train`` from ``train``: the one place this package reaches them, lazily).
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+COMMANDS = {
+    "evaluate": ("baselines.evaluate", "evaluate policies × prey × scenarios (the main job)"),
+    "figures": ("hunting_env.figures", "reproduce the paper's Fig. 5 and Fig. 6 and its events"),
+    "sweep": ("hunting_env.sweep", "seeded sweep of random scenarios, paper vs robust rule"),
+    "train": ("train.cli", "train with Stable-Baselines3: prey | predators | selfplay"),
+}
+
+
+def _usage() -> str:
+    lines = ["usage: hunting-env COMMAND [options]   (hunting-env COMMAND --help)", "",
+             "commands:"]
+    lines += [f"  {name:<10} {help_}" for name, (_, help_) in COMMANDS.items()]
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help"):
+        print(_usage())
+        return 0
+    name, rest = argv[0], argv[1:]
+    if name not in COMMANDS:
+        print(f"hunting-env: unknown command {name!r}\n\n{_usage()}", file=sys.stderr)
+        return 2
+    module = importlib.import_module(COMMANDS[name][0])
+    return int(module.main(rest) or 0)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

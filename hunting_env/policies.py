@@ -1,0 +1,67 @@
+"""Anything with Stable-Baselines3's ``predict()`` can drive the prey or the robots.
+
+``predict(observation, state=None, episode_start=None, deterministic=True) -> (action, state)``
+is SB3's ``PolicyPredictor`` protocol: trained SB3 models, the ``baselines`` policies and user
+objects all fit it.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from .core.config import PREY_MODELS
+
+
+@runtime_checkable
+class Predictor(Protocol):
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, Any]: ...
+
+
+def is_predictor(obj: Any) -> bool:
+    return callable(getattr(obj, "predict", None))
+
+
+def split_prey(prey: Any) -> tuple[str, Any]:
+    """Classify the ``prey`` argument of the envs.
+
+    Returns ``("scripted", name)``, ``("agent", None)`` or ``("policy", predictor)``; anything
+    else raises ``ValueError`` naming what is allowed.
+    """
+    if isinstance(prey, str):
+        if prey == "agent":
+            return "agent", None
+        if prey in PREY_MODELS:
+            return "scripted", prey
+    elif is_predictor(prey):
+        return "policy", prey
+    raise ValueError(
+        f"prey={prey!r} is invalid: allowed one of {PREY_MODELS}, 'agent' (a learned opponent "
+        "inside the env), or an object with SB3's predict()"
+    )
+
+
+class PolicyRunner:
+    """Calls a predictor on a batch of observations, keeping its recurrent/controller state and
+    passing ``episode_start`` the way SB3's ``evaluate_policy`` does."""
+
+    def __init__(self, policy: Any, n_rows: int, deterministic: bool = True) -> None:
+        self.policy, self.n_rows, self.deterministic = policy, n_rows, deterministic
+        self.state: Any = None
+        self.episode_start = np.ones(n_rows, dtype=bool)
+
+    def reset(self, rows: np.ndarray | None = None) -> None:
+        if rows is None:
+            self.episode_start[:] = True
+            self.state = None
+        else:
+            self.episode_start[rows] = True
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        action, self.state = self.policy.predict(obs, state=self.state,
+                                                 episode_start=self.episode_start,
+                                                 deterministic=self.deterministic)
+        self.episode_start = np.zeros(self.n_rows, dtype=bool)
+        return np.asarray(action, dtype=np.float64).reshape(self.n_rows, -1)
