@@ -1,0 +1,106 @@
+"""Core throughput: environment-steps/s and robot-steps/s of ``HuntingSim``.
+
+N = 4 robots, 2 obstacles (random scenario), B = 1, 64, 1024, 4096 environments:
+
+- ``actions``: given robot actions (random, pre-drawn) and the straight prey;
+- ``controller``: the paper's controller (robust avoidance) against the Apollonius prey.
+
+Also the resident memory of a B = 65536 simulator, and (``--profile``) where the time of the
+controller step goes. Episodes never end during timing (max_cycles is huge, capture by contact
+only) so resets are not measured. Run by hand::
+
+    python benchmarks/bench_core.py --seconds 3
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import json
+import pstats
+import resource
+import time
+
+import numpy as np
+
+from hunting_env.core import HuntingSim, make_config
+
+
+def _cfg(mode: str):
+    prey = "straight" if mode == "actions" else "apollonius"
+    return make_config(scenario="random", n_obstacles=2, n_robots=4, prey=prey,
+                       max_cycles=10**9, capture="contact")
+
+
+def steps_per_s(batch: int, mode: str, seconds: float) -> float:
+    """Environment-steps/s of one configuration (B × steps / wall time)."""
+    sim = HuntingSim(_cfg(mode), batch)
+    sim.reset(seed=0)
+    rng = np.random.default_rng(0)
+    pool = rng.uniform(-1, 1, (8, batch, 4, 2))
+    act = (lambda k: pool[k % 8]) if mode == "actions" else (lambda k: None)
+    for k in range(3):
+        sim.step(act(k))
+    n, t0 = 0, time.perf_counter()
+    while True:
+        sim.step(act(n))
+        n += 1
+        if n % 8 == 0 and time.perf_counter() - t0 >= seconds:
+            break
+    return batch * n / (time.perf_counter() - t0)
+
+
+def memory_mib(batch: int) -> float:
+    """Peak resident memory (MiB) after building and stepping a B-env simulator once."""
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    sim = HuntingSim(_cfg("controller"), batch)
+    sim.reset(seed=0)
+    sim.step()
+    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return max(after - before, 0) / 1024.0
+
+
+def profile(batch: int, steps: int = 50) -> str:
+    sim = HuntingSim(_cfg("controller"), batch)
+    sim.reset(seed=0)
+    prof = cProfile.Profile()
+    prof.enable()
+    for _ in range(steps):
+        sim.step()
+    prof.disable()
+    import io
+
+    out = io.StringIO()
+    pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(12)
+    return out.getvalue()
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=3.0, help="timing per measurement (s)")
+    ap.add_argument("--batches", type=int, nargs="+", default=[1, 64, 1024, 4096])
+    ap.add_argument("--memory-batch", type=int, default=65536)
+    ap.add_argument("--profile", action="store_true", help="print a profile at B=4096")
+    ap.add_argument("--json", help="write the results here")
+    args = ap.parse_args(argv)
+    rows = []
+    print("| mode | B | env-steps/s | robot-steps/s |\n|---|---:|---:|---:|")
+    for mode in ("actions", "controller"):
+        for b in args.batches:
+            r = steps_per_s(b, mode, args.seconds)
+            rows.append({"mode": mode, "batch": b, "env_steps_per_s": r,
+                         "robot_steps_per_s": 4 * r})
+            print(f"| {mode} | {b} | {r:,.0f} | {4 * r:,.0f} |", flush=True)
+    mem = memory_mib(args.memory_batch)
+    print(f"\nmemory at B={args.memory_batch}: {mem:,.0f} MiB (peak RSS increase)")
+    if args.profile:
+        print(profile(4096))
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump({"rows": rows, "memory_mib": mem, "memory_batch": args.memory_batch}, f,
+                      indent=2)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
