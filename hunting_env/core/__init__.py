@@ -14,7 +14,7 @@ from .config import (
     make_config,
 )
 from .guidance import guidance_step
-from .observe import LocalView, decode_obs, encode_view, local_view, robot_obs_layout
+from .observe import LocalView, decode_obs, local_view, prey_obs_layout, robot_obs_layout
 from .sim import HuntingSim, StepOutput
 from .state import MODE_NAMES, GuidanceMemory, Metrics, WorldState
 
@@ -34,9 +34,9 @@ __all__ = [
     "StepOutput",
     "WorldState",
     "decode_obs",
-    "encode_view",
     "guidance_step",
     "local_view",
     "make_config",
+    "prey_obs_layout",
     "robot_obs_layout",
 ]

@@ -7,8 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._kernels import enclosure_batch, latch_formation, update_events
 from .config import HuntingConfig
-from .geometry import TWO_PI, angle_of, angular_gaps, norm
 from .state import Metrics, WorldState
 from .world import Contacts
 
@@ -36,65 +36,45 @@ class StepEvents:
 def enclosure_condition(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
     """(B,) bool: every robot in formation, max|ρi − l0| ≤ ε_r and every gap within ε_g of
     2π/N (spec §5). Never true for N < 3 (the prey cannot be inside their hull)."""
-    n = state.n_robots
-    if n < 3:
-        return np.zeros(state.batch_size, dtype=bool)
-    offset = state.robot_pos - state.prey_pos[:, None, :]
-    rho = norm(offset)
-    g_plus, _ = angular_gaps(angle_of(offset), np.ones_like(rho, dtype=bool))
-    return (state.in_formation.all(axis=1)
-            & (np.abs(rho - cfg.formation_radius).max(axis=1) <= cfg.enclose_radius_tol)
-            & (np.abs(g_plus - TWO_PI / n).max(axis=1) <= cfg.enclose_gap_tol))
+    out = np.zeros(state.batch_size, dtype=bool)
+    enclosure_batch(state.robot_pos, state.prey_pos, state.in_formation,
+                    cfg.formation_radius, cfg.enclose_radius_tol, cfg.enclose_gap_tol, out)
+    return out
 
 
 def update_formation(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
     """Latch formation mode at r ≤ l0; release it beyond formation_exit_factor·l0. Returns the
     ranges (B, N) m."""
-    r = norm(state.prey_pos[:, None, :] - state.robot_pos)
-    l0 = cfg.formation_radius
-    state.in_formation = (state.in_formation | (r <= l0)) & (r <= cfg.formation_exit_factor * l0)
+    r = np.empty(state.robot_pos.shape[:2])
+    latch_formation(state.robot_pos, state.prey_pos, state.in_formation, cfg.formation_radius,
+                    cfg.formation_exit_factor, r)
     return r
 
 
 def update_metrics(state: WorldState, metrics: Metrics, contacts: Contacts,
                    range_before: np.ndarray, cfg: HuntingConfig) -> StepEvents:
-    """Fold one step into ``metrics`` (in place) and return its events."""
-    d = cfg.robot_radius
-    r = update_formation(state, cfg)
-    t = state.time
-    reached = (r <= cfg.formation_radius) & np.isnan(metrics.time_to_l0)
-    metrics.time_to_l0[reached] = np.broadcast_to(t[:, None], r.shape)[reached]
+    """Fold one step into ``metrics`` (in place) and return its events.
 
-    pair = contacts.pair_distance
-    metrics.min_separation = np.minimum(metrics.min_separation, pair.min(axis=(1, 2)))
-    touching = pair < 2 * d
-    new_pairs = touching & ~metrics.robot_contact
-    metrics.robot_contact = touching
-    robot_onsets = new_pairs.sum(axis=2)
-    metrics.robot_collisions += robot_onsets.sum(axis=1) // 2
-
-    gap = contacts.obstacle_gap
-    if gap.shape[2]:
-        metrics.min_obstacle_clearance = np.minimum(metrics.min_obstacle_clearance,
-                                                    gap.min(axis=(1, 2)))
-        hit = gap < d
-        obstacle_onsets = (hit & ~metrics.obstacle_contact).sum(axis=2)
-        metrics.obstacle_contact = hit
-        metrics.obstacle_collisions += obstacle_onsets.sum(axis=1)
-    else:
-        obstacle_onsets = np.zeros_like(robot_onsets)
-
-    metrics.path_length += contacts.robot_step_length
-    metrics.prey_path_length += contacts.prey_step_length
-
-    contact = contacts.prey_distance <= d + cfg.prey_radius
-    first_contact = contact.any(axis=1) & np.isnan(metrics.time_to_contact)
-    metrics.time_to_contact[first_contact] = t[first_contact]
-
-    now = enclosure_condition(state, cfg)
-    metrics.enclosed_now = now
-    metrics.enclosed_steps = np.where(now, metrics.enclosed_steps + 1, 0)
-    held = (metrics.enclosed_steps >= cfg.hold_steps) & np.isnan(metrics.time_to_enclose)
-    metrics.time_to_enclose[held] = t[held] - (cfg.hold_steps - 1) * cfg.dt
-    return StepEvents(range_before, r, robot_onsets, obstacle_onsets, held, contact,
-                      first_contact)
+    Formation latch and time to l0; minimum separation (centre distance, contact below 2d)
+    and contact onsets; minimum obstacle clearance (centre to surface, contact below d) and
+    onsets; path lengths; first robot–prey contact (≤ d + prey_radius); the enclosure
+    condition, its consecutive steps, and the time it first held for enclose_hold_time.
+    """
+    b, n = state.robot_pos.shape[:2]
+    ev = StepEvents(range_before, np.empty((b, n)), np.empty((b, n), np.int64),
+                    np.empty((b, n), np.int64), np.empty(b, bool), np.empty((b, n), bool),
+                    np.empty(b, bool))
+    mt = metrics
+    update_events(
+        state.robot_pos, state.prey_pos, state.in_formation, state.time,
+        contacts.pair_distance, contacts.obstacle_gap, contacts.prey_distance,
+        contacts.robot_step_length, contacts.prey_step_length,
+        cfg.formation_radius, cfg.formation_exit_factor, cfg.robot_radius, cfg.prey_radius,
+        cfg.enclose_radius_tol, cfg.enclose_gap_tol, cfg.hold_steps, cfg.dt,
+        mt.min_separation, mt.min_obstacle_clearance, mt.robot_collisions,
+        mt.obstacle_collisions, mt.path_length, mt.prey_path_length, mt.time_to_l0,
+        mt.enclosed_now, mt.enclosed_steps, mt.time_to_enclose, mt.time_to_contact,
+        mt.robot_contact, mt.obstacle_contact,
+        ev.range_after, ev.robot_onsets, ev.obstacle_onsets, ev.enclosed, ev.contact,
+        ev.first_contact)
+    return ev

@@ -73,13 +73,15 @@ def angular_gaps(bearing: np.ndarray, member: np.ndarray) -> tuple[np.ndarray, n
 
     ``bearing`` (..., N) rad: bearings of N points around a centre; ``member`` (..., N) bool:
     which points count as neighbours. Returns (g_plus, g_minus), each (..., N) in (0, 2π]: the
-    angle from point i to the nearest member strictly counter-clockwise (clockwise); 2π where
-    there is no other member. Ties at zero angle count as a full turn away (so a coincident
-    point does not hide the real neighbour).
+    angle from point i to the nearest other member strictly counter-clockwise (clockwise); 2π
+    where there is none. A coincident member (zero angle) is not a neighbour.
     """
-    diff = np.mod(bearing[..., None, :] - bearing[..., :, None], TWO_PI)  # [i, j] ccw from i to j
-    n = bearing.shape[-1]
-    valid = member[..., None, :] & ~np.eye(n, dtype=bool)
-    ccw = np.where(valid & (diff > 0), diff, TWO_PI)
-    cw = np.where(valid & (diff > 0), TWO_PI - diff, TWO_PI)
-    return ccw.min(axis=-1), cw.min(axis=-1)
+    from ._kernels import gaps_batch
+
+    shape = np.shape(bearing)
+    n = shape[-1] if shape else 1
+    b = np.ascontiguousarray(np.broadcast_to(bearing, shape), dtype=np.float64).reshape(-1, n)
+    m = np.ascontiguousarray(np.broadcast_to(member, shape), dtype=np.bool_).reshape(-1, n)
+    plus, minus = np.empty_like(b), np.empty_like(b)
+    gaps_batch(b, m, plus, minus)
+    return plus.reshape(shape), minus.reshape(shape)

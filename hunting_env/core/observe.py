@@ -1,9 +1,9 @@
 """Each robot's local view (what the paper's controller senses), and its observation vector.
 
 The view is egocentric: x along the robot's own heading, y to its left. The observation is the
-view normalised (lengths / obs_length_scale, speeds / robot_speed) and flattened; decoding an
-observation gives the view back, so the scripted controller and a policy over observations see
-exactly the same thing.
+view normalised (lengths / obs_length_scale, speeds / robot_speed) and flattened (built by the
+compiled ``_kernels.observe``); ``decode_obs`` gives the view back, so the scripted controller
+and a policy over observations see exactly the same thing.
 """
 
 from __future__ import annotations
@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ._kernels import observe
 from .config import HuntingConfig
-from .geometry import TWO_PI, angle_of, angular_gaps, norm, rotate
+from .geometry import TWO_PI
 from .state import WorldState
 
 OBSTACLE_FEATURES = 4  # x, y, radius, present
@@ -87,87 +88,9 @@ def obs_size(layout: dict[str, slice]) -> int:
     return max(s.stop for s in layout.values())
 
 
-def _others_index(n: int) -> np.ndarray:
-    """(N, N−1): for robot i, the other robots' indices in ascending order."""
-    idx = np.array([[j for j in range(n) if j != i] for i in range(n)], dtype=np.intp)
-    return idx.reshape(n, max(n - 1, 0))
-
-
-def _nearest_obstacles(rel: np.ndarray, radius: np.ndarray, k: int
-                       ) -> tuple[np.ndarray, np.ndarray]:
-    """The k obstacles with the nearest surface: rel (..., M, 2), radius (..., M) → padded."""
-    m = radius.shape[-1]
-    lead = rel.shape[:-2]
-    out_rel = np.zeros(lead + (k, 2))
-    out_r = np.zeros(lead + (k,))
-    if m == 0 or k == 0:
-        return out_rel, out_r
-    surface = norm(rel) - radius
-    take = min(k, m)
-    order = np.argsort(surface, axis=-1)[..., :take] if m > 1 else np.zeros(lead + (1,), int)
-    out_rel[..., :take, :] = np.take_along_axis(rel, order[..., None], axis=-2)
-    out_r[..., :take] = np.take_along_axis(radius, order, axis=-1)
-    return out_rel, out_r
-
-
 def local_view(state: WorldState, cfg: HuntingConfig) -> LocalView:
-    """Every robot's view (B, N, ...) from the world state."""
-    n = state.n_robots
-    heading = state.robot_heading  # (B, N)
-    back = -heading
-    prey_rel_w = state.prey_pos[:, None, :] - state.robot_pos  # (B, N, 2)
-    prey_vel_w = np.broadcast_to(state.prey_vel[:, None, :], prey_rel_w.shape)
-    vel_w = state.robot_vel
-    idx = _others_index(n)
-    other_rel_w = state.robot_pos[:, idx, :] - state.robot_pos[:, :, None, :]  # (B, N, N−1, 2)
-    other_vel_w = vel_w[:, idx, :]
-    obs_rel_w = state.obstacle_pos[:, None, :, :] - state.robot_pos[:, :, None, :]
-    obs_r = np.broadcast_to(state.obstacle_radius[:, None, :], obs_rel_w.shape[:-1])
-    obs_rel_w, obs_r = _nearest_obstacles(obs_rel_w, obs_r, cfg.obs_obstacles)
-    bearing = angle_of(state.robot_pos - state.prey_pos[:, None, :])
-    g_plus, g_minus = angular_gaps(bearing, state.in_formation)
-    b1 = back[..., None]
-    return LocalView(
-        speed=state.robot_speed.copy(),
-        in_formation=state.in_formation.copy(),
-        prey_rel=rotate(prey_rel_w, back),
-        prey_vel=rotate(prey_vel_w, back),
-        obstacle_rel=rotate(obs_rel_w, b1),
-        obstacle_radius=obs_r,
-        other_rel=rotate(other_rel_w, b1),
-        other_vel=rotate(other_vel_w, b1),
-        other_in_formation=state.in_formation[:, idx],
-        other_lower=np.broadcast_to((idx < np.arange(n)[:, None])[None],
-                                    (state.batch_size,) + idx.shape),
-        gaps=np.stack((g_plus, g_minus), axis=-1),
-    )
-
-
-def encode_view(view: LocalView, cfg: HuntingConfig) -> np.ndarray:
-    """Observation vectors (..., D) float64 from views."""
-    L, V = cfg.obs_length_scale, cfg.robot_speed
-    lead = view.speed.shape
-    k = view.obstacle_radius.shape[-1]
-    present = (view.obstacle_radius > 0).astype(float)
-    obstacles = np.concatenate(
-        (view.obstacle_rel / L, view.obstacle_radius[..., None] / L, present[..., None]), axis=-1
-    ).reshape(lead + (OBSTACLE_FEATURES * k,))
-    m = view.other_rel.shape[-2]
-    others = np.concatenate(
-        (view.other_rel / L, view.other_vel / V, view.other_in_formation[..., None].astype(float),
-         view.other_lower[..., None].astype(float)), axis=-1
-    ).reshape(lead + (OTHER_FEATURES * m,))
-    parts = (
-        (view.speed / V)[..., None],
-        view.in_formation[..., None].astype(float),
-        view.prey_rel / L,
-        (norm(view.prey_rel) / L)[..., None],
-        view.prey_vel / V,
-        view.gaps / TWO_PI,
-        obstacles,
-        others,
-    )
-    return np.concatenate(parts, axis=-1)
+    """Every robot's view (B, N, ...) from the world state (float64, no rounding)."""
+    return decode_obs(observe_robots(state, cfg), cfg)
 
 
 def decode_obs(obs: np.ndarray, cfg: HuntingConfig) -> LocalView:
@@ -199,31 +122,29 @@ def decode_obs(obs: np.ndarray, cfg: HuntingConfig) -> LocalView:
     )
 
 
+def _observe(state: WorldState, cfg: HuntingConfig) -> tuple[np.ndarray, np.ndarray]:
+    b, n, k = state.batch_size, state.n_robots, cfg.obs_obstacles
+    robot = np.empty((b, n, obs_size(robot_obs_layout(n, k))))
+    prey = np.empty((b, obs_size(prey_obs_layout(n, k))))
+    arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
+    observe(state.robot_pos, state.robot_heading, state.robot_speed, state.prey_pos,
+            state.prey_heading, state.prey_speed, state.obstacle_pos, state.obstacle_radius,
+            state.in_formation, cfg.obs_length_scale, cfg.robot_speed, cfg.prey_speed, k, arena,
+            cfg.arena is not None, robot, prey)
+    return robot, prey
+
+
+def observe_all(state: WorldState, cfg: HuntingConfig) -> tuple[np.ndarray, np.ndarray]:
+    """(robot observations (B, N, D), prey observations (B, Dp)) float64, in one pass."""
+    return _observe(state, cfg)
+
+
 def observe_robots(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
-    """Robot observations (B, N, D) float64."""
-    return encode_view(local_view(state, cfg), cfg)
+    """Robot observations (B, N, D) float64 (layout: ``robot_obs_layout``)."""
+    return _observe(state, cfg)[0]
 
 
 def observe_prey(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
-    """Prey observations (B, Dp) float64, egocentric in the prey's frame."""
-    L, V = cfg.obs_length_scale, cfg.robot_speed
-    b = state.batch_size
-    back = -state.prey_heading
-    rel = rotate(state.robot_pos - state.prey_pos[:, None, :], back[:, None])
-    vel = rotate(state.robot_vel, back[:, None])
-    robots = np.concatenate((rel / L, vel / V, state.in_formation[..., None].astype(float)),
-                            axis=-1).reshape(b, -1)
-    o_rel = state.obstacle_pos - state.prey_pos[:, None, :]
-    o_rel, o_r = _nearest_obstacles(o_rel, state.obstacle_radius, cfg.obs_obstacles)
-    o_rel = rotate(o_rel, back[:, None])
-    present = (o_r > 0).astype(float)
-    obstacles = np.concatenate((o_rel / L, o_r[..., None] / L, present[..., None]),
-                               axis=-1).reshape(b, -1)
-    if cfg.arena is None:
-        walls = np.zeros((b, 4))
-    else:
-        x0, y0, x1, y1 = cfg.arena
-        p = state.prey_pos
-        walls = np.stack((p[:, 0] - x0, x1 - p[:, 0], p[:, 1] - y0, y1 - p[:, 1]), axis=-1) / L
-    speed = (state.prey_speed / cfg.prey_speed)[:, None]
-    return np.concatenate((speed, robots, obstacles, walls), axis=-1)
+    """Prey observations (B, Dp) float64, egocentric in the prey's frame
+    (layout: ``prey_obs_layout``)."""
+    return _observe(state, cfg)[1]

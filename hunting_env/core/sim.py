@@ -14,14 +14,14 @@ import numpy as np
 
 from .config import HuntingConfig
 from .events import StepEvents, update_formation, update_metrics
-from .geometry import angle_of, norm, rotate
+from .geometry import angle_of, norm
 from .guidance import guidance_step
-from .observe import decode_obs, observe_prey, observe_robots
+from .observe import decode_obs, observe_all
 from .prey import prey_heading_command
 from .rewards import prey_reward_terms, robot_reward_terms
 from .scenarios import draws_per_reset, initial_state
 from .state import GuidanceMemory, Metrics, WorldState
-from .world import step_world
+from .world import step_world_actions
 
 OBS_DTYPE = np.float32
 
@@ -119,9 +119,8 @@ class HuntingSim:
 
     def _refresh_obs(self) -> None:
         assert self.state is not None
-        robot = observe_robots(self.state, self.cfg).astype(OBS_DTYPE)
-        prey = observe_prey(self.state, self.cfg).astype(OBS_DTYPE)
-        self.robot_obs, self.prey_obs = robot, prey
+        robot, prey = observe_all(self.state, self.cfg)
+        self.robot_obs, self.prey_obs = robot.astype(OBS_DTYPE), prey.astype(OBS_DTYPE)
 
     # -- control -------------------------------------------------------------------------------
     def scripted_actions(self, obs: np.ndarray | None = None,
@@ -155,7 +154,6 @@ class HuntingSim:
             acts = check_action_array(robot_actions, (b, n, 2), "robot actions")
             self.memory.mode[...] = -1  # not driven by the controller
         acts = clip_unit_disc(acts)
-        cmd_world = rotate(acts * cfg.robot_speed, s.robot_heading)
         if prey_actions is None:
             prey_heading = prey_heading_command(s, cfg)
             prey_speed = np.full(b, cfg.prey_speed)
@@ -165,14 +163,11 @@ class HuntingSim:
             prey_heading = np.where(mag > 1e-9, s.prey_heading + angle_of(pa), s.prey_heading)
             prey_speed = cfg.prey_speed * mag
         range_before = norm(s.prey_pos[:, None, :] - s.robot_pos)
-        contacts = step_world(s, cmd_world, prey_heading, prey_speed, cfg)
+        contacts = step_world_actions(s, acts, prey_heading, prey_speed, cfg)
         ev = update_metrics(s, self.metrics, contacts, range_before, cfg)
         rterms = robot_reward_terms(s, ev, cfg)
         pterms = prey_reward_terms(ev, cfg)
-        if cfg.capture == "enclosure":
-            terminated = ev.enclosed.copy()
-        else:
-            terminated = ev.first_contact.copy()
+        terminated = ev.enclosed.copy() if cfg.capture == "enclosure" else ev.first_contact.copy()
         truncated = (s.steps >= cfg.max_cycles) & ~terminated
         self.done = self.done | terminated | truncated
         self._refresh_obs()
