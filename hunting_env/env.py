@@ -1,0 +1,478 @@
+"""The PettingZoo ``ParallelEnv``: one world of the batched core (``HuntingSim`` with B = 1).
+
+Nothing here moves robots, observes or scores: every number comes from ``hunting_env.core``.
+This module only turns the core's arrays into PettingZoo's per-agent dicts, validates what
+users pass in, and keeps the short position trails the renderer draws.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium.spaces import Box
+from pettingzoo import ParallelEnv
+
+from .core.config import HuntingConfig, make_config
+from .core.observe import obs_size, prey_obs_layout, robot_obs_layout
+from .core.rollout import snapshot
+from .core.sim import HuntingSim, check_action_array
+from .core.state import MODE_NAMES
+from .policies import PolicyRunner, split_prey
+
+PREY_AGENT = "prey"
+"""The prey's agent name when ``prey="agent"``."""
+RENDER_SIZE = (700, 700)
+"""(width, height) of rendered frames (pixels)."""
+TRAIL_LENGTH = 100
+"""Positions kept per body for the rendered trails (steps)."""
+EXTERNAL_MODE = "external"
+"""``infos[robot]["mode"]`` of a robot driven by actions rather than by the paper's controller."""
+
+
+def robot_agent(i: int) -> str:
+    """The agent name of robot ``i``."""
+    return f"robot_{i}"
+
+
+def _bounds(layout: dict[str, slice], blocks: dict[str, tuple[tuple[float, float], ...]]
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """Per-feature (low, high) for an observation layout.
+
+    ``blocks[name]`` gives the bounds of one record of slice ``name``; the record repeats to fill
+    the slice (obstacles and other robots are lists of equal records).
+    """
+    size = obs_size(layout)
+    low, high = np.full(size, -np.inf), np.full(size, np.inf)
+    for name, sl in layout.items():
+        record = blocks[name]
+        width = sl.stop - sl.start
+        if width == 0:
+            continue
+        reps = width // len(record)
+        low[sl] = np.tile([lo for lo, _ in record], reps)
+        high[sl] = np.tile([hi for _, hi in record], reps)
+    return low.astype(np.float32), high.astype(np.float32)
+
+
+_FREE = (-math.inf, math.inf)
+_NONNEG = (0.0, math.inf)
+_UNIT = (0.0, 1.0)  # normalised speeds, flags, gaps / 2π
+_SIGNED_UNIT = (-1.0, 1.0)  # robot velocity components / robot_speed
+_OBSTACLE = (_FREE, _FREE, _NONNEG, _UNIT)  # x/L, y/L, radius/L, present
+_ROBOT_BLOCKS = {
+    "self_speed": (_UNIT,),
+    "self_in_formation": (_UNIT,),
+    "prey_pos": (_FREE,),
+    "prey_range": (_NONNEG,),
+    "prey_vel": (_FREE,),  # |·| ≤ prey_speed / robot_speed, which may exceed 1
+    "formation_gaps": (_UNIT,),
+    "obstacles": _OBSTACLE,
+    "others": (_FREE, _FREE, _SIGNED_UNIT, _SIGNED_UNIT, _UNIT, _UNIT),
+}
+_PREY_BLOCKS = {
+    "self_speed": (_UNIT,),
+    "robots": (_FREE, _FREE, _SIGNED_UNIT, _SIGNED_UNIT, _UNIT),
+    "obstacles": _OBSTACLE,
+    "walls": (_FREE,),  # the initial state is not clamped into an arena, so not ≥ 0 at reset
+}
+
+
+class HuntingEnv(ParallelEnv):
+    """Multi-robot hunting after Belkhouche, Belkhouche & Rastgoufard, "Multi-robot Hunting
+    Behavior": N robots chase a prey on the plane, reach a circle of radius l0 around it and
+    hold an evenly spaced enclosure, avoiding obstacles and each other.
+
+    ## Description
+
+    A thin PettingZoo view of the batched NumPy core (``hunting_env.core.HuntingSim`` with one
+    world): the kinematics, observations, rewards and events are the core's, so this env, the
+    vectorised env and the Gymnasium envs cannot drift apart. All robots are agents; the prey is
+    a scripted model, a frozen policy with Stable-Baselines3's ``predict()``, or an agent itself
+    (``prey="agent"``, the learned opponent). Lengths are in m, speeds in m/s, angles in rad,
+    time in s; one step lasts ``dt`` s (0.1 by default).
+
+    ```python
+    from hunting_env import hunting_v0
+    env = hunting_v0.parallel_env(n_robots=4, prey="apollonius", render_mode="rgb_array")
+    obs, infos = env.reset(seed=0)
+    while env.agents:
+        actions = {a: env.action_space(a).sample() for a in env.agents}
+        obs, rewards, terminations, truncations, infos = env.step(actions)
+    ```
+
+    ## Agents
+
+    ``robot_0 … robot_{N-1}``, plus ``prey`` when ``prey="agent"``. Every agent acts every step
+    and all leave together: after the step that ends the episode ``env.agents`` is empty.
+
+    ## Action Space
+
+    ``Box(-1, 1, (2,), float32)`` for every agent: the desired velocity in the agent's own
+    egocentric frame (x ahead along its heading, y to its left) as a fraction of its top speed
+    (``robot_speed`` for robots, ``prey_speed`` for the prey). A vector longer than 1 is scaled
+    back onto the unit disc, direction kept (so ``(1, 1)`` means full speed at 45°, and finite
+    values outside the box are accepted and scaled the same way). Robots then turn and speed up
+    according to ``heading_gain`` and ``speed_gain`` (instantly by default); the prey turns at
+    most ``prey_turn_rate`` rad/s. A zero vector stops the body and keeps its heading.
+
+    ``step(actions)`` needs an action for every agent in ``env.agents``: a missing or unknown
+    agent, an action that is not numeric, not of shape ``(2,)``, or contains NaN/inf raises
+    ``ValueError`` naming the agent.
+
+    ## Observation Space
+
+    ``Box(float32)`` per agent, egocentric (x ahead, y left). L = ``obs_length_scale`` (10 m by
+    default), V = ``robot_speed``, K = ``obs_obstacles``, N = ``n_robots``. Slices are named in
+    ``hunting_env.core.observe.robot_obs_layout(N, K)`` / ``prey_obs_layout(N, K)``; use those
+    names, not offsets. Bounds are ±inf where a value is unbounded on the plane.
+
+    Robot observation (size 9 + 4K + 6(N−1)) — what the paper's controller senses:
+
+    | Slice               | Size   | Content (units / normalisation)                 | Bounds   |
+    |---------------------|--------|-------------------------------------------------|----------|
+    | `self_speed`        | 1      | own speed (m/s / V)                             | [0, 1]   |
+    | `self_in_formation` | 1      | 1 in circle-formation mode (a)                  | [0, 1]   |
+    | `prey_pos`          | 2      | prey x, y relative to the robot (m / L)         | ±inf     |
+    | `prey_range`        | 1      | distance to the prey (m / L)                    | [0, inf) |
+    | `prey_vel`          | 2      | prey vx, vy (m/s / V)                           | ±inf (b) |
+    | `formation_gaps`    | 2      | angular gaps ccw, cw (rad / 2π) (c)             | [0, 1]   |
+    | `obstacles`         | 4K     | per obstacle: x, y, radius (m / L), present (d) | (e)      |
+    | `others`            | 6(N−1) | per robot: x, y (m / L), vx, vy (m/s / V),      | (f)      |
+    |                     |        | in_formation, lower_index (flags)               |          |
+
+    (a) latched when the range to the prey is ≤ l0 (``formation_radius``), released beyond
+    ``formation_exit_factor``·l0. (b) at most ``prey_speed``/V in size, which may exceed 1.
+    (c) around the prey, from this robot to the nearest robots in formation mode; 1 = none.
+    (d) the K obstacles with the nearest surface, nearest first; ``present`` is 1 for a real
+    obstacle and the record is all zeros otherwise. (e) x, y: ±inf; radius: [0, inf); present:
+    [0, 1]. (f) the other robots in ascending index order; x, y: ±inf; vx, vy: [−1, 1]; flags
+    [0, 1]; ``lower_index`` is 1 when the other robot has the lower index (the priority
+    tie-break of the avoidance rule).
+
+    Prey observation (size 5 + 5N + 4K), in the prey's frame:
+
+    | Slice        | Size | Content (units / normalisation)                           | Bounds |
+    |--------------|------|-----------------------------------------------------------|--------|
+    | `self_speed` | 1    | own speed (m/s / ``prey_speed``)                          | [0, 1] |
+    | `robots`     | 5N   | per robot in index order: x, y (m / L), vx, vy (m/s / V), | (g)    |
+    |              |      | in_formation (flag)                                       |        |
+    | `obstacles`  | 4K   | as for robots, seen from the prey                         | (e)    |
+    | `walls`      | 4    | distance to the x_min, x_max, y_min, y_max walls (m / L); | ±inf   |
+    |              |      | zeros without an ``arena``                                |        |
+
+    (g) x, y: ±inf; vx, vy: [−1, 1]; in_formation: [0, 1].
+
+    ``state()`` (``state_space``): every robot observation in index order, then the prey's,
+    concatenated (size N·D_robot + D_prey) — a global view for centralised critics.
+
+    ## Rewards
+
+    Per robot (each term also in ``infos[robot]["reward_terms"]``; weights are config fields):
+
+    - ``progress``: ``reward_progress`` × reduction of max(range − l0, 0) / (robot_speed·dt):
+      about +1 per step at full speed straight at the prey.
+    - ``formation``: ``reward_formation`` per step in formation mode.
+    - ``enclose``: ``reward_enclose`` to every robot on the step the enclosure becomes held.
+    - ``capture``: ``reward_capture`` to the robot(s) touching the prey first.
+    - ``collision``: −``reward_collision`` per robot–robot contact onset it is part of.
+    - ``obstacle``: −``reward_obstacle`` per obstacle contact onset.
+    - ``time``: −``reward_time`` per step.
+
+    Prey (``prey="agent"``; terms in ``infos["prey"]["reward_terms"]``): ``survive``
+    +``reward_time`` per step, ``enclosed`` −``reward_enclose`` and ``captured``
+    −``reward_capture`` on those events.
+
+    ## Episode End
+
+    - Termination (all agents): with ``capture="enclosure"`` (default) when the enclosure holds
+      for ``enclose_hold_time`` s — every robot in formation mode, max |ρi − l0| ≤
+      ``enclose_radius_tol`` and every angular gap within ``enclose_gap_tol`` of 2π/N; with
+      ``capture="contact"`` at the first robot–prey contact.
+    - Truncation (all agents): after ``max_cycles`` steps without termination.
+
+    On the final step every agent's info carries ``"episode"``: the core's metrics
+    (``enclosed``, ``time_to_enclose``, ``captured``, ``time_to_contact``, ``min_separation``,
+    ``min_obstacle_clearance``, ``robot_collisions``, ``obstacle_collisions``, ``path_length``,
+    ``prey_path_length``, ``time_to_l0``; times in s, NaN when it did not happen). Then
+    ``env.agents`` is empty and ``step()`` raises ``RuntimeError`` until ``reset()``.
+
+    Every robot info also has ``"mode"`` (the controller mode name from
+    ``hunting_env.core.state.MODE_NAMES``, or ``"external"`` for a robot driven by actions —
+    always the case here) and ``"in_formation"``.
+
+    ## Arguments
+
+    ```python
+    hunting_v0.parallel_env(config=None, *, render_mode=None, prey=None, **overrides)
+    ```
+
+    - ``config``: a ``HuntingConfig`` (default ``HuntingConfig()``: the paper's Table 1 scenario).
+    - ``render_mode``: ``None``, ``"rgb_array"`` (``render()`` returns an (H, W, 3) uint8 frame
+      from a fixed camera chosen at reset) or ``"human"`` (a window, updated every step).
+    - ``prey``: ``None`` (the config's scripted model), a model name (``straight``,
+      ``sinusoid``, ``turn``, ``apollonius``, ``repulsive``, ``gap``), ``"agent"``, or an object
+      with SB3's ``predict()`` called on the prey's observation (batch of one) every step.
+    - ``**overrides``: any ``HuntingConfig`` field (``n_robots``, ``robot_speed``,
+      ``prey_speed``, ``scenario``, ``n_obstacles``, ``obstacles``, ``robot_radius``,
+      ``formation_radius``, ``dt``, ``max_cycles``, ``capture``, reward weights, …) or
+      controller field. An unknown name raises ``TypeError``; a bad value raises ``ValueError``
+      naming the field and the allowed range.
+
+    ``reset(seed=s)`` seeds the world's generator (same seed ⇒ identical rollouts, step for
+    step); ``reset()`` continues it. ``options`` is accepted and unused.
+
+    ## Version History
+
+    - v0: initial release.
+    """
+
+    metadata = {
+        "name": "hunting_v0",
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 10,
+        "is_parallelizable": True,
+    }
+
+    def __init__(self, config: HuntingConfig | None = None, *, render_mode: str | None = None,
+                 prey: Any = None, **overrides: Any) -> None:
+        if prey is None:
+            kind, prey_policy = "scripted", None
+        else:
+            kind, arg = split_prey(prey)
+            prey_policy = arg if kind == "policy" else None
+            if kind == "scripted":
+                overrides["prey"] = arg
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode={render_mode!r} is invalid: allowed None or one of "
+                             f"{self.metadata['render_modes']}")
+        cfg = make_config(config, **overrides)
+        self.config = cfg
+        self.render_mode = render_mode
+        self.prey_control = kind
+        """'scripted' (a model from the config), 'policy' (a frozen predictor) or 'agent'."""
+        self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / cfg.dt))}
+        self.sim = HuntingSim(cfg, 1)
+        self._prey_runner = PolicyRunner(prey_policy, 1) if prey_policy is not None else None
+
+        n, k = cfg.n_robots, cfg.obs_obstacles
+        self._robot_names = [robot_agent(i) for i in range(n)]
+        self.possible_agents = self._robot_names + ([PREY_AGENT] if kind == "agent" else [])
+        self.agents: list[str] = []
+        r_lo, r_hi = _bounds(robot_obs_layout(n, k), _ROBOT_BLOCKS)
+        p_lo, p_hi = _bounds(prey_obs_layout(n, k), _PREY_BLOCKS)
+        self.observation_spaces = {a: Box(r_lo, r_hi, dtype=np.float32)
+                                   for a in self._robot_names}
+        self.action_spaces = {a: Box(-1.0, 1.0, (2,), dtype=np.float32)
+                              for a in self.possible_agents}
+        if kind == "agent":
+            self.observation_spaces[PREY_AGENT] = Box(p_lo, p_hi, dtype=np.float32)
+        self.state_space = Box(np.concatenate([np.tile(r_lo, n), p_lo]),
+                               np.concatenate([np.tile(r_hi, n), p_hi]), dtype=np.float32)
+
+        self._steps = 0
+        self._bounds_m: Any = None  # the fixed camera of this episode (renderer's type)
+        self._renderer: Any = None
+        self._robot_trail: deque[np.ndarray] = deque(maxlen=TRAIL_LENGTH)
+        self._prey_trail: deque[np.ndarray] = deque(maxlen=TRAIL_LENGTH)
+
+    # -- spaces --------------------------------------------------------------------------------
+    def observation_space(self, agent: str) -> Box:
+        """The observation space of ``agent`` (the same object on every call)."""
+        return self._lookup(self.observation_spaces, agent)
+
+    def action_space(self, agent: str) -> Box:
+        """The action space of ``agent`` (the same object on every call)."""
+        return self._lookup(self.action_spaces, agent)
+
+    def _lookup(self, table: dict[str, Box], agent: str) -> Box:
+        try:
+            return table[agent]
+        except KeyError:
+            raise KeyError(f"unknown agent {agent!r}; agents are {self.possible_agents}") from None
+
+    @property
+    def max_cycles(self) -> int:
+        """Truncation limit (steps), ``config.max_cycles``. Assigning validates it like the
+        config field and applies from the next step."""
+        return self.config.max_cycles
+
+    @max_cycles.setter
+    def max_cycles(self, value: int) -> None:
+        self.config = make_config(self.config, max_cycles=value)
+        self.sim.cfg = self.config  # only the truncation limit differs; nothing is cached on it
+
+    @property
+    def np_random(self) -> np.random.Generator:
+        """The world's generator (the core's): seeded by ``reset(seed=…)``, continued by
+        ``reset()``."""
+        return self.sim.rngs[0]
+
+    # -- episode -------------------------------------------------------------------------------
+    def reset(self, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        """Start an episode; ``seed`` re-seeds the world's generator, None continues it."""
+        self.sim.reset(seed=seed)
+        self._steps = 0
+        self.agents = self.possible_agents[:]
+        if self._prey_runner is not None:
+            self._prey_runner.reset()
+        modes = self._mode_names()
+        in_form = self.sim.state.in_formation[0]
+        infos: dict[str, dict[str, Any]] = {
+            a: {"mode": modes[i], "in_formation": bool(in_form[i])}
+            for i, a in enumerate(self._robot_names)
+        }
+        if self.prey_control == "agent":
+            infos[PREY_AGENT] = {}
+        if self.render_mode is not None:
+            self._start_camera()
+            if self.render_mode == "human":
+                self.render()
+        return self._observations(), infos
+
+    def step(self, actions: Mapping[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, float],
+                                                         dict[str, bool], dict[str, bool],
+                                                         dict[str, dict[str, Any]]]:
+        """Advance one step with an action for every agent in ``env.agents``."""
+        if self.sim.state is None:
+            raise RuntimeError("step() called before reset(); call reset() first")
+        if not self.agents:
+            raise RuntimeError("the episode has ended (all agents terminated or truncated); "
+                               "call reset() before step()")
+        robot_actions, prey_actions = self._parse_actions(actions)
+        if self._prey_runner is not None:
+            prey_actions = check_action_array(self._prey_runner(self.sim.prey_obs), (1, 2),
+                                              "prey policy")
+        out = self.sim.step(robot_actions, prey_actions)
+        self._steps += 1
+
+        terminated, truncated = bool(out.terminated[0]), bool(out.truncated[0])
+        agents = self.agents
+        obs = self._observations()
+        rewards = {a: float(out.robot_reward[0, i]) for i, a in enumerate(self._robot_names)}
+        modes = self._mode_names()
+        in_form = self.sim.state.in_formation[0]
+        infos: dict[str, dict[str, Any]] = {
+            a: {"mode": modes[i], "in_formation": bool(in_form[i]),
+                "reward_terms": {k: float(v[0, i]) for k, v in out.robot_terms.items()}}
+            for i, a in enumerate(self._robot_names)
+        }
+        if self.prey_control == "agent":
+            rewards[PREY_AGENT] = float(out.prey_reward[0])
+            infos[PREY_AGENT] = {"reward_terms": {k: float(v[0])
+                                                  for k, v in out.prey_terms.items()}}
+        terminations = dict.fromkeys(agents, terminated)
+        truncations = dict.fromkeys(agents, truncated)
+        if terminated or truncated:
+            for a in agents:  # one summary each: no agent's info aliases another's lists
+                infos[a]["episode"] = self.sim.metrics.summary(0)
+            self.agents = []
+        if self.render_mode is not None:
+            self._record_trails()
+            if self.render_mode == "human":
+                self.render()
+        return obs, rewards, terminations, truncations, infos
+
+    def state(self) -> np.ndarray:
+        """Global state (float32): every robot observation in index order, then the prey's."""
+        if self.sim.state is None:
+            raise RuntimeError("state() called before reset(); call reset() first")
+        return np.concatenate((self.sim.robot_obs[0].reshape(-1), self.sim.prey_obs[0]))
+
+    def _observations(self) -> dict[str, np.ndarray]:
+        robot = self.sim.robot_obs[0].copy()  # users may write into what they receive
+        obs = {a: robot[i] for i, a in enumerate(self._robot_names)}
+        if self.prey_control == "agent":
+            obs[PREY_AGENT] = self.sim.prey_obs[0].copy()
+        return obs
+
+    def _parse_actions(self, actions: Mapping[str, Any]
+                       ) -> tuple[np.ndarray, np.ndarray | None]:
+        if not isinstance(actions, Mapping):
+            raise TypeError(f"actions must be a dict {{agent: action}}, got "
+                            f"{type(actions).__name__}")
+        unknown = [a for a in actions if a not in self.agents]
+        if unknown:
+            raise ValueError(f"actions for unknown agent(s) {unknown}; the live agents are "
+                             f"{self.agents}")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"no action for agent(s) {missing}: every live agent must act every "
+                             f"step (agents: {self.agents})")
+        robot = np.stack([check_action_array(actions[a], (2,), f"agent {a!r}")
+                          for a in self._robot_names])[None]
+        prey = None
+        if self.prey_control == "agent":
+            prey = check_action_array(actions[PREY_AGENT], (2,), f"agent {PREY_AGENT!r}")[None]
+        return robot, prey
+
+    def _mode_codes(self) -> np.ndarray:
+        """(N,) MODE_* codes of the last step, −1 = driven by actions."""
+        # Before the first step the core's memory holds its zero (tracking) default, but the
+        # robots of this env are never driven by the controller.
+        if self._steps == 0:
+            return np.full(self.config.n_robots, -1, dtype=np.int8)
+        return self.sim.memory.mode[0].copy()
+
+    def _mode_names(self) -> list[str]:
+        return [MODE_NAMES[c] if c >= 0 else EXTERNAL_MODE for c in self._mode_codes()]
+
+    # -- rendering -----------------------------------------------------------------------------
+    def _start_camera(self) -> None:
+        from .render import camera_bounds  # optional extra: only when rendering
+
+        bounds = camera_bounds(self.config, self.sim.state, b=0)
+        if self._renderer is not None and not np.array_equal(np.asarray(bounds),
+                                                             np.asarray(self._bounds_m)):
+            self.close()  # a new scene: a new fixed camera (the same scene keeps its window)
+        self._bounds_m = bounds
+        self._robot_trail.clear()
+        self._prey_trail.clear()
+        self._record_trails()
+
+    def _record_trails(self) -> None:
+        s = self.sim.state
+        self._robot_trail.append(s.robot_pos[0].copy())
+        self._prey_trail.append(s.prey_pos[0].copy())
+
+    def render(self) -> np.ndarray | None:
+        """``"rgb_array"``: the current frame (H, W, 3) uint8. ``"human"``: show it in a window.
+        Without a render mode: warn and return None."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; pass "
+                                  "render_mode='rgb_array' or 'human' to the env")
+            return None
+        if self.sim.state is None:
+            raise RuntimeError("render() called before reset(); call reset() first")
+        if self._renderer is None:
+            from .render import Renderer
+
+            self._renderer = Renderer(width=RENDER_SIZE[0], height=RENDER_SIZE[1],
+                                      bounds=self._bounds_m, arena=self.config.arena)
+        snap = snapshot(self.sim.state, self.config, 0, mode=self._mode_codes(),
+                        robot_trail=np.stack(self._robot_trail),
+                        prey_trail=np.stack(self._prey_trail))
+        frame = self._renderer.render(snap)
+        if self.render_mode == "human":
+            self._renderer.show(frame, fps=self.metadata["render_fps"])
+            return None
+        return frame
+
+    def close(self) -> None:
+        """Close the render window, if any."""
+        if self._renderer is not None:
+            close = getattr(self._renderer, "close", None)
+            if callable(close):
+                close()
+            self._renderer = None
+
+    # -- pickling ------------------------------------------------------------------------------
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_renderer"] = None  # windows and surfaces don't pickle; rebuilt on render()
+        return state

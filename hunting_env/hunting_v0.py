@@ -1,0 +1,45 @@
+"""``hunting_v0``: the multi-robot hunting environment, PettingZoo's versioned-module convention.
+
+```python
+from hunting_env import hunting_v0
+par = hunting_v0.parallel_env(n_robots=4, prey="apollonius")   # ParallelEnv (native)
+aec = hunting_v0.env(max_cycles=300)                             # AEC API, order-enforced
+```
+
+As in PettingZoo's own parallel-native environments (its ``parallel_rps`` example):
+``parallel_env`` is the ``ParallelEnv`` class, ``raw_env()`` its AEC conversion without
+wrappers, and ``env()`` the AEC conversion with the ``OrderEnforcingWrapper``. Every argument,
+space, reward and ending is documented on ``parallel_env`` (``help(hunting_v0.parallel_env)``).
+
+``ClipOutOfBoundsWrapper`` is deliberately not applied: it would clip each component to the box,
+turning (3, 1) into (1, 1), whereas the environment scales over-long vectors back onto the unit
+disc keeping their direction. Both APIs must see the same motion for the same action.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pettingzoo import AECEnv
+from pettingzoo.utils.conversions import parallel_to_aec, parallel_to_aec_wrapper
+
+from .core.config import HuntingConfig
+from .env import HuntingEnv
+
+parallel_env = HuntingEnv
+"""``parallel_env(config=None, *, render_mode=None, prey=None, **overrides)``: the ParallelEnv."""
+metadata = HuntingEnv.metadata
+
+
+def raw_env(config: HuntingConfig | None = None, **kwargs: Any) -> AECEnv:
+    """The AEC view of ``parallel_env(config, **kwargs)``, without wrappers."""
+    return parallel_to_aec_wrapper(HuntingEnv(config, **kwargs))
+
+
+def env(config: HuntingConfig | None = None, **kwargs: Any) -> AECEnv:
+    """The AEC view of ``parallel_env(config, **kwargs)`` with PettingZoo's
+    ``OrderEnforcingWrapper`` (clear errors for step before reset and the like)."""
+    return parallel_to_aec(HuntingEnv(config, **kwargs))
+
+
+__all__ = ["HuntingEnv", "env", "metadata", "parallel_env", "raw_env"]
