@@ -404,12 +404,18 @@ class HuntingEnv(ParallelEnv):
         if missing:
             raise ValueError(f"no action for agent(s) {missing}: every live agent must act every "
                              f"step (agents: {self.agents})")
-        robot = np.stack([check_action_array(actions[a], (2,), f"agent {a!r}")
-                          for a in self._robot_names])[None]
+        try:  # the fast path: one array, checked once; on failure, name the agent
+            robot = np.array([actions[a] for a in self._robot_names], dtype=np.float64)
+            ok = robot.shape == (self.config.n_robots, 2) and np.isfinite(robot).all()
+        except (ValueError, TypeError):
+            ok = False
+        if not ok:
+            for a in self._robot_names:
+                check_action_array(actions[a], (2,), f"agent {a!r}")
         prey = None
         if self.prey_control == "agent":
             prey = check_action_array(actions[PREY_AGENT], (2,), f"agent {PREY_AGENT!r}")[None]
-        return robot, prey
+        return robot[None], prey
 
     def _mode_codes(self) -> np.ndarray:
         """(N,) MODE_* codes of the last step, −1 = driven by actions."""

@@ -218,9 +218,12 @@ def update_events(rp, pp, in_form, time, pair, gap, prey_dist, rlen, plen,
                   l0, exit_factor, d, prey_r, eps_r, eps_g, hold_steps, dt,
                   min_sep, min_clear, robot_coll, obst_coll, path, prey_path, t_l0,
                   enclosed_now, enclosed_steps, t_enclose, t_contact, robot_contact,
-                  obst_contact,
-                  out_range, out_ronset, out_oonset, out_enclosed, out_contact, out_first):
-    """Fold one step into the metrics (in place) and write the step's events (spec §5)."""
+                  obst_contact, range_before, w_robot, w_prey,
+                  out_range, out_ronset, out_oonset, out_enclosed, out_contact, out_first,
+                  out_rterms, out_pterms):
+    """Fold one step into the metrics (in place), write the step's events (spec §5) and the
+    reward terms (rewards.py: ROBOT_TERMS order in ``out_rterms`` (B, N, 7) with weights
+    ``w_robot``, PREY_TERMS in ``out_pterms`` (B, 3) with ``w_prey``)."""
     nb, n = rp.shape[0], rp.shape[1]
     m = gap.shape[2]
     bearing = np.empty(n)
@@ -281,6 +284,19 @@ def update_events(rp, pp, in_form, time, pair, gap, prey_dist, rlen, plen,
         out_enclosed[b] = held
         if held:
             t_enclose[b] = t - (hold_steps - 1) * dt
+        for i in range(n):
+            rt = out_rterms[b, i]
+            rt[0] = w_robot[0] * (max(range_before[b, i] - l0, 0.0)
+                                  - max(out_range[b, i] - l0, 0.0))
+            rt[1] = w_robot[1] if in_form[b, i] else 0.0
+            rt[2] = w_robot[2] if held else 0.0
+            rt[3] = w_robot[3] if (out_contact[b, i] and out_first[b]) else 0.0
+            rt[4] = -w_robot[4] * out_ronset[b, i]
+            rt[5] = -w_robot[5] * out_oonset[b, i]
+            rt[6] = -w_robot[6]
+        out_pterms[b, 0] = w_prey[0]
+        out_pterms[b, 1] = -w_prey[1] if held else 0.0
+        out_pterms[b, 2] = -w_prey[2] if out_first[b] else 0.0
 
 
 @njit(cache=True)

@@ -9,6 +9,7 @@ import numpy as np
 
 from ._kernels import enclosure_batch, latch_formation, update_events
 from .config import HuntingConfig
+from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights
 from .state import Metrics, WorldState
 from .world import Contacts
 
@@ -31,6 +32,10 @@ class StepEvents:
     """(B, N) bool: this robot touched the prey this step."""
     first_contact: np.ndarray
     """(B,) bool: the first contact capture of the episode happened this step."""
+    robot_terms: np.ndarray
+    """(B, N, 7) reward terms, rewards.ROBOT_TERMS order."""
+    prey_terms: np.ndarray
+    """(B, 3) prey reward terms, rewards.PREY_TERMS order."""
 
 
 def enclosure_condition(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
@@ -52,18 +57,23 @@ def update_formation(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
 
 
 def update_metrics(state: WorldState, metrics: Metrics, contacts: Contacts,
-                   range_before: np.ndarray, cfg: HuntingConfig) -> StepEvents:
+                   range_before: np.ndarray, cfg: HuntingConfig,
+                   weights: tuple[np.ndarray, np.ndarray] | None = None) -> StepEvents:
     """Fold one step into ``metrics`` (in place) and return its events.
 
     Formation latch and time to l0; minimum separation (centre distance, contact below 2d)
     and contact onsets; minimum obstacle clearance (centre to surface, contact below d) and
     onsets; path lengths; first robot–prey contact (≤ d + prey_radius); the enclosure
-    condition, its consecutive steps, and the time it first held for enclose_hold_time.
+    condition, its consecutive steps, and the time it first held for enclose_hold_time; the
+    reward terms (``weights`` = (robot_weights(cfg), prey_weights(cfg)), computed if None).
     """
+    if weights is None:
+        weights = (robot_weights(cfg), prey_weights(cfg))
     b, n = state.robot_pos.shape[:2]
     ev = StepEvents(range_before, np.empty((b, n)), np.empty((b, n), np.int64),
                     np.empty((b, n), np.int64), np.empty(b, bool), np.empty((b, n), bool),
-                    np.empty(b, bool))
+                    np.empty(b, bool), np.empty((b, n, len(ROBOT_TERMS))),
+                    np.empty((b, len(PREY_TERMS))))
     mt = metrics
     update_events(
         state.robot_pos, state.prey_pos, state.in_formation, state.time,
@@ -74,7 +84,7 @@ def update_metrics(state: WorldState, metrics: Metrics, contacts: Contacts,
         mt.min_separation, mt.min_obstacle_clearance, mt.robot_collisions,
         mt.obstacle_collisions, mt.path_length, mt.prey_path_length, mt.time_to_l0,
         mt.enclosed_now, mt.enclosed_steps, mt.time_to_enclose, mt.time_to_contact,
-        mt.robot_contact, mt.obstacle_contact,
+        mt.robot_contact, mt.obstacle_contact, range_before, weights[0], weights[1],
         ev.range_after, ev.robot_onsets, ev.obstacle_onsets, ev.enclosed, ev.contact,
-        ev.first_contact)
+        ev.first_contact, ev.robot_terms, ev.prey_terms)
     return ev

@@ -11,8 +11,9 @@ Robot terms (each reported separately in infos):
 - ``obstacle``: −w_obstacle per obstacle contact onset.
 - ``time``: −w_time per step.
 
-The prey receives +w_time per step, −w_enclose when enclosed, −w_capture when touched and
-−w_obstacle per obstacle touch of its own (never: the physics keeps it out; kept at zero).
+The prey receives ``survive`` +w_time per step, ``enclosed`` −w_enclose when the enclosure
+becomes held and ``captured`` −w_capture on the first contact. The terms are computed in the
+compiled event pass (``_kernels.update_events``); this module names and weighs them.
 """
 
 from __future__ import annotations
@@ -20,41 +21,23 @@ from __future__ import annotations
 import numpy as np
 
 from .config import HuntingConfig
-from .events import StepEvents
-from .state import WorldState
 
 ROBOT_TERMS = ("progress", "formation", "enclose", "capture", "collision", "obstacle", "time")
 PREY_TERMS = ("survive", "enclosed", "captured")
 
 
-def robot_reward_terms(state: WorldState, ev: StepEvents, cfg: HuntingConfig
-                       ) -> dict[str, np.ndarray]:
-    """Each term (B, N) for every robot."""
-    l0 = cfg.formation_radius
-    before = np.maximum(ev.range_before - l0, 0.0)
-    after = np.maximum(ev.range_after - l0, 0.0)
-    shape = ev.range_after.shape
-    first_toucher = ev.contact & ev.first_contact[:, None]
-    return {
-        "progress": cfg.reward_progress * (before - after) / (cfg.robot_speed * cfg.dt),
-        "formation": cfg.reward_formation * state.in_formation.astype(float),
-        "enclose": cfg.reward_enclose * np.broadcast_to(ev.enclosed[:, None], shape).astype(float),
-        "capture": cfg.reward_capture * first_toucher.astype(float),
-        "collision": -cfg.reward_collision * ev.robot_onsets.astype(float),
-        "obstacle": -cfg.reward_obstacle * ev.obstacle_onsets.astype(float),
-        "time": np.full(shape, -cfg.reward_time),
-    }
+def robot_weights(cfg: HuntingConfig) -> np.ndarray:
+    """Weights of ROBOT_TERMS as the compiled step uses them (progress per m of range)."""
+    return np.array([cfg.reward_progress / (cfg.robot_speed * cfg.dt), cfg.reward_formation,
+                     cfg.reward_enclose, cfg.reward_capture, cfg.reward_collision,
+                     cfg.reward_obstacle, cfg.reward_time])
 
 
-def prey_reward_terms(ev: StepEvents, cfg: HuntingConfig) -> dict[str, np.ndarray]:
-    """Each term (B,) for the prey."""
-    b = ev.enclosed.shape[0]
-    return {
-        "survive": np.full(b, cfg.reward_time),
-        "enclosed": -cfg.reward_enclose * ev.enclosed.astype(float),
-        "captured": -cfg.reward_capture * ev.first_contact.astype(float),
-    }
+def prey_weights(cfg: HuntingConfig) -> np.ndarray:
+    """Weights of PREY_TERMS."""
+    return np.array([cfg.reward_time, cfg.reward_enclose, cfg.reward_capture])
 
 
-def total(terms: dict[str, np.ndarray]) -> np.ndarray:
-    return sum(terms.values())  # type: ignore[return-value]
+def split_terms(terms: np.ndarray, names: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """{name: terms[..., k]} views of a (..., len(names)) array of reward terms."""
+    return {name: terms[..., k] for k, name in enumerate(names)}

@@ -18,7 +18,7 @@ from .geometry import angle_of, norm
 from .guidance import guidance_step
 from .observe import decode_obs, observe_all
 from .prey import prey_heading_command
-from .rewards import prey_reward_terms, robot_reward_terms
+from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
 from .scenarios import draws_per_reset, initial_state
 from .state import GuidanceMemory, Metrics, WorldState
 from .world import step_world_actions
@@ -43,11 +43,11 @@ class StepOutput:
 
 
 def check_action_array(actions: np.ndarray, shape: tuple[int, ...], who: str) -> np.ndarray:
-    """Validate an action array: right shape, finite. Returns it as float64."""
+    """Validate an action array: numeric, the right shape, finite. Returns a float64 copy."""
     a = np.asarray(actions)
     if a.shape != shape:
         raise ValueError(f"{who}: action shape {a.shape} is wrong; expected {shape}")
-    if not np.issubdtype(a.dtype, np.number):
+    if a.dtype.kind not in "biuf":
         raise ValueError(f"{who}: actions must be numeric, got dtype {a.dtype}")
     a = a.astype(np.float64)
     if not np.isfinite(a).all():
@@ -85,6 +85,8 @@ class HuntingSim:
         self.robot_obs = np.zeros(0, dtype=OBS_DTYPE)
         self.prey_obs = np.zeros(0, dtype=OBS_DTYPE)
         self.done = np.ones(self.batch_size, dtype=bool)
+        self._weights = (robot_weights(cfg), prey_weights(cfg))
+        self._range = np.zeros((self.batch_size, cfg.n_robots))  # robot–prey ranges (m) now
 
     # -- reset ---------------------------------------------------------------------------------
     def seed(self, seed: int | None, index: np.ndarray | None = None) -> None:
@@ -103,17 +105,19 @@ class HuntingSim:
         k = draws_per_reset(cfg)
         u = np.stack([self.rngs[b].random(k) for b in idx]) if idx.size else np.zeros((0, k))
         fresh = initial_state(cfg, u)
-        update_formation(fresh, cfg)
+        ranges = update_formation(fresh, cfg)
         mem = GuidanceMemory.zeros((idx.size, cfg.n_robots))
         met = Metrics.fresh(idx.size, cfg.n_robots, cfg.n_obstacles_total)
         if index is None:
             self.state, self.memory, self.metrics = fresh, mem, met
+            self._range = ranges
         else:
             if self.state is None:
                 raise RuntimeError("reset all environments once before a partial reset")
             self.state.put(idx, fresh)
             self.memory.put(idx, mem)
             self.metrics.put(idx, met)
+            self._range[idx] = ranges
         self.done[idx] = False
         self._refresh_obs()
 
@@ -162,14 +166,13 @@ class HuntingSim:
             mag = norm(pa)
             prey_heading = np.where(mag > 1e-9, s.prey_heading + angle_of(pa), s.prey_heading)
             prey_speed = cfg.prey_speed * mag
-        range_before = norm(s.prey_pos[:, None, :] - s.robot_pos)
         contacts = step_world_actions(s, acts, prey_heading, prey_speed, cfg)
-        ev = update_metrics(s, self.metrics, contacts, range_before, cfg)
-        rterms = robot_reward_terms(s, ev, cfg)
-        pterms = prey_reward_terms(ev, cfg)
+        ev = update_metrics(s, self.metrics, contacts, self._range, cfg, self._weights)
+        self._range = ev.range_after
         terminated = ev.enclosed.copy() if cfg.capture == "enclosure" else ev.first_contact.copy()
         truncated = (s.steps >= cfg.max_cycles) & ~terminated
         self.done = self.done | terminated | truncated
         self._refresh_obs()
-        return StepOutput(rterms, sum(rterms.values()), pterms, sum(pterms.values()),
+        return StepOutput(split_terms(ev.robot_terms, ROBOT_TERMS), ev.robot_terms.sum(axis=-1),
+                          split_terms(ev.prey_terms, PREY_TERMS), ev.prey_terms.sum(axis=-1),
                           terminated, truncated, ev)
