@@ -1,0 +1,32 @@
+"""Baselines: the paper's controller and the scripted prey as SB3-style policies, and the
+evaluation harness behind ``hunting-env evaluate``.
+
+- ``baselines.policies``: ``DeviatedPursuit``, ``PurePursuit``, ``CollisionCourse`` (robots,
+  from each robot's own observation; bit-identical to the core's built-in controller),
+  ``ScriptedPrey`` (the prey models from the prey's observation) and ``RandomPolicy`` — all with
+  ``predict(observation, state, episode_start, deterministic)``.
+- ``baselines.evaluate``: ``evaluate(predators, prey, scenarios, episodes, ...)`` and the
+  command's ``main(argv)``; Wilson / bootstrap confidence intervals.
+
+The evaluation module (matplotlib, tqdm, optional SB3) is imported on first use only.
+"""
+
+from __future__ import annotations
+
+from .policies import (
+    CollisionCourse,
+    DeviatedPursuit,
+    GuidancePolicy,
+    PurePursuit,
+    RandomPolicy,
+    ScriptedPrey,
+)
+
+__all__ = [
+    "CollisionCourse",
+    "DeviatedPursuit",
+    "GuidancePolicy",
+    "PurePursuit",
+    "RandomPolicy",
+    "ScriptedPrey",
+]

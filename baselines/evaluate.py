@@ -1,0 +1,701 @@
+"""``hunting-env evaluate``: seeded evaluation of predator policies × prey policies × scenarios.
+
+The project's main job: the paper's controller and its variants against every scripted prey,
+on the paper's scenario and on random scenarios with obstacles, with 95% confidence intervals::
+
+    hunting-env evaluate                                   # the default matrix (below)
+    hunting-env evaluate --predators deviated runs/pred/best.zip --prey apollonius \\
+        --scenarios random --episodes 200 --out out/eval-apollonius
+
+or from Python::
+
+    from baselines.evaluate import evaluate
+    report = evaluate(predators=["deviated", "pure"], prey=["straight"], scenarios=["random"],
+                      episodes=50, out="out/evaluate")
+    report["results"][0]["enclosure_rate"]
+
+Policies
+--------
+Predators (``PREDATORS``): ``deviated`` (deviated pursuit, Table 1 α = ±15°, robust avoidance),
+``deviated-paper`` (the paper's avoidance rule as written), ``deviated-none`` (no robot–robot
+avoidance), ``pure`` / ``pure-paper`` (pure pursuit α = 0), ``collision_course`` /
+``collision_course-paper`` (α_cc = asin(vp sin ψ / vi)), ``random`` (uniform actions), or the
+path of a Stable-Baselines3 ``.zip`` (PPO/A2C, SAC, TD3) trained on robot observations with
+shared parameters (one row per robot, ``row = env * N + i``). Named controllers run as the
+core's built-in controller (``HuntingConfig.controller``), which ``baselines.policies``
+reproduces bit for bit from observations.
+
+Prey (``PREY``): the scripted models ``straight``, ``sinusoid``, ``turn``, ``apollonius``,
+``repulsive``, ``gap`` (the core's, ``HuntingConfig.prey``), ``random``, or a ``.zip`` trained on
+prey observations. Python callers may also pass any object with SB3's ``predict()`` (or a
+``{label: spec}`` mapping).
+
+Scenarios (``SCENARIOS``): ``paper`` (Table 1; no randomness, so a combination of deterministic
+policies runs one episode: every further one would repeat it exactly), ``random`` (seeded
+placements with ``n_obstacles=2``) and ``random-free`` (no obstacles).
+
+Episodes
+--------
+All episodes of a combination run as one batch of the core, ``HuntingSim(cfg, batch_size=E)``,
+episode b seeded ``seed + b`` (so every combination meets the same E scenarios: paired
+comparisons). Each episode ends at termination (enclosure held) or truncation (``max_cycles``);
+its metrics are taken at that step (finished worlds keep stepping with the batch but are no
+longer read). No autoreset.
+
+Metrics (keys of each row of ``results.json`` / ``results.csv``)
+----------------------------------------------------------------
+Identity: ``predator``, ``prey``, ``scenario``, ``episodes``, ``deterministic`` (one exact
+episode: no intervals), ``seed`` (episodes use seed … seed + episodes − 1).
+
+Rates (fraction of episodes, Wilson 95% interval ``*_ci_low`` / ``*_ci_high``):
+``enclosure_rate`` (enclosed and held before max_cycles), ``capture_rate`` (any robot touched
+the prey), ``robot_collision_episode_rate``, ``obstacle_collision_episode_rate`` (episodes with
+at least one contact).
+
+Means (percentile-bootstrap 95% interval ``*_ci_low`` / ``*_ci_high``, 2000 seeded resamples):
+``time_to_enclose_mean`` (s, over enclosed episodes; with ``time_to_enclose_median`` and
+``enclosed_episodes``), ``min_separation_mean`` (m, each episode's smallest robot–robot centre
+distance; ``min_separation_worst`` the smallest over episodes; contact below 2d),
+``robot_collisions_mean``, ``obstacle_collisions_mean`` (contact onsets per episode),
+``min_obstacle_clearance_mean`` (m, robot centre to obstacle surface; contact below d;
+``min_obstacle_clearance_worst``; empty without obstacles), ``path_length_mean`` (m, mean robot
+path), ``episode_time_mean`` (s). Empty values (no enclosed episode, no obstacle, one episode) are
+``null`` in JSON and empty in CSV.
+
+Output folder (default ``out/evaluate/``): ``results.json`` (``settings``, ``timing``,
+``results``, ``files``), ``results.csv`` (the rows), ``episodes.csv`` (one row per episode),
+``comparison.png`` (enclosure rate, time to enclose and episodes with robot–robot contact per
+combination, with intervals),
+``trajectories.png`` (paths of prey and robots in episode 0 of every predator × scenario
+against the first prey) and ``episode.gif`` (episode 0 of the first combination). The
+markdown table goes to stdout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from statistics import NormalDist
+from typing import Any
+
+import numpy as np
+
+from hunting_env.core.config import PAPER_ALPHAS, PREY_MODELS, GuidanceParams, HuntingConfig
+from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
+from hunting_env.core.rollout import Recorder, Trajectory
+from hunting_env.core.sim import HuntingSim
+from hunting_env.policies import PolicyRunner, is_predictor
+
+from .policies import RandomPolicy
+
+DEFAULT_OUT = "out/evaluate"
+CONFIDENCE = 0.95
+BOOTSTRAP_RESAMPLES = 2000
+GIF_FRAMES = 60
+GIF_SIZE = 400  # px
+
+_CONTROLLERS: dict[str, tuple[str, str, str]] = {
+    # name: (tracking law, avoidance rule, description)
+    "deviated": ("deviated", "robust", "deviated pursuit α=±15° (Table 1), robust avoidance"),
+    "deviated-paper": ("deviated", "paper", "deviated pursuit α=±15°, the paper's avoidance rule"),
+    "deviated-none": ("deviated", "none", "deviated pursuit α=±15°, no robot–robot avoidance"),
+    "pure": ("pure", "robust", "pure pursuit (α=0), robust avoidance"),
+    "pure-paper": ("pure", "paper", "pure pursuit (α=0), the paper's avoidance rule"),
+    "collision_course": ("collision_course", "robust",
+                         "collision-course deviation α_cc, robust avoidance"),
+    "collision_course-paper": ("collision_course", "paper",
+                               "collision-course deviation α_cc, the paper's avoidance rule"),
+}
+PREDATORS: dict[str, str] = {**{k: v[2] for k, v in _CONTROLLERS.items()},
+                             "random": "uniformly random actions"}
+"""Predator policies by name (plus SB3 ``.zip`` paths)."""
+PREY: dict[str, str] = {**{m: f"scripted prey model '{m}'" for m in PREY_MODELS},
+                        "random": "uniformly random actions"}
+"""Prey policies by name (plus SB3 ``.zip`` paths)."""
+SCENARIOS: dict[str, dict[str, Any]] = {
+    "paper": {"scenario": "paper"},
+    "random": {"scenario": "random", "n_obstacles": 2},
+    "random-free": {"scenario": "random", "n_obstacles": 0},
+}
+"""Scenario name → HuntingConfig overrides."""
+
+DEFAULT_PREDATORS = ("deviated", "deviated-paper", "pure", "collision_course")
+DEFAULT_PREY = PREY_MODELS
+DEFAULT_SCENARIOS = ("paper", "random")
+DEFAULT_EPISODES = 100
+"""Episodes per combination on random scenarios (paper scenario: 1 when deterministic)."""
+
+
+# -- confidence intervals ----------------------------------------------------------------------
+def _z(confidence: float) -> float:
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence={confidence!r} is invalid: allowed a number in (0, 1)")
+    return NormalDist().inv_cdf(0.5 + confidence / 2)
+
+
+def wilson_interval(successes: int, n: int, confidence: float = CONFIDENCE
+                    ) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion ``successes / n`` (NaNs when n = 0)."""
+    if not (0 <= successes <= n):
+        raise ValueError(f"successes={successes!r} is invalid: allowed an integer in [0, n={n}]")
+    if n == 0:
+        return math.nan, math.nan
+    z = _z(confidence)
+    p, z2 = successes / n, z * z
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = z / (1 + z2 / n) * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n))
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def bootstrap_mean_interval(values: Sequence[float] | np.ndarray, confidence: float = CONFIDENCE,
+                            resamples: int = BOOTSTRAP_RESAMPLES, seed: int = 0
+                            ) -> tuple[float, float]:
+    """Percentile-bootstrap interval of the mean of ``values`` (NaNs for fewer than 2)."""
+    x = np.asarray(values, dtype=float)
+    _z(confidence)
+    if x.size < 2:
+        return math.nan, math.nan
+    rng = np.random.default_rng(seed)
+    means = x[rng.integers(0, x.size, size=(resamples, x.size))].mean(axis=1)
+    lo, hi = np.quantile(means, [0.5 - confidence / 2, 0.5 + confidence / 2])
+    return float(lo), float(hi)
+
+
+# -- policies ----------------------------------------------------------------------------------
+@dataclass
+class Side:
+    """A resolved predator or prey: the built-in controller / scripted model, or a predictor."""
+
+    label: str
+    controller: GuidanceParams | None = None
+    """Predators run by the core's built-in controller with these parameters."""
+    prey_model: str | None = None
+    """Prey run by the core's built-in scripted model."""
+    make_policy: Callable[[int], Any] | None = None
+    """seed → a fresh predictor (policies driven through ``PolicyRunner``)."""
+    deterministic: bool = True
+    """Same observations ⇒ same actions (a deterministic scenario then needs one episode)."""
+
+
+def load_sb3(path: str | Path) -> Any:
+    """Load a Stable-Baselines3 model from a ``.zip``, choosing the algorithm by its policy
+    class (SAC, TD3; otherwise PPO, which also runs A2C's actor-critic policies)."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"{str(path)!r} is not a file: allowed a policy name or the path of an "
+                         "SB3 .zip")
+    try:
+        from stable_baselines3 import PPO, SAC, TD3
+        from stable_baselines3.common.save_util import load_from_zip_file
+    except ImportError:  # pragma: no cover - depends on the installation
+        raise ImportError("loading .zip policies needs stable-baselines3: "
+                          "pip install 'hunting-env[train]'") from None
+    data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
+    module = getattr((data or {}).get("policy_class"), "__module__", "")
+    cls = SAC if ".sac." in module else TD3 if ".td3." in module else PPO
+    return cls.load(path, device="cpu")
+
+
+def _check_spaces(model: Any, size: int, who: str, label: str) -> None:
+    obs_space, act_space = getattr(model, "observation_space", None), getattr(model,
+                                                                            "action_space", None)
+    if obs_space is not None and tuple(obs_space.shape) != (size,):
+        raise ValueError(f"{who} policy {label!r} takes observations of shape {obs_space.shape}; "
+                         f"this configuration's {who} observations have shape ({size},)")
+    if act_space is not None and tuple(act_space.shape) != (2,):
+        raise ValueError(f"{who} policy {label!r} has actions of shape {act_space.shape}; "
+                         "expected (2,)")
+
+
+def resolve_predator(spec: Any, cfg: HuntingConfig, label: str | None = None) -> Side:
+    """A predator by name, ``.zip`` path or predictor object (clear error otherwise)."""
+    if isinstance(spec, str) and spec in _CONTROLLERS:
+        tracking, avoidance, _ = _CONTROLLERS[spec]
+        params = GuidanceParams(tracking=tracking, avoidance=avoidance, alphas=PAPER_ALPHAS)
+        return Side(label or spec, controller=params)
+    if spec == "random":
+        return Side(label or spec, make_policy=RandomPolicy, deterministic=False)
+    if isinstance(spec, (str, Path)) and str(spec).endswith(".zip"):
+        model = load_sb3(spec)
+        _check_spaces(model, obs_size(robot_obs_layout(cfg.n_robots, cfg.obs_obstacles)),
+                      "robot", str(spec))
+        return Side(label or Path(spec).stem, make_policy=lambda _seed: model)
+    if not isinstance(spec, (str, Path)) and is_predictor(spec):
+        return Side(label or type(spec).__name__, make_policy=lambda _seed: spec)
+    raise ValueError(f"predator {spec!r} is invalid: allowed one of {sorted(PREDATORS)}, the path "
+                     "of an SB3 .zip, or an object with predict()")
+
+
+def resolve_prey(spec: Any, cfg: HuntingConfig, label: str | None = None) -> Side:
+    """A prey by name, ``.zip`` path or predictor object (clear error otherwise)."""
+    if isinstance(spec, str) and spec in PREY_MODELS:
+        return Side(label or spec, prey_model=spec)
+    if spec == "random":
+        return Side(label or spec, make_policy=RandomPolicy, deterministic=False)
+    if isinstance(spec, (str, Path)) and str(spec).endswith(".zip"):
+        model = load_sb3(spec)
+        _check_spaces(model, obs_size(prey_obs_layout(cfg.n_robots, cfg.obs_obstacles)),
+                      "prey", str(spec))
+        return Side(label or Path(spec).stem, make_policy=lambda _seed: model)
+    if not isinstance(spec, (str, Path)) and is_predictor(spec):
+        return Side(label or type(spec).__name__, make_policy=lambda _seed: spec)
+    raise ValueError(f"prey {spec!r} is invalid: allowed one of {sorted(PREY)}, the path of an "
+                     "SB3 .zip, or an object with predict()")
+
+
+def _check_scenario(name: Any) -> str:
+    if name not in SCENARIOS:
+        raise ValueError(f"scenario {name!r} is invalid: allowed one of {list(SCENARIOS)}")
+    return name
+
+
+def _labelled(specs: Any) -> list[tuple[str | None, Any]]:
+    if isinstance(specs, (str, Path)) or is_predictor(specs):
+        specs = [specs]
+    if isinstance(specs, Mapping):
+        return [(str(k), v) for k, v in specs.items()]
+    return [(None, s) for s in specs]
+
+
+# -- running -----------------------------------------------------------------------------------
+@dataclass
+class Batch:
+    """The episodes of one combination."""
+
+    records: list[dict[str, Any]]
+    """Per episode: the core's ``Metrics.summary`` at its last step, plus ``seed``, ``steps``
+    and ``terminated``."""
+    trajectory: Trajectory
+    """Episode 0, recorded up to its last step (metrics = its record)."""
+    env_steps: int
+    """World-steps simulated (batch size × batched steps), for throughput figures."""
+
+
+def run_episodes(cfg: HuntingConfig, episodes: int, seed: int = 0, robot_policy: Any = None,
+                 prey_policy: Any = None, deterministic: bool = True) -> Batch:
+    """Run ``episodes`` seeded episodes (episode b seeded ``seed + b``) as one core batch.
+
+    ``robot_policy``: a predictor over robot observation rows (B·N, D), ``row = env * N + i``;
+    None = the built-in controller ``cfg.controller``. ``prey_policy``: a predictor over prey
+    observations (B, Dp); None = the scripted model ``cfg.prey``. Each episode's metrics are
+    read at its own termination or truncation step.
+    """
+    if not (isinstance(episodes, (int, np.integer)) and episodes >= 1):
+        raise ValueError(f"episodes={episodes!r} is invalid: allowed an integer >= 1")
+    b, n = int(episodes), cfg.n_robots
+    sim = HuntingSim(cfg, b)
+    sim.reset(seed=seed)
+    robots = None if robot_policy is None else PolicyRunner(robot_policy, b * n, deterministic)
+    prey = None if prey_policy is None else PolicyRunner(prey_policy, b, deterministic)
+    recorder = Recorder(sim, 0)
+    records: list[dict[str, Any] | None] = [None] * b
+    finished = np.zeros(b, dtype=bool)
+    batched_steps = 0
+    while not finished.all():
+        ra = None if robots is None else robots(sim.robot_obs.reshape(b * n, -1)).reshape(b, n, 2)
+        pa = None if prey is None else prey(sim.prey_obs)
+        out = sim.step(ra, pa)
+        batched_steps += 1
+        if not finished[0]:
+            recorder.add()
+        ended = (out.terminated | out.truncated) & ~finished
+        for k in np.flatnonzero(ended):
+            records[k] = {**sim.metrics.summary(int(k)), "seed": int(seed) + int(k),
+                          "steps": int(sim.state.steps[k]), "terminated": bool(out.terminated[k])}
+        finished |= ended
+    traj = recorder.trajectory()
+    traj.metrics = dict(records[0])  # the metrics at its own end, not the batch's
+    return Batch([r for r in records if r is not None], traj, batched_steps * b)
+
+
+def _finite(values: Sequence[float]) -> np.ndarray:
+    x = np.asarray(values, dtype=float)
+    return x[np.isfinite(x)]
+
+
+def summarize(records: Sequence[Mapping[str, Any]], cfg: HuntingConfig, exact: bool = False,
+              confidence: float = CONFIDENCE) -> dict[str, Any]:
+    """The metrics of a combination (keys in the module docstring) from per-episode records.
+
+    ``exact``: the episodes are one deterministic run; no intervals are given.
+    """
+    n = len(records)
+    if n == 0:
+        raise ValueError("records is empty: allowed at least one episode record")
+    out: dict[str, Any] = {}
+
+    def rate(key: str, hits: np.ndarray) -> None:
+        k = int(hits.sum())
+        out[key] = k / n
+        lo, hi = (math.nan, math.nan) if exact else wilson_interval(k, n, confidence)
+        out[key + "_ci_low"], out[key + "_ci_high"] = lo, hi
+
+    def mean(key: str, values: np.ndarray) -> None:
+        out[key + "_mean"] = float(values.mean()) if values.size else math.nan
+        lo, hi = (math.nan, math.nan) if exact else bootstrap_mean_interval(values, confidence)
+        out[key + "_mean_ci_low"], out[key + "_mean_ci_high"] = lo, hi
+
+    col = {k: np.array([r[k] for r in records], dtype=float) for k in
+           ("time_to_enclose", "min_separation", "min_obstacle_clearance", "robot_collisions",
+            "obstacle_collisions", "path_length", "steps")}
+    rate("enclosure_rate", np.array([r["enclosed"] for r in records], dtype=bool))
+    rate("capture_rate", np.array([r["captured"] for r in records], dtype=bool))
+    tte = _finite(col["time_to_enclose"])
+    mean("time_to_enclose", tte)
+    out["time_to_enclose_median"] = float(np.median(tte)) if tte.size else math.nan
+    out["enclosed_episodes"] = int(tte.size)
+    sep = _finite(col["min_separation"])
+    mean("min_separation", sep)
+    out["min_separation_worst"] = float(sep.min()) if sep.size else math.nan
+    mean("robot_collisions", col["robot_collisions"])
+    rate("robot_collision_episode_rate", col["robot_collisions"] > 0)
+    mean("obstacle_collisions", col["obstacle_collisions"])
+    rate("obstacle_collision_episode_rate", col["obstacle_collisions"] > 0)
+    clear = _finite(col["min_obstacle_clearance"])
+    mean("min_obstacle_clearance", clear)
+    out["min_obstacle_clearance_worst"] = float(clear.min()) if clear.size else math.nan
+    mean("path_length", col["path_length"])
+    out["episode_time_mean"] = float(col["steps"].mean() * cfg.dt)
+    return out
+
+
+def scenario_config(scenario: str, base: HuntingConfig | None = None,
+                    max_cycles: int | None = None) -> HuntingConfig:
+    """The HuntingConfig of a named scenario (over ``base``, default ``HuntingConfig()``)."""
+    base = base if base is not None else HuntingConfig()
+    extra = {} if max_cycles is None else {"max_cycles": max_cycles}
+    return base.replace(**SCENARIOS[_check_scenario(scenario)], **extra)
+
+
+def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = DEFAULT_PREY,
+             scenarios: Sequence[str] = DEFAULT_SCENARIOS, episodes: int = DEFAULT_EPISODES,
+             seed: int = 0, out: str | Path | None = DEFAULT_OUT, max_cycles: int | None = None,
+             gif: bool = True, plots: bool = True, progress: bool | None = None,
+             config: HuntingConfig | None = None, confidence: float = CONFIDENCE,
+             echo: bool = False) -> dict[str, Any]:
+    """Evaluate every predator × prey × scenario combination; write the report to ``out``.
+
+    ``predators`` / ``prey``: names, ``.zip`` paths or predictors (or ``{label: spec}``);
+    ``episodes`` per combination (a deterministic combination on the paper scenario runs one);
+    ``config``: the base HuntingConfig the scenarios override; ``out=None`` writes nothing;
+    ``progress``: a tqdm bar (None = only on a terminal); ``echo``: print the table.
+    Returns the content of ``results.json`` (``settings``, ``timing``, ``results``, ``files``;
+    NaN where the file has null).
+    """
+    base = config if config is not None else HuntingConfig()
+    if not isinstance(base, HuntingConfig):
+        raise TypeError(f"config must be a HuntingConfig or None, got {type(base).__name__}")
+    if not (isinstance(episodes, (int, np.integer)) and episodes >= 1):
+        raise ValueError(f"episodes={episodes!r} is invalid: allowed an integer >= 1")
+    if isinstance(scenarios, str):
+        scenarios = [scenarios]
+    scenarios = [_check_scenario(s) for s in scenarios]
+    cfgs = {s: scenario_config(s, base, max_cycles) for s in scenarios}
+    any_cfg = cfgs[scenarios[0]] if scenarios else base
+    preds = [resolve_predator(s, any_cfg, lab) for lab, s in _labelled(predators)]
+    preys = [resolve_prey(s, any_cfg, lab) for lab, s in _labelled(prey)]
+    for who, sides in (("predator", preds), ("prey", preys)):
+        labels = [x.label for x in sides]
+        if len(set(labels)) != len(labels):
+            raise ValueError(f"{who} labels {labels} repeat: pass each once, or a {{label: spec}} "
+                             "mapping to name them apart")
+    if not (preds and preys and scenarios):
+        raise ValueError("nothing to evaluate: give at least one predator, prey and scenario")
+    combos = [(p, q, s) for s in scenarios for p in preds for q in preys]
+
+    from tqdm.auto import tqdm
+
+    rows: list[dict[str, Any]] = []
+    episode_rows: list[dict[str, Any]] = []
+    trajs: dict[tuple[str, str, str], Trajectory] = {}
+    env_steps = 0
+    t0 = time.perf_counter()
+    bar = tqdm(combos, desc="evaluate", unit="combo", disable=None if progress is None
+               else not progress, file=sys.stderr)
+    for pred, pr, scen in bar:
+        bar.set_postfix_str(f"{pred.label} × {pr.label} × {scen}", refresh=False)
+        cfg = cfgs[scen]
+        if pred.controller is not None:
+            cfg = cfg.replace(controller=pred.controller)
+        if pr.prey_model is not None:
+            cfg = cfg.replace(prey=pr.prey_model)
+        exact = cfg.scenario == "paper" and pred.deterministic and pr.deterministic
+        e = 1 if exact else int(episodes)
+        batch = run_episodes(
+            cfg, e, seed,
+            robot_policy=None if pred.make_policy is None else pred.make_policy(seed),
+            prey_policy=None if pr.make_policy is None else pr.make_policy(seed + 1))
+        env_steps += batch.env_steps
+        key = (pred.label, pr.label, scen)
+        trajs[key] = batch.trajectory
+        rows.append({"predator": pred.label, "prey": pr.label, "scenario": scen, "episodes": e,
+                     "deterministic": exact, "seed": int(seed),
+                     **summarize(batch.records, cfg, exact, confidence)})
+        episode_rows += [{"predator": pred.label, "prey": pr.label, "scenario": scen, **r,
+                          "time_to_l0": ";".join(f"{t:.2f}" for t in r["time_to_l0"])}
+                         for r in batch.records]
+    bar.close()
+    wall = time.perf_counter() - t0
+    n_eps = sum(r["episodes"] for r in rows)
+    report: dict[str, Any] = {
+        "settings": {"predators": [p.label for p in preds], "prey": [q.label for q in preys],
+                     "scenarios": list(scenarios), "episodes": int(episodes), "seed": int(seed),
+                     "max_cycles": any_cfg.max_cycles, "dt": any_cfg.dt,
+                     "confidence": confidence},
+        "timing": {"wall_s": wall, "episodes": n_eps, "episodes_per_s": n_eps / wall,
+                   "env_steps": env_steps, "env_steps_per_s": env_steps / wall},
+        "results": rows,
+        "files": {},
+    }
+    if echo:
+        print(markdown_table(rows))
+    if out is not None:
+        report["files"] = write_report(report, episode_rows, trajs, Path(out), gif, plots)
+        report["timing"]["total_wall_s"] = time.perf_counter() - t0
+        _write_json(report, Path(out) / "results.json")
+    return report
+
+
+# -- output ------------------------------------------------------------------------------------
+def _clean(x: Any) -> Any:
+    """JSON-safe: NaN / ±inf → None, NumPy scalars → Python."""
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    if isinstance(x, np.generic):
+        x = x.item()
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    return x
+
+
+def _write_json(report: Mapping[str, Any], path: Path) -> None:
+    path.write_text(json.dumps(_clean(report), indent=2, allow_nan=False) + "\n")
+
+
+def _write_csv(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
+    keys = list(rows[0]) if rows else []
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("" if v is None else v) for k, v in _clean(dict(r)).items()})
+
+
+def write_report(report: Mapping[str, Any], episode_rows: Sequence[Mapping[str, Any]],
+                 trajs: Mapping[tuple[str, str, str], Trajectory], out: Path, gif: bool = True,
+                 plots: bool = True) -> dict[str, str]:
+    """Write results.csv, episodes.csv, the figures and the GIF into ``out``; return the paths
+    by kind (results.json is written by ``evaluate`` last, with these paths in it)."""
+    out.mkdir(parents=True, exist_ok=True)
+    files = {"json": str(out / "results.json"), "csv": str(out / "results.csv"),
+             "episodes_csv": str(out / "episodes.csv")}
+    rows = report["results"]
+    _write_csv(rows, out / "results.csv")
+    _write_csv(episode_rows, out / "episodes.csv")
+    if plots:
+        from hunting_env import plots as hplots
+
+        fig = plot_comparison(rows, confidence=report["settings"]["confidence"])
+        files["comparison_png"] = hplots.save(fig, str(out / "comparison.png"))
+        sample = {k: v for k, v in trajs.items() if k[1] == rows[0]["prey"]}
+        fig = plot_trajectories(sample, f"episode 0, prey '{rows[0]['prey']}'")
+        files["trajectories_png"] = hplots.save(fig, str(out / "trajectories.png"), dpi=90)
+    if gif and trajs:
+        from hunting_env.render import render_trajectory, save_video
+
+        traj = next(iter(trajs.values()))
+        # ≤ GIF_FRAMES frames: GIF encoding (colour quantisation) costs ~70 ms a frame.
+        every = max(1, math.ceil(len(traj) / GIF_FRAMES))
+        frames = render_trajectory(traj, width=GIF_SIZE, height=GIF_SIZE, every=every)
+        files["gif"] = str(save_video(frames, out / "episode.gif",
+                                      fps=min(30.0, 1.0 / (traj.cfg.dt * every))))
+    return files
+
+
+def plot_comparison(rows: Sequence[Mapping[str, Any]], confidence: float = CONFIDENCE) -> Any:
+    """Enclosure rate, time to enclose and the share of episodes with a robot–robot contact per
+    combination, with interval error bars: one column per scenario, groups of bars by prey, one
+    colour per predator. Returns a matplotlib Figure."""
+    from matplotlib.figure import Figure
+
+    scen = list(dict.fromkeys(r["scenario"] for r in rows))
+    preds = list(dict.fromkeys(r["predator"] for r in rows))
+    preys = list(dict.fromkeys(r["prey"] for r in rows))
+    table = {(r["predator"], r["prey"], r["scenario"]): r for r in rows}
+    width_in = min(24.0, 1.5 + len(scen) * (1.2 + 0.2 * len(preds) * len(preys)))
+    fig = Figure(figsize=(width_in, 8.5), layout="constrained")
+    axes = fig.subplots(3, len(scen), squeeze=False, sharey="row")
+    x = np.arange(len(preys))
+    width = 0.8 / len(preds)
+    pct = round(100 * confidence)
+    panels = (("enclosure_rate", "enclosure_rate_ci_low", "enclosure_rate_ci_high",
+               f"enclosure rate\n(Wilson {pct}% CI)"),
+              ("time_to_enclose_mean", "time_to_enclose_mean_ci_low",
+               "time_to_enclose_mean_ci_high", f"time to enclose (s)\n(mean, bootstrap {pct}% CI)"),
+              ("robot_collision_episode_rate", "robot_collision_episode_rate_ci_low",
+               "robot_collision_episode_rate_ci_high",
+               f"episodes with robot–robot\ncontact (Wilson {pct}% CI)"))
+    for c, s in enumerate(scen):
+        for r, (key, lo_key, hi_key, ylabel) in enumerate(panels):
+            ax = axes[r, c]
+            for j, p in enumerate(preds):
+                got = [table.get((p, q, s)) for q in preys]
+                val = np.array([np.nan if g is None else g[key] for g in got], dtype=float)
+                lo = np.array([np.nan if g is None else g[lo_key] for g in got], dtype=float)
+                hi = np.array([np.nan if g is None else g[hi_key] for g in got], dtype=float)
+                err = np.stack((np.where(np.isfinite(lo), val - lo, 0.0),
+                                np.where(np.isfinite(hi), hi - val, 0.0)))
+                ok = np.isfinite(val)  # no bar where undefined (e.g. never enclosed)
+                ax.bar((x + (j - (len(preds) - 1) / 2) * width)[ok], val[ok], width,
+                       yerr=err[:, ok], capsize=2, label=p if (r, c) == (0, 0) else None,
+                       color=f"C{j}", error_kw={"lw": 0.8})
+            ax.set_xticks(x, preys if r == len(panels) - 1 else [""] * len(preys),
+                          rotation=30, ha="right")
+            ax.grid(True, axis="y", alpha=0.3)
+            if key.endswith("rate"):
+                ax.set_ylim(0, 1.05)
+            if r == 0:
+                ax.set_title(f"scenario '{s}'")
+            if c == 0:
+                ax.set_ylabel(ylabel, fontsize=9)
+    fig.legend(title="predators", loc="outside upper center", ncols=min(len(preds), 6),
+               fontsize=8)
+    return fig
+
+
+def plot_trajectories(trajs: Mapping[tuple[str, str, str], Trajectory], title: str = "") -> Any:
+    """Paths of prey and robots (``hunting_env.plots.plot_paths``): one panel per recorded
+    episode ``{(predator, prey, scenario): trajectory}``, rows = scenario × prey, columns =
+    predators."""
+    from matplotlib.figure import Figure
+
+    from hunting_env.plots import plot_paths
+
+    preds = list(dict.fromkeys(k[0] for k in trajs))
+    lines = list(dict.fromkeys((k[2], k[1]) for k in trajs))
+    fig = Figure(figsize=(3.6 * len(preds), 3.4 * len(lines)), layout="constrained")
+    axes = fig.subplots(len(lines), len(preds), squeeze=False)
+    for ax in axes.ravel():
+        ax.set_visible(False)
+    for (p, q, s), tr in trajs.items():
+        ax = axes[lines.index((s, q)), preds.index(p)]
+        ax.set_visible(True)
+        tte = tr.metrics.get("time_to_enclose", math.nan)
+        state = f"enclosed at {tte:.1f} s" if math.isfinite(tte) else "not enclosed"
+        plot_paths(tr, ax=ax, title=f"{p} × {q} × {s}\n{state}", mark_modes=False,
+                   legend=False)
+        ax.title.set_fontsize(8)
+        ax.tick_params(labelsize=7)
+        ax.xaxis.label.set_fontsize(7)
+        ax.yaxis.label.set_fontsize(7)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def _fmt(x: Any, spec: str = ".2f") -> str:
+    return "—" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+
+
+def _with_ci(r: Mapping[str, Any], key: str, spec: str, lo: str | None = None,
+             hi: str | None = None) -> str:
+    v = r[key]
+    lo_v, hi_v = r[lo or key + "_ci_low"], r[hi or key + "_ci_high"]
+    s = _fmt(v, spec)
+    if s != "—" and isinstance(lo_v, float) and math.isfinite(lo_v):
+        s += f" [{_fmt(lo_v, spec)}, {_fmt(hi_v, spec)}]"
+    return s
+
+
+def markdown_table(rows: Sequence[Mapping[str, Any]]) -> str:
+    """The results as a GitHub-flavoured markdown table (95% intervals in brackets)."""
+    head = ("| predator | prey | scenario | n | enclosed | contact | time to enclose s "
+            "(median) | min sep m (worst) | robot coll/ep (eps with any) | obstacle coll/ep "
+            "(eps with any) | min clearance m (worst) | path m |")
+    lines = [head, "|" + "---|" * 12]
+    for r in rows:
+        tte = _with_ci(r, "time_to_enclose_mean", ".1f")
+        if tte != "—":
+            tte += f" ({_fmt(r['time_to_enclose_median'], '.1f')})"
+        sep = f"{_fmt(r['min_separation_mean'])} ({_fmt(r['min_separation_worst'])})"
+        rc = (f"{_fmt(r['robot_collisions_mean'])} "
+              f"({_fmt(100 * r['robot_collision_episode_rate'], '.0f')}%)")
+        oc = (f"{_fmt(r['obstacle_collisions_mean'])} "
+              f"({_fmt(100 * r['obstacle_collision_episode_rate'], '.0f')}%)")
+        clr = (f"{_fmt(r['min_obstacle_clearance_mean'])} "
+               f"({_fmt(r['min_obstacle_clearance_worst'])})")
+        if clr.startswith("—"):
+            clr = "—"
+        lines.append(
+            f"| {r['predator']} | {r['prey']} | {r['scenario']} | {r['episodes']} | "
+            f"{_with_ci(r, 'enclosure_rate', '.2f')} | {_with_ci(r, 'capture_rate', '.2f')} | "
+            f"{tte} | {sep} | {rc} | {oc} | {clr} | {_fmt(r['path_length_mean'], '.1f')} |")
+    return "\n".join(lines)
+
+
+# -- command line ------------------------------------------------------------------------------
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="hunting-env evaluate",
+        description="Evaluate predator policies × prey policies × scenarios with 95% confidence\n"
+                    "intervals; writes results.json, results.csv, episodes.csv, comparison.png,\n"
+                    "trajectories.png and episode.gif into --out (and the table to stdout).",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="predators: " + ", ".join(PREDATORS) + ", or an SB3 .zip\n"
+               "prey:      " + ", ".join(PREY) + ", or an SB3 .zip\n"
+               "scenarios: " + ", ".join(SCENARIOS))
+    p.add_argument("--predators", nargs="+", default=list(DEFAULT_PREDATORS),
+                   metavar="NAME|ZIP", help="predator policies (default: %(default)s)")
+    p.add_argument("--prey", nargs="+", default=list(DEFAULT_PREY), metavar="NAME|ZIP",
+                   help="prey policies (default: %(default)s)")
+    p.add_argument("--scenarios", nargs="+", default=list(DEFAULT_SCENARIOS), metavar="NAME",
+                   help="scenarios (default: %(default)s)")
+    p.add_argument("--episodes", type=int, default=DEFAULT_EPISODES, metavar="N",
+                   help="episodes per combination (a deterministic combination on the paper "
+                        "scenario runs 1; default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="episode b is seeded SEED + b "
+                   "(default: %(default)s)")
+    p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
+                   help="output folder (default: %(default)s)")
+    p.add_argument("--max-cycles", type=int, default=None, metavar="N",
+                   help=f"episode truncation in steps (default: {HuntingConfig().max_cycles})")
+    p.add_argument("--no-gif", action="store_true", help="skip episode.gif")
+    p.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``hunting-env evaluate [options]``: run, print the table, write the folder."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes={args.episodes} is invalid: allowed an integer >= 1")
+    if args.max_cycles is not None and args.max_cycles < 1:
+        parser.error(f"--max-cycles={args.max_cycles} is invalid: allowed an integer >= 1")
+    try:
+        report = evaluate(args.predators, args.prey, args.scenarios, args.episodes, args.seed,
+                          args.out, args.max_cycles, gif=not args.no_gif,
+                          plots=not args.no_plots, progress=False if args.no_progress else None)
+    except ValueError as exc:
+        parser.error(str(exc))
+    print(markdown_table(report["results"]))
+    t = report["timing"]
+    print(f"\n{t['episodes']} episodes in {t['wall_s']:.1f} s: {t['episodes_per_s']:.1f} "
+          f"episodes/s, {t['env_steps_per_s']:.0f} world-steps/s "
+          f"(with figures: {t.get('total_wall_s', t['wall_s']):.1f} s)")
+    print(f"results in {args.out}/")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,225 @@
+"""baselines.evaluate: the evaluation harness (``hunting-env evaluate``)."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from baselines import evaluate as ev
+from baselines.policies import DeviatedPursuit
+from hunting_env.core import make_config
+from hunting_env.core.rollout import run_scripted
+
+
+# -- confidence intervals -------------------------------------------------------------------------
+@pytest.mark.parametrize("k,n,lo,hi", [
+    # Newcombe (1998), Stat. Med. 17:857, Table I, method 3 (Wilson score, no correction)
+    (81, 263, 0.2553, 0.3662),
+    (15, 148, 0.0624, 0.1605),
+    (0, 20, 0.0, 0.1611),
+    (1, 29, 0.0061, 0.1718),
+])
+def test_wilson_interval_matches_published_values(k, n, lo, hi):
+    got = ev.wilson_interval(k, n)
+    assert got[0] == pytest.approx(lo, abs=1e-4) and got[1] == pytest.approx(hi, abs=1e-4)
+
+
+@pytest.mark.parametrize("k,n", [(3, 10), (50, 100), (99, 100)])
+def test_wilson_bounds_solve_the_score_equation(k, n):
+    """Each bound p solves |k/n − p| = z·sqrt(p(1 − p)/n) (the interval's definition)."""
+    z = 1.959963984540054
+    p_hat = k / n
+    for p in ev.wilson_interval(k, n):
+        assert abs(p_hat - p) == pytest.approx(z * math.sqrt(p * (1 - p) / n), rel=1e-9)
+
+
+def test_wilson_edge_cases_and_errors():
+    assert all(math.isnan(x) for x in ev.wilson_interval(0, 0))
+    assert ev.wilson_interval(10, 10)[1] == 1.0
+    with pytest.raises(ValueError, match="successes"):
+        ev.wilson_interval(5, 3)
+    with pytest.raises(ValueError, match="confidence"):
+        ev.wilson_interval(1, 3, confidence=1.5)
+
+
+def test_bootstrap_interval():
+    x = np.random.default_rng(1).normal(10.0, 1.0, size=400)
+    lo, hi = ev.bootstrap_mean_interval(x)
+    assert lo < x.mean() < hi
+    # normal theory: half-width ≈ 1.96 σ/√n = 0.098
+    assert (hi - lo) / 2 == pytest.approx(1.96 / 20, rel=0.15)
+    assert ev.bootstrap_mean_interval(x) == (lo, hi)  # seeded: reproducible
+    assert ev.bootstrap_mean_interval([2.0, 2.0, 2.0]) == (2.0, 2.0)
+    assert all(math.isnan(v) for v in ev.bootstrap_mean_interval([1.0]))
+
+
+# -- episodes stop at their own end -------------------------------------------------------------
+def test_run_episodes_reads_each_episode_at_its_end():
+    """The batch keeps stepping finished worlds, but each episode's record is its own end:
+    equal to a single scripted run stopped at termination (seed + b)."""
+    cfg = make_config(scenario="random", prey="turn", max_cycles=400)
+    batch = ev.run_episodes(cfg, 4, seed=20)
+    assert [r["seed"] for r in batch.records] == [20, 21, 22, 23]
+    for b, rec in enumerate(batch.records):
+        single = run_scripted(cfg, seed=20 + b)
+        assert rec["steps"] == len(single) - 1
+        for key, value in single.metrics.items():
+            np.testing.assert_equal(rec[key], value)
+    assert len({r["steps"] for r in batch.records}) > 1  # they really ended at different steps
+    assert len(batch.trajectory) == batch.records[0]["steps"] + 1
+
+
+def test_paper_scenario_is_deterministic():
+    """Why one episode suffices there: every seed gives the same episode."""
+    cfg = make_config(scenario="paper", prey="apollonius")
+    recs = ev.run_episodes(cfg, 3, seed=0).records
+    for r in recs[1:]:
+        np.testing.assert_equal({k: v for k, v in r.items() if k != "seed"},
+                                {k: v for k, v in recs[0].items() if k != "seed"})
+
+
+def test_policy_predators_match_named_controller():
+    """A policy run through PolicyRunner gives the same records as the built-in controller."""
+    cfg = make_config(scenario="random", max_cycles=300)
+    builtin = ev.run_episodes(cfg, 3, seed=1)
+    policy = ev.run_episodes(cfg, 3, seed=1, robot_policy=DeviatedPursuit(cfg))
+    for a, b in zip(builtin.records, policy.records, strict=True):
+        np.testing.assert_equal(a, b)
+
+
+# -- the harness end to end ----------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    out = tmp_path_factory.mktemp("evaluate")
+    report = ev.evaluate(predators=["deviated", "random"], prey=["straight"],
+                         scenarios=["paper", "random"], episodes=5, seed=0, out=out,
+                         max_cycles=250, progress=False)
+    return out, report
+
+
+def test_evaluate_writes_documented_files(tiny):
+    out, report = tiny
+    for name in ("results.json", "results.csv", "episodes.csv", "comparison.png",
+                 "trajectories.png", "episode.gif"):
+        assert (out / name).is_file(), name
+    for png in ("comparison.png", "trajectories.png"):
+        assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    import imageio.v3 as iio
+
+    frames = iio.imread(out / "episode.gif", index=None)
+    assert frames.ndim == 4 and frames.shape[0] > 10 and frames.shape[-1] in (3, 4)
+    assert not np.array_equal(frames[0], frames[-1])  # the episode moves
+
+    data = json.loads((out / "results.json").read_text())
+    assert set(data) == {"settings", "timing", "results", "files"}
+    assert data["timing"]["episodes_per_s"] > 0
+    assert len(data["results"]) == 4  # 2 predators × 1 prey × 2 scenarios
+    documented = {"predator", "prey", "scenario", "episodes", "deterministic", "seed",
+                  "enclosure_rate", "enclosure_rate_ci_low", "enclosure_rate_ci_high",
+                  "capture_rate", "time_to_enclose_mean", "time_to_enclose_median",
+                  "enclosed_episodes", "min_separation_mean", "min_separation_worst",
+                  "robot_collisions_mean", "robot_collision_episode_rate",
+                  "obstacle_collisions_mean", "obstacle_collision_episode_rate",
+                  "min_obstacle_clearance_mean", "min_obstacle_clearance_worst",
+                  "path_length_mean", "episode_time_mean"}
+    for row in data["results"]:
+        assert documented <= set(row)
+    with (out / "results.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == 4 and documented <= set(rows[0])
+    assert [r["predator"] for r in rows] == [r["predator"] for r in data["results"]]
+    with (out / "episodes.csv").open() as f:
+        assert len(list(csv.DictReader(f))) == 1 + 5 + 5 + 5  # paper deviated: 1 (exact)
+    for path in data["files"].values():
+        assert Path(path).is_file()
+
+
+def test_evaluate_values_are_plausible(tiny):
+    _, report = tiny
+    res = {(r["predator"], r["scenario"]): r for r in report["results"]}
+    paper = res[("deviated", "paper")]
+    assert paper["deterministic"] and paper["episodes"] == 1
+    assert paper["enclosure_rate"] == 1.0
+    assert math.isnan(paper["enclosure_rate_ci_low"])  # one exact episode: no interval
+    assert 10.0 < paper["time_to_enclose_mean"] < 25.0  # s
+    assert paper["robot_collisions_mean"] == 0.0
+    assert paper["min_separation_worst"] > 2 * 0.3  # robust rule: never touching (2d)
+    assert math.isnan(paper["min_obstacle_clearance_mean"])  # no obstacles there
+    rnd = res[("deviated", "random")]
+    assert rnd["episodes"] == 5 and not rnd["deterministic"]
+    assert rnd["enclosure_rate"] >= 0.8
+    assert rnd["enclosure_rate_ci_low"] <= rnd["enclosure_rate"] <= rnd["enclosure_rate_ci_high"]
+    assert rnd["min_obstacle_clearance_worst"] > 0.3  # never inside an obstacle (d = 0.3 m)
+    for scen in ("paper", "random"):
+        r = res[("random", scen)]
+        assert r["episodes"] == 5  # random predators are not deterministic: all episodes run
+        assert r["enclosure_rate"] == 0.0 and r["enclosed_episodes"] == 0
+        assert r["enclosure_rate_ci_high"] == pytest.approx(ev.wilson_interval(0, 5)[1])
+        assert math.isnan(r["time_to_enclose_mean"])
+        assert r["episode_time_mean"] == pytest.approx(250 * 0.1)  # truncated at max_cycles
+    table = ev.markdown_table(report["results"])
+    assert table.count("\n") == 1 + len(report["results"])
+    assert "| deviated | straight | paper | 1 | 1.00 |" in table
+
+
+def test_bad_names_raise_listing_allowed(tmp_path):
+    with pytest.raises(ValueError, match="allowed one of .*deviated-paper"):
+        ev.evaluate(predators=["deviatd"], out=None)
+    with pytest.raises(ValueError, match="allowed one of .*apollonius"):
+        ev.evaluate(prey=["wolf"], out=None)
+    with pytest.raises(ValueError, match="allowed one of .*random-free"):
+        ev.evaluate(scenarios=["forest"], out=None)
+    with pytest.raises(ValueError, match="not a file"):
+        ev.evaluate(predators=[str(tmp_path / "missing.zip")], out=None)
+
+
+def test_cli_bad_name_exits_2_with_message(capsys):
+    from hunting_env.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["evaluate", "--prey", "wolf", "--out", "unused"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "wolf" in err and "apollonius" in err
+
+
+def test_cli_runs_and_prints_table(tmp_path, capsys):
+    from hunting_env.cli import main
+
+    assert main(["evaluate", "--predators", "pure", "--prey", "turn", "--scenarios", "paper",
+                 "--out", str(tmp_path), "--no-gif", "--no-plots", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "| pure | turn | paper | 1 | 1.00 |" in out and str(tmp_path) in out
+    assert json.loads((tmp_path / "results.json").read_text())["results"][0]["prey"] == "turn"
+    assert not (tmp_path / "episode.gif").exists()
+
+
+def test_sb3_zip_policies(tmp_path):
+    """A .zip predator is loaded and run over robot rows; a wrong-shaped one is refused."""
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    from stable_baselines3 import PPO
+
+    from hunting_env.core.observe import obs_size, robot_obs_layout
+
+    class Dummy(gym.Env):
+        def __init__(self, d: int) -> None:
+            self.observation_space = gym.spaces.Box(-np.inf, np.inf, (d,), np.float32)
+            self.action_space = gym.spaces.Box(-1, 1, (2,), np.float32)
+
+    cfg = make_config(scenario="random")
+    d = obs_size(robot_obs_layout(cfg.n_robots, cfg.obs_obstacles))
+    PPO("MlpPolicy", Dummy(d), n_steps=8, batch_size=8, device="cpu").save(tmp_path / "pred")
+    PPO("MlpPolicy", Dummy(d + 1), n_steps=8, batch_size=8, device="cpu").save(tmp_path / "bad")
+    report = ev.evaluate(predators=[str(tmp_path / "pred.zip")], prey=["straight"],
+                         scenarios=["paper"], episodes=2, max_cycles=30, out=None)
+    row = report["results"][0]
+    assert row["predator"] == "pred" and row["episodes"] == 1  # deterministic predict()
+    assert row["path_length_mean"] > 0
+    with pytest.raises(ValueError, match=r"shape \(\d+,\)"):
+        ev.evaluate(predators=[str(tmp_path / "bad.zip")], scenarios=["paper"], out=None)
