@@ -404,12 +404,13 @@ def observe(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, aren
 
 @njit(cache=True, inline="always")
 def _nearest(p, op, orad, k_obs, surf, used, nearest):
-    """Indices of the k_obs obstacles with the nearest surface to ``p`` (−1 = none)."""
+    """Indices of the k_obs obstacles with the nearest surface to ``p`` (−1 = none; an obstacle
+    of radius 0 is an empty slot)."""
     m = op.shape[0]
     for k in range(m):
         dx, dy = op[k, 0] - p[0], op[k, 1] - p[1]
         surf[k] = math.sqrt(dx * dx + dy * dy) - orad[k]
-        used[k] = False
+        used[k] = not orad[k] > 0.0
     for q in range(k_obs):
         best, best_s = -1, np.inf
         for k in range(m):

@@ -20,7 +20,7 @@ PAPER_ROBOTS = ((0.0, 0.0), (0.0, 24.0), (12.0, 0.0), (12.0, 24.0))
 RING = (10.0, 18.0)  # m: random robots start this far from the prey
 OBSTACLE_RADIUS = (0.5, 1.5)  # m
 OBSTACLE_TRIES = 24
-_FAR = 1e6  # m: an obstacle slot no candidate fitted is parked here (it never matters)
+_FAR = 1e6  # m: an obstacle slot no candidate fitted is parked here with radius 0 (absent)
 
 
 def draws_per_reset(cfg: HuntingConfig) -> int:
@@ -116,5 +116,5 @@ def _random(cfg: HuntingConfig, u: np.ndarray) -> tuple[np.ndarray, ...]:
         first = np.argmax(ok, axis=1)
         found = ok[rows, first]
         obstacles[:, slot, :2] = np.where(found[:, None], centre_c[rows, first], _FAR)
-        obstacles[:, slot, 2] = np.where(found, radius[rows, first], OBSTACLE_RADIUS[0])
+        obstacles[:, slot, 2] = np.where(found, radius[rows, first], 0.0)  # 0 = absent
     return prey_pos, prey_heading, robot_pos, obstacles

@@ -1,0 +1,255 @@
+"""Single-agent Gymnasium views of the hunting world, registered as Gymnasium ids.
+
+- ``hunting_env/PreyEscape-v0`` (:class:`PreyEscapeEnv`): the learner is the prey; the robots
+  run the paper's controller.
+- ``hunting_env/Predators-v0`` (:class:`PredatorsEnv`): the learner is the whole robot team; the
+  prey is a scripted model (default ``'apollonius'``).
+
+Each is a batch of one :class:`~hunting_env.vector.HuntingBatchEnv` seen through the same view
+as its vector entry point (:mod:`hunting_env.vector`), so ``gym.make`` and ``gym.make_vec`` run
+the same code: env b of a vector env seeded s equals a single env seeded s + b, step for step.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from .core.config import HuntingConfig, make_config
+from .core.sim import check_action_array
+from .vector import (
+    HuntingBatchEnv,
+    _predators_prey,
+    _prey_escape_overrides,
+    _PreyView,
+    _TeamView,
+    _View,
+    limit_config,
+    time_limit_truncated,
+)
+
+
+class _HuntingGymEnv(gym.Env):
+    """A ``gymnasium.Env`` over a batch-of-one :class:`HuntingBatchEnv` through a view."""
+
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}
+    _view_cls: type[_View] = _View
+
+    def __init__(self, config: HuntingConfig | None, render_mode: str | None,
+                 max_episode_steps: int | None, batch_kwargs: dict[str, Any],
+                 overrides: dict[str, Any]) -> None:
+        cfg = limit_config(make_config(config, **overrides), max_episode_steps)
+        self.batch = HuntingBatchEnv(cfg, 1, autoreset=False, render_mode=render_mode,
+                                     **batch_kwargs)
+        """The batch-of-one env underneath (simulator, metrics, controller memory)."""
+        self.cfg = self.batch.cfg
+        self._view = self._view_cls(self.batch)
+        self.observation_space = self._view.observation_space
+        self.action_space = self._view.action_space
+        self.render_mode = render_mode
+        self.metadata = {**self.metadata, "render_fps": 1.0 / self.cfg.dt}
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        if options:
+            raise ValueError(f"options={options!r} is invalid: this env takes no reset options "
+                             "(configure it through the constructor)")
+        super().reset(seed=seed)
+        obs, _ = self.batch.reset(seed=seed)
+        # The env's generator is the world's own: np_random is what draws the scenarios.
+        self._np_random = self.batch.sim.rngs[0]
+        if seed is None and self._np_random_seed is None:
+            self._np_random_seed = -1  # Gymnasium's "seed unknown"
+        return self._view.observe(obs)[0], {}
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        view = self._view
+        a = check_action_array(action, self.action_space.shape, f"{type(self).__name__} action")
+        obs, rewards, terminated, truncated, binfo = self.batch.step(**view.drive(a[None]))
+        truncated = time_limit_truncated(terminated, truncated, binfo, self.cfg.max_cycles)
+        info: dict[str, Any] = {
+            "reward_terms": {k: _row(v[0]) for k, v in view.terms(binfo).items()},
+            "mode": binfo["mode"][0],
+        }
+        if "_final_info" in binfo:  # the episode ended here (termination or max_cycles)
+            info["metrics"] = self.batch.sim.metrics.summary(0)
+        return (view.observe(obs)[0], float(view.reward(rewards)[0]), bool(terminated[0]),
+                bool(truncated[0]), info)
+
+    def render(self) -> np.ndarray | None:
+        return self.batch.render()
+
+    def close(self) -> None:
+        self.batch.close()
+
+
+def _row(v: Any) -> Any:
+    return float(v) if np.ndim(v) == 0 else np.array(v)
+
+
+class PreyEscapeEnv(_HuntingGymEnv):
+    """The prey learns to escape a team of robots hunting it with the paper's guidance laws.
+
+    ``gym.make("hunting_env/PreyEscape-v0")``. N robots (default 4, Table 1 of Belkhouche et al.)
+    track the prey with the deviated pursuit law, avoid obstacles and each other, and close into
+    a circle of radius l0 (``formation_radius``) around it. The learner steers the prey; it is
+    caught when the robots hold the enclosure (or, with ``capture='contact'``, on first touch).
+
+    ## Action Space
+    ``Box(-1, 1, (2,), float32)``: the prey's desired velocity in its own frame (x ahead, y to
+    its left) as a fraction of ``prey_speed`` (m/s). A vector longer than 1 is scaled back onto
+    the unit disc; the prey turns at most ``prey_turn_rate`` rad/s; a zero vector stops it and
+    keeps its heading.
+
+    ## Observation Space
+    ``Box(-inf, inf, (1 + 5N + 4K + 4,), float32)``, egocentric in the prey's frame (x ahead),
+    lengths divided by ``obs_length_scale`` (10 m), velocities by ``robot_speed``; K =
+    ``obs_obstacles``. With the defaults (N = 4, K = 2) the shape is (33,):
+
+    | Index          | Observation                                                     |
+    |----------------|-----------------------------------------------------------------|
+    | 0              | prey speed / ``prey_speed``                                     |
+    | 1 + 5j … 5 + 5j| robot j: x, y, vx, vy, in formation mode (0/1), j = 0 … N−1     |
+    | 1 + 5N …       | K nearest obstacles: x, y, radius, present (0/1); zeros if none |
+    | last 4         | distances to the x_min, x_max, y_min, y_max walls (0: no arena) |
+
+    Slices by name: ``hunting_env.core.observe.prey_obs_layout(N, K)``.
+
+    ## Rewards
+    Per step (weights from the config): ``+reward_time`` (0.01) for surviving,
+    ``−reward_enclose`` (10) on the step the enclosure becomes held, ``−reward_capture`` (10)
+    on the first robot contact. ``info["reward_terms"]`` has each term.
+
+    ## Starting State
+    ``scenario='paper'``: Table 1 (prey at (12, 12) m heading ``prey_heading``, robots at the
+    corners). ``scenario='random'``: robots on a ring 10–18 m around the prey, random obstacles,
+    drawn from the env's generator (``reset(seed=s)`` is reproducible).
+
+    ## Episode End
+    - Termination: with ``capture='enclosure'`` (default), every robot in formation mode at
+      |ρi − l0| ≤ ``enclose_radius_tol`` with every angular gap within ``enclose_gap_tol`` of
+      2π/N, held for ``enclose_hold_time`` s; with ``capture='contact'``, the first robot–prey
+      contact.
+    - Truncation: after ``min(max_cycles, max_episode_steps)`` steps (600 by default). The core
+      counts ``max_cycles``; ``gym.make``'s ``TimeLimit`` (the registry's 600, or
+      ``max_episode_steps=``) counts the same steps, so only the smaller one can end an episode
+      and truncation is reported once. To lengthen episodes pass both, e.g.
+      ``gym.make(id, max_cycles=1000, max_episode_steps=1000)``. As with ``TimeLimit``,
+      ``truncated`` is also True when the limit falls on the terminating step.
+
+    ``info`` every step: ``reward_terms`` and ``mode`` (N,), the robots' controller modes
+    (``core.state.MODE_NAMES``); on the last step also ``metrics``, the episode's metrics
+    (enclosed, time to enclose, min separation, obstacle clearance, collisions, path lengths,
+    time to l0 per robot, …; NaN = did not happen). A ``TimeLimit`` shorter than ``max_cycles``
+    ends episodes the env does not see end, without ``metrics``: prefer ``max_cycles``.
+
+    ## Arguments
+    ```python
+    gym.make("hunting_env/PreyEscape-v0", config=None, render_mode=None, robot_policy=None,
+             **overrides)
+    ```
+    - ``config``: a ``HuntingConfig`` (default ``HuntingConfig()``); ``overrides`` replace its
+      fields (``n_robots=``, ``scenario='random'``, ``capture='contact'``, ``prey_speed=``, …);
+      an unknown name raises ``TypeError``, a bad value ``ValueError``. ``prey`` is not allowed
+      (the prey is the learner).
+    - ``render_mode``: None or ``'rgb_array'`` (700 × 700 × 3 uint8 frames, fixed camera per
+      episode, trails).
+    - ``robot_policy``: None (the paper's controller) or any object with SB3's ``predict()`` over
+      robot observation rows (N, D) → (N, 2), e.g. a model trained on Predators rows.
+    - ``max_episode_steps``: lowers the time limit (see Episode End); None or −1 = none.
+
+    ## Version History
+    - v0: initial release.
+    """
+
+    _view_cls = _PreyView
+
+    def __init__(self, config: HuntingConfig | None = None, render_mode: str | None = None, *,
+                 robot_policy: Any = None, max_episode_steps: int | None = None,
+                 **overrides: Any) -> None:
+        _prey_escape_overrides(overrides)
+        super().__init__(config, render_mode, max_episode_steps,
+                         {"prey": "agent", "robot_policy": robot_policy}, overrides)
+
+
+class PredatorsEnv(_HuntingGymEnv):
+    """The robot team learns to hunt and enclose a prey (one agent controlling all robots).
+
+    ``gym.make("hunting_env/Predators-v0")``. N robots (default 4) must close into a circle of
+    radius l0 (``formation_radius``) around a prey that flees with a scripted strategy (default
+    ``'apollonius'``: it heads where it gets farthest before any robot can reach it). For one
+    shared policy per robot (decentralised, like the paper's controller) train on
+    ``hunting_env.vector.PredatorsSB3VecEnv`` or the PettingZoo env instead.
+
+    ## Action Space
+    ``Box(-1, 1, (2N,), float32)``: robot i's desired velocity at ``[2i, 2i + 2)``, in its own
+    frame (x ahead, y to its left), as a fraction of ``robot_speed`` (m/s). A vector longer
+    than 1 is scaled back onto the unit disc.
+
+    ## Observation Space
+    ``Box(-inf, inf, (N·D,), float32)``: the N robots' local views concatenated (robot 0
+    first), each D = 9 + 4K + 6(N−1) values, egocentric (x along the robot's heading), lengths
+    divided by ``obs_length_scale`` (10 m), speeds by ``robot_speed``; K = ``obs_obstacles``.
+    With the defaults (N = 4, K = 2), D = 35 and the shape is (140,). Robot i's view at
+    ``[i·D, (i + 1)·D)``:
+
+    | Offset      | Observation                                                          |
+    |-------------|----------------------------------------------------------------------|
+    | 0           | own speed                                                            |
+    | 1           | own formation mode (0/1)                                             |
+    | 2, 3        | prey position x, y                                                   |
+    | 4           | prey range                                                           |
+    | 5, 6        | prey velocity x, y                                                   |
+    | 7, 8        | angular gaps around the prey to the nearest robots in formation, ccw |
+    |             | and cw, / 2π (1 when none)                                           |
+    | 9 … 8 + 4K  | K nearest obstacles: x, y, radius, present (0/1)                     |
+    | then        | each other robot (index order): x, y, vx, vy, in formation, has the  |
+    |             | lower index (0/1)                                                    |
+
+    These are exactly the senses of the paper's controller (slices by name:
+    ``hunting_env.core.observe.robot_obs_layout(N, K)``).
+
+    ## Rewards
+    The mean over robots of each robot's reward (the mean, not the sum, keeps the scale of one
+    robot's reward whatever N, so hyperparameters carry over between team sizes; the sum is N ×
+    the mean). A robot's terms (``info["reward_terms"]``, (N,) each): ``progress`` (about +1 per
+    step at full speed toward the l0 circle), ``formation`` (+0.05 per step in formation mode),
+    ``enclose`` (+10 to every robot when the enclosure is held), ``capture`` (+10 to the robot
+    that touches the prey first), ``collision`` (−1 per robot–robot contact onset), ``obstacle``
+    (−1 per obstacle contact onset), ``time`` (−0.01 per step). Weights: ``reward_*`` fields.
+
+    ## Starting State
+    As for ``PreyEscapeEnv``: Table 1 (``scenario='paper'``) or seeded random placements with
+    obstacles (``scenario='random'``).
+
+    ## Episode End
+    As for ``PreyEscapeEnv``: termination on enclosure held (or first contact with
+    ``capture='contact'``), truncation after ``min(max_cycles, max_episode_steps)`` steps.
+
+    ``info`` every step: ``reward_terms`` (per robot) and ``mode`` (N,) (−1: driven by
+    actions); on the last step also ``metrics``, as for ``PreyEscapeEnv``.
+
+    ## Arguments
+    ```python
+    gym.make("hunting_env/Predators-v0", config=None, render_mode=None, prey="apollonius",
+             **overrides)
+    ```
+    - ``config``, ``overrides``, ``render_mode``, ``max_episode_steps``: as for
+      ``PreyEscapeEnv``.
+    - ``prey``: a scripted model (``'straight'``, ``'sinusoid'``, ``'turn'``, ``'apollonius'``,
+      ``'repulsive'``, ``'gap'``; it replaces ``config.prey``) or any object with SB3's
+      ``predict()`` over prey observations (1, Dp) → (1, 2), e.g. a model trained on PreyEscape.
+
+    ## Version History
+    - v0: initial release.
+    """
+
+    _view_cls = _TeamView
+
+    def __init__(self, config: HuntingConfig | None = None, render_mode: str | None = None, *,
+                 prey: Any = "apollonius", max_episode_steps: int | None = None,
+                 **overrides: Any) -> None:
+        super().__init__(config, render_mode, max_episode_steps,
+                         {"prey": _predators_prey(prey)}, overrides)

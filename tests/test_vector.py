@@ -1,0 +1,410 @@
+"""HuntingBatchEnv and the Gymnasium vector envs: same-step partial autoreset, equivalence with
+the core and with single envs (autoresets included), policies, seeding, bad input."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import hunting_env  # noqa: F401  (registers the ids)
+from hunting_env.core import HuntingSim, make_config
+from hunting_env.core.observe import robot_obs_layout
+from hunting_env.vector import (
+    BatchObs,
+    HuntingBatchEnv,
+    PredatorsVectorEnv,
+    PreyEscapeVectorEnv,
+    stack_infos,
+    time_limit_truncated,
+)
+
+# Chasing robots catch a straight-running prey by contact after ~20–35 steps, at different
+# steps in different random scenarios; a 35-step limit truncates the slower ones.
+CHASE = dict(scenario="random", capture="contact", prey="straight", max_cycles=35)
+# A slow prey is enclosed by the paper's controller after ~65–85 steps; 85 truncates the rest
+# (and in one env terminates on the limit step itself, seeded 7).
+ENCLOSE = dict(scenario="random", prey_speed=0.5, max_cycles=85)
+
+
+def chase(robot_obs: np.ndarray, n: int, k: int = 2) -> np.ndarray:
+    """Every robot heads straight for the prey at full speed: (..., N·D) or (..., N, D) obs →
+    (..., N, 2) actions (a deterministic function of the observation)."""
+    obs = robot_obs.reshape(robot_obs.shape[:-1] + (n, -1)) if robot_obs.ndim == 2 else robot_obs
+    p = obs[..., robot_obs_layout(n, k)["prey_pos"]].astype(np.float64)
+    return p / np.maximum(np.linalg.norm(p, axis=-1, keepdims=True), 1e-9)
+
+
+def prey_actions(b: int) -> np.ndarray:
+    """A fixed, different desired velocity for each env's prey."""
+    return np.tile([1.0, 0.3], (b, 1)) * np.cos(np.arange(b))[:, None]
+
+
+# -- HuntingBatchEnv vs HuntingSim ---------------------------------------------------------------
+def test_batch_env_equals_sim_with_partial_autoreset() -> None:
+    cfg = make_config(**CHASE)
+    b, n = 5, cfg.n_robots
+    env = HuntingBatchEnv(cfg, b)
+    sim = HuntingSim(cfg, b)
+    obs, _ = env.reset(seed=11)
+    sim.reset(seed=11)
+    np.testing.assert_array_equal(obs.robot, sim.robot_obs)
+    np.testing.assert_array_equal(obs.prey, sim.prey_obs)
+    ended_at: dict[int, list[int]] = {}
+    returns = np.zeros((b, n))
+    for t in range(80):
+        act = chase(obs.robot, n)
+        obs, rew, term, trunc, info = env.step(act)
+        out = sim.step(act)
+        returns += out.robot_reward
+        np.testing.assert_array_equal(rew.robot, out.robot_reward)
+        np.testing.assert_array_equal(rew.prey, out.prey_reward)
+        np.testing.assert_array_equal(term, out.terminated)
+        np.testing.assert_array_equal(trunc, out.truncated)
+        done = out.terminated | out.truncated
+        if done.any():
+            idx = np.flatnonzero(done)
+            assert "_final_obs" in info
+            np.testing.assert_array_equal(info["_final_obs"], done)
+            np.testing.assert_array_equal(info["final_obs"].robot, sim.robot_obs)
+            np.testing.assert_array_equal(info["final_obs"].prey, sim.prey_obs)
+            fi = info["final_info"]
+            for i in idx:
+                summary = sim.metrics.summary(int(i))
+                assert fi["metrics"]["robot_collisions"][i] == summary["robot_collisions"]
+                np.testing.assert_array_equal(fi["metrics"]["time_to_l0"][i],
+                                              summary["time_to_l0"])
+                assert fi["episode_length"][i] == sim.state.steps[i]
+                np.testing.assert_allclose(fi["robot_return"][i], returns[i], rtol=1e-12)
+                ended_at.setdefault(int(i), []).append(t)
+            returns[idx] = 0.0
+            sim.reset(index=idx)
+        else:
+            assert "_final_obs" not in info and "final_info" not in info
+        np.testing.assert_array_equal(obs.robot, sim.robot_obs)
+        np.testing.assert_array_equal(obs.prey, sim.prey_obs)
+    steps = sorted({t for ts in ended_at.values() for t in ts})
+    assert len(ended_at) == b and len(steps) >= 3, f"too few autoresets: {ended_at}"
+
+
+def test_batch_env_scripted_controller_equals_sim() -> None:
+    cfg = make_config(**ENCLOSE)
+    env, sim = HuntingBatchEnv(cfg, 3, prey="agent"), HuntingSim(cfg, 3)
+    env.reset(seed=2)
+    sim.reset(seed=2)
+    for _ in range(20):
+        obs, rew, *_ = env.step(prey_actions=prey_actions(3))
+        out = sim.step(None, prey_actions(3))
+        np.testing.assert_array_equal(obs.robot, sim.robot_obs)
+        np.testing.assert_array_equal(rew.robot, out.robot_reward)
+    np.testing.assert_array_equal(env.sim.memory.mode, sim.memory.mode)
+    assert (sim.memory.mode >= 0).all()  # driven by the controller, not by actions
+
+
+def test_returned_arrays_are_copies() -> None:
+    env = HuntingBatchEnv(num_envs=2)
+    obs, _ = env.reset(seed=0)
+    obs.robot[:] = 99.0
+    assert not np.any(env.sim.robot_obs == 99.0)
+
+
+def test_prey_name_replaces_config_prey() -> None:
+    env = HuntingBatchEnv(make_config(prey="sinusoid"), 1, prey="gap")
+    assert env.cfg.prey == "gap" and env.prey_kind == "scripted"
+
+
+# -- seeding --------------------------------------------------------------------------------------
+def test_env_b_of_a_batch_seeded_s_is_a_single_env_seeded_s_plus_b() -> None:
+    batch = HuntingBatchEnv(num_envs=3, scenario="random")
+    obs, _ = batch.reset(seed=40)
+    for b in range(3):
+        single, _ = HuntingBatchEnv(num_envs=1, scenario="random").reset(seed=40 + b)
+        np.testing.assert_array_equal(obs.robot[b], single.robot[0])
+    assert not np.array_equal(obs.robot[0], obs.robot[1])
+
+
+def test_reset_with_one_seed_per_env() -> None:
+    batch = HuntingBatchEnv(num_envs=2, scenario="random")
+    obs, _ = batch.reset(seed=[10, 3])
+    for b, s in enumerate((10, 3)):
+        single, _ = HuntingBatchEnv(num_envs=1, scenario="random").reset(seed=s)
+        np.testing.assert_array_equal(obs.prey[b], single.prey[0])
+
+
+# -- policies -------------------------------------------------------------------------------------
+class RecordingPredictor:
+    """SB3-style predictor: fixed actions, records what it is called with."""
+
+    def __init__(self, action: tuple[float, float]) -> None:
+        self.action = np.asarray(action, dtype=np.float32)
+        self.calls: list[tuple[tuple[int, ...], np.ndarray]] = []
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        self.calls.append((observation.shape, np.array(episode_start)))
+        return np.tile(self.action, (observation.shape[0], 1)), state
+
+
+def test_prey_predictor_gets_episode_start_for_autoreset_rows() -> None:
+    prey = RecordingPredictor((0.0, 0.0))  # a prey that stands still
+    world = {k: v for k, v in CHASE.items() if k != "prey"}
+    env = HuntingBatchEnv(num_envs=4, prey=prey, **world)
+    obs, _ = env.reset(seed=5)
+    assert env.prey_kind == "policy"
+    saw_reset = False
+    for _ in range(60):
+        before = len(prey.calls)
+        obs, _, term, trunc, info = env.step(chase(obs.robot, 4))
+        assert len(prey.calls) == before + 1
+        shape, start = prey.calls[-1]
+        assert shape == (4, env.prey_obs_size)
+        if before == 0:
+            assert start.all()
+        if "_final_obs" in info:
+            env.step(chase(obs.robot, 4))
+            np.testing.assert_array_equal(prey.calls[-1][1], term | trunc)
+            saw_reset = True
+            break
+        assert not start.any() or before == 0
+    assert saw_reset
+    # A still prey: its speed feature is 0 in every observation.
+    assert np.all(env.obs.prey[:, 0] == 0.0)
+
+
+def test_robot_policy_rows_and_episode_start() -> None:
+    robots = RecordingPredictor((0.0, 0.0))  # robots stand still
+    env = HuntingBatchEnv(num_envs=3, prey="agent", robot_policy=robots,
+                          scenario="random", max_cycles=4)
+    env.reset(seed=1)
+    for _ in range(4):
+        _, _, _, trunc, info = env.step(prey_actions=prey_actions(3))
+    assert trunc.all()
+    np.testing.assert_array_equal(info["final_info"]["metrics"]["path_length"], 0.0)
+    assert (info["mode"] == -1).all()
+    start_pos = env.sim.state.robot_pos.copy()  # the new episodes' start
+    env.step(prey_actions=prey_actions(3))
+    shape, start = robots.calls[-1]
+    assert shape == (3 * 4, env.robot_obs_size)
+    assert start.all() and not robots.calls[-2][1].any()
+    np.testing.assert_array_equal(env.sim.state.robot_pos, start_pos)
+
+
+# -- Gymnasium vector envs vs single envs ---------------------------------------------------------
+def _assert_vector_matches_singles(env_id: str, kwargs: dict, n_steps: int, b: int,
+                                   act) -> dict[str, int]:
+    """Step a vector env seeded 7 and b single envs seeded 7 + b side by side."""
+    vec = gym.make_vec(env_id, num_envs=b, vectorization_mode="vector_entry_point", **kwargs)
+    singles = [gym.make(env_id, **kwargs) for _ in range(b)]
+    obs, _ = vec.reset(seed=7)
+    for i, env in enumerate(singles):
+        o, _ = env.reset(seed=7 + i)
+        np.testing.assert_array_equal(obs[i], o)
+    seen = {"terminated": 0, "truncated": 0, "both": 0, "steps_with_resets": 0}
+    for _ in range(n_steps):
+        actions = act(obs)
+        obs, rew, term, trunc, info = vec.step(actions)
+        if term.any() or trunc.any():
+            seen["steps_with_resets"] += 1
+        for i, env in enumerate(singles):
+            o, r, te, tr, inf = env.step(actions[i])
+            assert (r, te, tr) == (rew[i], term[i], trunc[i])
+            if te or tr:
+                assert info["_final_obs"][i] and info["_final_info"][i]
+                np.testing.assert_array_equal(info["final_obs"][i], o)
+                for key in ("enclosed", "captured", "robot_collisions", "min_separation"):
+                    np.testing.assert_array_equal(info["final_info"]["metrics"][key][i],
+                                                  inf["metrics"][key])
+                seen["terminated"] += te
+                seen["truncated"] += tr
+                seen["both"] += te and tr
+                o, _ = env.reset()  # continues the env's own generator, like the autoreset
+            else:
+                assert "_final_obs" not in info or not info["_final_obs"][i]
+                assert "metrics" not in inf
+            np.testing.assert_array_equal(obs[i], o)
+    return seen
+
+
+def test_predators_vector_equals_single_envs_through_autoresets() -> None:
+    b, n = 6, 4
+    seen = _assert_vector_matches_singles(
+        "hunting_env/Predators-v0", {**CHASE, "prey": "straight"}, 75, b,
+        lambda obs: chase(obs, n).reshape(b, -1).astype(np.float32))
+    assert seen["terminated"] >= 3 and seen["truncated"] >= 1, seen
+    assert seen["steps_with_resets"] >= 3, seen
+
+
+def test_prey_escape_vector_equals_single_envs_through_autoresets() -> None:
+    # max_episode_steps = max_cycles: the singles' TimeLimit fires on the core's limit step.
+    b = 6
+    seen = _assert_vector_matches_singles(
+        "hunting_env/PreyEscape-v0", {**ENCLOSE, "max_episode_steps": 85}, 100, b,
+        lambda obs: prey_actions(b).astype(np.float32))
+    assert seen["terminated"] >= 3 and seen["truncated"] >= 1, seen
+    assert seen["both"] >= 1, seen  # terminated on the limit step: truncated too (TimeLimit)
+
+
+def test_vector_entry_point_equals_gymnasiums_sync_vector_env() -> None:
+    # Gymnasium's reference SyncVectorEnv (same-step autoreset, env i seeded s + i) over the
+    # single envs, against the batched vector entry point.
+    b, n = 4, 4
+    kwargs = {**CHASE, "prey": "straight"}
+    ours = gym.make_vec("hunting_env/Predators-v0", num_envs=b,
+                        vectorization_mode="vector_entry_point", **kwargs)
+    ref = gym.make_vec("hunting_env/Predators-v0", num_envs=b, vectorization_mode="sync",
+                       vector_kwargs={"autoreset_mode": AutoresetMode.SAME_STEP}, **kwargs)
+    obs, _ = ours.reset(seed=3)
+    ref_obs, _ = ref.reset(seed=3)
+    ended = 0
+    for _ in range(60):
+        np.testing.assert_array_equal(obs, ref_obs)
+        actions = chase(obs, n).reshape(b, -1).astype(np.float32)
+        obs, rew, term, trunc, info = ours.step(actions)
+        ref_obs, ref_rew, ref_term, ref_trunc, ref_info = ref.step(actions)
+        np.testing.assert_array_equal(rew, ref_rew)
+        np.testing.assert_array_equal(term, ref_term)
+        np.testing.assert_array_equal(trunc, ref_trunc)
+        assert ("_final_obs" in info) == ("_final_obs" in ref_info)
+        if "_final_obs" in info:
+            np.testing.assert_array_equal(info["_final_obs"], ref_info["_final_obs"])
+            for i in np.flatnonzero(info["_final_obs"]):
+                np.testing.assert_array_equal(info["final_obs"][i], ref_info["final_obs"][i])
+                for key in ("captured", "time_to_contact", "path_length"):
+                    np.testing.assert_array_equal(info["final_info"]["metrics"][key][i],
+                                                  ref_info["final_info"]["metrics"][key][i])
+                ended += 1
+    assert ended >= 4
+
+
+def test_time_limit_truncated_rule() -> None:
+    term = np.array([True, True, False, False])
+    trunc = np.array([False, False, True, False])
+    info = {"elapsed_steps": np.array([10, 4, 10, 3])}
+    np.testing.assert_array_equal(time_limit_truncated(term, trunc, info, 10),
+                                  [True, False, True, False])
+
+
+def test_make_vec_uses_the_batched_core_with_registry_limit() -> None:
+    vec = gym.make_vec("hunting_env/Predators-v0", num_envs=1024,
+                       vectorization_mode="vector_entry_point")
+    assert isinstance(vec, PredatorsVectorEnv)
+    assert vec.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
+    assert vec.batch.sim.batch_size == 1024
+    assert vec.cfg.max_cycles == hunting_env.DEFAULT_MAX_EPISODE_STEPS
+    assert vec.cfg.prey == "apollonius"
+    assert vec.observation_space.shape == (1024, 4 * 35)
+    assert vec.single_observation_space.shape == (4 * 35,)
+    assert vec.action_space.shape == (1024, 8) and vec.single_action_space.shape == (8,)
+    obs, _ = vec.reset(seed=0)
+    obs2, rew, term, trunc, info = vec.step(vec.action_space.sample())
+    assert obs2.shape == (1024, 4 * 35) and obs2.dtype == np.float32
+    assert rew.shape == term.shape == trunc.shape == (1024,)
+    assert info["reward_terms"]["progress"].shape == (1024, 4)
+    assert not np.array_equal(obs, obs2)
+
+
+def test_make_vec_max_episode_steps_lowers_the_limit() -> None:
+    vec = gym.make_vec("hunting_env/PreyEscape-v0", num_envs=3,
+                       vectorization_mode="vector_entry_point", max_episode_steps=5)
+    assert vec.cfg.max_cycles == 5
+    vec.reset(seed=0)
+    truncs = [vec.step(np.zeros((3, 2), np.float32))[3] for _ in range(5)]
+    assert not np.any(truncs[:4]) and truncs[4].all()
+    vec_long = PreyEscapeVectorEnv(2, max_cycles=50, max_episode_steps=600)
+    assert vec_long.cfg.max_cycles == 50  # the smaller limit wins
+
+
+def test_vector_render_returns_env0_frame() -> None:
+    pytest.importorskip("hunting_env.render")
+    vec = PredatorsVectorEnv(3, render_mode="rgb_array", scenario="random")
+    vec.reset(seed=0)
+    (f0,) = vec.render()
+    assert f0.shape == (700, 700, 3) and f0.dtype == np.uint8
+    vec.step(np.ones((3, 8), np.float32))
+    (f1,) = vec.render()
+    assert not np.array_equal(f0, f1)
+    np.testing.assert_array_equal(f1, vec.batch.render())
+
+
+# -- stack_infos ----------------------------------------------------------------------------------
+def test_stack_infos_layout() -> None:
+    out = stack_infos(np.array([2, 0]), [{"a": 1.5, "m": {"l": [1.0, 2.0]}},
+                                         {"a": 3.0, "m": {"l": [3.0, 4.0]}}], 3)
+    np.testing.assert_array_equal(out["a"], [3.0, 0.0, 1.5])
+    np.testing.assert_array_equal(out["_a"], [True, False, True])
+    np.testing.assert_array_equal(out["m"]["l"], [[3, 4], [0, 0], [1, 2]])
+    np.testing.assert_array_equal(out["m"]["_l"], [True, False, True])
+
+
+# -- bad input ------------------------------------------------------------------------------------
+def test_bad_input_raises_clear_errors() -> None:
+    env = HuntingBatchEnv(num_envs=2)
+    with pytest.raises(RuntimeError, match="before reset"):
+        env.step()
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"shape \(2, 4\).*expected \(2, 4, 2\)"):
+        env.step(np.zeros((2, 4)))
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(np.full((2, 4, 2), np.nan))
+    with pytest.raises(ValueError, match=r"prey actions.*expected \(2, 2\)"):
+        env.step(prey_actions=np.zeros(2))
+    with pytest.raises(ValueError, match="num_envs"):
+        HuntingBatchEnv(num_envs=0)
+    with pytest.raises(ValueError, match="seed"):
+        env.reset(seed=-1)
+    with pytest.raises(ValueError, match="one per world"):
+        env.reset(seed=[1, 2, 3])
+    with pytest.raises(ValueError, match="prey="):
+        HuntingBatchEnv(prey="wolf")
+    with pytest.raises(TypeError, match="unknown configuration"):
+        HuntingBatchEnv(speed=3.0)
+    with pytest.raises(ValueError, match="render_mode"):
+        HuntingBatchEnv(render_mode="human")
+    with pytest.raises(ValueError, match="robot_policy"):
+        HuntingBatchEnv(robot_policy="paper")
+    agent = HuntingBatchEnv(num_envs=2, prey="agent")
+    agent.reset(seed=0)
+    with pytest.raises(ValueError, match=r"prey='agent'.*prey_actions"):
+        agent.step()
+
+
+def test_vector_env_bad_input() -> None:
+    vec = PredatorsVectorEnv(2)
+    vec.reset(seed=0)
+    with pytest.raises(ValueError, match=r"Predators actions: action shape \(2, 2\)"):
+        vec.step(np.zeros((2, 2), np.float32))
+    bad = np.zeros((2, 8), np.float32)
+    bad[1, 3] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        vec.step(bad)
+    with pytest.raises(ValueError, match="options"):
+        vec.reset(options={"reset_mask": np.ones(2, bool)})
+    with pytest.raises(ValueError, match="prey='agent'"):
+        PredatorsVectorEnv(2, prey="agent")
+    with pytest.raises(ValueError, match="the prey is the learner"):
+        PreyEscapeVectorEnv(2, prey="gap")
+    with pytest.raises(ValueError, match="max_episode_steps"):
+        PreyEscapeVectorEnv(2, max_episode_steps=0)
+
+
+def test_no_autoreset_mode_refuses_to_step_ended_worlds() -> None:
+    env = HuntingBatchEnv(num_envs=1, autoreset=False, max_cycles=2)
+    env.reset(seed=0)
+    env.step()
+    obs, _, _, trunc, info = env.step()
+    assert trunc[0]
+    assert isinstance(info["final_obs"], BatchObs)
+    np.testing.assert_array_equal(info["final_obs"].robot, obs.robot)  # no reset happened
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step()
+
+
+def test_importing_the_vector_module_does_not_import_torch() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys, gymnasium as gym, hunting_env.vector; "
+            "gym.make_vec('hunting_env/PreyEscape-v0', num_envs=2, "
+            "vectorization_mode='vector_entry_point').reset(seed=0); "
+            "bad = {'torch', 'stable_baselines3'} & set(sys.modules); assert not bad, bad")
+    subprocess.run([sys.executable, "-c", code], check=True)
