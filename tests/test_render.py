@@ -1,0 +1,369 @@
+"""The renderer: frames, fixed camera, colours by mode, l0 ring, trails, human mode, videos."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hunting_env.core.config import HuntingConfig
+from hunting_env.core.rollout import Snapshot, run_scripted, snapshot
+from hunting_env.core.sim import HuntingSim
+from hunting_env.core.state import MODE_NAMES
+from hunting_env.render import (
+    MODE_COLOURS,
+    MODE_LABELS,
+    OBSTACLE_COLOUR,
+    PREY_COLOUR,
+    RING_COLOUR,
+    TRAIL_COLOUR,
+    Renderer,
+    camera_bounds,
+    render_trajectory,
+    save_video,
+)
+
+BOUNDS = (-10.0, -10.0, 10.0, 10.0)  # m: 35 px/m at 700 px
+
+
+def make_snap(**changes) -> Snapshot:
+    """A small scene: 3 robots left of the prey, one obstacle at the bottom right."""
+    base = dict(
+        robot_pos=np.array([[-6.0, 0.0], [-6.0, 4.0], [-6.0, -4.0]]),
+        robot_heading=np.zeros(3), mode=np.zeros(3, dtype=np.int8),
+        prey_pos=np.array([2.0, 0.0]), prey_heading=0.0,
+        obstacle_pos=np.array([[5.0, -6.0]]), obstacle_radius=np.array([1.5]),
+        robot_radius=0.3, prey_radius=0.3, formation_radius=2.0, time=3.0)
+    base.update(changes)
+    return Snapshot(**base)
+
+
+def pixel(r: Renderer, xy) -> tuple[int, int]:
+    """(row, column) of the pixel containing world point ``xy``."""
+    u, v = r.world_to_pixel(xy)
+    return int(math.floor(v)), int(math.floor(u))
+
+
+def differs_near(a: np.ndarray, b: np.ndarray, rc: tuple[int, int], half: int = 4) -> bool:
+    (i, j) = rc
+    return bool((a[i - half:i + half + 1, j - half:j + half + 1]
+                 != b[i - half:i + half + 1, j - half:j + half + 1]).any())
+
+
+@pytest.fixture(scope="module")
+def paper_traj():
+    return run_scripted(HuntingConfig())
+
+
+def test_frame_shape_dtype_and_new_array():
+    r = Renderer(320, 240, bounds=BOUNDS)
+    s = make_snap()
+    a, b = r.render(s), r.render(s)
+    assert a.shape == (240, 320, 3) and a.dtype == np.uint8
+    assert a is not b and np.array_equal(a, b)
+    a[:] = 0  # a caller scribbling on a frame must not touch the cached background
+    assert np.array_equal(r.render(s), b)
+
+
+def test_moving_a_robot_changes_pixels_at_old_and_new_position():
+    r = Renderer(bounds=BOUNDS)
+    s0 = make_snap()
+    moved = s0.robot_pos.copy()
+    moved[0] = [-2.0, -7.0]
+    s1 = make_snap(robot_pos=moved)
+    f0, f1 = r.render(s0), r.render(s1)
+    assert differs_near(f0, f1, pixel(r, s0.robot_pos[0]))
+    assert differs_near(f0, f1, pixel(r, moved[0]))
+    # Far from both positions nothing changed.
+    assert not differs_near(f0, f1, pixel(r, [6.0, 6.0]), half=20)
+
+
+def test_camera_is_fixed_obstacle_pixels_identical_across_frames():
+    r = Renderer(bounds=BOUNDS)
+    s0 = make_snap()
+    s1 = make_snap(robot_pos=s0.robot_pos + [3.0, 1.0], prey_pos=np.array([-1.0, 3.0]))
+    f0, f1 = r.render(s0), r.render(s1)
+    i, j = pixel(r, s0.obstacle_pos[0])
+    half = int(1.5 * r.scale) + 2
+    assert np.array_equal(f0[i - half:i + half, j - half:j + half],
+                          f1[i - half:i + half, j - half:j + half])
+    assert tuple(f0[i, j]) == OBSTACLE_COLOUR
+    # The obstacle is drawn at its true radius: 1.4 m from its centre inside, 1.6 m outside.
+    assert tuple(f0[pixel(r, s0.obstacle_pos[0] + [0.0, 1.4])]) != (255, 255, 255)
+    assert tuple(f0[pixel(r, s0.obstacle_pos[0] + [1.6, 0.0])]) not in (
+        OBSTACLE_COLOUR, (115, 115, 115))
+
+
+@pytest.mark.parametrize("mode", sorted(MODE_COLOURS))
+def test_robot_centre_pixel_has_its_mode_colour(mode):
+    r = Renderer(bounds=BOUNDS)
+    modes = np.array([mode, (mode + 2) % 4, (mode + 3) % 4], dtype=np.int8)
+    f = r.render(make_snap(mode=modes, robot_heading=np.array([0.3, 2.0, -2.5])))
+    for k in range(3):
+        assert tuple(f[pixel(r, make_snap().robot_pos[k])]) == MODE_COLOURS[int(modes[k])]
+
+
+def test_palette_is_distinct_and_labelled():
+    colours = list(MODE_COLOURS.values()) + [PREY_COLOUR, OBSTACLE_COLOUR]
+    assert len(set(colours)) == len(colours)
+    assert {MODE_LABELS[m] for m in range(len(MODE_NAMES))} == set(MODE_NAMES)
+    assert MODE_LABELS[-1] == "external"
+
+
+def test_prey_centre_pixel_and_heading_mark():
+    r = Renderer(bounds=BOUNDS)
+    f = r.render(make_snap(prey_heading=math.pi / 2))
+    assert tuple(f[pixel(r, [2.0, 0.0])]) == PREY_COLOUR
+    # Heading mark: dark pixels just beyond the disc along +y, none along −y.
+    above = f[pixel(r, [2.0, 0.3 + 3 / r.scale])]
+    below = f[pixel(r, [2.0, -0.3 - 3 / r.scale])]
+    assert above.max() < 60 and below.min() > 200
+
+
+def test_l0_ring_at_the_right_pixel_radius():
+    r = Renderer(bounds=BOUNDS)
+    s = make_snap(formation_radius=3.0)
+    f = r.render(s)
+    i, j = pixel(r, s.prey_pos)
+    expect = 3.0 * r.scale  # px
+    for di, dj in ((0, 1), (0, -1), (1, 0), (-1, 0)):  # along the four axes from the centre
+        hits = [k for k in range(8, 200) if tuple(f[i + di * k, j + dj * k]) == RING_COLOUR]
+        assert hits, (di, dj)
+        assert all(abs(k - expect) <= 1.5 for k in hits), (di, dj, hits, expect)
+
+
+def test_trails_change_the_frame_and_lie_on_the_path():
+    r = Renderer(bounds=BOUNDS)
+    s = make_snap()
+    t = np.linspace(0, 1, 20)[:, None]
+    robot_trail = s.robot_pos[None] + t[..., None] * np.array([0.0, -4.0])  # straight down
+    robot_trail = robot_trail[::-1]  # ends at the current position
+    prey_trail = s.prey_pos + (1 - t) * np.array([-5.0, 5.0])
+    plain = r.render(s)
+    trailed = r.render(make_snap(robot_trail=robot_trail, prey_trail=prey_trail))
+    assert not np.array_equal(plain, trailed)
+    mid = pixel(r, robot_trail[10, 0])  # on robot 0's trail, away from its disc
+    assert tuple(plain[mid]) != tuple(trailed[mid])
+    off = pixel(r, robot_trail[10, 0] + [1.5, 0.0])  # 1.5 m beside the trail: untouched
+    assert tuple(plain[off]) == tuple(trailed[off])
+
+
+def test_min_disc_size_when_zoomed_out():
+    r = Renderer(bounds=(-500.0, -500.0, 500.0, 500.0), legend=False, show_time=False)
+    f = r.render(make_snap(obstacle_pos=np.zeros((0, 2)), obstacle_radius=np.zeros(0)))
+    i, j = pixel(r, make_snap().robot_pos[0])
+    assert (f[i - 2:i + 3, j - 2:j + 3] == MODE_COLOURS[0]).all(axis=-1).sum() >= 9
+
+
+def test_letterbox_keeps_discs_round():
+    r = Renderer(700, 350, bounds=(-10.0, -10.0, 10.0, 10.0), legend=False, show_time=False)
+    assert r.scale == pytest.approx(17.5)
+    f = r.render(make_snap(robot_pos=np.array([[0.0, 5.0], [-5.0, 5.0], [5.0, 5.0]]),
+                           robot_heading=np.full(3, math.pi / 4),  # mark off the row and column
+                           formation_radius=0.01, prey_pos=np.array([-9.0, -9.0])))
+    i, j = pixel(r, [0.0, 5.0])
+    row = (f[i, j - 10:j + 11] == MODE_COLOURS[0]).all(-1).sum()
+    col = (f[i - 10:i + 11, j] == MODE_COLOURS[0]).all(-1).sum()
+    assert row >= 7 and abs(int(row) - int(col)) <= 1  # 0.3 m × 17.5 px/m: ~10 px across
+
+
+def test_bad_inputs_raise_clear_errors():
+    with pytest.raises(ValueError, match="bounds is required"):
+        Renderer()
+    with pytest.raises(ValueError, match="x_max > x_min"):
+        Renderer(bounds=(0.0, 0.0, -1.0, 1.0))
+    with pytest.raises(ValueError, match="width"):
+        Renderer(width=3, bounds=BOUNDS)
+    r = Renderer(bounds=BOUNDS)
+    with pytest.raises(ValueError, match="mode"):
+        r.render(make_snap(mode=np.array([0, 9, 1])))
+    with pytest.raises(ValueError, match="robot_trail"):
+        r.render(make_snap(robot_trail=np.zeros((5, 2, 2))))
+    with pytest.raises(ValueError, match="non-finite"):
+        r.render(make_snap(prey_pos=np.array([np.nan, 0.0])))
+
+
+def test_far_away_obstacles_and_offscreen_jumps():
+    r = Renderer(bounds=BOUNDS, legend=False, show_time=False)
+    none = dict(obstacle_pos=np.zeros((0, 2)), obstacle_radius=np.zeros(0))
+    base = r.render(make_snap(**none))
+    far = r.render(make_snap(obstacle_pos=np.array([[1e6, 1e6]]), obstacle_radius=[0.5]))
+    assert np.array_equal(far, base)
+    # A trail segment to 100 km away is still drawn where it crosses the frame.
+    jump = np.array([[[-6.0, -8.0]] * 3, [[1e5, -8.0]] * 3])
+    f = r.render(make_snap(robot_trail=jump, **none))
+    assert tuple(f[pixel(r, [0.0, -8.0])]) == TRAIL_COLOUR
+    assert tuple(f[pixel(r, [0.0, -7.0])]) == tuple(base[pixel(r, [0.0, -7.0])])
+
+
+def test_show_without_display_raises_runtime_error(monkeypatch):
+    for var in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER"):
+        monkeypatch.delenv(var, raising=False)
+    r = Renderer(bounds=BOUNDS)
+    with pytest.raises(RuntimeError, match="display.*rgb_array"):
+        r.show(r.render(make_snap()))
+    r.close()  # nothing open: a no-op
+
+
+def test_show_in_a_headless_window_puts_the_frame_on_screen():
+    pytest.importorskip("pygame")
+    code = (
+        "import numpy as np, pygame\n"
+        "from hunting_env.render import Renderer\n"
+        "from tests.test_render import make_snap, BOUNDS\n"
+        "r = Renderer(200, 150, bounds=BOUNDS)\n"
+        "f = r.render(make_snap())\n"
+        "r.show(f)\n"
+        "shown = pygame.surfarray.array3d(pygame.display.get_surface()).swapaxes(0, 1)\n"
+        "assert np.array_equal(shown, f)\n"
+        "r.close()\n"
+        "assert pygame.display.get_surface() is None\n"
+        "print('ok')\n")
+    env = {"SDL_VIDEODRIVER": "dummy", "PYGAME_HIDE_SUPPORT_PROMPT": "1",
+           "PATH": "/usr/bin:/bin"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         cwd=str(Path(__file__).parents[1]), timeout=60)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr
+
+
+def test_show_with_an_unusable_display_raises_instead_of_an_invisible_window():
+    pytest.importorskip("pygame")
+    code = (
+        "import numpy as np\n"
+        "from hunting_env.render import Renderer\n"
+        "r = Renderer(64, 64, bounds=(0, 0, 1, 1))\n"
+        "try:\n"
+        "    r.show(np.zeros((64, 64, 3), np.uint8))\n"
+        "except RuntimeError as e:\n"
+        "    print('raised', 'rgb_array' in str(e))\n")
+    env = {"DISPLAY": ":987", "PYGAME_HIDE_SUPPORT_PROMPT": "1", "PATH": "/usr/bin:/bin"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                         timeout=60)
+    assert out.stdout.strip() == "raised True", (out.stdout, out.stderr)
+
+
+def test_save_video_gif_roundtrip(tmp_path):
+    iio = pytest.importorskip("imageio.v3")
+    r = Renderer(120, 100, bounds=BOUNDS)
+    frames = [r.render(make_snap(prey_pos=np.array([x, 0.0]))) for x in (0.0, 2.0, 4.0)]
+    path = save_video(frames, tmp_path / "clip.gif", fps=5)
+    back = iio.imread(path)
+    assert back.shape[0] == 3 and back.shape[1:3] == (100, 120)
+    assert not np.array_equal(back[0], back[2])
+    assert iio.immeta(path)["duration"] == pytest.approx(200)  # ms per frame at 5 frames/s
+    with pytest.raises(ValueError, match="suffix"):
+        save_video(frames, tmp_path / "clip.avi")
+    with pytest.raises(ValueError, match="empty"):
+        save_video([], tmp_path / "clip.gif")
+    with pytest.raises(ValueError, match=r"frames\[1\]"):
+        save_video([frames[0], frames[1][:50]], tmp_path / "clip.gif")
+
+
+def test_save_video_mp4_without_ffmpeg_says_what_to_do(tmp_path, monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_ffmpeg(name, *args, **kwargs):
+        if name == "imageio_ffmpeg":
+            raise ImportError(name)
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_ffmpeg)
+    frame = np.zeros((16, 16, 3), np.uint8)
+    with pytest.raises(RuntimeError, match=r"imageio-ffmpeg.*\.gif"):
+        save_video([frame], tmp_path / "clip.mp4")
+
+
+def _in_frame(bounds, pts, pad=0.3):
+    b = np.asarray(bounds)
+    return bool(((pts >= b[:2] + pad) & (pts <= b[2:] - pad)).all())
+
+
+def test_paper_scenario_stays_in_frame_until_enclosure(paper_traj):
+    cfg = paper_traj.cfg
+    sim = HuntingSim(cfg, 1)
+    sim.reset(seed=0)
+    b = camera_bounds(cfg, sim.state)
+    assert paper_traj.metrics["enclosed"]
+    assert _in_frame(b, paper_traj.robot_pos.reshape(-1, 2))
+    assert _in_frame(b, paper_traj.prey_pos)
+    assert b[2] - b[0] == pytest.approx(b[3] - b[1])  # square: no distortion at 700×700
+    assert b[2] - b[0] < 80  # not zoomed out needlessly (the run spans ~52 m)
+
+
+@pytest.mark.parametrize("prey", ["straight", "sinusoid", "turn"])
+def test_random_scenarios_stay_in_frame(prey):
+    cfg = HuntingConfig(scenario="random", prey=prey)
+    for seed in range(4):
+        sim = HuntingSim(cfg, 1)
+        sim.reset(seed=seed)
+        b = camera_bounds(cfg, sim.state)
+        traj = run_scripted(cfg, seed=seed)
+        assert _in_frame(b, traj.robot_pos.reshape(-1, 2)), seed
+        assert _in_frame(b, traj.prey_pos), seed
+
+
+def test_camera_bounds_arena_batch_index_and_obstacles():
+    arena = (-15.0, -10.0, 25.0, 20.0)
+    cfg = HuntingConfig(scenario="random", arena=arena)
+    sim = HuntingSim(cfg, 3)
+    sim.reset(seed=1)
+    assert camera_bounds(cfg, sim.state, 2) == arena
+    cfg = HuntingConfig(obstacles=((30.0, 30.0, 2.0), (5000.0, 0.0, 1.0)))
+    sim = HuntingSim(cfg, 2)
+    sim.reset(seed=0)
+    b = camera_bounds(cfg, sim.state, 1)
+    assert b[2] >= 32.0 and b[3] >= 32.0  # the nearby obstacle is shown whole
+    assert b[2] < 1000  # the one 5 km away is not part of the scene
+    with pytest.raises(ValueError, match="b=2"):
+        camera_bounds(cfg, sim.state, 2)
+
+
+def test_env_style_snapshot_renders_with_modes(paper_traj):
+    cfg = paper_traj.cfg
+    sim = HuntingSim(cfg, 1)
+    sim.reset(seed=0)
+    r = Renderer(bounds=camera_bounds(cfg, sim.state))
+    for _ in range(5):
+        sim.step()
+    f = r.render(snapshot(sim.state, cfg, mode=sim.memory.mode[0]))
+    for k, xy in enumerate(sim.state.robot_pos[0]):
+        assert tuple(f[pixel(r, xy)]) == MODE_COLOURS[int(sim.memory.mode[0, k])]
+
+
+def test_render_trajectory_frames_and_fixed_camera(paper_traj):
+    frames = render_trajectory(paper_traj, width=200, height=200, every=50, trail=20)
+    n = len(paper_traj)
+    assert len(frames) == len(range(0, n, 50)) + (0 if (n - 1) % 50 == 0 else 1)
+    assert all(f.shape == (200, 200, 3) and f.dtype == np.uint8 for f in frames)
+    assert not np.array_equal(frames[0], frames[-1])
+    with pytest.raises(ValueError, match="every"):
+        render_trajectory(paper_traj, every=0)
+
+
+def test_renderer_imports_only_numpy_and_the_core():
+    import ast
+
+    import hunting_env.render as render_module
+
+    tree = ast.parse(Path(render_module.__file__).read_text())
+    top = set()
+    for node in tree.body:  # module level: what importing the renderer pulls in
+        if isinstance(node, ast.Import):
+            top |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            top.add("." * node.level + (node.module or ""))
+    assert all(m in {"__future__", "math", "os", "collections.abc", "pathlib", "numpy"}
+               or m.startswith(".core.") for m in top), top
+    code = ("import sys, hunting_env.render\n"
+            "bad = [m for m in ('pettingzoo', 'pygame', 'imageio', 'hunting_env.env', "
+            "'hunting_env.hunting_v0', 'hunting_env.gym_envs', 'hunting_env.vector') "
+            "if m in sys.modules]\n"
+            "print(bad)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == "[]", (out.stdout, out.stderr)
