@@ -5,10 +5,13 @@ egocentric frame and the updated controller memory. The four navigation modes (s
 
 - tracking: deviated pursuit θ = β + α (eq 5), pure pursuit (α = 0) or the collision-course
   deviation α_cc = asin(vp sin ψ / vi) (spec §2);
-- obstacle avoidance by collision cone (spec §3);
+- obstacle avoidance by collision cone (spec §3), for robots in formation too (the formation
+  law ignores obstacles, and the prey may pass closer to one than l0);
 - cooperative robot–robot avoidance with the priority rule (spec §4): the paper's rule as written
   (orientation command toward the tangent point A, velocity command of eq 12) or the robust
-  variant (smallest rotation clearing every robot's and obstacle's cone);
+  variant (smallest rotation clearing every relevant robot's and nearby obstacle's cone, with
+  hand-back hysteresis, plus a last separation filter that makes a contact impossible within one
+  step — it holds even when a neighbour turns sharply, e.g. on entering formation);
 - circle formation at l0 with uniform spacing (spec §5).
 
 Nothing here reads global state: the same function drives the built-in scripted robots and the
@@ -18,6 +21,7 @@ Nothing here reads global state: the same function drives the built-in scripted 
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
 from .config import HuntingConfig
@@ -32,6 +36,9 @@ from .state import (
 )
 
 _EPS_ANGLE = 1e-3  # rad kept inside ±π/2 when an obstacle leaves no admissible tangent
+_TIE_TOL = 1e-5  # relative: ranges closer than this count as equal in the priority rule
+_SEPARATION_EPS = 0.02  # m kept free beyond contact by the separation filter (float32 views)
+_PROJECTION_SWEEPS = 4  # cyclic projections of the separation filter before its grid fallback
 
 
 def _take(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
@@ -111,63 +118,182 @@ def _yields_to(view: LocalView) -> np.ndarray:
     """
     r_self = norm(view.prey_rel)[:, None]
     r_other = norm(view.prey_rel[:, None, :] - view.other_rel)
-    tie = np.abs(r_self - r_other) <= 1e-9 * np.maximum(r_self, 1.0)
+    # Ranges come from float32 observations (≈ 1e-6 m resolution at these scales): a tighter
+    # tie test lets two robots at equal range each see itself nearer, and then neither acts.
+    tie = np.abs(r_self - r_other) <= _TIE_TOL * np.maximum(r_self, 1.0)
     farther = (r_self > r_other) & ~tie
     acts = view.other_in_formation | farther | (tie & ~view.other_lower)
     return acts & ~view.in_formation[:, None]
 
 
-def _robust_avoidance(view: LocalView, heading: np.ndarray, relevant: np.ndarray,
-                      side: np.ndarray, cfg: HuntingConfig) -> tuple[np.ndarray, ...]:
-    """Smallest rotation of ``heading`` whose velocity is outside every relevant robot's cone
-    (radius 2d + δ) and every nearby obstacle's cone, preferring the remembered or the paper's
-    side. Rows (R,); returns (heading, active, side, speed_scale)."""
+def _time_to_contact(rel: np.ndarray, rel_vel: np.ndarray, radius: np.ndarray | float
+                     ) -> np.ndarray:
+    """Time (s) until a target at ``rel`` (target − own, m) moving at −``rel_vel`` (own − target,
+    m/s) relative to us comes within ``radius`` (m); 0 if already inside while closing, inf if
+    never."""
+    pw = np.sum(rel * rel_vel, axis=-1)
+    w2 = np.sum(rel_vel * rel_vel, axis=-1)
+    p2 = np.sum(rel * rel, axis=-1)
+    disc = pw * pw - w2 * (p2 - np.asarray(radius) ** 2)
+    hit = (pw > 0) & (disc >= 0)
+    t = (pw - np.sqrt(np.maximum(disc, 0.0))) / np.maximum(w2, 1e-12)
+    return np.where(hit, np.maximum(t, 0.0), np.inf)
+
+
+def _blocked_headings(cand: np.ndarray, speed: np.ndarray, rel: np.ndarray, ovel: np.ndarray,
+                      relevant: np.ndarray, radius: np.ndarray, orel: np.ndarray,
+                      infl: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """(A, C) bool: candidate headings ``cand`` (A, C) rad at ``speed`` (A,) m/s that put the
+    relative velocity to a relevant robot (A, K) inside its cone (``radius`` (A, K) m), or the
+    own velocity inside a near obstacle's cone (A, M)."""
+    blocked = np.zeros(cand.shape, dtype=bool)
+    if relevant.any():
+        vel = speed[:, None, None, None] * unit(cand)[:, :, None, :]  # (A, C, 1, 2)
+        rv = vel - ovel[:, None, :, :]
+        hit = on_collision_course(rel[:, None, :, :], rv, radius[:, None, :],
+                                  inside_counts=False)
+        blocked |= (relevant[:, None, :] & hit).any(axis=2)
+    if orel.shape[1] and near.any():
+        ohit = on_collision_course(orel[:, None, :, :], unit(cand)[:, :, None, :],
+                                   infl[:, None, :], inside_counts=False)
+        blocked |= (near[:, None, :] & ohit).any(axis=2)
+    return blocked
+
+
+def _min_time_to_contact(cand: np.ndarray, speed: np.ndarray, rel: np.ndarray,
+                         ovel: np.ndarray, relevant: np.ndarray, orel: np.ndarray,
+                         obstacle_radius: np.ndarray, near: np.ndarray,
+                         cfg: HuntingConfig) -> np.ndarray:
+    """(A, C) s: for candidate headings ``cand`` at ``speed`` (A,), the soonest actual contact
+    (robots 2d apart, obstacles R_o + d) with a relevant robot or a near obstacle."""
+    d = cfg.robot_radius
+    vel = speed[:, None, None, None] * unit(cand)[:, :, None, :]
+    rv = vel - ovel[:, None, :, :]
+    t = np.where(relevant[:, None, :], _time_to_contact(rel[:, None, :, :], rv, 2 * d), np.inf)
+    t = t.min(axis=2)
+    if orel.shape[1]:
+        to = _time_to_contact(orel[:, None, :, :], vel, (obstacle_radius + d)[:, None, :])
+        t = np.minimum(t, np.where(near[:, None, :], to, np.inf).min(axis=2))
+    return t
+
+
+def _clear_heading(view: LocalView, heading: np.ndarray, speed: np.ndarray,
+                   relevant: np.ndarray, side: np.ndarray, radius: np.ndarray | float,
+                   cfg: HuntingConfig) -> tuple[np.ndarray, ...]:
+    """Smallest rotation of ``heading`` (R,) rad at ``speed`` (R,) m/s whose velocity is outside
+    every relevant robot's cone (``radius`` m: (R, K) per pair, or one for all) and every nearby
+    obstacle's cone (R_o + d + δ), preferring the remembered ``side`` or else the side of the
+    most imminent threat (pass behind it). Rows with no threat keep their heading and speed.
+
+    Where every direction is blocked at ``speed``, the search is repeated at the top speed vi;
+    where that is blocked too, the robot takes the direction (at vi) whose first actual contact
+    is latest: a boxed-in robot flees rather than stops (a stopped robot is simply run into).
+
+    Returns (heading, active, side, speed) — speed in m/s.
+    """
     p = cfg.controller
-    vi, d = cfg.robot_speed, cfg.robot_radius
-    radius = 2 * d + p.margin
-    own = vi * unit(heading)
-    rel_vel = own[:, None, :] - view.other_vel
-    threat = relevant & on_collision_course(view.other_rel, rel_vel, radius, inside_counts=False)
-    active = threat.any(axis=1)
+    d, vi = cfg.robot_radius, cfg.robot_speed
     rows = heading.shape[0]
     out_h, out_side = heading.copy(), np.zeros(rows, np.int8)
-    out_speed = np.ones(rows)
+    out_speed = np.asarray(speed, dtype=float).copy()
+    rad = np.broadcast_to(np.asarray(radius, dtype=float), relevant.shape)
+    k_obs = view.obstacle_radius.shape[1]
+    infl = np.where(view.obstacle_radius > 0, view.obstacle_radius + d + p.margin, 0.0)
+    near = (view.obstacle_radius > 0) & (norm(view.obstacle_rel) - infl < p.obstacle_range)
+    threat_now = _blocked_headings(heading[:, None], out_speed, view.other_rel, view.other_vel,
+                                   relevant, rad, view.obstacle_rel, infl, near)
+    active = threat_now[:, 0]
     if not active.any():
         return out_h, active, out_side, out_speed
     a = np.flatnonzero(active)
     h0, rel, ovel, rlv = heading[a], view.other_rel[a], view.other_vel[a], relevant[a]
-    # The paper's side: turn toward the most imminent threat (pass behind it).
-    t_cpa, _ = closest_approach(rel, ovel - own[a][:, None, :])
-    t_cpa = np.where(threat[a], t_cpa, np.inf)
-    j = np.argmin(t_cpa, axis=1)
-    toward = _take(rel, j)
+    orel, orad, near_a = view.obstacle_rel[a], view.obstacle_radius[a], near[a]
+    sp = out_speed[a]
+    own = sp[:, None] * unit(h0)
+    # The paper's side: turn toward the most imminent robot threat (pass behind it); for an
+    # obstacle alone, away from its centre (toward the nearer tangent).
+    rv = own[:, None, :] - ovel
+    ra = rad[a]
+    robot_threat = rlv & on_collision_course(rel, rv, ra, inside_counts=False)
+    t_hit = np.where(robot_threat, _time_to_contact(rel, rv, ra), np.inf)
+    toward = _take(rel, np.argmin(t_hit, axis=1))
+    if k_obs:
+        o_rel = _take(orel, np.argmin(np.where(near_a, norm(orel) - infl[a], np.inf), axis=1))
+        toward = np.where(np.isfinite(t_hit).any(axis=1)[:, None], toward, -o_rel)
     cross = np.cos(h0) * toward[:, 1] - np.sin(h0) * toward[:, 0]
     pref = np.where(side[a] != 0, side[a], np.where(cross >= 0, 1, -1)).astype(float)
     k = int(math.ceil(math.pi / p.robust_step))
     steps = np.arange(1, k + 1, dtype=float) * p.robust_step
     offsets = np.concatenate(([0.0], np.stack((steps, -steps), axis=1).ravel()))  # (C,)
     cand = h0[:, None] + pref[:, None] * offsets[None, :]  # (A, C)
-    vel = vi * unit(cand)  # (A, C, 2)
-    rv = vel[:, :, None, :] - ovel[:, None, :, :]
-    blocked = (rlv[:, None, :] & on_collision_course(rel[:, None, :, :], rv, radius,
-                                                     inside_counts=False)).any(axis=2)
-    k_obs = view.obstacle_radius.shape[1]
-    if k_obs:
-        orel, orad = view.obstacle_rel[a], view.obstacle_radius[a]
-        infl = np.where(orad > 0, orad + d + p.margin, 0.0)
-        near = (orad > 0) & (norm(orel) - infl < p.obstacle_range)
-        hit = on_collision_course(orel[:, None, :, :], unit(cand)[:, :, None, :],
-                                  infl[:, None, :], inside_counts=False)
-        blocked |= (near[:, None, :] & hit).any(axis=2)
-    free = ~blocked
+    free = ~_blocked_headings(cand, sp, rel, ovel, rlv, ra, orel, infl[a], near_a)
+    boxed = ~free.any(axis=1)
+    if boxed.any():
+        sp = np.where(boxed, vi, sp)
+        bx = np.flatnonzero(boxed)
+        free[bx] = ~_blocked_headings(cand[bx], sp[bx], rel[bx], ovel[bx], rlv[bx], ra[bx],
+                                      orel[bx], infl[a][bx], near_a[bx])
+        still = bx[~free[bx].any(axis=1)]
+        if still.size:
+            ttc = _min_time_to_contact(cand[still], sp[still], rel[still], ovel[still],
+                                       rlv[still], orel[still], orad[still], near_a[still], cfg)
+            free[still] = False
+            free[still, np.argmax(ttc, axis=1)] = True
     first = np.argmax(free, axis=1)
-    none = ~free.any(axis=1)
-    chosen = _take(cand, first)
-    out_h[a] = wrap_angle(chosen)
+    out_h[a] = wrap_angle(_take(cand, first))
     chosen_off = offsets[first] * pref
     out_side[a] = np.where(chosen_off > 0, 1, np.where(chosen_off < 0, -1, 0)).astype(np.int8)
-    out_speed[a] = np.where(none, 0.0, 1.0)  # boxed in on every side: stop
+    out_speed[a] = sp
     return out_h, active, out_side, out_speed
+
+
+def _robust_avoidance(view: LocalView, heading: np.ndarray, relevant: np.ndarray,
+                      side: np.ndarray, cfg: HuntingConfig) -> tuple[np.ndarray, ...]:
+    """Smallest rotation of ``heading`` whose velocity (at vi) is outside every relevant robot's
+    cone (radius 2d + δ) and every nearby obstacle's cone, preferring the remembered or the
+    paper's side. A robot already avoiding (``side`` ≠ 0) hands back only once its nominal
+    velocity clears the wider cone 2d + 2δ of a moving robot (hysteresis, as in the paper's
+    rule: no chattering); robots in formation keep 2d + δ, so that a late robot can still slip
+    between two of them onto the circle. Rows (R,); returns (heading, active, side,
+    speed_scale)."""
+    p = cfg.controller
+    wide = (side != 0)[:, None] & ~view.other_in_formation
+    radius = 2 * cfg.robot_radius + np.where(wide, 2 * p.margin, p.margin)
+    speed = np.full(heading.shape[0], cfg.robot_speed)
+    # Only a robot threat activates avoidance mode; obstacles are then kept clear as well.
+    own = cfg.robot_speed * unit(heading)
+    threat = relevant & on_collision_course(view.other_rel, own[:, None, :] - view.other_vel,
+                                            radius, inside_counts=False)
+    active = threat.any(axis=1)
+    if not active.any():
+        return heading, active, np.zeros(heading.shape[0], np.int8), np.ones(heading.shape[0])
+    out_h, out_side = heading.copy(), np.zeros(heading.shape[0], np.int8)
+    a = np.flatnonzero(active)  # search only where needed (rows are independent)
+    out_h[a], _, out_side[a], _ = _clear_heading(_subset(view, a), heading[a], speed[a],
+                                                 relevant[a], side[a], radius[a], cfg)
+    return out_h, active, out_side, np.ones(heading.shape[0])
+
+
+def _formation_obstacle_safety(view: LocalView, cmd: np.ndarray, side: np.ndarray,
+                               cfg: HuntingConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Keep a formation robot's velocity ``cmd`` (R, 2) m/s out of the cone of every obstacle
+    within D_obs (radius R_o + d + δ): the smallest rotation, on the remembered ``side``
+    first. The circle-formation law itself ignores obstacles, and the prey may pass closer
+    to one than l0. Returns (cmd, side)."""
+    d, p = cfg.robot_radius, cfg.controller
+    near = (view.obstacle_radius > 0) & (norm(view.obstacle_rel) - view.obstacle_radius - d
+                                         - p.margin < p.obstacle_range)
+    out, out_side = cmd.copy(), np.zeros(cmd.shape[0], np.int8)
+    rows = np.flatnonzero(near.any(axis=1))
+    if rows.size == 0:
+        return out, out_side
+    sub = _subset(view, rows)
+    no_robots = np.zeros(sub.other_rel.shape[:2], dtype=bool)
+    h, active, new_side, new_speed = _clear_heading(sub, angle_of(cmd[rows]), norm(cmd[rows]),
+                                                    no_robots, side[rows], 2 * d, cfg)
+    out[rows] = np.where(active[:, None], new_speed[:, None] * unit(h), cmd[rows])
+    out_side[rows] = new_side
+    return out, out_side
 
 
 def _paper_avoidance(view: LocalView, heading: np.ndarray, relevant: np.ndarray,
@@ -241,6 +367,73 @@ def _paper_avoidance(view: LocalView, heading: np.ndarray, relevant: np.ndarray,
     return out_h, active, out_side, out_partner, out_speed
 
 
+def _separation_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> np.ndarray:
+    """Last safety layer of the robust rule: keep every contact impossible within one step.
+
+    Each robot takes half of the remaining gap to each nearby robot as its own budget: its
+    velocity toward robot j may close at most (|Δp_j| − 2d − ε)/(2·dt), and toward an obstacle at
+    most (gap − d − ε)/dt (static: all of it). When both robots of a pair obey, the pair's
+    separation after the step is at least 2d whatever each one chose (the projection of the new
+    separation on the old direction shrinks by at most the two budgets), so the guarantee holds
+    even when a neighbour turns sharply, which velocity-based prediction cannot foresee.
+    Velocities that satisfy every constraint pass unchanged. Others are projected onto the
+    violated constraints (cyclic projections onto half-planes: the nearest admissible velocity
+    for one active constraint), capped at vi; rows still infeasible after that take the
+    feasible candidate (headings every robust_step, speeds up to vi) nearest the command, or,
+    where none is feasible (already touching), the least violating one.
+    ``cmd`` (R, 2) m/s egocentric; returns the filtered (R, 2).
+    """
+    d, vi, dt = cfg.robot_radius, cfg.robot_speed, cfg.dt
+    reach = vi * dt + _SEPARATION_EPS  # farther than this, no one step can close the gap
+    dist = norm(view.other_rel)
+    near_rob = dist - 2 * d < 2 * reach
+    odist = norm(view.obstacle_rel)
+    ogap = odist - view.obstacle_radius - d
+    near_obs = (view.obstacle_radius > 0) & (ogap < reach)
+    rows = np.flatnonzero(near_rob.any(axis=1) | near_obs.any(axis=1))
+    if rows.size == 0:
+        return cmd
+    # Unit vectors toward each neighbour / obstacle (Rn, K, 2) and allowed closing (Rn, K) m/s.
+    e = np.concatenate((view.other_rel[rows] / np.maximum(dist[rows], 1e-9)[..., None],
+                        view.obstacle_rel[rows] / np.maximum(odist[rows], 1e-9)[..., None]),
+                       axis=1)
+    lim = np.concatenate((
+        np.where(near_rob[rows], (dist[rows] - 2 * d - _SEPARATION_EPS) / (2 * dt), np.inf),
+        np.where(near_obs[rows], (ogap[rows] - _SEPARATION_EPS) / dt, np.inf)), axis=1)
+
+    def worst_slack(v: np.ndarray) -> np.ndarray:  # (Rn,) min over constraints, ≥ 0 = fine
+        return (lim - (v[:, None, 0] * e[..., 0] + v[:, None, 1] * e[..., 1])).min(axis=1)
+
+    c = cmd[rows]
+    if (worst_slack(c) >= 0).all():
+        return cmd
+    v = c.copy()
+    for _ in range(_PROJECTION_SWEEPS):
+        for k in range(e.shape[1]):
+            excess = v[:, 0] * e[:, k, 0] + v[:, 1] * e[:, k, 1] - lim[:, k]
+            v -= np.where(excess > 0, excess, 0.0)[:, None] * e[:, k]
+    v *= np.minimum(1.0, vi / np.maximum(norm(v), 1e-12))[:, None]
+    stuck = np.flatnonzero(worst_slack(v) < 0)
+    if stuck.size:
+        k = int(math.ceil(math.pi / cfg.controller.robust_step))
+        angles = np.arange(2 * k) * (math.pi / k)
+        speeds = vi * np.linspace(0.0, 1.0, 7)
+        grid = (speeds[:, None, None] * unit(angles)[None, :, :]).reshape(-1, 2)  # (S·H, 2)
+        cs = c[stuck]
+        cand = np.concatenate((cs[:, None, :], np.broadcast_to(grid, (stuck.size,) + grid.shape)),
+                              axis=1)  # (Rs, C, 2); slot 0 = the command itself
+        es = e[stuck][:, None, :, :]
+        cl = cand[:, :, None, 0] * es[..., 0] + cand[:, :, None, 1] * es[..., 1]
+        worst = (lim[stuck][:, None, :] - cl).min(axis=2)  # (Rs, C) m/s: ≥ 0 = feasible
+        feasible = worst >= 0
+        cost = np.where(feasible, norm(cand - cs[:, None, :]), np.inf)
+        pick = np.where(feasible.any(axis=1), np.argmin(cost, axis=1), np.argmax(worst, axis=1))
+        v[stuck] = _take(cand, pick)
+    out = cmd.copy()
+    out[rows] = v
+    return out
+
+
 def formation_velocity(view: LocalView, cfg: HuntingConfig) -> np.ndarray:
     """Circle-formation law (spec §5): u = vp ê(θp) + sat_{vi−vp}[k_r(l0−ρ)ê_r + ρ ω ê_φ],
     ω = (k_φ/2)(g⁺ − g⁻). Egocentric (R, 2) m/s."""
@@ -300,14 +493,20 @@ def guidance_step(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray,
     cmd = speed[:, None] * unit(heading)
     form = v.in_formation
     if form.any():
-        cmd[form] = formation_velocity(_subset(v, form), cfg)
+        fv = _subset(v, form)
+        # Formation robots keep off obstacles too, under every rule (their side is remembered
+        # in obstacle_side, as a tracking robot's is).
+        cmd[form], obs_side[form] = _formation_obstacle_safety(
+            fv, formation_velocity(fv, cfg), mem.obstacle_side[form], cfg)
+    if p.avoidance == "robust":
+        cmd = _separation_filter(v, cmd, cfg)
     mode = np.where(form, MODE_FORMATION,
                     np.where(avoid_active, MODE_AVOIDANCE,
                              np.where(obs_active, MODE_OBSTACLE, MODE_TRACKING))).astype(np.int8)
     tracking_like = ~form
     new = GuidanceMemory(
         mode=mode.reshape(lead),
-        obstacle_side=np.where(tracking_like, obs_side, 0).astype(np.int8).reshape(lead),
+        obstacle_side=obs_side.astype(np.int8).reshape(lead),
         avoid_side=np.where(tracking_like & avoid_active, avoid_side, 0).astype(np.int8)
         .reshape(lead),
         avoid_partner=np.where(tracking_like, partner, -1).astype(np.int8).reshape(lead),

@@ -93,9 +93,14 @@ def gap_heading(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
 
 
 def prey_heading_command(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
-    """Desired prey heading (B,) rad for the configured scripted model."""
+    """Desired prey heading (B,) rad for the configured scripted model.
+
+    The world turns the prey to this heading by the end of the step (within the turn-rate
+    limit), so the time-varying laws are evaluated at the step's end, t + dt: then θp(t) follows
+    θ0 + A sin(Ωt) or θ0 + ωt at every step instead of lagging one step behind.
+    """
     model = cfg.prey
-    t, th0 = state.time, state.prey_heading0
+    t, th0 = state.time + cfg.dt, state.prey_heading0
     if model == "straight":
         heading = th0.copy()
     elif model == "sinusoid":

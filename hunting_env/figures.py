@@ -1,0 +1,136 @@
+"""``hunting-env figures``: the paper's Fig. 5 and Fig. 6 and the per-robot events, reproduced.
+
+Runs the Table 1 scenario (``HuntingConfig()`` defaults: prey at (12, 12) heading +x at 2 m/s,
+four robots at 3 m/s with α = ±15°) under the paper's controller until the enclosure holds, and
+writes into ``--out`` (default ``figures/``):
+
+- ``fig5_paths.png``: paths of the prey and the robots (Fig. 5);
+- ``fig6_headings.png``: orientation angles θi and θp over time (Fig. 6);
+- ``fig5_rules.png``: the paper's avoidance rule as written beside the robust rule (same
+  scenario), unless ``--no-compare``;
+- ``events.md``: per robot, the controller's mode switches with their times, the time to
+  reach l0 and the time to enclose (also printed on stdout), for every rule drawn.
+
+Example::
+
+    hunting-env figures --out figures/                 # robust rule (the default)
+    hunting-env figures --avoidance paper --out figures_paper/
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+
+import numpy as np
+
+from .core.config import AVOIDANCE_RULES, PREY_MODELS, HuntingConfig, make_config
+from .core.rollout import Trajectory, run_scripted
+
+
+def paper_trajectory(avoidance: str = "robust", prey: str = "straight",
+                     config: HuntingConfig | None = None) -> Trajectory:
+    """The Table 1 scenario under the paper's controller, recorded until the enclosure holds
+    (or max_cycles)."""
+    cfg = make_config(config, scenario="paper", avoidance=avoidance, prey=prey)
+    return run_scripted(cfg, seed=0)
+
+
+def _fmt_time(t: float) -> str:
+    return f"{t:.1f}" if math.isfinite(t) else "—"
+
+
+def events_table(traj: Trajectory, title: str | None = None) -> str:
+    """Markdown: one row per robot with its start, α, mode switches (time s: from → to), time
+    to l0, path length, plus the run's enclosure time and contact counts."""
+    from .plots import mode_switches  # plots imports matplotlib lazily: safe without it
+
+    cfg = traj.cfg
+    switches = mode_switches(traj)
+    steps = np.linalg.norm(np.diff(traj.robot_pos, axis=0), axis=-1).sum(axis=0)
+    m = traj.metrics
+    lines = []
+    if title:
+        lines += [f"### {title}", ""]
+    lines += [
+        "| robot | start (m) | α (°) | mode switches (t s: from → to) | time to l0 (s) "
+        "| path (m) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for i in range(traj.robot_pos.shape[1]):
+        x, y = traj.robot_pos[0, i]
+        sw = "; ".join(f"{t:.1f}: {a} → {b}" for t, a, b in switches[i]) or "none"
+        t_l0 = m.get("time_to_l0", [math.nan] * (i + 1))[i]
+        lines.append(f"| R{i + 1} | ({x:g}, {y:g}) | {math.degrees(cfg.alphas[i]):+.0f} | {sw} "
+                     f"| {_fmt_time(t_l0)} | {steps[i]:.1f} |")
+    lines += [
+        "",
+        f"- time to enclose: {_fmt_time(m.get('time_to_enclose', math.nan))} s "
+        f"(held {cfg.enclose_hold_time:g} s; tolerances {cfg.enclose_radius_tol:g} m, "
+        f"{math.degrees(cfg.enclose_gap_tol):g}°)",
+        f"- robot–robot contacts: {m.get('robot_collisions', 0)}, minimum separation "
+        f"{m.get('min_separation', math.nan):.2f} m (contact below 2d = "
+        f"{2 * cfg.robot_radius:g} m)",
+        f"- prey: {cfg.prey}, θp0 = {math.degrees(cfg.prey_heading):g}°, vp = "
+        f"{cfg.prey_speed:g} m/s; robots vi = {cfg.robot_speed:g} m/s, d = "
+        f"{cfg.robot_radius:g} m, l0 = {cfg.formation_radius:g} m, dt = {cfg.dt:g} s; "
+        f"avoidance rule: {cfg.controller.avoidance}",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="hunting-env figures",
+        description="Reproduce the paper's Fig. 5 (paths) and Fig. 6 (orientation angles) for "
+                    "the Table 1 scenario, with a table of per-robot events.")
+    p.add_argument("--out", default="figures", help="output folder (default: figures/)")
+    p.add_argument("--avoidance", default="robust", choices=[r for r in AVOIDANCE_RULES],
+                   help="robot–robot avoidance rule for Fig. 5/6 (default: robust)")
+    p.add_argument("--prey", default="straight", choices=list(PREY_MODELS),
+                   help="scripted prey model (the paper: straight)")
+    p.add_argument("--no-compare", action="store_true",
+                   help="skip the paper-rule vs robust-rule comparison figure")
+    p.add_argument("--dpi", type=int, default=130, help="PNG resolution (default 130)")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``hunting-env figures``; returns the exit status."""
+    args = _parser().parse_args(argv)
+    from . import plots  # raises a clear ImportError without matplotlib
+
+    os.makedirs(args.out, exist_ok=True)
+    traj = paper_trajectory(args.avoidance, args.prey)
+    rule = f"{args.avoidance} avoidance rule"
+    written = [
+        plots.save(plots.paper_figure5(traj, title=f"Fig. 5: paths ({rule})"),
+                   os.path.join(args.out, "fig5_paths.png"), dpi=args.dpi),
+        plots.save(plots.paper_figure6(traj, title=f"Fig. 6: orientation angles ({rule})"),
+                   os.path.join(args.out, "fig6_headings.png"), dpi=args.dpi),
+    ]
+    tables = [events_table(traj, f"Table 1 scenario, {rule}, prey {args.prey}")]
+    if not args.no_compare:
+        runs = {r: (traj if r == args.avoidance else paper_trajectory(r, args.prey))
+                for r in ("paper", "robust")}
+        fig = plots.compare_paths({f"{r} rule": t for r, t in runs.items()},
+                                  title="Robot–robot avoidance: the paper's rule as written vs "
+                                        "the robust rule (Table 1 scenario)")
+        written.append(plots.save(fig, os.path.join(args.out, "fig5_rules.png"), dpi=args.dpi))
+        tables += [events_table(t, f"Table 1 scenario, {r} avoidance rule, prey {args.prey}")
+                   for r, t in runs.items() if r != args.avoidance]
+    text = "\n".join(tables)
+    path = os.path.join(args.out, "events.md")
+    with open(path, "w", encoding="utf-8") as f:
+        f.write("# Per-robot events\n\n" + text)
+    written.append(path)
+    sys.stdout.write(text + "\n")
+    sys.stdout.write("wrote " + ", ".join(written) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
