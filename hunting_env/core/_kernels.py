@@ -340,18 +340,8 @@ def observe(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, aren
             gp, gm = _gap_pair(bearing, in_form[b], i)
             o[7] = gp / TWO_PI
             o[8] = gm / TWO_PI
-            _nearest(rp[b, i], op[b], orad[b], k_obs, surf, used, nearest)
-            for q in range(k_obs):
-                base = o_obs + 4 * q
-                k = nearest[q]
-                if k < 0:
-                    o[base] = o[base + 1] = o[base + 2] = o[base + 3] = 0.0
-                else:
-                    dx, dy = op[b, k, 0] - rp[b, i, 0], op[b, k, 1] - rp[b, i, 1]
-                    o[base] = (c * dx + s * dy) / L
-                    o[base + 1] = (-s * dx + c * dy) / L
-                    o[base + 2] = orad[b, k] / L
-                    o[base + 3] = 1.0
+            _write_obstacles(o, o_obs, rp[b, i], c, s, op[b], orad[b], k_obs, L, surf, used,
+                             nearest)
             q = 0
             for j in range(n):
                 if j == i:
@@ -379,19 +369,8 @@ def observe(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, aren
             o[base + 2] = (c * vx + s * vy) / V
             o[base + 3] = (-s * vx + c * vy) / V
             o[base + 4] = 1.0 if in_form[b, j] else 0.0
-        _nearest(pp[b], op[b], orad[b], k_obs, surf, used, nearest)
         po = 1 + 5 * n
-        for q in range(k_obs):
-            base = po + 4 * q
-            k = nearest[q]
-            if k < 0:
-                o[base] = o[base + 1] = o[base + 2] = o[base + 3] = 0.0
-            else:
-                dx, dy = op[b, k, 0] - pp[b, 0], op[b, k, 1] - pp[b, 1]
-                o[base] = (c * dx + s * dy) / L
-                o[base + 1] = (-s * dx + c * dy) / L
-                o[base + 2] = orad[b, k] / L
-                o[base + 3] = 1.0
+        _write_obstacles(o, po, pp[b], c, s, op[b], orad[b], k_obs, L, surf, used, nearest)
         w = po + 4 * k_obs
         if has_arena:
             o[w] = (pp[b, 0] - arena[0]) / L
@@ -400,6 +379,24 @@ def observe(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, aren
             o[w + 3] = (arena[3] - pp[b, 1]) / L
         else:
             o[w] = o[w + 1] = o[w + 2] = o[w + 3] = 0.0
+
+
+@njit(cache=True, inline="always")
+def _write_obstacles(o, start, p, c, s, op, orad, k_obs, L, surf, used, nearest):
+    """Write the k_obs nearest obstacles seen from ``p`` (heading cos c, sin s) into
+    ``o[start:]``: x, y (egocentric, / L), radius / L, present; zeros for an empty record."""
+    _nearest(p, op, orad, k_obs, surf, used, nearest)
+    for q in range(k_obs):
+        base = start + 4 * q
+        k = nearest[q]
+        if k < 0:
+            o[base] = o[base + 1] = o[base + 2] = o[base + 3] = 0.0
+        else:
+            dx, dy = op[k, 0] - p[0], op[k, 1] - p[1]
+            o[base] = (c * dx + s * dy) / L
+            o[base + 1] = (-s * dx + c * dy) / L
+            o[base + 2] = orad[k] / L
+            o[base + 3] = 1.0
 
 
 @njit(cache=True, inline="always")
