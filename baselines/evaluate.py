@@ -89,8 +89,8 @@ import numpy as np
 
 from hunting_env.core.config import PAPER_ALPHAS, PREY_MODELS, GuidanceParams, HuntingConfig
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
-from hunting_env.core.rollout import Recorder, Trajectory
-from hunting_env.core.sim import HuntingSim
+from hunting_env.core.rollout import Trajectory
+from hunting_env.core.rollout import run_episodes as run_batch
 from hunting_env.policies import PolicyRunner, is_predictor
 
 from .policies import RandomPolicy
@@ -285,34 +285,22 @@ def run_episodes(cfg: HuntingConfig, episodes: int, seed: int = 0, robot_policy:
     ``robot_policy``: a predictor over robot observation rows (B·N, D), ``row = env * N + i``;
     None = the built-in controller ``cfg.controller``. ``prey_policy``: a predictor over prey
     observations (B, Dp); None = the scripted model ``cfg.prey``. Each episode's metrics are
-    read at its own termination or truncation step.
+    read at its own termination or truncation step (``hunting_env.core.rollout.run_episodes``).
     """
     if not (isinstance(episodes, (int, np.integer)) and episodes >= 1):
         raise ValueError(f"episodes={episodes!r} is invalid: allowed an integer >= 1")
     b, n = int(episodes), cfg.n_robots
-    sim = HuntingSim(cfg, b)
-    sim.reset(seed=seed)
-    robots = None if robot_policy is None else PolicyRunner(robot_policy, b * n, deterministic)
-    prey = None if prey_policy is None else PolicyRunner(prey_policy, b, deterministic)
-    recorder = Recorder(sim, 0)
-    records: list[dict[str, Any] | None] = [None] * b
-    finished = np.zeros(b, dtype=bool)
-    batched_steps = 0
-    while not finished.all():
-        ra = None if robots is None else robots(sim.robot_obs.reshape(b * n, -1)).reshape(b, n, 2)
-        pa = None if prey is None else prey(sim.prey_obs)
-        out = sim.step(ra, pa)
-        batched_steps += 1
-        if not finished[0]:
-            recorder.add()
-        ended = (out.terminated | out.truncated) & ~finished
-        for k in np.flatnonzero(ended):
-            records[k] = {**sim.metrics.summary(int(k)), "seed": int(seed) + int(k),
-                          "steps": int(sim.state.steps[k]), "terminated": bool(out.terminated[k])}
-        finished |= ended
-    traj = recorder.trajectory()
-    traj.metrics = dict(records[0])  # the metrics at its own end, not the batch's
-    return Batch([r for r in records if r is not None], traj, batched_steps * b)
+    robot_fn = prey_fn = None
+    if robot_policy is not None:
+        robots = PolicyRunner(robot_policy, b * n, deterministic)
+
+        def robot_fn(obs: np.ndarray) -> np.ndarray:
+            return robots(obs.reshape(b * n, -1)).reshape(b, n, 2)
+
+    if prey_policy is not None:
+        prey_fn = PolicyRunner(prey_policy, b, deterministic)
+    run = run_batch(cfg, b, seed, robot_fn, prey_fn, record_first=True)
+    return Batch(run.records, run.trajectory, run.env_steps)
 
 
 def _finite(values: Sequence[float]) -> np.ndarray:

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from .core.config import AVOIDANCE_RULES, PREY_MODELS, HuntingConfig, make_config
-from .core.sim import HuntingSim
+from .core.rollout import run_episodes
 
 TARGET_PREY = ("straight", "sinusoid", "turn")
 """Prey models the robust rule must enclose in at least TARGET_ENCLOSURE of the episodes."""
@@ -55,28 +55,15 @@ def run_batch(prey: str, rule: str, n_obstacles: int, episodes: int, seed: int =
     cfg = make_config(config, scenario="random", n_obstacles=n_obstacles, prey=prey,
                       avoidance=rule)
     t0 = time.perf_counter()
-    sim = HuntingSim(cfg, batch_size=episodes)
-    sim.reset(seed=seed)
-    met = sim.metrics
-    ended = np.zeros(episodes, dtype=bool)
-    tte = np.full(episodes, np.nan)
-    robot_contacts = np.zeros(episodes, dtype=np.int64)
-    obstacle_contacts = np.zeros(episodes, dtype=np.int64)
-    min_sep = np.full(episodes, np.inf)
-    min_clear = np.full(episodes, np.inf)
-    steps = 0
-    while not ended.all() and steps < cfg.max_cycles:
-        out = sim.step()
-        steps += 1
-        now = (out.terminated | out.truncated) & ~ended
-        if now.any():  # an episode's record is its metrics on the step it ended
-            tte[now] = met.time_to_enclose[now]
-            robot_contacts[now] = met.robot_collisions[now]
-            obstacle_contacts[now] = met.obstacle_collisions[now]
-            min_sep[now] = met.min_separation[now]
-            min_clear[now] = met.min_obstacle_clearance[now]
-            ended |= now
+    run = run_episodes(cfg, episodes, seed)
     runtime = time.perf_counter() - t0
+    rec = run.records
+    tte = np.array([r["time_to_enclose"] for r in rec])
+    robot_contacts = np.array([r["robot_collisions"] for r in rec])
+    obstacle_contacts = np.array([r["obstacle_collisions"] for r in rec])
+    min_sep = np.array([r["min_separation"] for r in rec])
+    min_clear = np.array([r["min_obstacle_clearance"] for r in rec])
+    steps = max(r["steps"] for r in rec)
     enclosed = np.isfinite(tte)
     seeds = seed + np.arange(episodes)
 

@@ -6,7 +6,9 @@ at one instant, with optional trails) or a ``Trajectory`` (one world over time).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -128,3 +130,56 @@ def run_scripted(cfg: HuntingConfig, seed: int = 0, steps: int | None = None,
         if stop_on_end and (out.terminated[0] or out.truncated[0]):
             break
     return rec.trajectory()
+
+
+@dataclass
+class EpisodeBatch:
+    """Episodes run together as one batch, each read at its own end."""
+
+    records: list[dict[str, Any]]
+    """Per episode b: ``Metrics.summary(b)`` on the step it ended, plus ``seed``, ``steps`` and
+    ``terminated``."""
+    trajectory: Trajectory | None
+    """Episode 0 recorded up to its last step (None unless asked for)."""
+    env_steps: int
+    """World-steps simulated (batch size × batched steps)."""
+
+
+def run_episodes(cfg: HuntingConfig, episodes: int, seed: int = 0,
+                 robot_actions: Callable[[np.ndarray], np.ndarray] | None = None,
+                 prey_actions: Callable[[np.ndarray], np.ndarray] | None = None,
+                 record_first: bool = False) -> EpisodeBatch:
+    """Run ``episodes`` episodes (episode b seeded ``seed + b``) as one ``HuntingSim`` batch.
+
+    ``robot_actions(robot_obs (B, N, D)) -> (B, N, 2)`` and ``prey_actions(prey_obs (B, Dp))
+    -> (B, 2)`` drive the robots / the prey; None = the built-in controller / the scripted
+    model. Finished episodes keep stepping (the batch moves together) but their record is
+    taken on the step they ended and never read again; stepping stops when all have ended.
+    """
+    if not (isinstance(episodes, (int, np.integer)) and episodes >= 1):
+        raise ValueError(f"episodes={episodes!r} is invalid: allowed an integer >= 1")
+    b = int(episodes)
+    sim = HuntingSim(cfg, b)
+    sim.reset(seed=seed)
+    recorder = Recorder(sim, 0) if record_first else None
+    records: list[dict[str, Any] | None] = [None] * b
+    finished = np.zeros(b, dtype=bool)
+    steps = 0
+    while not finished.all():
+        ra = None if robot_actions is None else robot_actions(sim.robot_obs)
+        pa = None if prey_actions is None else prey_actions(sim.prey_obs)
+        out = sim.step(ra, pa)
+        steps += 1
+        if recorder is not None and not finished[0]:
+            recorder.add()
+        ended = (out.terminated | out.truncated) & ~finished
+        for k in np.flatnonzero(ended):
+            records[k] = {**sim.metrics.summary(int(k)), "seed": int(seed) + int(k),
+                          "steps": int(sim.state.steps[k]),
+                          "terminated": bool(out.terminated[k])}
+        finished |= ended
+    traj = None
+    if recorder is not None:
+        traj = recorder.trajectory()
+        traj.metrics = dict(records[0])  # its metrics at its own end, not the batch's
+    return EpisodeBatch([r for r in records if r is not None], traj, steps * b)
