@@ -49,7 +49,7 @@ class PreyArgs(TrainArgs):
     """Train the prey (PPO or SAC) against the paper's controller or a predator policy."""
 
     total_timesteps: int = 6_000_000
-    """Training samples to collect (one per world per step); ≈ 16 min at ≈ 6,000 steps/s."""
+    """Training samples to collect (one per world per step); ≈ 8.5 min at ≈ 12,000 steps/s."""
     num_envs: int = 64
     """Parallel worlds in the batched vector env (one process)."""
     n_steps: int = 128
