@@ -214,40 +214,44 @@ def _check_spaces(model: Any, size: int, who: str, label: str) -> None:
                          "expected (2,)")
 
 
+def _resolve_policy(spec: Any, label: str | None, obs_dim: int, who: str) -> Side | None:
+    """The kinds of side a predator and a prey share: ``random``, an SB3 ``.zip`` (its
+    observation size checked against ``obs_dim``) or a predictor object; None otherwise."""
+    if spec == "random":
+        return Side(label or spec, make_policy=RandomPolicy, deterministic=False)
+    if isinstance(spec, (str, Path)) and str(spec).endswith(".zip"):
+        model = load_sb3(spec)
+        _check_spaces(model, obs_dim, who, str(spec))
+        return Side(label or Path(spec).stem, make_policy=lambda _seed: model)
+    if not isinstance(spec, (str, Path)) and is_predictor(spec):
+        return Side(label or type(spec).__name__, make_policy=lambda _seed: spec)
+    return None
+
+
 def resolve_predator(spec: Any, cfg: HuntingConfig, label: str | None = None) -> Side:
     """A predator by name, ``.zip`` path or predictor object (clear error otherwise)."""
     if isinstance(spec, str) and spec in _CONTROLLERS:
         tracking, avoidance, _ = _CONTROLLERS[spec]
         params = GuidanceParams(tracking=tracking, avoidance=avoidance, alphas=PAPER_ALPHAS)
         return Side(label or spec, controller=params)
-    if spec == "random":
-        return Side(label or spec, make_policy=RandomPolicy, deterministic=False)
-    if isinstance(spec, (str, Path)) and str(spec).endswith(".zip"):
-        model = load_sb3(spec)
-        _check_spaces(model, obs_size(robot_obs_layout(cfg.n_robots, cfg.obs_obstacles)),
-                      "robot", str(spec))
-        return Side(label or Path(spec).stem, make_policy=lambda _seed: model)
-    if not isinstance(spec, (str, Path)) and is_predictor(spec):
-        return Side(label or type(spec).__name__, make_policy=lambda _seed: spec)
-    raise ValueError(f"predator {spec!r} is invalid: allowed one of {sorted(PREDATORS)}, the path "
-                     "of an SB3 .zip, or an object with predict()")
+    side = _resolve_policy(spec, label, obs_size(robot_obs_layout(cfg.n_robots,
+                                                                  cfg.obs_obstacles)), "robot")
+    if side is None:
+        raise ValueError(f"predator {spec!r} is invalid: allowed one of {sorted(PREDATORS)}, the "
+                         "path of an SB3 .zip, or an object with predict()")
+    return side
 
 
 def resolve_prey(spec: Any, cfg: HuntingConfig, label: str | None = None) -> Side:
     """A prey by name, ``.zip`` path or predictor object (clear error otherwise)."""
     if isinstance(spec, str) and spec in PREY_MODELS:
         return Side(label or spec, prey_model=spec)
-    if spec == "random":
-        return Side(label or spec, make_policy=RandomPolicy, deterministic=False)
-    if isinstance(spec, (str, Path)) and str(spec).endswith(".zip"):
-        model = load_sb3(spec)
-        _check_spaces(model, obs_size(prey_obs_layout(cfg.n_robots, cfg.obs_obstacles)),
-                      "prey", str(spec))
-        return Side(label or Path(spec).stem, make_policy=lambda _seed: model)
-    if not isinstance(spec, (str, Path)) and is_predictor(spec):
-        return Side(label or type(spec).__name__, make_policy=lambda _seed: spec)
-    raise ValueError(f"prey {spec!r} is invalid: allowed one of {sorted(PREY)}, the path of an "
-                     "SB3 .zip, or an object with predict()")
+    side = _resolve_policy(spec, label, obs_size(prey_obs_layout(cfg.n_robots,
+                                                                 cfg.obs_obstacles)), "prey")
+    if side is None:
+        raise ValueError(f"prey {spec!r} is invalid: allowed one of {sorted(PREY)}, the path of "
+                         "an SB3 .zip, or an object with predict()")
+    return side
 
 
 def _check_scenario(name: Any) -> str:
