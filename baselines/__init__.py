@@ -1,7 +1,7 @@
 """Baselines: the paper's controller and the scripted prey as SB3-style policies, and the
 evaluation harness behind ``hunting-env evaluate``.
 
-- ``baselines.policies``: ``DeviatedPursuit``, ``PurePursuit``, ``CollisionCourse`` (robots,
+- ``baselines.controllers``: ``DeviatedPursuit``, ``PurePursuit``, ``CollisionCourse`` (robots,
   from each robot's own observation; bit-identical to the core's built-in controller),
   ``ScriptedPrey`` (the prey models from the prey's observation) and ``RandomPolicy`` — all with
   ``predict(observation, state, episode_start, deterministic)``.
@@ -13,7 +13,7 @@ The evaluation module (matplotlib, tqdm, optional SB3) is imported on first use 
 
 from __future__ import annotations
 
-from .policies import (
+from .controllers import (
     CollisionCourse,
     DeviatedPursuit,
     GuidancePolicy,

@@ -22,7 +22,7 @@ avoidance), ``pure`` / ``pure-paper`` (pure pursuit α = 0), ``collision_course`
 ``collision_course-paper`` (α_cc = asin(vp sin ψ / vi)), ``random`` (uniform actions), or the
 path of a Stable-Baselines3 ``.zip`` (PPO/A2C, SAC, TD3) trained on robot observations with
 shared parameters (one row per robot, ``row = env * N + i``). Named controllers run as the
-core's built-in controller (``HuntingConfig.controller``), which ``baselines.policies``
+core's built-in controller (``HuntingConfig.controller``), which ``baselines.controllers``
 reproduces bit for bit from observations.
 
 Prey (``PREY``): the scripted models ``straight``, ``sinusoid``, ``turn``, ``apollonius``,
@@ -91,9 +91,9 @@ from hunting_env.core.config import PAPER_ALPHAS, PREY_MODELS, GuidanceParams, H
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
 from hunting_env.core.rollout import Trajectory
 from hunting_env.core.rollout import run_episodes as run_batch
-from hunting_env.policies import PolicyRunner, is_predictor
+from hunting_env.predictors import PolicyRunner, is_predictor
 
-from .policies import RandomPolicy
+from .controllers import RandomPolicy
 
 DEFAULT_OUT = "out/evaluate"
 CONFIDENCE = 0.95

@@ -4,9 +4,9 @@ The same work on both sides: 4 robots/adversaries, 1 prey, 2 obstacles, random c
 actions for every agent (the prey is an agent here, as in ``simple_tag``), pre-drawn outside
 the timed loops.
 
-1. PettingZoo parallel step, one env: ``hunting_v0.parallel_env`` vs MPE2 ``simple_tag_v3``.
+1. PettingZoo parallel step, one env: ``hunting_v1.parallel_env`` vs MPE2 ``simple_tag_v3``.
 2. Vectorized step at B = 4096: ``hunting_env.vector.HuntingBatchEnv`` (and the registered
-   ``Predators-v0`` vector entry point with a straight scripted prey) vs VMAS ``simple_tag`` on
+   ``Predators-v1`` vector entry point with a straight scripted prey) vs VMAS ``simple_tag`` on
    the CPU.
 3. ``render_mode="rgb_array"`` step + render at 700 × 700: ours vs MPE2.
 
@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import anchors  # noqa: E402  (benchmarks/anchors.py: the MPE2 and VMAS measurements)
 
-from hunting_env import hunting_v0  # noqa: E402
+from hunting_env import hunting_v1  # noqa: E402
 from hunting_env.vector import HuntingBatchEnv  # noqa: E402
 
 WORK = dict(scenario="random", n_obstacles=2, n_robots=4, max_cycles=10**9)
@@ -52,7 +52,7 @@ def _timed(step, seconds: float, check_every: int = 64) -> float:
 
 def ours_parallel(seconds: float, render: bool = False) -> float:
     """Env-steps/s (or step+render frames/s) of one PettingZoo parallel env."""
-    env = hunting_v0.parallel_env(prey="agent", render_mode="rgb_array" if render else None,
+    env = hunting_v1.parallel_env(prey="agent", render_mode="rgb_array" if render else None,
                                   **WORK)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
@@ -80,10 +80,10 @@ def ours_batch(seconds: float, num_envs: int) -> float:
 
 
 def ours_gym_vector(seconds: float, num_envs: int) -> float:
-    """Env-steps/s of ``gym.make_vec('hunting_env/Predators-v0', vector_entry_point)``."""
+    """Env-steps/s of ``gym.make_vec('hunting_env/Predators-v1', vector_entry_point)``."""
     import gymnasium as gym
 
-    env = gym.make_vec("hunting_env/Predators-v0", num_envs=num_envs,
+    env = gym.make_vec("hunting_env/Predators-v1", num_envs=num_envs,
                        vectorization_mode="vector_entry_point", prey="straight",
                        scenario="random", n_obstacles=2)
     env.reset(seed=0)
@@ -112,7 +112,7 @@ def main(argv: list[str] | None = None) -> int:
     vmas = anchors.vmas_steps_per_s(num_envs=b, seconds=s)
     add(f"batched step, B={b} (env-steps/s) vs VMAS simple_tag CPU", ours_batch(s, b), vmas,
         "≥ 10×")
-    add(f"Predators-v0 make_vec, B={b}, straight prey (env-steps/s) vs VMAS",
+    add(f"Predators-v1 make_vec, B={b}, straight prey (env-steps/s) vs VMAS",
         ours_gym_vector(s, b), vmas, "—")
     add("rgb_array step+render 700×700 (frames/s) vs MPE2", ours_parallel(s, render=True),
         anchors.mpe2_step_render_per_s(s), "≥ 2×")

@@ -1,9 +1,9 @@
 """hunting_env: multi-robot hunting (Belkhouche, Belkhouche & Rastgoufard) as an RL environment.
 
-- ``hunting_env.hunting_v0``: the PettingZoo env (``parallel_env()``, ``env()``, ``raw_env``).
-- Gymnasium ids registered on import: ``hunting_env/PreyEscape-v0`` (learner = prey) and
-  ``hunting_env/Predators-v0`` (learner = all robots), each with a vector entry point.
-- ``hunting_env.core``: the pure-NumPy batched simulator and the paper's controller.
+- ``hunting_env.hunting_v1``: the PettingZoo env (``parallel_env()``, ``env()``, ``raw_env``).
+- Gymnasium ids registered on import: ``hunting_env/PreyEscape-v1`` (learner = prey) and
+  ``hunting_env/Predators-v1`` (learner = all robots), each with a vector entry point.
+- ``hunting_env.core``: the batched simulator (NumPy + numba) and the paper's controller.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ __version__ = "0.1.0"
 DEFAULT_MAX_EPISODE_STEPS = HuntingConfig().max_cycles
 
 _IDS = {
-    "hunting_env/PreyEscape-v0": ("PreyEscapeEnv", "PreyEscapeVectorEnv"),
-    "hunting_env/Predators-v0": ("PredatorsEnv", "PredatorsVectorEnv"),
+    "hunting_env/PreyEscape-v1": ("PreyEscapeEnv", "PreyEscapeVectorEnv"),
+    "hunting_env/Predators-v1": ("PredatorsEnv", "PredatorsVectorEnv"),
 }
 for _id, (_env, _vec) in _IDS.items():
     if _id not in registry:
@@ -31,12 +31,16 @@ for _id, (_env, _vec) in _IDS.items():
 
 
 def __getattr__(name: str):
-    # hunting_v0 imports PettingZoo; load it on first use so `import hunting_env` stays light.
-    if name == "hunting_v0":
-        import importlib
+    # The versioned env module imports PettingZoo: load it on first use so `import hunting_env`
+    # stays light. An old version (``hunting_v0``) resolves, as in PettingZoo, to a module whose
+    # constructors raise ``DeprecatedEnv`` naming the current version.
+    import importlib.util
 
-        return importlib.import_module(".hunting_v0", __name__)
-    raise AttributeError(f"module 'hunting_env' has no attribute {name!r}")
+    if importlib.util.find_spec(f"{__name__}.{name}") is not None:
+        return importlib.import_module(f".{name}", __name__)  # cached in sys.modules
+    from pettingzoo.utils.deprecated_module import deprecated_handler
+
+    return deprecated_handler(name, __path__, __name__)
 
 
-__all__ = ["GuidanceParams", "HuntingConfig", "hunting_v0", "make_config", "__version__"]
+__all__ = ["GuidanceParams", "HuntingConfig", "hunting_v1", "make_config", "__version__"]

@@ -22,7 +22,7 @@ from .core.observe import obs_size, prey_obs_layout, robot_obs_layout
 from .core.rollout import snapshot
 from .core.sim import HuntingSim, check_action_array
 from .core.state import MODE_NAMES
-from .policies import PolicyRunner, split_prey
+from .predictors import PolicyRunner, split_prey
 
 PREY_AGENT = "prey"
 """The prey's agent name when ``prey="agent"``."""
@@ -97,8 +97,8 @@ class HuntingEnv(ParallelEnv):
     time in s; one step lasts ``dt`` s (0.1 by default).
 
     ```python
-    from hunting_env import hunting_v0
-    env = hunting_v0.parallel_env(n_robots=4, prey="apollonius", render_mode="rgb_array")
+    from hunting_env import hunting_v1
+    env = hunting_v1.parallel_env(n_robots=4, prey="apollonius", render_mode="rgb_array")
     obs, infos = env.reset(seed=0)
     while env.agents:
         actions = {a: env.action_space(a).sample() for a in env.agents}
@@ -208,7 +208,7 @@ class HuntingEnv(ParallelEnv):
     ## Arguments
 
     ```python
-    hunting_v0.parallel_env(config=None, *, render_mode=None, prey=None, **overrides)
+    hunting_v1.parallel_env(config=None, *, render_mode=None, prey=None, **overrides)
     ```
 
     - ``config``: a ``HuntingConfig`` (default ``HuntingConfig()``: the paper's Table 1 scenario).
@@ -232,7 +232,7 @@ class HuntingEnv(ParallelEnv):
     """
 
     metadata = {
-        "name": "hunting_v0",
+        "name": "hunting_v1",
         "render_modes": ["human", "rgb_array"],
         "render_fps": 10,
         "is_parallelizable": True,

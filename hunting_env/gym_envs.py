@@ -1,8 +1,8 @@
 """Single-agent Gymnasium views of the hunting world, registered as Gymnasium ids.
 
-- ``hunting_env/PreyEscape-v0`` (:class:`PreyEscapeEnv`): the learner is the prey; the robots
+- ``hunting_env/PreyEscape-v1`` (:class:`PreyEscapeEnv`): the learner is the prey; the robots
   run the paper's controller.
-- ``hunting_env/Predators-v0`` (:class:`PredatorsEnv`): the learner is the whole robot team; the
+- ``hunting_env/Predators-v1`` (:class:`PredatorsEnv`): the learner is the whole robot team; the
   prey is a scripted model (default ``'apollonius'``).
 
 Each is a batch of one :class:`~hunting_env.vector.HuntingBatchEnv` seen through the same view
@@ -92,7 +92,7 @@ def _row(v: Any) -> Any:
 class PreyEscapeEnv(_HuntingGymEnv):
     """The prey learns to escape a team of robots hunting it with the paper's guidance laws.
 
-    ``gym.make("hunting_env/PreyEscape-v0")``. N robots (default 4, Table 1 of Belkhouche et al.)
+    ``gym.make("hunting_env/PreyEscape-v1")``. N robots (default 4, Table 1 of Belkhouche et al.)
     track the prey with the deviated pursuit law, avoid obstacles and each other, and close into
     a circle of radius l0 (``formation_radius``) around it. The learner steers the prey; it is
     caught when the robots hold the enclosure (or, with ``capture='contact'``, on first touch).
@@ -147,7 +147,7 @@ class PreyEscapeEnv(_HuntingGymEnv):
 
     ## Arguments
     ```python
-    gym.make("hunting_env/PreyEscape-v0", config=None, render_mode=None, robot_policy=None,
+    gym.make("hunting_env/PreyEscape-v1", config=None, render_mode=None, robot_policy=None,
              **overrides)
     ```
     - ``config``: a ``HuntingConfig`` (default ``HuntingConfig()``); ``overrides`` replace its
@@ -177,7 +177,7 @@ class PreyEscapeEnv(_HuntingGymEnv):
 class PredatorsEnv(_HuntingGymEnv):
     """The robot team learns to hunt and enclose a prey (one agent controlling all robots).
 
-    ``gym.make("hunting_env/Predators-v0")``. N robots (default 4) must close into a circle of
+    ``gym.make("hunting_env/Predators-v1")``. N robots (default 4) must close into a circle of
     radius l0 (``formation_radius``) around a prey that flees with a scripted strategy (default
     ``'apollonius'``: it heads where it gets farthest before any robot can reach it). For one
     shared policy per robot (decentralised, like the paper's controller) train on
@@ -233,7 +233,7 @@ class PredatorsEnv(_HuntingGymEnv):
 
     ## Arguments
     ```python
-    gym.make("hunting_env/Predators-v0", config=None, render_mode=None, prey="apollonius",
+    gym.make("hunting_env/Predators-v1", config=None, render_mode=None, prey="apollonius",
              **overrides)
     ```
     - ``config``, ``overrides``, ``render_mode``, ``max_episode_steps``: as for

@@ -6,9 +6,9 @@ copies of the dynamics):
 - :class:`HuntingBatchEnv`: the batched multi-agent env. Robot observations (B, N, D), prey
   observations (B, Dp), rewards (B, N) and (B,), partial autoreset in the same step.
 - :class:`PreyEscapeVectorEnv`, :class:`PredatorsVectorEnv`: ``gymnasium.vector.VectorEnv``
-  views, the vector entry points of ``hunting_env/PreyEscape-v0`` and ``hunting_env/Predators-v0``::
+  views, the vector entry points of ``hunting_env/PreyEscape-v1`` and ``hunting_env/Predators-v1``::
 
-      envs = gym.make_vec("hunting_env/Predators-v0", num_envs=1024,
+      envs = gym.make_vec("hunting_env/Predators-v1", num_envs=1024,
                           vectorization_mode="vector_entry_point")
 
 - ``PredatorsSB3VecEnv``, ``PreySB3VecEnv``: native Stable-Baselines3 ``VecEnv`` adapters
@@ -47,7 +47,7 @@ from .core.config import HuntingConfig, make_config
 from .core.observe import obs_size, prey_obs_layout, robot_obs_layout
 from .core.rollout import snapshot
 from .core.sim import HuntingSim, check_action_array
-from .policies import PolicyRunner, is_predictor, split_prey
+from .predictors import PolicyRunner, is_predictor, split_prey
 
 RENDER_SIZE = 700
 """Frame width and height (px) of the envs' ``rgb_array`` rendering."""
@@ -564,7 +564,7 @@ class _HuntingVectorEnv(VectorEnv):
 
 
 class PreyEscapeVectorEnv(_HuntingVectorEnv):
-    """``hunting_env/PreyEscape-v0`` as a batched ``VectorEnv``: B prey learners, one per world,
+    """``hunting_env/PreyEscape-v1`` as a batched ``VectorEnv``: B prey learners, one per world,
     against the paper's controller (or ``robot_policy``). See
     :class:`hunting_env.gym_envs.PreyEscapeEnv` for the spaces, rewards and episode end; here
     every array has a leading (B,) axis and ended envs reset within the same ``step``
@@ -588,7 +588,7 @@ class PreyEscapeVectorEnv(_HuntingVectorEnv):
 
 
 class PredatorsVectorEnv(_HuntingVectorEnv):
-    """``hunting_env/Predators-v0`` as a batched ``VectorEnv``: B team learners (all robots of a
+    """``hunting_env/Predators-v1`` as a batched ``VectorEnv``: B team learners (all robots of a
     world as one agent) against a scripted prey (default ``'apollonius'``) or ``prey=`` a
     predictor. See :class:`hunting_env.gym_envs.PredatorsEnv` for the spaces, rewards and
     episode end; here every array has a leading (B,) axis and ended envs reset within the same

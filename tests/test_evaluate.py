@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from baselines import evaluate as ev
-from baselines.policies import DeviatedPursuit
+from baselines.controllers import DeviatedPursuit
 from hunting_env.core import make_config
 from hunting_env.core.rollout import run_scripted
 

@@ -228,7 +228,7 @@ def _assert_vector_matches_singles(env_id: str, kwargs: dict, n_steps: int, b: i
 def test_predators_vector_equals_single_envs_through_autoresets() -> None:
     b, n = 6, 4
     seen = _assert_vector_matches_singles(
-        "hunting_env/Predators-v0", {**CHASE, "prey": "straight"}, 75, b,
+        "hunting_env/Predators-v1", {**CHASE, "prey": "straight"}, 75, b,
         lambda obs: chase(obs, n).reshape(b, -1).astype(np.float32))
     assert seen["terminated"] >= 3 and seen["truncated"] >= 1, seen
     assert seen["steps_with_resets"] >= 3, seen
@@ -238,7 +238,7 @@ def test_prey_escape_vector_equals_single_envs_through_autoresets() -> None:
     # max_episode_steps = max_cycles: the singles' TimeLimit fires on the core's limit step.
     b = 6
     seen = _assert_vector_matches_singles(
-        "hunting_env/PreyEscape-v0", {**ENCLOSE, "max_episode_steps": 85}, 100, b,
+        "hunting_env/PreyEscape-v1", {**ENCLOSE, "max_episode_steps": 85}, 100, b,
         lambda obs: prey_actions(b).astype(np.float32))
     assert seen["terminated"] >= 3 and seen["truncated"] >= 1, seen
     assert seen["both"] >= 1, seen  # terminated on the limit step: truncated too (TimeLimit)
@@ -249,9 +249,9 @@ def test_vector_entry_point_equals_gymnasiums_sync_vector_env() -> None:
     # single envs, against the batched vector entry point.
     b, n = 4, 4
     kwargs = {**CHASE, "prey": "straight"}
-    ours = gym.make_vec("hunting_env/Predators-v0", num_envs=b,
+    ours = gym.make_vec("hunting_env/Predators-v1", num_envs=b,
                         vectorization_mode="vector_entry_point", **kwargs)
-    ref = gym.make_vec("hunting_env/Predators-v0", num_envs=b, vectorization_mode="sync",
+    ref = gym.make_vec("hunting_env/Predators-v1", num_envs=b, vectorization_mode="sync",
                        vector_kwargs={"autoreset_mode": AutoresetMode.SAME_STEP}, **kwargs)
     obs, _ = ours.reset(seed=3)
     ref_obs, _ = ref.reset(seed=3)
@@ -285,7 +285,7 @@ def test_time_limit_truncated_rule() -> None:
 
 
 def test_make_vec_uses_the_batched_core_with_registry_limit() -> None:
-    vec = gym.make_vec("hunting_env/Predators-v0", num_envs=1024,
+    vec = gym.make_vec("hunting_env/Predators-v1", num_envs=1024,
                        vectorization_mode="vector_entry_point")
     assert isinstance(vec, PredatorsVectorEnv)
     assert vec.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
@@ -304,7 +304,7 @@ def test_make_vec_uses_the_batched_core_with_registry_limit() -> None:
 
 
 def test_make_vec_max_episode_steps_lowers_the_limit() -> None:
-    vec = gym.make_vec("hunting_env/PreyEscape-v0", num_envs=3,
+    vec = gym.make_vec("hunting_env/PreyEscape-v1", num_envs=3,
                        vectorization_mode="vector_entry_point", max_episode_steps=5)
     assert vec.cfg.max_cycles == 5
     vec.reset(seed=0)
@@ -404,7 +404,7 @@ def test_importing_the_vector_module_does_not_import_torch() -> None:
     import sys
 
     code = ("import sys, gymnasium as gym, hunting_env.vector; "
-            "gym.make_vec('hunting_env/PreyEscape-v0', num_envs=2, "
+            "gym.make_vec('hunting_env/PreyEscape-v1', num_envs=2, "
             "vectorization_mode='vector_entry_point').reset(seed=0); "
             "bad = {'torch', 'stable_baselines3'} & set(sys.modules); assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)

@@ -19,7 +19,7 @@ subprocesses, e.g. for the prey::
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv
     # "module:id" makes each subprocess import hunting_env (which registers the id) first
-    venv = make_vec_env("hunting_env:hunting_env/PreyEscape-v0", n_envs=16, seed=0,
+    venv = make_vec_env("hunting_env:hunting_env/PreyEscape-v1", n_envs=16, seed=0,
                         vec_env_cls=SubprocVecEnv)
     PPO("MlpPolicy", venv).learn(1_000_000)
 

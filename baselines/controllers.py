@@ -5,7 +5,7 @@ Every class here has Stable-Baselines3's ``predict()``::
     action, state = policy.predict(observation, state=None, episode_start=None,
                                    deterministic=True)
 
-so SB3's ``evaluate_policy``, ``hunting_env.policies.PolicyRunner`` and any loop that drives a
+so SB3's ``evaluate_policy``, ``hunting_env.predictors.PolicyRunner`` and any loop that drives a
 trained model drive them unchanged.
 
 Predators (decentralized: each row is one robot's own observation, nothing else)
