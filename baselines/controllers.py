@@ -364,7 +364,7 @@ class ScriptedPrey:
         obs = np.asarray(obs, dtype=np.float64)
         rows, n, k = obs.shape[0], cfg.n_robots, cfg.obs_obstacles
         scale, v_robot = cfg.obs_length_scale, cfg.robot_speed
-        theta0 = np.full(rows, float(cfg.prey_heading))
+        theta0 = np.full(rows, cfg.paper_heading)  # drawn headings: an arbitrary frame
         heading = wrap_angle(theta0 + memory.heading)
         if cfg.arena is None:
             prey_pos = np.zeros((rows, 2))

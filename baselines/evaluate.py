@@ -32,7 +32,8 @@ prey observations. Python callers may also pass any object with SB3's ``predict(
 
 Scenarios (``SCENARIOS``): ``paper`` (Table 1; no randomness, so a combination of deterministic
 policies runs one episode: every further one would repeat it exactly), ``random`` (seeded
-placements with ``n_obstacles=2``) and ``random-free`` (no obstacles).
+placements with ``n_obstacles=2``), ``random-free`` (no obstacles) and ``chase`` (robots start
+6–12 m behind the prey, within 45° of its tail; ``hunting_env.core.scenarios``).
 
 Episodes
 --------
@@ -123,6 +124,7 @@ SCENARIOS: dict[str, dict[str, Any]] = {
     "paper": {"scenario": "paper"},
     "random": {"scenario": "random", "n_obstacles": 2},
     "random-free": {"scenario": "random", "n_obstacles": 0},
+    "chase": {"scenario": "chase"},
 }
 """Scenario name → HuntingConfig overrides."""
 

@@ -211,7 +211,8 @@ class HuntingEnv(ParallelEnv):
     hunting_v1.parallel_env(config=None, *, render_mode=None, prey=None, **overrides)
     ```
 
-    - ``config``: a ``HuntingConfig`` (default ``HuntingConfig()``: the paper's Table 1 scenario).
+    - ``config``: a ``HuntingConfig`` (default ``HuntingConfig()``: a random start drawn from
+      the seed; ``scenario='paper'`` is Table 1, ``'chase'`` a tail chase).
     - ``render_mode``: ``None``, ``"rgb_array"`` (``render()`` returns an (H, W, 3) uint8 frame
       from a fixed camera chosen at reset) or ``"human"`` (a window, updated every step).
     - ``prey``: ``None`` (the config's scripted model), a model name (``straight``,

@@ -1,8 +1,8 @@
 """``hunting-env figures``: the paper's Fig. 5 and Fig. 6 and the per-robot events, reproduced.
 
-Runs the Table 1 scenario (``HuntingConfig()`` defaults: prey at (12, 12) heading +x at 2 m/s,
-four robots at 3 m/s with α = ±15°) under the paper's controller until the enclosure holds, and
-writes into ``--out`` (default ``figures/``):
+Runs the Table 1 scenario (``scenario='paper'`` with the other defaults: prey at (12, 12)
+heading +x at 2 m/s, four robots at 3 m/s with α = ±15°) under the paper's controller until the
+enclosure holds, and writes into ``--out`` (default ``figures/``):
 
 - ``fig5_paths.png``: paths of the prey and the robots (Fig. 5);
 - ``fig6_headings.png``: orientation angles θi and θp over time (Fig. 6);
@@ -73,7 +73,7 @@ def events_table(traj: Trajectory, title: str | None = None) -> str:
         f"- robot–robot contacts: {m.get('robot_collisions', 0)}, minimum separation "
         f"{m.get('min_separation', math.nan):.2f} m (contact below 2d = "
         f"{2 * cfg.robot_radius:g} m)",
-        f"- prey: {cfg.prey}, θp0 = {math.degrees(cfg.prey_heading):g}°, vp = "
+        f"- prey: {cfg.prey}, θp0 = {math.degrees(cfg.paper_heading):g}°, vp = "
         f"{cfg.prey_speed:g} m/s; robots vi = {cfg.robot_speed:g} m/s, d = "
         f"{cfg.robot_radius:g} m, l0 = {cfg.formation_radius:g} m, dt = {cfg.dt:g} s; "
         f"avoidance rule: {cfg.controller.avoidance}",

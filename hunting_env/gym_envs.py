@@ -123,9 +123,11 @@ class PreyEscapeEnv(_HuntingGymEnv):
     on the first robot contact. ``info["reward_terms"]`` has each term.
 
     ## Starting State
+    ``scenario='random'`` (default): robots on a ring 10–18 m around the prey, 2 random
+    obstacles; ``'chase'``: robots 6–12 m behind the prey, within 45° of its tail; both drawn
+    from the env's generator (``reset(seed=s)`` is reproducible, other seeds give other starts).
     ``scenario='paper'``: Table 1 (prey at (12, 12) m heading ``prey_heading``, robots at the
-    corners). ``scenario='random'``: robots on a ring 10–18 m around the prey, random obstacles,
-    drawn from the env's generator (``reset(seed=s)`` is reproducible).
+    corners), the same for every seed. Geometry: ``hunting_env.core.scenarios``.
 
     ## Episode End
     - Termination: with ``capture='enclosure'`` (default), every robot in formation mode at
@@ -151,7 +153,7 @@ class PreyEscapeEnv(_HuntingGymEnv):
              **overrides)
     ```
     - ``config``: a ``HuntingConfig`` (default ``HuntingConfig()``); ``overrides`` replace its
-      fields (``n_robots=``, ``scenario='random'``, ``capture='contact'``, ``prey_speed=``, …);
+      fields (``n_robots=``, ``scenario='paper'``, ``capture='contact'``, ``prey_speed=``, …);
       an unknown name raises ``TypeError``, a bad value ``ValueError``. ``prey`` is not allowed
       (the prey is the learner).
     - ``render_mode``: None or ``'rgb_array'`` (700 × 700 × 3 uint8 frames, fixed camera per
@@ -221,8 +223,8 @@ class PredatorsEnv(_HuntingGymEnv):
     (−1 per obstacle contact onset), ``time`` (−0.01 per step). Weights: ``reward_*`` fields.
 
     ## Starting State
-    As for ``PreyEscapeEnv``: Table 1 (``scenario='paper'``) or seeded random placements with
-    obstacles (``scenario='random'``).
+    As for ``PreyEscapeEnv``: seeded random placements with obstacles (``scenario='random'``,
+    the default), a seeded tail chase (``'chase'``) or Table 1 (``'paper'``).
 
     ## Episode End
     As for ``PreyEscapeEnv``: termination on enclosure held (or first contact with

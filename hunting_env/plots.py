@@ -9,7 +9,7 @@ function here is called::
     from hunting_env.core.rollout import run_scripted
     from hunting_env import plots
 
-    traj = run_scripted(make_config())          # the paper's Table 1 scenario
+    traj = run_scripted(make_config(scenario="paper"))   # the paper's Table 1 scenario
     fig = plots.paper_figure5(traj)             # paths (Fig. 5)
     fig.savefig("fig5_paths.png")
     plots.paper_figure6(traj).savefig("fig6_headings.png")   # headings (Fig. 6)

@@ -312,7 +312,7 @@ def test_scripted_prey_turn_dead_reckons_heading_and_resets():
         act, state = prey.predict(sim.prey_obs[0], state)
         assert act.shape == (2,)
         sim.step(None, act[None])
-    turned = float(sim.state.prey_heading[0] - cfg.prey_heading)
+    turned = float(sim.state.prey_heading[0] - cfg.paper_heading)
     assert math.isclose(float(state.heading[0]), turned, abs_tol=1e-6)
     assert turned > 0.5  # ω = 0.2 rad/s for 3 s (turn-rate limited): it really turned
     act, fresh = prey.predict(sim.prey_obs[0], state, episode_start=True)

@@ -59,7 +59,7 @@ def test_invalid_value_raises_value_error_naming_the_field(field, value):
 
 def test_paper_scenario_needs_four_robots():
     with pytest.raises(ValueError, match="^n_robots=3 .*scenario='paper'"):
-        make_config(n_robots=3)
+        make_config(n_robots=3, scenario="paper")
     assert make_config(n_robots=3, scenario="random").n_robots == 3
 
 

@@ -35,7 +35,7 @@ def test_unwrap_degrees_is_continuous_and_placed_near_the_reference():
 
 
 def test_mode_switches_report_when_the_new_mode_started():
-    traj = run_scripted(make_config(), seed=0)
+    traj = run_scripted(make_config(scenario="paper"), seed=0)
     sw = plots.mode_switches(traj)
     assert len(sw) == 4
     for i, rows in enumerate(sw):

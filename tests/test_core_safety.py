@@ -54,13 +54,13 @@ def test_rules_in_the_paper_scenario():
     paper's rule as written lets robots touch (the documented weakness, spec §4/§7)."""
     d = make_config().robot_radius
     for prey in PREY_MODELS:
-        robust = run_batch(make_config(prey=prey), 1, seed=0).metrics
+        robust = run_batch(make_config(scenario="paper", prey=prey), 1, seed=0).metrics
         assert robust.min_separation[0] >= 2 * d, prey
         assert robust.robot_collisions[0] == 0, prey
-    paper = run_batch(make_config(avoidance="paper"), 1, seed=0).metrics
+    paper = run_batch(make_config(scenario="paper", avoidance="paper"), 1, seed=0).metrics
     assert paper.min_separation[0] < 2 * d
     assert paper.robot_collisions[0] > 0
-    none = run_batch(make_config(avoidance="none"), 1, seed=0).metrics
+    none = run_batch(make_config(scenario="paper", avoidance="none"), 1, seed=0).metrics
     assert none.robot_collisions[0] > 0  # without avoidance the robots collide (spec §7)
 
 
@@ -68,7 +68,7 @@ def test_rules_in_the_paper_scenario():
 def test_enclosure_is_reached_and_held_in_the_paper_scenario(prey):
     """Every prey model: the enclosure (spec §5) is reached, and the condition then holds at
     every step of the next 20 s (the core keeps stepping after the terminal step)."""
-    cfg = make_config(prey=prey)
+    cfg = make_config(scenario="paper", prey=prey)
     sim = HuntingSim(cfg, 1)
     sim.reset(seed=0)
     first = None

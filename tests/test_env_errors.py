@@ -127,7 +127,7 @@ def test_unknown_agent_space() -> None:
 # -- configuration ---------------------------------------------------------------------------
 @pytest.mark.parametrize(("key", "value"), [
     ("n_robots", 0), ("robot_speed", -1.0), ("dt", math.nan), ("max_cycles", 0),
-    ("capture", "net"), ("scenario", "maze"), ("n_robots", 5),  # paper scenario needs N = 4
+    ("capture", "net"), ("scenario", "maze"), ("n_robots", 17),
     ("tracking", "zigzag"),
 ])
 def test_bad_config_value_names_the_field(key: str, value) -> None:

@@ -56,7 +56,7 @@ def differs_near(a: np.ndarray, b: np.ndarray, rc: tuple[int, int], half: int = 
 
 @pytest.fixture(scope="module")
 def paper_traj():
-    return run_scripted(HuntingConfig())
+    return run_scripted(HuntingConfig(scenario="paper"))
 
 
 def test_frame_shape_dtype_and_new_array():

@@ -83,7 +83,7 @@ def test_predators_vecenv_contract_against_the_batched_env() -> None:
 
 
 def test_prey_vecenv_contract_truncation() -> None:
-    venv = PreySB3VecEnv(num_envs=4, seed=0, max_cycles=6)
+    venv = PreySB3VecEnv(num_envs=4, seed=0, max_cycles=6, scenario="paper")
     first = obs = venv.reset()
     for t in range(6):
         obs, rew, dones, infos = venv.step(np.zeros((4, 2), np.float32))

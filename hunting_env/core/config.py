@@ -13,7 +13,9 @@ from typing import Any
 PREY_MODELS = ("straight", "sinusoid", "turn", "apollonius", "repulsive", "gap")
 """Scripted prey models by name (spec §6)."""
 SCRIPTED_PREY = PREY_MODELS
-SCENARIOS = ("paper", "random")
+SCENARIOS = ("random", "chase", "paper")
+"""Scenario families (``hunting_env.core.scenarios``): 'random' (the default) and 'chase' draw
+the start from the seed; 'paper' is Table 1."""
 TRACKING_LAWS = ("deviated", "pure", "collision_course")
 AVOIDANCE_RULES = ("robust", "paper", "none")
 CAPTURE_MODES = ("enclosure", "contact")
@@ -114,8 +116,10 @@ class HuntingConfig:
     (the paper's holonomic robots in tracking mode)."""
     prey: str = "straight"
     """Scripted prey model: one of PREY_MODELS."""
-    prey_heading: float = 0.0
-    """The prey's initial heading θp0 in the paper scenario (rad); random scenarios draw it."""
+    prey_heading: float | None = None
+    """The prey's initial heading θp0 (rad) in the 'paper' scenario; None = 0 (+x, filled in:
+    Table 1 does not give it). 'random' and 'chase' draw it from the seed: setting it there
+    raises ``ValueError``."""
     prey_turn_rate: float = math.pi / 2
     """Maximum prey turn rate (rad/s): its path stays continuous (assumption 4)."""
     sinusoid_amplitude: float = 30 * DEG
@@ -126,14 +130,22 @@ class HuntingConfig:
     """ω of the constant-turn prey θp = θ0 + ωt (rad/s)."""
     apollonius_headings: int = 48
     """Candidate headings the Apollonius prey evaluates (count)."""
-    scenario: str = "paper"
-    """'paper' (Table 1, N = 4) or 'random' (seeded placement without overlaps)."""
-    n_obstacles: int = 2
-    """Random obstacles in a 'random' scenario (count, 0–16)."""
+    scenario: str = "random"
+    """Where an episode starts (``hunting_env.core.scenarios`` documents the geometry):
+    'random' (default: robots 10–18 m from the prey on all sides, heading and bearings drawn
+    from the seed), 'chase' (robots 6–12 m behind the prey, within 45° of its tail, drawn) or
+    'paper' (Table 1, N = 4; the same episode for every seed). Placement never overlaps bodies;
+    a configuration it cannot place raises ``ValueError`` when the config is built."""
+    n_obstacles: int | None = None
+    """Random obstacles placed between the prey and the robots (count, 0–16); None = the
+    scenario's default: 2 ('random'), 0 ('chase'). 'paper' has none (n_obstacles > 0 raises)."""
     obstacles: tuple[tuple[float, float, float], ...] = ()
-    """Fixed circular obstacles (x m, y m, radius m), added to any scenario."""
+    """Fixed circular obstacles (x m, y m, radius m), added to any scenario. They must lie inside
+    the arena and clear of the start (random placement keeps robots 0.1 m clear of them)."""
     arena: tuple[float, float, float, float] | None = None
-    """Walled rectangle (x_min, y_min, x_max, y_max) in m; None = the unbounded plane."""
+    """Walled rectangle (x_min, y_min, x_max, y_max) in m; None = the unbounded plane. It must
+    contain the start: 'random' and 'chase' centre the prey in it and shrink the robots' start
+    range to fit; with 'paper' it must contain the Table 1 bodies."""
     capture: str = "enclosure"
     """What terminates an episode: 'enclosure' (enclosed and held) or 'contact'."""
     enclose_radius_tol: float = 0.1
@@ -188,8 +200,9 @@ class HuntingConfig:
         if self.scenario == "paper":
             _check(self.n_robots == 4, "n_robots", "4 with scenario='paper' (Table 1)",
                    self.n_robots)
-        _check(isinstance(self.n_obstacles, int) and 0 <= self.n_obstacles <= 16, "n_obstacles",
-               "an integer in [0, 16]", self.n_obstacles)
+        _check(self.n_obstacles is None
+               or (isinstance(self.n_obstacles, int) and 0 <= self.n_obstacles <= 16),
+               "n_obstacles", "None or an integer in [0, 16]", self.n_obstacles)
         _check(isinstance(self.obs_obstacles, int) and 0 <= self.obs_obstacles <= 16,
                "obs_obstacles", "an integer in [0, 16]", self.obs_obstacles)
         _check(isinstance(self.max_cycles, int) and self.max_cycles >= 1, "max_cycles",
@@ -200,9 +213,11 @@ class HuntingConfig:
                "a number in (1, 100)", self.formation_exit_factor)
         _check(isinstance(self.apollonius_headings, int) and 4 <= self.apollonius_headings <= 720,
                "apollonius_headings", "an integer in [4, 720]", self.apollonius_headings)
-        for name in ("prey_heading", "turn_rate"):
-            v = getattr(self, name)
-            _check(isinstance(v, (int, float)) and math.isfinite(v), name, "a finite number", v)
+        v = self.prey_heading
+        _check(v is None or (isinstance(v, (int, float)) and math.isfinite(v)), "prey_heading",
+               "None or a finite number (rad)", v)
+        _check(isinstance(self.turn_rate, (int, float)) and math.isfinite(self.turn_rate),
+               "turn_rate", "a finite number", self.turn_rate)
         ok = isinstance(self.obstacles, tuple) and all(
             isinstance(o, tuple) and len(o) == 3 and all(math.isfinite(float(x)) for x in o)
             and o[2] > 0 for o in self.obstacles)
@@ -217,12 +232,39 @@ class HuntingConfig:
         _check(self.prey_speed < self.robot_speed or True, "prey_speed", "", self.prey_speed)
         _check(isinstance(self.controller, GuidanceParams), "controller",
                "a GuidanceParams instance", self.controller)
+        self._check_scenario_settings()
+
+    def _check_scenario_settings(self) -> None:
+        """Settings the scenario would ignore raise; so does a start it cannot place."""
+        if self.scenario == "paper" and self.n_obstacles:
+            raise ValueError(f"n_obstacles={self.n_obstacles!r} is ignored by scenario='paper' "
+                             "(Table 1 has no random obstacles): allowed None or 0, or "
+                             "scenario='random'/'chase'; fixed obstacles go in obstacles=")
+        if self.scenario != "paper" and self.prey_heading is not None:
+            raise ValueError(f"prey_heading={self.prey_heading!r} is ignored by scenario="
+                             f"{self.scenario!r}, which draws the prey's heading from the seed: "
+                             "allowed None, or scenario='paper'")
+        from .scenarios import check_start  # scenarios imports this module
+
+        check_start(self)
 
     # -- derived -----------------------------------------------------------------------------
     @property
+    def n_random_obstacles(self) -> int:
+        """Random obstacles per episode: ``n_obstacles`` or the scenario's default (count)."""
+        from .scenarios import n_random_obstacles
+
+        return n_random_obstacles(self)
+
+    @property
     def n_obstacles_total(self) -> int:
         """Obstacles in every episode: the random ones plus the fixed ones (count)."""
-        return (self.n_obstacles if self.scenario == "random" else 0) + len(self.obstacles)
+        return self.n_random_obstacles + len(self.obstacles)
+
+    @property
+    def paper_heading(self) -> float:
+        """The prey's initial heading in the 'paper' scenario (rad): prey_heading, 0 if None."""
+        return 0.0 if self.prey_heading is None else float(self.prey_heading)
 
     @property
     def formation_spacing(self) -> float:

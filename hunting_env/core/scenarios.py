@@ -1,40 +1,275 @@
-"""Initial states: the paper's Table 1 scenario and seeded random scenarios.
+"""Initial states: the paper's Table 1 scenario and two seeded scenario families.
+
+``scenario`` (a ``HuntingConfig`` field) picks one of:
+
+- ``'random'`` (the default): the prey starts at the arena's centre (the origin without an
+  arena) with a heading drawn uniformly from (−π, π]; robot i starts RING = 10–18 m from it, at
+  the bearing ``φ0 + i·2π/N`` plus a jitter, φ0 drawn uniformly: robots come from all sides.
+  ``n_obstacles`` (default 2) random obstacles are placed between the prey and the robots.
+- ``'chase'``: the prey starts at the centre with a drawn heading θp and runs away from the
+  robots, which start *behind* it: robot i at a range of CHASE_RANGE = 6–12 m and a bearing,
+  seen from the prey, within CHASE_HALF_ANGLE = 45° of θp + π (dead astern), in its own slot
+  ``θp + π − 45° + (i + ½)·90°/N`` plus a jitter. A tail chase: with a straight prey the
+  robots close at vi − vp only (1 m/s with the defaults, 0.3 m/s with ``prey_speed=2.7``).
+  Random obstacles only when ``n_obstacles`` asks for them (default 0).
+- ``'paper'``: Table 1 — prey at (12, 12) m with heading ``prey_heading`` (default 0 = +x),
+  robots R1..R4 at (0, 0), (0, 24), (12, 0), (12, 24) m. Nothing is drawn: every seed gives the
+  same episode.
+
+Placement never overlaps: every robot has its own angular window around the prey (windows of
+neighbours are at least ``2·asin((2d + c)/(2·r_lo))`` apart, c = START_CLEARANCE), so two robots
+are always ≥ 2d + c apart and ≥ d + d_prey + c from the prey; a robot's start is drawn in its
+window, PLACEMENT_TRIES times until it is clear of every fixed obstacle by c, and otherwise put
+on the first clear point of an exact search of its window. In an arena the outer range shrinks
+to keep every robot c inside the walls. Whether a configuration can be placed is decided when
+the ``HuntingConfig`` is built (``check_start``): it raises a ``ValueError`` naming the fields
+when it cannot (too many or too large robots for the arena, a fixed obstacle on the prey's
+start, fixed obstacles leaving a robot's window no room, an arena that does not contain the
+Table 1 bodies or a fixed obstacle).
 
 Random scenarios are drawn from each environment's own ``np.random.Generator``: a fixed number
-of uniforms per reset, transformed without Python loops over environments, so a batch of B
-resets equals B single resets with the same generators.
+of uniforms per reset (``draws_per_reset``), transformed without Python loops over
+environments, so a batch of B resets equals B single resets with the same generators.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
 import numpy as np
 
 from .config import HuntingConfig
-from .geometry import TWO_PI, angle_of, norm, unit
+from .geometry import TWO_PI, angle_of, norm, unit, wrap_angle
 from .state import WorldState
 
 PAPER_PREY = (12.0, 12.0)
 PAPER_ROBOTS = ((0.0, 0.0), (0.0, 24.0), (12.0, 0.0), (12.0, 24.0))
 """Table 1 initial positions (m) of the prey and of R1..R4."""
 
-RING = (10.0, 18.0)  # m: random robots start this far from the prey
+RING = (10.0, 18.0)
+"""m: robots start this far from the prey in a 'random' scenario (the outer bound shrinks to fit
+an arena, the inner one to 0.6 × the outer)."""
+CHASE_RANGE = (6.0, 12.0)
+"""m: robots start this far behind the prey in a 'chase' scenario (shrunk to fit an arena like
+RING)."""
+CHASE_HALF_ANGLE = math.pi / 4
+"""rad: in a 'chase' scenario every robot's bearing from the prey is within this of θp + π."""
+DEFAULT_OBSTACLES = {"random": 2, "chase": 0, "paper": 0}
+"""Random obstacles of each scenario when ``n_obstacles`` is None (count)."""
+START_CLEARANCE = 0.1
+"""m: random placement keeps at least this gap between the surfaces of any two bodies (robots,
+prey, obstacles) and between a robot and a wall."""
+JITTER = 0.35
+"""Largest bearing jitter of a robot around its slot's centre, as a fraction of the slot (less
+when the robots would otherwise overlap)."""
+PLACEMENT_TRIES = 8
+"""Random start candidates per robot (only more than the first matters, with fixed obstacles)."""
+_SEARCH_RINGS = 8  # ranges the exact fall-back search of a robot's window tries
+_SEARCH_BEARINGS = 2048  # window positions check_start tries against the fixed obstacles
+_NUDGE = 1e-6  # rad: past the edge of an obstacle's blocked arc
 OBSTACLE_RADIUS = (0.5, 1.5)  # m
 OBSTACLE_TRIES = 24
 _FAR = 1e6  # m: an obstacle slot no candidate fitted is parked here with radius 0 (absent)
+
+
+@dataclass(frozen=True)
+class StartRegion:
+    """Where a 'random' or 'chase' scenario starts its robots (derived from the config).
+
+    Robot i's window: bearings (seen from the prey) ``first + (i ± jitter_frac)·slot``, ranges
+    ``[r_min, r_max]``; ``first`` is drawn (random: uniformly; chase: θp + π − half + slot/2).
+    """
+
+    centre: tuple[float, float]
+    """The prey's start (m)."""
+    r_min: float
+    """m."""
+    r_max: float
+    """m."""
+    slot: float
+    """rad between the centres of neighbouring windows."""
+    jitter_frac: float
+    """Half-width of a window as a fraction of ``slot`` (≤ JITTER)."""
+
+    @property
+    def jitter(self) -> float:
+        """rad: half-width of a window."""
+        return self.jitter_frac * self.slot
+
+
+def n_random_obstacles(cfg: HuntingConfig) -> int:
+    """Random obstacles per episode: ``n_obstacles``, or the scenario's default when None."""
+    return DEFAULT_OBSTACLES[cfg.scenario] if cfg.n_obstacles is None else cfg.n_obstacles
 
 
 def draws_per_reset(cfg: HuntingConfig) -> int:
     """Uniform numbers one reset consumes from an environment's generator."""
     if cfg.scenario == "paper":
         return 0
-    return 1 + 2 * cfg.n_robots + 1 + cfg.n_obstacles * OBSTACLE_TRIES * 4
+    n = cfg.n_robots
+    further = n * (PLACEMENT_TRIES - 1) * 2 if cfg.obstacles else 0
+    return 2 + 2 * n + n_random_obstacles(cfg) * OBSTACLE_TRIES * 4 + further
 
 
-def _centre(cfg: HuntingConfig) -> np.ndarray:
+def _centre(cfg: HuntingConfig) -> tuple[float, float]:
     if cfg.arena is None:
-        return np.zeros(2)
+        return (0.0, 0.0)
     x0, y0, x1, y1 = cfg.arena
-    return np.array([(x0 + x1) / 2, (y0 + y1) / 2])
+    return ((x0 + x1) / 2, (y0 + y1) / 2)
+
+
+def start_region(cfg: HuntingConfig) -> StartRegion:
+    """The robots' start region of a 'random' or 'chase' config; ``ValueError`` naming the
+    fields when the robots cannot be placed without overlapping."""
+    d, c, n = cfg.robot_radius, START_CLEARANCE, cfg.n_robots
+    lo, hi = RING if cfg.scenario == "random" else CHASE_RANGE
+    where = f"scenario={cfg.scenario!r}"
+    if cfg.arena is not None:
+        x0, y0, x1, y1 = cfg.arena
+        hi = min(hi, min(x1 - x0, y1 - y0) / 2 - d - c)  # every robot c inside the walls
+        lo = min(lo, 0.6 * hi)
+        where += f" in arena={cfg.arena!r}"
+    near = d + cfg.prey_radius + c  # closest a robot's centre may start to the prey's
+    if hi < near:
+        raise ValueError(
+            f"arena={cfg.arena!r} is too small for robot_radius={d!r} and "
+            f"prey_radius={cfg.prey_radius!r}: robots must start between {near:g} m (clear of "
+            f"the prey) and {hi:g} m (clear of the walls) from its centre; allowed a larger arena "
+            "or smaller radii")
+    lo = max(lo, near)
+    span = TWO_PI if cfg.scenario == "random" else 2 * CHASE_HALF_ANGLE
+    slot = span / n
+    if n == 1:
+        return StartRegion(_centre(cfg), lo, hi, slot, JITTER)
+    sep = 2 * d + c  # centre distance two robots must keep
+
+    def chord_angle(r: float) -> float:  # smallest bearing difference keeping sep at range r
+        return 2 * math.asin(sep / (2 * r)) if sep < 2 * r else math.inf
+
+    # Two robots at ranges ≥ r whose bearings differ by Δ ≤ π are ≥ 2 r sin(Δ/2) apart, so it
+    # suffices to space the windows at the inner range. Move the inner range out if that lets
+    # the full jitter fit; otherwise keep less jitter.
+    widest = slot * (1 - 2 * JITTER)
+    lo = max(lo, min(hi, sep / (2 * math.sin(widest / 2))))
+    need = chord_angle(lo)
+    if need > slot:
+        room = f"in a {math.degrees(span):g}° sector" if cfg.scenario == "chase" else "around it"
+        raise ValueError(
+            f"n_robots={n} robots with robot_radius={d!r} do not fit {room} at {lo:g}–{hi:g} m "
+            f"from the prey ({where}): neighbours need {math.degrees(need):.1f}° of bearing, "
+            f"{math.degrees(slot):.1f}° each is available; allowed fewer or smaller robots"
+            + (" or a larger arena" if cfg.arena is not None else ""))
+    return StartRegion(_centre(cfg), lo, hi, slot, min(JITTER, (1 - need / slot) / 2))
+
+
+def _fixed_obstacles(cfg: HuntingConfig) -> np.ndarray:
+    return np.array(cfg.obstacles, dtype=float).reshape(-1, 3)
+
+
+def _clear_of(pos: np.ndarray, fixed: np.ndarray, radius: float) -> np.ndarray:
+    """(…) bool: discs of ``radius`` at ``pos`` (…, 2) are START_CLEARANCE clear of ``fixed``."""
+    if not len(fixed):
+        return np.ones(pos.shape[:-1], dtype=bool)
+    gap = norm(pos[..., None, :] - fixed[:, :2]) - fixed[:, 2] - radius
+    return (gap >= START_CLEARANCE).all(axis=-1)
+
+
+def _search_windows(region: StartRegion, middle: np.ndarray, fixed: np.ndarray,
+                    radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """The first start position clear of the fixed obstacles in windows centred at bearings
+    ``middle`` (…) rad: positions (…, 2) m and found (…) bool.
+
+    On each of _SEARCH_RINGS ranges an obstacle blocks an exact arc of bearings (the law of
+    cosines); the clear part of a window, if any, contains one of the window's ends or centre,
+    or an end of a blocked arc, so testing those points finds it.
+    """
+    centre = np.asarray(region.centre)
+    rings = np.linspace(region.r_min, region.r_max, _SEARCH_RINGS)  # (R,)
+    rel = fixed[:, :2] - centre
+    rho, phi = norm(rel), angle_of(rel)  # (K,): rho > 0, check_start keeps obstacles off it
+    reach = fixed[:, 2] + radius + START_CLEARANCE
+    cos_edge = (rings[:, None] ** 2 + rho**2 - reach**2) / (2 * rings[:, None] * rho)  # (R, K)
+    half = np.arccos(np.clip(cos_edge, -1.0, 1.0)) + _NUDGE
+    j = region.jitter
+    mid = np.asarray(middle)[..., None, None]  # (…, 1, 1)
+    edges = np.concatenate((phi - half, phi + half), axis=-1)  # (R, 2K) absolute bearings
+    offset = np.concatenate((np.broadcast_to(np.array([0.0, -j, j]), mid.shape[:-2] + (
+        _SEARCH_RINGS, 3)), wrap_angle(edges - mid)), axis=-1)  # (…, R, 3 + 2K)
+    pos = centre + rings[:, None, None] * unit(mid + offset)
+    ok = (np.abs(offset) <= j) & _clear_of(pos, fixed, radius)
+    ok = ok.reshape(ok.shape[:-2] + (-1,))
+    pos = pos.reshape(pos.shape[:-3] + (-1, 2))
+    first = np.argmax(ok, axis=-1)
+    found = np.take_along_axis(ok, first[..., None], axis=-1)[..., 0]
+    return np.take_along_axis(pos, first[..., None, None], axis=-2)[..., 0, :], found
+
+
+@lru_cache(maxsize=64)
+def _every_window_has_room(region: StartRegion, fixed: tuple, radius: float) -> bool:
+    grid = np.linspace(-np.pi, np.pi, _SEARCH_BEARINGS, endpoint=False)
+    return bool(_search_windows(region, grid, np.array(fixed, float), radius)[1].all())
+
+
+def _blocked_message(cfg: HuntingConfig, region: StartRegion) -> str:
+    return (f"obstacles={cfg.obstacles!r} leave a robot no start position: "
+            f"scenario={cfg.scenario!r} starts robots {region.r_min:g}–{region.r_max:g} m from "
+            f"the prey at {region.centre}, each within ±{math.degrees(region.jitter):.1f}° of "
+            f"its bearing slot, {START_CLEARANCE:g} m clear of every obstacle (robot_radius="
+            f"{cfg.robot_radius!r}, n_robots={cfg.n_robots}); allowed fixed obstacles that leave "
+            "room in every direction")
+
+
+def _inside(pos: np.ndarray, radius: np.ndarray, arena: tuple[float, ...]) -> np.ndarray:
+    x0, y0, x1, y1 = arena
+    return ((pos[..., 0] - radius >= x0) & (pos[..., 0] + radius <= x1)
+            & (pos[..., 1] - radius >= y0) & (pos[..., 1] + radius <= y1))
+
+
+def check_start(cfg: HuntingConfig) -> None:
+    """Raise ``ValueError`` (naming the fields) if ``cfg``'s start cannot be placed: bodies
+    overlapping or outside the arena (touching is allowed), or a random placement impossible.
+
+    Called by ``HuntingConfig.__post_init__`` after the field checks."""
+    fixed = _fixed_obstacles(cfg)
+    if cfg.arena is not None and len(fixed):
+        out = ~_inside(fixed[:, :2], fixed[:, 2], cfg.arena)
+        if out.any():
+            raise ValueError(
+                f"arena={cfg.arena!r} does not contain obstacles "
+                f"{[cfg.obstacles[i] for i in np.flatnonzero(out)]!r}: allowed an arena that "
+                "contains every fixed obstacle (x ± radius, y ± radius)")
+    if cfg.scenario == "paper":
+        pos = np.array((PAPER_PREY,) + PAPER_ROBOTS)
+        radius = np.array([cfg.prey_radius] + [cfg.robot_radius] * len(PAPER_ROBOTS))
+        if cfg.arena is not None and not _inside(pos, radius, cfg.arena).all():
+            raise ValueError(
+                f"arena={cfg.arena!r} does not contain the Table 1 start (prey at {PAPER_PREY}, "
+                f"robots at {PAPER_ROBOTS} m, radii {cfg.prey_radius!r} and "
+                f"{cfg.robot_radius!r}): allowed an arena containing "
+                f"({-cfg.robot_radius:g}, {-cfg.robot_radius:g}, {12 + cfg.robot_radius:g}, "
+                f"{24 + cfg.robot_radius:g})")
+        gap = norm(pos[:, None] - pos[None]) - radius[:, None] - radius[None]
+        np.fill_diagonal(gap, np.inf)
+        if (gap < 0).any():
+            raise ValueError(f"robot_radius={cfg.robot_radius!r} / prey_radius="
+                             f"{cfg.prey_radius!r} make the Table 1 bodies overlap at the start")
+        if len(fixed) and not (norm(pos[:, None] - fixed[:, :2]) - fixed[:, 2]
+                               >= radius[:, None]).all():
+            raise ValueError(f"obstacles={cfg.obstacles!r} overlap a body of the Table 1 start "
+                             f"(prey at {PAPER_PREY}, robots at {PAPER_ROBOTS} m): allowed "
+                             "fixed obstacles clear of them")
+        return
+    region = start_region(cfg)
+    if len(fixed):
+        if not _clear_of(np.asarray(region.centre), fixed, cfg.prey_radius):
+            raise ValueError(
+                f"obstacles={cfg.obstacles!r} overlap the prey's start at {region.centre} "
+                f"(scenario={cfg.scenario!r} starts the prey at the arena's centre, or the "
+                f"origin): allowed obstacles at least {START_CLEARANCE:g} m clear of it")
+        if not _every_window_has_room(region, cfg.obstacles, cfg.robot_radius):
+            raise ValueError(_blocked_message(cfg, region))
 
 
 def initial_state(cfg: HuntingConfig, uniforms: np.ndarray) -> WorldState:
@@ -43,11 +278,11 @@ def initial_state(cfg: HuntingConfig, uniforms: np.ndarray) -> WorldState:
     if cfg.scenario == "paper":
         robot_pos = np.broadcast_to(np.array(PAPER_ROBOTS), (b, n, 2)).copy()
         prey_pos = np.broadcast_to(np.array(PAPER_PREY), (b, 2)).copy()
-        prey_heading = np.full(b, float(cfg.prey_heading))
+        prey_heading = np.full(b, float(wrap_angle(cfg.paper_heading)))
         rand_obs = np.zeros((b, 0, 3))
     else:
         prey_pos, prey_heading, robot_pos, rand_obs = _random(cfg, uniforms)
-    fixed = np.array(cfg.obstacles, dtype=float).reshape(-1, 3)
+    fixed = _fixed_obstacles(cfg)
     obstacles = np.concatenate((rand_obs, np.broadcast_to(fixed, (b,) + fixed.shape)), axis=1)
     los = angle_of(prey_pos[:, None, :] - robot_pos)
     return WorldState(
@@ -66,28 +301,57 @@ def initial_state(cfg: HuntingConfig, uniforms: np.ndarray) -> WorldState:
     )
 
 
+def _place_robots(cfg: HuntingConfig, region: StartRegion, first: np.ndarray,
+                  u: np.ndarray) -> np.ndarray:
+    """Robot starts (B, N, 2), robot i's window centred at bearing ``first + i·slot`` (B,),
+    from uniforms ``u`` (B, N, tries, 2) (bearing, range): the first candidate clear
+    of the fixed obstacles, else the exact search's."""
+    n = cfg.n_robots
+    centre = np.asarray(region.centre)
+    # Written as v0 wrote it (jitter 0.35 of a slot: 0.7·(u − ½)) so that v0's seeds give v0's
+    # starts wherever the geometry is unchanged.
+    bearing = first[:, None, None] + (np.arange(n)[None, :, None]
+                                      + 2 * region.jitter_frac * (u[..., 0] - 0.5)) * region.slot
+    rng = region.r_min + (region.r_max - region.r_min) * u[..., 1]
+    cand = centre + rng[..., None] * unit(bearing)  # (B, N, T, 2)
+    fixed = _fixed_obstacles(cfg)
+    if not len(fixed):
+        return cand[:, :, 0]
+    ok = _clear_of(cand, fixed, cfg.robot_radius)
+    pick = np.argmax(ok, axis=-1)
+    pos = np.take_along_axis(cand, pick[..., None, None], axis=-2)[..., 0, :]
+    missed = ~ok.any(axis=-1)
+    if missed.any():  # rare: the window is mostly blocked
+        middle = first[:, None] + region.slot * np.arange(n)
+        found_pos, found = _search_windows(region, middle[missed], fixed, cfg.robot_radius)
+        if not found.all():  # between check_start's sampled bearings: vanishingly rare
+            raise ValueError(_blocked_message(cfg, region))
+        pos[missed] = found_pos
+    return pos
+
+
 def _random(cfg: HuntingConfig, u: np.ndarray) -> tuple[np.ndarray, ...]:
+    # Uniforms: [0] prey heading, [1:1+N] ranges, [1+N] bearing of the first slot ('random'),
+    # [2+N:2+2N] bearing jitters, then the obstacles, then (only with fixed obstacles) the robots'
+    # further start candidates — v0's layout, so v0's seeds keep v0's starts.
     b, n = u.shape[0], cfg.n_robots
-    centre = _centre(cfg)
-    prey_pos = np.broadcast_to(centre, (b, 2)).copy()
-    k = 0
-    prey_heading = TWO_PI * u[:, k] - np.pi
-    k += 1
-    ring_hi = RING[1]
-    if cfg.arena is not None:
-        x0, y0, x1, y1 = cfg.arena
-        ring_hi = min(RING[1], 0.45 * min(x1 - x0, y1 - y0))
-    ring_lo = min(RING[0], 0.6 * ring_hi)
-    rad = ring_lo + (ring_hi - ring_lo) * u[:, k:k + n]
-    k += n
-    # Evenly spread bearings with jitter: robots never overlap and come from all sides.
-    base = TWO_PI * u[:, k]
-    k += 1
-    slots = (np.arange(n)[None, :] + 0.7 * (u[:, k:k + n] - 0.5)) * (TWO_PI / n)
-    k += n
-    bearing = base[:, None] + slots
-    robot_pos = prey_pos[:, None, :] + rad[..., None] * unit(bearing)
-    m = cfg.n_obstacles
+    region = start_region(cfg)
+    prey_pos = np.broadcast_to(np.asarray(region.centre), (b, 2)).copy()
+    prey_heading = TWO_PI * u[:, 0] - np.pi
+    prey_heading = np.where(prey_heading <= -np.pi, np.pi, prey_heading)  # (−π, π]
+    if cfg.scenario == "random":  # evenly spread slots from a drawn bearing: all sides
+        first = TWO_PI * u[:, 1 + n]
+    else:  # chase: slots across the sector behind the prey
+        first = prey_heading + np.pi - CHASE_HALF_ANGLE + region.slot / 2
+    m = n_random_obstacles(cfg)
+    k = 2 + 2 * n + m * OBSTACLE_TRIES * 4  # where the further candidates start
+    tries = np.empty((b, n, PLACEMENT_TRIES if cfg.obstacles else 1, 2))
+    tries[:, :, 0, 0], tries[:, :, 0, 1] = u[:, 2 + n:2 + 2 * n], u[:, 1:1 + n]
+    if cfg.obstacles:
+        tries[:, :, 1:] = u[:, k:].reshape(b, n, PLACEMENT_TRIES - 1, 2)
+    robot_pos = _place_robots(cfg, region, first, tries)
+    k = 2 + 2 * n
+    fixed = _fixed_obstacles(cfg)
     obstacles = np.zeros((b, m, 3))
     d = cfg.robot_radius
     rows = np.arange(b)
@@ -105,16 +369,15 @@ def _random(cfg: HuntingConfig, u: np.ndarray) -> tuple[np.ndarray, ...]:
         ok = norm(centre_c - prey_pos[:, None, :]) > radius + 3.0
         gap_r = norm(centre_c[:, :, None, :] - robot_pos[:, None, :, :])
         ok &= (gap_r > (radius + d + 1.0)[..., None]).all(axis=-1)
-        if slot:
-            prev = obstacles[:, :slot]
+        prev = np.concatenate((obstacles[:, :slot], np.broadcast_to(fixed, (b,) + fixed.shape)),
+                              axis=1)  # random obstacles placed so far and the fixed ones
+        if prev.shape[1]:
             gap_o = norm(centre_c[:, :, None, :] - prev[:, None, :, :2])
             ok &= (gap_o > radius[..., None] + prev[:, None, :, 2] + 2 * d + 1.0).all(axis=-1)
         if cfg.arena is not None:
-            x0, y0, x1, y1 = cfg.arena
-            ok &= ((centre_c[..., 0] - radius > x0) & (centre_c[..., 0] + radius < x1)
-                   & (centre_c[..., 1] - radius > y0) & (centre_c[..., 1] + radius < y1))
-        first = np.argmax(ok, axis=1)
-        found = ok[rows, first]
-        obstacles[:, slot, :2] = np.where(found[:, None], centre_c[rows, first], _FAR)
-        obstacles[:, slot, 2] = np.where(found, radius[rows, first], 0.0)  # 0 = absent
+            ok &= _inside(centre_c, radius, cfg.arena)
+        first_ok = np.argmax(ok, axis=1)
+        found = ok[rows, first_ok]
+        obstacles[:, slot, :2] = np.where(found[:, None], centre_c[rows, first_ok], _FAR)
+        obstacles[:, slot, 2] = np.where(found, radius[rows, first_ok], 0.0)  # 0 = absent
     return prey_pos, prey_heading, robot_pos, obstacles
