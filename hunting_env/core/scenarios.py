@@ -16,16 +16,20 @@
   robots R1..R4 at (0, 0), (0, 24), (12, 0), (12, 24) m. Nothing is drawn: every seed gives the
   same episode.
 
-Placement never overlaps: every robot has its own angular window around the prey (windows of
-neighbours are at least ``2·asin((2d + c)/(2·r_lo))`` apart, c = START_CLEARANCE), so two robots
-are always ≥ 2d + c apart and ≥ d + d_prey + c from the prey; a robot's start is drawn in its
-window, PLACEMENT_TRIES times until it is clear of every fixed obstacle by c, and otherwise put
-on the first clear point of an exact search of its window. In an arena the outer range shrinks
-to keep every robot c inside the walls. Whether a configuration can be placed is decided when
-the ``HuntingConfig`` is built (``check_start``): it raises a ``ValueError`` naming the fields
-when it cannot (too many or too large robots for the arena, a fixed obstacle on the prey's
-start, fixed obstacles leaving a robot's window no room, an arena that does not contain the
-Table 1 bodies or a fixed obstacle).
+Placement never overlaps. Every robot has its own window of bearings around the prey, ranges
+``[r_min, r_max]`` (``start_region``): neighbouring windows are at least
+``2·asin((2d + c)/(2·r_min))`` apart (c = START_CLEARANCE), so two robots always start
+≥ 2d + c apart, and r_min ≥ d + d_prey + c keeps them off the prey (the jitter shrinks, or
+r_min grows, where N robots need it). A robot's start is drawn in its window, up to
+PLACEMENT_TRIES times until it is c clear of every fixed obstacle, and otherwise taken from an
+exact search of its window's clear stretches. In an arena the outer range shrinks to 0.45 × the
+shorter side and keeps every robot c inside the walls. Random obstacles keep clear of the
+robots, the prey, each other and the fixed obstacles, and stay inside the arena; one that finds
+no place in OBSTACLE_TRIES tries is absent from that episode (radius 0). Whether a
+configuration can be placed is decided when the ``HuntingConfig`` is built (``check_start``):
+a ``ValueError`` names the fields when it cannot (too many or too large robots for the range
+or the arena, a fixed obstacle on the prey's start or leaving some window no room, an arena
+that does not contain the Table 1 bodies or a fixed obstacle).
 
 Random scenarios are drawn from each environment's own ``np.random.Generator``: a fixed number
 of uniforms per reset (``draws_per_reset``), transformed without Python loops over
@@ -49,8 +53,9 @@ PAPER_ROBOTS = ((0.0, 0.0), (0.0, 24.0), (12.0, 0.0), (12.0, 24.0))
 """Table 1 initial positions (m) of the prey and of R1..R4."""
 
 RING = (10.0, 18.0)
-"""m: robots start this far from the prey in a 'random' scenario (the outer bound shrinks to fit
-an arena, the inner one to 0.6 × the outer)."""
+"""m: robots start this far from the prey in a 'random' scenario. In an arena the outer bound
+shrinks to 0.45 × its shorter side (and keeps every robot START_CLEARANCE inside the walls), the
+inner one to 0.6 × the outer."""
 CHASE_RANGE = (6.0, 12.0)
 """m: robots start this far behind the prey in a 'chase' scenario (shrunk to fit an arena like
 RING)."""
@@ -66,9 +71,7 @@ JITTER = 0.35
 when the robots would otherwise overlap)."""
 PLACEMENT_TRIES = 8
 """Random start candidates per robot (only more than the first matters, with fixed obstacles)."""
-_SEARCH_RINGS = 8  # ranges the exact fall-back search of a robot's window tries
-_SEARCH_BEARINGS = 2048  # window positions check_start tries against the fixed obstacles
-_NUDGE = 1e-6  # rad: past the edge of an obstacle's blocked arc
+_SEARCH_RINGS = 16  # ranges (circles around the prey) the exact search of a window tries
 OBSTACLE_RADIUS = (0.5, 1.5)  # m
 OBSTACLE_TRIES = 24
 _FAR = 1e6  # m: an obstacle slot no candidate fitted is parked here with radius 0 (absent)
@@ -128,7 +131,8 @@ def start_region(cfg: HuntingConfig) -> StartRegion:
     where = f"scenario={cfg.scenario!r}"
     if cfg.arena is not None:
         x0, y0, x1, y1 = cfg.arena
-        hi = min(hi, min(x1 - x0, y1 - y0) / 2 - d - c)  # every robot c inside the walls
+        side = min(x1 - x0, y1 - y0)
+        hi = min(hi, 0.45 * side, side / 2 - d - c)  # v0's bound; every robot c inside walls
         lo = min(lo, 0.6 * hi)
         where += f" in arena={cfg.arena!r}"
     near = d + cfg.prey_radius + c  # closest a robot's centre may start to the prey's
@@ -176,40 +180,80 @@ def _clear_of(pos: np.ndarray, fixed: np.ndarray, radius: float) -> np.ndarray:
     return (gap >= START_CLEARANCE).all(axis=-1)
 
 
-def _search_windows(region: StartRegion, middle: np.ndarray, fixed: np.ndarray,
-                    radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """The first start position clear of the fixed obstacles in windows centred at bearings
-    ``middle`` (…) rad: positions (…, 2) m and found (…) bool.
-
-    On each of _SEARCH_RINGS ranges an obstacle blocks an exact arc of bearings (the law of
-    cosines); the clear part of a window, if any, contains one of the window's ends or centre,
-    or an end of a blocked arc, so testing those points finds it.
-    """
-    centre = np.asarray(region.centre)
-    rings = np.linspace(region.r_min, region.r_max, _SEARCH_RINGS)  # (R,)
-    rel = fixed[:, :2] - centre
-    rho, phi = norm(rel), angle_of(rel)  # (K,): rho > 0, check_start keeps obstacles off it
-    reach = fixed[:, 2] + radius + START_CLEARANCE
-    cos_edge = (rings[:, None] ** 2 + rho**2 - reach**2) / (2 * rings[:, None] * rho)  # (R, K)
-    half = np.arccos(np.clip(cos_edge, -1.0, 1.0)) + _NUDGE
-    j = region.jitter
-    mid = np.asarray(middle)[..., None, None]  # (…, 1, 1)
-    edges = np.concatenate((phi - half, phi + half), axis=-1)  # (R, 2K) absolute bearings
-    offset = np.concatenate((np.broadcast_to(np.array([0.0, -j, j]), mid.shape[:-2] + (
-        _SEARCH_RINGS, 3)), wrap_angle(edges - mid)), axis=-1)  # (…, R, 3 + 2K)
-    pos = centre + rings[:, None, None] * unit(mid + offset)
-    ok = (np.abs(offset) <= j) & _clear_of(pos, fixed, radius)
-    ok = ok.reshape(ok.shape[:-2] + (-1,))
-    pos = pos.reshape(pos.shape[:-3] + (-1, 2))
-    first = np.argmax(ok, axis=-1)
-    found = np.take_along_axis(ok, first[..., None], axis=-1)[..., 0]
-    return np.take_along_axis(pos, first[..., None, None], axis=-2)[..., 0, :], found
+def _uncovered(arcs: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The parts of the circle no arc (start rad, length rad) covers, as (a, b) with a < b."""
+    if not arcs:
+        return [(-math.pi, math.pi)]
+    if max(length for _, length in arcs) >= TWO_PI:
+        return []
+    spans = sorted((float(wrap_angle(st)), float(wrap_angle(st)) + length) for st, length in arcs)
+    merged = [list(spans[0])]
+    for st, en in spans[1:]:
+        if st <= merged[-1][1]:
+            merged[-1][1] = max(merged[-1][1], en)
+        else:
+            merged.append([st, en])
+    wrap_end = merged[-1][1] - TWO_PI  # the last arc may run past −π round to the first ones
+    gaps = [(max(merged[i][1], wrap_end), merged[i + 1][0]) for i in range(len(merged) - 1)]
+    gaps.append((merged[-1][1], merged[0][0] + TWO_PI))
+    return [(lo, hi) for lo, hi in gaps if hi > lo]
 
 
 @lru_cache(maxsize=64)
+def _free_arcs(region: StartRegion, fixed: tuple, radius: float) -> np.ndarray:
+    """(F, 3): range (m) and bearing interval (a, b) rad, seen from the prey, of every stretch of
+    _SEARCH_RINGS circles around the prey where a robot is clear of the fixed obstacles.
+
+    On a circle of radius r an obstacle at distance ρ, bearing φ blocks exactly the bearings
+    with cos(θ − φ) > (r² + ρ² − reach²)/(2 r ρ) (law of cosines), reach = its radius + the
+    robot's + START_CLEARANCE (+ 1 µm, so that the stretches' ends are clear after rounding).
+    """
+    obs = np.array(fixed, dtype=float).reshape(-1, 3)
+    rel = obs[:, :2] - np.asarray(region.centre)
+    rho, phi = norm(rel), angle_of(rel)  # rho > 0: check_start keeps obstacles off the prey
+    reach = obs[:, 2] + radius + START_CLEARANCE + 1e-6
+    rows = []
+    for r in np.linspace(region.r_min, region.r_max, _SEARCH_RINGS):
+        cos_edge = (r**2 + rho**2 - reach**2) / (2 * r * rho)
+        if (cos_edge <= -1).any():  # an obstacle covers the whole circle
+            continue
+        half = np.arccos(np.minimum(cos_edge[cos_edge < 1], 1.0))
+        arcs = list(zip(phi[cos_edge < 1] - half, 2 * half, strict=True))
+        rows += [(r, lo, hi) for lo, hi in _uncovered(arcs)]
+    return np.array(rows, dtype=float).reshape(-1, 3)
+
+
+def _search_windows(region: StartRegion, middle: np.ndarray, prefer: np.ndarray,
+                    spread: np.ndarray, fixed: tuple, radius: float
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """A start position clear of the fixed obstacles in each window centred at bearings
+    ``middle`` (M,) rad: positions (M, 2) m and found (M,) bool. On the _free_arcs stretch that
+    meets the window at the range nearest ``prefer`` (M,) m, the bearing a fraction ``spread``
+    (M,) in [0, 1) of the way across their common part."""
+    free = _free_arcs(region, fixed, radius)
+    mid = np.asarray(middle, dtype=float)[:, None]
+    if not free.size:
+        return np.zeros((mid.shape[0], 2)), np.zeros(mid.shape[0], dtype=bool)
+    j = region.jitter
+    # Each stretch in its 2π-turn nearest the window's centre, cut to the window.
+    shift = TWO_PI * np.round((mid - (free[:, 1] + free[:, 2]) / 2) / TWO_PI)
+    lo = np.maximum(free[:, 1] + shift, mid - j)  # (M, F)
+    hi = np.minimum(free[:, 2] + shift, mid + j)
+    meets = lo <= hi
+    pick = np.argmin(np.where(meets, np.abs(free[:, 0] - np.asarray(prefer)[:, None]), np.inf),
+                     axis=1)
+    rows = np.arange(mid.shape[0])
+    bearing = lo[rows, pick] + np.asarray(spread) * (hi[rows, pick] - lo[rows, pick])
+    pos = np.asarray(region.centre) + free[pick, 0][:, None] * unit(bearing)
+    return pos, meets.any(axis=1)
+
+
 def _every_window_has_room(region: StartRegion, fixed: tuple, radius: float) -> bool:
-    grid = np.linspace(-np.pi, np.pi, _SEARCH_BEARINGS, endpoint=False)
-    return bool(_search_windows(region, grid, np.array(fixed, float), radius)[1].all())
+    """Whether a window centred at any bearing meets a clear stretch (exactly, on the rings)."""
+    free = _free_arcs(region, fixed, radius)
+    j = region.jitter
+    # A window centred at ψ meets (a, b) iff ψ ∈ (a − j, b + j): these must cover the circle.
+    return not _uncovered([(a - j, b - a + 2 * j) for _, a, b in free])
 
 
 def _blocked_message(cfg: HuntingConfig, region: StartRegion) -> str:
@@ -323,9 +367,10 @@ def _place_robots(cfg: HuntingConfig, region: StartRegion, first: np.ndarray,
     missed = ~ok.any(axis=-1)
     if missed.any():  # rare: the window is mostly blocked
         middle = first[:, None] + region.slot * np.arange(n)
-        found_pos, found = _search_windows(region, middle[missed], fixed, cfg.robot_radius)
-        if not found.all():  # between check_start's sampled bearings: vanishingly rare
-            raise ValueError(_blocked_message(cfg, region))
+        found_pos, found = _search_windows(region, middle[missed], rng[..., 0][missed],
+                                           u[..., 0, 0][missed], cfg.obstacles, cfg.robot_radius)
+        if not (found & _clear_of(found_pos, fixed, cfg.robot_radius)).all():
+            raise ValueError(_blocked_message(cfg, region))  # check_start rules this out
         pos[missed] = found_pos
     return pos
 
@@ -366,7 +411,7 @@ def _random(cfg: HuntingConfig, u: np.ndarray) -> tuple[np.ndarray, ...]:
         along = prey_pos[:, None, :] + frac[..., None] * (start - prey_pos[:, None, :])
         side = unit(angle_of(start - prey_pos[:, None, :]) + np.pi / 2)
         centre_c = along + (3.0 * (cu[..., 3] - 0.5))[..., None] * side
-        ok = norm(centre_c - prey_pos[:, None, :]) > radius + 3.0
+        ok = norm(centre_c - prey_pos[:, None, :]) > radius + max(3.0, cfg.prey_radius + 1.0)
         gap_r = norm(centre_c[:, :, None, :] - robot_pos[:, None, :, :])
         ok &= (gap_r > (radius + d + 1.0)[..., None]).all(axis=-1)
         prev = np.concatenate((obstacles[:, :slot], np.broadcast_to(fixed, (b,) + fixed.shape)),

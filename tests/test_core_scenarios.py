@@ -1,0 +1,283 @@
+"""Scenarios: seeds matter by default, settings a scenario would ignore raise, the arena contains
+the start, placement never overlaps (or raises naming the fields), the chase geometry."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from hunting_env import hunting_v1
+from hunting_env.core import scenarios
+from hunting_env.core.config import HuntingConfig, make_config
+from hunting_env.core.geometry import angle_of, norm, wrap_angle
+from hunting_env.core.sim import HuntingSim
+from hunting_env.core.state import WorldState
+
+IDS = ("hunting_env/PreyEscape-v1", "hunting_env/Predators-v1")
+C = scenarios.START_CLEARANCE
+
+
+def _ring(k: int, radius: float, dist: float) -> tuple[tuple[float, float, float], ...]:
+    """k fixed obstacles of ``radius`` evenly around the origin at ``dist`` (m)."""
+    return tuple((dist * math.cos(2 * math.pi * i / k), dist * math.sin(2 * math.pi * i / k),
+                  radius) for i in range(k))
+
+
+def _starts(cfg: HuntingConfig, batch: int, seed: int = 0) -> WorldState:
+    sim = HuntingSim(cfg, batch)
+    sim.reset(seed=seed)
+    assert sim.state is not None
+    return sim.state
+
+
+# -- seeds matter by default ------------------------------------------------------------------
+def test_the_default_scenario_is_drawn_from_the_seed():
+    assert HuntingConfig().scenario == "random"
+    assert scenarios.draws_per_reset(HuntingConfig()) > 0
+
+
+def test_parallel_env_default_different_seeds_different_starts():
+    env = hunting_v1.parallel_env()
+    a, _ = env.reset(seed=0)
+    pos_a = env.sim.state.robot_pos.copy()
+    b, _ = env.reset(seed=0)
+    np.testing.assert_array_equal(env.sim.state.robot_pos, pos_a)
+    for agent in a:
+        np.testing.assert_array_equal(a[agent], b[agent])
+    env.reset(seed=1)
+    assert not np.allclose(env.sim.state.robot_pos, pos_a)
+    assert not np.allclose(env.sim.state.prey_heading, 0.0)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_gymnasium_ids_default_different_seeds_different_starts(env_id):
+    env = gym.make(env_id)
+    a, _ = env.reset(seed=3)
+    b, _ = env.reset(seed=3)
+    c, _ = env.reset(seed=4)
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, c)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_make_vec_default_runs_1024_different_episodes(env_id):
+    vec = gym.make_vec(env_id, num_envs=1024, vectorization_mode="vector_entry_point")
+    obs, _ = vec.reset(seed=0)
+    first = np.asarray(obs).reshape(1024, -1)
+    assert len(np.unique(first, axis=0)) == 1024  # 1024 starts, not one start 1024 times
+    again, _ = gym.make_vec(env_id, num_envs=1024, vectorization_mode="vector_entry_point"
+                            ).reset(seed=0)
+    np.testing.assert_array_equal(np.asarray(again).reshape(1024, -1), first)
+    other, _ = vec.reset(seed=1024)  # env 0 now starts like env 1024 would have: a new start
+    assert not np.array_equal(np.asarray(other).reshape(1024, -1)[0], first[0])
+
+
+def test_the_paper_scenario_is_one_keyword_away_and_figures_use_it():
+    from hunting_env import figures
+
+    s = _starts(make_config(scenario="paper"), 3, seed=5)
+    np.testing.assert_array_equal(s.robot_pos, np.broadcast_to(scenarios.PAPER_ROBOTS, (3, 4, 2)))
+    np.testing.assert_array_equal(s.prey_heading, 0.0)
+    traj = figures.paper_trajectory("robust", config=HuntingConfig())
+    assert traj.cfg.scenario == "paper"
+    np.testing.assert_array_equal(traj.robot_pos[0], scenarios.PAPER_ROBOTS)
+    np.testing.assert_array_equal(traj.prey_pos[0], scenarios.PAPER_PREY)
+
+
+def test_paper_prey_heading_is_used_and_wrapped():
+    s = _starts(make_config(scenario="paper", prey_heading=4.0), 1)
+    assert s.prey_heading[0] == pytest.approx(4.0 - 2 * math.pi)
+    assert s.prey_heading0[0] == s.prey_heading[0]
+
+
+# -- settings a scenario would ignore -----------------------------------------------------------
+def test_obstacle_count_with_the_paper_scenario_raises():
+    with pytest.raises(ValueError, match=r"^n_obstacles=5 is ignored by scenario='paper'"):
+        make_config(scenario="paper", n_obstacles=5)
+    with pytest.raises(ValueError, match=r"^n_obstacles=5 "):
+        hunting_v1.parallel_env(scenario="paper", n_obstacles=5)
+    with pytest.raises(ValueError, match=r"^n_obstacles=3 "):  # carried over by replace()
+        make_config(n_obstacles=3).replace(scenario="paper")
+    assert make_config(scenario="paper", n_obstacles=0).n_obstacles_total == 0
+    assert make_config(scenario="paper", obstacles=((30.0, 12.0, 1.0),)).n_obstacles_total == 1
+
+
+@pytest.mark.parametrize("scenario", ["random", "chase"])
+def test_prey_heading_with_a_drawn_scenario_raises(scenario):
+    with pytest.raises(ValueError, match=rf"^prey_heading=0.5 is ignored by scenario='{scenario}'"):
+        make_config(scenario=scenario, prey_heading=0.5)
+    with pytest.raises(ValueError, match=r"^prey_heading=0.0 "):  # 0 is a value too
+        gym.make("hunting_env/PreyEscape-v1", scenario=scenario, prey_heading=0.0)
+
+
+def test_obstacle_count_defaults_per_scenario():
+    assert make_config().n_random_obstacles == 2
+    assert make_config(scenario="chase").n_random_obstacles == 0
+    assert make_config(scenario="paper").n_random_obstacles == 0
+    assert make_config(scenario="chase", n_obstacles=3).n_obstacles_total == 3
+    s = _starts(make_config(scenario="chase", n_obstacles=3), 4)
+    assert s.obstacle_radius.shape == (4, 3)
+
+
+# -- the arena contains the start ---------------------------------------------------------------
+def test_arena_not_containing_the_paper_start_raises():
+    with pytest.raises(ValueError, match=r"^arena=\(0.0, 0.0, 24.0, 24.0\) does not contain "
+                                         r"the Table 1 start"):
+        make_config(scenario="paper", arena=(0.0, 0.0, 24.0, 24.0))
+    cfg = make_config(scenario="paper", arena=(-0.3, -0.3, 24.3, 24.3))  # touching is inside
+    assert _starts(cfg, 1).robot_pos[0, 0, 0] == 0.0
+
+
+def test_arena_not_containing_a_fixed_obstacle_raises():
+    with pytest.raises(ValueError, match=r"^arena=.*does not contain obstacles \[\(19"):
+        make_config(arena=(-20.0, -20.0, 20.0, 20.0),
+                    obstacles=((-15.0, 5.0, 1.0), (19.5, 0.0, 1.0)))
+
+
+def test_arena_too_small_for_the_bodies_raises():
+    with pytest.raises(ValueError, match=r"^arena=.*too small for robot_radius=1.5"):
+        make_config(arena=(0.0, 0.0, 8.1, 8.1), robot_radius=1.5, prey_radius=1.0)
+
+
+# -- no overlaps at reset ------------------------------------------------------------------------
+PLACEABLE = {
+    "default": {},
+    "n16-tight-arena": dict(n_robots=16, arena=(0.0, 0.0, 8.1, 8.1), n_obstacles=0),
+    "n16-large-radii": dict(n_robots=16, robot_radius=1.0, prey_radius=1.0),
+    "n16-arena-obstacles": dict(n_robots=16, arena=(-12.0, -10.0, 14.0, 16.0), n_obstacles=16),
+    "n3-large-radius-arena": dict(n_robots=3, robot_radius=1.2, arena=(0.0, 0.0, 9.0, 9.0)),
+    "fixed-obstacles": dict(obstacles=((14.0, 0.0, 4.0), (-3.0, -12.0, 2.5), (0.0, 6.0, 1.0))),
+    "fixed-ring": dict(n_robots=8, obstacles=_ring(12, 4.5, 14.0)),
+    "chase": dict(scenario="chase"),
+    "chase-n3-fast": dict(scenario="chase", n_robots=3, prey_speed=2.7),
+    "chase-n16-arena-obstacles": dict(scenario="chase", n_robots=16, n_obstacles=4,
+                                      arena=(0.0, 0.0, 30.0, 26.0),
+                                      obstacles=((20.0, 13.0, 2.0), (10.0, 18.0, 1.5))),
+}
+
+
+@pytest.mark.parametrize("name", list(PLACEABLE))
+def test_no_overlaps_at_reset(name):
+    cfg = make_config(**PLACEABLE[name])
+    s = _starts(cfg, 400, seed=17)
+    d, dp = cfg.robot_radius, cfg.prey_radius
+    rr = norm(s.robot_pos[:, :, None] - s.robot_pos[:, None])
+    rr[:, np.arange(cfg.n_robots), np.arange(cfg.n_robots)] = np.inf
+    assert rr.min() >= 2 * d + C - 1e-9, "robots overlap"
+    assert norm(s.robot_pos - s.prey_pos[:, None]).min() >= d + dp + C - 1e-9, "robot on prey"
+    present = s.obstacle_radius > 0
+    gap = norm(s.robot_pos[:, :, None] - s.obstacle_pos[:, None]) - s.obstacle_radius[:, None]
+    assert np.where(present[:, None], gap, np.inf).min(initial=np.inf) >= d + C - 1e-9, (
+        "robot in obstacle")
+    prey_gap = norm(s.prey_pos[:, None] - s.obstacle_pos) - s.obstacle_radius
+    assert np.where(present, prey_gap, np.inf).min(initial=np.inf) >= dp + C - 1e-9, (
+        "prey in obstacle")
+    if cfg.arena is not None:
+        x0, y0, x1, y1 = cfg.arena
+        for pos, r in ((s.robot_pos, d), (s.prey_pos, dp)):
+            assert (pos[..., 0] - r >= x0).all() and (pos[..., 0] + r <= x1).all()
+            assert (pos[..., 1] - r >= y0).all() and (pos[..., 1] + r <= y1).all()
+        opos, orad = s.obstacle_pos[present], s.obstacle_radius[present]
+        assert (opos[:, 0] - orad >= x0).all() and (opos[:, 0] + orad <= x1).all()
+        assert (opos[:, 1] - orad >= y0).all() and (opos[:, 1] + orad <= y1).all()
+    # A drawn start, not one start: robots and prey headings vary across the batch.
+    assert len(np.unique(s.robot_pos[:, 0].round(6), axis=0)) == 400
+    assert len(np.unique(s.prey_heading)) == 400
+
+
+def test_fixed_obstacles_that_block_most_of_a_window_use_the_exact_search(monkeypatch):
+    """A ring of obstacles leaves little room: most random candidates miss it, the exact search
+    places those robots, still clear (checked in test_no_overlaps_at_reset['fixed-ring'])."""
+    cfg = make_config(**PLACEABLE["fixed-ring"])
+    calls = []
+    search = scenarios._search_windows
+    monkeypatch.setattr(scenarios, "_search_windows",
+                        lambda *a: calls.append(len(a[1])) or search(*a))
+    s = _starts(cfg, 200, seed=1)
+    assert sum(calls) > 100  # robots placed by the search (of 1600)
+    gap = norm(s.robot_pos[:, :, None] - s.obstacle_pos[:, None]) - s.obstacle_radius[:, None]
+    assert gap.min() >= cfg.robot_radius + C - 1e-9
+
+
+# -- infeasible placement raises, naming the fields -----------------------------------------------
+@pytest.mark.parametrize(("overrides", "pattern"), [
+    (dict(n_robots=16, robot_radius=1.0, arena=(0.0, 0.0, 10.0, 10.0)),
+     r"^n_robots=16 robots with robot_radius=1.0 do not fit around it .*arena="),
+    (dict(n_robots=16, robot_radius=3.5), r"^n_robots=16 robots with robot_radius=3.5 "),
+    (dict(scenario="chase", n_robots=16, robot_radius=1.5),
+     r"^n_robots=16 robots with robot_radius=1.5 do not fit in a 90° sector"),
+    (dict(obstacles=((0.5, 0.0, 1.0),)), r"^obstacles=.*overlap the prey's start"),
+    (dict(obstacles=_ring(24, 5.0, 14.0)), r"^obstacles=.*leave a robot no start position"),
+    (dict(scenario="chase", n_robots=3, obstacles=_ring(24, 5.0, 9.0)),
+     r"^obstacles=.*leave a robot no start position"),
+    (dict(scenario="paper", obstacles=((12.0, 1.0, 1.0),)),
+     r"^obstacles=.*overlap a body of the Table 1 start"),
+    (dict(scenario="paper", robot_radius=6.5), r"^robot_radius=6.5 .*Table 1 bodies overlap"),
+])
+def test_infeasible_placement_raises_at_construction(overrides, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        make_config(**overrides)
+
+
+def test_a_start_the_search_cannot_place_raises_at_reset(monkeypatch):
+    """The reset-time guard behind check_start: a ValueError naming the fields, not an
+    overlap."""
+    monkeypatch.setattr(scenarios, "_every_window_has_room", lambda *a: True)
+    cfg = make_config(obstacles=_ring(24, 5.0, 14.0))  # check_start bypassed
+    with pytest.raises(ValueError, match=r"^obstacles=.*leave a robot no start position"):
+        HuntingSim(cfg, 2).reset(seed=0)
+
+
+# -- batch = singles ------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["chase-n16-arena-obstacles", "fixed-ring", "n16-tight-arena"])
+def test_a_batch_of_resets_equals_single_resets(name):
+    cfg = make_config(**PLACEABLE[name])
+    batch = _starts(cfg, 6, seed=30)
+    for b in range(6):
+        single = _starts(cfg, 1, seed=30 + b)
+        for field in ("robot_pos", "prey_pos", "prey_heading", "obstacle_pos",
+                      "obstacle_radius"):
+            np.testing.assert_array_equal(getattr(batch, field)[b], getattr(single, field)[0])
+
+
+# -- the chase ------------------------------------------------------------------------------------
+@pytest.mark.parametrize("overrides", [{}, dict(n_robots=3, prey_speed=2.7), dict(n_robots=16),
+                                       dict(n_robots=1)])
+def test_chase_robots_start_behind_the_prey_within_the_sector(overrides):
+    cfg = make_config(scenario="chase", **overrides)
+    s = _starts(cfg, 300, seed=8)
+    rel = s.robot_pos - s.prey_pos[:, None]
+    off_tail = np.abs(wrap_angle(angle_of(rel) - (s.prey_heading[:, None] + math.pi)))
+    assert off_tail.max() <= scenarios.CHASE_HALF_ANGLE + 1e-12
+    rng = norm(rel)
+    lo, hi = scenarios.CHASE_RANGE
+    assert rng.min() >= lo - 1e-9 and rng.max() <= hi + 1e-9
+    # The prey runs away: every robot is behind it along its heading, at least cos 45° of the way.
+    ahead = np.einsum("bnx,bx->bn", -rel, np.stack((np.cos(s.prey_heading),
+                                                    np.sin(s.prey_heading)), axis=-1))
+    assert (ahead >= rng * math.cos(scenarios.CHASE_HALF_ANGLE) - 1e-9).all()
+    # Spread across the sector, in slot order (robot 0 on the prey's right-hand side).
+    if cfg.n_robots > 1:
+        side = wrap_angle(angle_of(rel) - s.prey_heading[:, None] - math.pi)
+        assert (np.diff(side, axis=1) > 0).all()
+        assert np.ptp(off_tail) > 0.3
+
+
+def test_chase_with_three_robots_and_a_fast_prey_runs():
+    """vp/vi = 0.9, N = 3: accepted, and the robots really chase (the range closes slowly)."""
+    cfg = make_config(scenario="chase", n_robots=3, prey_speed=2.7, prey="straight")
+    sim = HuntingSim(cfg, 16)
+    sim.reset(seed=0)
+    assert sim.state is not None
+    r0 = norm(sim.state.robot_pos - sim.state.prey_pos[:, None])
+    for _ in range(20):
+        sim.step()
+    r1 = norm(sim.state.robot_pos - sim.state.prey_pos[:, None])
+    assert np.isfinite(sim.robot_obs).all()
+    # 2 s of a tail chase closes at most (vi − vp cos 45°)·2 s, far less than head-on (vi + vp).
+    assert ((r0 - r1) <= (cfg.robot_speed - cfg.prey_speed * math.cos(math.pi / 4)) * 2.0
+            + 1e-6).all()
+    assert (r1 < r0).mean() > 0.5  # and they do gain on it
