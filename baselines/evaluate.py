@@ -121,12 +121,13 @@ PREY: dict[str, str] = {**{m: f"scripted prey model '{m}'" for m in PREY_MODELS}
                         "random": "uniformly random actions"}
 """Prey policies by name (plus SB3 ``.zip`` paths)."""
 SCENARIOS: dict[str, dict[str, Any]] = {
-    "paper": {"scenario": "paper"},
-    "random": {"scenario": "random", "n_obstacles": 2},
-    "random-free": {"scenario": "random", "n_obstacles": 0},
-    "chase": {"scenario": "chase"},
+    "paper": {"scenario": "paper", "n_obstacles": None},
+    "random": {"scenario": "random", "n_obstacles": 2, "prey_heading": None},
+    "random-free": {"scenario": "random", "n_obstacles": 0, "prey_heading": None},
+    "chase": {"scenario": "chase", "n_obstacles": None, "prey_heading": None},
 }
-"""Scenario name → HuntingConfig overrides."""
+"""Scenario name → HuntingConfig overrides (each sets the fields its scenario owns, so a base
+config made for another scenario does not raise)."""
 
 DEFAULT_PREDATORS = ("deviated", "deviated-paper", "pure", "collision_course")
 DEFAULT_PREY = PREY_MODELS

@@ -33,8 +33,9 @@ from .core.rollout import Trajectory, run_scripted
 def paper_trajectory(avoidance: str = "robust", prey: str = "straight",
                      config: HuntingConfig | None = None) -> Trajectory:
     """The Table 1 scenario under the paper's controller, recorded until the enclosure holds
-    (or max_cycles)."""
-    cfg = make_config(config, scenario="paper", avoidance=avoidance, prey=prey)
+    (or max_cycles). ``config`` (default ``HuntingConfig()``) gives the other settings; its
+    random-obstacle count does not apply to Table 1."""
+    cfg = make_config(config, scenario="paper", n_obstacles=None, avoidance=avoidance, prey=prey)
     return run_scripted(cfg, seed=0)
 
 

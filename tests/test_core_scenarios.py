@@ -75,6 +75,22 @@ def test_make_vec_default_runs_1024_different_episodes(env_id):
     assert not np.array_equal(np.asarray(other).reshape(1024, -1)[0], first[0])
 
 
+def test_v0_seeds_keep_v0_random_starts():
+    """Where v0's geometry placed robots validly, seed s gives v0's start (values from v0), so
+    v0's sweeps and evaluations ran on the same scenarios."""
+    s = _starts(HuntingConfig(), 1, seed=0)
+    np.testing.assert_allclose(s.robot_pos[0], [
+        [11.04680128393244, -5.078610768175917], [3.0108828041682187, 9.87915956282898],
+        [-8.890866031532543, 4.859465537383707], [-1.1509603060512352, -16.465985287614757]],
+        rtol=0, atol=1e-12)
+    assert s.prey_heading[0] == pytest.approx(0.8605556614246863, abs=1e-15)
+    np.testing.assert_allclose(s.obstacle_pos[0], [[7.465353272673445, -4.972121142156538],
+                                                   [0.32572324916338113, -5.321852743866219]],
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(s.obstacle_radius[0], [1.3158535541215322, 0.9427528289745315],
+                               rtol=0, atol=1e-12)
+
+
 def test_the_paper_scenario_is_one_keyword_away_and_figures_use_it():
     from hunting_env import figures
 

@@ -123,8 +123,8 @@ def train(args: PreyArgs, extra: dict[str, Any] | None = None) -> dict[str, Any]
                                prey_policy=model)
         if args.eval_paper and cfg.scenario != "paper":
             # Table 1 has no randomness: one episode is the whole scenario
-            paper = evaluate_matchup(cfg.replace(scenario="paper"), 1, args.eval_seed,
-                                     robot_policy=robots, prey_policy=model)
+            paper = evaluate_matchup(cfg.replace(scenario="paper", n_obstacles=None), 1,
+                                     args.eval_seed, robot_policy=robots, prey_policy=model)
             out.update({f"paper_{k}": v for k, v in paper.items()})
         return out
 
