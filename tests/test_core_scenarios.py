@@ -221,10 +221,10 @@ def test_fixed_obstacles_that_block_most_of_a_window_use_the_exact_search(monkey
 # -- infeasible placement raises, naming the fields -----------------------------------------------
 @pytest.mark.parametrize(("overrides", "pattern"), [
     (dict(n_robots=16, robot_radius=1.0, arena=(0.0, 0.0, 10.0, 10.0)),
-     r"^n_robots=16 robots with robot_radius=1.0 do not fit around it .*arena="),
+     r"^n_robots=16 robots with robot_radius=1.0 do not fit around the prey .*arena="),
     (dict(n_robots=16, robot_radius=3.5), r"^n_robots=16 robots with robot_radius=3.5 "),
     (dict(scenario="chase", n_robots=16, robot_radius=1.5),
-     r"^n_robots=16 robots with robot_radius=1.5 do not fit in a 90° sector"),
+     r"^n_robots=16 robots with robot_radius=1.5 do not fit in the 90° sector"),
     (dict(obstacles=((0.5, 0.0, 1.0),)), r"^obstacles=.*overlap the prey's start"),
     (dict(obstacles=_ring(24, 5.0, 14.0)), r"^obstacles=.*leave a robot no start position"),
     (dict(scenario="chase", n_robots=3, obstacles=_ring(24, 5.0, 9.0)),

@@ -159,10 +159,11 @@ def start_region(cfg: HuntingConfig) -> StartRegion:
     lo = max(lo, min(hi, sep / (2 * math.sin(widest / 2))))
     need = chord_angle(lo)
     if need > slot:
-        room = f"in a {math.degrees(span):g}° sector" if cfg.scenario == "chase" else "around it"
+        room = (f"in the {math.degrees(span):g}° sector behind the prey"
+                if cfg.scenario == "chase" else "around the prey")
         raise ValueError(
             f"n_robots={n} robots with robot_radius={d!r} do not fit {room} at {lo:g}–{hi:g} m "
-            f"from the prey ({where}): neighbours need {math.degrees(need):.1f}° of bearing, "
+            f"from it ({where}): neighbours need {math.degrees(need):.1f}° of bearing, "
             f"{math.degrees(slot):.1f}° each is available; allowed fewer or smaller robots"
             + (" or a larger arena" if cfg.arena is not None else ""))
     return StartRegion(_centre(cfg), lo, hi, slot, min(JITTER, (1 - need / slot) / 2))
@@ -288,12 +289,12 @@ def check_start(cfg: HuntingConfig) -> None:
         pos = np.array((PAPER_PREY,) + PAPER_ROBOTS)
         radius = np.array([cfg.prey_radius] + [cfg.robot_radius] * len(PAPER_ROBOTS))
         if cfg.arena is not None and not _inside(pos, radius, cfg.arena).all():
+            box = (*(pos - radius[:, None]).min(axis=0), *(pos + radius[:, None]).max(axis=0))
             raise ValueError(
                 f"arena={cfg.arena!r} does not contain the Table 1 start (prey at {PAPER_PREY}, "
                 f"robots at {PAPER_ROBOTS} m, radii {cfg.prey_radius!r} and "
                 f"{cfg.robot_radius!r}): allowed an arena containing "
-                f"({-cfg.robot_radius:g}, {-cfg.robot_radius:g}, {12 + cfg.robot_radius:g}, "
-                f"{24 + cfg.robot_radius:g})")
+                f"({', '.join(f'{float(v):g}' for v in box)})")
         gap = norm(pos[:, None] - pos[None]) - radius[:, None] - radius[None]
         np.fill_diagonal(gap, np.inf)
         if (gap < 0).any():
