@@ -1,0 +1,636 @@
+"""Compiled paper controller (core/guidance.py's laws): one robot's local view per row.
+
+Why compiled: the NumPy controller was hundreds of small array operations per step (call
+overhead at B = 1) and candidate grids of (rows × headings × robots) at B = 4096 (the robust
+search); it held a 4-robot world to ≈ 1,800 steps/s alone and a B = 4096 batch to the speed of
+VMAS (benchmarks/). Here every row runs the same scalar code, in the same arithmetic order as
+the laws' definitions (spec §2–§5), inside one compiled loop.
+
+Two entry points share one row function (``_guide_row``):
+
+- ``guidance_view_rows``: rows of a decoded ``LocalView`` (float64, SI units), the public
+  ``guidance_step``;
+- ``guidance_obs_rows``: rows of float32 robot observations, decoded in place from
+  ``robot_obs_layout`` offsets and written straight to the simulator's actions (fused: no
+  ``LocalView``, no temporary arrays).
+
+Parameters travel as one float64 array (``PRM_*`` indices) and two codes (tracking law,
+avoidance rule); ``guidance_params`` builds them from a ``HuntingConfig``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from ._kernels import _wrap
+
+PI = math.pi
+TWO_PI = 2.0 * math.pi
+INF = math.inf
+
+EPS_ANGLE = 1e-3  # rad kept inside ±π/2 when an obstacle leaves no admissible tangent
+TIE_TOL = 1e-5  # relative: ranges closer than this count as equal in the priority rule
+SEPARATION_EPS = 0.02  # m kept free beyond contact by the separation filter (float32 views)
+PROJECTION_SWEEPS = 4  # cyclic projections of the separation filter before its grid fallback
+
+MODE_TRACKING, MODE_OBSTACLE, MODE_AVOIDANCE, MODE_FORMATION = 0, 1, 2, 3
+TRACK_DEVIATED, TRACK_PURE, TRACK_COLLISION_COURSE = 0, 1, 2
+AVOID_ROBUST, AVOID_PAPER, AVOID_NONE = 0, 1, 2
+TRACKING_CODES = {"deviated": TRACK_DEVIATED, "pure": TRACK_PURE,
+                  "collision_course": TRACK_COLLISION_COURSE}
+AVOIDANCE_CODES = {"robust": AVOID_ROBUST, "paper": AVOID_PAPER, "none": AVOID_NONE}
+
+# Indices into the parameter array.
+(PRM_VI, PRM_D, PRM_MARGIN, PRM_OBSTACLE_RANGE, PRM_AVOID_RANGE, PRM_VELOCITY_RANGE, PRM_KR,
+ PRM_KPHI, PRM_L0, PRM_DT) = range(10)
+N_PRM = 10
+
+
+def guidance_params(cfg) -> tuple[np.ndarray, int, int, np.ndarray, np.ndarray]:
+    """(parameters, tracking code, avoidance code, search offsets (C,) rad, separation grid
+    (S·H, 2) m/s) of ``cfg`` (a HuntingConfig) for the kernels.
+
+    The offsets and the grid are built here with NumPy, exactly as the laws define them
+    (offsets 0, +s, −s, +2s, … up to π; grid: 7 speeds in [0, vi] × 2⌈π/s⌉ headings)."""
+    p = cfg.controller
+    prm = np.empty(N_PRM)
+    prm[PRM_VI] = cfg.robot_speed
+    prm[PRM_D] = cfg.robot_radius
+    prm[PRM_MARGIN] = p.margin
+    prm[PRM_OBSTACLE_RANGE] = p.obstacle_range
+    prm[PRM_AVOID_RANGE] = p.avoid_range
+    prm[PRM_VELOCITY_RANGE] = p.velocity_range
+    prm[PRM_KR] = p.formation_gain_radial
+    prm[PRM_KPHI] = p.formation_gain_angular
+    prm[PRM_L0] = cfg.formation_radius
+    prm[PRM_DT] = cfg.dt
+    k = int(math.ceil(math.pi / p.robust_step))
+    steps = np.arange(1, k + 1, dtype=float) * p.robust_step
+    offsets = np.concatenate(([0.0], np.stack((steps, -steps), axis=1).ravel()))
+    angles = np.arange(2 * k) * (math.pi / k)
+    speeds = cfg.robot_speed * np.linspace(0.0, 1.0, 7)
+    grid = np.stack((speeds[:, None] * np.cos(angles)[None, :],
+                     speeds[:, None] * np.sin(angles)[None, :]), axis=-1).reshape(-1, 2)
+    return (prm, TRACKING_CODES[p.tracking], AVOIDANCE_CODES[p.avoidance], offsets,
+            np.ascontiguousarray(grid))
+
+
+# -- geometry (the formulas of geometry.py, one pair at a time) -----------------------------------
+@njit(cache=True, inline="always")
+def _norm(x: float, y: float) -> float:
+    return math.sqrt(x * x + y * y)
+
+
+@njit(cache=True, inline="always")
+def _clip(x: float, lo: float, hi: float) -> float:
+    """np.clip: min(max(x, lo), hi) (hi wins when lo > hi)."""
+    return min(max(x, lo), hi)
+
+
+@njit(cache=True, inline="always")
+def _on_course(px: float, py: float, vx: float, vy: float, radius: float,
+               inside_counts: bool) -> bool:
+    """geometry.on_collision_course for one target: ``p`` target − own (m), ``v`` own − target
+    velocity (m/s), combined ``radius`` (m)."""
+    closing = px * vx + py * vy
+    cross = px * vy - py * vx
+    v2 = vx * vx + vy * vy
+    r2 = px * px + py * py
+    rr = radius * radius
+    inside = r2 < rr
+    cone = closing > 0 and (cross * cross < rr * v2 or inside)
+    return (inside or cone) if inside_counts else cone
+
+
+@njit(cache=True, inline="always")
+def _time_to_contact(px: float, py: float, vx: float, vy: float, radius: float) -> float:
+    """Time (s) until a target at ``p`` (m), closing at ``v`` (own − target, m/s), comes within
+    ``radius`` (m); 0 if already inside while closing, inf if never."""
+    pw = px * vx + py * vy
+    w2 = vx * vx + vy * vy
+    p2 = px * px + py * py
+    disc = pw * pw - w2 * (p2 - radius * radius)
+    if pw > 0 and disc >= 0:
+        t = (pw - math.sqrt(max(disc, 0.0))) / max(w2, 1e-12)
+        return max(t, 0.0)
+    return INF
+
+
+# -- obstacles (spec §3) --------------------------------------------------------------------------
+@njit(cache=True)
+def obstacle_deflection_row(heading, rel, inflated, considered, detect_range, side, has_center,
+                            center, halfwidth):
+    """Collision-cone obstacle avoidance of one mover (spec §3).
+
+    ``heading`` desired rad; ``rel`` (M, 2) obstacle centres relative to the mover (m);
+    ``inflated`` (M,) radii R' (0 = absent); ``considered`` (M,) bool; ``side`` remembered
+    side (+1/−1/0). With ``has_center`` the new heading stays within ``halfwidth`` of
+    ``center``. Returns (heading, active, side, clipped)."""
+    m = rel.shape[0]
+    if m == 0:
+        return heading, False, 0, False
+    ux, uy = math.cos(heading), math.sin(heading)
+    best, best_s = -1, INF
+    for k in range(m):
+        r_k = inflated[k]
+        surface = _norm(rel[k, 0], rel[k, 1]) - r_k
+        if (r_k > 0 and considered[k] and surface < detect_range
+                and _on_course(rel[k, 0], rel[k, 1], ux, uy, r_k, True) and surface < best_s):
+            best, best_s = k, surface
+    if best < 0:
+        return heading, False, 0, False
+    r_inf = inflated[best]
+    rho = _norm(rel[best, 0], rel[best, 1])
+    phi = math.atan2(rel[best, 1], rel[best, 0])
+    ratio = _clip(r_inf / max(rho, 1e-9), 0.0, 1.0)
+    # Inside the inflated disc the tangent is not enough: lean outward, up to 45° more.
+    lean = (PI / 4) * _clip(4 * (r_inf - rho) / r_inf, 0.0, 1.0) if rho < r_inf else 0.0
+    gamma = math.asin(ratio) + lean
+    c_plus, c_minus = phi + gamma, phi - gamma
+    adm_plus = adm_minus = True
+    if has_center:
+        adm_plus = abs(_wrap(c_plus - center)) < halfwidth
+        adm_minus = abs(_wrap(c_minus - center)) < halfwidth
+    e_plus = abs(_wrap(c_plus - heading)) if adm_plus else INF
+    e_minus = abs(_wrap(c_minus - heading)) if adm_minus else INF
+    pick = 0 if e_plus <= e_minus else 1
+    if side == 1 and adm_plus:
+        pick = 0
+    elif side == -1 and adm_minus:
+        pick = 1
+    new = c_plus if pick == 0 else c_minus
+    clipped = not (adm_plus or adm_minus)
+    if has_center and clipped:
+        w = _wrap(new - center)
+        sgn = 1.0 if w > 0 else (-1.0 if w < 0 else 0.0)
+        new = center + sgn * (halfwidth - EPS_ANGLE)
+    return _wrap(new), True, 1 if pick == 0 else -1, clipped
+
+
+# -- the robust search (spec §4 variant) ----------------------------------------------------------
+@njit(cache=True, inline="always")
+def _blocked(c, sp, rel, vel, relevant, rad, orel, infl, near):
+    """Heading ``c`` rad at ``sp`` m/s puts the relative velocity to a relevant robot inside its
+    cone (``rad`` m), or the own velocity inside a near obstacle's cone (``infl`` m)."""
+    cc, sc = math.cos(c), math.sin(c)
+    vx, vy = sp * cc, sp * sc
+    for j in range(rel.shape[0]):
+        if relevant[j] and _on_course(rel[j, 0], rel[j, 1], vx - vel[j, 0], vy - vel[j, 1],
+                                      rad[j], False):
+            return True
+    for k in range(orel.shape[0]):
+        if near[k] and _on_course(orel[k, 0], orel[k, 1], cc, sc, infl[k], False):
+            return True
+    return False
+
+
+@njit(cache=True, inline="always")
+def _min_time_to_contact(c, sp, rel, vel, relevant, orel, orad, near, d):
+    """The soonest actual contact (robots 2d apart, obstacles R_o + d), s, at heading ``c``."""
+    vx, vy = sp * math.cos(c), sp * math.sin(c)
+    t = INF
+    for j in range(rel.shape[0]):
+        if relevant[j]:
+            t = min(t, _time_to_contact(rel[j, 0], rel[j, 1], vx - vel[j, 0], vy - vel[j, 1],
+                                        2 * d))
+    for k in range(orel.shape[0]):
+        if near[k]:
+            t = min(t, _time_to_contact(orel[k, 0], orel[k, 1], vx, vy, orad[k] + d))
+    return t
+
+
+@njit(cache=True)
+def _clear_heading(h0, sp, rel, vel, relevant, side, rad, orel, orad, prm, offsets, infl, near):
+    """Smallest rotation of ``h0`` rad at ``sp`` m/s whose velocity is outside every relevant
+    robot's cone (``rad`` (J,) m) and every nearby obstacle's cone (R_o + d + δ), on the
+    remembered ``side`` or else the side of the most imminent threat (pass behind it). Where
+    every direction is blocked at ``sp``: the search at vi; where that is blocked too: the
+    direction whose first actual contact is latest. ``infl``, ``near`` (K,) are scratch.
+    Returns (heading, active, side, speed)."""
+    d, vi = prm[PRM_D], prm[PRM_VI]
+    margin, orange = prm[PRM_MARGIN], prm[PRM_OBSTACLE_RANGE]
+    kk = orel.shape[0]
+    for k in range(kk):
+        infl[k] = orad[k] + d + margin if orad[k] > 0 else 0.0
+        near[k] = orad[k] > 0 and _norm(orel[k, 0], orel[k, 1]) - infl[k] < orange
+    if not _blocked(h0, sp, rel, vel, relevant, rad, orel, infl, near):
+        return h0, False, 0, sp
+    # The paper's side: toward the most imminent robot threat; for an obstacle alone, away
+    # from its centre (toward the nearer tangent).
+    ox, oy = sp * math.cos(h0), sp * math.sin(h0)
+    best_t, bj, any_finite = INF, 0, False
+    for j in range(rel.shape[0]):
+        rvx, rvy = ox - vel[j, 0], oy - vel[j, 1]
+        t = INF
+        if relevant[j] and _on_course(rel[j, 0], rel[j, 1], rvx, rvy, rad[j], False):
+            t = _time_to_contact(rel[j, 0], rel[j, 1], rvx, rvy, rad[j])
+        if t < best_t:
+            best_t, bj = t, j
+        any_finite = any_finite or t < INF
+    tx, ty = (rel[bj, 0], rel[bj, 1]) if rel.shape[0] else (0.0, 0.0)
+    if kk:
+        bo, bs = 0, INF
+        for k in range(kk):
+            s = _norm(orel[k, 0], orel[k, 1]) - infl[k] if near[k] else INF
+            if s < bs:
+                bo, bs = k, s
+        if not any_finite:
+            tx, ty = -orel[bo, 0], -orel[bo, 1]
+    cross = math.cos(h0) * ty - math.sin(h0) * tx
+    pref = float(side) if side != 0 else (1.0 if cross >= 0 else -1.0)
+    first = -1
+    for c in range(offsets.shape[0]):
+        if not _blocked(h0 + pref * offsets[c], sp, rel, vel, relevant, rad, orel, infl, near):
+            first = c
+            break
+    if first < 0:
+        sp = vi
+        for c in range(offsets.shape[0]):
+            if not _blocked(h0 + pref * offsets[c], sp, rel, vel, relevant, rad, orel, infl,
+                            near):
+                first = c
+                break
+        if first < 0:  # boxed in: flee where the first contact is latest
+            first, best = 0, -INF
+            for c in range(offsets.shape[0]):
+                t = _min_time_to_contact(h0 + pref * offsets[c], sp, rel, vel, relevant, orel,
+                                         orad, near, d)
+                if t > best:
+                    first, best = c, t
+    chosen = offsets[first] * pref
+    return _wrap(h0 + pref * offsets[first]), True, (1 if chosen > 0 else (-1 if chosen < 0
+                                                                          else 0)), sp
+
+
+@njit(cache=True)
+def _robust_avoidance(h, rel, vel, oinf, relevant, side, orel, orad, prm, offsets, rad, infl,
+                      near):
+    """Smallest rotation of ``h`` whose velocity (at vi) clears every relevant robot's cone
+    (2d + δ; 2d + 2δ hand-back hysteresis for a moving robot already being avoided) and every
+    nearby obstacle's cone. Returns (heading, active, side)."""
+    vi, d, margin = prm[PRM_VI], prm[PRM_D], prm[PRM_MARGIN]
+    ox, oy = vi * math.cos(h), vi * math.sin(h)
+    active = False
+    for j in range(rel.shape[0]):
+        rad[j] = 2 * d + (2 * margin if (side != 0 and not oinf[j]) else margin)
+        if relevant[j] and _on_course(rel[j, 0], rel[j, 1], ox - vel[j, 0], oy - vel[j, 1],
+                                      rad[j], False):
+            active = True
+    if not active:
+        return h, False, 0
+    h2, _, side2, _ = _clear_heading(h, vi, rel, vel, relevant, side, rad, orel, orad, prm,
+                                     offsets, infl, near)
+    return h2, True, side2
+
+
+# -- the paper's avoidance rule as written (spec §4) ----------------------------------------------
+@njit(cache=True)
+def _paper_avoidance(h, speed_now, pvx, pvy, rel, vel, oinf, relevant, side, partner, prm, tcpa,
+                     dist, threat, hold):
+    """One partner, collision circle (C, 2d), tangent toward the point A nearer the other
+    robot, velocity command (eq 12) within D_v. ``tcpa``, ``dist``, ``threat``, ``hold`` (J,)
+    are scratch. Returns (heading, active, side, partner, speed m/s)."""
+    vi, d, margin = prm[PRM_VI], prm[PRM_D], prm[PRM_MARGIN]
+    vp = _norm(pvx, pvy)
+    ox, oy = vi * math.cos(h), vi * math.sin(h)
+    nj = rel.shape[0]
+    any_threat = False
+    best, best_t = 0, INF
+    for j in range(nj):
+        rvx, rvy = vel[j, 0] - ox, vel[j, 1] - oy
+        v2 = rvx * rvx + rvy * rvy
+        t = -(rel[j, 0] * rvx + rel[j, 1] * rvy) / v2 if v2 > 1e-12 else 0.0
+        dcpa = _norm(rel[j, 0] + rvx * t, rel[j, 1] + rvy * t)
+        dist[j] = _norm(rel[j, 0], rel[j, 1])
+        tcpa[j] = t
+        near = relevant[j] and dist[j] < prm[PRM_AVOID_RANGE] and t > 0
+        threat[j] = near and dcpa < 2 * d + margin
+        hold[j] = near and dcpa < 2 * d + 2 * margin
+        any_threat = any_threat or threat[j]
+        if threat[j] and t < best_t:
+            best, best_t = j, t
+    keep = 0 <= partner < nj and hold[partner]
+    if not (keep or any_threat):
+        return h, False, 0, -1, vi
+    j = partner if keep else best
+    tj = tcpa[j]
+    pjx, pjy, vjx, vjy = rel[j, 0], rel[j, 1], vel[j, 0], vel[j, 1]
+    cx = 0.5 * (ox * tj + pjx + vjx * tj)  # estimated collision point C
+    cy = 0.5 * (oy * tj + pjy + vjy * tj)
+    radius = 2 * d
+    rho = _norm(cx, cy)
+    gamma = math.asin(_clip(radius / max(rho, 1e-9), 0.0, 1.0)) if rho > radius else PI / 2
+    phi = math.atan2(cy, cx)
+    h_plus, h_minus = phi + gamma, phi - gamma
+    reach = math.sqrt(max(rho * rho - radius * radius, 0.0))
+    to_plus = _norm(reach * math.cos(h_plus) - pjx, reach * math.sin(h_plus) - pjy)
+    to_minus = _norm(reach * math.cos(h_minus) - pjx, reach * math.sin(h_minus) - pjy)
+    pick = 0 if to_plus <= to_minus else 1  # point A: the tangent point nearer the other robot
+    if side == 1:
+        pick = 0
+    elif side == -1:
+        pick = 1
+    out_h = _wrap(h_plus if pick == 0 else h_minus)
+    out_side = 1 if pick == 0 else -1
+    # Velocity command (eq 12's target) when the pair is within D_v.
+    speed = vi
+    if dist[j] < prm[PRM_VELOCITY_RANGE]:
+        vj_n = _norm(vjx, vjy)
+        dj = _norm(cx - pjx, cy - pjy)
+        moving = vj_n > 1e-6
+        t_in = (dj - radius) / max(vj_n, 1e-6) if moving else INF
+        t_out = (dj + radius) / max(vj_n, 1e-6) if moving else INF
+        v_lo = min(vp + 0.1 * (vi - vp), vi)
+        slow_max = (rho - radius) / max(t_out, 1e-6) if t_out > 0 else -INF
+        slow_ok = slow_max >= v_lo and not oinf[j]
+        fast_min = (rho + radius) / max(t_in, 1e-6) if t_in > 0 else INF
+        fast_ok = fast_min <= vi
+        cur = speed_now
+        slow_v = _clip(cur, v_lo, min(slow_max, vi))
+        fast_v = _clip(cur, max(fast_min, v_lo), vi)
+        if slow_ok and fast_ok:
+            speed = slow_v if abs(slow_v - cur) <= abs(fast_v - cur) else fast_v
+        elif slow_ok:
+            speed = slow_v
+        elif fast_ok:
+            speed = fast_v
+    return out_h, True, out_side, j, speed
+
+
+# -- formation (spec §5) --------------------------------------------------------------------------
+@njit(cache=True, inline="always")
+def _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, prm):
+    """u = vp ê(θp) + sat_{vi−vp}[k_r(l0−ρ)ê_r + ρ ω ê_φ], ω = (k_φ/2)(g⁺ − g⁻) (m/s)."""
+    ox, oy = -prx, -pry  # robot relative to prey
+    rho = _norm(ox, oy)
+    inv = max(rho, 1e-9)
+    erx, ery = ox / inv, oy / inv
+    epx, epy = -ery, erx
+    omega = 0.5 * prm[PRM_KPHI] * (g_plus - g_minus)
+    radial = prm[PRM_KR] * (prm[PRM_L0] - rho)
+    cx = radial * erx + (rho * omega) * epx
+    cy = radial * ery + (rho * omega) * epy
+    limit = max(prm[PRM_VI] - _norm(pvx, pvy), 0.0)
+    scale = min(1.0, limit / max(_norm(cx, cy), 1e-12))
+    return pvx + cx * scale, pvy + cy * scale
+
+
+@njit(cache=True)
+def _formation_obstacle_safety(cx, cy, side, rel, vel, orel, orad, prm, offsets, relevant, rad,
+                               infl, near):
+    """Keep a formation robot's velocity out of the cone of every obstacle within D_obs
+    (R_o + d + δ): the smallest rotation, on the remembered ``side`` first. Returns
+    (cx, cy, side)."""
+    d, margin, orange = prm[PRM_D], prm[PRM_MARGIN], prm[PRM_OBSTACLE_RANGE]
+    any_near = False
+    for k in range(orel.shape[0]):
+        if orad[k] > 0 and _norm(orel[k, 0], orel[k, 1]) - orad[k] - d - margin < orange:
+            any_near = True
+    if not any_near:
+        return cx, cy, 0
+    for j in range(rel.shape[0]):
+        relevant[j] = False
+        rad[j] = 2 * d
+    h, active, new_side, sp = _clear_heading(math.atan2(cy, cx), _norm(cx, cy), rel, vel,
+                                             relevant, side, rad, orel, orad, prm, offsets,
+                                             infl, near)
+    if active:
+        return sp * math.cos(h), sp * math.sin(h), new_side
+    return cx, cy, new_side
+
+
+# -- the separation filter (last layer of the robust rule) ----------------------------------------
+@njit(cache=True)
+def _separation_filter(cx, cy, rel, orel, orad, prm, grid, e, lim):
+    """Keep every contact impossible within one step: each robot closes at most half of the
+    remaining gap to a robot, (|Δp| − 2d − ε)/(2 dt), and at most (gap − d − ε)/dt toward an
+    obstacle. A command that obeys passes unchanged; otherwise cyclic projections onto the
+    violated half-planes (capped at vi), then the feasible ``grid`` candidate nearest the
+    command, or the least violating one. ``e`` (J + K, 2), ``lim`` (J + K,) scratch."""
+    d, vi, dt = prm[PRM_D], prm[PRM_VI], prm[PRM_DT]
+    reach = vi * dt + SEPARATION_EPS  # farther than this, no one step can close the gap
+    nj, nk = rel.shape[0], orel.shape[0]
+    any_near = False
+    for j in range(nj):
+        dist = _norm(rel[j, 0], rel[j, 1])
+        near = dist - 2 * d < 2 * reach
+        any_near = any_near or near
+        inv = max(dist, 1e-9)
+        e[j, 0], e[j, 1] = rel[j, 0] / inv, rel[j, 1] / inv
+        lim[j] = (dist - 2 * d - SEPARATION_EPS) / (2 * dt) if near else INF
+    for k in range(nk):
+        odist = _norm(orel[k, 0], orel[k, 1])
+        ogap = odist - orad[k] - d
+        near = orad[k] > 0 and ogap < reach
+        any_near = any_near or near
+        inv = max(odist, 1e-9)
+        e[nj + k, 0], e[nj + k, 1] = orel[k, 0] / inv, orel[k, 1] / inv
+        lim[nj + k] = (ogap - SEPARATION_EPS) / dt if near else INF
+    if not any_near or _worst_slack(cx, cy, e, lim) >= 0:
+        return cx, cy
+    vx, vy = cx, cy
+    for _ in range(PROJECTION_SWEEPS):
+        for q in range(nj + nk):
+            excess = vx * e[q, 0] + vy * e[q, 1] - lim[q]
+            if excess > 0:
+                vx -= excess * e[q, 0]
+                vy -= excess * e[q, 1]
+    scale = min(1.0, vi / max(_norm(vx, vy), 1e-12))
+    vx, vy = vx * scale, vy * scale
+    if _worst_slack(vx, vy, e, lim) >= 0:
+        return vx, vy
+    # Grid fallback: the feasible candidate nearest the command, else the least violating one
+    # (the command itself first, then speeds × headings).
+    best_cost, best_c = INF, -1
+    best_w, best_wc = _worst_slack(cx, cy, e, lim), -1
+    for g in range(grid.shape[0]):
+        w = _worst_slack(grid[g, 0], grid[g, 1], e, lim)
+        if w >= 0:
+            cost = _norm(grid[g, 0] - cx, grid[g, 1] - cy)
+            if cost < best_cost:
+                best_cost, best_c = cost, g
+        elif w > best_w:
+            best_w, best_wc = w, g
+    pick = best_c if best_c >= 0 else best_wc
+    if pick < 0:
+        return cx, cy
+    return grid[pick, 0], grid[pick, 1]
+
+
+@njit(cache=True, inline="always")
+def _worst_slack(vx, vy, e, lim):
+    """min over constraints of (allowed closing − actual closing), m/s: ≥ 0 = fine."""
+    w = INF
+    for q in range(lim.shape[0]):
+        w = min(w, lim[q] - (vx * e[q, 0] + vy * e[q, 1]))
+    return w
+
+
+# -- one robot's step -----------------------------------------------------------------------------
+@njit(cache=True)
+def _guide_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, olow, g_plus,
+               g_minus, alpha, m_oside, m_aside, m_partner, prm, tracking, avoidance, offsets,
+               grid, s):
+    """One control step of the paper's controller for one robot's view (SI units, egocentric;
+    ``orel``/``orad`` (K, 2)/(K,) obstacles, ``rel``/``vel``/``oinf``/``olow`` (J, ...) the other
+    robots). ``s``: the ``Scratch`` arrays.
+    Returns (cmd_x, cmd_y m/s egocentric, mode, obstacle_side, avoid_side, partner)."""
+    vi, d, margin = prm[PRM_VI], prm[PRM_D], prm[PRM_MARGIN]
+    nj, nk = rel.shape[0], orel.shape[0]
+    beta = math.atan2(pry, prx)
+    # -- tracking law (spec §2)
+    if tracking == TRACK_PURE:
+        h = beta
+    elif tracking == TRACK_COLLISION_COURSE:
+        vp = _norm(pvx, pvy)
+        psi = math.atan2(pvy, pvx) - beta
+        a = math.asin(_clip(vp * math.sin(psi) / vi, -1.0, 1.0))
+        h = beta + (a if vp > 1e-9 else 0.0)
+    else:
+        h = beta + alpha
+    # -- obstacles nearer than the prey, inflated by d + δ; |α| kept below π/2 about the LOS
+    r_prey = _norm(prx, pry)
+    for k in range(nk):
+        s.infl[k] = orad[k] + d + margin if orad[k] > 0 else 0.0
+        s.considered[k] = _norm(orel[k, 0], orel[k, 1]) - orad[k] < r_prey
+    h, obs_active, obs_side, _ = obstacle_deflection_row(
+        h, orel, s.infl, s.considered, prm[PRM_OBSTACLE_RANGE], m_oside, True, beta, PI / 2)
+    # -- priority rule (spec §4): this robot acts for a pair if it is not in formation and the
+    # other is, or it is farther from the prey (ties: the lower index acts).
+    for j in range(nj):
+        r_other = _norm(prx - rel[j, 0], pry - rel[j, 1])
+        tie = abs(r_prey - r_other) <= TIE_TOL * max(r_prey, 1.0)
+        farther = r_prey > r_other and not tie
+        acts = (oinf[j] or farther or (tie and not olow[j])) and not in_form
+        s.relevant[j] = acts and _norm(rel[j, 0], rel[j, 1]) < prm[PRM_AVOID_RANGE]
+    sp = vi
+    avoid_active, avoid_side, partner = False, 0, -1
+    if avoidance == AVOID_ROBUST:
+        h, avoid_active, avoid_side = _robust_avoidance(
+            h, rel, vel, oinf, s.relevant, m_aside, orel, orad, prm, offsets, s.rad, s.infl,
+            s.near)
+    elif avoidance == AVOID_PAPER:
+        h, avoid_active, avoid_side, partner, sp = _paper_avoidance(
+            h, speed, pvx, pvy, rel, vel, oinf, s.relevant, m_aside, m_partner, prm, s.tcpa,
+            s.dist, s.threat, s.hold)
+    cx, cy = sp * math.cos(h), sp * math.sin(h)
+    if in_form:
+        fx, fy = _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, prm)
+        # Formation robots keep off obstacles too, under every rule.
+        cx, cy, obs_side = _formation_obstacle_safety(fx, fy, m_oside, rel, vel, orel, orad, prm,
+                                                      offsets, s.relevant, s.rad, s.infl,
+                                                      s.near)
+    if avoidance == AVOID_ROBUST:
+        cx, cy = _separation_filter(cx, cy, rel, orel, orad, prm, grid, s.e, s.lim)
+    if in_form:
+        return cx, cy, MODE_FORMATION, obs_side, 0, -1
+    mode = MODE_AVOIDANCE if avoid_active else (MODE_OBSTACLE if obs_active else MODE_TRACKING)
+    return cx, cy, mode, obs_side, avoid_side if avoid_active else 0, partner
+
+
+# -- drivers --------------------------------------------------------------------------------------
+Scratch = namedtuple("Scratch", "infl considered near relevant rad tcpa dist threat hold e lim")
+
+
+@njit(cache=True)
+def _scratch(nj, nk):
+    return Scratch(np.zeros(nk), np.zeros(nk, np.bool_), np.zeros(nk, np.bool_),
+                   np.zeros(nj, np.bool_), np.zeros(nj), np.zeros(nj), np.zeros(nj),
+                   np.zeros(nj, np.bool_), np.zeros(nj, np.bool_), np.zeros((nj + nk, 2)),
+                   np.zeros(nj + nk))
+
+
+@njit(cache=True)
+def guidance_view_rows(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
+                       other_inf, other_lower, gaps, m_oside, m_aside, m_partner, alpha, prm,
+                       tracking, avoidance, offsets, grid, out_cmd, out_mode, out_oside,
+                       out_aside, out_partner):
+    """The controller over R rows of a decoded view (LocalView fields flattened to rows:
+    (R,), (R, 2), (R, K, 2), (R, J, 2), ...); memory in ``m_*`` (R,), results in ``out_*``."""
+    s = _scratch(other_rel.shape[1], orel.shape[1])
+    for r in range(speed.shape[0]):
+        cx, cy, mode, os_, as_, pt = _guide_row(
+            speed[r], in_form[r], prey_rel[r, 0], prey_rel[r, 1], prey_vel[r, 0], prey_vel[r, 1],
+            orel[r], orad[r], other_rel[r], other_vel[r], other_inf[r], other_lower[r],
+            gaps[r, 0], gaps[r, 1], alpha[r], m_oside[r], m_aside[r], m_partner[r], prm,
+            tracking, avoidance, offsets, grid, s)
+        out_cmd[r, 0], out_cmd[r, 1] = cx, cy
+        out_mode[r], out_oside[r], out_aside[r], out_partner[r] = mode, os_, as_, pt
+
+
+@njit(cache=True)
+def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
+                      alpha, prm, tracking, avoidance, offsets, grid, out_act, out_mode,
+                      out_oside, out_aside, out_partner):
+    """The controller over R rows of robot observations ``obs`` (R, D) (float32 or float64),
+    decoded as ``observe.decode_obs`` does (``layout``: the start offsets of self_speed,
+    self_in_formation, prey_pos, prey_vel, formation_gaps, obstacles, others), written as
+    actions: ``out_act`` (R, 2) float64 = the command / vi on the unit disc, rounded through
+    float32 exactly as ``sim.velocity_to_action`` then ``sim.clip_unit_disc`` do."""
+    big_l, vi = length_scale, prm[PRM_VI]
+    o_sp, o_form, o_prey, o_pvel, o_gaps, o_obs, o_oth = (layout[0], layout[1], layout[2],
+                                                          layout[3], layout[4], layout[5],
+                                                          layout[6])
+    s = _scratch(n_others, k_obs)
+    orel, orad = np.zeros((k_obs, 2)), np.zeros(k_obs)
+    rel, vel = np.zeros((n_others, 2)), np.zeros((n_others, 2))
+    oinf, olow = np.zeros(n_others, np.bool_), np.zeros(n_others, np.bool_)
+    for r in range(obs.shape[0]):
+        o = obs[r]
+        for k in range(k_obs):
+            b = o_obs + 4 * k
+            orel[k, 0], orel[k, 1] = np.float64(o[b]) * big_l, np.float64(o[b + 1]) * big_l
+            orad[k] = np.float64(o[b + 2]) * big_l if o[b + 3] > 0.5 else 0.0
+        for j in range(n_others):
+            b = o_oth + 6 * j
+            rel[j, 0], rel[j, 1] = np.float64(o[b]) * big_l, np.float64(o[b + 1]) * big_l
+            vel[j, 0], vel[j, 1] = np.float64(o[b + 2]) * vi, np.float64(o[b + 3]) * vi
+            oinf[j], olow[j] = o[b + 4] > 0.5, o[b + 5] > 0.5
+        cx, cy, mode, os_, as_, pt = _guide_row(
+            np.float64(o[o_sp]) * vi, o[o_form] > 0.5, np.float64(o[o_prey]) * big_l,
+            np.float64(o[o_prey + 1]) * big_l, np.float64(o[o_pvel]) * vi,
+            np.float64(o[o_pvel + 1]) * vi, orel, orad, rel, vel, oinf, olow,
+            np.float64(o[o_gaps]) * TWO_PI, np.float64(o[o_gaps + 1]) * TWO_PI, alpha[r],
+            m_oside[r], m_aside[r], m_partner[r], prm, tracking, avoidance, offsets, grid, s)
+        out_act[r, 0], out_act[r, 1] = _to_action(cx, cy, vi)
+        out_mode[r], out_oside[r], out_aside[r], out_partner[r] = mode, os_, as_, pt
+
+
+@njit(cache=True, inline="always")
+def _to_action(cx, cy, vi):
+    """velocity_to_action (float32) then the simulator's clip_unit_disc (float64)."""
+    ax, ay = cx / vi, cy / vi
+    f = min(1.0, 1.0 / max(_norm(ax, ay), 1e-12))
+    ax, ay = np.float64(np.float32(ax * f)), np.float64(np.float32(ay * f))
+    f = min(1.0, 1.0 / max(_norm(ax, ay), 1e-12))
+    return ax * f, ay * f
+
+
+def _rows(x: np.ndarray, rows: int, tail: int, dtype=np.float64) -> np.ndarray:
+    x = np.asarray(x)
+    shape = (rows,) + x.shape[x.ndim - tail:] if tail else (rows,)
+    return np.ascontiguousarray(x.reshape(shape), dtype=dtype)
+
+
+def guidance_step_rows(view, mode, obstacle_side, avoid_side, avoid_partner, alpha, cfg):
+    """``guidance_step`` on a LocalView whose fields are already flattened to rows: returns
+    (cmd (R, 2) m/s, mode, obstacle_side, avoid_side, avoid_partner) (R,) int8."""
+    prm, tracking, avoidance, offsets, grid = guidance_params(cfg)
+    rows = view.speed.shape[0]
+    f = _rows
+    out_cmd = np.empty((rows, 2))
+    out = [np.empty(rows, np.int8) for _ in range(4)]
+    guidance_view_rows(
+        f(view.speed, rows, 0), f(view.in_formation, rows, 0, np.bool_),
+        f(view.prey_rel, rows, 1), f(view.prey_vel, rows, 1), f(view.obstacle_rel, rows, 2),
+        f(view.obstacle_radius, rows, 1), f(view.other_rel, rows, 2),
+        f(view.other_vel, rows, 2), f(view.other_in_formation, rows, 1, np.bool_),
+        f(view.other_lower, rows, 1, np.bool_), f(view.gaps, rows, 1),
+        f(obstacle_side, rows, 0, np.int8), f(avoid_side, rows, 0, np.int8),
+        f(avoid_partner, rows, 0, np.int8), f(alpha, rows, 0), prm, tracking, avoidance,
+        offsets, grid, out_cmd, *out)
+    return (out_cmd, *out)

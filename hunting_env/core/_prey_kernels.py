@@ -1,0 +1,181 @@
+"""Compiled scripted prey models (core/prey.py's laws, spec §6): one world per iteration.
+
+Why compiled: the Apollonius search evaluates 48 headings × N discs × (walls, obstacles) per
+world; as NumPy that was (B, 48, N) temporaries and a dozen passes over them each step — it
+alone held a B = 4096 ``Predators`` batch below VMAS's speed (benchmarks/). Here each world runs
+the same scalar formulas, in the same arithmetic order, in one loop.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ._guidance_kernels import _norm, obstacle_deflection_row
+from ._kernels import _gap_pair, _wrap
+
+TWO_PI = 2.0 * math.pi
+INF = math.inf
+
+PREY_MARGIN = 0.2  # m added to obstacle radius + prey radius when the prey steers around them
+
+PREY_STRAIGHT, PREY_SINUSOID, PREY_TURN, PREY_APOLLONIUS, PREY_REPULSIVE, PREY_GAP = range(6)
+PREY_CODES = {"straight": PREY_STRAIGHT, "sinusoid": PREY_SINUSOID, "turn": PREY_TURN,
+              "apollonius": PREY_APOLLONIUS, "repulsive": PREY_REPULSIVE, "gap": PREY_GAP}
+
+# Indices into the parameter array.
+(PP_VP, PP_VI, PP_PREY_R, PP_DT, PP_AMP, PP_FREQ, PP_TURN, PP_OBSTACLE_RANGE) = range(8)
+N_PP = 8
+
+
+def prey_params(cfg) -> tuple[np.ndarray, int, np.ndarray, bool, int]:
+    """(parameters, model code, arena (4,), has_arena, Apollonius headings) of ``cfg``."""
+    prm = np.empty(N_PP)
+    prm[PP_VP] = cfg.prey_speed
+    prm[PP_VI] = cfg.robot_speed
+    prm[PP_PREY_R] = cfg.prey_radius
+    prm[PP_DT] = cfg.dt
+    prm[PP_AMP] = cfg.sinusoid_amplitude
+    prm[PP_FREQ] = cfg.sinusoid_frequency
+    prm[PP_TURN] = cfg.turn_rate
+    prm[PP_OBSTACLE_RANGE] = cfg.controller.obstacle_range
+    arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
+    return prm, PREY_CODES[cfg.prey], arena, cfg.arena is not None, cfg.apollonius_headings
+
+
+@njit(cache=True, inline="always")
+def _ray_exit(px, py, ux, uy, arena, has_arena, r):
+    """Distance (m) from (px, py) along (ux, uy) before the prey's disc meets the arena wall."""
+    if not has_arena:
+        return INF
+    x0, y0, x1, y1 = arena[0], arena[1], arena[2], arena[3]
+    tx = (x1 - r - px) / ux if ux > 0 else ((x0 + r - px) / ux if ux < 0 else INF)
+    ty = (y1 - r - py) / uy if uy > 0 else ((y0 + r - py) / uy if uy < 0 else INF)
+    return max(min(tx, ty), 0.0)
+
+
+@njit(cache=True, inline="always")
+def _ray_obstacles(px, py, ux, uy, op, orad, r):
+    """Distance (m) along (ux, uy) before the prey's disc (radius ``r`` + margin) meets an
+    obstacle."""
+    t = INF
+    for m in range(op.shape[0]):
+        wx, wy = op[m, 0] - px, op[m, 1] - py
+        big_r = orad[m] + r + PREY_MARGIN
+        proj = ux * wx + uy * wy
+        disc = proj * proj - (wx * wx + wy * wy) + big_r * big_r
+        if disc > 0 and proj > 0:
+            t = min(t, max(proj - math.sqrt(max(disc, 0.0)), 0.0))
+    return t
+
+
+@njit(cache=True)
+def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho):
+    """Head where the prey gets farthest before any robot can reach it (spec §6); ``cw`` (N, 2)
+    and ``crho`` (N,) scratch."""
+    gamma = prm[PP_VP] / prm[PP_VI]
+    g2 = gamma * gamma
+    n = pr.shape[0]
+    px, py = pp[0], pp[1]
+    for j in range(n):
+        centre_x = (px - g2 * pr[j, 0]) / (1 - g2)
+        centre_y = (py - g2 * pr[j, 1]) / (1 - g2)
+        crho[j] = gamma * _norm(px - pr[j, 0], py - pr[j, 1]) / (1 - g2)
+        cw[j, 0], cw[j, 1] = px - centre_x, py - centre_y
+    best_run, best_h = -INF, ph
+    for c in range(n_cand):
+        cand = ph + TWO_PI * c / n_cand  # includes "keep going"
+        ux, uy = math.cos(cand), math.sin(cand)
+        run = INF
+        for j in range(n):
+            wu = ux * cw[j, 0] + uy * cw[j, 1]
+            ww = cw[j, 0] * cw[j, 0] + cw[j, 1] * cw[j, 1]
+            run = min(run, -wu + math.sqrt(max(wu * wu - ww + crho[j] * crho[j], 0.0)))
+        run = min(run, _ray_exit(px, py, ux, uy, arena, has_arena, prm[PP_PREY_R]))
+        run = min(run, _ray_obstacles(px, py, ux, uy, op, orad, prm[PP_PREY_R]))
+        if run > best_run or c == 0:
+            best_run, best_h = run, cand
+    return best_h
+
+
+@njit(cache=True, inline="always")
+def _repulsive(pp, pr):
+    """θp = direction of Σ_j (p_p − p_j)/|p_p − p_j|³."""
+    fx, fy = 0.0, 0.0
+    for j in range(pr.shape[0]):
+        rx, ry = pp[0] - pr[j, 0], pp[1] - pr[j, 1]
+        r = max(_norm(rx, ry), 1e-6)
+        r3 = math.pow(r, 3.0)
+        if j == 0:
+            fx, fy = rx / r3, ry / r3
+        else:
+            fx, fy = fx + rx / r3, fy + ry / r3
+    return math.atan2(fy, fx)
+
+
+@njit(cache=True, inline="always")
+def _gap(pp, pr, bearing, ones):
+    """The bisector of the largest angular gap between the robots' bearings from the prey."""
+    n = pr.shape[0]
+    for j in range(n):
+        bearing[j] = math.atan2(pr[j, 1] - pp[1], pr[j, 0] - pp[0])
+    best, best_g = 0, -INF
+    for j in range(n):
+        gp, _ = _gap_pair(bearing, ones, j)
+        if gp > best_g:
+            best, best_g = j, gp
+    return bearing[best] + 0.5 * best_g
+
+
+@njit(cache=True)
+def prey_heading_batch(pp, ph, th0, time, pr, op, orad, prm, model, arena, has_arena, n_cand,
+                       out):
+    """Desired prey heading (rad, wrapped) of B worlds into ``out`` (B,): the scripted
+    ``model`` (PREY_CODES); the time-varying laws at the step's end t + dt; models other than
+    Apollonius deflected around obstacles by the robots' collision-cone rule (no side memory,
+    no admissibility limit)."""
+    n, m = pr.shape[1], op.shape[1]
+    cw, crho = np.zeros((n, 2)), np.zeros(n)
+    bearing, ones = np.zeros(n), np.ones(n, np.bool_)
+    rel, infl, considered = np.zeros((m, 2)), np.zeros(m), np.ones(m, np.bool_)
+    for b in range(pp.shape[0]):
+        if model == PREY_APOLLONIUS:  # accounts for obstacles and walls in its run lengths
+            if prm[PP_VP] / prm[PP_VI] < 1.0:
+                out[b] = _wrap(_apollonius(pp[b], ph[b], pr[b], op[b], orad[b], prm, arena,
+                                           has_arena, n_cand, cw, crho))
+            else:  # no Apollonius discs for a prey at least as fast: run from them instead
+                out[b] = _wrap(_repulsive(pp[b], pr[b]))
+            continue
+        t = time[b] + prm[PP_DT]
+        if model == PREY_SINUSOID:
+            h = th0[b] + prm[PP_AMP] * math.sin(prm[PP_FREQ] * t)
+        elif model == PREY_TURN:
+            h = th0[b] + prm[PP_TURN] * t
+        elif model == PREY_REPULSIVE:
+            h = _repulsive(pp[b], pr[b])
+        elif model == PREY_GAP:
+            h = _gap(pp[b], pr[b], bearing, ones)
+        else:
+            h = th0[b]
+        if m:
+            for k in range(m):
+                rel[k, 0], rel[k, 1] = op[b, k, 0] - pp[b, 0], op[b, k, 1] - pp[b, 1]
+                infl[k] = orad[b, k] + prm[PP_PREY_R] + PREY_MARGIN
+            h, _, _, _ = obstacle_deflection_row(h, rel, infl, considered,
+                                                 prm[PP_OBSTACLE_RANGE], 0, False, 0.0, 0.0)
+        out[b] = _wrap(h)
+
+
+def prey_heading_state(state, cfg) -> np.ndarray:
+    """``prey_heading_command`` on a WorldState: desired prey heading (B,) rad."""
+    prm, model, arena, has_arena, n_cand = prey_params(cfg)
+    out = np.empty(state.prey_pos.shape[0])
+    f = np.ascontiguousarray
+    prey_heading_batch(f(state.prey_pos, dtype=float), f(state.prey_heading, dtype=float),
+                       f(state.prey_heading0, dtype=float), f(state.time, dtype=float),
+                       f(state.robot_pos, dtype=float), f(state.obstacle_pos, dtype=float),
+                       f(state.obstacle_radius, dtype=float), prm, model, arena, has_arena,
+                       n_cand, out)
+    return out
