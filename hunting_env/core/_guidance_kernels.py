@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from collections import namedtuple
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -50,6 +51,7 @@ AVOIDANCE_CODES = {"robust": AVOID_ROBUST, "paper": AVOID_PAPER, "none": AVOID_N
 N_PRM = 10
 
 
+@lru_cache(maxsize=64)  # configs are frozen and hashable; the arrays are only read
 def guidance_params(cfg) -> tuple[np.ndarray, int, int, np.ndarray, np.ndarray]:
     """(parameters, tracking code, avoidance code, search offsets (C,) rad, separation grid
     (S·H, 2) m/s) of ``cfg`` (a HuntingConfig) for the kernels.
@@ -564,13 +566,14 @@ def guidance_view_rows(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel
 
 @njit(cache=True)
 def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
-                      alpha, prm, tracking, avoidance, offsets, grid, out_act, out_mode,
-                      out_oside, out_aside, out_partner):
+                      alpha, prm, tracking, avoidance, offsets, grid, out_act, out_act64,
+                      out_mode, out_oside, out_aside, out_partner):
     """The controller over R rows of robot observations ``obs`` (R, D) (float32 or float64),
     decoded as ``observe.decode_obs`` does (``layout``: the start offsets of self_speed,
     self_in_formation, prey_pos, prey_vel, formation_gaps, obstacles, others), written as
-    actions: ``out_act`` (R, 2) float64 = the command / vi on the unit disc, rounded through
-    float32 exactly as ``sim.velocity_to_action`` then ``sim.clip_unit_disc`` do."""
+    actions: ``out_act`` (R, 2) float32 = ``sim.velocity_to_action`` of the command, and
+    ``out_act64`` (R, 2) = that action in float64 after ``sim.clip_unit_disc`` (what the
+    simulator steps with)."""
     big_l, vi = length_scale, prm[PRM_VI]
     o_sp, o_form, o_prey, o_pvel, o_gaps, o_obs, o_oth = (layout[0], layout[1], layout[2],
                                                           layout[3], layout[4], layout[5],
@@ -596,18 +599,19 @@ def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_asi
             np.float64(o[o_pvel + 1]) * vi, orel, orad, rel, vel, oinf, olow,
             np.float64(o[o_gaps]) * TWO_PI, np.float64(o[o_gaps + 1]) * TWO_PI, alpha[r],
             m_oside[r], m_aside[r], m_partner[r], prm, tracking, avoidance, offsets, grid, s)
-        out_act[r, 0], out_act[r, 1] = _to_action(cx, cy, vi)
+        ax, ay = _to_action(cx, cy, vi)
+        out_act[r, 0], out_act[r, 1] = ax, ay
+        f = min(1.0, 1.0 / max(_norm(np.float64(ax), np.float64(ay)), 1e-12))
+        out_act64[r, 0], out_act64[r, 1] = np.float64(ax) * f, np.float64(ay) * f
         out_mode[r], out_oside[r], out_aside[r], out_partner[r] = mode, os_, as_, pt
 
 
 @njit(cache=True, inline="always")
 def _to_action(cx, cy, vi):
-    """velocity_to_action (float32) then the simulator's clip_unit_disc (float64)."""
+    """sim.velocity_to_action: the command / vi on the unit disc, as float32."""
     ax, ay = cx / vi, cy / vi
     f = min(1.0, 1.0 / max(_norm(ax, ay), 1e-12))
-    ax, ay = np.float64(np.float32(ax * f)), np.float64(np.float32(ay * f))
-    f = min(1.0, 1.0 / max(_norm(ax, ay), 1e-12))
-    return ax * f, ay * f
+    return np.float32(ax * f), np.float32(ay * f)
 
 
 def _rows(x: np.ndarray, rows: int, tail: int, dtype=np.float64) -> np.ndarray:
@@ -634,3 +638,42 @@ def guidance_step_rows(view, mode, obstacle_side, avoid_side, avoid_partner, alp
         f(avoid_partner, rows, 0, np.int8), f(alpha, rows, 0), prm, tracking, avoidance,
         offsets, grid, out_cmd, *out)
     return (out_cmd, *out)
+
+
+@lru_cache(maxsize=64)
+def obs_layout_offsets(cfg) -> np.ndarray:
+    """Start offsets (int64) of the robot observation fields the kernels decode, in the order
+    ``guidance_obs_rows`` reads them (from ``observe.robot_obs_layout``: no magic numbers)."""
+    from .observe import robot_obs_layout
+
+    lay = robot_obs_layout(cfg.n_robots, cfg.obs_obstacles)
+    names = ("self_speed", "self_in_formation", "prey_pos", "prey_vel", "formation_gaps",
+             "obstacles", "others")
+    return np.array([lay[k].start for k in names], dtype=np.int64)
+
+
+def guidance_actions(obs, memory, alpha, cfg):
+    """The controller on robot observations ``obs`` (..., D): (actions float32 (..., 2),
+    actions float64 on the unit disc (..., 2), new GuidanceMemory (...)). ``alpha`` (rad)
+    broadcasts to the leading shape."""
+    from .state import GuidanceMemory
+
+    obs = np.asarray(obs)
+    lead = obs.shape[:-1]
+    rows = math.prod(lead)
+    flat = obs.reshape(rows, obs.shape[-1])
+    if flat.dtype not in (np.float32, np.float64) or not flat.flags.c_contiguous:
+        flat = np.ascontiguousarray(flat, dtype=np.float64)
+    alpha = np.asarray(alpha, dtype=np.float64)
+    if alpha.shape != lead or not alpha.flags.c_contiguous:
+        alpha = np.ascontiguousarray(np.broadcast_to(alpha, lead))
+    prm, tracking, avoidance, offsets, grid = guidance_params(cfg)
+    act, act64 = np.empty(lead + (2,), np.float32), np.empty(lead + (2,))
+    out = [np.empty(lead, np.int8) for _ in range(4)]
+    mem = [np.ascontiguousarray(x, dtype=np.int8).reshape(rows) for x in
+           (memory.obstacle_side, memory.avoid_side, memory.avoid_partner)]
+    guidance_obs_rows(flat, obs_layout_offsets(cfg), cfg.obs_obstacles, cfg.n_robots - 1,
+                      cfg.obs_length_scale, *mem, alpha.reshape(rows), prm, tracking,
+                      avoidance, offsets, grid, act.reshape(rows, 2), act64.reshape(rows, 2),
+                      *(o.reshape(rows) for o in out))
+    return act, act64, GuidanceMemory(*out)

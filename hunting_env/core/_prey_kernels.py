@@ -9,6 +9,7 @@ the same scalar formulas, in the same arithmetic order, in one loop.
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 from numba import njit
@@ -30,6 +31,7 @@ PREY_CODES = {"straight": PREY_STRAIGHT, "sinusoid": PREY_SINUSOID, "turn": PREY
 N_PP = 8
 
 
+@lru_cache(maxsize=64)  # configs are frozen and hashable; the arrays are only read
 def prey_params(cfg) -> tuple[np.ndarray, int, np.ndarray, bool, int]:
     """(parameters, model code, arena (4,), has_arena, Apollonius headings) of ``cfg``."""
     prm = np.empty(N_PP)

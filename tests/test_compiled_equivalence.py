@@ -1,0 +1,142 @@
+"""The compiled controller and prey models equal the NumPy laws they replaced (issue 11).
+
+The NumPy implementations of core/guidance.py and core/prey.py are gone; what they computed is
+kept in ``tests/data/compiled_reference.npz``, made by ``tests/data/make_compiled_reference.py``
+(its docstring says how). Inputs are regenerated here from the script's seeds and checked
+against the SHA-256 stored with the outputs, so the comparison is always on the same inputs.
+
+Tolerances: the kernels evaluate the same formulas in the same order, so +, −, ×, ÷, sqrt, sin
+and cos round identically; NumPy's SIMD atan2/asin/pow differ from libm's by an ulp, so commands
+and headings agree to ≤ 1e-12 (measured ≈ 3e-15), and discrete outputs (modes, sides, partners)
+exactly. Closed loop, those ulps grow with time (measured: ≤ 3.1e-14 m up to step 50,
+2e-12 m by step 100), so trajectories are compared to ≤ 1e-12 over their first 50 steps and
+then by their events: every robot's mode at every step, each episode's end and termination,
+and the times of enclosure, contact and l0 exactly over whole episodes. Whole-episode metrics
+(collision counts exactly, lengths to 1e-9 m) too, except for the repulsive prey: its
+1/r³ repulsion is chaotic (an ulp of its heading grows to 0.3 m of path in 600 steps pinned in
+an arena, measured), so only its episode ends, modes and capture times are compared.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import fields
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hunting_env.core._guidance_kernels import guidance_actions
+from hunting_env.core.guidance import guidance_step
+from hunting_env.core.observe import decode_obs
+from hunting_env.core.prey import prey_heading_command
+from hunting_env.core.sim import HuntingSim, clip_unit_disc, velocity_to_action
+from hunting_env.core.state import MODE_NAMES, GuidanceMemory, WorldState
+
+_SCRIPT = Path(__file__).with_name("data") / "make_compiled_reference.py"
+_spec = importlib.util.spec_from_file_location("make_compiled_reference", _SCRIPT)
+mk = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(mk)
+REF = np.load(mk.FIXTURE, allow_pickle=False)
+EVENT_METRICS = ("enclosed", "captured", "time_to_enclose", "time_to_contact", "time_to_l0")
+COUNT_METRICS = ("robot_collisions", "obstacle_collisions")
+CHAOTIC_PREY = ("repulsive",)
+
+
+def _records(kind: str) -> dict[str, dict[str, np.ndarray]]:
+    return mk.unpack(REF, kind)
+
+
+VIEWS, PREY, TRAJECTORIES = _records("views"), _records("prey"), _records("trajectories")
+
+
+def _memory_equal(key: str, got: GuidanceMemory, ref: dict[str, np.ndarray]) -> None:
+    for f in fields(GuidanceMemory):
+        g, r = np.asarray(getattr(got, f.name)), ref[f"mem_{f.name}"]
+        if r.dtype.kind == "f":
+            np.testing.assert_allclose(g, r, rtol=0, atol=1e-12, err_msg=f"{key} {f.name}")
+        else:
+            np.testing.assert_array_equal(g, r, err_msg=f"{key} {f.name}")
+
+
+def test_views_cover_every_mode_and_enough_rows():
+    modes = np.concatenate([r["mem_mode"] for r in VIEWS.values()])
+    assert modes.size >= 10_000
+    counts = np.bincount(modes, minlength=len(MODE_NAMES))
+    assert (counts > 100).all(), dict(zip(MODE_NAMES, counts.tolist(), strict=True))
+    sides = np.concatenate([r["mem_avoid_side"] for r in VIEWS.values()])
+    assert (sides == 1).sum() > 100 and (sides == -1).sum() > 100
+
+
+def test_guidance_step_equals_the_numpy_laws_on_random_views():
+    rows = bitwise = 0
+    for key, cfg in mk.view_configs():
+        if key not in VIEWS:
+            continue
+        ref = VIEWS[key]
+        obs, mem, alpha = mk.view_inputs(key, cfg)
+        assert mk.digest(obs, alpha, *mk.memory_arrays(mem)) == str(ref["inputs_sha256"]), (
+            f"{key}: the regenerated inputs differ from those the fixture was made from")
+        cmd, new = guidance_step(decode_obs(obs, cfg), mem, alpha, cfg)
+        np.testing.assert_allclose(cmd, ref["cmd"], rtol=0, atol=1e-12, err_msg=key)
+        _memory_equal(key, new, ref)
+        rows += cmd.shape[0]
+        bitwise += int((cmd == ref["cmd"]).all(axis=1).sum())
+    assert rows >= 10_000
+    assert bitwise > 0.5 * rows  # most rows meet no atan2/asin ulp at all
+
+
+def test_fused_observation_path_equals_guidance_step():
+    """guidance_actions (observations → actions in one kernel) = decode_obs → guidance_step →
+    velocity_to_action, and the memory is the same."""
+    for key, cfg in mk.view_configs():
+        if key not in VIEWS:
+            continue
+        obs, mem, alpha = mk.view_inputs(key, cfg)
+        act, act64, new = guidance_actions(obs, mem, alpha, cfg)
+        cmd, ref_mem = guidance_step(decode_obs(obs, cfg), mem, alpha, cfg)
+        np.testing.assert_array_equal(act, velocity_to_action(cmd, cfg.robot_speed), key)
+        np.testing.assert_array_equal(act64, clip_unit_disc(act.astype(np.float64)), key)
+        for f in fields(GuidanceMemory):
+            np.testing.assert_array_equal(getattr(new, f.name), getattr(ref_mem, f.name))
+
+
+def test_prey_heading_command_equals_the_numpy_laws():
+    worlds = 0
+    for key, cfg, m in mk.prey_configs():
+        ref = PREY[key]
+        state = mk.prey_inputs(key, cfg, m)
+        assert mk.digest(*(getattr(state, f.name) for f in fields(WorldState))) == str(
+            ref["inputs_sha256"]), f"{key}: the regenerated inputs differ"
+        got = prey_heading_command(state, cfg)
+        err = np.abs(np.pi - np.mod(np.pi - (got - ref["heading"]), 2 * np.pi))
+        assert err.max() <= 1e-12, (key, float(err.max()))
+        worlds += got.size
+    assert worlds >= 10_000
+
+
+TRAJECTORY_CONFIGS = dict(mk.trajectory_configs())
+
+
+@pytest.mark.parametrize("key", list(TRAJECTORY_CONFIGS))
+def test_trajectories_equal_the_numpy_laws(key):
+    """Every prey × avoidance rule × scenario (and the other tracking laws), closed loop from
+    the recorded initial states."""
+    cfg = TRAJECTORY_CONFIGS[key]
+    ref = TRAJECTORIES[key]
+    start = {name: ref[f"state0_{name}"] for name in mk.STATE_FIELDS}
+    got = mk.run_trajectory(HuntingSim(cfg, mk.trajectory_batch(cfg)), start)
+    np.testing.assert_array_equal(got["end_step"], ref["end_step"])
+    np.testing.assert_array_equal(got["terminated"], ref["terminated"])
+    np.testing.assert_array_equal(got["modes"], ref["modes"])
+    np.testing.assert_allclose(got["pos"], ref["pos"], rtol=0, atol=1e-12)
+    for name in (k for k in ref if k.startswith("metric_")):
+        g, r, metric = got[name], ref[name], name[len("metric_"):]
+        if metric in EVENT_METRICS:
+            np.testing.assert_array_equal(g, r, err_msg=name)
+        elif cfg.prey in CHAOTIC_PREY:
+            continue
+        elif metric in COUNT_METRICS:
+            np.testing.assert_array_equal(g, r, err_msg=name)
+        else:
+            np.testing.assert_allclose(g, r, rtol=0, atol=1e-9, err_msg=name)
