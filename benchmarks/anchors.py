@@ -2,7 +2,7 @@
 
 Measures three reference rates that ``hunting_env`` is compared against:
 
-1. ``mpe2_parallel_steps_per_s``: MPE2 ``simple_tag_v3.parallel_env`` (1 good
+1. ``mpe2_parallel_steps_per_s``: MPE2 ``simple_tag`` ``parallel_env`` (1 good
    agent, 4 adversaries, 2 obstacles, continuous actions), one env, random
    actions drawn from a pool pre-sampled outside the timed loop; env-steps/s.
 2. ``mpe2_step_render_per_s``: the same env with ``render_mode="rgb_array"``,
@@ -13,15 +13,15 @@ Measures three reference rates that ``hunting_env`` is compared against:
    env-steps/s = num_envs * steps / seconds. torch threads left at default.
 
 Each measurement warms up, then times with ``time.perf_counter`` for at least
-``--seconds`` of wall time.
+``--seconds`` of wall time. ``simple_tag`` is the newest ``simple_tag_v*`` module the installed
+mpe2 has (mpe2 1.2 ships ``simple_tag_v4``; 1.1 had ``simple_tag_v3``; the scenario is the
+same). ``bench_env.py`` runs each of these in its own process, alternated with ours.
 
-These packages are NOT project dependencies; run from a separate venv::
+The anchors install with the ``[bench]`` extra (torch first: the CPU build)::
 
-    python3.11 -m venv /work/bench-venv
-    /work/bench-venv/bin/pip install torch==2.13.0   # CPU build, install first
-    /work/bench-venv/bin/pip install mpe2 vmas
-    /work/bench-venv/bin/python benchmarks/anchors.py --seconds 5 \\
-        --json benchmarks/anchors_results.json
+    pip install torch==2.13.0 && pip install -e ".[bench]"
+    python benchmarks/anchors.py --seconds 5 --json benchmarks/anchors_results.json
+    python benchmarks/anchors.py --smoke     # a fraction of a second: do they still run?
 """
 
 from __future__ import annotations
@@ -45,10 +45,24 @@ CHECK_EVERY = 64  # iterations between clock checks (MPE2 loops; VMAS checks eac
 _info: dict[str, Any] = {}
 
 
-def _make_mpe2(render_mode: str | None = None) -> Any:
-    from mpe2 import simple_tag_v3
+def simple_tag_module() -> Any:
+    """The newest ``mpe2.simple_tag_v*`` module installed (ImportError naming what is missing
+    when mpe2 has none)."""
+    import importlib
+    import pkgutil
 
-    return simple_tag_v3.parallel_env(
+    import mpe2
+
+    names = sorted((m.name for m in pkgutil.iter_modules(mpe2.__path__)
+                    if m.name.startswith("simple_tag_v")), key=lambda n: int(n.rsplit("v", 1)[1]))
+    if not names:
+        raise ImportError(f"mpe2 {version('mpe2')} has no simple_tag_v* module")
+    _info["mpe2_module"] = names[-1]
+    return importlib.import_module(f"mpe2.{names[-1]}")
+
+
+def _make_mpe2(render_mode: str | None = None) -> Any:
+    return simple_tag_module().parallel_env(
         num_good=1,
         num_adversaries=4,
         num_obstacles=2,
@@ -138,7 +152,7 @@ def vmas_steps_per_s(num_envs: int = 4096, seconds: float = 5.0) -> float:
     env.reset()
     pool_size = 16  # 16 joint actions x 5 agents x 4096 x 2 floats is ~2.6 MB
     pool = [env.get_random_actions() for _ in range(pool_size)]
-    for i in range(WARMUP_STEPS // 5):
+    for i in range(max(1, min(WARMUP_STEPS // 5, int(seconds * 20)))):
         env.step(pool[i % pool_size])
 
     def body(i: int) -> None:
@@ -150,12 +164,16 @@ def vmas_steps_per_s(num_envs: int = 4096, seconds: float = 5.0) -> float:
     return num_envs * n / elapsed
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=5.0, help="per measurement")
     parser.add_argument("--num-envs", type=int, default=4096, help="VMAS batch size")
     parser.add_argument("--json", type=str, default=None, help="write results here")
-    args = parser.parse_args()
+    parser.add_argument("--smoke", action="store_true",
+                        help="check that every anchor runs (tiny batch, 0.05 s each)")
+    args = parser.parse_args(argv)
+    if args.smoke:
+        args.seconds, args.num_envs = 0.05, 64
 
     rates = {
         "mpe2_parallel_steps_per_s": mpe2_parallel_steps_per_s(args.seconds),

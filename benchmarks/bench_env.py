@@ -1,18 +1,30 @@
-"""hunting_env against its anchors, measured side by side in one run.
+"""hunting_env against its anchors (MPE2 and VMAS ``simple_tag``), side by side.
 
-The same work on both sides: 4 robots/adversaries, 1 prey, 2 obstacles, random continuous
-actions for every agent (the prey is an agent here, as in ``simple_tag``), pre-drawn outside
-the timed loops.
+The same work on both sides: 4 robots/adversaries, 1 prey, 2 obstacles. What a user runs:
 
-1. PettingZoo parallel step, one env: ``hunting_v1.parallel_env`` vs MPE2 ``simple_tag_v3``.
-2. Vectorized step at B = 4096: ``hunting_env.vector.HuntingBatchEnv`` (and the registered
-   ``Predators-v1`` vector entry point with a straight scripted prey) vs VMAS ``simple_tag`` on
-   the CPU.
-3. ``render_mode="rgb_array"`` step + render at 700 × 700: ours vs MPE2.
+- ``pz_actions``: PettingZoo ``hunting_v1.parallel_env``, 1 env, given random actions for
+  every agent (the prey is an agent) — vs MPE2 ``simple_tag`` parallel env;
+- ``batch_actions``: ``HuntingBatchEnv``, B envs, given random actions — vs VMAS
+  ``simple_tag`` on the CPU, B envs;
+- ``predators_vec``: ``gym.make_vec("hunting_env/Predators-v1")``, B envs, its default smart
+  prey (Apollonius) in the step — vs VMAS;
+- ``prey_escape_single``: ``gym.make("hunting_env/PreyEscape-v1")``, the paper's controller
+  driving 4 robots in the step — vs MPE2;
+- ``prey_escape_vec``: ``gym.make_vec("hunting_env/PreyEscape-v1")``, B envs — vs VMAS;
+- ``render``: ``rgb_array`` step + render at 700 × 700, 1 env — vs MPE2 step + render.
 
-Needs the anchors (``pip install -e ".[bench]"``; torch first, ``pip install torch==2.13.0``)::
+Every figure is measured in its own process (torch's worker threads keep spinning after VMAS
+returns and slow whatever runs next in the same process), the two sides alternated, each
+``--repeats`` times; the table gives medians and the 1-minute load average seen by the runs
+(this machine is shared: compare ratios from quiet runs). Episodes reset when they end.
 
-    python benchmarks/bench_env.py --seconds 5 --json benchmarks/results_env.json
+Needs the anchors (``pip install torch==2.13.0 && pip install -e ".[bench]"``)::
+
+    python benchmarks/bench_env.py --seconds 5 --repeats 3 --json benchmarks/results_env.json
+    python benchmarks/bench_env.py --smoke    # every measurement, a fraction of a second each
+
+Without the anchors installed, our side still runs and the anchor side is skipped with a
+message. ``--one NAME`` runs one measurement in this process and prints its rate as JSON.
 """
 
 from __future__ import annotations
@@ -20,25 +32,35 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
+import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+HERE = Path(__file__).resolve().parent
+WORK = dict(scenario="random", n_obstacles=2, n_robots=4)
 
-import anchors  # noqa: E402  (benchmarks/anchors.py: the MPE2 and VMAS measurements)
+PAIRS = (
+    ("pz_actions", "mpe2", "PettingZoo env, given actions (steps/s) vs MPE2 simple_tag", "≥ 5×"),
+    ("batch_actions", "vmas", "batch B={b}, given actions (env-steps/s) vs VMAS simple_tag CPU",
+     "≥ 10×"),
+    ("predators_vec", "vmas", "Predators-v1 vector B={b}, default Apollonius prey vs VMAS",
+     "≥ 5×"),
+    ("prey_escape_single", "mpe2", "PreyEscape-v1 single env (paper controller in the step) vs "
+     "MPE2", "≥ 5×"),
+    ("prey_escape_vec", "vmas", "PreyEscape-v1 vector B={b} vs VMAS", "≥ 10×"),
+    ("render", "mpe2_render", "rgb_array step+render 700×700 (frames/s) vs MPE2", "≥ 2×"),
+)
+ANCHORS = ("mpe2", "mpe2_render", "vmas")
 
-from hunting_env import hunting_v1  # noqa: E402
-from hunting_env.vector import HuntingBatchEnv  # noqa: E402
 
-WORK = dict(scenario="random", n_obstacles=2, n_robots=4, max_cycles=10**9)
-
-
-def _timed(step, seconds: float, check_every: int = 64) -> float:
-    """Iterations/s of ``step(k)`` over at least ``seconds`` of wall time."""
+def _timed(step: Callable[[int], object], seconds: float, check_every: int = 64) -> float:
+    """Iterations/s of ``step(k)`` over at least ``seconds`` of wall time (after a warm-up)."""
     for k in range(20):
         step(k)
     n, t0 = 0, time.perf_counter()
@@ -50,10 +72,12 @@ def _timed(step, seconds: float, check_every: int = 64) -> float:
             return n / (time.perf_counter() - t0)
 
 
-def ours_parallel(seconds: float, render: bool = False) -> float:
-    """Env-steps/s (or step+render frames/s) of one PettingZoo parallel env."""
+# -- our side -----------------------------------------------------------------------------------
+def pz_actions(seconds: float, num_envs: int, render: bool = False) -> float:
+    from hunting_env import hunting_v1
+
     env = hunting_v1.parallel_env(prey="agent", render_mode="rgb_array" if render else None,
-                                  **WORK)
+                                  max_cycles=10**9, **WORK)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     pool = [{a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.possible_agents}
@@ -66,12 +90,17 @@ def ours_parallel(seconds: float, render: bool = False) -> float:
         if render:
             env.render()
 
-    return _timed(step, seconds)
+    return _timed(step, seconds, 16 if render else 64)
 
 
-def ours_batch(seconds: float, num_envs: int) -> float:
-    """Env-steps/s of the batched env (robots and prey driven by random actions)."""
-    env = HuntingBatchEnv(num_envs=num_envs, prey="agent", **WORK)
+def render(seconds: float, num_envs: int) -> float:
+    return pz_actions(seconds, num_envs, render=True)
+
+
+def batch_actions(seconds: float, num_envs: int) -> float:
+    from hunting_env.vector import HuntingBatchEnv
+
+    env = HuntingBatchEnv(num_envs=num_envs, prey="agent", max_cycles=10**9, **WORK)
     env.reset(seed=0)
     rng = np.random.default_rng(0)
     robots = rng.uniform(-1, 1, (8, num_envs, 4, 2)).astype(np.float32)
@@ -79,47 +108,138 @@ def ours_batch(seconds: float, num_envs: int) -> float:
     return num_envs * _timed(lambda k: env.step(robots[k % 8], prey[k % 8]), seconds, 4)
 
 
-def ours_gym_vector(seconds: float, num_envs: int) -> float:
-    """Env-steps/s of ``gym.make_vec('hunting_env/Predators-v1', vector_entry_point)``."""
+def _gym_vec(env_id: str, seconds: float, num_envs: int) -> float:
     import gymnasium as gym
 
-    env = gym.make_vec("hunting_env/Predators-v1", num_envs=num_envs,
-                       vectorization_mode="vector_entry_point", prey="straight",
-                       scenario="random", n_obstacles=2)
+    import hunting_env  # noqa: F401  (registers the ids)
+
+    env = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
+                       **WORK)
     env.reset(seed=0)
     acts = np.random.default_rng(0).uniform(-1, 1, (8,) + env.action_space.shape)
     acts = acts.astype(np.float32)
     return num_envs * _timed(lambda k: env.step(acts[k % 8]), seconds, 4)
 
 
+def predators_vec(seconds: float, num_envs: int) -> float:
+    return _gym_vec("hunting_env/Predators-v1", seconds, num_envs)
+
+
+def prey_escape_vec(seconds: float, num_envs: int) -> float:
+    return _gym_vec("hunting_env/PreyEscape-v1", seconds, num_envs)
+
+
+def prey_escape_single(seconds: float, num_envs: int) -> float:
+    import gymnasium as gym
+
+    import hunting_env  # noqa: F401
+
+    env = gym.make("hunting_env/PreyEscape-v1", **WORK)
+    env.reset(seed=0)
+    acts = np.random.default_rng(0).uniform(-1, 1, (1024, 2)).astype(np.float32)
+
+    def step(k: int) -> None:
+        _, _, terminated, truncated, _ = env.step(acts[k % 1024])
+        if terminated or truncated:
+            env.reset()
+
+    return _timed(step, seconds)
+
+
+# -- anchors (benchmarks/anchors.py) ------------------------------------------------------------
+def mpe2(seconds: float, num_envs: int) -> float:
+    import anchors
+
+    return anchors.mpe2_parallel_steps_per_s(seconds)
+
+
+def mpe2_render(seconds: float, num_envs: int) -> float:
+    import anchors
+
+    return anchors.mpe2_step_render_per_s(seconds)
+
+
+def vmas(seconds: float, num_envs: int) -> float:
+    import anchors
+
+    return anchors.vmas_steps_per_s(num_envs=num_envs, seconds=seconds)
+
+
+MEASUREMENTS: dict[str, Callable[[float, int], float]] = {
+    f.__name__: f for f in (pz_actions, batch_actions, predators_vec, prey_escape_single,
+                            prey_escape_vec, render, mpe2, mpe2_render, vmas)}
+
+
+def anchors_missing() -> str | None:
+    """Why the anchors cannot run here (None when mpe2 and vmas import)."""
+    sys.path.insert(0, str(HERE))
+    try:
+        import anchors
+
+        anchors.simple_tag_module()
+        import vmas  # noqa: F401
+    except ImportError as e:
+        return f"{e} (install the anchors: pip install -e \".[bench]\")"
+    return None
+
+
+def run_one(name: str, seconds: float, num_envs: int) -> dict[str, float]:
+    """One measurement in a fresh process: {rate, load (1-min average at its start)}."""
+    load = os.getloadavg()[0]
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--one", name, "--seconds",
+           str(seconds), "--num-envs", str(num_envs)]
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
+    return {"rate": json.loads(out.strip().splitlines()[-1])["rate"], "load": load}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=5.0, help="timing per measurement (s)")
     ap.add_argument("--num-envs", type=int, default=4096)
+    ap.add_argument("--repeats", type=int, default=3, help="runs of each side (medians)")
+    ap.add_argument("--smoke", action="store_true",
+                    help="every measurement once, 0.05 s, B=64: checks that they all run")
+    ap.add_argument("--only", nargs="+", choices=[p[0] for p in PAIRS],
+                    help="run only these rows")
+    ap.add_argument("--one", choices=sorted(MEASUREMENTS), help=argparse.SUPPRESS)
     ap.add_argument("--json", help="write the results here")
     args = ap.parse_args(argv)
-    s, b = args.seconds, args.num_envs
-    rows: list[tuple[str, float, float, str]] = []
-
-    def add(name: str, ours: float, anchor: float, target: str) -> None:
-        rows.append((name, ours, anchor, target))
-        print(f"| {name} | {ours:,.0f} | {anchor:,.0f} | {ours / anchor:.1f}× | {target} |",
-              flush=True)
-
-    print("| measurement | hunting_env | anchor | ratio | target |\n|---|---:|---:|---:|---|")
-    add("PettingZoo parallel step, 1 env (steps/s) vs MPE2 simple_tag_v3",
-        ours_parallel(s), anchors.mpe2_parallel_steps_per_s(s), "≥ 5×")
-    vmas = anchors.vmas_steps_per_s(num_envs=b, seconds=s)
-    add(f"batched step, B={b} (env-steps/s) vs VMAS simple_tag CPU", ours_batch(s, b), vmas,
-        "≥ 10×")
-    add(f"Predators-v1 make_vec, B={b}, straight prey (env-steps/s) vs VMAS",
-        ours_gym_vector(s, b), vmas, "—")
-    add("rgb_array step+render 700×700 (frames/s) vs MPE2", ours_parallel(s, render=True),
-        anchors.mpe2_step_render_per_s(s), "≥ 2×")
+    if args.one:
+        sys.path.insert(0, str(HERE))
+        print(json.dumps({"rate": MEASUREMENTS[args.one](args.seconds, args.num_envs)}))
+        return 0
+    if args.smoke:
+        args.seconds, args.num_envs, args.repeats = 0.05, 64, 1
+    pairs = [p for p in PAIRS if not args.only or p[0] in args.only]
+    missing = anchors_missing()
+    if missing:
+        print(f"anchor side skipped: {missing}", flush=True)
+    runs: dict[str, list[dict[str, float]]] = {}
+    for _ in range(args.repeats):  # alternate: ours, its anchor, ours, its anchor, ...
+        for ours, anchor, _, _ in pairs:
+            for name in (ours, None if missing else anchor):
+                if name is not None and not (args.smoke and name in runs):
+                    runs.setdefault(name, []).append(run_one(name, args.seconds,
+                                                             args.num_envs))
+    rows = []
+    print("\n| what a user runs | hunting_env | anchor | ratio | goal | load |\n"
+          "|---|---:|---:|---:|---|---|")
+    for ours, anchor, label, goal in pairs:
+        o = statistics.median(r["rate"] for r in runs[ours])
+        a = statistics.median(r["rate"] for r in runs[anchor]) if anchor in runs else None
+        loads = [r["load"] for r in runs[ours] + runs.get(anchor, [])]
+        load = f"{min(loads):.1f}–{max(loads):.1f}"
+        text = label.format(b=args.num_envs)
+        ratio = f"{o / a:.1f}×" if a else "—"
+        print(f"| {text} | {o:,.0f} | {'skipped' if a is None else f'{a:,.0f}'} | {ratio} | "
+              f"{goal} | {load} |", flush=True)
+        rows.append({"measurement": text, "name": ours, "hunting_env": o, "anchor_name": anchor,
+                     "anchor": a, "ratio": None if a is None else o / a, "goal": goal,
+                     "load_1min": loads, "runs": runs[ours], "anchor_runs": runs.get(anchor)})
+    print(f"\n{args.repeats} run(s) of {args.seconds:g} s per side, medians; load = 1-minute "
+          f"load average on {os.cpu_count()} cores at the start of the runs.")
     if args.json:
-        Path(args.json).write_text(json.dumps(
-            [{"measurement": n, "hunting_env": o, "anchor": a, "ratio": o / a, "target": t}
-             for n, o, a, t in rows], indent=2))
+        Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
     return 0
 
 
