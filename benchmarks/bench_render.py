@@ -13,6 +13,7 @@ Wall-clock and process-CPU rates are both printed: on a shared machine the CPU r
 steadier one. Run by hand::
 
     python benchmarks/bench_render.py --seconds 3
+    python benchmarks/bench_render.py --smoke     # a fraction of a second: does it still run?
 """
 
 from __future__ import annotations
@@ -127,7 +128,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--compare-pygame", action="store_true",
                    help="also time the pygame C-drawing alternative")
     p.add_argument("--json", help="also write the figures to this JSON file")
+    p.add_argument("--smoke", action="store_true",
+                   help="every measurement, a fraction of a second each (pygame included)")
     a = p.parse_args(argv)
+    if a.smoke:
+        a.seconds, a.compare_pygame = 0.02, True
     results = {}
     w, c = bench_render(a.seconds, a.size, a.trail)
     results["render_frames_per_s"] = {"wall": w, "cpu": c}
@@ -136,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     w, c = bench_step_render(a.seconds, a.size)
     results["step_render_frames_per_s"] = {"wall": w, "cpu": c}
     print(f"sim step + snapshot + render (B=1, paper controller): "
-          f"{w:,.0f} frames/s wall, {c:,.0f} frames/s CPU   (MPE2 step+render: 362)")
+          f"{w:,.0f} frames/s wall, {c:,.0f} frames/s CPU   (MPE2: see bench_env.py)")
     if a.compare_pygame:
         w, c = bench_pygame(a.seconds, a.size, a.trail)
         results["pygame_draw_frames_per_s"] = {"wall": w, "cpu": c}
