@@ -6,55 +6,147 @@ import json
 import math
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from hunting_env.core.config import GuidanceParams, HuntingConfig, make_config
 
 NAN, INF = math.nan, math.inf
 
+# Values of the right type outside the allowed range: ValueError.
 INVALID = [
-    ("n_robots", 0), ("n_robots", 17), ("n_robots", 2.5), ("n_robots", "4"),
+    ("n_robots", 0), ("n_robots", 17),
     ("robot_speed", 0.0), ("robot_speed", -3.0), ("robot_speed", NAN), ("robot_speed", INF),
     ("prey_speed", 0.0), ("prey_speed", NAN),
     ("robot_radius", 0.0), ("robot_radius", -0.3),
     ("prey_radius", -0.1), ("prey_radius", NAN),
     ("formation_radius", 0.0), ("formation_radius", INF),
     ("formation_exit_factor", 1.0), ("formation_exit_factor", 100.0),
-    ("dt", 0.0), ("dt", -0.1), ("dt", INF),
-    ("substeps", 0), ("substeps", 1001), ("substeps", 2.0),
-    ("speed_gain", 0.0), ("speed_gain", -1.0), ("speed_gain", NAN),
+    ("dt", 0.0), ("dt", -0.1), ("dt", INF), ("dt", 1e300), ("dt", 1e-6),
+    ("substeps", 0), ("substeps", 1001),
+    ("speed_gain", 0.0), ("speed_gain", -1.0), ("speed_gain", NAN), ("speed_gain", -INF),
     ("heading_gain", 0.0), ("heading_gain", NAN),
     ("prey", "cat"), ("prey", "agent_x"),
-    ("prey_heading", NAN), ("prey_heading", INF),
+    ("prey_heading", NAN), ("prey_heading", INF), ("prey_heading", 4.0),
     ("prey_turn_rate", 0.0), ("sinusoid_amplitude", -0.1), ("sinusoid_frequency", 0.0),
     ("turn_rate", NAN), ("apollonius_headings", 3), ("apollonius_headings", 721),
     ("scenario", "maze"), ("n_obstacles", -1), ("n_obstacles", 17),
-    ("obstacles", ((0.0, 0.0, -1.0),)), ("obstacles", ((0.0, 0.0),)), ("obstacles", "rock"),
-    ("arena", (0.0, 0.0, 1.0, 1.0)), ("arena", (0.0, 0.0, 10.0)),
+    ("obstacles", ((0.0, 0.0, -1.0),)), ("obstacles", ((0.0, 0.0),)),
+    ("obstacles", ((NAN, 0.0, 1.0),)), ("obstacles", ((1e7, 0.0, 1.0),)),
+    ("obstacles", ((0.0, 0.0, 1.0),) * 65),
+    ("arena", (0.0, 0.0, 1.0, 1.0)), ("arena", (0.0, 0.0, 10.0)), ("arena", (0, 0, INF, 20)),
     ("capture", "touch"), ("enclose_radius_tol", 0.0), ("enclose_gap_tol", 0.0),
-    ("enclose_hold_time", -1.0), ("max_cycles", 0), ("max_cycles", 1.5),
-    ("obs_obstacles", -1), ("obs_obstacles", 17), ("obs_length_scale", 0.0),
-    ("controller", "robust"),
+    ("enclose_hold_time", -1.0), ("enclose_hold_time", 1e18), ("max_cycles", 0),
+    ("max_cycles", 10**12), ("obs_obstacles", -1), ("obs_obstacles", 17),
+    ("obs_length_scale", 0.0), ("obs_length_scale", 1e-40),
     ("reward_progress", -1.0), ("reward_formation", -1.0), ("reward_enclose", -1.0),
     ("reward_capture", -1.0), ("reward_collision", -1.0), ("reward_obstacle", -1.0),
-    ("reward_time", NAN),
+    ("reward_time", NAN), ("reward_time", 1e300),
     # Controller fields, accepted at top level by make_config.
     ("tracking", "greedy"), ("alphas", ()), ("alphas", (math.pi / 2,)), ("alphas", (NAN,)),
+    ("alphas", (0.1,) * 17),
     ("avoidance", "magic"), ("margin", -0.1), ("obstacle_range", 0.0), ("avoid_range", 0.0),
     ("velocity_range", -1.0), ("formation_gain_radial", 0.0),
     ("formation_gain_angular", -1.0), ("robust_step", 0.0), ("robust_step", 1.0),
+    ("robust_step", 1e-7),
+]
+
+# Values of a wrong type: TypeError (a bool is not a number, a float not an integer).
+WRONG_TYPE = [
+    ("n_robots", 2.5), ("n_robots", "4"), ("n_robots", True), ("n_robots", 4.0),
+    ("max_cycles", True), ("max_cycles", 1.5), ("substeps", np.float64(2.0)),
+    ("robot_speed", True), ("robot_speed", "3"), ("robot_speed", None), ("dt", 1j),
+    ("prey", 3), ("scenario", None), ("capture", b"contact"), ("tracking", 1),
+    ("obstacles", "rock"), ("obstacles", [("a", 0.0, 1.0)]), ("obstacles", [(0.0, 0.0, None)]),
+    ("obstacles", {(0.0, 0.0, 1.0)}), ("obstacles", ((0.0, 0.0, True),)),
+    ("arena", "box"), ("arena", (0.0, 0.0, "20", 20.0)),
+    ("alphas", 0.1), ("alphas", "paper"), ("alphas", [None]), ("alphas", np.float64(0.1)),
+    ("controller", "robust"), ("reward_time", np.bool_(True)), ("margin", [0.2]),
 ]
 
 
-@pytest.mark.parametrize(("field", "value"), INVALID, ids=[f"{f}={v!r}" for f, v in INVALID])
-def test_invalid_value_raises_value_error_naming_the_field(field, value):
+def _base(field):
     # n_robots ≠ 4 is only rejected by the paper scenario; test the range check on 'random'.
-    base = make_config(scenario="random") if field == "n_robots" else None
-    with pytest.raises(ValueError, match=rf"^{field}=") as info:
-        make_config(base, **{field: value})
+    return make_config(scenario="random") if field == "n_robots" else None
+
+
+@pytest.mark.parametrize(("field", "value"), INVALID, ids=[f"{f}={v!r}"[:60] for f, v in INVALID])
+def test_invalid_value_raises_value_error_naming_the_field(field, value):
+    with pytest.raises(ValueError, match=rf"^{field}(\[\d+\])*=") as info:
+        make_config(_base(field), **{field: value})
     assert "allowed" in str(info.value)
+
+
+@pytest.mark.parametrize(("field", "value"), WRONG_TYPE,
+                         ids=[f"{f}={v!r}"[:60] for f, v in WRONG_TYPE])
+def test_wrong_type_raises_type_error_naming_the_field(field, value):
+    with pytest.raises(TypeError, match=rf"^{field}(\[\d+\])*=.*allowed .*\(got \w+\)$"):
+        make_config(_base(field), **{field: value})
+
+
+def test_numpy_scalars_lists_and_arrays_are_stored_as_python_values():
+    cfg = make_config(n_robots=np.int64(5), scenario=np.str_("random"), dt=np.float32(0.05),
+                      max_cycles=np.uint16(300), robot_speed=np.array(3.5),
+                      obstacles=np.array([[1, 2, 0.5], [5, 5, 1]]), arena=[-30, -30, 30, 30],
+                      alphas=np.array([0.1, -0.2]))
+    assert (cfg.n_robots, type(cfg.n_robots)) == (5, int)
+    assert type(cfg.scenario) is str and type(cfg.max_cycles) is int
+    assert type(cfg.dt) is float and cfg.dt == float(np.float32(0.05))
+    assert type(cfg.robot_speed) is float
+    assert cfg.obstacles == ((1.0, 2.0, 0.5), (5.0, 5.0, 1.0))
+    assert all(type(x) is float for o in cfg.obstacles for x in o)
+    assert cfg.arena == (-30.0, -30.0, 30.0, 30.0) and cfg.controller.alphas == (0.1, -0.2)
+    hash(cfg)  # tuples, not lists or arrays: a config stays hashable
+    # The same on the dataclasses themselves, not only through make_config.
+    assert HuntingConfig(max_cycles=np.int32(70)).max_cycles == 70
+    assert GuidanceParams(alphas=[0.1]).alphas == (0.1,)
+
+
+def test_refused_numpy_scalar_message_shows_the_value():
+    with pytest.raises(ValueError, match=r"^n_robots=np\.int64\(17\) is invalid: allowed an "
+                                         r"integer in \[1, 16\]$"):
+        make_config(scenario="random", n_robots=np.int64(17))
+
+
+@pytest.mark.parametrize(("overrides", "field", "text"), [
+    (dict(formation_radius=0.5), "formation_radius", r"robot_radius \+ prey_radius = 0.6"),
+    (dict(scenario="random", n_robots=16, robot_radius=0.5), "formation_radius",
+     "n_robots=16"),
+    (dict(enclose_radius_tol=2.0), "enclose_radius_tol", "formation_radius = 2"),
+    (dict(arena=(0.0, 0.0, 8.0, 30.0)), "arena", "4·l0 = 8"),
+    (dict(n_robots=3), "n_robots", "scenario='paper'"),
+])
+def test_relations_between_fields_are_checked(overrides, field, text):
+    with pytest.raises(ValueError, match=rf"^{field}=.*allowed.*{text}"):
+        make_config(**overrides)
+
+
+def test_ranges_that_are_accepted_run():
+    """The edges of the ranges the relations leave open are accepted (and tests/test_fuzz.py
+    runs whole episodes on random valid configs)."""
+    cfg = make_config(dt=0.001, max_cycles=1000)  # the 1 s hold is exactly 1000 steps
+    assert cfg.hold_steps == cfg.max_cycles
+    assert make_config(enclose_hold_time=0.0).hold_steps == 1
+    make_config(speed_gain=INF, heading_gain=1e6, robust_step=math.pi / 180)
+
+
+@pytest.mark.parametrize(("overrides", "text", "fine"), [
+    # vp ≥ vi: allowed (propositions 1–3 are tested on it), but nothing can be forced.
+    (dict(prey_speed=3.0), "prey_speed=3 >= robot_speed=3", dict(prey_speed=2.9)),
+    # A hold longer than the episode (dt too small for max_cycles): never ends by enclosure.
+    (dict(dt=0.001), "1000 steps of dt=0.001 s, more than max_cycles=600",
+     dict(dt=0.001, max_cycles=1000)),
+    (dict(max_cycles=5), "10 steps .* max_cycles=5", dict(max_cycles=5, capture="contact")),
+])
+def test_settings_that_cannot_be_won_warn(overrides, text, fine):
+    with pytest.warns(UserWarning, match=text):
+        make_config(**overrides)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        make_config(**fine)  # just inside: no warning
 
 
 def test_paper_scenario_needs_four_robots():
@@ -63,10 +155,11 @@ def test_paper_scenario_needs_four_robots():
     assert make_config(n_robots=3, scenario="random").n_robots == 3
 
 
-def test_guidance_params_validate_on_their_own():
-    with pytest.raises(ValueError, match="^alphas="):
-        GuidanceParams(alphas=[0.1])  # a list is not a tuple (make_config converts lists)
-    assert make_config(alphas=[0.1, -0.1]).controller.alphas == (0.1, -0.1)
+def test_controller_overrides_need_a_guidance_params_controller():
+    with pytest.raises(TypeError, match="^controller='x' is invalid: allowed a GuidanceParams"):
+        make_config(controller="x", margin=0.3)
+    assert make_config(controller=GuidanceParams(margin=0.1), avoidance="paper"
+                       ).controller == GuidanceParams(margin=0.1, avoidance="paper")
 
 
 @pytest.mark.parametrize("key", ["n_robot", "speed", "Avoidance", "render_mode"])

@@ -1,14 +1,20 @@
 """Configuration: one frozen dataclass for the world and one for the paper's controller.
 
-Every field carries its unit. Bad values raise ``ValueError`` naming the field and the allowed
-range; derived quantities are properties, not stored fields.
+Every field carries its unit and its allowed range (in its docstring, and as a rule in
+``CONFIG_RULES`` / ``GUIDANCE_RULES``). A wrong type raises ``TypeError``, a bad value
+``ValueError``, both at construction, naming the field and what is allowed; derived quantities
+are properties, not stored fields.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
+import warnings
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
+
+import numpy as np
 
 PREY_MODELS = ("straight", "sinusoid", "turn", "apollonius", "repulsive", "gap")
 """Scripted prey models by name (spec §6)."""
@@ -25,111 +31,359 @@ PAPER_ALPHAS = (15 * DEG, -15 * DEG, 15 * DEG, -15 * DEG)
 """Table 1 deviation angles α0i (rad) for robots R1..R4."""
 
 
+# -- validation rules -------------------------------------------------------------------------
+# One rule object per kind of check (a bounded real, a bounded integer, a name from a list, a
+# sequence, a fixed-size record, an optional value, an instance of a class). Every field of both
+# dataclasses has one rule in CONFIG_RULES / GUIDANCE_RULES; __post_init__ applies them in field
+# order, stores the normalised value (Python int/float/str, tuples of floats: NumPy scalars and
+# lists are accepted as their Python values) and then checks the relations between fields.
+# Wrong types raise TypeError, bad values ValueError, both starting with "field=value" and
+# saying what is allowed. The rules are data: tests/test_fuzz.py derives invalid values from
+# them, so a new field with a rule is fuzzed without editing the test.
+
+MAX_ROBOTS = 16
+"""Most robots (and most deviation angles) a configuration may have (count)."""
+MAX_OBSTACLES = 16
+"""Most random obstacles, and most obstacles in an observation (count)."""
+MAX_FIXED_OBSTACLES = 64
+"""Most fixed obstacles (count)."""
+MAX_COORD = 1e6
+"""Largest |coordinate| of a fixed obstacle or an arena wall (m)."""
+MAX_LENGTH = 1e3
+"""Largest radius, range or distance parameter (m)."""
+MAX_SPEED = 1e3
+"""Largest robot or prey speed (m/s)."""
+MAX_RATE = 1e3
+"""Largest gain, frequency or turn rate (1/s, rad/s), besides the gains' inf."""
+MAX_WEIGHT = 1e6
+"""Largest reward weight: sums of terms stay finite."""
+MAX_CYCLES = 10**9
+"""Longest episode (steps): every step count and time stays exact."""
+
+
+def _short(value: Any) -> str:
+    """repr(value), shortened for long sequences (messages stay one readable line)."""
+    text = repr(value)
+    return text if len(text) <= 120 else text[:100] + " ... " + text[-15:]
+
+
 def _check(cond: bool, name: str, allowed: str, value: Any) -> None:
+    """Raise ``ValueError("name=value is invalid: allowed …")`` unless ``cond``."""
     if not cond:
-        raise ValueError(f"{name}={value!r} is invalid: allowed {allowed}")
+        raise ValueError(f"{name}={_short(value)} is invalid: allowed {allowed}")
+
+
+def _wrong_type(name: str, allowed: str, value: Any) -> TypeError:
+    return TypeError(f"{name}={_short(value)} is invalid: allowed {allowed} "
+                     f"(got {type(value).__name__})")
+
+
+def _scalar(value: Any) -> Any:
+    """A 0-d NumPy array as its scalar; anything else unchanged."""
+    return value[()] if isinstance(value, np.ndarray) and value.ndim == 0 else value
+
+
+def _fmt(x: float) -> str:
+    """A bound for messages: multiples of π as such, other numbers in %g."""
+    if math.isinf(x):
+        return "inf" if x > 0 else "-inf"
+    for k in (1, 2, 3, 4, 6, 12, 180):
+        m = x * k / math.pi
+        if x != 0 and abs(m - round(m)) < 1e-9 and abs(round(m)) < 1000:
+            num = {1: "π", -1: "-π"}.get(round(m), f"{round(m)}π")
+            return num if k == 1 else f"{num}/{k}"
+    return f"{x:g}"
+
+
+class Rule:
+    """How one field is checked and normalised."""
+
+    def allowed(self) -> str:
+        """What the rule allows, in words (used in every message)."""
+        raise NotImplementedError
+
+    def __call__(self, name: str, value: Any) -> Any:
+        """The normalised value; raise TypeError/ValueError naming ``name`` if it is refused."""
+        raise NotImplementedError
+
+
+@dataclass(frozen=True)
+class Real(Rule):
+    """A real number (int, float or NumPy scalar; not bool) in an interval → float."""
+
+    lo: float
+    hi: float
+    unit: str = ""
+    lo_open: bool = False
+    hi_open: bool = False
+    inf: bool = False
+    """+inf is allowed besides the interval (the gains' 'set directly')."""
+
+    def allowed(self) -> str:
+        text = (f"a real number in {'(' if self.lo_open else '['}{_fmt(self.lo)}, "
+                f"{_fmt(self.hi)}{')' if self.hi_open else ']'}")
+        text += f" {self.unit}" if self.unit else ""
+        return text + (" or inf" if self.inf else "")
+
+    def __call__(self, name: str, value: Any) -> float:
+        v = _scalar(value)
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+            raise _wrong_type(name, self.allowed(), value)
+        x = float(v)
+        inside = ((self.lo < x if self.lo_open else self.lo <= x)
+                  and (x < self.hi if self.hi_open else x <= self.hi))
+        _check(inside or (self.inf and x == math.inf), name, self.allowed(), value)
+        return x
+
+
+@dataclass(frozen=True)
+class Integer(Rule):
+    """An integer (int or NumPy integer; not bool, not float) in [lo, hi] → int."""
+
+    lo: int
+    hi: int
+    unit: str = ""
+
+    def allowed(self) -> str:
+        return f"an integer in [{self.lo}, {self.hi}]" + (f" {self.unit}" if self.unit else "")
+
+    def __call__(self, name: str, value: Any) -> int:
+        v = _scalar(value)
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral):
+            raise _wrong_type(name, self.allowed(), value)
+        _check(self.lo <= v <= self.hi, name, self.allowed(), value)
+        return int(v)
+
+
+@dataclass(frozen=True)
+class Choice(Rule):
+    """One of a few names → str."""
+
+    options: tuple[str, ...]
+
+    def allowed(self) -> str:
+        return f"one of {self.options}"
+
+    def __call__(self, name: str, value: Any) -> str:
+        if not isinstance(value, str):
+            raise _wrong_type(name, self.allowed(), value)
+        _check(value in self.options, name, self.allowed(), value)
+        return str(value)
+
+
+@dataclass(frozen=True)
+class Instance(Rule):
+    """An instance of ``cls``, kept as is."""
+
+    cls: type
+
+    def allowed(self) -> str:
+        return f"a {self.cls.__name__} instance"
+
+    def __call__(self, name: str, value: Any) -> Any:
+        if not isinstance(value, self.cls):
+            raise _wrong_type(name, self.allowed(), value)
+        return value
+
+
+def _items(name: str, allowed: str, value: Any) -> list[Any]:
+    """The entries of an ordered sequence (tuple, list, NumPy array); TypeError otherwise."""
+    if isinstance(value, np.ndarray) and value.ndim >= 1:
+        return list(value)
+    if isinstance(value, (tuple, list)):
+        return list(value)
+    raise _wrong_type(name, allowed, value)
+
+
+@dataclass(frozen=True)
+class Record(Rule):
+    """A fixed number of entries, each with its own rule → tuple."""
+
+    items: tuple[Rule, ...]
+    what: str
+    """The entries in words, e.g. '(x m, y m, radius m)'."""
+
+    def allowed(self) -> str:
+        return f"{len(self.items)} real numbers {self.what}"
+
+    def __call__(self, name: str, value: Any) -> tuple[Any, ...]:
+        entries = _items(name, self.allowed(), value)
+        _check(len(entries) == len(self.items), name, self.allowed(), value)
+        return tuple(rule(f"{name}[{i}]", x) for i, (rule, x)
+                     in enumerate(zip(self.items, entries, strict=True)))
+
+
+@dataclass(frozen=True)
+class SequenceOf(Rule):
+    """min_len to max_len entries, each checked by ``item`` → tuple."""
+
+    item: Rule
+    min_len: int
+    max_len: int
+    what: str
+
+    def allowed(self) -> str:
+        return f"a sequence of {self.min_len} to {self.max_len} {self.what}"
+
+    def __call__(self, name: str, value: Any) -> tuple[Any, ...]:
+        entries = _items(name, self.allowed(), value)
+        _check(self.min_len <= len(entries) <= self.max_len, name, self.allowed(), value)
+        return tuple(self.item(f"{name}[{i}]", x) for i, x in enumerate(entries))
+
+
+@dataclass(frozen=True)
+class NoneOr(Rule):
+    """None, or a value the inner rule accepts."""
+
+    rule: Rule
+
+    def allowed(self) -> str:
+        return f"None or {self.rule.allowed()}"
+
+    def __call__(self, name: str, value: Any) -> Any:
+        return None if value is None else self.rule(name, value)
+
+
+def _apply_rules(obj: Any, rules: dict[str, Rule]) -> None:
+    """Check every field of the frozen dataclass ``obj`` that has a rule, and store the
+    normalised value."""
+    for f in fields(obj):
+        rule = rules.get(f.name)
+        if rule is not None:
+            object.__setattr__(obj, f.name, rule(f.name, getattr(obj, f.name)))
 
 
 def _finite_pos(name: str, value: float, allow_zero: bool = False) -> None:
-    ok = isinstance(value, (int, float)) and math.isfinite(value)
-    ok = ok and (value >= 0 if allow_zero else value > 0)
-    _check(ok, name, "a finite number " + (">= 0" if allow_zero else "> 0"), value)
+    """A finite number > 0 (>= 0 with ``allow_zero``). Prefer a rule in CONFIG_RULES."""
+    Real(0.0, math.inf, lo_open=not allow_zero, hi_open=True)(name, value)
 
 
 @dataclass(frozen=True)
 class GuidanceParams:
-    """Parameters of the paper's controller (spec §2–§5). Angles in rad, lengths in m."""
+    """Parameters of the paper's controller (spec §2–§5). Angles in rad, lengths in m.
+
+    Every field is checked at construction (``GUIDANCE_RULES``): a wrong type raises
+    ``TypeError``, a value outside the range in its docstring ``ValueError``, both naming the
+    field. NumPy scalars and lists are accepted and stored as Python floats and tuples.
+    """
 
     tracking: str = "deviated"
     """Tracking law: 'deviated' (θ = β + α, eq 5), 'pure' (α = 0, sec 5.1) or
     'collision_course' (α_cc = asin(vp sin ψ / vi), recomputed every step)."""
     alphas: tuple[float, ...] = PAPER_ALPHAS
-    """Deviation angle α0i per robot (rad), cycled over robots; |α| < π/2. Default: Table 1."""
+    """Deviation angle α0i per robot (rad), cycled over robots: 1 to 16 angles, each
+    |α| < π/2. Default: Table 1."""
     avoidance: str = "robust"
     """Robot–robot avoidance rule: 'robust' (default, spec §4 variant), 'paper' (as written)
     or 'none'."""
     margin: float = 0.2
-    """Safety margin δ added to inflated radii (m)."""
+    """Safety margin δ added to inflated radii (m), in [0, 1000]."""
     obstacle_range: float = 3.0
-    """D_obs: obstacle mode activates within this distance of the inflated surface (m)."""
+    """D_obs: obstacle mode activates within this distance of the inflated surface (m), in
+    (0, 1000]."""
     avoid_range: float = 4.0
-    """D_ca: robot pairs closer than this are checked for a collision course (m)."""
+    """D_ca: robot pairs closer than this are checked for a collision course (m), in
+    (0, 1000]."""
     velocity_range: float = 2.5
-    """D_v: the velocity command (eq 12) is used when the pair is closer than this (m)."""
+    """D_v: the velocity command (eq 12) is used when the pair is closer than this (m), in
+    (0, 1000]."""
     formation_gain_radial: float = 1.5
-    """k_r of the circle-formation law (1/s)."""
+    """k_r of the circle-formation law (1/s), in (0, 1000]."""
     formation_gain_angular: float = 1.0
-    """k_φ of the circle-formation law (1/s)."""
+    """k_φ of the circle-formation law (1/s), in (0, 1000]."""
     robust_step: float = 5 * DEG
-    """Angular resolution of the robust variant's search over heading rotations (rad)."""
+    """Angular resolution of the robust variant's search over heading rotations (rad), in
+    [π/180, π/6] (1°–30°): the search tries 2⌈π/step⌉ + 1 headings, so a finer step would
+    cost memory and time without changing the behaviour measurably."""
 
     def __post_init__(self) -> None:
-        _check(self.tracking in TRACKING_LAWS, "tracking", f"one of {TRACKING_LAWS}", self.tracking)
-        _check(
-            self.avoidance in AVOIDANCE_RULES, "avoidance", f"one of {AVOIDANCE_RULES}",
-            self.avoidance,
-        )
-        ok = isinstance(self.alphas, tuple) and len(self.alphas) > 0 and all(
-            isinstance(a, (int, float)) and math.isfinite(a) and abs(a) < math.pi / 2
-            for a in self.alphas
-        )
-        _check(ok, "alphas", "a non-empty tuple of angles (rad) with |α| < π/2", self.alphas)
-        for name in ("margin",):
-            _finite_pos(name, getattr(self, name), allow_zero=True)
-        for name in ("obstacle_range", "avoid_range", "velocity_range", "formation_gain_radial",
-                     "formation_gain_angular"):
-            _finite_pos(name, getattr(self, name))
-        ok = isinstance(self.robust_step, (int, float)) and 0 < self.robust_step <= 30 * DEG
-        _check(ok, "robust_step", "an angle in (0, π/6] rad", self.robust_step)
+        _apply_rules(self, GUIDANCE_RULES)
+
+
+_LENGTH = Real(0.0, MAX_LENGTH, "m", lo_open=True)
+_GAIN = Real(0.0, MAX_RATE, "1/s", lo_open=True)
+_COORD = Real(-MAX_COORD, MAX_COORD, "m")
+_WEIGHT = Real(0.0, MAX_WEIGHT)
+
+GUIDANCE_RULES: dict[str, Rule] = {
+    "tracking": Choice(TRACKING_LAWS),
+    "alphas": SequenceOf(Real(-math.pi / 2, math.pi / 2, "rad", lo_open=True, hi_open=True),
+                         1, MAX_ROBOTS, "angles (rad) with |α| < π/2"),
+    "avoidance": Choice(AVOIDANCE_RULES),
+    "margin": Real(0.0, MAX_LENGTH, "m"),
+    "obstacle_range": _LENGTH,
+    "avoid_range": _LENGTH,
+    "velocity_range": _LENGTH,
+    "formation_gain_radial": _GAIN,
+    "formation_gain_angular": _GAIN,
+    "robust_step": Real(DEG, 30 * DEG, "rad"),
+}
+"""The allowed values of every GuidanceParams field."""
 
 
 @dataclass(frozen=True)
 class HuntingConfig:
     """The world: robots, prey, obstacles, time, episode rules and rewards.
 
-    Lengths in m, speeds in m/s, angles in rad, times in s, gains in 1/s.
+    Lengths in m, speeds in m/s, angles in rad, times in s, gains in 1/s. Every field is checked
+    at construction (``CONFIG_RULES``, then the relations between fields): a wrong type raises
+    ``TypeError``, a value outside the range in its docstring ``ValueError``, both naming the
+    field and what is allowed. NumPy scalars, 0-d arrays, lists and arrays are accepted and
+    stored as Python ints, floats and tuples. Two settings are allowed with a ``UserWarning``:
+    a prey at least as fast as the robots (prey_speed ≥ robot_speed, the propositions'
+    no-capture case: neither enclosure nor contact can then be forced), and an enclosure hold
+    longer than the episode (no episode can end by enclosure).
     """
 
     n_robots: int = 4
-    """Number of predator robots N (1–16; enclosure needs N ≥ 3)."""
+    """Number of predator robots N, 1–16 (enclosure needs N ≥ 3)."""
     robot_speed: float = 3.0
-    """vi: the robots' top (and nominal) speed (m/s)."""
+    """vi: the robots' top (and nominal) speed (m/s), in [0.001, 1000]."""
     prey_speed: float = 2.0
-    """vp: the prey's speed (m/s)."""
+    """vp: the prey's speed (m/s), in [0.001, 1000] (a warning when ≥ robot_speed)."""
     robot_radius: float = 0.3
-    """d: robots are discs of this radius (m)."""
+    """d: robots are discs of this radius (m), in [0.001, 1000]."""
     prey_radius: float = 0.3
-    """The prey's disc radius (m); contact capture when a robot touches it."""
+    """The prey's disc radius (m), in [0, 1000]; contact capture when a robot touches it."""
     formation_radius: float = 2.0
-    """l0: radius of the enclosing circle; formation mode starts when r ≤ l0 (m)."""
+    """l0: radius of the enclosing circle; formation mode starts when r ≤ l0 (m), in
+    (0, 1000]; with capture='enclosure' also > robot_radius + prey_radius and, for N ≥ 3, with
+    the neighbours' spacing 2 l0 sin(π/N) > 2 robot_radius (N robots fit on the circle
+    without touching)."""
     formation_exit_factor: float = 2.5
-    """A robot leaves formation mode when its range exceeds this × l0 (hysteresis)."""
+    """A robot leaves formation mode when its range exceeds this × l0 (hysteresis), in
+    (1, 100)."""
     dt: float = 0.1
-    """Control step (s): one env step."""
+    """Control step (s): one env step, in [0.0001, 10]. With capture='enclosure' a hold
+    (enclose_hold_time) longer than max_cycles steps warns: no episode could end by
+    enclosure."""
     substeps: int = 1
-    """Internal integration sub-steps per control step. Only finite heading gains need more than
-    one: straight motion under a held heading and the speed response are integrated exactly."""
+    """Internal integration sub-steps per control step, 1–1000. Only finite heading gains need
+    more than one: straight motion under a held heading and the speed response are integrated
+    exactly."""
     speed_gain: float = math.inf
-    """k1 of eq 12, v̇ = −k1 (v − v_des) (1/s); inf = the speed is set directly."""
+    """k1 of eq 12, v̇ = −k1 (v − v_des) (1/s), in [0.001, 1e6] or inf = the speed is set
+    directly."""
     heading_gain: float = math.inf
-    """k2 of eq 13, θ̇ = −k2 wrap(θ − θ_des) (1/s); inf = the heading is set directly
-    (the paper's holonomic robots in tracking mode)."""
+    """k2 of eq 13, θ̇ = −k2 wrap(θ − θ_des) (1/s), in [0.001, 1e6] or inf = the heading is set
+    directly (the paper's holonomic robots in tracking mode)."""
     prey: str = "straight"
     """Scripted prey model: one of PREY_MODELS."""
     prey_heading: float | None = None
-    """The prey's initial heading θp0 (rad) in the 'paper' scenario; None = 0 (+x, filled in:
-    Table 1 does not give it). 'random' and 'chase' draw it from the seed: setting it there
-    raises ``ValueError``."""
+    """The prey's initial heading θp0 (rad) in the 'paper' scenario, in [−π, π]; None = 0 (+x,
+    filled in: Table 1 does not give it). 'random' and 'chase' draw it from the seed: setting
+    it there raises ``ValueError``."""
     prey_turn_rate: float = math.pi / 2
-    """Maximum prey turn rate (rad/s): its path stays continuous (assumption 4)."""
+    """Maximum prey turn rate (rad/s), in (0, 1000]: its path stays continuous
+    (assumption 4)."""
     sinusoid_amplitude: float = 30 * DEG
-    """A of the sinusoid prey θp = θ0 + A sin(Ωt) (rad)."""
+    """A of the sinusoid prey θp = θ0 + A sin(Ωt) (rad), in [0, π]."""
     sinusoid_frequency: float = 0.5
-    """Ω of the sinusoid prey (rad/s)."""
+    """Ω of the sinusoid prey (rad/s), in (0, 1000]."""
     turn_rate: float = 0.2
-    """ω of the constant-turn prey θp = θ0 + ωt (rad/s)."""
+    """ω of the constant-turn prey θp = θ0 + ωt (rad/s), in [−1000, 1000]."""
     apollonius_headings: int = 48
-    """Candidate headings the Apollonius prey evaluates (count)."""
+    """Candidate headings the Apollonius prey evaluates (count), 4–720."""
     scenario: str = "random"
     """Where an episode starts (``hunting_env.core.scenarios`` documents the geometry):
     'random' (default: robots 10–18 m from the prey on all sides, heading and bearings drawn
@@ -140,98 +394,98 @@ class HuntingConfig:
     """Random obstacles placed between the prey and the robots (count, 0–16); None = the
     scenario's default: 2 ('random'), 0 ('chase'). 'paper' has none (n_obstacles > 0 raises)."""
     obstacles: tuple[tuple[float, float, float], ...] = ()
-    """Fixed circular obstacles (x m, y m, radius m), added to any scenario. They must lie inside
-    the arena and clear of the start (random placement keeps robots 0.1 m clear of them)."""
+    """Fixed circular obstacles (x m, y m, radius m), added to any scenario: at most 64, with
+    |x|, |y| ≤ 1e6 and radius in (0, 1000]. They must lie inside the arena and clear of the
+    start (random placement keeps robots 0.1 m clear of them)."""
     arena: tuple[float, float, float, float] | None = None
-    """Walled rectangle (x_min, y_min, x_max, y_max) in m; None = the unbounded plane. It must
-    contain the start: 'random' and 'chase' centre the prey in it and shrink the robots' start
-    range to fit; with 'paper' it must contain the Table 1 bodies."""
+    """Walled rectangle (x_min, y_min, x_max, y_max) in m, |coordinates| ≤ 1e6, each side
+    > 4·l0; None = the unbounded plane. It must contain the start: 'random' and 'chase' centre
+    the prey in it and shrink the robots' start range to fit; with 'paper' it must contain the
+    Table 1 bodies."""
     capture: str = "enclosure"
     """What terminates an episode: 'enclosure' (enclosed and held) or 'contact'."""
     enclose_radius_tol: float = 0.1
-    """ε_r: max |ρi − l0| for enclosure (m)."""
+    """ε_r: max |ρi − l0| for enclosure (m), in (0, 1000]; below l0 with
+    capture='enclosure'."""
     enclose_gap_tol: float = 5 * DEG
-    """ε_g: max |gap − 2π/N| for enclosure (rad)."""
+    """ε_g: max |gap − 2π/N| for enclosure (rad), in (0, π]."""
     enclose_hold_time: float = 1.0
-    """The enclosure must hold this long to count (s)."""
+    """The enclosure must hold this long to count (s), in [0, 1e9], rounded to whole steps (at
+    least one); more steps than max_cycles warns (see dt)."""
     max_cycles: int = 600
-    """Episode truncation (env steps)."""
+    """Episode truncation (env steps), 1–10⁹."""
     obs_obstacles: int = 2
-    """Nearest obstacles in each observation (count)."""
+    """Nearest obstacles in each observation (count), 0–16."""
     obs_length_scale: float = 10.0
-    """Lengths in observations are divided by this (m)."""
+    """Lengths in observations are divided by this (m), in [0.001, 1e6]: float32 observations
+    stay finite and keep their resolution."""
     controller: GuidanceParams = field(default_factory=GuidanceParams)
-    """The paper's controller (scripted robots)."""
+    """The paper's controller (scripted robots): a GuidanceParams."""
     reward_progress: float = 1.0
-    """Weight of the per-robot progress toward the l0 circle (per m, normalised by vi·dt)."""
+    """Weight of the per-robot progress toward the l0 circle (per m, normalised by vi·dt), in
+    [0, 1e6] (as every reward weight)."""
     reward_formation: float = 0.05
-    """Weight of the per-step bonus for a robot in formation mode."""
+    """Weight of the per-step bonus for a robot in formation mode, in [0, 1e6]."""
     reward_enclose: float = 10.0
-    """Bonus to every robot when enclosure is held (penalty for the prey)."""
+    """Bonus to every robot when enclosure is held (penalty for the prey), in [0, 1e6]."""
     reward_capture: float = 10.0
-    """Bonus to the touching robot on contact capture (penalty for the prey)."""
+    """Bonus to the touching robot on contact capture (penalty for the prey), in [0, 1e6]."""
     reward_collision: float = 1.0
-    """Penalty per robot–robot contact onset (each robot of the pair)."""
+    """Penalty per robot–robot contact onset (each robot of the pair), in [0, 1e6]."""
     reward_obstacle: float = 1.0
-    """Penalty per robot–obstacle contact onset."""
+    """Penalty per robot–obstacle contact onset, in [0, 1e6]."""
     reward_time: float = 0.01
-    """Per-step time penalty for robots (and survival reward for the prey)."""
+    """Per-step time penalty for robots (and survival reward for the prey), in [0, 1e6]."""
 
     def __post_init__(self) -> None:
-        ok = isinstance(self.n_robots, int) and 1 <= self.n_robots <= 16
-        _check(ok, "n_robots", "an integer in [1, 16]", self.n_robots)
-        for name in ("robot_speed", "prey_speed", "robot_radius", "formation_radius", "dt",
-                     "sinusoid_frequency", "prey_turn_rate", "obs_length_scale",
-                     "enclose_radius_tol", "enclose_gap_tol"):
-            _finite_pos(name, getattr(self, name))
-        for name in ("prey_radius", "sinusoid_amplitude", "enclose_hold_time", "reward_progress",
-                     "reward_formation", "reward_enclose", "reward_capture", "reward_collision",
-                     "reward_obstacle", "reward_time"):
-            _finite_pos(name, getattr(self, name), allow_zero=True)
-        for name in ("speed_gain", "heading_gain"):
-            v = getattr(self, name)
-            _check(isinstance(v, (int, float)) and v > 0 and not math.isnan(v), name,
-                   "a number > 0 (1/s), inf for direct setting", v)
-        _check(isinstance(self.substeps, int) and 1 <= self.substeps <= 1000, "substeps",
-               "an integer in [1, 1000]", self.substeps)
-        _check(isinstance(self.prey, str) and self.prey in PREY_MODELS, "prey",
-               f"one of {PREY_MODELS}", self.prey)
-        _check(self.scenario in SCENARIOS, "scenario", f"one of {SCENARIOS}", self.scenario)
+        _apply_rules(self, CONFIG_RULES)
+        self._check_relations()
+        self._check_scenario()
+
+    def _check_relations(self) -> None:
+        """Ranges that depend on other fields (each field alone is already valid)."""
+        d, rp, l0, n = self.robot_radius, self.prey_radius, self.formation_radius, self.n_robots
+        if self.capture == "enclosure":
+            # The enclosure's geometry must be reachable. With capture='contact', l0 only says
+            # where the formation law takes over, and l0 below contact distance is how pure
+            # pursuit to contact is run (Proposition 3).
+            _check(l0 > d + rp, "formation_radius",
+                   f"> robot_radius + prey_radius = {d + rp:g} m with capture='enclosure' "
+                   "(robots on the l0 circle must not touch the prey)", l0)
+            if n >= 3:
+                need = d / math.sin(math.pi / n)
+                _check(l0 > need, "formation_radius",
+                       f"> robot_radius / sin(π/N) = {need:g} m with n_robots={n}, "
+                       f"robot_radius={d:g} (N robots must fit on the l0 circle without "
+                       "touching)", l0)
+            _check(self.enclose_radius_tol < l0, "enclose_radius_tol",
+                   f"a tolerance (m) in (0, formation_radius = {l0:g}) with "
+                   "capture='enclosure'", self.enclose_radius_tol)
+        if self.capture == "enclosure" and self.hold_steps > self.max_cycles:
+            # A warning, not an error: short episodes (smoke tests, TimeLimit wrappers, MPE's
+            # max_cycles=25 habit) are legitimate; they just cannot end by enclosure.
+            warnings.warn(
+                f"enclose_hold_time={self.enclose_hold_time:g} s is {self.hold_steps} steps of "
+                f"dt={self.dt:g} s, more than max_cycles={self.max_cycles}: no episode can end "
+                "by enclosure (raise max_cycles or dt, or shorten the hold)",
+                UserWarning, stacklevel=4)
+        if self.prey_speed >= self.robot_speed:
+            warnings.warn(
+                f"prey_speed={self.prey_speed:g} >= robot_speed={self.robot_speed:g}: the robots "
+                "cannot force an enclosure or a contact (capture needs vi > vp)",
+                UserWarning, stacklevel=4)
+
+    def _check_scenario(self) -> None:
+        """The scenario and placement settings together."""
         if self.scenario == "paper":
             _check(self.n_robots == 4, "n_robots", "4 with scenario='paper' (Table 1)",
                    self.n_robots)
-        _check(self.n_obstacles is None
-               or (isinstance(self.n_obstacles, int) and 0 <= self.n_obstacles <= 16),
-               "n_obstacles", "None or an integer in [0, 16]", self.n_obstacles)
-        _check(isinstance(self.obs_obstacles, int) and 0 <= self.obs_obstacles <= 16,
-               "obs_obstacles", "an integer in [0, 16]", self.obs_obstacles)
-        _check(isinstance(self.max_cycles, int) and self.max_cycles >= 1, "max_cycles",
-               "an integer >= 1", self.max_cycles)
-        _check(self.capture in CAPTURE_MODES, "capture", f"one of {CAPTURE_MODES}", self.capture)
-        _check(isinstance(self.formation_exit_factor, (int, float))
-               and 1.0 < self.formation_exit_factor < 100, "formation_exit_factor",
-               "a number in (1, 100)", self.formation_exit_factor)
-        _check(isinstance(self.apollonius_headings, int) and 4 <= self.apollonius_headings <= 720,
-               "apollonius_headings", "an integer in [4, 720]", self.apollonius_headings)
-        v = self.prey_heading
-        _check(v is None or (isinstance(v, (int, float)) and math.isfinite(v)), "prey_heading",
-               "None or a finite number (rad)", v)
-        _check(isinstance(self.turn_rate, (int, float)) and math.isfinite(self.turn_rate),
-               "turn_rate", "a finite number", self.turn_rate)
-        ok = isinstance(self.obstacles, tuple) and all(
-            isinstance(o, tuple) and len(o) == 3 and all(math.isfinite(float(x)) for x in o)
-            and o[2] > 0 for o in self.obstacles)
-        _check(ok, "obstacles", "a tuple of (x, y, radius) tuples with radius > 0 (m)",
-               self.obstacles)
         if self.arena is not None:
-            a = self.arena
-            ok = (isinstance(a, tuple) and len(a) == 4 and all(math.isfinite(float(x)) for x in a)
-                  and a[2] - a[0] > 4 * self.formation_radius
-                  and a[3] - a[1] > 4 * self.formation_radius)
-            _check(ok, "arena", "None or (x_min, y_min, x_max, y_max) m, each side > 4·l0", a)
-        _check(self.prey_speed < self.robot_speed or True, "prey_speed", "", self.prey_speed)
-        _check(isinstance(self.controller, GuidanceParams), "controller",
-               "a GuidanceParams instance", self.controller)
+            x0, y0, x1, y1 = self.arena
+            side = 4 * self.formation_radius
+            _check(x1 - x0 > side and y1 - y0 > side, "arena",
+                   f"None or (x_min, y_min, x_max, y_max) m with each side > 4·l0 = {side:g} m",
+                   self.arena)
         self._check_scenario_settings()
 
     def _check_scenario_settings(self) -> None:
@@ -287,6 +541,49 @@ class HuntingConfig:
         return make_config(self, **changes)
 
 
+CONFIG_RULES: dict[str, Rule] = {
+    "n_robots": Integer(1, MAX_ROBOTS),
+    "robot_speed": Real(1e-3, MAX_SPEED, "m/s"),
+    "prey_speed": Real(1e-3, MAX_SPEED, "m/s"),
+    "robot_radius": Real(1e-3, MAX_LENGTH, "m"),
+    "prey_radius": Real(0.0, MAX_LENGTH, "m"),
+    "formation_radius": _LENGTH,
+    "formation_exit_factor": Real(1.0, 100.0, lo_open=True, hi_open=True),
+    "dt": Real(1e-4, 10.0, "s"),
+    "substeps": Integer(1, 1000),
+    "speed_gain": Real(1e-3, 1e6, "1/s", inf=True),
+    "heading_gain": Real(1e-3, 1e6, "1/s", inf=True),
+    "prey": Choice(PREY_MODELS),
+    "prey_heading": NoneOr(Real(-math.pi, math.pi, "rad")),
+    "prey_turn_rate": Real(0.0, MAX_RATE, "rad/s", lo_open=True),
+    "sinusoid_amplitude": Real(0.0, math.pi, "rad"),
+    "sinusoid_frequency": Real(0.0, MAX_RATE, "rad/s", lo_open=True),
+    "turn_rate": Real(-MAX_RATE, MAX_RATE, "rad/s"),
+    "apollonius_headings": Integer(4, 720),
+    "scenario": Choice(SCENARIOS),
+    "n_obstacles": NoneOr(Integer(0, MAX_OBSTACLES)),
+    "obstacles": SequenceOf(Record((_COORD, _COORD, _LENGTH), "(x m, y m, radius m)"), 0,
+                            MAX_FIXED_OBSTACLES, "obstacles (x m, y m, radius m)"),
+    "arena": NoneOr(Record((_COORD,) * 4, "(x_min, y_min, x_max, y_max) m")),
+    "capture": Choice(CAPTURE_MODES),
+    "enclose_radius_tol": _LENGTH,
+    "enclose_gap_tol": Real(0.0, math.pi, "rad", lo_open=True),
+    "enclose_hold_time": Real(0.0, 1e9, "s"),
+    "max_cycles": Integer(1, MAX_CYCLES),
+    "obs_obstacles": Integer(0, MAX_OBSTACLES),
+    "obs_length_scale": Real(1e-3, 1e6, "m"),
+    "controller": Instance(GuidanceParams),
+    "reward_progress": _WEIGHT,
+    "reward_formation": _WEIGHT,
+    "reward_enclose": _WEIGHT,
+    "reward_capture": _WEIGHT,
+    "reward_collision": _WEIGHT,
+    "reward_obstacle": _WEIGHT,
+    "reward_time": _WEIGHT,
+}
+"""The allowed values of every HuntingConfig field (relations between fields are checked in
+``HuntingConfig._check_relations`` / ``_check_scenario``)."""
+
 _CONFIG_FIELDS = {f.name for f in fields(HuntingConfig)}
 _GUIDANCE_FIELDS = {f.name for f in fields(GuidanceParams)}
 
@@ -308,13 +605,8 @@ def make_config(config: HuntingConfig | None = None, **overrides: Any) -> Huntin
             f"unknown configuration key(s) {sorted(unknown)}; allowed: "
             f"{sorted(_CONFIG_FIELDS | _GUIDANCE_FIELDS)}"
         )
-    for key in ("obstacles",):
-        if key in top and isinstance(top[key], list):
-            top[key] = tuple(tuple(float(x) for x in o) for o in top[key])
-    if "alphas" in ctl and isinstance(ctl["alphas"], list):
-        ctl["alphas"] = tuple(ctl["alphas"])
-    if "arena" in top and isinstance(top["arena"], list):
-        top["arena"] = tuple(top["arena"])
     if ctl:
-        top["controller"] = replace(top.get("controller", config.controller), **ctl)
+        # The rule refuses a non-GuidanceParams controller before replace() would.
+        base = CONFIG_RULES["controller"]("controller", top.get("controller", config.controller))
+        top["controller"] = replace(base, **ctl)
     return replace(config, **top)

@@ -9,6 +9,7 @@ the same guidance function reproduces the built-in robots exactly.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -42,9 +43,35 @@ class StepOutput:
     events: StepEvents
 
 
-def check_action_array(actions: np.ndarray, shape: tuple[int, ...], who: str) -> np.ndarray:
-    """Validate an action array: numeric, the right shape, finite. Returns a float64 copy."""
-    a = np.asarray(actions)
+def check_seed(seed: Any, name: str = "seed", offset: int = 0) -> int | None:
+    """A seed: None (fresh entropy) or an integer (int or NumPy integer) with
+    seed + ``offset`` >= 0 (world b of a batch draws from seed + b) → int or None.
+
+    A bool, a float (even 1.0: it would be silently truncated elsewhere) or any other type
+    raises ``TypeError``; a negative seed ``ValueError`` — both naming ``name``.
+    """
+    allowed = f"None or an integer >= {-offset}"
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise TypeError(f"{name}={seed!r} is invalid: allowed {allowed} "
+                        f"(got {type(seed).__name__})")
+    if int(seed) + offset < 0:
+        raise ValueError(f"{name}={seed!r} is invalid: allowed {allowed}")
+    return int(seed)
+
+
+def check_action_array(actions: Any, shape: tuple[int, ...], who: str) -> np.ndarray:
+    """Validate an action array: numeric, the right shape, finite. Returns a float64 copy.
+
+    Anything else raises ``ValueError`` starting with ``who`` (ragged nesting and non-numeric
+    entries included), so no conversion error from NumPy reaches the caller.
+    """
+    try:
+        a = np.asarray(actions)
+    except (ValueError, TypeError) as exc:  # ragged nesting, objects NumPy cannot stack
+        raise ValueError(f"{who}: actions are not a numeric array of shape {shape} "
+                         f"({exc})") from None
     if a.shape != shape:
         raise ValueError(f"{who}: action shape {a.shape} is wrong; expected {shape}")
     if a.dtype.kind not in "biuf":
@@ -56,9 +83,19 @@ def check_action_array(actions: np.ndarray, shape: tuple[int, ...], who: str) ->
 
 
 def clip_unit_disc(a: np.ndarray) -> np.ndarray:
-    """Scale actions (..., 2) longer than 1 back onto the unit disc (direction kept)."""
+    """Scale actions (..., 2) longer than 1 back onto the unit disc (direction kept).
+
+    Any finite vector keeps its direction, also one whose length overflows float64
+    (e.g. (1e300, 1e300)): it is scaled by its largest component first, so it becomes a unit
+    vector at full speed rather than a zero one.
+    """
     n = norm(a)
-    return a * np.minimum(1.0, 1.0 / np.maximum(n, 1e-12))[..., None]
+    out = a * np.minimum(1.0, 1.0 / np.maximum(n, 1e-12))[..., None]
+    huge = np.isinf(n)
+    if huge.any():
+        big = a[huge] / np.abs(a[huge]).max(axis=-1, keepdims=True)  # largest entry ±1
+        out[huge] = big / norm(big)[..., None]
+    return out
 
 
 def velocity_to_action(cmd_ego: np.ndarray, max_speed: float) -> np.ndarray:
@@ -68,10 +105,21 @@ def velocity_to_action(cmd_ego: np.ndarray, max_speed: float) -> np.ndarray:
 
 class HuntingSim:
     """B worlds stepping together. Environment b with base seed s draws from
-    ``np.random.default_rng(s + b)``, so it behaves exactly like a single world seeded s + b."""
+    ``np.random.default_rng(s + b)``, so it behaves exactly like a single world seeded s + b.
+
+    Every public method checks all of its arguments before it changes anything: a call that
+    raises leaves the worlds, the controller memory, the metrics and the generators exactly as
+    they were, so catching the error and retrying with good arguments equals a clean run.
+    """
 
     def __init__(self, cfg: HuntingConfig, batch_size: int = 1) -> None:
-        if not isinstance(batch_size, (int, np.integer)) or batch_size < 1:
+        if not isinstance(cfg, HuntingConfig):
+            raise TypeError(f"cfg must be a HuntingConfig, got {type(cfg).__name__}")
+        if isinstance(batch_size, (bool, np.bool_)) or not isinstance(batch_size,
+                                                                     (int, np.integer)):
+            raise TypeError(f"batch_size={batch_size!r} is invalid: allowed an integer >= 1 "
+                            f"(got {type(batch_size).__name__})")
+        if batch_size < 1:
             raise ValueError(f"batch_size={batch_size!r} is invalid: allowed an integer >= 1")
         self.cfg = cfg
         self.batch_size = int(batch_size)
@@ -89,31 +137,64 @@ class HuntingSim:
         self._range = np.zeros((self.batch_size, cfg.n_robots))  # robot–prey ranges (m) now
 
     # -- reset ---------------------------------------------------------------------------------
+    def _check_index(self, index: Any) -> np.ndarray:
+        """Environments ``index`` (None = all) as distinct indices in [0, B)."""
+        if index is None:
+            return np.arange(self.batch_size)
+        idx = np.asarray(index)
+        if idx.dtype.kind not in "iu" or idx.ndim != 1:
+            raise TypeError(f"index={index!r} is invalid: allowed None or a 1-D sequence of "
+                            "environment indices (integers; for a mask use np.flatnonzero)")
+        if idx.size and (idx.min() < 0 or idx.max() >= self.batch_size):
+            raise ValueError(f"index={index!r} is invalid: allowed indices in "
+                             f"[0, {self.batch_size})")
+        if np.unique(idx).size != idx.size:
+            raise ValueError(f"index={index!r} is invalid: allowed distinct indices")
+        return idx.astype(np.intp)
+
     def seed(self, seed: int | None, index: np.ndarray | None = None) -> None:
         """Re-create the generators of environments ``index`` (all by default): env b gets
-        ``default_rng(seed + b)`` (fresh entropy when seed is None)."""
-        idx = np.arange(self.batch_size) if index is None else np.asarray(index)
+        ``default_rng(seed + b)`` (fresh entropy when seed is None); seed + b must be >= 0."""
+        idx = self._check_index(index)
+        seed = check_seed(seed, offset=int(idx.min()) if idx.size else 0)
         for b in idx:
-            self.rngs[b] = np.random.default_rng(None if seed is None else int(seed) + int(b))
+            self.rngs[b] = np.random.default_rng(None if seed is None else seed + int(b))
 
     def reset(self, seed: int | None = None, index: np.ndarray | None = None) -> None:
-        """Reset environments ``index`` (all by default), re-seeding them if ``seed`` is given."""
+        """Reset environments ``index`` (all by default), re-seeding them if ``seed`` is given.
+
+        ``seed``: None or an integer >= 0 (env b gets ``default_rng(seed + b)``); ``index``:
+        None or distinct environment indices. Bad arguments raise before anything changes.
+        """
         cfg = self.cfg
-        idx = np.arange(self.batch_size) if index is None else np.asarray(index, dtype=np.intp)
-        if seed is not None:
-            self.seed(seed, idx)
+        idx = self._check_index(index)
+        seed = check_seed(seed)
+        if index is not None and self.state is None:
+            raise RuntimeError("reset all environments once before a partial reset")
+        if seed is None:
+            gens = [self.rngs[b] for b in idx]
+            saved = [g.bit_generator.state for g in gens]
+        else:
+            gens = [np.random.default_rng(seed + int(b)) for b in idx]
+            saved = []
         k = draws_per_reset(cfg)
-        u = np.stack([self.rngs[b].random(k) for b in idx]) if idx.size else np.zeros((0, k))
-        fresh = initial_state(cfg, u)
-        ranges = update_formation(fresh, cfg)
+        try:
+            u = np.stack([g.random(k) for g in gens]) if idx.size else np.zeros((0, k))
+            fresh = initial_state(cfg, u)
+            ranges = update_formation(fresh, cfg)
+        except BaseException:
+            for g, st in zip(gens, saved, strict=False):  # undo the draws: nothing changed
+                g.bit_generator.state = st
+            raise
+        for b, g in zip(idx, gens, strict=True):
+            self.rngs[b] = g
         mem = GuidanceMemory.zeros((idx.size, cfg.n_robots))
         met = Metrics.fresh(idx.size, cfg.n_robots, cfg.n_obstacles_total)
         if index is None:
             self.state, self.memory, self.metrics = fresh, mem, met
             self._range = ranges
         else:
-            if self.state is None:
-                raise RuntimeError("reset all environments once before a partial reset")
+            assert self.state is not None
             self.state.put(idx, fresh)
             self.memory.put(idx, mem)
             self.metrics.put(idx, met)
@@ -151,21 +232,29 @@ class HuntingSim:
             raise RuntimeError("step() called before reset()")
         cfg, s = self.cfg, self.state
         b, n = self.batch_size, cfg.n_robots
-        if robot_actions is None:
-            acts, self.memory = self.scripted_actions()
-            acts = acts.astype(np.float64)
+        # Everything is checked and computed before the first write (controller memory
+        # included): a refused call leaves the simulator exactly as it was.
+        given = None if robot_actions is None else check_action_array(robot_actions, (b, n, 2),
+                                                                       "robot actions")
+        pa = None if prey_actions is None else check_action_array(prey_actions, (b, 2),
+                                                                  "prey actions")
+        if given is None:
+            scripted, new_memory = self.scripted_actions()
+            acts = clip_unit_disc(scripted.astype(np.float64))
         else:
-            acts = check_action_array(robot_actions, (b, n, 2), "robot actions")
-            self.memory.mode[...] = -1  # not driven by the controller
-        acts = clip_unit_disc(acts)
-        if prey_actions is None:
+            acts, new_memory = clip_unit_disc(given), None
+        if pa is None:
             prey_heading = prey_heading_command(s, cfg)
             prey_speed = np.full(b, cfg.prey_speed)
         else:
-            pa = clip_unit_disc(check_action_array(prey_actions, (b, 2), "prey actions"))
+            pa = clip_unit_disc(pa)
             mag = norm(pa)
             prey_heading = np.where(mag > 1e-9, s.prey_heading + angle_of(pa), s.prey_heading)
             prey_speed = cfg.prey_speed * mag
+        if new_memory is None:
+            self.memory.mode[...] = -1  # not driven by the controller
+        else:
+            self.memory = new_memory
         contacts = step_world_actions(s, acts, prey_heading, prey_speed, cfg)
         ev = update_metrics(s, self.metrics, contacts, self._range, cfg, self._weights)
         self._range = ev.range_after
