@@ -89,7 +89,8 @@ def clip_unit_disc(a: np.ndarray) -> np.ndarray:
     (e.g. (1e300, 1e300)): it is scaled by its largest component first, so it becomes a unit
     vector at full speed rather than a zero one.
     """
-    n = norm(a)
+    with np.errstate(over="ignore"):  # an overflowing length is handled just below
+        n = norm(a)
     out = a * np.minimum(1.0, 1.0 / np.maximum(n, 1e-12))[..., None]
     huge = np.isinf(n)
     if huge.any():
