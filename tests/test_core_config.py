@@ -20,6 +20,7 @@ NAN, INF = math.nan, math.inf
 INVALID = [
     ("n_robots", 0), ("n_robots", 17),
     ("robot_speed", 0.0), ("robot_speed", -3.0), ("robot_speed", NAN), ("robot_speed", INF),
+    ("robot_speed", 10**400), ("n_robots", 10**400),
     ("prey_speed", 0.0), ("prey_speed", NAN),
     ("robot_radius", 0.0), ("robot_radius", -0.3),
     ("prey_radius", -0.1), ("prey_radius", NAN),

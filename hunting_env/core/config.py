@@ -129,7 +129,10 @@ class Real(Rule):
         v = _scalar(value)
         if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
             raise _wrong_type(name, self.allowed(), value)
-        x = float(v)
+        try:
+            x = float(v)
+        except OverflowError:  # an int beyond float range is outside every interval
+            _check(False, name, self.allowed(), value)
         inside = ((self.lo < x if self.lo_open else self.lo <= x)
                   and (x < self.hi if self.hi_open else x <= self.hi))
         _check(inside or (self.inf and x == math.inf), name, self.allowed(), value)
