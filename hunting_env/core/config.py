@@ -78,9 +78,14 @@ def _wrong_type(name: str, allowed: str, value: Any) -> TypeError:
                      f"(got {type(value).__name__})")
 
 
-def _scalar(value: Any) -> Any:
-    """A 0-d NumPy array as its scalar; anything else unchanged."""
-    return value[()] if isinstance(value, np.ndarray) and value.ndim == 0 else value
+def _number(name: str, value: Any, kind: type, allowed: str) -> Any:
+    """The number in ``value`` (a 0-d array unwrapped) if it is a ``kind`` (``numbers.Real``
+    or ``numbers.Integral``; NumPy scalars are), else TypeError. A bool is not a number here:
+    ``max_cycles=True`` is a mistake, not 1."""
+    v = value[()] if isinstance(value, np.ndarray) and value.ndim == 0 else value
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, kind):
+        raise _wrong_type(name, allowed, value)
+    return v
 
 
 def _fmt(x: float) -> str:
@@ -126,9 +131,7 @@ class Real(Rule):
         return text + (" or inf" if self.inf else "")
 
     def __call__(self, name: str, value: Any) -> float:
-        v = _scalar(value)
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
-            raise _wrong_type(name, self.allowed(), value)
+        v = _number(name, value, numbers.Real, self.allowed())
         try:
             x = float(v)
         except OverflowError:  # an int beyond float range is outside every interval
@@ -151,9 +154,7 @@ class Integer(Rule):
         return f"an integer in [{self.lo}, {self.hi}]" + (f" {self.unit}" if self.unit else "")
 
     def __call__(self, name: str, value: Any) -> int:
-        v = _scalar(value)
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral):
-            raise _wrong_type(name, self.allowed(), value)
+        v = _number(name, value, numbers.Integral, self.allowed())
         _check(self.lo <= v <= self.hi, name, self.allowed(), value)
         return int(v)
 
