@@ -117,8 +117,8 @@ def test_refused_numpy_scalar_message_shows_the_value():
     (dict(scenario="random", n_robots=16, robot_radius=0.5), "formation_radius",
      "n_robots=16"),
     (dict(enclose_radius_tol=2.0), "enclose_radius_tol", "formation_radius = 2"),
-    (dict(arena=(0.0, 0.0, 8.0, 30.0)), "arena", "4·l0 = 8"),
-    (dict(n_robots=3), "n_robots", "scenario='paper'"),
+    (dict(scenario="random", arena=(-4.0, -20.0, 4.0, 20.0)), "arena", "4·l0 = 8"),
+    (dict(scenario="paper", n_robots=3), "n_robots", "scenario='paper'"),
 ])
 def test_relations_between_fields_are_checked(overrides, field, text):
     with pytest.raises(ValueError, match=rf"^{field}=.*allowed.*{text}"):

@@ -199,8 +199,11 @@ _OVERRIDES: dict[str, st.SearchStrategy[Any]] = {
 def valid_configs(draw: Any) -> HuntingConfig:
     kw = {name: draw(_OVERRIDES.get(name, _valid(rule))) for name, rule in CONFIG_RULES.items()}
     # Repair the relations between fields instead of filtering (keeps examples valid).
+    # Settings a scenario ignores stay at their defaults (a scenario may refuse them).
     if kw["scenario"] == "paper":
-        kw["n_robots"] = 4
+        kw["n_robots"], kw["n_obstacles"] = 4, 0
+    else:
+        kw["prey_heading"] = 0.0
     d, rp, l0, n = kw["robot_radius"], kw["prey_radius"], kw["formation_radius"], kw["n_robots"]
     need = max(d + rp, d / math.sin(math.pi / n) if n >= 3 else 0.0)
     if l0 <= need or kw["enclose_radius_tol"] >= l0:
