@@ -31,7 +31,7 @@ INVALID = [
     ("speed_gain", 0.0), ("speed_gain", -1.0), ("speed_gain", NAN), ("speed_gain", -INF),
     ("heading_gain", 0.0), ("heading_gain", NAN),
     ("prey", "cat"), ("prey", "agent_x"),
-    ("prey_heading", NAN), ("prey_heading", INF), ("prey_heading", 4.0),
+    ("prey_heading", NAN), ("prey_heading", INF), ("prey_heading", 1e4),
     ("prey_turn_rate", 0.0), ("sinusoid_amplitude", -0.1), ("sinusoid_frequency", 0.0),
     ("turn_rate", NAN), ("apollonius_headings", 3), ("apollonius_headings", 721),
     ("scenario", "maze"), ("n_obstacles", -1), ("n_obstacles", 17),

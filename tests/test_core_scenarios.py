@@ -162,7 +162,8 @@ def test_arena_too_small_for_the_bodies_raises():
 PLACEABLE = {
     "default": {},
     "n16-tight-arena": dict(n_robots=16, arena=(0.0, 0.0, 8.1, 8.1), n_obstacles=0),
-    "n16-large-radii": dict(n_robots=16, robot_radius=1.0, prey_radius=1.0),
+    # l0 = 6 m: 16 robots of radius 1 fit on the enclosure circle (a config check).
+    "n16-large-radii": dict(n_robots=16, robot_radius=1.0, prey_radius=1.0, formation_radius=6.0),
     "n16-arena-obstacles": dict(n_robots=16, arena=(-12.0, -10.0, 14.0, 16.0), n_obstacles=16),
     "n3-large-radius-arena": dict(n_robots=3, robot_radius=1.2, arena=(0.0, 0.0, 9.0, 9.0)),
     "fixed-obstacles": dict(obstacles=((14.0, 0.0, 4.0), (-3.0, -12.0, 2.5), (0.0, 6.0, 1.0))),

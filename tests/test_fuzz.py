@@ -183,14 +183,18 @@ def _valid(rule: Rule) -> st.SearchStrategy[Any]:
 
 # Fields whose whole range would make an example slow, or whose useful values are a small part
 # of the range (the rules' edges are still drawn: hypothesis favours bounds).
-_LOG_RADIUS = st.one_of(st.floats(1e-3, 1.0), st.sampled_from([1e-3, 5.0, 1000.0]))
+# Radii: placement refuses the starts of bodies metres wide (a clean ValueError when the config
+# is built, tested in test_core_scenarios.py), so radii stay below 1.5 m here.
+_LOG_RADIUS = st.one_of(st.floats(1e-3, 1.0), st.sampled_from([1e-3, 1.5]))
 _OVERRIDES: dict[str, st.SearchStrategy[Any]] = {
     "max_cycles": st.integers(1, MAX_STEPS),
     "substeps": st.sampled_from([1, 2, 3, 1000]),
     "robot_radius": _LOG_RADIUS,
     "prey_radius": st.one_of(st.just(0.0), _LOG_RADIUS),
-    "obstacles": st.lists(st.tuples(st.floats(-40, 40), st.floats(-40, 40),
-                                    st.floats(0.05, 3.0)), max_size=3).map(tuple),
+    # Fixed obstacles 40–60 m from the origin: clear of every scenario's start (within ≈ 35 m).
+    "obstacles": st.lists(st.tuples(st.floats(40, 60), st.floats(-math.pi, math.pi),
+                                    st.floats(0.05, 3.0)), max_size=3)
+    .map(lambda obs: tuple((r * math.cos(a), r * math.sin(a), rad) for r, a, rad in obs)),
     "arena": st.one_of(st.none(), st.floats(0.0, 300.0)),  # half-side beyond the minimum, m
 }
 
@@ -203,21 +207,21 @@ def valid_configs(draw: Any) -> HuntingConfig:
     if kw["scenario"] == "paper":
         kw["n_robots"], kw["n_obstacles"] = 4, 0
     else:
-        kw["prey_heading"] = 0.0
+        kw["prey_heading"] = None
     d, rp, l0, n = kw["robot_radius"], kw["prey_radius"], kw["formation_radius"], kw["n_robots"]
     need = max(d + rp, d / math.sin(math.pi / n) if n >= 3 else 0.0)
     if l0 <= need or kw["enclose_radius_tol"] >= l0:
         kw["capture"] = "contact"  # the enclosure geometry relations apply to enclosure only
     if kw["arena"] is not None:
         centre = 12.0 if kw["scenario"] == "paper" else 0.0  # contain the start
-        half = max(2 * l0 + 1.0, 30.0 + 2 * d + 2 * rp) + kw["arena"]
+        half = max(2 * l0 + 1.0, 90.0 + 2 * d + 2 * rp) + kw["arena"]  # fixed obstacles too
         kw["arena"] = (centre - half, centre - half, centre + half, centre + half)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # vp ≥ vi and long holds are allowed
         try:
             return make_config(**kw)
         except ValueError as exc:  # a placement check the repairs above don't know of
-            assert re.match(r"\w+(\[\d+\])*=.* allowed", str(exc)), exc
+            assert re.match(r"\w+(\[\d+\])*=", str(exc)), exc  # a clean refusal, naming fields
             reject()
 
 
@@ -229,7 +233,7 @@ def _reset(env: Any, seed: int) -> Any:
     try:
         return env.reset(seed=seed)
     except ValueError as exc:  # a placement that cannot be satisfied: a clean refusal
-        assert re.match(r"\w+(\[\d+\])*=.* allowed", str(exc)), exc
+        assert re.match(r"\w+(\[\d+\])*=", str(exc)), exc
         reject()
 
 

@@ -374,9 +374,9 @@ class HuntingConfig:
     prey: str = "straight"
     """Scripted prey model: one of PREY_MODELS."""
     prey_heading: float | None = None
-    """The prey's initial heading θp0 (rad) in the 'paper' scenario, in [−π, π]; None = 0 (+x,
-    filled in: Table 1 does not give it). 'random' and 'chase' draw it from the seed: setting
-    it there raises ``ValueError``."""
+    """The prey's initial heading θp0 (rad) in the 'paper' scenario, in [−1000, 1000] (wrapped
+    to (−π, π]); None = 0 (+x, filled in: Table 1 does not give it). 'random' and 'chase'
+    draw it from the seed: setting it there raises ``ValueError``."""
     prey_turn_rate: float = math.pi / 2
     """Maximum prey turn rate (rad/s), in (0, 1000]: its path stays continuous
     (assumption 4)."""
@@ -443,8 +443,8 @@ class HuntingConfig:
 
     def __post_init__(self) -> None:
         _apply_rules(self, CONFIG_RULES)
+        self._check_scenario()  # placement first: its errors say what cannot be placed
         self._check_relations()
-        self._check_scenario()
 
     def _check_relations(self) -> None:
         """Ranges that depend on other fields (each field alone is already valid)."""
@@ -558,7 +558,7 @@ CONFIG_RULES: dict[str, Rule] = {
     "speed_gain": Real(1e-3, 1e6, "1/s", inf=True),
     "heading_gain": Real(1e-3, 1e6, "1/s", inf=True),
     "prey": Choice(PREY_MODELS),
-    "prey_heading": NoneOr(Real(-math.pi, math.pi, "rad")),
+    "prey_heading": NoneOr(Real(-MAX_RATE, MAX_RATE, "rad")),
     "prey_turn_rate": Real(0.0, MAX_RATE, "rad/s", lo_open=True),
     "sinusoid_amplitude": Real(0.0, math.pi, "rad"),
     "sinusoid_frequency": Real(0.0, MAX_RATE, "rad/s", lo_open=True),
