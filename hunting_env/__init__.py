@@ -25,7 +25,7 @@ for _id, (_env, _vec) in _IDS.items():
         register(
             id=_id,
             entry_point=f"hunting_env.gym_envs:{_env}",
-            vector_entry_point=f"hunting_env.vector:{_vec}",
+            vector_entry_point=f"hunting_env.gym_vector:{_vec}",
             max_episode_steps=DEFAULT_MAX_EPISODE_STEPS,
         )
 

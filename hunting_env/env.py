@@ -7,8 +7,6 @@ users pass in, and keeps the short position trails the renderer draws.
 
 from __future__ import annotations
 
-import math
-from collections import deque
 from collections.abc import Mapping
 from typing import Any
 
@@ -17,69 +15,25 @@ import numpy as np
 from gymnasium.spaces import Box
 from pettingzoo import ParallelEnv
 
+from .bounds import ObservationBounds
+from .checks import check_actions, check_kwargs, check_seed
 from .core.config import HuntingConfig, make_config
-from .core.observe import obs_size, prey_obs_layout, robot_obs_layout
-from .core.rollout import snapshot
-from .core.sim import HuntingSim, check_action_array
-from .core.state import MODE_NAMES
+from .core.rewards import PREY_TERMS, ROBOT_TERMS
+from .core.sim import HuntingSim
+from .infos import MODE_EXTERNAL, EpisodeInfo
 from .predictors import PolicyRunner, split_prey
+from .trails import TRAIL_LENGTH, WorldCamera
 
 PREY_AGENT = "prey"
 """The prey's agent name when ``prey="agent"``."""
 RENDER_SIZE = (700, 700)
 """(width, height) of rendered frames (pixels)."""
-TRAIL_LENGTH = 100
-"""Positions kept per body for the rendered trails (steps)."""
-EXTERNAL_MODE = "external"
-"""``infos[robot]["mode"]`` of a robot driven by actions rather than by the paper's controller."""
+__all__ = ["PREY_AGENT", "RENDER_SIZE", "TRAIL_LENGTH", "HuntingEnv", "robot_agent"]
 
 
 def robot_agent(i: int) -> str:
     """The agent name of robot ``i``."""
     return f"robot_{i}"
-
-
-def _bounds(layout: dict[str, slice], blocks: dict[str, tuple[tuple[float, float], ...]]
-            ) -> tuple[np.ndarray, np.ndarray]:
-    """Per-feature (low, high) for an observation layout.
-
-    ``blocks[name]`` gives the bounds of one record of slice ``name``; the record repeats to fill
-    the slice (obstacles and other robots are lists of equal records).
-    """
-    size = obs_size(layout)
-    low, high = np.full(size, -np.inf), np.full(size, np.inf)
-    for name, sl in layout.items():
-        record = blocks[name]
-        width = sl.stop - sl.start
-        if width == 0:
-            continue
-        reps = width // len(record)
-        low[sl] = np.tile([lo for lo, _ in record], reps)
-        high[sl] = np.tile([hi for _, hi in record], reps)
-    return low.astype(np.float32), high.astype(np.float32)
-
-
-_FREE = (-math.inf, math.inf)
-_NONNEG = (0.0, math.inf)
-_UNIT = (0.0, 1.0)  # normalised speeds, flags, gaps / 2π
-_SIGNED_UNIT = (-1.0, 1.0)  # robot velocity components / robot_speed
-_OBSTACLE = (_FREE, _FREE, _NONNEG, _UNIT)  # x/L, y/L, radius/L, present
-_ROBOT_BLOCKS = {
-    "self_speed": (_UNIT,),
-    "self_in_formation": (_UNIT,),
-    "prey_pos": (_FREE,),
-    "prey_range": (_NONNEG,),
-    "prey_vel": (_FREE,),  # |·| ≤ prey_speed / robot_speed, which may exceed 1
-    "formation_gaps": (_UNIT,),
-    "obstacles": _OBSTACLE,
-    "others": (_FREE, _FREE, _SIGNED_UNIT, _SIGNED_UNIT, _UNIT, _UNIT),
-}
-_PREY_BLOCKS = {
-    "self_speed": (_UNIT,),
-    "robots": (_FREE, _FREE, _SIGNED_UNIT, _SIGNED_UNIT, _UNIT),
-    "obstacles": _OBSTACLE,
-    "walls": (_FREE,),  # the initial state is not clamped into an arena, so not ≥ 0 at reset
-}
 
 
 class HuntingEnv(ParallelEnv):
@@ -241,6 +195,7 @@ class HuntingEnv(ParallelEnv):
 
     def __init__(self, config: HuntingConfig | None = None, *, render_mode: str | None = None,
                  prey: Any = None, **overrides: Any) -> None:
+        check_kwargs("HuntingEnv", overrides, ("config", "render_mode", "prey"))
         if prey is None:
             kind, prey_policy = "scripted", None
         else:
@@ -258,28 +213,30 @@ class HuntingEnv(ParallelEnv):
         """'scripted' (a model from the config), 'policy' (a frozen predictor) or 'agent'."""
         self.metadata = {**self.metadata, "render_fps": max(1, round(1.0 / cfg.dt))}
         self.sim = HuntingSim(cfg, 1)
-        self._prey_runner = PolicyRunner(prey_policy, 1) if prey_policy is not None else None
+        self._prey_runner = (PolicyRunner(prey_policy, 1, name="prey policy")
+                             if prey_policy is not None else None)
 
-        n, k = cfg.n_robots, cfg.obs_obstacles
+        n = cfg.n_robots
         self._robot_names = [robot_agent(i) for i in range(n)]
         self.possible_agents = self._robot_names + ([PREY_AGENT] if kind == "agent" else [])
         self.agents: list[str] = []
-        r_lo, r_hi = _bounds(robot_obs_layout(n, k), _ROBOT_BLOCKS)
-        p_lo, p_hi = _bounds(prey_obs_layout(n, k), _PREY_BLOCKS)
-        self.observation_spaces = {a: Box(r_lo, r_hi, dtype=np.float32)
-                                   for a in self._robot_names}
+        self.bounds = ObservationBounds(cfg)
+        """The finite observation bounds the observations are clipped into."""
+        self.observation_spaces = {a: self.bounds.robot.box() for a in self._robot_names}
         self.action_spaces = {a: Box(-1.0, 1.0, (2,), dtype=np.float32)
                               for a in self.possible_agents}
         if kind == "agent":
-            self.observation_spaces[PREY_AGENT] = Box(p_lo, p_hi, dtype=np.float32)
-        self.state_space = Box(np.concatenate([np.tile(r_lo, n), p_lo]),
-                               np.concatenate([np.tile(r_hi, n), p_hi]), dtype=np.float32)
+            self.observation_spaces[PREY_AGENT] = self.bounds.prey.box()
+        r, p = self.bounds.robot, self.bounds.prey
+        self.state_space = Box(np.concatenate([np.tile(r.low, n), p.low]),
+                               np.concatenate([np.tile(r.high, n), p.high]), dtype=np.float32)
 
         self._steps = 0
-        self._bounds_m: Any = None  # the fixed camera of this episode (renderer's type)
-        self._renderer: Any = None
-        self._robot_trail: deque[np.ndarray] = deque(maxlen=TRAIL_LENGTH)
-        self._prey_trail: deque[np.ndarray] = deque(maxlen=TRAIL_LENGTH)
+        self._episode_info = EpisodeInfo(cfg)
+        self._last_episode = dict(self._episode_info.initial)
+        self._robot_obs = np.zeros(0, dtype=np.float32)
+        self._prey_obs = np.zeros(0, dtype=np.float32)
+        self._camera = WorldCamera(cfg, *RENDER_SIZE)
 
     # -- spaces --------------------------------------------------------------------------------
     def observation_space(self, agent: str) -> Box:
@@ -313,25 +270,27 @@ class HuntingEnv(ParallelEnv):
         ``reset()``."""
         return self.sim.rngs[0]
 
+    def episode_metrics(self) -> dict[str, Any]:
+        """The running metrics of the current episode (or of the one that just ended, until
+        ``reset``): ``Metrics.summary()`` unflattened, NaN = did not happen."""
+        if self.sim.state is None:
+            raise RuntimeError("episode_metrics() called before reset(); call reset() first")
+        return self.sim.metrics.summary(0)
+
     # -- episode -------------------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
-        """Start an episode; ``seed`` re-seeds the world's generator, None continues it."""
-        self.sim.reset(seed=seed)
+        """Start an episode; ``seed`` (an integer >= 0) re-seeds the world's generator, None
+        continues it. ``options`` is accepted and unused."""
+        self.sim.reset(seed=check_seed(seed))
         self._steps = 0
         self.agents = self.possible_agents[:]
         if self._prey_runner is not None:
             self._prey_runner.reset()
-        modes = self._mode_names()
-        in_form = self.sim.state.in_formation[0]
-        infos: dict[str, dict[str, Any]] = {
-            a: {"mode": modes[i], "in_formation": bool(in_form[i])}
-            for i, a in enumerate(self._robot_names)
-        }
-        if self.prey_control == "agent":
-            infos[PREY_AGENT] = {}
+        self._observe()
+        infos = self._infos(None)
         if self.render_mode is not None:
-            self._start_camera()
+            self._camera.start(self.sim.state)
             if self.render_mode == "human":
                 self.render()
         return self._observations(), infos
@@ -339,7 +298,8 @@ class HuntingEnv(ParallelEnv):
     def step(self, actions: Mapping[str, Any]) -> tuple[dict[str, np.ndarray], dict[str, float],
                                                          dict[str, bool], dict[str, bool],
                                                          dict[str, dict[str, Any]]]:
-        """Advance one step with an action for every agent in ``env.agents``."""
+        """Advance one step with an action for every agent in ``env.agents``. Bad actions (or a
+        bad prey-policy output) raise before anything changes, so the step can be retried."""
         if self.sim.state is None:
             raise RuntimeError("step() called before reset(); call reset() first")
         if not self.agents:
@@ -347,50 +307,64 @@ class HuntingEnv(ParallelEnv):
                                "call reset() before step()")
         robot_actions, prey_actions = self._parse_actions(actions)
         if self._prey_runner is not None:
-            prey_actions = check_action_array(self._prey_runner(self.sim.prey_obs), (1, 2),
-                                              "prey policy")
+            prey_actions, state = self._prey_runner.propose(self._prey_obs[None])
+            self._prey_runner.commit(state)
         out = self.sim.step(robot_actions, prey_actions)
         self._steps += 1
+        self._observe()
 
         terminated, truncated = bool(out.terminated[0]), bool(out.truncated[0])
         agents = self.agents
-        obs = self._observations()
+        if terminated or truncated:
+            self._last_episode = self._episode_info.flat(self.sim.metrics.summary(0),
+                                                         self._steps)
+            self.agents = []
         rewards = {a: float(out.robot_reward[0, i]) for i, a in enumerate(self._robot_names)}
-        modes = self._mode_names()
-        in_form = self.sim.state.in_formation[0]
-        infos: dict[str, dict[str, Any]] = {
-            a: {"mode": modes[i], "in_formation": bool(in_form[i]),
-                "reward_terms": {k: float(v[0, i]) for k, v in out.robot_terms.items()}}
-            for i, a in enumerate(self._robot_names)
-        }
         if self.prey_control == "agent":
             rewards[PREY_AGENT] = float(out.prey_reward[0])
-            infos[PREY_AGENT] = {"reward_terms": {k: float(v[0])
-                                                  for k, v in out.prey_terms.items()}}
+        infos = self._infos(out)
         terminations = dict.fromkeys(agents, terminated)
         truncations = dict.fromkeys(agents, truncated)
-        if terminated or truncated:
-            for a in agents:  # one summary each: no agent's info aliases another's lists
-                infos[a]["episode"] = self.sim.metrics.summary(0)
-            self.agents = []
         if self.render_mode is not None:
-            self._record_trails()
+            self._camera.record(self.sim.state)
             if self.render_mode == "human":
                 self.render()
-        return obs, rewards, terminations, truncations, infos
+        return self._observations(), rewards, terminations, truncations, infos
 
     def state(self) -> np.ndarray:
         """Global state (float32): every robot observation in index order, then the prey's."""
         if self.sim.state is None:
             raise RuntimeError("state() called before reset(); call reset() first")
-        return np.concatenate((self.sim.robot_obs[0].reshape(-1), self.sim.prey_obs[0]))
+        return np.concatenate((self._robot_obs.reshape(-1), self._prey_obs))
+
+    def _observe(self) -> None:
+        """Clip the core's observations into the spaces (kept for the next call)."""
+        self._robot_obs = self.bounds.robot.clip(self.sim.robot_obs[0].copy())
+        self._prey_obs = self.bounds.prey.clip(self.sim.prey_obs[0].copy())
 
     def _observations(self) -> dict[str, np.ndarray]:
-        robot = self.sim.robot_obs[0].copy()  # users may write into what they receive
+        robot = self._robot_obs.copy()  # users may write into what they receive
         obs = {a: robot[i] for i, a in enumerate(self._robot_names)}
         if self.prey_control == "agent":
-            obs[PREY_AGENT] = self.sim.prey_obs[0].copy()
+            obs[PREY_AGENT] = self._prey_obs.copy()
         return obs
+
+    def _infos(self, out: Any) -> dict[str, dict[str, Any]]:
+        """Flat numeric infos with the same keys from reset on (``out``: a step's output, None
+        at reset: terms 0)."""
+        modes = self._mode_codes().tolist()
+        in_form = self.sim.state.in_formation[0].tolist()
+        infos: dict[str, dict[str, Any]] = {}
+        for i, a in enumerate(self._robot_names):
+            terms = ({f"reward_{k}": 0.0 for k in ROBOT_TERMS} if out is None else
+                     {f"reward_{k}": float(v[0, i]) for k, v in out.robot_terms.items()})
+            infos[a] = {"mode": modes[i], "in_formation": int(in_form[i]), **terms,
+                        **self._last_episode}
+        if self.prey_control == "agent":
+            terms = ({f"reward_{k}": 0.0 for k in PREY_TERMS} if out is None else
+                     {f"reward_{k}": float(v[0]) for k, v in out.prey_terms.items()})
+            infos[PREY_AGENT] = {**terms, **self._last_episode}
+        return infos
 
     def _parse_actions(self, actions: Mapping[str, Any]
                        ) -> tuple[np.ndarray, np.ndarray | None]:
@@ -406,47 +380,27 @@ class HuntingEnv(ParallelEnv):
             raise ValueError(f"no action for agent(s) {missing}: every live agent must act every "
                              f"step (agents: {self.agents})")
         try:  # the fast path: one array, checked once; on failure, name the agent
-            robot = np.array([actions[a] for a in self._robot_names], dtype=np.float64)
-            ok = robot.shape == (self.config.n_robots, 2) and np.isfinite(robot).all()
+            robot = np.asarray([actions[a] for a in self._robot_names])
+            ok = (robot.shape == (self.config.n_robots, 2) and robot.dtype.kind in "biuf"
+                  and bool(np.isfinite(robot).all()))
         except (ValueError, TypeError):
             ok = False
-        if not ok:
-            for a in self._robot_names:
-                check_action_array(actions[a], (2,), f"agent {a!r}")
+        if not ok:  # name the first bad agent (or, if each is fine alone, stack them)
+            robot = np.stack([check_actions(actions[a], (2,), f"agent {a!r}")
+                              for a in self._robot_names])
         prey = None
         if self.prey_control == "agent":
-            prey = check_action_array(actions[PREY_AGENT], (2,), f"agent {PREY_AGENT!r}")[None]
-        return robot[None], prey
+            prey = check_actions(actions[PREY_AGENT], (2,), f"agent {PREY_AGENT!r}")[None]
+        return robot.astype(np.float64)[None], prey
 
     def _mode_codes(self) -> np.ndarray:
-        """(N,) MODE_* codes of the last step, −1 = driven by actions."""
-        # Before the first step the core's memory holds its zero (tracking) default, but the
-        # robots of this env are never driven by the controller.
-        if self._steps == 0:
-            return np.full(self.config.n_robots, -1, dtype=np.int8)
+        """(N,) mode codes of the last step (``hunting_env.infos.MODE_CODES``): −1 = driven by
+        actions (always the case here), or no step yet."""
+        if self._steps == 0:  # the core's memory holds its zero (tracking) default
+            return np.full(self.config.n_robots, MODE_EXTERNAL, dtype=np.int8)
         return self.sim.memory.mode[0].copy()
 
-    def _mode_names(self) -> list[str]:
-        return [MODE_NAMES[c] if c >= 0 else EXTERNAL_MODE for c in self._mode_codes()]
-
     # -- rendering -----------------------------------------------------------------------------
-    def _start_camera(self) -> None:
-        from .render import camera_bounds  # optional extra: only when rendering
-
-        bounds = camera_bounds(self.config, self.sim.state, b=0)
-        if self._renderer is not None and not np.array_equal(np.asarray(bounds),
-                                                             np.asarray(self._bounds_m)):
-            self.close()  # a new scene: a new fixed camera (the same scene keeps its window)
-        self._bounds_m = bounds
-        self._robot_trail.clear()
-        self._prey_trail.clear()
-        self._record_trails()
-
-    def _record_trails(self) -> None:
-        s = self.sim.state
-        self._robot_trail.append(s.robot_pos[0].copy())
-        self._prey_trail.append(s.prey_pos[0].copy())
-
     def render(self) -> np.ndarray | None:
         """``"rgb_array"``: the current frame (H, W, 3) uint8. ``"human"``: show it in a window.
         Without a render mode: warn and return None."""
@@ -456,30 +410,12 @@ class HuntingEnv(ParallelEnv):
             return None
         if self.sim.state is None:
             raise RuntimeError("render() called before reset(); call reset() first")
-        if self._renderer is None:
-            from .render import Renderer
-
-            self._renderer = Renderer(width=RENDER_SIZE[0], height=RENDER_SIZE[1],
-                                      bounds=self._bounds_m, arena=self.config.arena)
-        snap = snapshot(self.sim.state, self.config, 0, mode=self._mode_codes(),
-                        robot_trail=np.stack(self._robot_trail),
-                        prey_trail=np.stack(self._prey_trail))
-        frame = self._renderer.render(snap)
+        frame = self._camera.frame(self.sim.state, self._mode_codes())
         if self.render_mode == "human":
-            self._renderer.show(frame, fps=self.metadata["render_fps"])
+            self._camera.renderer.show(frame, fps=self.metadata["render_fps"])
             return None
         return frame
 
     def close(self) -> None:
         """Close the render window, if any."""
-        if self._renderer is not None:
-            close = getattr(self._renderer, "close", None)
-            if callable(close):
-                close()
-            self._renderer = None
-
-    # -- pickling ------------------------------------------------------------------------------
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        state["_renderer"] = None  # windows and surfaces don't pickle; rebuilt on render()
-        return state
+        self._camera.close()

@@ -5,9 +5,10 @@
 - ``hunting_env/Predators-v1`` (:class:`PredatorsEnv`): the learner is the whole robot team; the
   prey is a scripted model (default ``'apollonius'``).
 
-Each is a batch of one :class:`~hunting_env.vector.HuntingBatchEnv` seen through the same view
-as its vector entry point (:mod:`hunting_env.vector`), so ``gym.make`` and ``gym.make_vec`` run
-the same code: env b of a vector env seeded s equals a single env seeded s + b, step for step.
+Each is a batch of one :class:`~hunting_env.batch.HuntingBatchEnv` seen through the same view
+(:mod:`hunting_env.views`) as its vector entry point (:mod:`hunting_env.gym_vector`), so
+``gym.make`` and ``gym.make_vec`` run the same code: env b of a vector env seeded s equals a
+single env seeded s + b, step for step.
 """
 
 from __future__ import annotations
@@ -17,29 +18,32 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from .batch import HuntingBatchEnv
+from .checks import check_actions, check_kwargs, check_seed
 from .core.config import HuntingConfig, make_config
-from .core.sim import check_action_array
-from .vector import (
-    HuntingBatchEnv,
-    _predators_prey,
-    _prey_escape_overrides,
-    _PreyView,
-    _TeamView,
-    _View,
+from .views import (
+    PreyView,
+    TeamView,
+    View,
     limit_config,
+    predators_prey,
+    prey_escape_overrides,
     time_limit_truncated,
 )
+
+_OWN = ("config", "render_mode", "max_episode_steps")
 
 
 class _HuntingGymEnv(gym.Env):
     """A ``gymnasium.Env`` over a batch-of-one :class:`HuntingBatchEnv` through a view."""
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 10}
-    _view_cls: type[_View] = _View
+    _view_cls: type[View] = View
 
     def __init__(self, config: HuntingConfig | None, render_mode: str | None,
                  max_episode_steps: int | None, batch_kwargs: dict[str, Any],
-                 overrides: dict[str, Any]) -> None:
+                 overrides: dict[str, Any], own: tuple[str, ...]) -> None:
+        check_kwargs(type(self).__name__, overrides, own)
         cfg = limit_config(make_config(config, **overrides), max_episode_steps)
         self.batch = HuntingBatchEnv(cfg, 1, autoreset=False, render_mode=render_mode,
                                      **batch_kwargs)
@@ -50,43 +54,48 @@ class _HuntingGymEnv(gym.Env):
         self.action_space = self._view.action_space
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": 1.0 / self.cfg.dt}
+        self._ended = False
+
+    def episode_metrics(self) -> dict[str, Any]:
+        """The running metrics of the current episode (or of the one that just ended, until
+        ``reset``): ``Metrics.summary()`` unflattened, NaN = did not happen."""
+        return self.batch.episode_metrics(0)
+
+    def _info(self, binfo: dict[str, Any] | None) -> dict[str, int | float]:
+        return {k: v[0].item() for k, v in self._view.info_columns(binfo).items()}
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
         if options:
             raise ValueError(f"options={options!r} is invalid: this env takes no reset options "
                              "(configure it through the constructor)")
+        seed = check_seed(seed)
         super().reset(seed=seed)
         obs, _ = self.batch.reset(seed=seed)
         # The env's generator is the world's own: np_random is what draws the scenarios.
         self._np_random = self.batch.sim.rngs[0]
         if seed is None and self._np_random_seed is None:
             self._np_random_seed = -1  # Gymnasium's "seed unknown"
-        return self._view.observe(obs)[0], {}
+        self._ended = False
+        return self._view.observe(obs)[0], self._info(None)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._ended:
+            raise RuntimeError(f"{type(self).__name__}: the episode has ended (terminated or "
+                               "truncated); call reset() before step()")
         view = self._view
-        a = check_action_array(action, self.action_space.shape, f"{type(self).__name__} action")
+        a = check_actions(action, self.action_space.shape, f"{type(self).__name__} action")
         obs, rewards, terminated, truncated, binfo = self.batch.step(**view.drive(a[None]))
         truncated = time_limit_truncated(terminated, truncated, binfo, self.cfg.max_cycles)
-        info: dict[str, Any] = {
-            "reward_terms": {k: _row(v[0]) for k, v in view.terms(binfo).items()},
-            "mode": binfo["mode"][0],
-        }
-        if "_final_info" in binfo:  # the episode ended here (termination or max_cycles)
-            info["metrics"] = self.batch.sim.metrics.summary(0)
+        self._ended = bool(terminated[0] or truncated[0])
         return (view.observe(obs)[0], float(view.reward(rewards)[0]), bool(terminated[0]),
-                bool(truncated[0]), info)
+                bool(truncated[0]), self._info(binfo))
 
     def render(self) -> np.ndarray | None:
         return self.batch.render()
 
     def close(self) -> None:
         self.batch.close()
-
-
-def _row(v: Any) -> Any:
-    return float(v) if np.ndim(v) == 0 else np.array(v)
 
 
 class PreyEscapeEnv(_HuntingGymEnv):
@@ -166,14 +175,15 @@ class PreyEscapeEnv(_HuntingGymEnv):
     - v0: initial release.
     """
 
-    _view_cls = _PreyView
+    _view_cls = PreyView
 
     def __init__(self, config: HuntingConfig | None = None, render_mode: str | None = None, *,
                  robot_policy: Any = None, max_episode_steps: int | None = None,
                  **overrides: Any) -> None:
-        _prey_escape_overrides(overrides)
+        prey_escape_overrides(overrides)
         super().__init__(config, render_mode, max_episode_steps,
-                         {"prey": "agent", "robot_policy": robot_policy}, overrides)
+                         {"prey": "agent", "robot_policy": robot_policy}, overrides,
+                         (*_OWN, "robot_policy"))
 
 
 class PredatorsEnv(_HuntingGymEnv):
@@ -248,10 +258,10 @@ class PredatorsEnv(_HuntingGymEnv):
     - v0: initial release.
     """
 
-    _view_cls = _TeamView
+    _view_cls = TeamView
 
     def __init__(self, config: HuntingConfig | None = None, render_mode: str | None = None, *,
                  prey: Any = "apollonius", max_episode_steps: int | None = None,
                  **overrides: Any) -> None:
         super().__init__(config, render_mode, max_episode_steps,
-                         {"prey": _predators_prey(prey)}, overrides)
+                         {"prey": predators_prey(prey)}, overrides, (*_OWN, "prey"))

@@ -21,8 +21,10 @@ from __future__ import annotations
 from typing import Any
 
 from pettingzoo import AECEnv
-from pettingzoo.utils.conversions import parallel_to_aec, parallel_to_aec_wrapper
+from pettingzoo.utils.conversions import parallel_to_aec_wrapper
+from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
+from .checks import check_actions
 from .core.config import HuntingConfig
 from .env import HuntingEnv
 
@@ -31,15 +33,27 @@ parallel_env = HuntingEnv
 metadata = HuntingEnv.metadata
 
 
+class _CheckedAEC(parallel_to_aec_wrapper):
+    """PettingZoo's AEC conversion, checking each agent's action when it is given: a bad one
+    raises naming that agent and is not stored, so the same ``step`` can be retried (the
+    conversion itself would only find it when the last agent acts)."""
+
+    def step(self, action: Any) -> None:
+        agent = self.agent_selection
+        if not (self.terminations[agent] or self.truncations[agent]):
+            action = check_actions(action, (2,), f"agent {agent!r}")
+        super().step(action)
+
+
 def raw_env(config: HuntingConfig | None = None, **kwargs: Any) -> AECEnv:
     """The AEC view of ``parallel_env(config, **kwargs)``, without wrappers."""
-    return parallel_to_aec_wrapper(HuntingEnv(config, **kwargs))
+    return _CheckedAEC(HuntingEnv(config, **kwargs))
 
 
 def env(config: HuntingConfig | None = None, **kwargs: Any) -> AECEnv:
     """The AEC view of ``parallel_env(config, **kwargs)`` with PettingZoo's
     ``OrderEnforcingWrapper`` (clear errors for step before reset and the like)."""
-    return parallel_to_aec(HuntingEnv(config, **kwargs))
+    return OrderEnforcingWrapper(raw_env(config, **kwargs))
 
 
 __all__ = ["HuntingEnv", "env", "metadata", "parallel_env", "raw_env"]

@@ -11,6 +11,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from .checks import check_actions
 from .core.config import PREY_MODELS
 
 
@@ -45,10 +46,18 @@ def split_prey(prey: Any) -> tuple[str, Any]:
 
 class PolicyRunner:
     """Calls a predictor on a batch of observations, keeping its recurrent/controller state and
-    passing ``episode_start`` the way SB3's ``evaluate_policy`` does."""
+    passing ``episode_start`` the way SB3's ``evaluate_policy`` does.
 
-    def __init__(self, policy: Any, n_rows: int, deterministic: bool = True) -> None:
+    Its output must be actions of shape (n_rows, 2) (or anything NumPy turns into exactly that:
+    never reshaped, so a transposed (2, n_rows) output is refused), numeric and finite; anything
+    else raises ``ValueError`` naming ``name`` and the policy's type, and leaves the runner's
+    state as it was (so a refused step can be retried).
+    """
+
+    def __init__(self, policy: Any, n_rows: int, deterministic: bool = True,
+                 name: str = "policy") -> None:
         self.policy, self.n_rows, self.deterministic = policy, n_rows, deterministic
+        self.name = f"{name} ({type(policy).__name__})"
         self.state: Any = None
         self.episode_start = np.ones(n_rows, dtype=bool)
 
@@ -59,9 +68,24 @@ class PolicyRunner:
         else:
             self.episode_start[rows] = True
 
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        action, self.state = self.policy.predict(obs, state=self.state,
-                                                 episode_start=self.episode_start,
-                                                 deterministic=self.deterministic)
+    def propose(self, obs: np.ndarray) -> tuple[np.ndarray, Any]:
+        """The policy's checked actions (n_rows, 2) float64 on ``obs`` and its new recurrent
+        state, without committing it (:meth:`commit`)."""
+        out = self.policy.predict(obs, state=self.state, episode_start=self.episode_start.copy(),
+                                  deterministic=self.deterministic)
+        if not (isinstance(out, tuple) and len(out) == 2):
+            raise ValueError(f"{self.name}: predict() must return (actions, state) as SB3's "
+                             f"does; got {type(out).__name__}")
+        action, state = out
+        return check_actions(action, (self.n_rows, 2), f"{self.name} output"), state
+
+    def commit(self, state: Any) -> None:
+        """Accept a proposal: keep the policy's new state; the episodes have started."""
+        self.state = state
         self.episode_start = np.zeros(self.n_rows, dtype=bool)
-        return np.asarray(action, dtype=np.float64).reshape(self.n_rows, -1)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        """Checked actions (n_rows, 2) float64, committed at once."""
+        action, state = self.propose(obs)
+        self.commit(state)
+        return action

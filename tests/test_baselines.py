@@ -234,7 +234,7 @@ def test_policy_in_pettingzoo_env_matches_builtin(scenario, seeds, avoidance):
             np.testing.assert_array_equal(env.sim.state.robot_pos[0], ref.state.robot_pos[0])
             np.testing.assert_array_equal(env.sim.state.prey_pos[0], ref.state.prey_pos[0])
         assert ref.done[0] and steps == int(ref.state.steps[0])
-        assert infos[names[0]]["episode"]["enclosed"] == bool(
+        assert infos[names[0]]["last_episode_enclosed"] == int(
             np.isfinite(ref.metrics.time_to_enclose[0]))
 
 

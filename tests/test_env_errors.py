@@ -135,11 +135,13 @@ def test_bad_config_value_names_the_field(key: str, value) -> None:
         hunting_v1.parallel_env(**{key: value})
 
 
-def test_unknown_config_key() -> None:
-    with pytest.raises(TypeError, match=r"unknown configuration key\(s\) \['n_robot'\]"):
+def test_unknown_keyword_is_worded_as_python_words_it() -> None:
+    # Clients that probe optional keywords (TorchRL passes frameskip) match this wording.
+    with pytest.raises(TypeError, match=r"HuntingEnv\(\) got an unexpected keyword argument "
+                                        r"'n_robot'; allowed: .*'render_mode'.*'n_robots'"):
         hunting_v1.parallel_env(n_robot=4)
-    with pytest.raises(TypeError, match=r"unknown configuration key"):
-        hunting_v1.env(speed=3.0)
+    with pytest.raises(TypeError, match=r"unexpected keyword argument 'speed' \(and 'x'\)"):
+        hunting_v1.env(speed=3.0, x=1)
 
 
 def test_config_must_be_a_config() -> None:

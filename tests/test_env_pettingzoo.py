@@ -16,6 +16,7 @@ from gymnasium.spaces import Box
 from pettingzoo.test import api_test, max_cycles_test, parallel_api_test
 
 from hunting_env import hunting_v1
+from hunting_env.bounds import OBS_POSITION_LIMIT
 from hunting_env.core.config import make_config
 from hunting_env.core.guidance import guidance_step
 from hunting_env.core.observe import decode_obs, obs_size, prey_obs_layout, robot_obs_layout
@@ -24,12 +25,11 @@ from hunting_env.core.rollout import run_scripted
 from hunting_env.core.sim import velocity_to_action
 from hunting_env.core.state import GuidanceMemory
 from hunting_env.env import HuntingEnv
+from hunting_env.infos import MODE_EXTERNAL, NOT_HAPPENED, EpisodeInfo, check_flat
 
-# PettingZoo's checkers warn about unbounded observation components (positions on the plane
-# are unbounded by design); any other warning means the env broke a convention.
+# The observation bounds are finite, so PettingZoo's checkers have nothing to say about them;
+# any warning but these means the env broke a convention.
 ALLOWED_WARNINGS = (
-    "Agent's minimum observation space value is -infinity",
-    "Agent's maximum observation space value is infinity",
     "We recommend agents to be named in the format",  # "prey" has no _<number> suffix
 )
 HETEROGENEOUS = (  # with prey="agent" the prey's observation differs from the robots'
@@ -165,15 +165,38 @@ def test_spaces_and_observations_are_the_cores(variant: str) -> None:
         obs, *_ = env.step(_random_actions(env, np.random.default_rng(0)))
 
 
-def test_bounded_observation_slices_are_bounded() -> None:
-    env = hunting_v1.parallel_env()
+def test_observation_bounds_are_finite_and_documented() -> None:
+    env = hunting_v1.parallel_env(prey="agent", prey_speed=4.5)
     lay = robot_obs_layout(4, env.config.obs_obstacles)
     space = env.observation_space("robot_0")
+    for agent in env.possible_agents:
+        box = env.observation_space(agent)
+        assert np.isfinite(box.low).all() and np.isfinite(box.high).all(), agent
     for name in ("self_speed", "self_in_formation", "formation_gaps"):
         np.testing.assert_array_equal(space.low[lay[name]], 0.0)
         np.testing.assert_array_equal(space.high[lay[name]], 1.0)
-    assert np.isinf(space.low[lay["prey_pos"]]).all()
-    assert np.isinf(space.high[lay["prey_pos"]]).all()
+    np.testing.assert_array_equal(space.high[lay["prey_pos"]], OBS_POSITION_LIMIT)
+    np.testing.assert_array_equal(space.low[lay["prey_pos"]], -OBS_POSITION_LIMIT)
+    np.testing.assert_allclose(space.high[lay["prey_vel"]], 4.5 / 3.0)  # prey / robot speed
+    assert np.isfinite(env.state_space.low).all() and np.isfinite(env.state_space.high).all()
+
+
+def test_far_positions_are_clipped_keeping_their_bearing() -> None:
+    far = (3e4, 1e4, 2.0)  # an obstacle 30 km away: beyond the 100·L = 1 km limit
+    env = hunting_v1.parallel_env(prey="agent", obstacles=(far,), obs_obstacles=1)
+    lay = robot_obs_layout(4, 1)
+    obs, _ = env.reset(seed=0)
+    raw = env.sim.robot_obs[0, 0, lay["obstacles"]]  # the core's own, unclipped view
+    got = obs["robot_0"][lay["obstacles"]]
+    assert np.abs(raw[:2]).max() > OBS_POSITION_LIMIT
+    assert np.abs(got[:2]).max() == pytest.approx(OBS_POSITION_LIMIT)
+    assert np.arctan2(got[1], got[0]) == pytest.approx(np.arctan2(raw[1], raw[0]), abs=1e-6)
+    np.testing.assert_array_equal(got[2:], raw[2:])  # radius and presence are in range
+    for a, o in obs.items():
+        assert env.observation_space(a).contains(o), a
+        assert env.state_space.contains(env.state())
+    near = lay["prey_pos"]  # features inside the limit are untouched
+    np.testing.assert_array_equal(obs["robot_0"][near], env.sim.robot_obs[0, 0, near])
 
 
 def test_docstring_documents_every_observation_slice() -> None:
@@ -189,16 +212,18 @@ def test_docstring_documents_every_observation_slice() -> None:
 
 def test_infos_carry_mode_and_reward_terms() -> None:
     env = hunting_v1.parallel_env(prey="agent")
-    _, infos = env.reset(seed=0)
-    assert all(infos[f"robot_{i}"]["mode"] == "external" for i in range(4))
+    _, first = env.reset(seed=0)
+    assert all(first[f"robot_{i}"]["mode"] == MODE_EXTERNAL for i in range(4))
     _, rewards, _, _, infos = env.step(_random_actions(env, np.random.default_rng(1)))
     for a in env.possible_agents:
-        terms = infos[a]["reward_terms"]
-        assert set(terms) == set(PREY_TERMS if a == "prey" else ROBOT_TERMS)
+        terms = {k: v for k, v in infos[a].items() if k.startswith("reward_")}
+        assert set(terms) == {f"reward_{t}" for t in (PREY_TERMS if a == "prey" else ROBOT_TERMS)}
         assert rewards[a] == pytest.approx(sum(terms.values()), abs=1e-12)
-        assert "episode" not in infos[a]
-    assert infos["robot_0"]["mode"] == "external"
-    assert infos["prey"]["reward_terms"]["survive"] == env.config.reward_time
+        assert list(infos[a]) == list(first[a])  # the same keys from reset on
+        check_flat(infos[a], a)
+        assert infos[a]["last_episode_length"] == 0  # no episode has ended yet
+    assert infos["robot_0"]["mode"] == MODE_EXTERNAL  # driven by actions
+    assert infos["prey"]["reward_survive"] == env.config.reward_time
 
 
 # -- determinism and seeding -----------------------------------------------------------------
@@ -271,13 +296,19 @@ def test_paper_controller_through_actions_reproduces_the_core() -> None:
     assert traj.metrics["enclosed"]
     assert t == len(traj) - 1  # the episode ended at the step the core's own run ended
     assert all(term.values()) and not any(trunc.values())
+    expected = EpisodeInfo(cfg).flat(traj.metrics, t)
     for a in env.possible_agents:
-        np.testing.assert_equal(infos[a]["episode"], traj.metrics)
-        assert infos[a]["reward_terms"]["enclose"] == cfg.reward_enclose
-        assert infos[a]["in_formation"]
+        assert {k: infos[a][k] for k in expected} == expected
+        assert infos[a]["reward_enclose"] == cfg.reward_enclose
+        assert infos[a]["in_formation"] == 1
+    np.testing.assert_equal(env.episode_metrics(), traj.metrics)  # the rich (NaN) form
     assert env.agents == []
-    assert infos["robot_0"]["episode"]["time_to_enclose"] == pytest.approx(
+    assert infos["robot_0"]["last_episode_time_to_enclose"] == pytest.approx(
         traj.metrics["time_to_enclose"])
+    assert infos["robot_0"]["last_episode_time_to_enclose_valid"] == 1
+    assert infos["robot_0"]["last_episode_length"] == t
+    _, again = env.reset(seed=0)  # a reset repeats the ended episode's metrics
+    assert {k: again["robot_0"][k] for k in expected} == expected
 
 
 def test_truncation_at_max_cycles() -> None:
@@ -289,10 +320,12 @@ def test_truncation_at_max_cycles() -> None:
         assert set(term) == set(trunc) == set(env.possible_agents)
         assert not any(term.values())
         assert all(trunc.values()) == (step == 7) and any(trunc.values()) == (step == 7)
-        assert all(("episode" in i) == (step == 7) for i in infos.values())
+        assert all((i["last_episode_length"] == 7) == (step == 7) for i in infos.values())
     assert env.agents == []
-    assert infos["prey"]["episode"]["enclosed"] is False
-    assert infos["prey"]["episode"]["path_length"] > 0
+    assert infos["prey"]["last_episode_enclosed"] == 0
+    assert infos["prey"]["last_episode_time_to_enclose"] == NOT_HAPPENED
+    assert infos["prey"]["last_episode_time_to_enclose_valid"] == 0
+    assert infos["prey"]["last_episode_path_length"] > 0
 
 
 def test_contact_capture_terminates_at_first_contact() -> None:
@@ -315,11 +348,11 @@ def test_contact_capture_terminates_at_first_contact() -> None:
         assert all(term.values()) == bool(touching.any()), steps
     assert steps < cfg.max_cycles and not any(trunc.values())
     for i in range(cfg.n_robots):
-        capture = infos[f"robot_{i}"]["reward_terms"]["capture"]
+        capture = infos[f"robot_{i}"]["reward_capture"]
         assert capture == (cfg.reward_capture if touching[i] else 0.0)
-    assert infos["prey"]["reward_terms"]["captured"] == -cfg.reward_capture
-    assert infos["prey"]["episode"]["captured"]
-    assert infos["prey"]["episode"]["time_to_contact"] == pytest.approx(steps * cfg.dt)
+    assert infos["prey"]["reward_captured"] == -cfg.reward_capture
+    assert infos["prey"]["last_episode_captured"] == 1
+    assert infos["prey"]["last_episode_time_to_contact"] == pytest.approx(steps * cfg.dt)
 
 
 def test_aec_matches_parallel() -> None:

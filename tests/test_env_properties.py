@@ -66,6 +66,8 @@ def test_random_configs_and_actions_stay_physical(kw: dict, seed: int, action_se
         assert len(set(term.values())) == 1 and len(set(trunc.values())) == 1
         assert all(trunc.values()) == (steps == cfg.max_cycles and not all(term.values()))
         assert done == (env.agents == [])
-        assert all(("episode" in i) == done for i in infos.values())
+        for a, info in infos.items():  # flat and finite every step; the metrics at the end
+            assert all(isinstance(v, (int, float)) and math.isfinite(v) for v in info.values()), a
+            assert info["last_episode_length"] == (steps if done else 0), a
         ended = done
     assert ended

@@ -14,15 +14,14 @@ import hunting_env
 from hunting_env.core import make_config
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
 from hunting_env.gym_envs import PredatorsEnv, PreyEscapeEnv
+from hunting_env.infos import MODE_CODES, MODE_EXTERNAL, check_flat
 
 IDS = ("hunting_env/PreyEscape-v1", "hunting_env/Predators-v1")
-# Gymnasium's heuristic warning for unbounded Boxes: relative positions on the unbounded plane
-# really are unbounded (as in MuJoCo's observation spaces). Any other warning fails the test.
-UNBOUNDED = "observation space m"
 
 
 def _only_unbounded_box_warnings(record: list[warnings.WarningMessage]) -> None:
-    others = [str(w.message) for w in record if UNBOUNDED not in str(w.message)]
+    """The bounds are finite now: the checkers must have nothing to warn about."""
+    others = [str(w.message) for w in record]
     assert not others, others
 
 
@@ -89,20 +88,26 @@ def test_predators_reward_is_the_mean_of_the_robots_rewards() -> None:
     rng = np.random.default_rng(0)
     for _ in range(5):
         _, r, _, _, info = env.step(rng.uniform(-1, 1, 8).astype(np.float32))
-        per_robot = sum(info["reward_terms"].values())
-        assert per_robot.shape == (4,)
-        assert r == pytest.approx(per_robot.mean(), rel=1e-12)
-        assert (info["mode"] == -1).all()
+        per_robot = [sum(v for k, v in info.items()
+                         if k.startswith("reward_") and k.endswith(f"_{i}")) for i in range(4)]
+        assert r == pytest.approx(np.mean(per_robot), rel=1e-12)
+        assert [info[f"mode_{i}"] for i in range(4)] == [MODE_EXTERNAL] * 4
+        check_flat(info)
 
 
 def test_prey_escape_reward_terms_and_controller_modes() -> None:
     env = PreyEscapeEnv()
     env.reset(seed=0)
+    _, first = env.reset(seed=0)
     _, r, _, _, info = env.step(np.array([1.0, 0.0], np.float32))
-    assert set(info["reward_terms"]) == {"survive", "enclosed", "captured"}
-    assert r == pytest.approx(sum(info["reward_terms"].values()))
+    terms = {k: v for k, v in info.items() if k.startswith("reward_")}
+    assert set(terms) == {"reward_survive", "reward_enclosed", "reward_captured"}
+    assert r == pytest.approx(sum(terms.values()))
     assert r == pytest.approx(env.cfg.reward_time)  # survived one step
-    assert (info["mode"] >= 0).all()  # the paper's controller drives the robots
+    assert all(info[f"mode_{i}"] in MODE_CODES and info[f"mode_{i}"] >= 0 for i in range(4))
+    assert all(first[f"mode_{i}"] == MODE_EXTERNAL for i in range(4))  # no step yet
+    assert list(info) == list(first)  # the same keys from reset on
+    check_flat(info)
 
 
 def test_defaults_and_prey_argument() -> None:
@@ -133,10 +138,17 @@ def test_final_step_info_has_episode_metrics() -> None:
     env.reset(seed=0)
     for _ in range(4):
         *_, info = env.step(np.zeros(2, np.float32))
-        assert "metrics" not in info
+        assert info["last_episode_length"] == 0  # none has ended yet
     *_, trunc, info = env.step(np.zeros(2, np.float32))
-    assert trunc and info["metrics"]["enclosed"] is False
-    assert len(info["metrics"]["time_to_l0"]) == 4
+    rich = env.unwrapped.episode_metrics()
+    assert trunc and info["last_episode_enclosed"] == 0 and rich["enclosed"] is False
+    assert info["last_episode_length"] == 5
+    assert [info[f"last_episode_time_to_l0_{i}_valid"] for i in range(4)] == [
+        int(np.isfinite(t)) for t in rich["time_to_l0"]]
+    check_flat(info)
+    _, again = env.reset()
+    assert {k: v for k, v in again.items() if k.startswith("last_")} == {
+        k: v for k, v in info.items() if k.startswith("last_")}
 
 
 def test_enclosure_terminates_prey_escape() -> None:
@@ -148,7 +160,7 @@ def test_enclosure_terminates_prey_escape() -> None:
         if term or trunc:
             break
     assert term and not trunc
-    assert info["metrics"]["enclosed"] is True
+    assert info["last_episode_enclosed"] == 1 and info["last_episode_time_to_enclose_valid"] == 1
     assert r == pytest.approx(env.unwrapped.cfg.reward_time - env.unwrapped.cfg.reward_enclose)
 
 
@@ -193,7 +205,7 @@ def test_robot_policy_drives_the_robots_in_prey_escape() -> None:
     for _ in range(3):
         *_, info = env.step(np.array([1.0, 0.0], np.float32))
     assert robots.shapes == [(4, 35)] * 3
-    assert (info["mode"] == -1).all()
+    assert [info[f"mode_{i}"] for i in range(4)] == [MODE_EXTERNAL] * 4
     np.testing.assert_array_equal(env.batch.sim.state.robot_pos, start)
 
 
@@ -213,15 +225,15 @@ def test_rgb_array_render() -> None:
     env.reset(seed=0)
     f0 = env.render()
     assert f0.shape == (700, 700, 3) and f0.dtype == np.uint8
-    bounds = env.unwrapped.batch._renderer.bounds
+    bounds = env.unwrapped.batch._camera.renderer.bounds
     for _ in range(10):
         env.step(np.ones(8, np.float32))
     f1 = env.render()
     assert not np.array_equal(f0, f1)
-    assert env.unwrapped.batch._renderer.bounds == bounds  # fixed camera within an episode
+    assert env.unwrapped.batch._camera.renderer.bounds == bounds  # fixed within an episode
     env.reset(seed=1)
     env.render()
-    assert env.unwrapped.batch._renderer.bounds != bounds  # chosen again at reset
+    assert env.unwrapped.batch._camera.renderer.bounds != bounds  # chosen again at reset
 
 
 def test_render_without_render_mode_returns_none() -> None:
@@ -244,8 +256,14 @@ def test_bad_input() -> None:
         env.step(np.array(["a", "b"]))
     with pytest.raises(ValueError, match="options"):
         env.reset(options={"x": 1})
-    with pytest.raises(TypeError, match="unknown configuration"):
+    with pytest.raises(TypeError, match=r"PredatorsEnv\(\) got an unexpected keyword argument "
+                                        r"'n_agents'; allowed: \['config', 'max_episode_steps'"):
         gym.make("hunting_env/Predators-v1", n_agents=3)
+    for seed in (1.5, True, "3"):
+        with pytest.raises(TypeError, match=r"seed=.* is invalid: allowed None or an integer"):
+            env.reset(seed=seed)
+    with pytest.raises(ValueError, match=r"seed=-2 is invalid"):
+        env.reset(seed=-2)
     with pytest.raises(ValueError, match="n_robots"):
         gym.make("hunting_env/Predators-v1", n_robots=0)
     with pytest.raises(ValueError, match="the prey is the learner"):

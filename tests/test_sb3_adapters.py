@@ -16,8 +16,9 @@ from stable_baselines3.common.evaluation import evaluate_policy  # noqa: E402
 from stable_baselines3.common.monitor import Monitor  # noqa: E402
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor  # noqa: E402
 
+from hunting_env.batch import HuntingBatchEnv  # noqa: E402
 from hunting_env.core.observe import robot_obs_layout  # noqa: E402
-from hunting_env.vector import HuntingBatchEnv, PredatorsSB3VecEnv, PreySB3VecEnv  # noqa: E402
+from hunting_env.sb3 import PredatorsSB3VecEnv, PreySB3VecEnv  # noqa: E402
 
 # Chasing robots catch a straight-running prey by contact at different steps; 35 truncates.
 CHASE = dict(scenario="random", capture="contact", max_cycles=35)
@@ -70,7 +71,10 @@ def test_predators_vecenv_contract_against_the_batched_env() -> None:
                 assert info["episode"]["l"] == lengths[e]
                 assert info["episode"]["r"] == pytest.approx(returns[row], abs=1e-5)
                 assert info["episode"]["t"] >= 0.0
-                assert info["metrics"]["captured"] == bool(term[e])
+                assert info["last_episode_captured"] == int(term[e])
+                assert info["last_episode_length"] == lengths[e]
+                assert all(isinstance(v, (int, float)) for k, v in info.items()
+                           if k.startswith("last_episode_"))
             else:
                 assert info == {"TimeLimit.truncated": False}
         for e in np.flatnonzero(term | trunc):
@@ -218,5 +222,17 @@ def test_bad_input() -> None:
         PreySB3VecEnv(num_envs=1, seed=-3)
     with pytest.raises(ValueError, match="the prey is the learner"):
         PreySB3VecEnv(num_envs=1, prey="gap")
-    with pytest.raises(TypeError, match="unknown configuration"):
+    with pytest.raises(TypeError, match=r"PredatorsSB3VecEnv\(\) got an unexpected keyword "
+                                        r"argument 'n_agents'"):
         PredatorsSB3VecEnv(num_envs=1, n_agents=2)
+
+
+def test_the_old_vector_module_still_exports_the_adapters() -> None:
+    import hunting_env.sb3
+    import hunting_env.vector
+
+    assert hunting_env.vector.PredatorsSB3VecEnv is hunting_env.sb3.PredatorsSB3VecEnv
+    assert hunting_env.vector.PreySB3VecEnv is hunting_env.sb3.PreySB3VecEnv
+    assert hunting_env.vector.HuntingBatchEnv is HuntingBatchEnv
+    with pytest.raises(AttributeError, match="no attribute 'Nope'"):
+        hunting_env.vector.Nope  # noqa: B018

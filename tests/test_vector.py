@@ -6,19 +6,15 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import data_equivalence
 from gymnasium.vector import AutoresetMode
 
 import hunting_env  # noqa: F401  (registers the ids)
+from hunting_env.batch import BatchObs, HuntingBatchEnv, stack_infos
 from hunting_env.core import HuntingSim, make_config
 from hunting_env.core.observe import robot_obs_layout
-from hunting_env.vector import (
-    BatchObs,
-    HuntingBatchEnv,
-    PredatorsVectorEnv,
-    PreyEscapeVectorEnv,
-    stack_infos,
-    time_limit_truncated,
-)
+from hunting_env.gym_vector import PredatorsVectorEnv, PreyEscapeVectorEnv
+from hunting_env.views import time_limit_truncated
 
 # Chasing robots catch a straight-running prey by contact after ~20–35 steps, at different
 # steps in different random scenarios; a 35-step limit truncates the slower ones.
@@ -189,91 +185,106 @@ def test_robot_policy_rows_and_episode_start() -> None:
     np.testing.assert_array_equal(env.sim.state.robot_pos, start_pos)
 
 
-# -- Gymnasium vector envs vs single envs ---------------------------------------------------------
-def _assert_vector_matches_singles(env_id: str, kwargs: dict, n_steps: int, b: int,
-                                   act) -> dict[str, int]:
-    """Step a vector env seeded 7 and b single envs seeded 7 + b side by side."""
-    vec = gym.make_vec(env_id, num_envs=b, vectorization_mode="vector_entry_point", **kwargs)
-    singles = [gym.make(env_id, **kwargs) for _ in range(b)]
-    obs, _ = vec.reset(seed=7)
-    for i, env in enumerate(singles):
-        o, _ = env.reset(seed=7 + i)
-        np.testing.assert_array_equal(obs[i], o)
-    seen = {"terminated": 0, "truncated": 0, "both": 0, "steps_with_resets": 0}
-    for _ in range(n_steps):
+# -- Gymnasium vector envs vs Gymnasium's SyncVectorEnv over single envs -------------------------
+def _same(ours, ref, what: str) -> None:
+    assert data_equivalence(ours, ref, exact=True), (what, ours, ref)
+
+
+def _assert_vector_matches_sync(env_id: str, kwargs: dict, mode: AutoresetMode, n_steps: int,
+                                b: int, act) -> dict[str, int]:
+    """Step the batched vector entry point and Gymnasium's reference ``SyncVectorEnv`` over b
+    single envs (env i seeded 7 + i) side by side, in autoreset ``mode``: observations,
+    rewards, flags and every info (final ones included) must be identical."""
+    ours = gym.make_vec(env_id, num_envs=b, vectorization_mode="vector_entry_point",
+                        autoreset_mode=mode, **kwargs)
+    ref = gym.make_vec(env_id, num_envs=b, vectorization_mode="sync",
+                       vector_kwargs={"autoreset_mode": mode}, **kwargs)
+    assert ours.autoreset_mode is ours.metadata["autoreset_mode"] is mode
+    obs, info = ours.reset(seed=7)
+    ref_obs, ref_info = ref.reset(seed=7)
+    _same(obs, ref_obs, "reset obs")
+    _same(info, ref_info, "reset info")
+    seen = {"terminated": 0, "truncated": 0, "both": 0, "steps_with_ends": 0, "resets": 0}
+    for t in range(n_steps):
         actions = act(obs)
-        obs, rew, term, trunc, info = vec.step(actions)
-        if term.any() or trunc.any():
-            seen["steps_with_resets"] += 1
-        for i, env in enumerate(singles):
-            o, r, te, tr, inf = env.step(actions[i])
-            assert (r, te, tr) == (rew[i], term[i], trunc[i])
-            if te or tr:
-                assert info["_final_obs"][i] and info["_final_info"][i]
-                np.testing.assert_array_equal(info["final_obs"][i], o)
-                for key in ("enclosed", "captured", "robot_collisions", "min_separation"):
-                    np.testing.assert_array_equal(info["final_info"]["metrics"][key][i],
-                                                  inf["metrics"][key])
-                seen["terminated"] += te
-                seen["truncated"] += tr
-                seen["both"] += te and tr
-                o, _ = env.reset()  # continues the env's own generator, like the autoreset
-            else:
-                assert "_final_obs" not in info or not info["_final_obs"][i]
-                assert "metrics" not in inf
-            np.testing.assert_array_equal(obs[i], o)
+        obs, rew, term, trunc, info = ours.step(actions)
+        ref_obs, ref_rew, ref_term, ref_trunc, ref_info = ref.step(actions)
+        for what, x, y in (("obs", obs, ref_obs), ("reward", rew, ref_rew),
+                           ("terminated", term, ref_term), ("truncated", trunc, ref_trunc),
+                           ("info", info, ref_info)):
+            _same(x, y, f"{what} at step {t}")
+        for inf in (info, info.get("final_info", {})):
+            assert not set(inf) & {"episode", "terminal_observation"}
+        done = term | trunc
+        seen["steps_with_ends"] += bool(done.any())
+        seen["terminated"] += int(term.sum())
+        seen["truncated"] += int(trunc.sum())
+        seen["both"] += int((term & trunc).sum())
+        if mode is AutoresetMode.DISABLED and done.any():
+            obs, info = ours.reset(options={"reset_mask": done})
+            ref_obs, ref_info = ref.reset(options={"reset_mask": done.copy()})
+            _same(obs, ref_obs, "masked reset obs")
+            _same(info, ref_info, "masked reset info")
+            seen["resets"] += 1
     return seen
 
 
-def test_predators_vector_equals_single_envs_through_autoresets() -> None:
+MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED]
+
+
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
+def test_predators_vector_equals_sync_vector_env(mode: AutoresetMode) -> None:
     b, n = 6, 4
-    seen = _assert_vector_matches_singles(
-        "hunting_env/Predators-v1", {**CHASE, "prey": "straight"}, 75, b,
+    seen = _assert_vector_matches_sync(
+        "hunting_env/Predators-v1", {**CHASE, "prey": "straight"}, mode, 75, b,
         lambda obs: chase(obs, n).reshape(b, -1).astype(np.float32))
     assert seen["terminated"] >= 3 and seen["truncated"] >= 1, seen
-    assert seen["steps_with_resets"] >= 3, seen
+    assert seen["steps_with_ends"] >= 3, seen
 
 
-def test_prey_escape_vector_equals_single_envs_through_autoresets() -> None:
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: m.value)
+def test_prey_escape_vector_equals_sync_vector_env(mode: AutoresetMode) -> None:
     # max_episode_steps = max_cycles: the singles' TimeLimit fires on the core's limit step.
     b = 6
-    seen = _assert_vector_matches_singles(
-        "hunting_env/PreyEscape-v1", {**ENCLOSE, "max_episode_steps": 85}, 100, b,
+    seen = _assert_vector_matches_sync(
+        "hunting_env/PreyEscape-v1", {**ENCLOSE, "max_episode_steps": 85}, mode, 100, b,
         lambda obs: prey_actions(b).astype(np.float32))
     assert seen["terminated"] >= 3 and seen["truncated"] >= 1, seen
     assert seen["both"] >= 1, seen  # terminated on the limit step: truncated too (TimeLimit)
 
 
-def test_vector_entry_point_equals_gymnasiums_sync_vector_env() -> None:
-    # Gymnasium's reference SyncVectorEnv (same-step autoreset, env i seeded s + i) over the
-    # single envs, against the batched vector entry point.
-    b, n = 4, 4
-    kwargs = {**CHASE, "prey": "straight"}
-    ours = gym.make_vec("hunting_env/Predators-v1", num_envs=b,
-                        vectorization_mode="vector_entry_point", **kwargs)
-    ref = gym.make_vec("hunting_env/Predators-v1", num_envs=b, vectorization_mode="sync",
-                       vector_kwargs={"autoreset_mode": AutoresetMode.SAME_STEP}, **kwargs)
-    obs, _ = ours.reset(seed=3)
-    ref_obs, _ = ref.reset(seed=3)
-    ended = 0
-    for _ in range(60):
-        np.testing.assert_array_equal(obs, ref_obs)
-        actions = chase(obs, n).reshape(b, -1).astype(np.float32)
-        obs, rew, term, trunc, info = ours.step(actions)
-        ref_obs, ref_rew, ref_term, ref_trunc, ref_info = ref.step(actions)
-        np.testing.assert_array_equal(rew, ref_rew)
-        np.testing.assert_array_equal(term, ref_term)
-        np.testing.assert_array_equal(trunc, ref_trunc)
-        assert ("_final_obs" in info) == ("_final_obs" in ref_info)
-        if "_final_obs" in info:
-            np.testing.assert_array_equal(info["_final_obs"], ref_info["_final_obs"])
-            for i in np.flatnonzero(info["_final_obs"]):
-                np.testing.assert_array_equal(info["final_obs"][i], ref_info["final_obs"][i])
-                for key in ("captured", "time_to_contact", "path_length"):
-                    np.testing.assert_array_equal(info["final_info"]["metrics"][key][i],
-                                                  ref_info["final_info"]["metrics"][key][i])
-                ended += 1
-    assert ended >= 4
+def test_next_step_autoreset_ignores_the_actions_of_reset_envs() -> None:
+    vec = PreyEscapeVectorEnv(2, max_cycles=3, autoreset_mode="NextStep")
+    first, _ = vec.reset(seed=0)
+    start = vec.batch.sim.state.prey_pos.copy()
+    for _ in range(3):
+        obs, rew, term, trunc, info = vec.step(np.ones((2, 2), np.float32))
+    assert trunc.all() and info["last_episode_length"].tolist() == [3, 3]
+    assert not np.array_equal(obs, first)  # the last observation, not yet a reset one
+    obs, rew, term, trunc, info = vec.step(np.ones((2, 2), np.float32))  # ignored: a reset
+    assert not (term | trunc).any() and (rew == 0.0).all()
+    assert (info["mode_0"] == -1).all() and (info["reward_survive"] == 0.0).all()
+    np.testing.assert_array_equal(obs, first)  # the paper scenario's start, not moved
+    np.testing.assert_array_equal(vec.batch.sim.state.prey_pos, start)
+    np.testing.assert_array_equal(vec.batch.sim.state.steps, 0)
+    assert info["last_episode_length"].tolist() == [3, 3]  # still the episode that ended
+    obs, rew, *_ = vec.step(np.ones((2, 2), np.float32))
+    np.testing.assert_array_equal(vec.batch.sim.state.steps, 1)
+
+
+def test_autoreset_mode_is_checked() -> None:
+    with pytest.raises(ValueError, match=r"autoreset_mode='sometimes' is invalid: allowed one "
+                                         r"of \['NextStep', 'SameStep', 'Disabled'\]"):
+        PredatorsVectorEnv(2, autoreset_mode="sometimes")
+    vec = PredatorsVectorEnv(2, autoreset_mode="Disabled", max_cycles=1)
+    vec.reset(seed=0)
+    vec.step(np.zeros((2, 8), np.float32))
+    with pytest.raises(RuntimeError, match="call reset"):
+        vec.step(np.zeros((2, 8), np.float32))
+    with pytest.raises(ValueError, match=r"options\['reset_mask'\]=.* at least one True"):
+        vec.reset(options={"reset_mask": np.zeros(2, bool)})
+    with pytest.raises(ValueError, match="only 'reset_mask'"):
+        vec.reset(options={"foo": 1})
 
 
 def test_time_limit_truncated_rule() -> None:
@@ -288,7 +299,8 @@ def test_make_vec_uses_the_batched_core_with_registry_limit() -> None:
     vec = gym.make_vec("hunting_env/Predators-v1", num_envs=1024,
                        vectorization_mode="vector_entry_point")
     assert isinstance(vec, PredatorsVectorEnv)
-    assert vec.metadata["autoreset_mode"] is AutoresetMode.SAME_STEP
+    assert vec.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP  # Gymnasium's default
+    assert vec.autoreset_mode is AutoresetMode.NEXT_STEP
     assert vec.batch.sim.batch_size == 1024
     assert vec.cfg.max_cycles == hunting_env.DEFAULT_MAX_EPISODE_STEPS
     assert vec.cfg.prey == "apollonius"
@@ -299,7 +311,7 @@ def test_make_vec_uses_the_batched_core_with_registry_limit() -> None:
     obs2, rew, term, trunc, info = vec.step(vec.action_space.sample())
     assert obs2.shape == (1024, 4 * 35) and obs2.dtype == np.float32
     assert rew.shape == term.shape == trunc.shape == (1024,)
-    assert info["reward_terms"]["progress"].shape == (1024, 4)
+    assert info["reward_progress_3"].shape == (1024,) and info["_reward_progress_3"].all()
     assert not np.array_equal(obs, obs2)
 
 
@@ -356,7 +368,8 @@ def test_bad_input_raises_clear_errors() -> None:
         env.reset(seed=[1, 2, 3])
     with pytest.raises(ValueError, match="prey="):
         HuntingBatchEnv(prey="wolf")
-    with pytest.raises(TypeError, match="unknown configuration"):
+    with pytest.raises(TypeError, match=r"HuntingBatchEnv\(\) got an unexpected keyword "
+                                        r"argument 'speed'; allowed: \['autoreset'"):
         HuntingBatchEnv(speed=3.0)
     with pytest.raises(ValueError, match="render_mode"):
         HuntingBatchEnv(render_mode="human")
@@ -377,8 +390,11 @@ def test_vector_env_bad_input() -> None:
     bad[1, 3] = np.nan
     with pytest.raises(ValueError, match="NaN"):
         vec.step(bad)
-    with pytest.raises(ValueError, match="options"):
-        vec.reset(options={"reset_mask": np.ones(2, bool)})
+    with pytest.raises(ValueError, match="options=.*only 'reset_mask'"):
+        vec.reset(options={"reset_mask": np.ones(2, bool), "foo": 1})
+    with pytest.raises(TypeError, match=r"PredatorsVectorEnv\(\) got an unexpected keyword "
+                                        r"argument 'frameskip'"):
+        PredatorsVectorEnv(2, frameskip=1)
     with pytest.raises(ValueError, match="prey='agent'"):
         PredatorsVectorEnv(2, prey="agent")
     with pytest.raises(ValueError, match="the prey is the learner"):
@@ -403,7 +419,7 @@ def test_importing_the_vector_module_does_not_import_torch() -> None:
     import subprocess
     import sys
 
-    code = ("import sys, gymnasium as gym, hunting_env.vector; "
+    code = ("import sys, gymnasium as gym, hunting_env.vector, hunting_env.gym_vector; "
             "gym.make_vec('hunting_env/PreyEscape-v1', num_envs=2, "
             "vectorization_mode='vector_entry_point').reset(seed=0); "
             "bad = {'torch', 'stable_baselines3'} & set(sys.modules); assert not bad, bad")

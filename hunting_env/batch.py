@@ -1,0 +1,385 @@
+"""``HuntingBatchEnv``: B hunting worlds as one batched multi-agent environment.
+
+All B worlds step together in one process over one :class:`~hunting_env.core.sim.HuntingSim`
+(no subprocesses, no copies of the dynamics). The single-learner views over it — the
+Gymnasium envs (:mod:`hunting_env.gym_envs`), the Gymnasium vector envs
+(:mod:`hunting_env.gym_vector`) and the SB3 ``VecEnv`` adapters (:mod:`hunting_env.sb3`) — live
+in their own modules.
+
+Seeding: world b of a batch reset with seed s draws from ``np.random.default_rng(s + b)`` and so
+behaves exactly like a single env reset with seed s + b.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, NamedTuple
+
+import numpy as np
+from gymnasium import logger
+from gymnasium.vector import AutoresetMode
+
+from .bounds import ObservationBounds
+from .checks import check_actions, check_kwargs, check_mask, check_seed
+from .core.config import HuntingConfig, make_config
+from .core.observe import obs_size, prey_obs_layout, robot_obs_layout
+from .core.sim import HuntingSim
+from .infos import MODE_EXTERNAL, EpisodeInfo
+from .predictors import PolicyRunner, is_predictor, split_prey
+from .trails import WorldCamera
+
+RENDER_SIZE = 700
+"""Frame width and height (px) of the envs' ``rgb_array`` rendering."""
+AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED)
+
+
+class BatchObs(NamedTuple):
+    """Observations of B worlds (float32)."""
+
+    robot: np.ndarray
+    """(B, N, D): every robot's local view (``core.observe.robot_obs_layout``)."""
+    prey: np.ndarray
+    """(B, Dp): the prey's view (``core.observe.prey_obs_layout``)."""
+
+
+class BatchRewards(NamedTuple):
+    """Rewards of one step of B worlds (float64)."""
+
+    robot: np.ndarray
+    """(B, N): each robot's own reward (the sum of its terms)."""
+    prey: np.ndarray
+    """(B,): the prey's reward."""
+
+
+def stack_infos(index: np.ndarray, rows: Sequence[dict[str, Any]], num_envs: int
+                ) -> dict[str, Any]:
+    """Per-environment info dicts of environments ``index`` in Gymnasium's vector layout.
+
+    Every key becomes an array over all ``num_envs`` environments (zeros where absent) with a
+    boolean mask ``"_key"``; nested dicts are stacked the same way, as
+    ``gymnasium.vector.VectorEnv._add_info`` does. Lists become numeric arrays (not object
+    arrays), so ``final_info["metrics"]["time_to_l0"]`` is (B, N).
+    """
+    index = np.asarray(index, dtype=np.intp)
+    mask = np.zeros(num_envs, dtype=bool)
+    mask[index] = True
+    out: dict[str, Any] = {}
+    if not rows:
+        return out
+    for key in rows[0]:
+        values = [r[key] for r in rows]
+        if isinstance(values[0], dict):
+            out[key] = stack_infos(index, values, num_envs)
+        else:
+            stacked = np.asarray(values)
+            arr = np.zeros((num_envs,) + stacked.shape[1:], dtype=stacked.dtype)
+            arr[index] = stacked
+            out[key] = arr
+        out[f"_{key}"] = mask.copy()
+    return out
+
+
+def autoreset_mode(value: Any) -> AutoresetMode:
+    """``value`` as an ``AutoresetMode``: the enum, its value (``"NextStep"``, ``"SameStep"``,
+    ``"Disabled"``), or a bool (True = same step, False = disabled)."""
+    if isinstance(value, (bool, np.bool_)):
+        return AutoresetMode.SAME_STEP if value else AutoresetMode.DISABLED
+    if isinstance(value, AutoresetMode):
+        return value
+    for mode in AUTORESET_MODES:
+        if isinstance(value, str) and value == mode.value:
+            return mode
+    raise ValueError(f"autoreset_mode={value!r} is invalid: allowed one of "
+                     f"{[m.value for m in AUTORESET_MODES]} (or gymnasium.vector.AutoresetMode)")
+
+
+class HuntingBatchEnv:
+    """B hunting worlds as one batched multi-agent environment, with partial autoreset.
+
+    Robots act through normalised egocentric velocity commands (B, N, 2) in [−1, 1] (x ahead,
+    y left, as a fraction of ``robot_speed``), or — when ``step`` gets ``robot_actions=None`` —
+    through ``robot_policy`` if one was given, else the paper's controller built into the core.
+    The prey acts through ``prey_actions`` (B, 2) (its own frame, fraction of ``prey_speed``),
+    or, when None, through the configured scripted model or a frozen predictor.
+
+    Args:
+        config: a :class:`~hunting_env.core.config.HuntingConfig` (default ``HuntingConfig()``).
+        num_envs: B, the number of worlds.
+        prey: None = ``config.prey``; a scripted model name (``'straight'``, ``'sinusoid'``,
+            ``'turn'``, ``'apollonius'``, ``'repulsive'``, ``'gap'``; replaces ``config.prey``);
+            ``'agent'`` = the prey is driven only by ``prey_actions`` (required every step);
+            or any object with SB3's ``predict()`` over prey observations (B, Dp) → (B, 2).
+        robot_policy: None, or an object with SB3's ``predict()`` over robot observation rows
+            (B·N, D) → (B·N, 2) (row ``b·N + i`` is robot i of world b). Used when ``step``
+            gets no robot actions; None = the paper's controller.
+        autoreset: how ended worlds restart (``gymnasium.vector.AutoresetMode``, its value, or a
+            bool): ``SAME_STEP`` (True, the default) resets them within the ``step`` call that
+            ended them; ``NEXT_STEP`` returns their last observation and resets them in the next
+            call, ignoring that call's actions for them (rewards 0, flags False); ``DISABLED``
+            (False) leaves them ended until ``reset(mask=…)`` (stepping them raises).
+        render_mode: None or ``'rgb_array'`` (:meth:`render` draws world 0).
+        **overrides: configuration fields, as in :func:`~hunting_env.core.config.make_config`.
+
+    ``step`` returns ``(obs, rewards, terminated, truncated, infos)``: :class:`BatchObs`,
+    :class:`BatchRewards`, (B,) bool arrays and a dict with
+
+    - ``robot_terms`` {term: (B, N)} and ``prey_terms`` {term: (B,)}: this step's reward terms;
+    - ``mode`` (B, N) int8: each robot's controller mode this step (−1 = driven by actions;
+      codes in ``hunting_env.infos.MODE_CODES``);
+    - ``elapsed_steps`` (B,) int: steps of the episode this step belongs to (its length for a
+      world that ended; 0 for a world reset by ``NEXT_STEP``);
+    - ``autoreset`` (B,) bool: worlds reset within this call (their ``obs`` is a first one;
+      with ``NEXT_STEP`` their actions were ignored, rewards and terms are 0);
+    - when a world ended: ``final_obs`` (:class:`BatchObs`, the observations before any reset;
+      rows of worlds that did not end equal ``obs``), ``_final_obs`` (B,) mask of the ended
+      worlds, and ``final_info`` / ``_final_info``: {``metrics``: the episode's metrics
+      (``Metrics.summary``, NaN = did not happen), ``robot_return`` (B, N), ``prey_return``
+      (B,), ``episode_length`` (B,), ``mode`` (B, N) of the last step} stacked in Gymnasium's
+      vector layout (:func:`stack_infos`).
+
+    :attr:`last_episode` holds every world's latest ended episode as flat numeric arrays (the
+    views' ``last_episode_*`` infos, :mod:`hunting_env.infos`). Observations are clipped into
+    their finite bounds (:mod:`hunting_env.bounds`). Returned arrays are fresh copies:
+    modifying them never changes the simulation. A refused call (bad actions or seeds, a bad
+    policy output) raises before anything changes, so it can be retried.
+    """
+
+    def __init__(self, config: HuntingConfig | None = None, num_envs: int = 1, *,
+                 prey: Any = None, robot_policy: Any = None, autoreset: Any = True,
+                 render_mode: str | None = None, **overrides: Any) -> None:
+        check_kwargs("HuntingBatchEnv", overrides,
+                     ("config", "num_envs", "prey", "robot_policy", "autoreset", "render_mode"))
+        kind, prey_obj = ("scripted", None) if prey is None else split_prey(prey)
+        if kind == "scripted" and prey_obj is not None:
+            overrides["prey"] = prey_obj
+        self.cfg = make_config(config, **overrides)
+        if not isinstance(num_envs, (int, np.integer)) or isinstance(num_envs, bool) \
+                or num_envs < 1:
+            raise ValueError(f"num_envs={num_envs!r} is invalid: allowed an integer >= 1")
+        if robot_policy is not None and not is_predictor(robot_policy):
+            raise ValueError(f"robot_policy={robot_policy!r} is invalid: allowed None (the "
+                             "paper's controller) or an object with SB3's predict()")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode={render_mode!r} is invalid: allowed None or "
+                             "'rgb_array'")
+        self.autoreset_mode = autoreset_mode(autoreset)
+        """How ended worlds restart (``gymnasium.vector.AutoresetMode``)."""
+        self.num_envs = int(num_envs)
+        self.n_robots = self.cfg.n_robots
+        self.prey_kind = kind
+        """How the prey is driven: 'scripted', 'agent' (actions) or 'policy' (a predictor)."""
+        self.render_mode = render_mode
+        self.sim = HuntingSim(self.cfg, self.num_envs)
+        b, n = self.num_envs, self.n_robots
+        self.bounds = ObservationBounds(self.cfg)
+        """The finite observation bounds the returned observations are clipped into."""
+        self.robot_obs_size = obs_size(robot_obs_layout(n, self.cfg.obs_obstacles))
+        self.prey_obs_size = obs_size(prey_obs_layout(n, self.cfg.obs_obstacles))
+        self._prey_runner = (PolicyRunner(prey_obj, b, name="prey policy") if kind == "policy"
+                             else None)
+        self._robot_runner = (None if robot_policy is None
+                              else PolicyRunner(robot_policy, b * n, name="robot_policy"))
+        self.robot_return = np.zeros((b, n))
+        """(B, N): each robot's return so far in the current episode."""
+        self.prey_return = np.zeros(b)
+        """(B,): the prey's return so far."""
+        self.episode_info = EpisodeInfo(self.cfg)
+        """Flattens ``Metrics.summary()`` into the ``last_episode_*`` entries."""
+        self.last_episode = {k: np.full(b, v) for k, v in self.episode_info.initial.items()}
+        """{``last_episode_*`` key: (B,) array}: each world's latest ended episode (flat)."""
+        self.mode = np.full((b, n), MODE_EXTERNAL, dtype=np.int8)
+        """(B, N) int8: the ``mode`` codes of the last call (−1 at an episode's start)."""
+        self._pending = np.zeros(b, dtype=bool)  # NEXT_STEP: ended, reset at the next step
+        self._needs_reset = True
+        self._obs: BatchObs | None = None
+        self._camera = WorldCamera(self.cfg, RENDER_SIZE, RENDER_SIZE)
+
+    @property
+    def autoreset(self) -> bool:
+        """True when ended worlds restart by themselves (same or next step). Assigning a bool
+        sets ``autoreset_mode`` to ``SAME_STEP`` (True) or ``DISABLED`` (False)."""
+        return self.autoreset_mode is not AutoresetMode.DISABLED
+
+    @autoreset.setter
+    def autoreset(self, value: Any) -> None:
+        self.autoreset_mode = autoreset_mode(value)
+
+    # -- observations ----------------------------------------------------------------------------
+    @property
+    def obs(self) -> BatchObs:
+        """The current observations, clipped into their bounds (copies)."""
+        if self._obs is None:
+            raise RuntimeError("no observations before reset(); call reset() first")
+        return BatchObs(self._obs.robot.copy(), self._obs.prey.copy())
+
+    def _observe(self) -> None:
+        self._obs = BatchObs(self.bounds.robot.clip(self.sim.robot_obs.copy()),
+                             self.bounds.prey.clip(self.sim.prey_obs.copy()))
+
+    def episode_metrics(self, b: int = 0) -> dict[str, Any]:
+        """World ``b``'s running episode metrics (``Metrics.summary``: NaN = not happened)."""
+        return self.sim.metrics.summary(b)
+
+    # -- reset -----------------------------------------------------------------------------------
+    def reset(self, seed: int | Sequence[int] | None = None, mask: Any = None
+              ) -> tuple[BatchObs, dict[str, Any]]:
+        """Reset every world, or the worlds where ``mask`` (a (B,) bool array) is True.
+
+        ``seed``: None (continue each world's generator, or fresh entropy before the first
+        seeding), an int s (world b gets ``default_rng(s + b)``) or one int per world (only the
+        masked worlds' seeds are used). Returns the observations and an empty info dict."""
+        b = self.num_envs
+        if seed is None or isinstance(seed, (int, np.integer, bool)):
+            s = check_seed(seed, "seed")
+            seeds = None if s is None else [s + i for i in range(b)]
+        elif isinstance(seed, (str, bytes)) or not isinstance(seed, Sequence | np.ndarray):
+            raise TypeError(f"seed={seed!r} is invalid: allowed None, an integer >= 0 or one "
+                            f"per world ({b})")
+        else:
+            seeds = [check_seed(x, f"seed[{i}]") for i, x in enumerate(seed)]
+            if len(seeds) != b:
+                raise ValueError(f"seed has {len(seeds)} entries; expected one per world ({b}) "
+                                 "or a single int")
+        rows = np.arange(b) if mask is None else np.flatnonzero(self._check_mask(mask))
+        sim = self.sim
+        if seeds is not None:
+            for i in rows:
+                # HuntingSim.seed gives world i default_rng(seed + i): offset to get seeds[i].
+                sim.seed(seeds[i] - int(i), index=np.array([i]))
+        if mask is None:
+            sim.reset()
+            self._started(rows, everything=True)
+        else:
+            sim.reset(index=rows)
+            self._started(rows)
+        self._needs_reset = False
+        return self.obs, {}
+
+    def _check_mask(self, mask: Any) -> np.ndarray:
+        m = check_mask(mask, self.num_envs)
+        if self._needs_reset:
+            raise RuntimeError("reset every world once (mask=None) before a masked reset")
+        return m
+
+    def _started(self, rows: np.ndarray, everything: bool = False) -> None:
+        """Worlds ``rows`` have just been reset: clear their episode bookkeeping."""
+        self.robot_return[rows] = 0.0
+        self.prey_return[rows] = 0.0
+        self.mode[rows] = MODE_EXTERNAL
+        self._pending[rows] = False
+        n = self.n_robots
+        if self._prey_runner is not None:
+            self._prey_runner.reset(None if everything else rows)
+        if self._robot_runner is not None:
+            self._robot_runner.reset(None if everything else
+                                     (rows[:, None] * n + np.arange(n)).ravel())
+        self._observe()
+        if self.render_mode is not None and rows.size and rows[0] == 0:
+            self._camera.start(self.sim.state)  # world 0, the rendered one, began an episode
+
+    # -- step ------------------------------------------------------------------------------------
+    def _actions(self, robot_actions: Any, prey_actions: Any
+                 ) -> tuple[np.ndarray | None, np.ndarray | None, list]:
+        """Checked actions of every world and the policies' proposals to commit; raises before
+        anything is changed."""
+        b, n = self.num_envs, self.n_robots
+        robot = None if robot_actions is None else check_actions(robot_actions, (b, n, 2),
+                                                                 "robot actions")
+        prey = None if prey_actions is None else check_actions(prey_actions, (b, 2),
+                                                               "prey actions")
+        if prey is None and self.prey_kind == "agent":
+            raise ValueError(f"prey='agent': step() needs prey_actions of shape ({b}, 2) in "
+                             "[-1, 1]")
+        assert self._obs is not None
+        commits = []
+        if robot is None and self._robot_runner is not None:
+            robot, state = self._robot_runner.propose(self._obs.robot.reshape(b * n, -1))
+            robot = robot.reshape(b, n, 2)
+            commits.append((self._robot_runner, state))
+        if prey is None and self._prey_runner is not None:
+            prey, state = self._prey_runner.propose(self._obs.prey.copy())
+            commits.append((self._prey_runner, state))
+        return robot, prey, commits
+
+    def step(self, robot_actions: np.ndarray | None = None,
+             prey_actions: np.ndarray | None = None
+             ) -> tuple[BatchObs, BatchRewards, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Advance every world one control step (``cfg.dt`` s); see the class docstring."""
+        if self._needs_reset:
+            raise RuntimeError("step() called before reset(); call reset() first")
+        sim, b = self.sim, self.num_envs
+        if self.autoreset_mode is AutoresetMode.DISABLED and sim.done.any():
+            ended = np.flatnonzero(sim.done).tolist()
+            raise RuntimeError(f"world(s) {ended} ended (terminated or truncated); call reset() "
+                               "before stepping again")
+        robot, prey, commits = self._actions(robot_actions, prey_actions)
+        for runner, state in commits:
+            runner.commit(state)
+        pending, self._pending = self._pending, np.zeros(b, dtype=bool)
+
+        out = sim.step(robot, prey)  # pending worlds step too; their results are discarded
+        state = sim.state
+        assert state is not None
+        self.robot_return += out.robot_reward
+        self.prey_return += out.prey_reward
+        step_mode = np.where(pending[:, None], MODE_EXTERNAL, sim.memory.mode).astype(np.int8)
+        self.mode = step_mode.copy()
+        elapsed = np.where(pending, 0, state.steps)
+        self._observe()
+        obs = self.obs
+        terminated, truncated = out.terminated & ~pending, out.truncated & ~pending
+        robot_terms, prey_terms = out.robot_terms, out.prey_terms
+        if self.render_mode is not None:
+            self._camera.record(state)
+
+        infos: dict[str, Any] = {}
+        done = terminated | truncated
+        if done.any():
+            idx = np.flatnonzero(done)
+            rows = []
+            for i in idx:
+                summary = sim.metrics.summary(int(i))
+                rows.append({"metrics": summary, "robot_return": self.robot_return[i].copy(),
+                             "prey_return": float(self.prey_return[i]),
+                             "episode_length": int(elapsed[i]), "mode": step_mode[i]})
+                for k, v in self.episode_info.flat(summary, int(elapsed[i])).items():
+                    self.last_episode[k][i] = v
+            infos["final_obs"], infos["_final_obs"] = obs, done.copy()
+            infos["final_info"], infos["_final_info"] = stack_infos(idx, rows, b), done.copy()
+
+        reset = pending.copy()
+        if self.autoreset_mode is AutoresetMode.SAME_STEP:
+            reset |= done
+        elif self.autoreset_mode is AutoresetMode.NEXT_STEP:
+            self._pending = done.copy()
+        if reset.any():
+            idx = np.flatnonzero(reset)
+            sim.reset(index=idx)
+            self._started(idx)
+            obs = self.obs
+        if pending.any():  # the ignored step of the worlds reset now: nothing happened
+            rewards = BatchRewards(np.where(pending[:, None], 0.0, out.robot_reward),
+                                   np.where(pending, 0.0, out.prey_reward))
+            robot_terms = {k: np.where(pending[:, None], 0.0, v) for k, v in robot_terms.items()}
+            prey_terms = {k: np.where(pending, 0.0, v) for k, v in prey_terms.items()}
+        else:
+            rewards = BatchRewards(out.robot_reward, out.prey_reward)
+        infos.update(robot_terms=robot_terms, prey_terms=prey_terms, mode=step_mode,
+                     elapsed_steps=elapsed, autoreset=reset)
+        return obs, rewards, terminated.copy(), truncated.copy(), infos
+
+    # -- rendering -------------------------------------------------------------------------------
+    def render(self) -> np.ndarray | None:
+        """World 0 as a (700, 700, 3) uint8 RGB frame with its last ``TRAIL_LENGTH`` positions
+        as trails; None (with a warning) when ``render_mode`` is None."""
+        if self.render_mode is None:
+            logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
+            return None
+        if self._needs_reset:
+            raise RuntimeError("render() called before reset(); call reset() first")
+        assert self.sim.state is not None
+        return self._camera.frame(self.sim.state, self.mode[0])
+
+    def close(self) -> None:
+        """Release the renderer (and its window, if it opened one)."""
+        self._camera.close()

@@ -1,0 +1,210 @@
+"""Native Stable-Baselines3 ``VecEnv`` adapters over a :class:`~hunting_env.batch.HuntingBatchEnv`
+(this module imports SB3, hence torch: import it only to train with SB3)::
+
+    from hunting_env.sb3 import PredatorsSB3VecEnv
+    venv = PredatorsSB3VecEnv(num_envs=64, prey="apollonius", seed=0)
+    PPO("MlpPolicy", venv, seed=0).learn(100_000)
+
+They follow SB3's own ``VecEnv`` contract (not Gymnasium's): same-step autoreset, per-row info
+dicts with ``"TimeLimit.truncated"``, and on done rows ``"terminal_observation"`` and Monitor's
+``"episode" = {"r", "l", "t"}`` — keys SB3 reserves for exactly this — plus the flat
+``last_episode_*`` metrics of :mod:`hunting_env.infos`.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from gymnasium import logger
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import VecEnv
+
+from .batch import HuntingBatchEnv
+from .checks import check_kwargs, check_seed
+from .core.config import HuntingConfig
+from .views import PreyView, RobotRowsView, View, predators_prey, prey_escape_overrides
+
+_OWN = ("num_envs", "config", "seed", "render_mode")
+
+
+class _HuntingSB3VecEnv(VecEnv):
+    _view_cls: type[View] = View
+
+    def __init__(self, num_envs: int, config: HuntingConfig | None, seed: int | None,
+                 render_mode: str | None, batch_kwargs: dict[str, Any],
+                 overrides: dict[str, Any], own: tuple[str, ...]) -> None:
+        check_kwargs(type(self).__name__, overrides, own)
+        check_seed(seed, "seed")
+        self.batch = HuntingBatchEnv(config, num_envs, render_mode=render_mode,
+                                     **batch_kwargs, **overrides)
+        self.cfg = self.batch.cfg
+        self._view = self._view_cls(self.batch)
+        self._k = self._view.rows_per_env
+        self._actions: np.ndarray | None = None
+        self._t_start = time.time()
+        super().__init__(self._view.num_rows, self._view.observation_space,
+                         self._view.action_space)
+        self._next_seed = seed
+
+    # seeding: one base seed for the batch (world b gets seed + b), used at the next reset
+    def seed(self, seed: int | None = None) -> list[int | None]:
+        """Seed the next ``reset()``: world b gets ``seed + b`` (rows of one world share its
+        seed). None draws a random base seed. Returns the seed of every row."""
+        if seed is None:
+            seed = int(np.random.default_rng().integers(0, np.iinfo(np.uint32).max))
+        check_seed(seed, "seed")
+        self._next_seed = int(seed)
+        return [self._next_seed + row // self._k for row in range(self.num_envs)]
+
+    def reset(self) -> np.ndarray:
+        if any(self._options):
+            raise ValueError(f"options {self._options[0]!r} are invalid: these envs take no "
+                             "reset options")
+        obs, _ = self.batch.reset(seed=self._next_seed)
+        self._next_seed = None
+        self._reset_seeds()
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return self._view.observe(obs)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        self._actions = np.asarray(actions)
+
+    def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict]]:
+        if self._actions is None:
+            raise RuntimeError("step_wait() called without step_async(actions)")
+        view, k = self._view, self._k
+        actions, self._actions = self._actions, None  # consumed even if rejected below
+        drive = view.drive(actions)
+        obs, rewards, terminated, truncated, binfo = self.batch.step(**drive)
+        dones = np.repeat(terminated | truncated, k)
+        infos: list[dict[str, Any]] = [{"TimeLimit.truncated": False}
+                                       for _ in range(self.num_envs)]
+        if "_final_obs" in binfo:
+            last = view.observe(binfo["final_obs"])
+            fi = binfo["final_info"]
+            returns = view.episode_return(fi)
+            t = round(time.time() - self._t_start, 6)
+            for b in np.flatnonzero(binfo["_final_obs"]):
+                metrics = {key: v[b].item() for key, v in self.batch.last_episode.items()}
+                length = int(fi["episode_length"][b])
+                # SB3's flag: cut by the time limit, not ended by the MDP (bootstrap).
+                cut = bool(truncated[b] and not terminated[b])
+                for j in range(k):
+                    row = b * k + j
+                    infos[row] = {"TimeLimit.truncated": cut,
+                                  "terminal_observation": last[row],
+                                  "episode": {"r": round(float(returns[b, j]), 6),
+                                              "l": length, "t": t},
+                                  **metrics}
+        return (view.observe(obs), view.reward(rewards).astype(np.float32), dones, infos)
+
+    def close(self) -> None:
+        self.batch.close()
+
+    def get_images(self) -> list[np.ndarray | None]:
+        """World 0's frame only (one image, so ``render()`` returns it untiled)."""
+        if self.render_mode != "rgb_array":
+            logger.warn(f"get_images() needs render_mode='rgb_array', not "
+                        f"{self.render_mode!r}")
+            return [None]
+        return [self.batch.render()]
+
+    # The worlds share one batched env object: attributes and methods are those of
+    # ``self.batch`` (a HuntingBatchEnv), the same for every row.
+    def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+        """``getattr(self.batch, attr_name)`` for each requested row (shared by all rows)."""
+        value = getattr(self.batch, attr_name)
+        return [value for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+        """Set an attribute of the shared batched env; only for all rows at once."""
+        rows = set(self._get_indices(indices))
+        if rows != set(range(self.num_envs)):
+            raise ValueError("set_attr applies to all rows at once (indices=None): the "
+                             "worlds share one batched environment")
+        setattr(self.batch, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: Any = None,
+                   **method_kwargs: Any) -> list[Any]:
+        """Call a method of the shared batched env once (it acts on every world) and
+        return its result for each requested row."""
+        result = getattr(self.batch, method_name)(*method_args, **method_kwargs)
+        return [result for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
+        """True for SB3's ``Monitor`` only: the adapter writes Monitor's
+        ``info["episode"] = {"r", "l", "t"}`` itself."""
+        return [wrapper_class is Monitor for _ in self._get_indices(indices)]
+
+class PredatorsSB3VecEnv(_HuntingSB3VecEnv):
+    """Stable-Baselines3 ``VecEnv`` for shared-parameter predators: one row per robot per
+    world (``num_envs × n_robots`` rows; row ``b·N + i`` is robot i of world b).
+
+    Each row observes its robot's local view (D,) (the paper controller's senses, see
+    ``PredatorsEnv``), acts with a normalised egocentric velocity (2,) in [−1, 1] and gets its
+    robot's own reward (its terms in ``hunting_env.core.rewards``). All robots of a world
+    share ``done``. The prey is a scripted model (default ``'apollonius'``) or ``prey=`` an
+    object with SB3's ``predict()`` over prey observations.
+
+    SB3 contract: ``infos[row]["TimeLimit.truncated"]`` is True only when the episode was
+    cut by ``max_cycles`` (not when it terminated); on done rows,
+    ``infos[row]["terminal_observation"]`` is the row's last observation (the returned one
+    is already the next episode's first), ``infos[row]["episode"] = {"r", "l", "t"}``
+    (Monitor's: return, length in steps, wall time s since creation) and the flat
+    ``last_episode_*`` metrics of the episode (:mod:`hunting_env.infos`). ``seed(s)`` (SB3
+    calls it for ``PPO(..., seed=s)``) seeds the next ``reset()``: world b gets s + b.
+    ``render()`` (with ``render_mode='rgb_array'``) returns world 0's frame.
+    ``get_attr``/``set_attr``/``env_method`` act on the shared :class:`HuntingBatchEnv`
+    (``.batch``).
+
+    Args:
+        num_envs: B, the number of worlds (rows = B × n_robots).
+        config: a ``HuntingConfig`` (default ``HuntingConfig()``).
+        prey: a scripted model name (replaces ``config.prey``) or a predictor.
+        seed: seed of the first ``reset()`` (None: fresh entropy unless ``seed()`` is
+            called).
+        render_mode: None or ``'rgb_array'``.
+        **overrides: configuration fields (``make_config``).
+    """
+
+    _view_cls = RobotRowsView
+
+    def __init__(self, num_envs: int = 1, config: HuntingConfig | None = None, *,
+                 prey: Any = "apollonius", seed: int | None = None,
+                 render_mode: str | None = None, **overrides: Any) -> None:
+        super().__init__(num_envs, config, seed, render_mode,
+                         {"prey": predators_prey(prey)}, overrides, (*_OWN, "prey"))
+
+
+class PreySB3VecEnv(_HuntingSB3VecEnv):
+    """Stable-Baselines3 ``VecEnv`` for a learned prey: one row per world.
+
+    Each row observes the prey's view (Dp,), acts with its desired velocity (2,) in [−1, 1]
+    (own frame, fraction of ``prey_speed``) and gets the prey's reward (survival per step,
+    penalties for enclosure or capture). The robots run the paper's controller or
+    ``robot_policy`` (an object with SB3's ``predict()`` over robot observation rows
+    (B·N, D), e.g. a ``PredatorsSB3VecEnv``-trained model).
+
+    SB3 contract, seeding, rendering and attributes: as for ``PredatorsSB3VecEnv``.
+
+    Args:
+        num_envs: B, the number of worlds (= rows).
+        config: a ``HuntingConfig`` (default ``HuntingConfig()``).
+        robot_policy: None (the paper's controller) or a predictor over robot rows.
+        seed: seed of the first ``reset()``.
+        render_mode: None or ``'rgb_array'``.
+        **overrides: configuration fields (``make_config``); not ``prey``.
+    """
+
+    _view_cls = PreyView
+
+    def __init__(self, num_envs: int = 1, config: HuntingConfig | None = None, *,
+                 robot_policy: Any = None, seed: int | None = None,
+                 render_mode: str | None = None, **overrides: Any) -> None:
+        prey_escape_overrides(overrides)
+        super().__init__(num_envs, config, seed, render_mode,
+                         {"prey": "agent", "robot_policy": robot_policy}, overrides,
+                         (*_OWN, "robot_policy"))
+
