@@ -131,6 +131,6 @@ def check_flat(info: Mapping[str, Any], where: str = "info") -> None:
     for k, v in info.items():
         assert isinstance(k, str) and k not in RESERVED_KEYS and not k.startswith("_final"), \
             f"{where}: reserved key {k!r}"
-        assert isinstance(v, (int, float)) and not isinstance(v, bool), \
-            f"{where}[{k!r}] = {v!r} is not a Python int or float"
+        assert isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(
+            v, (bool, np.bool_)), f"{where}[{k!r}] = {v!r} is not a number"
         assert math.isfinite(v), f"{where}[{k!r}] = {v!r} is not finite"

@@ -424,3 +424,30 @@ def test_importing_the_vector_module_does_not_import_torch() -> None:
             "vectorization_mode='vector_entry_point').reset(seed=0); "
             "bad = {'torch', 'stable_baselines3'} & set(sys.modules); assert not bad, bad")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# -- bounded memory while rendering ---------------------------------------------------------------
+def test_rendering_envs_keep_bounded_trails() -> None:
+    """With render_mode='rgb_array' every env keeps at most TRAIL_LENGTH positions per body,
+    however long the episode and whether or not render() is ever called."""
+    pytest.importorskip("hunting_env.render")
+    from hunting_env import hunting_v1
+    from hunting_env.gym_envs import PredatorsEnv
+    from hunting_env.trails import TRAIL_LENGTH
+
+    steps = 3 * TRAIL_LENGTH  # the robots stand still: nothing ends the episodes
+    batch = HuntingBatchEnv(num_envs=2, render_mode="rgb_array", max_cycles=10 * steps)
+    gym_env = PredatorsEnv(render_mode="rgb_array", max_cycles=10 * steps)
+    par = hunting_v1.parallel_env(render_mode="rgb_array", max_cycles=10 * steps)
+    batch.reset(seed=0)
+    gym_env.reset(seed=0)
+    par.reset(seed=0)
+    for _ in range(steps):
+        batch.step(np.zeros((2, 4, 2)))
+        gym_env.step(np.zeros(8, np.float32))
+        par.step({a: np.zeros(2, np.float32) for a in par.agents})
+    for env, camera in ((batch, batch._camera), (gym_env.batch, gym_env.batch._camera),
+                        (par, par._camera)):
+        assert len(camera.robot_trail) == len(camera.prey_trail) == TRAIL_LENGTH
+        np.testing.assert_array_equal(camera.prey_trail[-1], env.sim.state.prey_pos[0])
+        assert env.render().shape == (700, 700, 3)  # the frame draws the last TRAIL_LENGTH

@@ -1,0 +1,94 @@
+"""The infos contract of every view: flat, numeric, finite, the same keys from reset on, no
+reserved keys; episode metrics derived generically from ``Metrics.summary()`` (a new metric
+flows through without edits)."""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import hunting_env  # noqa: F401  (registers the ids)
+from hunting_env import hunting_v1
+from hunting_env.core.config import make_config
+from hunting_env.core.state import Metrics
+from hunting_env.infos import LENGTH_KEY, NOT_HAPPENED, EpisodeInfo, check_flat
+
+
+def test_summary_rules() -> None:
+    info = EpisodeInfo(make_config(n_robots=3, scenario="random", n_obstacles=0))
+    fresh = info.initial
+    assert fresh[LENGTH_KEY] == 0
+    assert fresh["last_episode_enclosed"] == 0 and isinstance(fresh["last_episode_enclosed"], int)
+    assert [k for k in fresh if k.startswith("last_episode_time_to_l0_")] == [
+        "last_episode_time_to_l0_0", "last_episode_time_to_l0_0_valid",
+        "last_episode_time_to_l0_1", "last_episode_time_to_l0_1_valid",
+        "last_episode_time_to_l0_2", "last_episode_time_to_l0_2_valid"]
+    # NaN / inf in a fresh episode ("not happened") → the sentinel and a flag
+    assert fresh["last_episode_time_to_enclose"] == NOT_HAPPENED
+    assert fresh["last_episode_time_to_enclose_valid"] == 0
+    assert fresh["last_episode_min_obstacle_clearance_valid"] == 0  # no obstacles at all
+    assert "last_episode_path_length_valid" not in fresh  # always a real value
+    check_flat(fresh)
+    summary = {**Metrics.fresh(1, 3, 0).summary(0), "time_to_enclose": 4.5, "enclosed": True}
+    flat = info.flat(summary, length=45)
+    assert flat["last_episode_time_to_enclose"] == 4.5
+    assert flat["last_episode_time_to_enclose_valid"] == 1 and flat["last_episode_enclosed"] == 1
+    assert list(flat) == list(fresh) == list(info.keys)
+    with pytest.raises(ValueError, match="changed its keys"):
+        info.flat({**summary, "surprise": 1.0}, 3)
+
+
+def test_a_new_metric_flows_through_every_view(monkeypatch: pytest.MonkeyPatch) -> None:
+    original = Metrics.summary
+
+    def summary(self, b: int = 0):  # what another engineer adds to Metrics.summary()
+        out = original(self, b)
+        t = float(self.time_to_contact[b])
+        return {**out, "new_flag": bool(np.isfinite(t)), "new_time": t,
+                "new_per_robot": [1.5] * self.path_length.shape[1],
+                "new_group": {"a": 2, "b": math.inf}}
+
+    monkeypatch.setattr(Metrics, "summary", summary)
+    new = {"last_episode_new_flag", "last_episode_new_time", "last_episode_new_time_valid",
+           "last_episode_new_per_robot_0", "last_episode_new_per_robot_3",
+           "last_episode_new_group_a", "last_episode_new_group_b",
+           "last_episode_new_group_b_valid"}
+    env = hunting_v1.parallel_env(max_cycles=3, capture="contact")
+    _, infos = env.reset(seed=0)
+    assert new <= set(infos["robot_0"])
+    while env.agents:
+        *_, infos = env.step({a: np.zeros(2) for a in env.agents})
+    check_flat(infos["robot_0"])
+    assert infos["robot_0"]["last_episode_new_group_b"] == NOT_HAPPENED
+    single = gym.make("hunting_env/Predators-v1", max_cycles=3)
+    _, info = single.reset(seed=0)
+    assert new <= set(info)
+    vec = gym.make_vec("hunting_env/PreyEscape-v1", num_envs=2,
+                       vectorization_mode="vector_entry_point", max_cycles=3)
+    _, vinfo = vec.reset(seed=0)
+    assert new <= set(vinfo) and {f"_{k}" for k in new} <= set(vinfo)
+
+
+def test_a_non_numeric_metric_is_refused_clearly(monkeypatch: pytest.MonkeyPatch) -> None:
+    original = Metrics.summary
+    monkeypatch.setattr(Metrics, "summary", lambda self, b=0: {**original(self, b), "who": "x"})
+    with pytest.raises(TypeError, match="metric 'last_episode_who' = 'x'.*cannot be an info"):
+        hunting_v1.parallel_env()
+
+
+@pytest.mark.parametrize("env_id", ["hunting_env/PreyEscape-v1", "hunting_env/Predators-v1"])
+def test_gym_infos_keep_their_keys_and_types(env_id: str) -> None:
+    env = gym.make(env_id, max_cycles=4, scenario="random")
+    _, first = env.reset(seed=0)
+    check_flat(first)
+    for t in range(9):
+        *_, term, trunc, info = env.step(env.action_space.sample())
+        check_flat(info, f"step {t}")
+        assert list(info) == list(first)
+        assert all(type(info[k]) is type(first[k]) for k in info)  # int stays int
+        if term or trunc:
+            _, again = env.reset()
+            assert list(again) == list(first)
