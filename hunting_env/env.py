@@ -75,15 +75,20 @@ class HuntingEnv(ParallelEnv):
     most ``prey_turn_rate`` rad/s. A zero vector stops the body and keeps its heading.
 
     ``step(actions)`` needs an action for every agent in ``env.agents``: a missing or unknown
-    agent, an action that is not numeric, not of shape ``(2,)``, or contains NaN/inf raises
-    ``ValueError`` naming the agent.
+    agent, an action that is not numeric (strings, complex and object arrays included), ragged,
+    not of shape ``(2,)``, or contains NaN/inf raises ``ValueError`` naming the agent — before
+    anything changes, so the same step can be retried (the AEC view checks each agent's action
+    at its own turn).
 
     ## Observation Space
 
     ``Box(float32)`` per agent, egocentric (x ahead, y left). L = ``obs_length_scale`` (10 m by
     default), V = ``robot_speed``, K = ``obs_obstacles``, N = ``n_robots``. Slices are named in
     ``hunting_env.core.observe.robot_obs_layout(N, K)`` / ``prey_obs_layout(N, K)``; use those
-    names, not offsets. Bounds are ±inf where a value is unbounded on the plane.
+    names, not offsets. Every bound is finite (``hunting_env.bounds``): where physics bounds a
+    value the box says so; relative positions, ranges, radii and wall distances, unbounded on
+    the open plane, are clipped to ±P with P = ``OBS_POSITION_LIMIT`` = 100 (in units of L: 1 km
+    by default, beyond any default episode), an (x, y) pair by scaling so its bearing is kept.
 
     Robot observation (size 9 + 4K + 6(N−1)) — what the paper's controller senses:
 
@@ -91,20 +96,20 @@ class HuntingEnv(ParallelEnv):
     |---------------------|--------|-------------------------------------------------|----------|
     | `self_speed`        | 1      | own speed (m/s / V)                             | [0, 1]   |
     | `self_in_formation` | 1      | 1 in circle-formation mode (a)                  | [0, 1]   |
-    | `prey_pos`          | 2      | prey x, y relative to the robot (m / L)         | ±inf     |
-    | `prey_range`        | 1      | distance to the prey (m / L)                    | [0, inf) |
-    | `prey_vel`          | 2      | prey vx, vy (m/s / V)                           | ±inf (b) |
+    | `prey_pos`          | 2      | prey x, y relative to the robot (m / L)         | ±P       |
+    | `prey_range`        | 1      | distance to the prey (m / L)                    | [0, P]   |
+    | `prey_vel`          | 2      | prey vx, vy (m/s / V)                           | ±s (b)   |
     | `formation_gaps`    | 2      | angular gaps ccw, cw (rad / 2π) (c)             | [0, 1]   |
     | `obstacles`         | 4K     | per obstacle: x, y, radius (m / L), present (d) | (e)      |
     | `others`            | 6(N−1) | per robot: x, y (m / L), vx, vy (m/s / V),      | (f)      |
     |                     |        | in_formation, lower_index (flags)               |          |
 
     (a) latched when the range to the prey is ≤ l0 (``formation_radius``), released beyond
-    ``formation_exit_factor``·l0. (b) at most ``prey_speed``/V in size, which may exceed 1.
+    ``formation_exit_factor``·l0. (b) s = ``prey_speed``/V, which may exceed 1.
     (c) around the prey, from this robot to the nearest robots in formation mode; 1 = none.
     (d) the K obstacles with the nearest surface, nearest first; ``present`` is 1 for a real
-    obstacle and the record is all zeros otherwise. (e) x, y: ±inf; radius: [0, inf); present:
-    [0, 1]. (f) the other robots in ascending index order; x, y: ±inf; vx, vy: [−1, 1]; flags
+    obstacle and the record is all zeros otherwise. (e) x, y: ±P; radius: [0, P]; present:
+    [0, 1]. (f) the other robots in ascending index order; x, y: ±P; vx, vy: [−1, 1]; flags
     [0, 1]; ``lower_index`` is 1 when the other robot has the lower index (the priority
     tie-break of the avoidance rule).
 
@@ -116,17 +121,17 @@ class HuntingEnv(ParallelEnv):
     | `robots`     | 5N   | per robot in index order: x, y (m / L), vx, vy (m/s / V), | (g)    |
     |              |      | in_formation (flag)                                       |        |
     | `obstacles`  | 4K   | as for robots, seen from the prey                         | (e)    |
-    | `walls`      | 4    | distance to the x_min, x_max, y_min, y_max walls (m / L); | ±inf   |
+    | `walls`      | 4    | distance to the x_min, x_max, y_min, y_max walls (m / L); | ±P     |
     |              |      | zeros without an ``arena``                                |        |
 
-    (g) x, y: ±inf; vx, vy: [−1, 1]; in_formation: [0, 1].
+    (g) x, y: ±P; vx, vy: [−1, 1]; in_formation: [0, 1].
 
     ``state()`` (``state_space``): every robot observation in index order, then the prey's,
     concatenated (size N·D_robot + D_prey) — a global view for centralised critics.
 
     ## Rewards
 
-    Per robot (each term also in ``infos[robot]["reward_terms"]``; weights are config fields):
+    Per robot (each term also in ``infos[robot]["reward_<term>"]``; weights are config fields):
 
     - ``progress``: ``reward_progress`` × reduction of max(range − l0, 0) / (robot_speed·dt):
       about +1 per step at full speed straight at the prey.
@@ -137,27 +142,45 @@ class HuntingEnv(ParallelEnv):
     - ``obstacle``: −``reward_obstacle`` per obstacle contact onset.
     - ``time``: −``reward_time`` per step.
 
-    Prey (``prey="agent"``; terms in ``infos["prey"]["reward_terms"]``): ``survive``
+    Prey (``prey="agent"``; terms in ``infos["prey"]["reward_<term>"]``): ``survive``
     +``reward_time`` per step, ``enclosed`` −``reward_enclose`` and ``captured``
     −``reward_capture`` on those events.
 
     ## Episode End
 
+    <!-- v1 "Episode End" text: from the events work (issue 8); replaces the two items below. -->
     - Termination (all agents): with ``capture="enclosure"`` (default) when the enclosure holds
       for ``enclose_hold_time`` s — every robot in formation mode, max |ρi − l0| ≤
       ``enclose_radius_tol`` and every angular gap within ``enclose_gap_tol`` of 2π/N; with
       ``capture="contact"`` at the first robot–prey contact.
     - Truncation (all agents): after ``max_cycles`` steps without termination.
 
-    On the final step every agent's info carries ``"episode"``: the core's metrics
-    (``enclosed``, ``time_to_enclose``, ``captured``, ``time_to_contact``, ``min_separation``,
-    ``min_obstacle_clearance``, ``robot_collisions``, ``obstacle_collisions``, ``path_length``,
-    ``prey_path_length``, ``time_to_l0``; times in s, NaN when it did not happen). Then
-    ``env.agents`` is empty and ``step()`` raises ``RuntimeError`` until ``reset()``.
+    After the step that ends the episode ``env.agents`` is empty and ``step()`` raises
+    ``RuntimeError`` until ``reset()``.
 
-    Every robot info also has ``"mode"`` (the controller mode name from
-    ``hunting_env.core.state.MODE_NAMES``, or ``"external"`` for a robot driven by actions —
-    always the case here) and ``"in_formation"``.
+    ## Infos
+
+    Flat and numeric (Python ``int``/``float``, never NaN or inf), with the same keys from
+    ``reset()`` on, and no key another library reserves (``episode``,
+    ``terminal_observation``, ``final_info``, …) — see ``hunting_env.infos``:
+
+    - every robot: ``mode`` (int code: −1 driven by actions — always the case here — or no step
+      yet; 0 tracking, 1 obstacle, 2 avoidance, 3 formation: ``hunting_env.infos.MODE_CODES``),
+      ``in_formation`` (0/1) and ``reward_<term>`` for each reward term of this step (0 at
+      reset);
+    - the prey (``prey="agent"``): ``reward_<term>``;
+    - every agent: ``last_episode_<metric>``, the metrics of the latest episode that ended
+      (``Metrics.summary()`` flattened: ``enclosed``, ``time_to_enclose``, ``captured``,
+      ``time_to_contact``, ``min_separation``, ``min_obstacle_clearance``,
+      ``robot_collisions``, ``obstacle_collisions``, ``path_length``, ``prey_path_length``,
+      ``time_to_l0_<i>``, … in s, m and counts; bools 0/1). A metric that may not happen has a
+      ``<key>_valid`` flag and the value −1.0 when it did not; ``last_episode_length`` is the
+      episode's length in steps (0 before any episode has ended). They change on the step an
+      episode ends and are repeated by the next ``reset()``, so wrappers that replace the last
+      step's infos with the reset's (SuperSuit's vector env) keep them.
+
+    ``episode_metrics()`` returns the current episode's metrics unflattened (NaN = not
+    happened), live during the episode and until the next ``reset()``.
 
     ## Arguments
 
@@ -175,14 +198,23 @@ class HuntingEnv(ParallelEnv):
     - ``**overrides``: any ``HuntingConfig`` field (``n_robots``, ``robot_speed``,
       ``prey_speed``, ``scenario``, ``n_obstacles``, ``obstacles``, ``robot_radius``,
       ``formation_radius``, ``dt``, ``max_cycles``, ``capture``, reward weights, …) or
-      controller field. An unknown name raises ``TypeError``; a bad value raises ``ValueError``
+      controller field. An unknown name raises ``TypeError`` worded as Python words it
+      (``HuntingEnv() got an unexpected keyword argument 'x'``, so clients probing optional
+      keywords recognise it) and listing the allowed names; a bad value raises ``ValueError``
       naming the field and the allowed range.
 
     ``reset(seed=s)`` seeds the world's generator (same seed ⇒ identical rollouts, step for
-    step); ``reset()`` continues it. ``options`` is accepted and unused.
+    step); ``reset()`` continues it; a seed other than None or an integer >= 0 (``1.5``,
+    ``True``, ``-1``) raises before anything is reset. ``options`` is accepted and unused.
 
     ## Version History
 
+    - v1: infos flat and numeric with the same keys from reset on (``last_episode_*`` replaces
+      the final step's nested ``"episode"`` dict; ``mode`` is an int code, not a name; reward
+      terms are ``reward_<term>`` keys); finite observation bounds with clipping beyond
+      ``OBS_POSITION_LIMIT`` (the layout is unchanged); every bad input refused before anything
+      changes.
+      <!-- v1 changes of the episode end and events (issue 8) go here. -->
     - v0: initial release.
     """
 

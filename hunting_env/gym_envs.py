@@ -115,9 +115,12 @@ class PreyEscapeEnv(_HuntingGymEnv):
     keeps its heading.
 
     ## Observation Space
-    ``Box(-inf, inf, (1 + 5N + 4K + 4,), float32)``, egocentric in the prey's frame (x ahead),
+    ``Box(low, high, (1 + 5N + 4K + 4,), float32)``, egocentric in the prey's frame (x ahead),
     lengths divided by ``obs_length_scale`` (10 m), velocities by ``robot_speed``; K =
-    ``obs_obstacles``. With the defaults (N = 4, K = 2) the shape is (33,):
+    ``obs_obstacles``. Every bound is finite: speeds and flags [0, 1], robot velocities
+    [−1, 1], positions, radii and wall distances ±100 (clipped there, bearings kept; see
+    ``hunting_env.bounds`` and the PettingZoo env's table). With the defaults (N = 4, K = 2) the
+    shape is (33,):
 
     | Index          | Observation                                                     |
     |----------------|-----------------------------------------------------------------|
@@ -131,7 +134,7 @@ class PreyEscapeEnv(_HuntingGymEnv):
     ## Rewards
     Per step (weights from the config): ``+reward_time`` (0.01) for surviving,
     ``−reward_enclose`` (10) on the step the enclosure becomes held, ``−reward_capture`` (10)
-    on the first robot contact. ``info["reward_terms"]`` has each term.
+    on the first robot contact. ``info["reward_<term>"]`` has each term.
 
     ## Starting State
     ``scenario='random'`` (default): robots on a ring 10–18 m around the prey, 2 random
@@ -148,15 +151,30 @@ class PreyEscapeEnv(_HuntingGymEnv):
     - Truncation: after ``min(max_cycles, max_episode_steps)`` steps (600 by default). The core
       counts ``max_cycles``; ``gym.make``'s ``TimeLimit`` (the registry's 600, or
       ``max_episode_steps=``) counts the same steps, so only the smaller one can end an episode
-      and truncation is reported once. To lengthen episodes pass both, e.g.
-      ``gym.make(id, max_cycles=1000, max_episode_steps=1000)``. As with ``TimeLimit``,
+      and truncation is reported once. To lengthen episodes pass both,
+      e.g. ``gym.make(id, max_cycles=1000, max_episode_steps=1000)``. As with ``TimeLimit``,
       ``truncated`` is also True when the limit falls on the terminating step.
 
-    ``info`` every step: ``reward_terms`` and ``mode`` (N,), the robots' controller modes
-    (``core.state.MODE_NAMES``); on the last step also ``metrics``, the episode's metrics
-    (enclosed, time to enclose, min separation, obstacle clearance, collisions, path lengths,
-    time to l0 per robot, …; NaN = did not happen). A ``TimeLimit`` shorter than ``max_cycles``
-    ends episodes the env does not see end, without ``metrics``: prefer ``max_cycles``.
+    ## Infos
+    Flat, with the same keys from ``reset()`` on, every value a NumPy scalar (``np.int64`` or
+    ``np.float64``, never NaN or inf; what the vector envs stack and TorchRL's info reader
+    expects), no reserved key (``episode``, ``final_info``, …; see ``hunting_env.infos``):
+
+    - ``reward_<term>``: this step's reward terms (0 at reset);
+    - ``mode_<i>``: robot i's controller mode code (−1 driven by actions or no step yet,
+      0 tracking, 1 obstacle, 2 avoidance, 3 formation: ``hunting_env.infos.MODE_CODES``);
+    - ``last_episode_<metric>``: the latest ended episode's metrics (enclosed, time to enclose,
+      captured, time to contact, min separation, obstacle clearance, collisions, path lengths,
+      ``time_to_l0_<i>`` per robot, …; bools 0/1; a metric that may not happen has a
+      ``<key>_valid`` flag and −1.0 when it did not; ``last_episode_length`` in steps, 0 before
+      any episode ended). They change on the step an episode ends and are repeated by the next
+      ``reset()`` (what a next-step autoreset returns). A ``TimeLimit`` shorter than
+      ``max_cycles`` (``gym.make(id, max_episode_steps=n)``: the env never sees ``n``) ends
+      episodes the env does not see end, without their metrics: prefer ``max_cycles=n`` (the
+      vector entry point does get ``max_episode_steps`` and lowers ``max_cycles`` itself).
+
+    ``episode_metrics()`` (on ``env.unwrapped``) gives the current episode's metrics unflattened
+    (NaN = not happened).
 
     ## Arguments
     ```python
@@ -165,15 +183,26 @@ class PreyEscapeEnv(_HuntingGymEnv):
     ```
     - ``config``: a ``HuntingConfig`` (default ``HuntingConfig()``); ``overrides`` replace its
       fields (``n_robots=``, ``scenario='paper'``, ``capture='contact'``, ``prey_speed=``, …);
-      an unknown name raises ``TypeError``, a bad value ``ValueError``. ``prey`` is not allowed
-      (the prey is the learner).
+      an unknown name raises ``TypeError`` worded as Python does (``PreyEscapeEnv() got an
+      unexpected keyword argument 'x'``, so clients probing optional keywords such as TorchRL's
+      ``frameskip`` recognise it), a bad value ``ValueError``. ``prey`` is not allowed (the prey
+      is the learner).
     - ``render_mode``: None or ``'rgb_array'`` (700 × 700 × 3 uint8 frames, fixed camera per
       episode, trails).
     - ``robot_policy``: None (the paper's controller) or any object with SB3's ``predict()`` over
       robot observation rows (N, D) → (N, 2), e.g. a model trained on Predators rows.
     - ``max_episode_steps``: lowers the time limit (see Episode End); None or −1 = none.
 
+    Bad actions (NaN/inf, non-numeric, wrongly shaped), seeds (``1.5``, ``True``, ``-1``) and
+    ``robot_policy`` outputs raise before anything changes; ``step()`` after the end raises
+    until ``reset()``.
+
     ## Version History
+    - v1: flat numeric infos with the same keys from reset on (``reward_<term>``, ``mode_<i>``,
+      ``last_episode_*`` replace the nested ``reward_terms``, the (N,) ``mode`` and the last
+      step's ``metrics``); finite observation bounds (the layout is unchanged); Python-worded
+      unknown keywords; bad input refused before it changes anything.
+      <!-- v1 changes of the episode end and events (issue 8) go here. -->
     - v0: initial release.
     """
 
@@ -195,7 +224,7 @@ class PredatorsEnv(_HuntingGymEnv):
     radius l0 (``formation_radius``) around a prey that flees with a scripted strategy (default
     ``'apollonius'``: it heads where it gets farthest before any robot can reach it). For one
     shared policy per robot (decentralised, like the paper's controller) train on
-    ``hunting_env.vector.PredatorsSB3VecEnv`` or the PettingZoo env instead.
+    ``hunting_env.sb3.PredatorsSB3VecEnv`` or the PettingZoo env instead.
 
     ## Action Space
     ``Box(-1, 1, (2N,), float32)``: robot i's desired velocity at ``[2i, 2i + 2)``, in its own
@@ -203,11 +232,13 @@ class PredatorsEnv(_HuntingGymEnv):
     than 1 is scaled back onto the unit disc.
 
     ## Observation Space
-    ``Box(-inf, inf, (N·D,), float32)``: the N robots' local views concatenated (robot 0
+    ``Box(low, high, (N·D,), float32)``: the N robots' local views concatenated (robot 0
     first), each D = 9 + 4K + 6(N−1) values, egocentric (x along the robot's heading), lengths
     divided by ``obs_length_scale`` (10 m), speeds by ``robot_speed``; K = ``obs_obstacles``.
-    With the defaults (N = 4, K = 2), D = 35 and the shape is (140,). Robot i's view at
-    ``[i·D, (i + 1)·D)``:
+    Every bound is finite (speeds, flags, gaps [0, 1]; velocities [−1, 1] and the prey's
+    ±``prey_speed``/``robot_speed``; positions, ranges and radii ±100, clipped there keeping
+    bearings: ``hunting_env.bounds``). With the defaults (N = 4, K = 2), D = 35 and the shape
+    is (140,). Robot i's view at ``[i·D, (i + 1)·D)``:
 
     | Offset      | Observation                                                          |
     |-------------|----------------------------------------------------------------------|
@@ -228,7 +259,7 @@ class PredatorsEnv(_HuntingGymEnv):
     ## Rewards
     The mean over robots of each robot's reward (the mean, not the sum, keeps the scale of one
     robot's reward whatever N, so hyperparameters carry over between team sizes; the sum is N ×
-    the mean). A robot's terms (``info["reward_terms"]``, (N,) each): ``progress`` (about +1 per
+    the mean). Robot i's terms (``info["reward_<term>_<i>"]``): ``progress`` (about +1 per
     step at full speed toward the l0 circle), ``formation`` (+0.05 per step in formation mode),
     ``enclose`` (+10 to every robot when the enclosure is held), ``capture`` (+10 to the robot
     that touches the prey first), ``collision`` (−1 per robot–robot contact onset), ``obstacle``
@@ -242,8 +273,9 @@ class PredatorsEnv(_HuntingGymEnv):
     As for ``PreyEscapeEnv``: termination on enclosure held (or first contact with
     ``capture='contact'``), truncation after ``min(max_cycles, max_episode_steps)`` steps.
 
-    ``info`` every step: ``reward_terms`` (per robot) and ``mode`` (N,) (−1: driven by
-    actions); on the last step also ``metrics``, as for ``PreyEscapeEnv``.
+    ## Infos
+    As for ``PreyEscapeEnv``, with ``reward_<term>_<i>`` per robot i; every ``mode_<i>`` is −1
+    (driven by actions).
 
     ## Arguments
     ```python
@@ -257,6 +289,7 @@ class PredatorsEnv(_HuntingGymEnv):
       ``predict()`` over prey observations (1, Dp) → (1, 2), e.g. a model trained on PreyEscape.
 
     ## Version History
+    - v1: as for ``PreyEscapeEnv`` (``reward_<term>_<i>`` replaces the (N,) ``reward_terms``).
     - v0: initial release.
     """
 

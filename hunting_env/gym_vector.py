@@ -161,6 +161,10 @@ class PreyEscapeVectorEnv(_HuntingVectorEnv):
             (``gym.make_vec`` passes the registry's, 600). None or −1: ``max_cycles`` alone.
         autoreset_mode: ``AutoresetMode`` or its value: ``"NextStep"`` (default, Gymnasium's),
             ``"SameStep"`` or ``"Disabled"``.
+
+    Version History: v1 — Gymnasium's next-step autoreset by default (v0 reset within the same
+    step only), ``SAME_STEP`` and ``DISABLED`` on request; flat infos with masks; finite
+    observation bounds; ``reset(options={"reset_mask": …})``.
     """
 
     _view_cls = PreyView
@@ -189,6 +193,8 @@ class PredatorsVectorEnv(_HuntingVectorEnv):
             (``gym.make_vec`` passes the registry's, 600). None or −1: ``max_cycles`` alone.
         autoreset_mode: ``AutoresetMode`` or its value: ``"NextStep"`` (default, Gymnasium's),
             ``"SameStep"`` or ``"Disabled"``.
+
+    Version History: v1 — as for ``PreyEscapeVectorEnv``.
     """
 
     _view_cls = TeamView

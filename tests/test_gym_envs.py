@@ -277,3 +277,4 @@ def test_bad_input() -> None:
     pred.step(np.zeros(8, np.float32))
     with pytest.raises(RuntimeError, match="call reset"):
         pred.step(np.zeros(8, np.float32))
+
