@@ -96,16 +96,17 @@ class _Bounds:
 
     def clip(self, obs: np.ndarray) -> np.ndarray:
         """Clip observations (..., D) float32 in place into the box and return them."""
-        x, y = obs[..., self.xs], obs[..., self.xs + 1]
-        far = np.maximum(np.abs(x), np.abs(y))
-        if far.size and not (far <= OBS_POSITION_LIMIT).all():  # rare: only far bodies pay
+        if obs.size and not np.abs(obs).max() <= OBS_POSITION_LIMIT:  # rare: far bodies only
+            x, y = obs[..., self.xs], obs[..., self.xs + 1]
+            far = np.maximum(np.abs(x), np.abs(y))
             # Scale a pair back into the box, keeping its bearing; non-finite values (only
             # from configurations the core refuses) are clipped per value below.
-            with np.errstate(invalid="ignore", over="ignore"):
+            with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
                 scale = np.where(far > OBS_POSITION_LIMIT, OBS_POSITION_LIMIT / far, 1.0)
             scale = np.where(np.isfinite(far), scale, 1.0).astype(obs.dtype)
             obs[..., self.xs], obs[..., self.xs + 1] = x * scale, y * scale
-        np.clip(obs, self.low, self.high, out=obs)
+        np.minimum(obs, self.high, out=obs)  # np.clip, without its per-call overhead
+        np.maximum(obs, self.low, out=obs)
         return obs
 
 

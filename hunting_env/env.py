@@ -384,18 +384,21 @@ class HuntingEnv(ParallelEnv):
     def _infos(self, out: Any) -> dict[str, dict[str, Any]]:
         """Flat numeric infos with the same keys from reset on (``out``: a step's output, None
         at reset: terms 0)."""
+        n = self.config.n_robots
         modes = self._mode_codes().tolist()
-        in_form = self.sim.state.in_formation[0].tolist()
+        in_form = self.sim.state.in_formation[0].astype(int).tolist()
+        if out is None:
+            robot_terms = {f"reward_{k}": [0.0] * n for k in ROBOT_TERMS}
+            prey_terms = {f"reward_{k}": 0.0 for k in PREY_TERMS}
+        else:
+            robot_terms = {f"reward_{k}": v[0].tolist() for k, v in out.robot_terms.items()}
+            prey_terms = {f"reward_{k}": float(v[0]) for k, v in out.prey_terms.items()}
         infos: dict[str, dict[str, Any]] = {}
         for i, a in enumerate(self._robot_names):
-            terms = ({f"reward_{k}": 0.0 for k in ROBOT_TERMS} if out is None else
-                     {f"reward_{k}": float(v[0, i]) for k, v in out.robot_terms.items()})
-            infos[a] = {"mode": modes[i], "in_formation": int(in_form[i]), **terms,
-                        **self._last_episode}
+            infos[a] = {"mode": modes[i], "in_formation": in_form[i],
+                        **{k: v[i] for k, v in robot_terms.items()}, **self._last_episode}
         if self.prey_control == "agent":
-            terms = ({f"reward_{k}": 0.0 for k in PREY_TERMS} if out is None else
-                     {f"reward_{k}": float(v[0]) for k, v in out.prey_terms.items()})
-            infos[PREY_AGENT] = {**terms, **self._last_episode}
+            infos[PREY_AGENT] = {**prey_terms, **self._last_episode}
         return infos
 
     def _parse_actions(self, actions: Mapping[str, Any]
