@@ -183,7 +183,8 @@ def test_observation_bounds_are_finite_and_documented() -> None:
 
 def test_far_positions_are_clipped_keeping_their_bearing() -> None:
     far = (3e4, 1e4, 2.0)  # an obstacle 30 km away: beyond the 100·L = 1 km limit
-    env = hunting_v1.parallel_env(prey="agent", obstacles=(far,), obs_obstacles=1)
+    env = hunting_v1.parallel_env(prey="agent", scenario="paper", obstacles=(far,),
+                                  obs_obstacles=1)
     lay = robot_obs_layout(4, 1)
     obs, _ = env.reset(seed=0)
     raw = env.sim.robot_obs[0, 0, lay["obstacles"]]  # the core's own, unclipped view

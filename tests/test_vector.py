@@ -254,7 +254,7 @@ def test_prey_escape_vector_equals_sync_vector_env(mode: AutoresetMode) -> None:
 
 
 def test_next_step_autoreset_ignores_the_actions_of_reset_envs() -> None:
-    vec = PreyEscapeVectorEnv(2, max_cycles=3, autoreset_mode="NextStep")
+    vec = PreyEscapeVectorEnv(2, scenario="paper", max_cycles=3, autoreset_mode="NextStep")
     first, _ = vec.reset(seed=0)
     start = vec.batch.sim.state.prey_pos.copy()
     for _ in range(3):
