@@ -186,15 +186,9 @@ class PredatorsVectorEnv(_HuntingVectorEnv):
     and episode end; here every array has a leading (B,) axis and each info key has its mask
     ``_key``.
 
-    Args:
-        num_envs: B, the number of worlds stepped together.
-        config, render_mode, prey, **overrides: as for ``PredatorsEnv``.
-        max_episode_steps: lowers the episode limit to ``min(max_cycles, max_episode_steps)``
-            (``gym.make_vec`` passes the registry's, 600). None or −1: ``max_cycles`` alone.
-        autoreset_mode: ``AutoresetMode`` or its value: ``"NextStep"`` (default, Gymnasium's),
-            ``"SameStep"`` or ``"Disabled"``.
-
-    Version History: v1 — as for ``PreyEscapeVectorEnv``.
+    Args: ``num_envs``, ``max_episode_steps``, ``autoreset_mode`` as for
+    ``PreyEscapeVectorEnv``; ``config``, ``render_mode``, ``prey``, ``**overrides`` as for
+    ``PredatorsEnv``. Version History: v1 — as for ``PreyEscapeVectorEnv``.
     """
 
     _view_cls = TeamView
