@@ -64,10 +64,7 @@ class View:
         terms, the robots' ``mode_<i>`` codes and the ``last_episode_*`` metrics. ``infos`` is
         a batch step's; None gives the infos of a reset (terms 0, modes −1)."""
         batch = self.batch
-        if infos is None:
-            cols = {k: np.zeros_like(v) for k, v in self.terms(_zero_terms(batch)).items()}
-        else:
-            cols = self.terms(infos)
+        cols = self.terms(_zero_terms(batch) if infos is None else infos)
         mode = batch.mode if infos is None else infos["mode"]
         for i in range(batch.n_robots):
             cols[f"mode_{i}"] = mode[:, i].astype(np.int64)
