@@ -144,6 +144,7 @@ class PreyEscapeEnv(_HuntingGymEnv):
     corners), the same for every seed. Geometry: ``hunting_env.core.scenarios``.
 
     ## Episode End
+    <!-- v1 "Episode End" text: from the events work (issue 8); replaces the Termination item. -->
     - Termination: with ``capture='enclosure'`` (default), every robot in formation mode at
       |ρi − l0| ≤ ``enclose_radius_tol`` with every angular gap within ``enclose_gap_tol`` of
       2π/N, held for ``enclose_hold_time`` s; with ``capture='contact'``, the first robot–prey
