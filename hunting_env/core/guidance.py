@@ -21,11 +21,21 @@ Nothing here reads global state: the same function drives the built-in scripted 
 from __future__ import annotations
 
 import math
+from dataclasses import fields
 
 import numpy as np
 
 from .config import HuntingConfig
-from .geometry import angle_of, closest_approach, norm, on_collision_course, unit, wrap_angle
+from .geometry import (
+    TWO_PI,
+    angle_of,
+    closest_approach,
+    norm,
+    on_collision_course,
+    rotate,
+    unit,
+    wrap_angle,
+)
 from .observe import LocalView
 from .state import (
     MODE_AVOIDANCE,
@@ -39,6 +49,9 @@ _EPS_ANGLE = 1e-3  # rad kept inside ±π/2 when an obstacle leaves no admissibl
 _TIE_TOL = 1e-5  # relative: ranges closer than this count as equal in the priority rule
 _SEPARATION_EPS = 0.02  # m kept free beyond contact by the separation filter (float32 views)
 _PROJECTION_SWEEPS = 4  # cyclic projections of the separation filter before its grid fallback
+_MOVING_SPEED = 1e-6  # m/s: a slower prey has no heading to estimate a turn from
+_TURN_ITERATIONS = 3  # fixed-point iterations of the turn-rate estimate (contraction ≈ vp·dt/2r)
+_CLOSING_GAP_MARGIN = math.pi / 6  # rad: contact closing starts once every gap < π − this
 
 
 def _take(a: np.ndarray, idx: np.ndarray) -> np.ndarray:
@@ -170,7 +183,7 @@ def _min_time_to_contact(cand: np.ndarray, speed: np.ndarray, rel: np.ndarray,
     vel = speed[:, None, None, None] * unit(cand)[:, :, None, :]
     rv = vel - ovel[:, None, :, :]
     t = np.where(relevant[:, None, :], _time_to_contact(rel[:, None, :, :], rv, 2 * d), np.inf)
-    t = t.min(axis=2)
+    t = t.min(axis=2, initial=np.inf)  # initial: N = 1 has no other robot
     if orel.shape[1]:
         to = _time_to_contact(orel[:, None, :, :], vel, (obstacle_radius + d)[:, None, :])
         t = np.minimum(t, np.where(near[:, None, :], to, np.inf).min(axis=2))
@@ -214,12 +227,15 @@ def _clear_heading(view: LocalView, heading: np.ndarray, speed: np.ndarray,
     # obstacle alone, away from its centre (toward the nearer tangent).
     rv = own[:, None, :] - ovel
     ra = rad[a]
-    robot_threat = rlv & on_collision_course(rel, rv, ra, inside_counts=False)
-    t_hit = np.where(robot_threat, _time_to_contact(rel, rv, ra), np.inf)
-    toward = _take(rel, np.argmin(t_hit, axis=1))
+    toward, robot_first = np.zeros((a.size, 2)), np.zeros(a.size, dtype=bool)
+    if rel.shape[1]:  # N = 1 has no other robot to threaten it
+        robot_threat = rlv & on_collision_course(rel, rv, ra, inside_counts=False)
+        t_hit = np.where(robot_threat, _time_to_contact(rel, rv, ra), np.inf)
+        toward = _take(rel, np.argmin(t_hit, axis=1))
+        robot_first = np.isfinite(t_hit).any(axis=1)
     if k_obs:
         o_rel = _take(orel, np.argmin(np.where(near_a, norm(orel) - infl[a], np.inf), axis=1))
-        toward = np.where(np.isfinite(t_hit).any(axis=1)[:, None], toward, -o_rel)
+        toward = np.where(robot_first[:, None], toward, -o_rel)
     cross = np.cos(h0) * toward[:, 1] - np.sin(h0) * toward[:, 0]
     pref = np.where(side[a] != 0, side[a], np.where(cross >= 0, 1, -1)).astype(float)
     k = int(math.ceil(math.pi / p.robust_step))
@@ -305,6 +321,9 @@ def _paper_avoidance(view: LocalView, heading: np.ndarray, relevant: np.ndarray,
     p = cfg.controller
     vi, d, vp = cfg.robot_speed, cfg.robot_radius, norm(view.prey_vel)
     rows = heading.shape[0]
+    if view.other_rel.shape[1] == 0:  # N = 1: no partner to avoid
+        return (heading, np.zeros(rows, dtype=bool), np.zeros(rows, np.int8),
+                np.full(rows, -1, np.int8), np.full(rows, vi))
     own = vi * unit(heading)
     rel, ovel = view.other_rel, view.other_vel
     t, dcpa = closest_approach(rel, ovel - own[:, None, :])
@@ -434,21 +453,112 @@ def _separation_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> 
     return out
 
 
-def formation_velocity(view: LocalView, cfg: HuntingConfig) -> np.ndarray:
-    """Circle-formation law (spec §5): u = vp ê(θp) + sat_{vi−vp}[k_r(l0−ρ)ê_r + ρ ω ê_φ],
-    ω = (k_φ/2)(g⁺ − g⁻). Egocentric (R, 2) m/s."""
+def estimate_prey_turn_rate(view: LocalView, memory: GuidanceMemory, cfg: HuntingConfig
+                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The prey's turn rate over the last step (rad/s), from this view and the last one.
+
+    Only the robot's own views are used (the controller stays decentralized). The aspect angle
+    ψ = angle(prey_vel) − angle(prey_rel) does not depend on the robot's frame, so the last
+    view's ψ (``memory.prey_aspect``) can be compared with this view. In this view's frame the
+    robot moved (v·dt, 0) over the step (it moves along its heading at its speed) and the prey,
+    turning at a constant rate (the world spreads its turn φ evenly: an exact arc), moved the
+    chord vp·dt·sinc(φ/2) along angle(prey_vel) − φ/2. That gives the previous relative
+    position rel' = rel − chord(φ) + (v·dt, 0), hence the LOS rotation over the step (the
+    integral of eq 4's β̇), and the prey's heading change
+
+        φ = angle(prey_vel) − angle(rel'(φ)) − ψ_prev,
+
+    solved by fixed-point iteration (the chord is short next to the range: it contracts fast).
+    Exact for the world's kinematics with directly set speed and heading (the defaults), up to
+    float32 rounding of the observations; clipped to ±prey_turn_rate. Returns (turn rate (R,)
+    rad/s, 0 where there is no previous view of a moving prey; this view's ψ (R,) rad; seen
+    (R,) int8).
+    """
+    dt = cfg.dt
+    vel, rel = view.prey_vel, view.prey_rel
+    vp = norm(vel)
+    moving = vp > _MOVING_SPEED
+    heading = angle_of(vel)
+    aspect = wrap_angle(heading - angle_of(rel))
+    own = np.stack((view.speed * dt, np.zeros_like(view.speed)), axis=-1)
+    phi = memory.prey_turn_rate * dt
+    for _ in range(_TURN_ITERATIONS):
+        half = 0.5 * phi
+        chord = (vp * dt * np.sinc(half / math.pi))[:, None] * unit(heading - half)
+        phi = wrap_angle(heading - angle_of(rel - chord + own) - memory.prey_aspect)
+    valid = moving & (memory.prey_seen > 0)
+    limit = cfg.prey_turn_rate
+    rate = np.where(valid, np.clip(phi / dt, -limit, limit), 0.0)
+    return rate, np.where(moving, aspect, 0.0), moving.astype(np.int8)
+
+
+def predicted_prey_velocity(view: LocalView, turn_rate: np.ndarray, dt: float) -> np.ndarray:
+    """The prey's mean velocity (R, 2) m/s over the next step if it keeps turning at
+    ``turn_rate`` (R,) rad/s: its chord / dt = vp·sinc(ωdt/2)·ê(θp + ωdt/2)."""
+    half = 0.5 * turn_rate * dt
+    return rotate(view.prey_vel, half) * np.sinc(half / math.pi)[:, None]
+
+
+def ring_closed(view: LocalView, cfg: HuntingConfig) -> np.ndarray:
+    """(R,) bool, from each robot's own view: every robot is in formation and every angular gap
+    between the robots' bearings around the prey is below π − _CLOSING_GAP_MARGIN — the prey is
+    held inside their ring. With N < 3 no ring can hold a prey: true once in formation."""
+    form = view.in_formation & view.other_in_formation.all(axis=1)
+    if cfg.n_robots < 3:
+        return form
+    own = angle_of(-view.prey_rel)[:, None]
+    others = angle_of(view.other_rel - view.prey_rel[:, None, :])
+    b = np.sort(np.concatenate((own, others), axis=1), axis=1)
+    gaps = np.diff(np.concatenate((b, b[:, :1] + TWO_PI), axis=1), axis=1)
+    return form & (gaps.max(axis=1) < math.pi - _CLOSING_GAP_MARGIN)
+
+
+def closing_robots(view: LocalView, cfg: HuntingConfig) -> np.ndarray:
+    """(R,) bool: robots in the final phase of ``capture='contact'``, which close onto the prey.
+
+    Once the ring holds the prey (``ring_closed``), every robot closes if N robots fit around
+    the prey at contact range (2(d + r_p) sin(π/N) ≥ 2d + δ); otherwise only the robot of
+    lowest index closes (it knows it is: no other robot has a lower index) and the others keep
+    the ring at l0, so the separation filter never has to stop the closing robots short of
+    contact. Under ``capture='enclosure'`` no robot closes.
+    """
+    rows = view.speed.shape[0]
+    if cfg.capture != "contact":
+        return np.zeros(rows, dtype=bool)
+    contact = cfg.robot_radius + cfg.prey_radius
+    fit = (2 * contact * math.sin(math.pi / cfg.n_robots)
+           >= 2 * cfg.robot_radius + cfg.controller.margin)
+    closer = np.ones(rows, dtype=bool) if fit else ~view.other_lower.any(axis=1)
+    return ring_closed(view, cfg) & closer
+
+
+def formation_velocity(view: LocalView, cfg: HuntingConfig,
+                       turn_rate: np.ndarray | None = None,
+                       radius: np.ndarray | float | None = None) -> np.ndarray:
+    """Circle-formation law (spec §5) with the prey's turn fed forward:
+
+        u = v̂p + sat_{vi−|v̂p|}[k_r(l* − ρ)ê_r + ρ ω ê_φ],  ω = (k_φ/2)(g⁺ − g⁻),
+
+    where v̂p = ``predicted_prey_velocity`` is the prey's mean velocity over the next step if it
+    keeps turning at ``turn_rate`` (R,) rad/s (None = 0: v̂p = the current prey velocity, the
+    v0 law). Feeding the current velocity forward leaves a robot a chord behind a turning prey
+    every step, a steady ring offset of ≈ vp·ω·dt/(2k_r) (0.09 m at 2 m/s and 90°/s); the
+    mean velocity removes it. ``radius`` l* (m, (R,) or scalar; None = l0) is the target
+    range. Egocentric (R, 2) m/s."""
     p = cfg.controller
     offset = -view.prey_rel  # robot relative to prey
     rho = norm(offset)
     e_r = offset / np.maximum(rho, 1e-9)[:, None]
     e_phi = np.stack((-e_r[:, 1], e_r[:, 0]), axis=1)
+    ff = view.prey_vel if turn_rate is None else predicted_prey_velocity(view, turn_rate, cfg.dt)
+    target = cfg.formation_radius if radius is None else radius
     omega = 0.5 * p.formation_gain_angular * (view.gaps[:, 0] - view.gaps[:, 1])
-    corr = (p.formation_gain_radial * (cfg.formation_radius - rho))[:, None] * e_r
+    corr = (p.formation_gain_radial * (target - rho))[:, None] * e_r
     corr += (rho * omega)[:, None] * e_phi
-    limit = np.maximum(cfg.robot_speed - norm(view.prey_vel), 0.0)
+    limit = np.maximum(cfg.robot_speed - norm(ff), 0.0)
     size = norm(corr)
     corr *= np.minimum(1.0, limit / np.maximum(size, 1e-12))[:, None]
-    return view.prey_vel + corr
+    return ff + corr
 
 
 def guidance_step(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray,
@@ -461,14 +571,14 @@ def guidance_step(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray,
     lead = view.speed.shape
     rows = int(np.prod(lead)) if lead else 1
     v = _flatten(view, rows)
-    mem = GuidanceMemory(*(np.asarray(x).reshape(rows) for x in
-                           (memory.mode, memory.obstacle_side, memory.avoid_side,
-                            memory.avoid_partner)))
+    mem = GuidanceMemory(*(np.asarray(getattr(memory, f.name)).reshape(rows)
+                           for f in fields(GuidanceMemory)))
     alpha = np.broadcast_to(np.asarray(alpha, dtype=float), lead).reshape(rows)
     p = cfg.controller
     vi, d = cfg.robot_speed, cfg.robot_radius
     beta = angle_of(v.prey_rel)
     heading = tracking_heading(v, alpha, p.tracking, vi)
+    turn_rate, aspect, seen = estimate_prey_turn_rate(v, mem, cfg)
 
     # Obstacles nearer than the prey, inflated by d + δ; |α| kept below π/2 about the LOS.
     infl = np.where(v.obstacle_radius > 0, v.obstacle_radius + d + p.margin, 0.0)
@@ -494,10 +604,14 @@ def guidance_step(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray,
     form = v.in_formation
     if form.any():
         fv = _subset(v, form)
+        # The final phase of contact capture closes onto the prey's centre (the radial term
+        # then runs at its saturation, vi − vp); the gap term keeps the robots spread.
+        target = np.where(closing_robots(fv, cfg), 0.0, cfg.formation_radius)
         # Formation robots keep off obstacles too, under every rule (their side is remembered
         # in obstacle_side, as a tracking robot's is).
         cmd[form], obs_side[form] = _formation_obstacle_safety(
-            fv, formation_velocity(fv, cfg), mem.obstacle_side[form], cfg)
+            fv, formation_velocity(fv, cfg, turn_rate[form], target), mem.obstacle_side[form],
+            cfg)
     if p.avoidance == "robust":
         cmd = _separation_filter(v, cmd, cfg)
     mode = np.where(form, MODE_FORMATION,
@@ -510,6 +624,9 @@ def guidance_step(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray,
         avoid_side=np.where(tracking_like & avoid_active, avoid_side, 0).astype(np.int8)
         .reshape(lead),
         avoid_partner=np.where(tracking_like, partner, -1).astype(np.int8).reshape(lead),
+        prey_aspect=aspect.reshape(lead),
+        prey_turn_rate=turn_rate.reshape(lead),
+        prey_seen=seen.reshape(lead),
     )
     return cmd.reshape(lead + (2,)), new
 

@@ -95,7 +95,8 @@ class WorldState(_Arrays):
 class GuidanceMemory(_Arrays):
     """The paper controller's small per-robot memory (each robot keeps its own entry).
 
-    Leading axes match the views it goes with: (B, N) in the simulator, rows in a policy.
+    Leading axes match the views it goes with: (B, N) in the simulator, rows in a policy. It
+    holds only what the robot itself saw or chose: the controller stays decentralized.
     """
 
     mode: np.ndarray
@@ -106,11 +107,21 @@ class GuidanceMemory(_Arrays):
     """int8 +1 / −1 side of the robot–robot avoidance manoeuvre, 0 = none."""
     avoid_partner: np.ndarray
     """int8 index (in the robot's list of others) of the paper rule's partner, −1 = none."""
+    prey_aspect: np.ndarray
+    """float64 rad: the prey's aspect angle ψ = angle(prey_vel) − angle(prey_rel) in the last
+    view (frame-invariant; the next view's turn-rate estimate starts from it)."""
+    prey_turn_rate: np.ndarray
+    """float64 rad/s: the prey's turn rate over the last step, estimated from the last two
+    views (0 until two views were seen)."""
+    prey_seen: np.ndarray
+    """int8 1 once ``prey_aspect`` holds a view of a moving prey, 0 = none (fresh memory)."""
 
     @classmethod
     def zeros(cls, shape: tuple[int, ...]) -> GuidanceMemory:
         z = np.zeros(shape, dtype=np.int8)
-        return cls(z.copy(), z.copy(), z.copy(), np.full(shape, -1, dtype=np.int8))
+        f = np.zeros(shape, dtype=np.float64)
+        return cls(z.copy(), z.copy(), z.copy(), np.full(shape, -1, dtype=np.int8), f.copy(),
+                   f.copy(), z.copy())
 
 
 @dataclass

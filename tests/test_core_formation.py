@@ -1,0 +1,215 @@
+"""The circle-formation law against a turning prey (spec §5), the turn-rate estimate it feeds
+forward, contact closing, and the controller's corner cases (one robot, obstacles).
+
+Rings are built directly (robots on the l0 circle, in formation) and stepped by the simulator,
+so the robots run the built-in controller on their float32 observations exactly as in an
+episode; the prey is driven by actions that turn it at its limit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hunting_env.core import guidance
+from hunting_env.core.config import make_config
+from hunting_env.core.geometry import angle_of, norm, unit, wrap_angle
+from hunting_env.core.guidance import estimate_prey_turn_rate, guidance_step
+from hunting_env.core.observe import local_view
+from hunting_env.core.sim import HuntingSim
+from hunting_env.core.state import GuidanceMemory
+
+
+def _ring_sim(n: int = 4, prey_speed: float = 2.0, batch: int = 1, **kw) -> HuntingSim:
+    """B worlds: the prey at the origin heading 0.3 rad, N robots evenly on the l0 circle, in
+    formation and moving with it (an already formed ring)."""
+    cfg = make_config(scenario="random", n_robots=n, n_obstacles=0, prey_speed=prey_speed,
+                      max_cycles=10**6, **kw)
+    sim = HuntingSim(cfg, batch)
+    sim.reset(seed=0)
+    s = sim.state
+    s.prey_pos[:] = 0.0
+    s.prey_heading[:] = 0.3
+    s.robot_pos[:] = cfg.formation_radius * unit(0.3 + 2 * np.pi * np.arange(n) / n)
+    s.robot_heading[:] = 0.3
+    s.robot_speed[:] = prey_speed
+    s.in_formation[:] = True
+    sim._refresh_obs()
+    return sim
+
+
+def _turn_at_limit(sign: float) -> np.ndarray:
+    """A prey action asking for a turn beyond the limit: the world turns it at exactly
+    prey_turn_rate (sign +1 left, −1 right), at full speed."""
+    return np.array([[math.cos(sign * 1.5), math.sin(sign * 1.5)]])
+
+
+JINKS = {  # prey turn direction as a function of time (s): at its limit all the time
+    "turn": lambda t: 1.0,
+    "jink 1 s": lambda t: 1.0 if int(round(t / 0.1)) // 10 % 2 == 0 else -1.0,
+    "jink 0.3 s": lambda t: 1.0 if int(round(t / 0.1)) // 3 % 2 == 0 else -1.0,
+}
+
+
+def ring_errors(sim: HuntingSim, pattern, seconds: float = 20.0, settle: float = 2.0
+                ) -> tuple[float, float]:
+    """Step the ring with the prey turning at its limit by ``pattern``; return the worst
+    |ρ − l0| (m) and the worst angular gap between neighbours (rad) after ``settle`` s."""
+    cfg = sim.cfg
+    worst_dr = worst_gap = 0.0
+    for k in range(int(round(seconds / cfg.dt))):
+        t = k * cfg.dt
+        sim.step(None, _turn_at_limit(pattern(t)))
+        rel = sim.state.robot_pos[0] - sim.state.prey_pos[0]
+        bearings = np.sort(angle_of(rel))
+        gaps = np.diff(np.concatenate((bearings, bearings[:1] + 2 * np.pi)))
+        if t >= settle:
+            worst_dr = max(worst_dr, float(np.abs(norm(rel) - cfg.formation_radius).max()))
+            worst_gap = max(worst_gap, float(gaps.max()))
+        assert sim.state.in_formation[0].all()
+    return worst_dr, worst_gap
+
+
+def _v0_law(monkeypatch) -> None:
+    """The v0 formation law: the prey's current velocity fed forward (no turn estimate)."""
+    real = guidance.estimate_prey_turn_rate
+
+    def no_turn(view, memory, cfg):
+        rate, aspect, seen = real(view, memory, cfg)
+        return np.zeros_like(rate), aspect, seen
+
+    monkeypatch.setattr(guidance, "estimate_prey_turn_rate", no_turn)
+
+
+# -- turn-rate estimate ---------------------------------------------------------------------------
+def test_turn_rate_estimate_is_exact_for_the_worlds_kinematics():
+    """One robot per world moving under random commands, the prey turning at random rates
+    within its limit (and at random speeds): from two consecutive float64 views the estimate
+    equals the turn the world applied to 1e-5 rad/s — below what float32 observations resolve
+    (≈ 1e-6 m at 2 m over 0.1 s: 5e-6 rad/s), the fixed-point iteration's residual included."""
+    rng = np.random.default_rng(7)
+    cfg = make_config(scenario="random", n_robots=1, n_obstacles=0, max_cycles=10**6)
+    b = 64
+    sim = HuntingSim(cfg, b)
+    sim.reset(seed=3)
+    mem = GuidanceMemory.zeros((b, 1))
+    limit = cfg.prey_turn_rate * cfg.dt
+    checked = 0
+    true_turn = np.zeros(b)
+    for k in range(40):
+        view = local_view(sim.state, cfg)
+        rows = GuidanceMemory(*(getattr(mem, f).reshape(b) for f in mem.__dataclass_fields__))
+        rate, aspect, seen = estimate_prey_turn_rate(guidance._flatten(view, b), rows, cfg)
+        if k >= 1:
+            np.testing.assert_allclose(rate, true_turn / cfg.dt, rtol=0, atol=1e-5)
+            checked += 1
+        mem.prey_aspect[:, 0], mem.prey_turn_rate[:, 0], mem.prey_seen[:, 0] = aspect, rate, seen
+        turn = rng.uniform(-limit, limit, b)
+        speed = rng.uniform(0.2, 1.0, b)
+        before = sim.state.prey_heading.copy()
+        robot = rng.uniform(-1, 1, (b, 1, 2))
+        sim.step(robot, speed[:, None] * np.stack((np.cos(turn), np.sin(turn)), axis=1))
+        true_turn = wrap_angle(sim.state.prey_heading - before)
+    assert checked == 39
+    assert np.abs(true_turn).max() > 0.5 * limit  # the prey really turned
+
+
+def test_turn_rate_estimate_in_memory_from_float32_observations():
+    """Through the simulator (float32 observations, the built-in controller's memory): every
+    robot of a formed ring estimates a prey turning at its limit to within 1e-3 rad/s, and a
+    fresh memory estimates 0 until it has seen two views."""
+    sim = _ring_sim()
+    cfg = sim.cfg
+    np.testing.assert_array_equal(sim.memory.prey_seen, 0)
+    sim.step(None, _turn_at_limit(1.0))
+    np.testing.assert_array_equal(sim.memory.prey_turn_rate, 0.0)  # one view only
+    np.testing.assert_array_equal(sim.memory.prey_seen, 1)
+    sim.step(None, _turn_at_limit(1.0))
+    for _ in range(5):
+        sim.step(None, _turn_at_limit(1.0))
+        np.testing.assert_allclose(sim.memory.prey_turn_rate, cfg.prey_turn_rate, atol=1e-3)
+    # The controller estimates the last step's turn when it computes the next command: the
+    # reversal shows in memory one step later.
+    sim.step(None, _turn_at_limit(-1.0))
+    np.testing.assert_allclose(sim.memory.prey_turn_rate, cfg.prey_turn_rate, atol=1e-3)
+    sim.step(None, _turn_at_limit(-1.0))
+    np.testing.assert_allclose(sim.memory.prey_turn_rate, -cfg.prey_turn_rate, atol=1e-3)
+
+
+# -- the ring holds against a prey turning at its limit -------------------------------------------
+@pytest.mark.parametrize("prey_speed", [2.0, 2.7])
+@pytest.mark.parametrize("pattern", list(JINKS))
+def test_ring_holds_against_prey_turning_at_its_limit(pattern, prey_speed):
+    """A formed ring of 4 around a prey turning (or jinking) at 90°/s: every robot stays within
+    5 cm of l0 and every gap within 3° of 90° — the prey stays contained by a wide margin."""
+    sim = _ring_sim(prey_speed=prey_speed)
+    dr, gap = ring_errors(sim, JINKS[pattern])
+    assert dr < 0.05, f"radius error {dr:.3f} m"
+    assert gap < math.pi / 2 + math.radians(3), f"gap {math.degrees(gap):.1f}°"
+
+
+def test_v0_law_lags_a_prey_turning_at_its_limit(monkeypatch):
+    """The comparison: feeding the prey's current velocity forward (v0) leaves the ring
+    ≈ vp·ω·dt/(2 k_r) behind a prey turning at its limit (0.07–0.09 m at 2 m/s); the
+    feed-forward of the estimated turn removes the lag (< 5 mm)."""
+    new_dr, _ = ring_errors(_ring_sim(), JINKS["turn"])
+    _v0_law(monkeypatch)
+    old_dr, _ = ring_errors(_ring_sim(), JINKS["turn"])
+    assert old_dr > 0.06
+    assert new_dr < 0.005
+
+
+# -- corner cases that used to crash --------------------------------------------------------------
+@pytest.mark.parametrize("avoidance", ["robust", "paper", "none"])
+def test_one_robot_in_formation_next_to_an_obstacle(avoidance):
+    """N = 1 in formation, the prey leading it into an obstacle: every rule runs (no robot to
+    avoid: used to raise 'argmin of an empty sequence' / IndexError) and keeps clear of it."""
+    cfg = make_config(scenario="random", n_robots=1, n_obstacles=0, avoidance=avoidance,
+                      obstacles=((3.0, 0.0, 0.5),), max_cycles=100)
+    sim = HuntingSim(cfg, 1)
+    sim.reset(seed=0)
+    s = sim.state
+    s.prey_pos[:] = 0.0
+    s.prey_heading[:] = 0.0
+    s.robot_pos[0, 0] = (1.8, 0.0)
+    s.in_formation[:] = True
+    sim._refresh_obs()
+    for _ in range(30):
+        sim.step()
+    assert sim.metrics.obstacle_collisions[0] == 0
+    assert sim.metrics.min_obstacle_clearance[0] >= cfg.robot_radius
+
+
+@pytest.mark.parametrize("avoidance", ["robust", "paper", "none"])
+def test_one_robot_random_episodes_run(avoidance):
+    cfg = make_config(scenario="random", n_robots=1, avoidance=avoidance, max_cycles=200)
+    sim = HuntingSim(cfg, 8)
+    sim.reset(seed=0)
+    for _ in range(cfg.max_cycles):
+        sim.step()
+    assert np.isfinite(sim.metrics.path_length).all()
+
+
+def test_boxed_in_search_without_other_robots():
+    """The boxed-in fallback (every heading blocked) with no other robot: the latest first
+    contact is taken over obstacles alone (used to reduce over an empty robot axis)."""
+    cfg = make_config(scenario="random", n_robots=1, n_obstacles=0, max_cycles=10)
+    cand = np.array([[0.0, math.pi / 2, math.pi]])
+    t = guidance._min_time_to_contact(
+        cand, np.array([1.0]), np.zeros((1, 0, 2)), np.zeros((1, 0, 2)),
+        np.zeros((1, 0), bool), np.array([[[2.0, 0.0]]]), np.array([[1.0]]),
+        np.ones((1, 1), bool), cfg)
+    assert t.shape == (1, 3)
+    assert t[0, 0] == pytest.approx(2.0 - 1.0 - cfg.robot_radius)  # straight at it
+    assert np.isinf(t[0, 1:]).all()
+
+
+def test_guidance_step_keeps_every_memory_field():
+    cfg = make_config(scenario="random", n_robots=3)
+    sim = HuntingSim(cfg, 2)
+    sim.reset(seed=1)
+    _, mem = guidance_step(local_view(sim.state, cfg), sim.memory, sim.alpha, cfg)
+    for name in GuidanceMemory.__dataclass_fields__:
+        assert getattr(mem, name).shape == (2, 3), name
