@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-PREY_MODELS = ("straight", "sinusoid", "turn", "apollonius", "repulsive", "gap")
+PREY_MODELS = ("straight", "sinusoid", "turn", "apollonius", "repulsive", "gap", "jink",
+               "breakout")
 """Scripted prey models by name (spec §6)."""
 SCRIPTED_PREY = PREY_MODELS
 SCENARIOS = ("random", "chase", "paper")

@@ -1,12 +1,18 @@
 """Scripted prey models (spec §6), batched, deterministic given the state.
 
-Non-accelerating ('straight'), accelerating ('sinusoid', 'turn') and smart ('apollonius',
-'repulsive', 'gap'). Every model returns a desired heading; the world limits the turn rate.
+Non-accelerating ('straight'), accelerating ('sinusoid', 'turn'), smart ('apollonius',
+'repulsive', 'gap') and hard ('jink', 'breakout': beyond the paper, to make an evaluation that
+separates controllers). Every model returns a desired heading; the world limits the turn rate.
 Models other than Apollonius (which accounts for obstacles and walls in its run lengths) are
-deflected around obstacles by the same collision-cone rule the robots use.
+deflected around obstacles by the same collision-cone rule the robots use. No model draws
+random numbers: each is a function of the world state (positions, velocities, formation flags,
+time), so a prey rebuilt from its observation (``baselines.controllers.ScriptedPrey``) follows
+it too.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -16,6 +22,12 @@ from .guidance import obstacle_deflection
 from .state import WorldState
 
 PREY_MARGIN = 0.2  # m added to obstacle radius + prey radius when the prey steers around them
+JINK_AMPLITUDE = math.pi / 6
+"""rad: the jink prey swings its heading this far either side of the gap bisector."""
+BREAKOUT_LEAD = 0.5
+"""The breakout prey extrapolates each approaching robot over this fraction of its time to
+arrive (|p_j − p_p| / vi): the gap as it will be when the prey slips through it. (Measured at
+vp/vi = 0.9: 0.25 and 1.0 both make a weaker prey.)"""
 
 
 def _ray_exit(pos: np.ndarray, u: np.ndarray, cfg: HuntingConfig) -> np.ndarray:
@@ -86,10 +98,51 @@ def repulsive_heading(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
 def gap_heading(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
     """The bisector of the largest angular gap between the robots' bearings from the prey."""
     bearing = angle_of(state.robot_pos - state.prey_pos[:, None, :])
-    g_plus, _ = angular_gaps(bearing, np.ones_like(bearing, dtype=bool))
+    return _widest_gap_bisector(bearing, np.ones_like(bearing, dtype=bool))
+
+
+def _widest_gap_bisector(bearing: np.ndarray, member: np.ndarray) -> np.ndarray:
+    """(B,) rad: the bisector of the widest angular gap between consecutive ``member`` bearings
+    (B, N); with one member, straight away from it (its gap is the full turn)."""
+    g_plus, _ = angular_gaps(bearing, member)
+    g_plus = np.where(member, g_plus, -1.0)
     i = np.argmax(g_plus, axis=1)
     rows = np.arange(bearing.shape[0])
     return bearing[rows, i] + 0.5 * g_plus[rows, i]
+
+
+def jink_heading(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
+    """The gap prey jinking at its turn limit: θ_cmd = θ_gap + s(t)·A, where θ_gap is the gap
+    prey's heading, A = JINK_AMPLITUDE and s(t) = +1 for (t mod T) < T/2, else −1, with
+    T = 4A/ω_max (ω_max = prey_turn_rate). Half a period is exactly the time to swing from
+    θ_gap − A to θ_gap + A at ω_max, so the heading sweeps a triangle wave about the gap
+    bisector at the turn limit (T = 4/3 s at 90°/s) — inside a ring, the manoeuvre that left
+    the v0 formation law a step behind. t is the end of the step (see
+    ``prey_heading_command``)."""
+    period = 4 * JINK_AMPLITUDE / cfg.prey_turn_rate
+    t = state.time + cfg.dt
+    swing = np.where(np.mod(t, period) < 0.5 * period, 1.0, -1.0)
+    return gap_heading(state, cfg) + swing * JINK_AMPLITUDE
+
+
+def breakout_heading(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
+    """Break through the ring before it closes: flee the robots that are still on their way.
+
+    Robots already in formation move with the prey whatever it does (the formation law feeds
+    its velocity forward), so the prey ignores them and heads for the bisector of the widest
+    angular gap between the robots not yet in formation, each seen where it will be: its
+    relative position extrapolated by its relative velocity over BREAKOUT_LEAD of its time to
+    arrive, w_j = (p_j − p_p) + k·(|p_j − p_p|/vi)·(v_j − v_p). With one such robot it runs
+    straight away from it, so the last robot must win a tail chase through the ring at
+    vi − vp. Once every robot is in formation it is the gap prey (widest gap between all).
+    """
+    rel = state.robot_pos - state.prey_pos[:, None, :]
+    arrive = norm(rel) / cfg.robot_speed  # s, (B, N)
+    ahead = rel + (BREAKOUT_LEAD * arrive)[..., None] * (state.robot_vel
+                                                           - state.prey_vel[:, None, :])
+    late = ~state.in_formation
+    member = np.where(late.any(axis=1)[:, None], late, True)
+    return _widest_gap_bisector(angle_of(ahead), member)
 
 
 def prey_heading_command(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
@@ -113,6 +166,10 @@ def prey_heading_command(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
         heading = repulsive_heading(state, cfg)
     elif model == "gap":
         heading = gap_heading(state, cfg)
+    elif model == "jink":
+        heading = jink_heading(state, cfg)
+    elif model == "breakout":
+        heading = breakout_heading(state, cfg)
     else:  # pragma: no cover - HuntingConfig validates the name
         raise ValueError(f"unknown prey model {model!r}")
     return wrap_angle(avoid_obstacles(state, heading, cfg))
