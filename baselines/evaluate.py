@@ -3,7 +3,7 @@
 The project's main job: the paper's controller and its variants against every scripted prey,
 on the paper's scenario and on random scenarios with obstacles, with 95% confidence intervals::
 
-    hunting-env evaluate                                   # the default matrix (below)
+    hunting-env evaluate                                   # the default cells (below)
     hunting-env evaluate --predators deviated runs/pred/best.zip --prey apollonius \\
         --scenarios random --episodes 200 --out out/eval-apollonius
 
@@ -26,14 +26,21 @@ core's built-in controller (``HuntingConfig.controller``), which ``baselines.con
 reproduces bit for bit from observations.
 
 Prey (``PREY``): the scripted models ``straight``, ``sinusoid``, ``turn``, ``apollonius``,
-``repulsive``, ``gap`` (the core's, ``HuntingConfig.prey``), ``random``, or a ``.zip`` trained on
+``repulsive``, ``gap``, ``jink``, ``breakout`` (the core's, ``HuntingConfig.prey``), ``random``,
+or a ``.zip`` trained on
 prey observations. Python callers may also pass any object with SB3's ``predict()`` (or a
 ``{label: spec}`` mapping).
 
 Scenarios (``SCENARIOS``): ``paper`` (Table 1; no randomness, so a combination of deterministic
 policies runs one episode: every further one would repeat it exactly), ``random`` (seeded
 placements with ``n_obstacles=2``), ``random-free`` (no obstacles) and ``chase`` (robots start
-6–12 m behind the prey, within 45° of its tail; ``hunting_env.core.scenarios``).
+6–12 m behind the prey, within 45° of its tail; ``hunting_env.core.scenarios``). Harder
+variants: ``random-fast`` and ``chase-fast`` (the prey at FAST_PREY_SPEED = 2.7 m/s,
+vp/vi = 0.9) and ``random-n3-fast`` (also N = 3 robots).
+
+Default cells (``DEFAULT_CELLS``): with neither ``--prey`` nor ``--scenarios``, each scenario
+runs its own prey against every default predator — every prey on ``paper`` and ``random``, and
+the hard cells where the controllers part (see ``DEFAULT_CELLS``).
 
 Episodes
 --------
@@ -128,12 +135,47 @@ SCENARIOS: dict[str, dict[str, Any]] = {
 }
 """Scenario name → HuntingConfig overrides (each sets the fields its scenario owns, so a base
 config made for another scenario does not raise)."""
+FAST_PREY_SPEED = 2.7
+"""m/s: the prey of the ``*-fast`` scenarios (vp/vi = 0.9 with the default vi = 3 m/s)."""
+SCENARIOS.update({
+    "random-fast": {**SCENARIOS["random"], "prey_speed": FAST_PREY_SPEED},
+    "random-n3-fast": {**SCENARIOS["random"], "n_robots": 3, "prey_speed": FAST_PREY_SPEED},
+    "chase-fast": {**SCENARIOS["chase"], "prey_speed": FAST_PREY_SPEED},
+})
 
 DEFAULT_PREDATORS = ("deviated", "deviated-paper", "pure", "collision_course")
+_DEFAULT_CELLS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("paper", PREY_MODELS),
+    ("random", PREY_MODELS),
+    ("chase", ("straight", "jink", "breakout")),
+    ("random-fast", ("gap", "breakout")),
+    ("chase-fast", ("straight", "breakout")),
+    ("random-n3-fast", ("breakout",)),
+)
+DEFAULT_CELLS: dict[str, tuple[str, ...]] = dict(_DEFAULT_CELLS)
+"""The default evaluation: scenario → the prey it runs, each against every default predator.
+Every prey on the paper and random scenarios; the hard cells where the controllers part: a
+tail chase, a prey at vp/vi = 0.9 (pure pursuit loses the gap prey and the straight tail chase,
+the paper's α = ±15° the breakout prey), and N = 3 (the paper's avoidance rule loses robots
+at the ring). ``evaluate`` runs these cells when neither prey nor scenarios are given."""
 DEFAULT_PREY = PREY_MODELS
-DEFAULT_SCENARIOS = ("paper", "random")
+DEFAULT_SCENARIOS = tuple(DEFAULT_CELLS)
 DEFAULT_EPISODES = 100
 """Episodes per combination on random scenarios (paper scenario: 1 when deterministic)."""
+
+
+def _fits(side: Side, cfg: HuntingConfig, who: str) -> bool:
+    """Whether ``side`` takes the observations of ``cfg`` (a built-in controller or scripted
+    prey always does; a policy with an observation space only of that size): a default cell
+    that changes N is skipped for a policy trained on another N."""
+    if side.make_policy is None:
+        return True
+    space = getattr(side.make_policy(0), "observation_space", None)
+    if space is None:
+        return True
+    layout = (robot_obs_layout if who == "robot" else prey_obs_layout)(cfg.n_robots,
+                                                                         cfg.obs_obstacles)
+    return tuple(space.shape or ()) == (obs_size(layout),)
 
 
 # -- confidence intervals ----------------------------------------------------------------------
@@ -369,8 +411,8 @@ def scenario_config(scenario: str, base: HuntingConfig | None = None,
     return base.replace(**SCENARIOS[_check_scenario(scenario)], **extra)
 
 
-def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = DEFAULT_PREY,
-             scenarios: Sequence[str] = DEFAULT_SCENARIOS, episodes: int = DEFAULT_EPISODES,
+def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
+             scenarios: Sequence[str] | None = None, episodes: int = DEFAULT_EPISODES,
              seed: int = 0, out: str | Path | None = DEFAULT_OUT, max_cycles: int | None = None,
              gif: bool = True, plots: bool = True, progress: bool | None = None,
              config: HuntingConfig | None = None, confidence: float = CONFIDENCE,
@@ -378,6 +420,9 @@ def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = DEFAULT_PREY,
     """Evaluate every predator × prey × scenario combination; write the report to ``out``.
 
     ``predators`` / ``prey``: names, ``.zip`` paths or predictors (or ``{label: spec}``);
+    with neither ``prey`` nor ``scenarios`` the cells of ``DEFAULT_CELLS`` run (each scenario
+    with its own prey; a cell whose N a policy was not trained for is skipped), with one of
+    them the other defaults to ``DEFAULT_PREY`` / ``DEFAULT_SCENARIOS`` (every combination);
     ``episodes`` per combination (a deterministic combination on the paper scenario runs one);
     ``config``: the base HuntingConfig the scenarios override; ``out=None`` writes nothing;
     ``progress``: a tqdm bar (None = only on a terminal); ``echo``: print the table.
@@ -389,6 +434,10 @@ def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = DEFAULT_PREY,
         raise TypeError(f"config must be a HuntingConfig or None, got {type(base).__name__}")
     if not (isinstance(episodes, (int, np.integer)) and episodes >= 1):
         raise ValueError(f"episodes={episodes!r} is invalid: allowed an integer >= 1")
+    cells = DEFAULT_CELLS if prey is None and scenarios is None else None
+    prey = list(dict.fromkeys(q for qs in DEFAULT_CELLS.values() for q in qs)
+                if cells else DEFAULT_PREY) if prey is None else prey
+    scenarios = DEFAULT_SCENARIOS if scenarios is None else scenarios
     if isinstance(scenarios, str):
         scenarios = [scenarios]
     scenarios = [_check_scenario(s) for s in scenarios]
@@ -403,7 +452,9 @@ def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = DEFAULT_PREY,
                              "mapping to name them apart")
     if not (preds and preys and scenarios):
         raise ValueError("nothing to evaluate: give at least one predator, prey and scenario")
-    combos = [(p, q, s) for s in scenarios for p in preds for q in preys]
+    combos = [(p, q, s) for s in scenarios for p in preds for q in preys
+              if cells is None or (q.label in cells[s] and _fits(p, cfgs[s], "robot")
+                                   and _fits(q, cfgs[s], "prey"))]
 
     from tqdm.auto import tqdm
 
@@ -647,13 +698,17 @@ def build_parser() -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="predators: " + ", ".join(PREDATORS) + ", or an SB3 .zip\n"
                "prey:      " + ", ".join(PREY) + ", or an SB3 .zip\n"
-               "scenarios: " + ", ".join(SCENARIOS))
+               "scenarios: " + ", ".join(SCENARIOS) + "\n"
+               "default cells (scenario: prey, against every default predator):\n"
+               + "\n".join(f"  {s}: {' '.join(q)}" for s, q in DEFAULT_CELLS.items()))
     p.add_argument("--predators", nargs="+", default=list(DEFAULT_PREDATORS),
                    metavar="NAME|ZIP", help="predator policies (default: %(default)s)")
-    p.add_argument("--prey", nargs="+", default=list(DEFAULT_PREY), metavar="NAME|ZIP",
-                   help="prey policies (default: %(default)s)")
-    p.add_argument("--scenarios", nargs="+", default=list(DEFAULT_SCENARIOS), metavar="NAME",
-                   help="scenarios (default: %(default)s)")
+    p.add_argument("--prey", nargs="+", default=None, metavar="NAME|ZIP",
+                   help="prey policies (default: with --scenarios, " + " ".join(DEFAULT_PREY)
+                   + "; without, the default cells below)")
+    p.add_argument("--scenarios", nargs="+", default=None, metavar="NAME",
+                   help="scenarios (default: with --prey, " + " ".join(DEFAULT_SCENARIOS)
+                   + "; without, the default cells below)")
     p.add_argument("--episodes", type=int, default=DEFAULT_EPISODES, metavar="N",
                    help="episodes per combination (a deterministic combination on the paper "
                         "scenario runs 1; default: %(default)s)")
