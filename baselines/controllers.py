@@ -30,18 +30,18 @@ the robot index is not in the observation. The rule:
   one PettingZoo agent at a time, e.g. ``policy.for_robot(2).predict(obs["robot_2"])``).
 - A single ``(D,)`` observation needs ``robot_index`` unless every robot has the same α.
 
-Controller memory (mode, chosen sides, partner; ``GuidanceMemory``) is the ``state`` that
-``predict`` returns: pass it back next call. Rows with ``episode_start`` True start from fresh
-memory, exactly as SB3 resets a recurrent policy's state. ``deterministic`` is ignored: the
-controller is deterministic.
+Controller memory (mode, chosen sides, partner, the prey's last aspect angle and estimated turn
+rate; ``GuidanceMemory``) is the ``state`` that ``predict`` returns: pass it back next call.
+Rows with ``episode_start`` True start from fresh memory, exactly as SB3 resets a recurrent
+policy's state. ``deterministic`` is ignored: the controller is deterministic.
 
 Prey
 ----
 ``ScriptedPrey(model)`` drives the ``prey`` agent with one of the scripted models
-(``straight``, ``sinusoid``, ``turn``, ``apollonius``, ``repulsive``, ``gap``) from the prey's
-observation, by rebuilding a one-prey ``WorldState`` from it and calling the core's
-``prey_heading_command`` (one implementation of each model). See its docstring for what the
-observation does not carry and how the policy makes up for it.
+(``straight``, ``sinusoid``, ``turn``, ``apollonius``, ``repulsive``, ``gap``, ``jink``,
+``breakout``) from the prey's observation, by rebuilding a one-prey ``WorldState`` from it and
+calling the core's ``prey_heading_command`` (one implementation of each model). See its
+docstring for what the observation does not carry and how the policy makes up for it.
 
 ``RandomPolicy(seed)``: uniform actions in [−1, 1]² (what ``action_space.sample()`` draws).
 """
@@ -327,7 +327,7 @@ class ScriptedPrey:
 
     What the observation lacks, and how it is made up:
 
-    - Time (``sinusoid``, ``turn``): counted in the policy state, ``dt`` per call since
+    - Time (``sinusoid``, ``turn``, ``jink``): counted in the policy state, ``dt`` per call since
       ``episode_start``; call ``predict`` once per env step.
     - The prey's absolute heading (``straight``, ``sinusoid``, ``turn`` are defined from the
       initial heading θ0): the observation is prey-egocentric, so the policy dead-reckons the

@@ -213,3 +213,68 @@ def test_guidance_step_keeps_every_memory_field():
     _, mem = guidance_step(local_view(sim.state, cfg), sim.memory, sim.alpha, cfg)
     for name in GuidanceMemory.__dataclass_fields__:
         assert getattr(mem, name).shape == (2, 3), name
+
+
+# -- contact capture: the final phase closes onto the prey ----------------------------------------
+def _closing_run(sim: HuntingSim, seconds: float) -> tuple[float, float]:
+    """Step a ring (prey jinking at its limit) until contact or ``seconds``; return (time of
+    first contact or inf, the smallest robot–robot separation m)."""
+    for k in range(int(round(seconds / sim.cfg.dt))):
+        out = sim.step(None, _turn_at_limit(JINKS["jink 1 s"](k * sim.cfg.dt)))
+        if out.terminated[0]:
+            break
+    t = float(sim.metrics.time_to_contact[0])
+    return (t if np.isfinite(t) else math.inf), float(sim.metrics.min_separation[0])
+
+
+@pytest.mark.parametrize("n", [3, 4, 6, 8])
+def test_a_held_ring_closes_onto_the_prey_under_contact_capture(n):
+    """capture='contact': a formed ring closes and touches the jinking prey within 4 s, robots
+    never touching each other (N = 6, 8 do not fit around the prey at contact range: one robot
+    closes); capture='enclosure': the same ring stays at l0."""
+    sim = _ring_sim(n=n, capture="contact")
+    t, sep = _closing_run(sim, 6.0)
+    assert t < 4.0, f"no contact within 4 s (N={n})"
+    assert sep >= 2 * sim.cfg.robot_radius
+    ring = _ring_sim(n=n)
+    t, _ = _closing_run(ring, 6.0)
+    assert math.isinf(t)
+    rho = norm(ring.state.robot_pos[0] - ring.state.prey_pos[0])
+    np.testing.assert_allclose(rho, ring.cfg.formation_radius, atol=0.05)
+
+
+def test_an_open_ring_does_not_close():
+    """Robots in formation but all on one side of the prey (a gap > π): no robot is in the
+    closing phase — it waits until the ring holds the prey."""
+    sim = _ring_sim(n=4, capture="contact")
+    s = sim.state
+    s.robot_pos[0] = sim.cfg.formation_radius * unit(0.3 + np.radians([0, 40, 80, 120]))
+    sim._refresh_obs()
+    view = local_view(s, sim.cfg)
+    rows = guidance._flatten(view, 4)
+    assert not guidance.ring_closed(rows, sim.cfg).any()
+    s.robot_pos[0] = sim.cfg.formation_radius * unit(0.3 + np.radians([0, 90, 180, 270]))
+    rows = guidance._flatten(local_view(s, sim.cfg), 4)
+    assert guidance.ring_closed(rows, sim.cfg).all()
+    assert guidance.closing_robots(rows, sim.cfg).all()
+    # Only the lowest-index robot closes when N robots do not fit at contact range.
+    six = _ring_sim(n=6, capture="contact")
+    rows = guidance._flatten(local_view(six.state, six.cfg), 6)
+    np.testing.assert_array_equal(guidance.closing_robots(rows, six.cfg), np.arange(6) == 0)
+
+
+@pytest.mark.parametrize("scenario", ["paper", "random"])
+def test_contact_capture_ends_by_contact_with_the_builtin_robots(scenario):
+    """≥ 95 % of episodes end by contact, none with a robot–robot contact (the issue's target;
+    measured 100 % of 1 + 60 episodes for every prey model)."""
+    cfg = make_config(scenario=scenario, capture="contact", prey="gap")
+    e = 1 if scenario == "paper" else 40
+    sim = HuntingSim(cfg, e)
+    sim.reset(seed=0)
+    for _ in range(cfg.max_cycles):
+        sim.step()
+        if sim.done.all():
+            break
+    caught = np.isfinite(sim.metrics.time_to_contact)
+    assert caught.mean() >= 0.95
+    assert (sim.metrics.robot_collisions == 0).all()

@@ -12,7 +12,13 @@ egocentric frame and the updated controller memory. The four navigation modes (s
   variant (smallest rotation clearing every relevant robot's and nearby obstacle's cone, with
   hand-back hysteresis, plus a last separation filter that makes a contact impossible within one
   step — it holds even when a neighbour turns sharply, e.g. on entering formation);
-- circle formation at l0 with uniform spacing (spec §5).
+- circle formation at l0 with uniform spacing (spec §5), with the prey's turn fed forward:
+  each robot estimates the prey's turn rate from its own last two views (``GuidanceMemory``,
+  ``estimate_prey_turn_rate``) and moves with the prey's *mean* velocity over the coming step,
+  so the ring holds on a prey turning at its limit (``formation_velocity``);
+- with ``capture='contact'``, a final phase: once the ring holds the prey (every robot in
+  formation, every gap < π − 30°, judged from each robot's own view), the formation target
+  shrinks from l0 to the prey's centre and the robots close onto it (``closing_robots``).
 
 Nothing here reads global state: the same function drives the built-in scripted robots and the
 ``baselines`` policies over observations.
