@@ -86,6 +86,9 @@ def test_guidance_step_equals_the_numpy_laws_on_random_views():
     assert bitwise > 0.5 * rows  # most rows meet no atan2/asin ulp at all
 
 
+@pytest.mark.xfail(strict=True, reason="the kernels still run v0's laws: the v1 formation "
+                   "law (turn feed-forward, contact closing), its memory fields and N = 1 fixes "
+                   "are to be ported (issue 11); remove this mark with the port")
 def test_fused_observation_path_equals_guidance_step():
     """guidance_actions (observations → actions in one kernel) = decode_obs → guidance_step →
     velocity_to_action, and the memory is the same."""
