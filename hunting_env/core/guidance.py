@@ -106,7 +106,8 @@ def obstacle_deflection(heading: np.ndarray, rel: np.ndarray, inflated: np.ndarr
     phi = angle_of(_take(rel, idx))
     ratio = np.clip(r_inf / np.maximum(rho, 1e-9), 0.0, 1.0)
     # Inside the inflated disc the tangent is not enough: lean outward, up to 45° more.
-    lean = np.where(rho < r_inf, (math.pi / 4) * np.clip(4 * (r_inf - rho) / r_inf, 0, 1), 0.0)
+    lean = np.where(rho < r_inf, (math.pi / 4)
+                    * np.clip(4 * (r_inf - rho) / np.maximum(r_inf, 1e-9), 0, 1), 0.0)
     gamma = np.arcsin(ratio) + lean
     cands = np.stack((phi + gamma, phi - gamma), axis=1)  # (R, 2): +1 side, −1 side
     if center is None:
