@@ -18,7 +18,8 @@ import numpy as np
 
 PREY_MODELS = ("straight", "sinusoid", "turn", "apollonius", "repulsive", "gap", "jink",
                "breakout")
-"""Scripted prey models by name (spec §6)."""
+"""Scripted prey models by name (``hunting_env.core.prey``): the paper's kinds (spec §6) and
+the hard 'jink' and 'breakout'."""
 SCRIPTED_PREY = PREY_MODELS
 SCENARIOS = ("random", "chase", "paper")
 """Scenario families (``hunting_env.core.scenarios``): 'random' (the default) and 'chase' draw
