@@ -356,3 +356,30 @@ def test_guidance_policy_is_the_base_of_the_named_ones():
     for cls in (DeviatedPursuit, PurePursuit, CollisionCourse):
         assert issubclass(cls, GuidancePolicy)
     assert isinstance(DeviatedPursuit().initial_state((2, 4)), GuidanceMemory)
+
+
+# -- the default evaluation cells -----------------------------------------------------------------
+def test_default_evaluation_runs_its_cells_and_skips_cells_a_policy_cannot_see():
+    """Neither prey nor scenarios given: exactly the (prey, scenario) cells of DEFAULT_CELLS;
+    a policy trained for N = 4 observations skips the N = 3 cell instead of failing in it."""
+    from types import SimpleNamespace
+
+    from baselines.evaluate import DEFAULT_CELLS, evaluate
+    from hunting_env.core.observe import obs_size, robot_obs_layout
+
+    quiet = dict(episodes=1, max_cycles=20, out=None, gif=False, plots=False, progress=False)
+    rows = evaluate(predators=["deviated"], **quiet)["results"]
+    cells = {(q, s) for s, qs in DEFAULT_CELLS.items() for q in qs}
+    assert {(r["prey"], r["scenario"]) for r in rows} == cells
+    assert {"chase", "random-fast", "chase-fast", "random-n3-fast"} <= set(DEFAULT_CELLS)
+    assert {"jink", "breakout"} <= {q for q, _ in cells}
+
+    cfg = make_config()
+    policy = DeviatedPursuit(cfg)
+    policy.observation_space = SimpleNamespace(shape=(obs_size(robot_obs_layout(4, 2)),))
+    rows = evaluate(predators={"n4-policy": policy}, **quiet)["results"]
+    got = {(r["prey"], r["scenario"]) for r in rows}
+    assert got == {c for c in cells if c[1] != "random-n3-fast"}
+    # Given prey (or scenarios), every combination runs.
+    rows = evaluate(predators=["deviated"], prey=["breakout"], **quiet)["results"]
+    assert {r["scenario"] for r in rows} == set(DEFAULT_CELLS)
