@@ -2,21 +2,35 @@
 
 from __future__ import annotations
 
+import ast
+import dataclasses
+import inspect
 import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import textwrap
+import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
 
+import torch  # noqa: E402
 from stable_baselines3 import PPO, SAC  # noqa: E402
 
 from hunting_env.core.config import HuntingConfig  # noqa: E402
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout  # noqa: E402
-from train import cli, common, predators, prey, selfplay  # noqa: E402
+from train import args as train_args  # noqa: E402
+from train import callbacks, cli, models, predators, prey, selfplay  # noqa: E402
 
-POLICIES = Path(__file__).resolve().parents[1] / "baselines" / "policies"
+ROOT = Path(__file__).resolve().parents[1]
+POLICIES = ROOT / "baselines" / "policies"
 CFG = HuntingConfig()
 PREY_D = obs_size(prey_obs_layout(CFG.n_robots, CFG.obs_obstacles))
 ROBOT_D = obs_size(robot_obs_layout(CFG.n_robots, CFG.obs_obstacles))
@@ -30,25 +44,61 @@ def _tiny(tmp_path: Path, *extra: str) -> list[str]:
     return [*TINY, "--runs-dir", str(tmp_path), *extra]
 
 
+def _kwargs(tmp_path: Path) -> dict[str, Any]:
+    """TINY as dataclass arguments."""
+    return {"runs_dir": str(tmp_path), "num_envs": 2, "n_steps": 32, "batch_size": 32,
+            "n_epochs": 1, "net_arch": (8,), "eval_freq": 64, "eval_episodes": 2,
+            "progress_bar": False, "tensorboard": False, "config": ("max_cycles=40",)}
+
+
 # -- arguments ---------------------------------------------------------------------------------
-def test_args_are_generated_from_documented_fields() -> None:
-    args = common.parse_args(prey.PreyArgs, ["--total-timesteps", "123", "--net-arch", "16", "8",
-                                             "--no-tensorboard", "--algo", "sac",
-                                             "--config", "prey_speed=2.5", "scenario=paper"],
-                             "p", "d")
-    assert args.total_timesteps == 123 and args.net_arch == (16, 8)
+def _field_docs(cls: type) -> dict[str, str]:
+    """The docstring under each dataclass field of ``cls`` and its bases."""
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        if not dataclasses.is_dataclass(klass):
+            continue
+        body = ast.parse(textwrap.dedent(inspect.getsource(klass))).body[0].body
+        for node, nxt in zip(body, body[1:], strict=False):
+            if (isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name)
+                    and isinstance(nxt, ast.Expr) and isinstance(nxt.value, ast.Constant)):
+                docs[node.target.id] = nxt.value.value
+    return docs
+
+
+def _help(cls: type, capsys: pytest.CaptureFixture[str]) -> str:
+    with pytest.raises(SystemExit) as exc:
+        train_args.parse_args(cls, ["--help"], "p")
+    assert exc.value.code == 0
+    return capsys.readouterr().out
+
+
+@pytest.mark.parametrize("cls", [prey.PreyArgs, predators.PredatorArgs, selfplay.SelfPlayArgs])
+def test_help_documents_every_option(cls: type, capsys: pytest.CaptureFixture[str]) -> None:
+    text = _help(cls, capsys)
+    squeezed = re.sub(r"[\s│]", "", text)  # tyro wraps lines inside a box
+    docs = _field_docs(cls)
+    for f in dataclasses.fields(cls):
+        assert "--" + f.name.replace("_", "-") in text, f.name
+        doc = docs.get(f.name, "")
+        assert doc and "\n" not in doc, f"{f.name}: one-line docstring expected (tyro's help)"
+        assert re.sub(r"\s", "", doc) in squeezed, f.name
+    assert "Target total" in text  # --total-timesteps says what it counts
+
+
+def test_args_parse_types_flags_and_repeated_config() -> None:
+    args = train_args.parse_args(prey.PreyArgs, [
+        "--total-timesteps", "123", "--net-arch", "16", "8", "--no-tensorboard", "--algo", "sac",
+        "--config", "prey_speed=2.5", "--seed", "3", "--config", "n_obstacles=3",
+        "max_cycles=50"], "p")
+    assert args.total_timesteps == 123 and args.net_arch == (16, 8) and args.seed == 3
     assert args.tensorboard is False and args.algo == "sac"
+    # every --config occurrence counts, not only the last one
+    assert args.config == ("prey_speed=2.5", "n_obstacles=3", "max_cycles=50")
     cfg = args.hunting_config()
-    assert cfg.prey_speed == 2.5 and cfg.scenario == "paper"
-    docs = common.field_docs(prey.PreyArgs)
-    # every field is documented, base class and subclass alike
-    missing = [f for f in prey.PreyArgs.__dataclass_fields__ if not docs.get(f)]
-    assert missing == []
-    assert "Robot policy" in docs["predators"]
-    help_text = common.build_parser(prey.PreyArgs, "p", "d").format_help()
-    assert "--total-timesteps" in help_text and "Training samples to collect" in help_text
-    # a subclass re-documents an inherited field
-    assert "per side per round" in common.field_docs(selfplay.SelfPlayArgs)["total_timesteps"]
+    assert (cfg.prey_speed, cfg.n_obstacles, cfg.max_cycles) == (2.5, 3, 50)
+    assert train_args.merge_repeated(["--config=a=1", "--x", "2", "--config", "b=2"]) == [
+        "--x", "2", "--config", "a=1", "b=2"]
 
 
 @pytest.mark.parametrize("cls, kwargs, names", [
@@ -59,11 +109,14 @@ def test_args_are_generated_from_documented_fields() -> None:
     (prey.PreyArgs, {"num_envs": 0}, ["--num-envs", ">= 1"]),
     (prey.PreyArgs, {"gamma": 1.5}, ["--gamma", "(0, 1]"]),
     (prey.PreyArgs, {"net_arch": ()}, ["--net-arch"]),
-    (prey.PreyArgs, {"resume": "missing.zip"}, ["--resume", "checkpoint"]),
+    (prey.PreyArgs, {"resume": "missing"}, ["--resume", "run folder"]),
+    (prey.PreyArgs, {"init": "missing.zip"}, ["--init", ".zip"]),
     (prey.PreyArgs, {"device": "tpu"}, ["--device", "cpu"]),
-    (prey.PreyArgs, {"config": ("bogus=1",)}, ["--config", "bogus"]),
+    (prey.PreyArgs, {"config": ("bogus=1",)}, ["--config", "bogus", "no such setting"]),
+    (prey.PreyArgs, {"config": ("prey_sped=1",)}, ["did you mean prey_speed"]),
     (prey.PreyArgs, {"config": ("prey_speed=-1",)}, ["--config", "prey_speed"]),
     (prey.PreyArgs, {"config": ("novalue",)}, ["key=value"]),
+    (prey.PreyArgs, {"config": ("max_cycles=5", "max_cycles=6")}, ["max_cycles", "twice"]),
     (prey.PreyArgs, {"scenario": "maze"}, ["--scenario", "paper"]),
     (predators.PredatorArgs, {"shaping": -1.0}, ["--shaping", ">= 0"]),
     (selfplay.SelfPlayArgs, {"rounds": 0}, ["--rounds", ">= 1"]),
@@ -78,6 +131,32 @@ def test_bad_arguments_raise_clear_errors(cls: type, kwargs: dict, names: list[s
         assert name in str(err.value)
 
 
+@pytest.mark.parametrize("cls, kwargs, key, why", [
+    # the prey trainer's prey is the policy: the scripted prey and its parameters do nothing
+    (prey.PreyArgs, {}, "prey", "being trained"),
+    (prey.PreyArgs, {}, "apollonius_headings", "does not read"),
+    (prey.PreyArgs, {}, "reward_formation", "robot reward"),
+    (prey.PreyArgs, {"predators": "PREDATORS"}, "tracking", "--predators"),
+    (prey.PreyArgs, {}, "scenario", "--scenario"),
+    (predators.PredatorArgs, {}, "prey", "--prey"),
+    (predators.PredatorArgs, {"prey": "apollonius"}, "sinusoid_amplitude", "does not read"),
+    (predators.PredatorArgs, {}, "avoidance", "policy being trained"),
+    (selfplay.SelfPlayArgs, {}, "prey", "--prey"),
+])
+def test_ignored_config_keys_are_errors(cls: type, kwargs: dict, key: str, why: str) -> None:
+    if kwargs.get("predators") == "PREDATORS":
+        kwargs = {"predators": str(_shipped("predators_ppo.zip"))}
+    with pytest.raises(ValueError, match=f"--config {key}=.*{re.escape(why)}"):
+        cls(**kwargs, config=(f"{key}=1",))
+
+
+def test_keys_the_trainer_reads_are_allowed() -> None:
+    assert prey.PreyArgs(config=("tracking='pure'", "prey_speed=2.5")).hunting_config(
+    ).controller.tracking == "pure"  # the paper's robots read it
+    assert predators.PredatorArgs(prey="sinusoid", config=("sinusoid_amplitude=0.3",)
+                                  ).hunting_config().sinusoid_amplitude == 0.3
+
+
 def test_cli_dispatch(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["wolves"]) == 2
     assert "unknown mode 'wolves'" in capsys.readouterr().err
@@ -89,12 +168,54 @@ def test_cli_dispatch(capsys: pytest.CaptureFixture[str]) -> None:
     assert "--prey" in capsys.readouterr().out
 
 
-# -- smoke runs --------------------------------------------------------------------------------
+def test_cli_errors_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # a parse or validation error: tyro's message, exit status 2, no traceback
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["prey", "--num-envs", "0"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "--num-envs=0 is invalid" in err and "Traceback" not in err
+    # a set-up refusal: one line
+    assert cli.main(["prey", "--resume", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("hunting-env train prey: error: --resume")
+
+
+def test_missing_extra_names_the_install_command(monkeypatch: pytest.MonkeyPatch,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    def missing(name: str) -> None:
+        raise ModuleNotFoundError("No module named 'stable_baselines3'", name="stable_baselines3")
+
+    monkeypatch.setattr(cli.importlib, "import_module", missing)
+    assert cli.main(["prey"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert err.startswith("hunting-env train needs stable-baselines3 (the [train] extra)")
+    assert 'pip install "hunting-env[train]"' in err
+
+    def broken(name: str) -> None:  # an unrelated import error is not disguised
+        raise ModuleNotFoundError("No module named 'hunting_env.nope'", name="hunting_env.nope")
+
+    monkeypatch.setattr(cli.importlib, "import_module", broken)
+    with pytest.raises(ModuleNotFoundError):
+        cli.main(["prey"])
+
+
+# -- runs, resume, Ctrl-C ----------------------------------------------------------------------
 def _record(run: Path) -> dict:
     return json.loads((run / "args.json").read_text())
 
 
-def test_prey_smoke_run_resume_and_refusal(tmp_path: Path) -> None:
+def _evaluations(run: Path) -> list[dict]:
+    return json.loads((run / "evaluations.json").read_text())
+
+
+def _steps(path: Path) -> int:
+    return PPO.load(path, device="cpu").num_timesteps
+
+
+def test_prey_run_folder_resume_and_refusal(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
     assert prey.main(_tiny(tmp_path, "--total-timesteps", "128", "--name", "p")) == 0
     run = tmp_path / "p"
     rec = _record(run)
@@ -105,24 +226,115 @@ def test_prey_smoke_run_resume_and_refusal(tmp_path: Path) -> None:
     for name in ("last.zip", "best.zip", "evaluations.json", "timing.json"):
         assert (run / name).is_file(), name
     assert any((run / "tb").rglob("events.out.tfevents.*"))
-    evals = json.loads((run / "evaluations.json").read_text())
-    assert evals[-1]["timesteps"] == 128 and 0.0 <= evals[-1]["enclosure_rate"] <= 1.0
+    assert _evaluations(run)[-1]["timesteps"] == 128
     model = PPO.load(run / "last.zip", device="cpu")
     action, _ = model.predict(np.zeros(PREY_D, dtype=np.float32), deterministic=True)
-    assert action.shape == (2,)
-    before = model.num_timesteps
-    assert before == 128
+    assert action.shape == (2,) and model.num_timesteps == 128
+    out = capsys.readouterr().out
+    assert "enclosure rate" in out and "128 of 128" in out  # the result table
 
     # the same run folder again is refused, naming the ways out
-    with pytest.raises(FileExistsError, match="--overwrite"):
-        prey.main(_tiny(tmp_path, "--total-timesteps", "64", "--name", "p"))
+    assert cli.main(["prey", *_tiny(tmp_path, "--total-timesteps", "64", "--name", "p")]) == 2
+    err = capsys.readouterr().err
+    assert "--overwrite" in err and "--resume" in err and "Traceback" not in err
+    # --total-timesteps is the target total: a finished run needs a larger one
+    with pytest.raises(SystemExit):
+        cli.main(["prey", "--resume", str(run)])
+    assert re.search(r"--total-timesteps=128 is invalid: allowed more than\s+the 128 steps",
+                     capsys.readouterr().err)
+    # a resumed run may not change what the checkpoint fixes
+    assert cli.main(["prey", "--resume", str(run), "--total-timesteps", "256",
+                     "--learning-rate", "0.1"]) == 2
+    assert "--learning-rate=0.1 is invalid: allowed 0.0003" in capsys.readouterr().err
 
-    prey.main(_tiny(tmp_path, "--total-timesteps", "64", "--name", "p",
-                    "--resume", str(run / "last.zip")))
-    after = PPO.load(run / "last.zip", device="cpu").num_timesteps
-    assert after > before and after == 192
+    # the run folder is enough: every other argument comes from its args.json
+    assert prey.main(["--resume", str(run), "--total-timesteps", "256"]) == 0
+    assert _steps(run / "last.zip") == 256
     rec = _record(run)
-    assert rec["args"]["resume"].endswith("last.zip") and len(rec["previous_segments"]) == 1
+    assert rec["args"]["resume"] == str(run) and len(rec["previous_segments"]) == 1
+    assert rec["args"]["num_envs"] == 2 and rec["config"]["max_cycles"] == 40
+    steps = [e["timesteps"] for e in _evaluations(run)]
+    assert steps == [64, 128, 192, 256]  # one schedule (every 64) across the two segments
+
+
+def test_resume_from_best_drops_the_later_evaluations(tmp_path: Path) -> None:
+    assert prey.main(_tiny(tmp_path, "--total-timesteps", "256", "--name", "b")) == 0
+    run = tmp_path / "b"
+    best = [e for e in _evaluations(run) if e["best"]][-1]["timesteps"]
+    assert _steps(run / "best.zip") == best
+    assert prey.main(["--resume", str(run / "best.zip"), "--total-timesteps", "320"]) == 0
+    # the first segment's evaluations after best.zip's step are replaced by the second's
+    steps = [e["timesteps"] for e in _evaluations(run)]
+    assert steps == list(range(64, 321, 64)) and _steps(run / "last.zip") == 320
+
+
+class _StopAt(callbacks.Interrupt):
+    """Ctrl-C (a real SIGINT to this process) once the step count reaches ``at``."""
+
+    at = 96
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps >= self.at and not self.requested:
+            signal.raise_signal(signal.SIGINT)  # the installed handler, not KeyboardInterrupt
+        return super()._on_step()
+
+
+def test_ctrl_c_saves_last_zip_and_resume_continues(tmp_path: Path,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(models, "Interrupt", _StopAt)
+    assert prey.main(_tiny(tmp_path, "--total-timesteps", "640", "--name", "c")) == 130
+    run = tmp_path / "c"
+    timing = json.loads((run / "timing.json").read_text())
+    assert timing["interrupted"] is True and timing["timesteps"] == _steps(run / "last.zip")
+    # stopped in the rollout 64..128: last.zip counts the 64 samples learned from
+    assert timing["timesteps"] == 64
+    evals = [e["timesteps"] for e in _evaluations(run)]
+    assert evals == [64]  # no extra evaluation on Ctrl-C
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+
+    monkeypatch.setattr(models, "Interrupt", callbacks.Interrupt)
+    assert prey.main(["--resume", str(run)]) == 0  # to the recorded target, 640
+    timing = json.loads((run / "timing.json").read_text())
+    assert timing["interrupted"] is False and timing["timesteps"] == 640
+    evals = [e["timesteps"] for e in _evaluations(run)]
+    assert evals == list(range(64, 641, 64))
+
+
+def test_sigint_to_a_training_process(tmp_path: Path) -> None:
+    """A real Ctrl-C: the process saves last.zip, says how to resume and exits with 130."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "train.cli", "prey",
+         *_tiny(tmp_path, "--total-timesteps", "10000000", "--name", "s")],
+        cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    evals = tmp_path / "s" / "evaluations.json"
+    deadline = time.monotonic() + 120
+    while not evals.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, out
+    assert "resume with: hunting-env train prey --resume" in out and "Traceback" not in out
+    timing = json.loads((tmp_path / "s" / "timing.json").read_text())
+    assert timing["interrupted"] and timing["timesteps"] == _steps(tmp_path / "s" / "last.zip")
+    assert not list((tmp_path / "s").glob(".*tmp*"))  # no half-written file left
+
+
+def test_progress_bar_ends_at_the_real_total(tmp_path: Path,
+                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    bars: list[callbacks.RichProgress] = []
+
+    class Recording(callbacks.RichProgress):
+        def _on_training_end(self) -> None:
+            bars.append(self)
+            super()._on_training_end()
+
+    monkeypatch.setattr(models, "RichProgress", Recording)
+    # 100 is no whole number of rollouts (2 worlds × 32 steps): PPO goes on to 128
+    prey.main(_tiny(tmp_path, "--total-timesteps", "100", "--name", "g", "--progress-bar"))
+    (bar,) = bars
+    task = bar.progress.tasks[0]
+    assert task.total == task.completed == 128 == _steps(tmp_path / "g" / "last.zip")
 
 
 def test_prey_sac_smoke(tmp_path: Path) -> None:
@@ -131,14 +343,13 @@ def test_prey_sac_smoke(tmp_path: Path) -> None:
     assert SAC.load(tmp_path / "s" / "last.zip", device="cpu").num_timesteps == 96
     # the export is the best evaluated model (evaluations at 64 and at the end, 96)
     model = SAC.load(tmp_path / "exported.zip", device="cpu")
-    best = [e for e in json.loads((tmp_path / "s" / "evaluations.json").read_text())
-            if e["best"]][-1]
+    best = [e for e in _evaluations(tmp_path / "s") if e["best"]][-1]
     assert model.num_timesteps == best["timesteps"]
     action, _ = model.predict(np.zeros((3, PREY_D), dtype=np.float32))
     assert action.shape == (3, 2) and np.all(np.abs(action) <= 1)
 
 
-def test_predators_smoke_run(tmp_path: Path) -> None:
+def test_predators_smoke_run_and_init(tmp_path: Path) -> None:
     predators.main(_tiny(tmp_path, "--total-timesteps", "256", "--prey", "straight",
                          "--name", "r"))
     run = tmp_path / "r"
@@ -149,25 +360,58 @@ def test_predators_smoke_run(tmp_path: Path) -> None:
     # one row per robot per world: 2 worlds × 4 robots = 8 samples per step
     last = PPO.load(run / "last.zip", device="cpu")
     assert last.n_envs == 8 and last.num_timesteps == 256
+    # --init: a new run from those weights, counting from 0
+    args = predators.PredatorArgs(**{**_kwargs(tmp_path), "name": "i", "prey": "straight",
+                                     "init": str(run / "last.zip"), "total_timesteps": 64})
+    model = models.make_model(args, predators.make_env(args, 0, None), tmp_path / "i")
+    assert model.num_timesteps == 0
+    for name, value in last.policy.state_dict().items():
+        assert torch.equal(model.policy.state_dict()[name], value), name
+    bad = dataclasses.replace(args, net_arch=(16,))
+    with pytest.raises(ValueError, match="--init.*--net-arch 16"):
+        models.make_model(bad, predators.make_env(bad, 0, None), tmp_path / "i")
 
 
-def test_predators_against_a_learned_prey_and_selfplay(tmp_path: Path) -> None:
-    out = selfplay.train(selfplay.SelfPlayArgs(
-        runs_dir=str(tmp_path), name="sp", rounds=2, total_timesteps=128, num_envs=2, n_steps=32,
-        batch_size=32, n_epochs=1, net_arch=(8,), eval_freq=0, eval_episodes=2,
-        progress_bar=False, tensorboard=False, config=("max_cycles=40",)))
+def test_selfplay_rounds_and_resume(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    kwargs = {**_kwargs(tmp_path), "name": "sp", "rounds": 2, "total_timesteps": 128,
+              "eval_freq": 0}
+    # Ctrl-C in round 1's robots: round 0 is kept, the rounds stop
+
+    class StopEarly(_StopAt):
+        at = 8  # the first step (8 rows): nothing learned yet, last.zip holds the init weights
+
+    calls: list[str] = []
+    real_train = predators.train
+
+    def counting(args: Any, extra: Any = None) -> Any:
+        calls.append(args.name)
+        if args.name == "round1_predators" and not args.resume:
+            monkeypatch.setattr(models, "Interrupt", StopEarly)
+        else:
+            monkeypatch.setattr(models, "Interrupt", callbacks.Interrupt)
+        return real_train(args, extra)
+
+    monkeypatch.setattr(selfplay.predators_mod, "train", counting)
+    out = selfplay.train(selfplay.SelfPlayArgs(**kwargs))
     run = Path(out["run_dir"])
+    assert out["interrupted"] and [r["round"] for r in out["rounds"]] == [0]
+    # round 1's robots start from round 0's (weights; steps from 0)
+    assert _record(run / "round1_predators")["args"]["init"].endswith("round0_predators/last.zip")
+    assert _record(run / "round1_predators")["args"]["prey"].endswith("round0_prey/last.zip")
+    round0 = (run / "round0_prey" / "last.zip").stat().st_mtime_ns
+
+    out = selfplay.train(selfplay.SelfPlayArgs(**{**kwargs, "resume": str(run)}))
     rows = json.loads((run / "selfplay.json").read_text())
-    assert [r["round"] for r in rows] == [0, 1]
+    assert not out["interrupted"] and [r["round"] for r in rows] == [0, 1]
+    assert calls == ["round0_predators", "round1_predators", "round1_predators"]
+    assert _record(run / "round1_predators")["args"]["resume"]  # the interrupted side resumed
+    assert (run / "round0_prey" / "last.zip").stat().st_mtime_ns == round0  # finished: kept
     for key in selfplay.MATCHUPS:
         assert 0.0 <= rows[-1][key]["enclosure_rate"] <= 1.0
     assert (run / "selfplay.png").stat().st_size > 1000
-    # each side's model carried over: round 1 continued round 0's step count
-    for side in ("prey", "predators"):
-        steps = [PPO.load(run / f"round{k}_{side}" / "last.zip").num_timesteps for k in (0, 1)]
-        assert steps[1] > steps[0] >= 128, side
-    # round 1's robots trained against round 0's prey policy (a .zip, not a scripted name)
-    assert _record(run / "round1_predators")["args"]["prey"].endswith("round0_prey/last.zip")
+    # whole rollouts: 2 worlds × 32 steps for the prey, × 4 robots for the predators
+    assert _steps(run / "round1_prey" / "last.zip") == 128
+    assert _steps(run / "round1_predators" / "last.zip") == 256
 
 
 # -- shipped policies --------------------------------------------------------------------------

@@ -1,5 +1,10 @@
 """``hunting-env train prey|predators|selfplay [options]`` (``--help`` after the mode lists every
-option with its documentation and default)."""
+option with its documentation and default).
+
+A bad argument stops with one message and exit status 2, never a traceback: tyro reports what
+it cannot parse or validate, and this dispatcher reports what a trainer refuses before it
+trains (an existing run folder, a policy that does not load, a missing extra).
+"""
 
 from __future__ import annotations
 
@@ -13,6 +18,10 @@ MODES = {
     "selfplay": ("train.selfplay", "alternating rounds, each side against the other's latest"),
 }
 
+TRAIN_DISTRIBUTIONS = {"stable_baselines3": "stable-baselines3", "torch": "torch",
+                       "tensorboard": "tensorboard", "tyro": "tyro", "rich": "rich"}
+"""Top-level modules of the [train] extra → their distributions."""
+
 
 def _usage() -> str:
     lines = ["usage: hunting-env train MODE [options]   (hunting-env train MODE --help)", "",
@@ -21,8 +30,20 @@ def _usage() -> str:
     return "\n".join(lines)
 
 
+def _missing_extra(exc: ImportError) -> str | None:
+    """The one-line hint for a module of the [train] extra that is not installed, else None
+    (worded as ``hunting_env.extras`` words it)."""
+    root = (exc.name or "").split(".")[0]
+    if not isinstance(exc, ModuleNotFoundError) or root not in TRAIN_DISTRIBUTIONS:
+        return None
+    return (f"hunting-env train needs {TRAIN_DISTRIBUTIONS[root]} (the [train] extra): "
+            'pip install "hunting-env[train]" (for the CPU-only torch, first: pip install torch '
+            "--index-url https://download.pytorch.org/whl/cpu)")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Dispatch to ``train.<mode>.main(rest)``; an unknown mode prints the usage and returns 2."""
+    """Dispatch to ``train.<mode>.main(rest)``; an unknown mode prints the usage and returns 2,
+    and so does an argument or set-up error (one line on stderr)."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if not argv or argv[0] in ("-h", "--help"):
         print(_usage())
@@ -32,7 +53,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"hunting-env train: unknown mode {mode!r}; allowed: {', '.join(MODES)}\n\n"
               f"{_usage()}", file=sys.stderr)
         return 2
-    return int(importlib.import_module(MODES[mode][0]).main(rest) or 0)
+    prog = f"hunting-env train {mode}"
+    try:
+        return int(importlib.import_module(MODES[mode][0]).main(rest) or 0)
+    except ImportError as exc:
+        hint = _missing_extra(exc)
+        if hint is None:
+            raise
+        print(hint, file=sys.stderr)
+    except (ValueError, FileExistsError) as exc:
+        print(f"{prog}: error: {exc}", file=sys.stderr)
+    return 2
 
 
 if __name__ == "__main__":

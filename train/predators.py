@@ -5,7 +5,7 @@
     hunting-env train predators                             # default run (≈ 20 min on 2 cores)
     hunting-env train predators --prey repulsive
     hunting-env train predators --prey runs/prey_ppo_seed0/best.zip
-    hunting-env train predators --resume runs/predators_ppo_seed0/last.zip
+    hunting-env train predators --resume runs/predators_ppo_seed0
 
 ``PredatorsSB3VecEnv`` gives SB3 one row per robot per world (``num_envs × n_robots`` rows, row
 ``env * N + i``), so one network learns from every robot's experience and, like the paper's
@@ -17,6 +17,9 @@ collision and time penalties).
 
 The periodic evaluation keeps ``best.zip`` by the highest enclosure rate, then the shortest time
 to enclose (episodes never enclosed count at max_cycles·dt).
+
+``--total-timesteps`` is the run's target total: ``--resume`` trains on from the checkpoint's
+step count up to it (by default, to the target the run was started with).
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ import dataclasses
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnvWrapper
@@ -33,19 +36,10 @@ from stable_baselines3.common.vec_env import VecEnvWrapper
 from hunting_env.core.config import PREY_MODELS, SCENARIOS, HuntingConfig
 from hunting_env.core.observe import robot_obs_layout
 
-from .common import (
-    HuntingEvalCallback,
-    TimedVecEnv,
-    TrainArgs,
-    _check,
-    evaluate_matchup,
-    learn,
-    make_model,
-    parse_args,
-    predators_score,
-    prepare_run_dir,
-)
-from .prey import load_policy
+from .args import CONTROLLER_ONLY_FIELDS, TrainArgs, check, ignored_by_prey_model, parse_train_args
+from .evaluation import evaluate_matchup, predators_score
+from .models import fit, load_policy
+from .runs import prepare_run_dir
 
 
 @dataclasses.dataclass
@@ -53,37 +47,45 @@ class PredatorArgs(TrainArgs):
     """Train the robots (parameter-shared PPO) against a scripted or a learned prey."""
 
     total_timesteps: int = 12_000_000
-    """Training samples to collect (one per robot per world per step); ≈ 14 min at ≈ 14,000/s."""
-    lr_schedule: str = "linear"
-    """'constant', or 'linear': decays to 0 at the end of total_timesteps (a steadier final
-    policy: with a constant rate the enclosure rate swings between evaluations)."""
+    """Target total of samples (one per robot per world per step); ≈ 14 min at ≈ 14k/s."""
+    algo: Literal["ppo"] = "ppo"
+    """Algorithm."""
+    lr_schedule: Literal["constant", "linear"] = "linear"
+    """'linear' decays the learning rate to 0 at --total-timesteps (a steadier final policy)."""
     num_envs: int = 16
     """Parallel worlds in the batched vector env (rows = num_envs × n_robots = 64)."""
     n_steps: int = 128
     """PPO rollout length per row (samples per update = n_steps × num_envs × n_robots)."""
     eval_freq: int = 1_000_000
-    """Evaluate every this many timesteps (0 = never; best.zip then is last.zip)."""
+    """Evaluate every this many timesteps (0 = only at the end)."""
     prey: str = "apollonius"
-    """Prey to hunt: a scripted model (straight, sinusoid, turn, apollonius, repulsive, gap) or
-    a prey policy .zip (from `train prey`)."""
+    """Prey: straight, sinusoid, turn, apollonius, repulsive, gap, or a prey policy .zip."""
     scenario: str = "random"
-    """Training scenario: 'random' (seeded placements, 2 obstacles) or 'paper' (Table 1)."""
+    """Training scenario: 'random' (seeded placements, 2 obstacles), 'chase' or 'paper'."""
     shaping: float = 0.3
     """Weight w of the dense formation penalty added in training (FormationShaping; 0 = off)."""
 
     def validate(self) -> None:
         # before the base class builds the HuntingConfig, so the error names --scenario
-        _check(self.scenario in SCENARIOS, "scenario", f"one of {SCENARIOS}", self.scenario)
+        check(self.scenario in SCENARIOS, "scenario", f"one of {SCENARIOS}", self.scenario)
+        check(self.prey in PREY_MODELS or (self.prey.endswith(".zip")
+                                           and Path(self.prey).is_file()),
+              "prey", f"one of {PREY_MODELS} or an existing prey policy .zip", self.prey)
         super().validate()
-        _check(isinstance(self.shaping, (int, float)) and math.isfinite(self.shaping)
-               and self.shaping >= 0, "shaping", "a finite number >= 0", self.shaping)
-        _check(self.prey in PREY_MODELS or (self.prey.endswith(".zip")
-                                            and Path(self.prey).is_file()),
-               "prey", f"one of {PREY_MODELS} or an existing prey policy .zip", self.prey)
+        check(isinstance(self.shaping, (int, float)) and math.isfinite(self.shaping)
+              and self.shaping >= 0, "shaping", "a finite number >= 0", self.shaping)
 
     def base_config(self) -> HuntingConfig:
         scripted = self.prey if self.prey in PREY_MODELS else "straight"
         return HuntingConfig(scenario=self.scenario, n_robots=4, prey=scripted)
+
+    def ignored_config(self) -> dict[str, str]:
+        out = super().ignored_config()
+        out["prey"] = "set it with --prey"
+        out.update(ignored_by_prey_model(self.prey if self.prey in PREY_MODELS else "learned"))
+        out.update({k: "the robots are the policy being trained, not the paper's controller"
+                    for k in CONTROLLER_ONLY_FIELDS})
+        return out
 
     def default_name(self) -> str:
         return f"predators_{self.algo}_seed{self.seed}"
@@ -153,33 +155,27 @@ def make_env(args: PredatorArgs, seed: int, prey_policy: Any) -> Any:
 
 
 def train(args: PredatorArgs, extra: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Run one training; returns the run folder, the final evaluation and timing."""
-    run_dir = prepare_run_dir(args, "predators", extra)
+    """Run (or resume) one training; returns the run folder, the timing, the last and the best
+    evaluation."""
     prey = args.prey_policy()
     cfg = args.hunting_config()
-    env = make_env(args, args.seed, prey)
+    run_dir = prepare_run_dir(args, "predators", extra)
+    env = make_env(args, args.env_seed(), prey)
     if args.shaping > 0:
         env = FormationShaping(env, cfg, args.shaping)
-    env = TimedVecEnv(env)
-    model = make_model(args, env, run_dir)
 
     def evaluate(model: Any) -> dict[str, float]:
         return evaluate_matchup(cfg, args.eval_episodes, args.eval_seed, robot_policy=model,
                                 prey_policy=prey)
 
-    callback = HuntingEvalCallback(evaluate, predators_score, args.eval_freq, run_dir,
-                                   args.verbose)
-    timing = learn(model, args, run_dir, [callback], "predators")
-    return {"run_dir": str(run_dir), "timing": timing,
-            "evaluation": callback.history[-1] if callback.history else None}
+    return {"mode": "predators",
+            **fit(args, env, run_dir, evaluate, predators_score, "predators")}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = parse_args(PredatorArgs, argv, "hunting-env train predators",
-                      PredatorArgs.__doc__ or "")
+    args = parse_train_args(PredatorArgs, argv, "hunting-env train predators")
     out = train(args, {"command": ["hunting-env", "train", "predators", *(argv or [])]})
-    print(f"run folder: {out['run_dir']}")
-    print(f"timing: {out['timing']}")
-    if out["evaluation"]:
-        print(f"final evaluation: {out['evaluation']}")
-    return 0
+    from .report import print_run
+
+    print_run(out, "predators")
+    return 130 if out["timing"]["interrupted"] else 0

@@ -5,7 +5,7 @@
     hunting-env train prey                                  # default run (≈ 20 min on 2 cores)
     hunting-env train prey --algo sac --total-timesteps 100000
     hunting-env train prey --predators runs/predators_ppo_seed0/best.zip
-    hunting-env train prey --resume runs/prey_ppo_seed0/last.zip --total-timesteps 100000
+    hunting-env train prey --resume runs/prey_ppo_seed0 --total-timesteps 8000000
 
 The learner is the prey of ``PreySB3VecEnv`` (one row per world, ``num_envs`` worlds batched in
 one process); the robots are the core's built-in paper controller, or any policy with SB3's
@@ -18,6 +18,9 @@ The periodic evaluation (the harness's ``run_episodes``: ``eval_episodes`` rando
 the paper's Table 1 scenario) keeps ``best.zip`` by the longest survival — the mean time to
 enclosure with episodes never enclosed counted at max_cycles·dt — in the worse of the two
 scenarios, then the lowest enclosure rate.
+
+``--total-timesteps`` is the run's target total: ``--resume`` trains on from the checkpoint's
+step count up to it (by default, to the target the run was started with).
 """
 
 from __future__ import annotations
@@ -25,23 +28,22 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from hunting_env.core.config import SCENARIOS, HuntingConfig
 
-from .common import (
+from .args import (
     ALGOS,
-    HuntingEvalCallback,
-    TimedVecEnv,
+    CONTROLLER_ONLY_FIELDS,
+    ROBOT_REWARD_FIELDS,
     TrainArgs,
-    _check,
-    evaluate_matchup,
-    learn,
-    make_model,
-    parse_args,
-    prepare_run_dir,
-    prey_score,
+    check,
+    ignored_by_prey_model,
+    parse_train_args,
 )
+from .evaluation import evaluate_matchup, prey_score
+from .models import fit, load_policy
+from .runs import prepare_run_dir
 
 
 @dataclasses.dataclass
@@ -49,7 +51,9 @@ class PreyArgs(TrainArgs):
     """Train the prey (PPO or SAC) against the paper's controller or a predator policy."""
 
     total_timesteps: int = 6_000_000
-    """Training samples to collect (one per world per step); ≈ 8.5 min at ≈ 12,000 steps/s."""
+    """Target total of samples (one per world per step); ≈ 8.5 min at ≈ 12k/s."""
+    algo: Literal["ppo", "sac"] = "ppo"
+    """Algorithm."""
     num_envs: int = 64
     """Parallel worlds in the batched vector env (one process)."""
     n_steps: int = 128
@@ -57,14 +61,13 @@ class PreyArgs(TrainArgs):
     gamma: float = 0.995
     """Discount factor per env step (dt = 0.1 s): a 20 s horizon, the scale of an escape."""
     eval_freq: int = 250_000
-    """Evaluate every this many timesteps (0 = never; best.zip then is last.zip)."""
+    """Evaluate every this many timesteps (0 = only at the end)."""
     eval_paper: bool = True
-    """Also evaluate on the paper's Table 1 scenario (one episode); best.zip is then the model
-    with the longest survival in the worse of the two scenarios."""
+    """Also evaluate in Table 1; best.zip then survives longest in the worse of the two."""
     predators: str = ""
     """Robot policy (.zip from `train predators`) to escape; empty = the paper's controller."""
     scenario: str = "random"
-    """Training scenario: 'random' (seeded placements, 2 obstacles) or 'paper' (Table 1)."""
+    """Training scenario: 'random' (seeded placements, 2 obstacles), 'chase' or 'paper'."""
 
     @classmethod
     def allowed_algos(cls) -> tuple[str, ...]:
@@ -72,35 +75,33 @@ class PreyArgs(TrainArgs):
 
     def validate(self) -> None:
         # before the base class builds the HuntingConfig, so the error names --scenario
-        _check(self.scenario in SCENARIOS, "scenario", f"one of {SCENARIOS}", self.scenario)
+        check(self.scenario in SCENARIOS, "scenario", f"one of {SCENARIOS}", self.scenario)
+        if self.predators:
+            check(self.predators.endswith(".zip") and Path(self.predators).is_file(),
+                  "predators", "empty (the paper's controller) or an existing SB3 .zip",
+                  self.predators)
         super().validate()
         if self.eval_paper and self.scenario != "paper":
-            _check(self.hunting_config().n_robots == 4, "eval_paper",
-                   "True only with n_robots=4 (Table 1 has four robots); pass --no-eval-paper",
-                   self.eval_paper)
-        if self.predators:
-            _check(self.predators.endswith(".zip") and Path(self.predators).is_file(),
-                   "predators", "empty (the paper's controller) or an existing SB3 .zip",
-                   self.predators)
+            check(self.hunting_config().n_robots == 4, "eval_paper",
+                  "True only with n_robots=4 (Table 1 has four robots); pass --no-eval-paper",
+                  self.eval_paper)
 
     def base_config(self) -> HuntingConfig:
         return HuntingConfig(scenario=self.scenario, n_robots=4)
 
+    def ignored_config(self) -> dict[str, str]:
+        out = super().ignored_config()
+        out["prey"] = "the prey is the policy being trained"
+        out.update(ignored_by_prey_model("learned"))
+        out.update({k: "it weighs a robot reward term; the prey's reward uses reward_time, "
+                    "reward_enclose and reward_capture" for k in ROBOT_REWARD_FIELDS})
+        if self.predators:
+            out.update({k: "the robots are the --predators policy, not the paper's controller"
+                        for k in CONTROLLER_ONLY_FIELDS})
+        return out
+
     def default_name(self) -> str:
         return f"prey_{self.algo}_seed{self.seed}"
-
-
-def load_policy(path: str, device: str = "cpu") -> Any:
-    """A saved SB3 model (PPO or SAC, by trying both) as a predictor."""
-    from stable_baselines3 import PPO, SAC
-
-    errors = []
-    for cls in (PPO, SAC):
-        try:
-            return cls.load(path, device=device)
-        except Exception as exc:  # noqa: BLE001 - the other class may fit; report both below
-            errors.append(f"{cls.__name__}: {exc}")
-    raise ValueError(f"cannot load {path!r} as a PPO or SAC model: {'; '.join(errors)}")
 
 
 def make_env(args: PreyArgs, seed: int, robot_policy: Any) -> Any:
@@ -111,12 +112,11 @@ def make_env(args: PreyArgs, seed: int, robot_policy: Any) -> Any:
 
 
 def train(args: PreyArgs, extra: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Run one training; returns the run folder, the final evaluation and timing."""
-    run_dir = prepare_run_dir(args, "prey", extra)
+    """Run (or resume) one training; returns the run folder, the timing, the last and the best
+    evaluation."""
     robots = load_policy(args.predators, args.device) if args.predators else None
     cfg = args.hunting_config()
-    env = TimedVecEnv(make_env(args, args.seed, robots))
-    model = make_model(args, env, run_dir)
+    run_dir = prepare_run_dir(args, "prey", extra)
 
     def evaluate(model: Any) -> dict[str, float]:
         out = evaluate_matchup(cfg, args.eval_episodes, args.eval_seed, robot_policy=robots,
@@ -128,17 +128,14 @@ def train(args: PreyArgs, extra: dict[str, Any] | None = None) -> dict[str, Any]
             out.update({f"paper_{k}": v for k, v in paper.items()})
         return out
 
-    callback = HuntingEvalCallback(evaluate, prey_score, args.eval_freq, run_dir, args.verbose)
-    timing = learn(model, args, run_dir, [callback], "prey")
-    return {"run_dir": str(run_dir), "timing": timing,
-            "evaluation": callback.history[-1] if callback.history else None}
+    env = make_env(args, args.env_seed(), robots)
+    return {"mode": "prey", **fit(args, env, run_dir, evaluate, prey_score, "prey")}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = parse_args(PreyArgs, argv, "hunting-env train prey", PreyArgs.__doc__ or "")
+    args = parse_train_args(PreyArgs, argv, "hunting-env train prey")
     out = train(args, {"command": ["hunting-env", "train", "prey", *(argv or [])]})
-    print(f"run folder: {out['run_dir']}")
-    print(f"timing: {out['timing']}")
-    if out["evaluation"]:
-        print(f"final evaluation: {out['evaluation']}")
-    return 0
+    from .report import print_run
+
+    print_run(out, "prey")
+    return 130 if out["timing"]["interrupted"] else 0

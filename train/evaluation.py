@@ -1,0 +1,69 @@
+"""Scoring a model during training: one match-up with the evaluation harness, and each side's
+score for keeping ``best.zip`` (nothing here imports Stable-Baselines3)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from hunting_env.core.config import HuntingConfig
+
+
+def censored_time(summary_times: np.ndarray, cfg: HuntingConfig) -> np.ndarray:
+    """Times to enclose (s) with episodes never enclosed counted at the episode length
+    max_cycles·dt (the prey survived at least that long)."""
+    t = np.asarray(summary_times, dtype=float)
+    return np.where(np.isfinite(t), t, cfg.max_cycles * cfg.dt)
+
+
+def evaluate_matchup(cfg: HuntingConfig, n_episodes: int, seed: int, robot_policy: Any = None,
+                     prey_policy: Any = None, deterministic: bool = True) -> dict[str, float]:
+    """Score one match-up with the evaluation harness (``baselines.evaluate.run_episodes`` and
+    ``summarize``): ``n_episodes`` episodes as one core batch, episode b seeded ``seed + b``.
+
+    ``robot_policy``: predictor over robot observation rows (None = the paper's controller
+    ``cfg.controller``); ``prey_policy``: predictor over prey observations (None = the scripted
+    ``cfg.prey``).
+
+    Returns ``enclosure_rate`` (fraction enclosed within max_cycles), ``time_to_enclose`` (mean
+    over enclosed episodes, s; nan if none), ``censored_time_to_enclose`` (mean with episodes
+    never enclosed counted at max_cycles·dt, s: the prey's survival time), ``capture_rate``
+    (any robot–prey contact), ``collisions`` (robot–robot contact onsets per episode) and
+    ``episodes``.
+    """
+    from baselines.evaluate import run_episodes, summarize
+
+    batch = run_episodes(cfg, n_episodes, seed, robot_policy=robot_policy,
+                         prey_policy=prey_policy, deterministic=deterministic)
+    s = summarize(batch.records, cfg)
+    times = np.array([r["time_to_enclose"] for r in batch.records], dtype=float)
+    return {
+        "episodes": len(batch.records),
+        "enclosure_rate": float(s["enclosure_rate"]),
+        "time_to_enclose": float(s["time_to_enclose_mean"]),
+        "censored_time_to_enclose": float(censored_time(times, cfg).mean()),
+        "capture_rate": float(s["capture_rate"]),
+        "collisions": float(s["robot_collisions_mean"]),
+    }
+
+
+def prey_score(metrics: dict[str, float]) -> tuple[float, float]:
+    """Higher is better for the prey: a longer survival — the mean time to enclosure with
+    episodes never enclosed counted at the episode length, so fewer enclosures count too — in
+    the worst of the evaluated scenarios (``paper_*`` keys: the paper's scenario, when
+    evaluated), then fewer enclosures."""
+    times = [metrics["censored_time_to_enclose"]]
+    if "paper_censored_time_to_enclose" in metrics:
+        times.append(metrics["paper_censored_time_to_enclose"])
+    return (min(times), -metrics["enclosure_rate"])
+
+
+def predators_score(metrics: dict[str, float]) -> tuple[float, float, float]:
+    """Higher is better for the robots: more enclosures, then a shorter (censored) time, then
+    fewer robot–robot collisions (the tie-break while nothing is enclosed yet)."""
+    return (metrics["enclosure_rate"], -metrics["censored_time_to_enclose"],
+            -metrics["collisions"])
+
+
+__all__ = ["censored_time", "evaluate_matchup", "predators_score", "prey_score"]

@@ -1,0 +1,152 @@
+"""Model set-up and the training loop shared by the trainers: a fresh, initialised or resumed
+PPO/SAC model, ``learn`` up to the run's target total with Ctrl-C handling, and saved models
+loaded as predictors."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from .args import TrainArgs
+from .callbacks import HuntingEvalCallback, Interrupt, RichProgress, TimedVecEnv
+from .runs import BEST, LAST, TIMING, resolve_resume, save_model, write_json
+
+
+def set_torch_threads(n: int) -> None:
+    import torch
+
+    if n > 0:
+        torch.set_num_threads(n)
+
+
+def load_policy(path: str, device: str = "cpu") -> Any:
+    """A saved SB3 model (PPO or SAC, by trying both) as a predictor."""
+    from stable_baselines3 import PPO, SAC
+
+    errors = []
+    for cls in (PPO, SAC):
+        try:
+            return cls.load(path, device=device)
+        except Exception as exc:  # noqa: BLE001 - the other class may fit; report both below
+            errors.append(f"{cls.__name__}: {exc}")
+    raise ValueError(f"cannot load {path!r} as a PPO or SAC model: {'; '.join(errors)}")
+
+
+def make_model(args: TrainArgs, env: Any, run_dir: Path) -> Any:
+    """The model a run trains: the ``--resume`` checkpoint loaded onto ``env`` (its
+    hyper-parameters kept, its step count continued), or a fresh PPO/SAC model from ``args``,
+    with the ``--init`` model's weights when given."""
+    from stable_baselines3 import PPO, SAC
+
+    set_torch_threads(args.torch_threads)
+    tb = str(run_dir / "tb") if args.tensorboard else None
+    cls = {"ppo": PPO, "sac": SAC}[args.algo]
+    if args.resume:
+        _, checkpoint = resolve_resume(args.resume)
+        model = cls.load(checkpoint, env=env, device=args.device, tensorboard_log=tb)
+        model.set_random_seed(args.seed + model.num_timesteps)
+        return model
+    policy_kwargs: dict[str, Any] = {"net_arch": list(args.net_arch)}
+    lr: Any = args.learning_rate
+    if args.lr_schedule == "linear":
+        from stable_baselines3.common.utils import LinearSchedule
+
+        # SB3 calls it with progress_remaining: 1 at the start of learn(), 0 at the end
+        lr = LinearSchedule(args.learning_rate, 0.0, 1.0)
+    if args.algo == "ppo":
+        policy_kwargs["log_std_init"] = args.log_std_init
+        # n_steps × rows per update must split into minibatches: clamp batch_size so tiny
+        # smoke runs (few rows, few steps) stay valid.
+        rollout = args.n_steps * env.num_envs
+        model = PPO("MlpPolicy", env, n_steps=args.n_steps,
+                    batch_size=min(args.batch_size, rollout), n_epochs=args.n_epochs,
+                    learning_rate=lr, gamma=args.gamma, gae_lambda=args.gae_lambda,
+                    ent_coef=args.ent_coef, clip_range=args.clip_range,
+                    policy_kwargs=policy_kwargs, tensorboard_log=tb, seed=args.seed,
+                    device=args.device, verbose=args.verbose)
+    else:
+        model = SAC("MlpPolicy", env, batch_size=args.batch_size, learning_rate=lr,
+                    gamma=args.gamma, policy_kwargs=policy_kwargs, tensorboard_log=tb,
+                    seed=args.seed, device=args.device, verbose=args.verbose,
+                    learning_starts=min(1000, args.total_timesteps // 2), train_freq=1,
+                    gradient_steps=1)
+    if args.init:
+        try:
+            model.set_parameters(args.init, exact_match=True, device=args.device)
+        except (RuntimeError, KeyError, ValueError) as exc:
+            raise ValueError(f"--init={args.init!r} is invalid: its weights do not fit this "
+                             f"{args.algo} model (--net-arch {' '.join(map(str, args.net_arch))}"
+                             f", the same observations and actions): {exc}") from None
+    return model
+
+
+def planned_end(model: Any, target: int) -> int:
+    """The step count ``model.learn`` will reach when told to go on to ``target``: PPO collects
+    whole rollouts (n_steps × rows), SAC one step of every row at a time."""
+    start = model.num_timesteps
+    if hasattr(model, "n_steps"):
+        per = model.n_steps * model.n_envs
+    else:
+        freq = model.train_freq
+        per = freq.frequency * model.n_envs if freq.unit.value == "step" else 1
+    return start + math.ceil(max(target - start, 0) / per) * per
+
+
+def learn(model: Any, args: TrainArgs, run_dir: Path, callbacks: list[Any], tb_name: str,
+          interrupt: Interrupt) -> dict[str, Any]:
+    """Train ``model`` until its step count reaches ``args.total_timesteps`` (or Ctrl-C), save
+    ``last.zip`` (and the export, if the run finished) and ``timing.json``; returns the timing
+    figures (steps/s, the env's share of the wall time, ``interrupted``)."""
+    start = model.num_timesteps
+    end = planned_end(model, args.total_timesteps)
+    callbacks = [*callbacks, interrupt]
+    if args.progress_bar:
+        callbacks.append(RichProgress(end, tb_name))
+    env = model.get_env()
+    env_before = env.seconds if isinstance(env, TimedVecEnv) else None
+    with interrupt.installed():
+        t0 = time.perf_counter()
+        model.learn(total_timesteps=args.total_timesteps - start, callback=callbacks,
+                    progress_bar=False, tb_log_name=tb_name, reset_num_timesteps=start == 0)
+        wall = time.perf_counter() - t0
+        if interrupt.requested:  # the rollout cut short was never learned from: not counted
+            model.num_timesteps = interrupt.learned_timesteps
+        save_model(model, run_dir / LAST)
+        steps = model.num_timesteps - start
+        timing = {"timesteps": int(model.num_timesteps), "target_timesteps": args.total_timesteps,
+                  "planned_timesteps": end, "segment_timesteps": int(steps),
+                  "interrupted": interrupt.requested, "wall_seconds": wall,
+                  "steps_per_second": steps / max(wall, 1e-9),
+                  "eval_seconds": sum(getattr(c, "eval_seconds", 0.0) for c in callbacks)}
+        if env_before is not None:
+            timing["env_step_seconds"] = env.seconds - env_before
+            timing["env_share"] = timing["env_step_seconds"] / max(wall, 1e-9)
+        if args.export and not interrupt.requested:
+            chosen = run_dir / (BEST if (run_dir / BEST).exists() else LAST)
+            Path(args.export).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(chosen, args.export)
+        write_json(run_dir / TIMING, timing)
+    return timing
+
+
+def fit(args: TrainArgs, env: Any, run_dir: Path, evaluate: Callable[[Any], dict[str, float]],
+        score: Callable[[dict[str, float]], tuple[float, ...]], tb_name: str) -> dict[str, Any]:
+    """The whole training of one run on ``env`` (wrapped in :class:`TimedVecEnv` here): the
+    model, the periodic evaluation ``evaluate``/``score`` and :func:`learn`. Returns the run
+    folder, the timing, the last evaluation and the best one."""
+    model = make_model(args, TimedVecEnv(env), run_dir)
+    interrupt = Interrupt()
+    evals = HuntingEvalCallback(evaluate, score, args.eval_freq, run_dir, interrupt,
+                                args.verbose)
+    timing = learn(model, args, run_dir, [evals], tb_name, interrupt)
+    best = [h for h in evals.history if h["best"]]
+    return {"run_dir": str(run_dir), "timing": timing,
+            "evaluation": evals.history[-1] if evals.history else None,
+            "best": best[-1] if best else None}
+
+
+__all__ = ["fit", "learn", "load_policy", "make_model", "planned_end", "set_torch_threads"]
