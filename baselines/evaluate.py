@@ -225,6 +225,9 @@ class Side:
     """Prey run by the core's built-in scripted model."""
     make_policy: Callable[[int], Any] | None = None
     """seed → a fresh predictor (policies driven through ``PolicyRunner``)."""
+    robot_action: str = "direct"
+    """``HuntingConfig.robot_action`` the predictor's actions mean (a policy trained with
+    residual actions says so in its ``robot_action`` attribute, saved with the model)."""
     deterministic: bool = True
     """Same observations ⇒ same actions (a deterministic scenario then needs one episode)."""
 
@@ -267,10 +270,17 @@ def _resolve_policy(spec: Any, label: str | None, obs_dim: int, who: str) -> Sid
     if isinstance(spec, (str, Path)) and str(spec).endswith(".zip"):
         model = load_sb3(spec)
         _check_spaces(model, obs_dim, who, str(spec))
-        return Side(label or Path(spec).stem, make_policy=lambda _seed: model)
+        return Side(label or Path(spec).stem, make_policy=lambda _seed: model,
+                    robot_action=_robot_action(model, who))
     if not isinstance(spec, (str, Path)) and is_predictor(spec):
-        return Side(label or type(spec).__name__, make_policy=lambda _seed: spec)
+        return Side(label or type(spec).__name__, make_policy=lambda _seed: spec,
+                    robot_action=_robot_action(spec, who))
     return None
+
+
+def _robot_action(policy: Any, who: str) -> str:
+    """What a robot policy's actions mean (its ``robot_action`` attribute; 'direct' if none)."""
+    return str(getattr(policy, "robot_action", "direct")) if who == "robot" else "direct"
 
 
 def resolve_predator(spec: Any, cfg: HuntingConfig, label: str | None = None) -> Side:
@@ -470,6 +480,8 @@ def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
         cfg = cfgs[scen]
         if pred.controller is not None:
             cfg = cfg.replace(controller=pred.controller)
+        if pred.robot_action != cfg.robot_action:
+            cfg = cfg.replace(robot_action=pred.robot_action)
         if pr.prey_model is not None:
             cfg = cfg.replace(prey=pr.prey_model)
         exact = cfg.scenario == "paper" and pred.deterministic and pr.deterministic

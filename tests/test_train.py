@@ -472,3 +472,20 @@ def test_formation_shaping_penalty_is_zero_at_enclosure_and_largest_outside() ->
     # enclosure holds: within ε_r = 0.1 m of l0 = 2 m and ε_g = 5° of 90° on both sides
     end = shaping.penalty(sim.robot_obs[0])
     assert np.all(end <= 0.1 / 2 + (5 + 5) / (2 * 90) + 1e-6)
+
+
+def test_residual_predators_say_so_in_the_model(tmp_path: Path) -> None:
+    from baselines.evaluate import resolve_predator
+
+    predators.main(_tiny(tmp_path, "--total-timesteps", "256", "--prey", "straight",
+                         "--name", "res", "--robot-action", "residual", "--log-std-init", "-2",
+                         "--config", "tracking='pure'"))  # the controller's settings count now
+    run = tmp_path / "res"
+    assert _record(run)["config"]["robot_action"] == "residual"
+    model = PPO.load(run / "last.zip", device="cpu")
+    assert model.robot_action == "residual"
+    assert float(model.policy.log_std.detach().mean()) == pytest.approx(-2, abs=0.1)
+    side = resolve_predator(str(run / "last.zip"), HuntingConfig())
+    assert side.robot_action == "residual"
+    with pytest.raises(ValueError, match="--config robot_action=.*--robot-action"):
+        predators.PredatorArgs(config=("robot_action='residual'",))

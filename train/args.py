@@ -237,6 +237,11 @@ class TrainArgs:
         check(self.total_timesteps > done, "total_timesteps", f"more than the {done} steps the "
               "resumed run has done (it is the run's target total)", self.total_timesteps)
 
+    def model_attributes(self) -> dict[str, Any]:
+        """Attributes saved with the model (SB3 keeps them in the .zip), which tell how to run
+        it: a predator policy's ``robot_action``."""
+        return {}
+
     def run_dir(self) -> Path:
         """The resumed run's folder, else runs_dir/name."""
         if self.resume:

@@ -10,6 +10,14 @@ import numpy as np
 from hunting_env.core.config import HuntingConfig
 
 
+def robots_config(cfg: HuntingConfig, robots: Any) -> HuntingConfig:
+    """``cfg`` with the ``robot_action`` that the robot policy ``robots`` was trained with (its
+    ``robot_action`` attribute: 'residual' policies add to the paper's command); unchanged for
+    None (the built-in controller)."""
+    mode = getattr(robots, "robot_action", "direct") if robots is not None else cfg.robot_action
+    return cfg if mode == cfg.robot_action else cfg.replace(robot_action=mode)
+
+
 def censored_time(summary_times: np.ndarray, cfg: HuntingConfig) -> np.ndarray:
     """Times to enclose (s) with episodes never enclosed counted at the episode length
     max_cycles·dt (the prey survived at least that long)."""
@@ -29,8 +37,9 @@ def evaluate_matchup(cfg: HuntingConfig, n_episodes: int, seed: int, robot_polic
     Returns ``enclosure_rate`` (fraction enclosed within max_cycles), ``time_to_enclose`` (mean
     over enclosed episodes, s; nan if none), ``censored_time_to_enclose`` (mean with episodes
     never enclosed counted at max_cycles·dt, s: the prey's survival time), ``capture_rate``
-    (any robot–prey contact), ``collisions`` (robot–robot contact onsets per episode) and
-    ``episodes``.
+    (any robot–prey contact), ``collisions`` (robot–robot contact onsets per episode),
+    ``robot_contact_rate`` and ``obstacle_contact_rate`` (fractions of episodes with a
+    robot–robot / robot–obstacle contact) and ``episodes``.
     """
     from baselines.evaluate import run_episodes, summarize
 
@@ -45,6 +54,8 @@ def evaluate_matchup(cfg: HuntingConfig, n_episodes: int, seed: int, robot_polic
         "censored_time_to_enclose": float(censored_time(times, cfg).mean()),
         "capture_rate": float(s["capture_rate"]),
         "collisions": float(s["robot_collisions_mean"]),
+        "robot_contact_rate": float(s["robot_collision_episode_rate"]),
+        "obstacle_contact_rate": float(s["obstacle_collision_episode_rate"]),
     }
 
 
@@ -60,10 +71,13 @@ def prey_score(metrics: dict[str, float]) -> tuple[float, float]:
 
 
 def predators_score(metrics: dict[str, float]) -> tuple[float, float, float]:
-    """Higher is better for the robots: more enclosures, then a shorter (censored) time, then
-    fewer robot–robot collisions (the tie-break while nothing is enclosed yet)."""
-    return (metrics["enclosure_rate"], -metrics["censored_time_to_enclose"],
-            -metrics["collisions"])
+    """Higher is better for the robots: more enclosures less the episodes with a robot–robot or
+    robot–obstacle contact (the paper's controller encloses without any: a contact costs as
+    much as a missed enclosure), then a shorter (censored) time, then fewer robot–robot
+    collisions (the tie-break while nothing is enclosed yet)."""
+    return (metrics["enclosure_rate"] - metrics.get("robot_contact_rate", 0.0)
+            - metrics.get("obstacle_contact_rate", 0.0),
+            -metrics["censored_time_to_enclose"], -metrics["collisions"])
 
 
-__all__ = ["censored_time", "evaluate_matchup", "predators_score", "prey_score"]
+__all__ = ["censored_time", "robots_config", "evaluate_matchup", "predators_score", "prey_score"]

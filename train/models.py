@@ -74,6 +74,8 @@ def make_model(args: TrainArgs, env: Any, run_dir: Path) -> Any:
                     seed=args.seed, device=args.device, verbose=args.verbose,
                     learning_starts=min(1000, args.total_timesteps // 2), train_freq=1,
                     gradient_steps=1)
+    for key, value in args.model_attributes().items():
+        setattr(model, key, value)
     if args.init:
         try:
             model.set_parameters(args.init, exact_match=True, device=args.device)

@@ -33,7 +33,7 @@ from typing import Any, Literal
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
-from hunting_env.core.config import PREY_MODELS, SCENARIOS, HuntingConfig
+from hunting_env.core.config import PREY_MODELS, ROBOT_ACTIONS, SCENARIOS, HuntingConfig
 from hunting_env.core.observe import robot_obs_layout
 
 from .args import CONTROLLER_ONLY_FIELDS, TrainArgs, check, ignored_by_prey_model, parse_train_args
@@ -64,9 +64,13 @@ class PredatorArgs(TrainArgs):
     """Training scenario: 'random' (seeded placements, 2 obstacles), 'chase' or 'paper'."""
     shaping: float = 0.3
     """Weight w of the dense formation penalty added in training (FormationShaping; 0 = off)."""
+    robot_action: Literal["direct", "residual"] = "direct"
+    """'residual': actions add to the paper controller's command, before its safety filter."""
 
     def validate(self) -> None:
         # before the base class builds the HuntingConfig, so the error names --scenario
+        check(self.robot_action in ROBOT_ACTIONS, "robot_action", f"one of {ROBOT_ACTIONS}",
+              self.robot_action)
         check(self.scenario in SCENARIOS, "scenario", f"one of {SCENARIOS}", self.scenario)
         check(self.prey in PREY_MODELS or (self.prey.endswith(".zip")
                                            and Path(self.prey).is_file()),
@@ -77,15 +81,21 @@ class PredatorArgs(TrainArgs):
 
     def base_config(self) -> HuntingConfig:
         scripted = self.prey if self.prey in PREY_MODELS else "straight"
-        return HuntingConfig(scenario=self.scenario, n_robots=4, prey=scripted)
+        return HuntingConfig(scenario=self.scenario, n_robots=4, prey=scripted,
+                             robot_action=self.robot_action)
 
     def ignored_config(self) -> dict[str, str]:
         out = super().ignored_config()
         out["prey"] = "set it with --prey"
+        out["robot_action"] = "set it with --robot-action"
         out.update(ignored_by_prey_model(self.prey if self.prey in PREY_MODELS else "learned"))
-        out.update({k: "the robots are the policy being trained, not the paper's controller"
-                    for k in CONTROLLER_ONLY_FIELDS})
+        if self.robot_action == "direct":  # residual actions add to the controller's command
+            out.update({k: "the robots are the policy being trained, not the paper's controller "
+                        "(it runs under --robot-action residual)" for k in CONTROLLER_ONLY_FIELDS})
         return out
+
+    def model_attributes(self) -> dict[str, Any]:
+        return {"robot_action": self.robot_action}
 
     def default_name(self) -> str:
         return f"predators_{self.algo}_seed{self.seed}"

@@ -41,9 +41,9 @@ from .args import (
     ignored_by_prey_model,
     parse_train_args,
 )
-from .evaluation import evaluate_matchup, prey_score
+from .evaluation import evaluate_matchup, prey_score, robots_config
 from .models import fit, load_policy
-from .runs import prepare_run_dir
+from .runs import checkpoint_data, prepare_run_dir
 
 
 @dataclasses.dataclass
@@ -95,7 +95,7 @@ class PreyArgs(TrainArgs):
         out.update(ignored_by_prey_model("learned"))
         out.update({k: "it weighs a robot reward term; the prey's reward uses reward_time, "
                     "reward_enclose and reward_capture" for k in ROBOT_REWARD_FIELDS})
-        if self.predators:
+        if self.predators and checkpoint_data(self.predators).get("robot_action") != "residual":
             out.update({k: "the robots are the --predators policy, not the paper's controller"
                         for k in CONTROLLER_ONLY_FIELDS})
         return out
@@ -107,15 +107,15 @@ class PreyArgs(TrainArgs):
 def make_env(args: PreyArgs, seed: int, robot_policy: Any) -> Any:
     from hunting_env.vector import PreySB3VecEnv
 
-    return PreySB3VecEnv(config=args.hunting_config(), num_envs=args.num_envs, seed=seed,
-                         robot_policy=robot_policy)
+    return PreySB3VecEnv(config=robots_config(args.hunting_config(), robot_policy),
+                         num_envs=args.num_envs, seed=seed, robot_policy=robot_policy)
 
 
 def train(args: PreyArgs, extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """Run (or resume) one training; returns the run folder, the timing, the last and the best
     evaluation."""
     robots = load_policy(args.predators, args.device) if args.predators else None
-    cfg = args.hunting_config()
+    cfg = robots_config(args.hunting_config(), robots)
     run_dir = prepare_run_dir(args, "prey", extra)
 
     def evaluate(model: Any) -> dict[str, float]:

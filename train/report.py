@@ -12,7 +12,8 @@ METRICS = {
     "censored_time_to_enclose": ("survival (s)", "{:.1f}"),
     "capture_rate": ("robot–prey contact rate", "{:.2f}"),
     "collisions": ("robot–robot contacts / ep.", "{:.2f}"),
-    "obstacle_contact_rate": ("robot–obstacle contact rate", "{:.2f}"),
+    "robot_contact_rate": ("episodes with robot–robot contact", "{:.2f}"),
+    "obstacle_contact_rate": ("episodes with obstacle contact", "{:.2f}"),
     "episodes": ("episodes", "{:.0f}"),
 }
 """Evaluation keys shown, with their labels and formats (others are shown as they are)."""

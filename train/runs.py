@@ -100,14 +100,21 @@ def resolve_resume(spec: str | Path) -> tuple[Path, Path]:
     return run_dir, checkpoint
 
 
-def checkpoint_timesteps(path: str | Path) -> int:
-    """The step count an SB3 checkpoint .zip was saved at (read from its ``data`` entry, without
-    loading the model)."""
+def checkpoint_data(path: str | Path) -> dict[str, Any]:
+    """The JSON ``data`` entry of an SB3 checkpoint .zip (its attributes: ``num_timesteps``,
+    hyper-parameters, ``robot_action`` of a residual policy), read without loading torch."""
     try:
         with zipfile.ZipFile(path) as zf:
-            return int(json.loads(zf.read("data"))["num_timesteps"])
-    except (OSError, KeyError, ValueError, zipfile.BadZipFile) as exc:
+            data = json.loads(zf.read("data"))
+        int(data["num_timesteps"])
+    except (OSError, KeyError, TypeError, ValueError, zipfile.BadZipFile) as exc:
         raise ValueError(f"{path} is not a Stable-Baselines3 checkpoint: {exc}") from None
+    return data
+
+
+def checkpoint_timesteps(path: str | Path) -> int:
+    """The step count an SB3 checkpoint .zip was saved at."""
+    return int(checkpoint_data(path)["num_timesteps"])
 
 
 def prepare_run_dir(args: Any, script: str, extra: dict[str, Any] | None = None) -> Path:
@@ -141,6 +148,7 @@ def prepare_run_dir(args: Any, script: str, extra: dict[str, Any] | None = None)
     return run_dir
 
 
-__all__ = ["ARGS", "BEST", "EVALUATIONS", "LAST", "TIMING", "checkpoint_timesteps",
+__all__ = ["ARGS", "BEST", "EVALUATIONS", "LAST", "TIMING", "checkpoint_data",
+           "checkpoint_timesteps",
            "prepare_run_dir", "read_record",
            "resolve_resume", "save_model", "versions", "write_json"]

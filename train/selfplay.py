@@ -42,7 +42,7 @@ from hunting_env.core.config import PREY_MODELS, SCENARIOS, HuntingConfig
 from . import predators as predators_mod
 from . import prey as prey_mod
 from .args import RESUME_MAY_CHANGE, TrainArgs, check, ignored_by_prey_model, parse_train_args
-from .evaluation import evaluate_matchup
+from .evaluation import evaluate_matchup, robots_config
 from .models import load_policy
 from .runs import ARGS, LAST, TIMING, prepare_run_dir, write_json
 
@@ -169,9 +169,10 @@ def train(args: SelfPlayArgs, extra: dict[str, Any] | None = None) -> dict[str, 
             break
         robots, prey = load_policy(robots_zip, args.device), load_policy(prey_zip, args.device)
         row: dict[str, Any] = {"round": k, "robots": robots_zip, "prey": prey_zip}
-        row["learned_vs_learned"] = evaluate_matchup(cfg, args.eval_episodes, args.eval_seed,
+        rcfg = robots_config(cfg, robots)
+        row["learned_vs_learned"] = evaluate_matchup(rcfg, args.eval_episodes, args.eval_seed,
                                                      robot_policy=robots, prey_policy=prey)
-        row["robots_vs_scripted"] = evaluate_matchup(cfg, args.eval_episodes, args.eval_seed,
+        row["robots_vs_scripted"] = evaluate_matchup(rcfg, args.eval_episodes, args.eval_seed,
                                                      robot_policy=robots)
         row["paper_vs_prey"] = evaluate_matchup(cfg, args.eval_episodes, args.eval_seed,
                                                 prey_policy=prey)

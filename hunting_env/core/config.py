@@ -27,6 +27,9 @@ the start from the seed; 'paper' is Table 1."""
 TRACKING_LAWS = ("deviated", "pure", "collision_course")
 AVOIDANCE_RULES = ("robust", "paper", "none")
 CAPTURE_MODES = ("enclosure", "contact")
+ROBOT_ACTIONS = ("direct", "residual")
+"""What a robot action means: 'direct' (the desired velocity) or 'residual' (added to the
+paper controller's command before its last safety layer; ``HuntingConfig.robot_action``)."""
 
 DEG = math.pi / 180.0
 PAPER_ALPHAS = (15 * DEG, -15 * DEG, 15 * DEG, -15 * DEG)
@@ -410,6 +413,12 @@ class HuntingConfig:
     Table 1 bodies."""
     capture: str = "enclosure"
     """What terminates an episode: 'enclosure' (enclosed and held) or 'contact'."""
+    robot_action: str = "direct"
+    """What an external robot action means: 'direct' = the desired velocity (fraction of vi,
+    egocentric); 'residual' = a velocity (same units) added to the paper controller's command
+    (``controller``) before its last safety layer — the robust rule's separation filter, none
+    under the other rules — so a zero action drives the robots exactly as the built-in
+    controller does. Robots without actions run the controller either way."""
     enclose_radius_tol: float = 0.1
     """ε_r: max |ρi − l0| for enclosure (m), in (0, 1000]; below l0 with
     capture='enclosure'."""
@@ -572,6 +581,7 @@ CONFIG_RULES: dict[str, Rule] = {
                             MAX_FIXED_OBSTACLES, "obstacles (x m, y m, radius m)"),
     "arena": NoneOr(Record((_COORD,) * 4, "(x_min, y_min, x_max, y_max) m")),
     "capture": Choice(CAPTURE_MODES),
+    "robot_action": Choice(ROBOT_ACTIONS),
     "enclose_radius_tol": _LENGTH,
     "enclose_gap_tol": Real(0.0, math.pi, "rad", lo_open=True),
     "enclose_hold_time": Real(0.0, 1e9, "s"),

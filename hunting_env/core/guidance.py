@@ -573,8 +573,31 @@ def guidance_step(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray,
     """One control step of the paper's controller for every robot in ``view``.
 
     ``alpha`` has the view's leading shape (deviation angle per robot, rad). Returns the
-    commanded velocity (..., 2) m/s in each robot's egocentric frame and the new memory.
+    commanded velocity (..., 2) m/s in each robot's egocentric frame and the new memory:
+    :func:`paper_command` passed through :func:`safety_filter`.
     """
+    cmd, new = paper_command(view, memory, alpha, cfg)
+    return safety_filter(view, cmd, cfg), new
+
+
+def safety_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> np.ndarray:
+    """The controller's last safety layer on velocity commands ``cmd`` (..., 2) m/s
+    (egocentric, the view's leading shape): the robust rule's separation filter, which makes a
+    contact impossible within one step (``_separation_filter``); the other rules have none, and
+    the command passes unchanged."""
+    if cfg.controller.avoidance != "robust":
+        return cmd
+    lead = view.speed.shape
+    rows = int(np.prod(lead)) if lead else 1
+    out = _separation_filter(_flatten(view, rows), np.asarray(cmd).reshape(rows, 2), cfg)
+    return out.reshape(lead + (2,))
+
+
+def paper_command(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray,
+                  cfg: HuntingConfig) -> tuple[np.ndarray, GuidanceMemory]:
+    """The paper controller's velocity command (..., 2) m/s and new memory for every robot in
+    ``view``, before its last safety layer (:func:`safety_filter`): what a residual action
+    (``HuntingConfig.robot_action='residual'``) is added to."""
     lead = view.speed.shape
     rows = int(np.prod(lead)) if lead else 1
     v = _flatten(view, rows)
@@ -619,8 +642,6 @@ def guidance_step(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray,
         cmd[form], obs_side[form] = _formation_obstacle_safety(
             fv, formation_velocity(fv, cfg, turn_rate[form], target), mem.obstacle_side[form],
             cfg)
-    if p.avoidance == "robust":
-        cmd = _separation_filter(v, cmd, cfg)
     mode = np.where(form, MODE_FORMATION,
                     np.where(avoid_active, MODE_AVOIDANCE,
                              np.where(obs_active, MODE_OBSTACLE, MODE_TRACKING))).astype(np.int8)

@@ -16,7 +16,7 @@ import numpy as np
 from .config import HuntingConfig
 from .events import StepEvents, update_formation, update_metrics
 from .geometry import angle_of, norm
-from .guidance import guidance_step
+from .guidance import guidance_step, paper_command, safety_filter
 from .observe import decode_obs, observe_all
 from .prey import prey_heading_command
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
@@ -219,13 +219,35 @@ class HuntingSim:
         cmd, new_mem = guidance_step(view, memory, self.alpha, self.cfg)
         return velocity_to_action(cmd, self.cfg.robot_speed), new_mem
 
+    def residual_actions(self, residual: np.ndarray, obs: np.ndarray | None = None,
+                         memory: GuidanceMemory | None = None
+                         ) -> tuple[np.ndarray, GuidanceMemory]:
+        """Actions (B, N, 2) float32 of ``robot_action='residual'``: ``residual`` (B, N, 2)
+        (scaled back onto the unit disc, × robot_speed) added to the paper controller's command
+        before its last safety layer, the sum capped at robot_speed. A robot whose residual is
+        exactly zero gets the controller's own action, bit for bit."""
+        cfg = self.cfg
+        obs = self.robot_obs if obs is None else obs
+        memory = self.memory if memory is None else memory
+        view = decode_obs(obs, cfg)
+        cmd, new_mem = paper_command(view, memory, self.alpha, cfg)
+        res = clip_unit_disc(residual) * cfg.robot_speed
+        moved = (res != 0).any(axis=-1)  # untouched rows keep the controller's bits exactly
+        if moved.any():
+            cmd = cmd.copy()
+            summed = cmd[moved] + res[moved]
+            cmd[moved] = clip_unit_disc(summed / cfg.robot_speed) * cfg.robot_speed
+        return velocity_to_action(safety_filter(view, cmd, cfg), cfg.robot_speed), new_mem
+
     def step(self, robot_actions: np.ndarray | None = None,
              prey_actions: np.ndarray | None = None) -> StepOutput:
         """Advance every world one control step.
 
         ``robot_actions`` (B, N, 2) in [−1, 1]: each robot's desired velocity in its egocentric
         frame as a fraction of robot_speed (x ahead, y left); vectors longer than 1 are scaled
-        back onto the unit disc. None = the paper's controller. ``prey_actions`` (B, 2): the
+        back onto the unit disc. With ``robot_action='residual'`` they are added to the paper
+        controller's command instead (:meth:`residual_actions`). None = the paper's
+        controller. ``prey_actions`` (B, 2): the
         prey's desired velocity in its own frame as a fraction of prey_speed; None = the
         configured scripted model.
         """
@@ -242,6 +264,9 @@ class HuntingSim:
         if given is None:
             scripted, new_memory = self.scripted_actions()
             acts = clip_unit_disc(scripted.astype(np.float64))
+        elif cfg.robot_action == "residual":
+            summed, new_memory = self.residual_actions(given)
+            acts = clip_unit_disc(summed.astype(np.float64))
         else:
             acts, new_memory = clip_unit_disc(given), None
         if pa is None:
