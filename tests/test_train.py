@@ -27,7 +27,7 @@ from stable_baselines3 import PPO, SAC  # noqa: E402
 from hunting_env.core.config import HuntingConfig  # noqa: E402
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout  # noqa: E402
 from train import args as train_args  # noqa: E402
-from train import callbacks, cli, models, predators, prey, selfplay  # noqa: E402
+from train import callbacks, cli, common, models, predators, prey, selfplay  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 POLICIES = ROOT / "baselines" / "policies"
@@ -84,6 +84,8 @@ def test_help_documents_every_option(cls: type, capsys: pytest.CaptureFixture[st
         assert doc and "\n" not in doc, f"{f.name}: one-line docstring expected (tyro's help)"
         assert re.sub(r"\s", "", doc) in squeezed, f.name
     assert "Target total" in text  # --total-timesteps says what it counts
+    assert train_args.help_text(cls, "p") == text
+    assert common.build_parser(cls, "p").format_help() == text  # what train.rllib's tests use
 
 
 def test_args_parse_types_flags_and_repeated_config() -> None:

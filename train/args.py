@@ -320,6 +320,17 @@ def parse_args(cls: type[T], argv: Sequence[str] | None, prog: str,
                     **kwargs)
 
 
+def help_text(cls: type, prog: str, description: str | None = None) -> str:
+    """The ``--help`` text of dataclass ``cls`` (what :func:`parse_args` prints)."""
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf), contextlib.suppress(SystemExit):
+        parse_args(cls, ["--help"], prog, description)
+    return buf.getvalue()
+
+
 A = TypeVar("A", bound=TrainArgs)
 
 
@@ -389,5 +400,5 @@ def check_resume(recorded: TrainArgs, args: TrainArgs) -> None:
 
 __all__ = ["ALGOS", "CONTROLLER_ONLY_FIELDS", "DEVICES", "LR_SCHEDULES", "PREY_MODELS",
            "PREY_MODEL_FIELDS", "RESUME_MAY_CHANGE", "ROBOT_REWARD_FIELDS", "TrainArgs",
-           "check", "check_resume", "ignored_by_prey_model", "merge_repeated", "parse_args",
-           "parse_overrides", "parse_train_args", "recorded_args"]
+           "check", "check_resume", "help_text", "ignored_by_prey_model", "merge_repeated",
+           "parse_args", "parse_overrides", "parse_train_args", "recorded_args"]
