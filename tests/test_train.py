@@ -284,6 +284,7 @@ class _StopAt(callbacks.Interrupt):
 def test_ctrl_c_saves_last_zip_and_resume_continues(tmp_path: Path,
                                                     monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(models, "Interrupt", _StopAt)
+    before = signal.getsignal(signal.SIGINT)
     assert prey.main(_tiny(tmp_path, "--total-timesteps", "640", "--name", "c")) == 130
     run = tmp_path / "c"
     timing = json.loads((run / "timing.json").read_text())
@@ -292,7 +293,7 @@ def test_ctrl_c_saves_last_zip_and_resume_continues(tmp_path: Path,
     assert timing["timesteps"] == 64
     evals = [e["timesteps"] for e in _evaluations(run)]
     assert evals == [64]  # no extra evaluation on Ctrl-C
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+    assert signal.getsignal(signal.SIGINT) is before  # the handler is restored
 
     monkeypatch.setattr(models, "Interrupt", callbacks.Interrupt)
     assert prey.main(["--resume", str(run)]) == 0  # to the recorded target, 640
