@@ -19,17 +19,17 @@ Policies
 Predators (``PREDATORS``): ``deviated`` (deviated pursuit, Table 1 α = ±15°, robust avoidance),
 ``deviated-paper`` (the paper's avoidance rule as written), ``deviated-none`` (no robot–robot
 avoidance), ``pure`` / ``pure-paper`` (pure pursuit α = 0), ``collision_course`` /
-``collision_course-paper`` (α_cc = asin(vp sin ψ / vi)), ``random`` (uniform actions), or the
+``collision_course-paper`` (α_cc = asin(vp sin ψ / vi)), ``random`` (uniform actions), the
 path of a Stable-Baselines3 ``.zip`` (PPO/A2C, SAC, TD3) trained on robot observations with
-shared parameters (one row per robot, ``row = env * N + i``). Named controllers run as the
+shared parameters (one row per robot, ``row = env * N + i``), or an exported policy ``.npz``
+(``hunting_env.mlp_policy``, e.g. from ``hunting-env train rllib``). Named controllers run as the
 core's built-in controller (``HuntingConfig.controller``), which ``baselines.controllers``
 reproduces bit for bit from observations.
 
 Prey (``PREY``): the scripted models ``straight``, ``sinusoid``, ``turn``, ``apollonius``,
 ``repulsive``, ``gap``, ``jink``, ``breakout`` (the core's, ``HuntingConfig.prey``), ``random``,
-or a ``.zip`` trained on
-prey observations. Python callers may also pass any object with SB3's ``predict()`` (or a
-``{label: spec}`` mapping).
+or a ``.zip`` / ``.npz`` trained on prey observations. Python callers may also pass any object
+with SB3's ``predict()`` (or a ``{label: spec}`` mapping).
 
 Scenarios (``SCENARIOS``): ``paper`` (Table 1; no randomness, so a combination of deterministic
 policies runs one episode: every further one would repeat it exactly), ``random`` (seeded
@@ -260,14 +260,23 @@ def _check_spaces(model: Any, size: int, who: str, label: str) -> None:
 
 
 def _resolve_policy(spec: Any, label: str | None, obs_dim: int, who: str) -> Side | None:
-    """The kinds of side a predator and a prey share: ``random``, an SB3 ``.zip`` (its
-    observation size checked against ``obs_dim``) or a predictor object; None otherwise."""
+    """The kinds of side a predator and a prey share: ``random``, an SB3 ``.zip`` or an
+    exported ``.npz`` (``hunting_env.mlp_policy``; its observation size checked against
+    ``obs_dim``) or a predictor object; None otherwise."""
     if spec == "random":
         return Side(label or spec, make_policy=RandomPolicy, deterministic=False)
     if isinstance(spec, (str, Path)) and str(spec).endswith(".zip"):
         model = load_sb3(spec)
         _check_spaces(model, obs_dim, who, str(spec))
         return Side(label or Path(spec).stem, make_policy=lambda _seed: model)
+    if isinstance(spec, (str, Path)) and str(spec).endswith(".npz"):
+        from hunting_env.mlp_policy import MLPPolicy
+
+        mlp = MLPPolicy.load(spec)
+        if mlp.side != who:
+            raise ValueError(f"{who} policy {str(spec)!r} was exported for the {mlp.side} side")
+        _check_spaces(mlp, obs_dim, who, str(spec))
+        return Side(label or Path(spec).stem, make_policy=lambda _seed: mlp)
     if not isinstance(spec, (str, Path)) and is_predictor(spec):
         return Side(label or type(spec).__name__, make_policy=lambda _seed: spec)
     return None
@@ -283,7 +292,7 @@ def resolve_predator(spec: Any, cfg: HuntingConfig, label: str | None = None) ->
                                                                   cfg.obs_obstacles)), "robot")
     if side is None:
         raise ValueError(f"predator {spec!r} is invalid: allowed one of {sorted(PREDATORS)}, the "
-                         "path of an SB3 .zip, or an object with predict()")
+                         "path of an SB3 .zip or an exported .npz, or an object with predict()")
     return side
 
 
@@ -295,7 +304,7 @@ def resolve_prey(spec: Any, cfg: HuntingConfig, label: str | None = None) -> Sid
                                                                  cfg.obs_obstacles)), "prey")
     if side is None:
         raise ValueError(f"prey {spec!r} is invalid: allowed one of {sorted(PREY)}, the path of "
-                         "an SB3 .zip, or an object with predict()")
+                         "an SB3 .zip or an exported .npz, or an object with predict()")
     return side
 
 
@@ -696,14 +705,14 @@ def build_parser() -> argparse.ArgumentParser:
                     "intervals; writes results.json, results.csv, episodes.csv, comparison.png,\n"
                     "trajectories.png and episode.gif into --out (and the table to stdout).",
         formatter_class=argparse.RawDescriptionHelpFormatter,
-        epilog="predators: " + ", ".join(PREDATORS) + ", or an SB3 .zip\n"
-               "prey:      " + ", ".join(PREY) + ", or an SB3 .zip\n"
+        epilog="predators: " + ", ".join(PREDATORS) + ", an SB3 .zip or an exported .npz\n"
+               "prey:      " + ", ".join(PREY) + ", an SB3 .zip or an exported .npz\n"
                "scenarios: " + ", ".join(SCENARIOS) + "\n"
                "default cells (scenario: prey, against every default predator):\n"
                + "\n".join(f"  {s}: {' '.join(q)}" for s, q in DEFAULT_CELLS.items()))
     p.add_argument("--predators", nargs="+", default=list(DEFAULT_PREDATORS),
-                   metavar="NAME|ZIP", help="predator policies (default: %(default)s)")
-    p.add_argument("--prey", nargs="+", default=None, metavar="NAME|ZIP",
+                   metavar="NAME|ZIP|NPZ", help="predator policies (default: %(default)s)")
+    p.add_argument("--prey", nargs="+", default=None, metavar="NAME|ZIP|NPZ",
                    help="prey policies (default: with --scenarios, " + " ".join(DEFAULT_PREY)
                    + "; without, the default cells below)")
     p.add_argument("--scenarios", nargs="+", default=None, metavar="NAME",

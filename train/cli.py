@@ -1,5 +1,5 @@
-"""``hunting-env train prey|predators|selfplay [options]`` (``--help`` after the mode lists every
-option with its documentation and default)."""
+"""``hunting-env train prey|predators|selfplay|rllib [options]`` (``--help`` after the mode lists
+every option with its documentation and default)."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ MODES = {
     "prey": ("train.prey", "PPO/SAC prey against the paper's controller or a robot policy"),
     "predators": ("train.predators", "parameter-shared PPO robots against a scripted/learned prey"),
     "selfplay": ("train.selfplay", "alternating rounds, each side against the other's latest"),
+    "rllib": ("train.rllib", "multi-agent PPO on RLlib (Ray), scales out: needs [rllib]"),
 }
 
 

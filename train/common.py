@@ -48,8 +48,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
-from stable_baselines3.common.vec_env import VecEnvWrapper
+
+try:
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+except ImportError:  # the [rllib] venv (train.rllib) has no SB3: the arguments, run folders and
+    # evaluation below still import; only the SB3 callbacks and wrappers need it
+    BaseCallback = VecEnvWrapper = object  # type: ignore[assignment,misc]
 
 from hunting_env.core.config import HuntingConfig, make_config
 
@@ -260,23 +265,20 @@ def parse_args(cls: type, argv: Sequence[str] | None, prog: str, description: st
 
 # -- run folder ------------------------------------------------------------------------------
 def versions() -> dict[str, str]:
-    """Versions of the libraries a run depends on."""
-    import gymnasium
-    import pettingzoo
-    import stable_baselines3
-    import torch
+    """Versions of the libraries a run depends on (those installed: SB3 runs have no Ray,
+    RLlib runs no SB3)."""
+    from contextlib import suppress
+    from importlib import metadata
 
     import hunting_env
 
-    return {
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "torch": torch.__version__,
-        "stable_baselines3": stable_baselines3.__version__,
-        "gymnasium": gymnasium.__version__,
-        "pettingzoo": pettingzoo.__version__,
-        "hunting_env": hunting_env.__version__,
-    }
+    out = {"python": platform.python_version(), "numpy": np.__version__}
+    for key, dist in (("torch", "torch"), ("stable_baselines3", "stable-baselines3"),
+                      ("ray", "ray"), ("gymnasium", "gymnasium"), ("pettingzoo", "pettingzoo")):
+        with suppress(metadata.PackageNotFoundError):
+            out[key] = metadata.version(dist)
+    out["hunting_env"] = hunting_env.__version__
+    return out
 
 
 def _jsonable(obj: Any) -> Any:

@@ -1,0 +1,188 @@
+"""``hunting-env train rllib``: arguments (everywhere), and where Ray RLlib is installed (the
+``[rllib]`` venv, see .ci/run) a short multi-agent PPO run with one env runner that
+checkpoints, resumes, exports and is evaluated by the harness; a learned prey trained
+against frozen robots loaded from that run."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from hunting_env.mlp_policy import MLPPolicy
+from train import cli
+from train import rllib as tr
+from train.common import build_parser
+
+HAS_RAY = importlib.util.find_spec("ray") is not None
+# Small but real: 50-step episodes end several times per 500-step batch, so resets, episode
+# ends, evaluations and checkpoints all happen within a few thousand env steps.
+TINY = ["--train-batch-size", "500", "--minibatch-size", "250", "--num-epochs", "1",
+        "--net-arch", "16", "--eval-freq", "1000", "--checkpoint-freq", "1000",
+        "--eval-episodes", "2", "--no-progress-bar", "--config", "max_cycles=50"]
+
+
+# -- without Ray -------------------------------------------------------------------------------
+def test_the_train_command_lists_rllib_and_its_options_document_themselves() -> None:
+    assert "rllib" in cli.MODES and "rllib" in cli._usage()
+    text = build_parser(tr.RLlibArgs, "hunting-env train rllib", "").format_help()
+    for flag in ("--name", "--runs-dir", "--seed", "--total-timesteps", "--num-env-runners",
+                 "--resume", "--config", "--address", "--prey", "--train", "--init-robot",
+                 "--benchmark-steps"):
+        assert flag in text, flag
+
+
+@pytest.mark.parametrize(("kwargs", "flag"), [
+    ({"prey": "cat"}, "--prey"),
+    ({"train": ("prey",)}, "--train"),  # no prey module without --prey agent
+    ({"prey": "agent", "train": ("robot", "robot")}, "--train"),
+    ({"init_prey": "runs/x"}, "--init-prey"),
+    ({"prey": "agent", "init_robot": "no/such/run"}, "--init-robot"),
+    ({"resume": "no/such/run"}, "--resume"),
+    ({"config": ("prey=turn",)}, "--config"),
+    ({"config": ("no_such_field=1",)}, "--config"),
+    ({"address": "auto", "num_cpus": 4}, "--num-cpus"),
+    ({"total_timesteps": 0}, "--total-timesteps"),
+    ({"activation": "gelu"}, "--activation"),
+    ({"gamma": 1.5}, "--gamma"),
+])
+def test_bad_arguments_name_the_option(kwargs: dict[str, Any], flag: str) -> None:
+    with pytest.raises(ValueError, match=flag):
+        tr.RLlibArgs(**kwargs)
+
+
+def test_modules_and_mapping() -> None:
+    assert tr.RLlibArgs().modules() == ("robot",)
+    both = tr.RLlibArgs(prey="agent")
+    assert both.modules() == both.trained() == ("robot", "prey")
+    assert tr.RLlibArgs(prey="agent", train=("prey",)).trained() == ("prey",)
+    assert [tr.module_for(a) for a in ("robot_0", "robot_3", "prey")] == ["robot", "robot",
+                                                                          "prey"]
+    assert tr.RLlibArgs(prey="agent", seed=3).run_dir() == Path("runs/rllib_agent_seed3")
+
+
+@pytest.mark.skipif(HAS_RAY, reason="Ray is installed here")
+def test_without_ray_the_error_says_what_to_install(tmp_path: Path) -> None:
+    with pytest.raises(ImportError, match=r"hunting-env\[rllib\]"):
+        tr.main(["--runs-dir", str(tmp_path), *TINY])
+
+
+# -- with Ray ----------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def ray_session() -> Any:
+    ray = pytest.importorskip("ray")
+    pytest.importorskip("ray.rllib")
+    # one local Ray for the module (train() then leaves it running): its start costs ~10 s
+    ray.init(num_cpus=2, include_dashboard=False, logging_level=logging.ERROR)
+    yield ray
+    ray.shutdown()
+
+
+@pytest.fixture(scope="module")
+def robots_run(ray_session: Any, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """2000 env steps with one env runner, then 1000 more resumed from the checkpoint."""
+    runs = tmp_path_factory.mktemp("runs")
+    base = ["--runs-dir", str(runs), *TINY]
+    assert tr.main([*base, "--name", "robots", "--total-timesteps", "2000",
+                    "--num-env-runners", "1"]) == 0
+    run = runs / "robots"
+    first = json.loads((run / "timing.json").read_text())
+    assert first["timesteps"] == 2000
+    (run / "first_segment_timing.json").write_text(json.dumps(first))
+    assert tr.main([*base, "--resume", str(run), "--total-timesteps", "1000",
+                    "--num-env-runners", "1"]) == 0
+    return run
+
+
+def test_run_folder_checkpoint_and_resume(robots_run: Path) -> None:
+    run = robots_run
+    for name in ("args.json", "evaluations.json", "timing.json", "last_robot.npz",
+                 "best_robot.npz", "checkpoint/rllib_checkpoint.json"):
+        assert (run / name).is_file(), name
+    assert not (run / "checkpoint.tmp").exists() and not (run / "checkpoint.old").exists()
+    assert any((run / "tb").rglob("events.out.tfevents.*"))
+    rec = json.loads((run / "args.json").read_text())
+    assert {"ray", "gymnasium", "torch", "pettingzoo"} <= set(rec["versions"])
+    assert rec["script"] == "rllib" and len(rec["previous_segments"]) == 1
+    timing = json.loads((run / "timing.json").read_text())
+    # the resumed segment continued the restored step count
+    assert timing["timesteps"] == 3000 and timing["segment_timesteps"] == 1000
+    evals = json.loads((run / "evaluations.json").read_text())
+    assert [e["timesteps"] for e in evals] == [1000, 2000, 3000]
+    assert all(0 <= e["enclosure_rate"] <= 1 and e["score_side"] == "robot" for e in evals)
+    assert sum(e["best"] for e in evals) >= 1
+
+
+def test_existing_run_is_refused_and_resume_must_match(robots_run: Path) -> None:
+    base = ["--runs-dir", str(robots_run.parent), *TINY]
+    before = (robots_run / "args.json").read_text()
+    with pytest.raises(FileExistsError, match="--resume"):
+        tr.main([*base, "--name", "robots"])
+    with pytest.raises(ValueError, match="--prey"):
+        tr.main([*base, "--resume", str(robots_run), "--prey", "agent"])
+    with pytest.raises(ValueError, match="n_robots"):
+        tr.main([*base[:-2], "--config", "max_cycles=50", "n_robots=3",
+                 "--resume", str(robots_run)])
+    assert (robots_run / "args.json").read_text() == before  # refused before writing
+
+
+def test_export_acts_like_the_rllib_module(robots_run: Path) -> None:
+    """The NumPy export gives the actions RLlib's module gives (deterministic: the clipped
+    Gaussian mean) on observations of the real env."""
+    import torch
+    from ray.rllib.core.rl_module.rl_module import RLModule
+
+    from hunting_env import hunting_v1
+
+    module = RLModule.from_checkpoint(tr.module_checkpoint(robots_run, "robot"))
+    policy = MLPPolicy.load(robots_run / "last_robot.npz")
+    assert policy.source["timesteps"] == 3000 and policy.side == "robot"
+    env = hunting_v1.parallel_env(scenario="random", max_cycles=50)
+    obs, _ = env.reset(seed=5)
+    rows = []
+    for _ in range(30):
+        batch = np.stack([obs[a] for a in env.agents])
+        rows.append(batch)
+        actions, _ = policy.predict(batch)
+        obs, *_ = env.step(dict(zip(env.agents, actions, strict=True)))
+    x = np.concatenate(rows)
+    with torch.no_grad():
+        out = module.forward_inference({"obs": torch.as_tensor(x)})["action_dist_inputs"]
+    want = np.clip(out.numpy()[:, :2], -1, 1)
+    np.testing.assert_allclose(policy.predict(x)[0], want, rtol=1e-5, atol=1e-6)
+
+
+def test_hunting_env_evaluate_runs_the_export(robots_run: Path, tmp_path: Path) -> None:
+    from baselines import evaluate
+
+    out = tmp_path / "eval"
+    assert evaluate.main(["--predators", str(robots_run / "best_robot.npz"), "deviated",
+                          "--prey", "apollonius", "--scenarios", "random", "--episodes", "3",
+                          "--max-cycles", "50", "--out", str(out), "--no-gif", "--no-plots",
+                          "--no-progress"]) == 0
+    rows = json.loads((out / "results.json").read_text())["results"]
+    assert [r["predator"] for r in rows] == ["best_robot", "deviated"]
+    assert all(r["episodes"] == 3 for r in rows)
+
+
+def test_learned_prey_against_frozen_robots_from_a_run(robots_run: Path, tmp_path: Path
+                                                      ) -> None:
+    """--prey agent --train prey --init-robot RUN: the robot module starts from RUN's and
+    stays frozen while the prey module learns (0 env runners: sampling in this process)."""
+    assert tr.main(["--runs-dir", str(tmp_path), *TINY, "--name", "prey", "--prey", "agent",
+                    "--train", "prey", "--init-robot", str(robots_run),
+                    "--total-timesteps", "1000", "--eval-freq", "0"]) == 0
+    run = tmp_path / "prey"
+    frozen, source = (MLPPolicy.load(run / "last_robot.npz"),
+                      MLPPolicy.load(robots_run / "last_robot.npz"))
+    for a, b in zip(frozen.weights + frozen.biases, source.weights + source.biases, strict=True):
+        np.testing.assert_array_equal(a, b)
+    prey = MLPPolicy.load(run / "last_prey.npz")
+    assert prey.side == "prey" and prey.source["timesteps"] == 1000
+    (last,) = json.loads((run / "evaluations.json").read_text())
+    assert last["score_side"] == "prey" and "prey_vs_controller_enclosure_rate" in last

@@ -1,0 +1,692 @@
+"""Multi-agent PPO on RLlib (Ray): robots share one module, a learned prey has its own; the
+sampling scales out over a Ray cluster. Needs the ``[rllib]`` extra (in a venv of its own:
+Ray pins gymnasium exactly).
+
+::
+
+    hunting-env train rllib                                    # robots vs the scripted prey
+    hunting-env train rllib --prey agent                       # robots and prey both learn
+    hunting-env train rllib --prey agent --train prey --init-robot runs/rllib_seed0
+    hunting-env train rllib --resume runs/rllib_seed0 --total-timesteps 200000
+    hunting-env train rllib --address auto --num-env-runners 32    # on a Ray cluster
+    hunting-env train rllib --benchmark-steps 4000 --num-env-runners 2   # sampling env steps/s
+
+RLlib's current API stack: PPO with one ``RLModule`` per module id in a ``MultiRLModule``,
+trained by a ``Learner`` (in this process, or ``--num-learners`` remote ones), fed by
+``EnvRunner`` actors (``--num-env-runners``; 0 = sample in this process) that each step the
+PettingZoo env (``hunting_env.hunting_v1.parallel_env``) through RLlib's
+``ParallelPettingZooEnv``. Every robot maps to the module ``robot`` (parameter sharing:
+one network learns from every robot's experience and acts on each robot's own view, like the
+paper's decentralized controller); with ``--prey agent`` the prey maps to the module ``prey``.
+``--train`` chooses which modules learn (the others stay frozen: at their initial weights, or
+those of ``--init-robot`` / ``--init-prey RUN_DIR``, an earlier run's checkpoint). Rewards are
+the env's (``hunting_env.core.rewards``), unshaped.
+
+Steps: ``--total-timesteps`` and every ``*_freq`` count env steps (one world step, which gives
+one sample per agent: N robots, and the prey when it is an agent). One PPO iteration samples
+``--train-batch-size`` env steps, then updates.
+
+A run lives in ``runs/<name>/``: ``args.json`` (arguments, config, versions, command line),
+``tb/`` (TensorBoard: RLlib's results flattened, ``eval/*``), ``checkpoint/`` (the whole
+algorithm: what ``--resume RUN_DIR`` restores), ``last_robot.npz`` / ``last_prey.npz`` (the
+final modules exported to NumPy, ``hunting_env.mlp_policy``), ``best_robot.npz`` /
+``best_prey.npz`` (at the best periodic evaluation), ``evaluations.json`` and ``timing.json``.
+``hunting-env evaluate --predators runs/<name>/best_robot.npz`` evaluates an export like any
+policy.
+
+The periodic evaluation runs the exported modules through the evaluation harness
+(``train.common.evaluate_matchup``): the robot module against the training prey (the scripted
+model, or the prey module), and a prey module also against the paper's controller
+(``prey_vs_controller_*`` keys). ``best_*`` follows the robots' score (more enclosures, then
+faster) when the robots learn, else the prey's (longer survival).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import logging
+import math
+import os
+import shutil
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hunting_env.core.config import PREY_MODELS, SCENARIOS, HuntingConfig, make_config
+from hunting_env.env import PREY_AGENT
+from hunting_env.mlp_policy import MLPPolicy
+
+from .common import (
+    _check,
+    _jsonable,
+    evaluate_matchup,
+    parse_args,
+    parse_overrides,
+    predators_score,
+    prepare_run_dir,
+    prey_score,
+    write_json,
+)
+
+ENV_NAME = "hunting_env/hunting_v1"
+"""The name the env creator is registered under with Ray (``ray.tune.register_env``)."""
+ROBOT, PREY = "robot", "prey"
+"""Module ids: every robot agent maps to ``robot``, the prey agent to ``prey``."""
+CHECKPOINT = "checkpoint"
+"""The algorithm checkpoint's folder inside a run folder."""
+ACTIVATIONS = ("tanh", "relu", "elu", "silu")
+
+
+def _require_ray() -> None:
+    try:
+        import ray  # noqa: F401
+        import ray.rllib  # noqa: F401
+    except ImportError:
+        raise ImportError("hunting-env train rllib needs Ray RLlib: pip install "
+                          "'hunting-env[rllib]' (in a venv of its own: Ray pins gymnasium)"
+                          ) from None
+
+
+# -- arguments -------------------------------------------------------------------------------
+@dataclasses.dataclass
+class RLlibArgs:
+    """Multi-agent PPO on RLlib: parameter-shared robots against a scripted or learned prey."""
+
+    name: str = ""
+    """Run name: the run folder is runs_dir/name (default rllib_<prey>_seed<seed>)."""
+    runs_dir: str = "runs"
+    """Folder holding the run folders."""
+    seed: int = 0
+    """Seed of RLlib (env runners' envs, torch) and of nothing else; see eval_seed."""
+    total_timesteps: int = 1_000_000
+    """Env steps to sample (each gives one sample per agent); ≈ 1 h on 2 cores."""
+    prey: str = "apollonius"
+    """The prey: a scripted model (straight, sinusoid, turn, apollonius, repulsive, gap) or
+    'agent' (a module of its own, trained or frozen)."""
+    train: tuple[str, ...] = ()
+    """Modules that learn: robot, prey (default: every module); the others stay frozen."""
+    init_robot: str = ""
+    """Start the robot module from this earlier rllib run folder's checkpoint (empty: fresh)."""
+    init_prey: str = ""
+    """Start the prey module from this earlier rllib run folder's checkpoint (empty: fresh)."""
+    scenario: str = "random"
+    """Training scenario: 'random' (seeded placements, 2 obstacles) or 'paper' (Table 1)."""
+    num_env_runners: int = 0
+    """EnvRunner actors sampling in parallel (0 = sample in this process)."""
+    num_envs_per_env_runner: int = 1
+    """Worlds each EnvRunner steps as one vector env (batched module inference)."""
+    num_learners: int = 0
+    """Remote Learner actors (0 = learn in this process)."""
+    address: str = ""
+    """Ray cluster to join ('auto', HOST:PORT or ray://HOST:10001); empty = start a local Ray."""
+    num_cpus: int = 0
+    """CPUs of the local Ray (0 = this machine's, at least num_env_runners); not with
+    --address."""
+    train_batch_size: int = 4000
+    """Env steps sampled per PPO iteration (per learner)."""
+    minibatch_size: int = 1024
+    """Agent samples per SGD minibatch (per module; at most train_batch_size)."""
+    num_epochs: int = 5
+    """PPO epochs over each iteration's batch."""
+    learning_rate: float = 3e-4
+    """Adam learning rate."""
+    gamma: float = 0.99
+    """Discount factor per env step (dt = 0.1 s)."""
+    gae_lambda: float = 0.95
+    """PPO's GAE λ."""
+    clip_param: float = 0.2
+    """PPO clipping range."""
+    entropy_coeff: float = 0.0
+    """Entropy bonus coefficient."""
+    net_arch: tuple[int, ...] = (64, 64)
+    """Hidden layer sizes of each module's policy and value networks (separate)."""
+    activation: str = "tanh"
+    """Hidden-layer activation: tanh, relu, elu or silu."""
+    eval_freq: int = 100_000
+    """Evaluate every this many env steps (0 = only at the end)."""
+    eval_episodes: int = 32
+    """Episodes per periodic evaluation (run as one batch)."""
+    eval_seed: int = 10_000
+    """Seed of the evaluation episodes (kept apart from the training seed)."""
+    checkpoint_freq: int = 100_000
+    """Save checkpoint/ every this many env steps (0 = only at the end)."""
+    resume: str = ""
+    """Continue this run folder from its checkpoint/ (the step count continues)."""
+    overwrite: bool = False
+    """Allow writing into an existing run folder that was not resumed."""
+    progress_bar: bool = True
+    """Show a tqdm progress bar."""
+    tensorboard: bool = True
+    """Write TensorBoard logs into the run folder's tb/."""
+    torch_threads: int = 1
+    """torch.set_num_threads in this process (the learner's; 0 = torch's default)."""
+    export: str = ""
+    """Also copy the chosen export (best_robot.npz if evaluated, else last_robot.npz; the
+    prey's when only the prey learns) to this path."""
+    benchmark_steps: int = 0
+    """Instead of training: sample this many env steps with the fresh policy, print the
+    sampling throughput as JSON and exit (writes nothing)."""
+    config: tuple[str, ...] = ()
+    """HuntingConfig overrides as key=value, e.g. --config n_robots=3 max_cycles=300."""
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def validate(self) -> None:
+        """Raise ``ValueError`` naming the argument and what is allowed."""
+        _check(self.scenario in SCENARIOS, "scenario", f"one of {SCENARIOS}", self.scenario)
+        _check(self.prey in (*PREY_MODELS, "agent"), "prey",
+               f"one of {(*PREY_MODELS, 'agent')}", self.prey)
+        for name in ("seed", "num_env_runners", "num_learners", "num_cpus", "eval_freq",
+                     "checkpoint_freq", "torch_threads", "benchmark_steps", "eval_seed"):
+            v = getattr(self, name)
+            _check(isinstance(v, int) and v >= 0, name, "an integer >= 0", v)
+        for name in ("total_timesteps", "num_envs_per_env_runner", "train_batch_size",
+                     "minibatch_size", "num_epochs", "eval_episodes"):
+            v = getattr(self, name)
+            _check(isinstance(v, int) and v >= 1, name, "an integer >= 1", v)
+        for name in ("learning_rate", "clip_param"):
+            v = getattr(self, name)
+            _check(isinstance(v, (int, float)) and math.isfinite(v) and v > 0, name,
+                   "a finite number > 0", v)
+        for name in ("gamma", "gae_lambda"):
+            v = getattr(self, name)
+            _check(isinstance(v, (int, float)) and 0 < v <= 1, name, "a number in (0, 1]", v)
+        _check(isinstance(self.entropy_coeff, (int, float)) and math.isfinite(self.entropy_coeff)
+               and self.entropy_coeff >= 0, "entropy_coeff", "a finite number >= 0",
+               self.entropy_coeff)
+        self.net_arch = tuple(self.net_arch)
+        _check(len(self.net_arch) >= 1 and all(isinstance(h, int) and h >= 1
+                                                for h in self.net_arch),
+               "net_arch", "one or more layer sizes >= 1, e.g. --net-arch 64 64", self.net_arch)
+        _check(self.activation in ACTIVATIONS, "activation", f"one of {ACTIVATIONS}",
+               self.activation)
+        self.train = tuple(self.train)
+        _check(len(set(self.train)) == len(self.train)
+               and set(self.train) <= set(self.modules()), "train",
+               f"distinct module ids among {self.modules()} (prey only with --prey agent)",
+               self.train)
+        _check(not self.name or ("/" not in self.name and self.name not in (".", "..")), "name",
+               "a plain folder name without '/'", self.name)
+        _check(not (self.address and self.num_cpus), "num_cpus",
+               "0 with --address (the cluster's nodes declare their CPUs)", self.num_cpus)
+        for name, module in (("init_robot", ROBOT), ("init_prey", PREY)):
+            path = getattr(self, name)
+            if path:
+                _check(module in self.modules(), name, "empty unless --prey agent", path)
+                _check(module_checkpoint(path, module).is_dir(), name,
+                       f"an rllib run folder whose checkpoint has a '{module}' module", path)
+        if self.resume:
+            _check((Path(self.resume) / CHECKPOINT).is_dir()
+                   and (Path(self.resume) / "args.json").is_file(), "resume",
+                   f"an rllib run folder holding {CHECKPOINT}/ and args.json", self.resume)
+        self.config = tuple(self.config)
+        _check("prey" not in parse_overrides(self.config), "config",
+               "no prey=... override (choose the prey with --prey)", list(self.config))
+        self.hunting_config()  # a bad override fails now, naming the key
+
+    def modules(self) -> tuple[str, ...]:
+        """The module ids of this run: ``robot``, plus ``prey`` with ``--prey agent``."""
+        return (ROBOT, PREY) if self.prey == "agent" else (ROBOT,)
+
+    def trained(self) -> tuple[str, ...]:
+        """The module ids that learn (``--train``, default every module)."""
+        return self.train or self.modules()
+
+    def base_config(self) -> HuntingConfig:
+        """The world before --config overrides (a learned prey keeps a placeholder model)."""
+        scripted = self.prey if self.prey in PREY_MODELS else "straight"
+        return HuntingConfig(scenario=self.scenario, n_robots=4, prey=scripted)
+
+    def hunting_config(self) -> HuntingConfig:
+        """The world this run trains in: base_config() with the --config overrides."""
+        try:
+            return make_config(self.base_config(), **parse_overrides(self.config))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"--config {list(self.config)} is invalid: {exc}") from exc
+
+    def default_name(self) -> str:
+        return f"rllib_{self.prey}_seed{self.seed}"
+
+    def run_dir(self) -> Path:
+        """The resumed run's folder, else runs_dir/name."""
+        if self.resume:
+            return Path(self.resume)
+        return Path(self.runs_dir) / (self.name or self.default_name())
+
+
+def module_checkpoint(run_dir: str | Path, module: str) -> Path:
+    """Where a run folder's checkpoint keeps the weights of ``module``."""
+    from_run = Path(run_dir) / CHECKPOINT
+    return from_run / "learner_group" / "learner" / "rl_module" / module
+
+
+# -- env and algorithm -----------------------------------------------------------------------
+def make_env(env_config: dict[str, Any]) -> Any:
+    """The env creator every EnvRunner calls: the PettingZoo parallel env (``config``: a
+    ``HuntingConfig``; ``prey``: None for the config's scripted model, or ``"agent"``) behind
+    RLlib's ``ParallelPettingZooEnv``."""
+    from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
+
+    from hunting_env import hunting_v1
+
+    return ParallelPettingZooEnv(hunting_v1.parallel_env(env_config["config"],
+                                                         prey=env_config.get("prey")))
+
+
+def module_for(agent_id: str, episode: Any = None, **kwargs: Any) -> str:
+    """RLlib's policy mapping: the prey agent → ``prey``, every robot → ``robot``."""
+    return PREY if agent_id == PREY_AGENT else ROBOT
+
+
+def build_config(args: RLlibArgs) -> Any:
+    """The ``PPOConfig`` of a run (current API stack: RLModule, Learner, EnvRunner)."""
+    from ray.rllib.algorithms.ppo import PPOConfig
+    from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec
+    from ray.rllib.core.rl_module.rl_module import RLModuleSpec
+    from ray.tune.registry import register_env
+
+    register_env(ENV_NAME, make_env)
+    modules = args.modules()
+    env_config = {"config": args.hunting_config(), "prey": "agent" if PREY in modules else None}
+    return (
+        PPOConfig()
+        .environment(ENV_NAME, env_config=env_config)
+        .env_runners(num_env_runners=args.num_env_runners,
+                     num_envs_per_env_runner=args.num_envs_per_env_runner)
+        .learners(num_learners=args.num_learners)
+        .multi_agent(policies=set(modules), policy_mapping_fn=module_for,
+                     policies_to_train=list(args.trained()))
+        .rl_module(rl_module_spec=MultiRLModuleSpec(
+                       rl_module_specs={m: RLModuleSpec() for m in modules}),
+                   model_config={"fcnet_hiddens": list(args.net_arch),
+                                 "fcnet_activation": args.activation,
+                                 "vf_share_layers": False})
+        # RLlib refuses a minibatch larger than the batch: clamp, so small runs stay valid
+        .training(train_batch_size_per_learner=args.train_batch_size,
+                  minibatch_size=min(args.minibatch_size, args.train_batch_size),
+                  num_epochs=args.num_epochs,
+                  lr=args.learning_rate, gamma=args.gamma, lambda_=args.gae_lambda,
+                  clip_param=args.clip_param, entropy_coeff=args.entropy_coeff)
+        .debugging(seed=args.seed, log_level="ERROR")
+    )
+
+
+def init_ray(args: RLlibArgs) -> bool:
+    """Start a local Ray or join ``--address``; False when Ray was already initialized (then
+    the caller must not shut it down)."""
+    import ray
+
+    if ray.is_initialized():
+        return False
+    common: dict[str, Any] = {"logging_level": logging.ERROR, "log_to_driver": True}
+    if args.address:
+        ray.init(address=args.address, **common)
+        cpus = ray.cluster_resources().get("CPU", 0)
+        if cpus < args.num_env_runners:  # an autoscaler may still add nodes: warn, don't fail
+            print(f"warning: the cluster has {cpus:g} CPUs for {args.num_env_runners} env "
+                  "runners (1 CPU each); they wait until enough CPUs join")
+    else:
+        # A local Ray with fewer CPUs than env runners would wait for them forever: declare
+        # at least one CPU per runner (the OS then shares the cores).
+        cpus = args.num_cpus or max(os.cpu_count() or 1, args.num_env_runners)
+        ray.init(num_cpus=cpus, include_dashboard=False, **common)
+    return True
+
+
+def env_steps(algo: Any) -> int:
+    """Env steps sampled over the algorithm's lifetime (restored checkpoints included)."""
+    from ray.rllib.utils.metrics import ENV_RUNNER_RESULTS, NUM_ENV_STEPS_SAMPLED_LIFETIME
+
+    return int(algo.metrics.peek((ENV_RUNNER_RESULTS, NUM_ENV_STEPS_SAMPLED_LIFETIME),
+                                 default=0))
+
+
+def set_trained(algo: Any, modules: Sequence[str]) -> None:
+    """Make exactly ``modules`` learn: a restored checkpoint brings its own run's choice back
+    (RLlib keeps it in the Learner's state), and a resumed run may choose anew."""
+    trained = list(modules)
+
+    def apply(learner: Any) -> None:
+        learner.config.multi_agent(policies_to_train=trained)
+
+    algo.learner_group.foreach_learner(apply)
+
+
+def load_module(algo: Any, module: str, run_dir: str | Path) -> None:
+    """Load ``module``'s weights from an earlier run folder's checkpoint (and send them to
+    the env runners)."""
+    from ray.rllib.core import COMPONENT_LEARNER, COMPONENT_LEARNER_GROUP, COMPONENT_RL_MODULE
+
+    component = f"{COMPONENT_LEARNER_GROUP}/{COMPONENT_LEARNER}/{COMPONENT_RL_MODULE}/{module}"
+    algo.restore_from_path(module_checkpoint(run_dir, module), component=component)
+
+
+def save_checkpoint(algo: Any, run_dir: Path) -> Path:
+    """Write ``run_dir/checkpoint`` through a temporary folder, so an interrupted save never
+    leaves a half-written checkpoint where ``--resume`` looks."""
+    final, tmp = run_dir / CHECKPOINT, run_dir / f"{CHECKPOINT}.tmp"
+    shutil.rmtree(tmp, ignore_errors=True)
+    algo.save_to_path(str(tmp.resolve()))
+    old = run_dir / f"{CHECKPOINT}.old"
+    shutil.rmtree(old, ignore_errors=True)
+    if final.exists():
+        final.rename(old)
+    tmp.rename(final)
+    shutil.rmtree(old, ignore_errors=True)
+    return final
+
+
+# -- export ----------------------------------------------------------------------------------
+def module_policy(module: Any, side: str, source: dict[str, Any] | None = None,
+                  check_batch: int = 64) -> MLPPolicy:
+    """An RLlib PPO torch module's actor (encoder + policy head) as an ``MLPPolicy``.
+
+    The layers are read off the module (its ``nn.Linear`` layers and their activations, in
+    order); the NumPy network is then checked against the module's own ``forward_inference``
+    on random observations, so a module that is not a plain MLP (layer norm, a free log std,
+    a recurrent encoder) fails here with ``ValueError`` rather than exporting wrong actions.
+    """
+    import torch
+    from torch import nn
+
+    names = {nn.Tanh: "tanh", nn.ReLU: "relu", nn.ELU: "elu", nn.SiLU: "silu",
+             nn.Sigmoid: "sigmoid"}
+    encoder = getattr(module.encoder, "actor_encoder", None)
+    if encoder is None:  # vf_share_layers=True: one encoder for the actor and the critic
+        encoder = module.encoder.encoder
+    weights: list[np.ndarray] = []
+    biases: list[np.ndarray] = []
+    acts: list[str] = []
+    for part in (encoder, module.pi):
+        for layer in part.modules():
+            if isinstance(layer, nn.Linear):
+                weights.append(layer.weight.detach().cpu().numpy().T.copy())
+                biases.append(layer.bias.detach().cpu().numpy().copy())
+                acts.append("linear")
+            elif type(layer) in names and acts:
+                acts[-1] = names[type(layer)]
+            elif type(layer) in names or (not list(layer.children())
+                                           and any(True for _ in layer.parameters(False))):
+                raise ValueError(f"cannot export the {side} module: layer "
+                                 f"{type(layer).__name__} is not part of a plain MLP")
+    act_dim = int(np.prod(module.action_space.shape))
+    output = "mean_log_std" if weights[-1].shape[1] == 2 * act_dim else "mean"
+    policy = MLPPolicy(weights, biases, acts, side, act_dim, output, source)
+    obs = np.random.default_rng(0).standard_normal((check_batch, policy.obs_dim))
+    with torch.no_grad():
+        ref = module.forward_inference({"obs": torch.as_tensor(obs, dtype=torch.float32)})
+    ref_out = ref["action_dist_inputs"].cpu().numpy()
+    got = policy.forward(obs.astype(np.float32))
+    if got.shape != ref_out.shape or not np.allclose(got, ref_out, rtol=1e-4, atol=1e-5):
+        raise ValueError(f"cannot export the {side} module: its NumPy copy disagrees with "
+                         "RLlib's forward pass (not a plain MLP actor)")
+    return policy
+
+
+def export_modules(algo: Any, args: RLlibArgs, prefix: str, timesteps: int
+                   ) -> dict[str, MLPPolicy]:
+    """Export every module of the run to ``<prefix>_<module>.npz`` in the run folder."""
+    import ray
+
+    cfg = args.hunting_config()
+    out = {}
+    for module in args.modules():
+        source = {"trainer": "rllib-ppo", "ray": ray.__version__, "module": module,
+                  "run_dir": str(args.run_dir()), "timesteps": int(timesteps),
+                  "n_robots": cfg.n_robots, "obs_obstacles": cfg.obs_obstacles}
+        policy = module_policy(algo.get_module(module), module, source)
+        policy.save(args.run_dir() / f"{prefix}_{module}.npz")
+        out[module] = policy
+    return out
+
+
+# -- evaluation ------------------------------------------------------------------------------
+def evaluate_policies(args: RLlibArgs, cfg: HuntingConfig, policies: dict[str, MLPPolicy]
+                      ) -> dict[str, float]:
+    """The evaluation harness on the exported modules: robots against the training prey, and
+    a learned prey also against the paper's controller (``prey_vs_controller_*``)."""
+    prey = policies.get(PREY)
+    out = evaluate_matchup(cfg, args.eval_episodes, args.eval_seed, robot_policy=policies[ROBOT],
+                           prey_policy=prey)
+    if prey is not None:
+        ref = evaluate_matchup(cfg, args.eval_episodes, args.eval_seed, prey_policy=prey)
+        out.update({f"prey_vs_controller_{k}": v for k, v in ref.items() if k != "episodes"})
+    return out
+
+
+def score_side(args: RLlibArgs) -> str:
+    """Whose score picks ``best_*``: the robots' when they learn, else the prey's."""
+    return ROBOT if ROBOT in args.trained() else PREY
+
+
+def score(args: RLlibArgs, metrics: dict[str, float]) -> tuple[float, ...]:
+    """The score of ``score_side(args)`` (higher is better)."""
+    return predators_score(metrics) if score_side(args) == ROBOT else prey_score(metrics)
+
+
+class Evaluations:
+    """``evaluations.json`` and the best score so far, kept across resumed segments; a
+    segment that scores another side (``--train`` changed on resume) starts its own best."""
+
+    def __init__(self, run_dir: Path, side: str) -> None:
+        self.path, self.side = run_dir / "evaluations.json", side
+        self.history: list[dict[str, Any]] = (json.loads(self.path.read_text())
+                                              if self.path.exists() else [])
+        scores = [tuple(h["score"]) for h in self.history if h.get("score_side") == side]
+        self.best: tuple[float, ...] | None = max(scores) if scores else None
+
+    def add(self, timesteps: int, metrics: dict[str, float], value: tuple[float, ...]) -> bool:
+        improved = self.best is None or value > self.best
+        if improved:
+            self.best = value
+        self.history.append({"timesteps": int(timesteps), **metrics, "score": list(value),
+                             "score_side": self.side, "best": improved})
+        write_json(self.path, self.history)
+        return improved
+
+
+# -- training --------------------------------------------------------------------------------
+def _scalars(result: dict[str, Any]) -> dict[str, float]:
+    """RLlib's result dict flattened to the finite scalars worth a TensorBoard curve."""
+    from ray.tune.utils import flatten_dict
+
+    keep = {k: result[k] for k in ("env_runners", "learners", "timers") if k in result}
+    out = {}
+    for key, value in flatten_dict(keep, delimiter="/").items():
+        if isinstance(value, (int, float, np.number)) and not isinstance(value, bool):
+            v = float(value)
+            if math.isfinite(v):
+                out[key] = v
+    return out
+
+
+def _check_resume(args: RLlibArgs) -> None:
+    """A resumed run must build the same modules: same prey, network and world."""
+    previous = json.loads((Path(args.resume) / "args.json").read_text())
+    before = previous.get("args", {})
+    for name in ("prey", "net_arch", "activation"):
+        was, now = before.get(name), getattr(args, name)
+        was = tuple(was) if isinstance(was, list) else was
+        _check(was == now, name, f"{was!r} as in the resumed run {args.resume}", now)
+    # compared as args.json holds it (write_json's JSON form)
+    now_cfg = json.loads(json.dumps(_jsonable(dataclasses.asdict(args.hunting_config()))))
+    was_cfg = previous.get("config", now_cfg)
+    changed = sorted(k for k in now_cfg.keys() | was_cfg.keys()
+                     if now_cfg.get(k) != was_cfg.get(k))
+    if changed:
+        raise ValueError(f"--scenario/--config differ from the resumed run {args.resume} in "
+                         f"{changed}: resume with the same world")
+
+
+def train(args: RLlibArgs, extra: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Run one training (or one resumed segment); returns the run folder, the final
+    evaluation and timing."""
+    _require_ray()
+    run_dir = args.run_dir()
+    if (run_dir / "args.json").exists() and not (args.resume or args.overwrite):
+        raise FileExistsError(f"run folder {run_dir} already holds a run: pass --name NEW_NAME, "
+                              f"--overwrite, or --resume {run_dir}")
+    if args.resume:
+        _check_resume(args)
+    if args.torch_threads > 0:
+        import torch
+
+        torch.set_num_threads(args.torch_threads)
+    run_dir = prepare_run_dir(args, "rllib", extra)  # type: ignore[arg-type]
+    cfg = args.hunting_config()
+    owns_ray = init_ray(args)
+    writer = None
+    try:
+        t_build = time.perf_counter()
+        algo = build_config(args).build_algo()
+        if args.resume:
+            algo.restore_from_path(str((run_dir / CHECKPOINT).resolve()))
+            set_trained(algo, args.trained())
+        for module, path in ((ROBOT, args.init_robot), (PREY, args.init_prey)):
+            if path:
+                load_module(algo, module, path)
+        build_seconds = time.perf_counter() - t_build
+        if args.tensorboard:
+            from tensorboardX import SummaryWriter
+
+            writer = SummaryWriter(str(run_dir / "tb"))
+        evals = Evaluations(run_dir, score_side(args))
+        out = _loop(algo, args, cfg, run_dir, evals, writer)
+        out["timing"]["build_seconds"] = build_seconds
+        write_json(run_dir / "timing.json", out["timing"])
+        algo.stop()
+    finally:
+        if writer is not None:
+            writer.close()
+        if owns_ray:
+            import ray
+
+            ray.shutdown()
+    return {"run_dir": str(run_dir), **out}
+
+
+def _loop(algo: Any, args: RLlibArgs, cfg: HuntingConfig, run_dir: Path, evals: Evaluations,
+          writer: Any) -> dict[str, Any]:
+    from tqdm.auto import tqdm
+
+    start = steps = env_steps(algo)
+    target = start + args.total_timesteps
+    last_eval = last_ckpt = start
+    eval_seconds = ckpt_seconds = 0.0
+    bar = tqdm(total=args.total_timesteps, unit="step", dynamic_ncols=True,
+               disable=not args.progress_bar)
+    t0 = time.perf_counter()
+
+    def evaluate(now: int) -> None:
+        nonlocal eval_seconds
+        t = time.perf_counter()
+        policies = export_modules(algo, args, "last", now)
+        metrics = evaluate_policies(args, cfg, policies)
+        value = score(args, metrics)
+        if evals.add(now, metrics, value):
+            for module in policies:
+                shutil.copyfile(run_dir / f"last_{module}.npz", run_dir / f"best_{module}.npz")
+        seconds = time.perf_counter() - t
+        eval_seconds += seconds
+        if writer is not None:
+            for key, v in {**metrics, "seconds": seconds}.items():
+                if math.isfinite(v):
+                    writer.add_scalar(f"eval/{key}", v, now)
+
+    while steps < target:
+        result = algo.train()
+        now = env_steps(algo)
+        bar.update(min(now, target) - min(steps, target))
+        steps = now
+        runners = result.get("env_runners", {})
+        ret = runners.get("episode_return_mean")
+        if ret is not None and math.isfinite(ret):
+            bar.set_postfix(ret=f"{ret:.1f}", refresh=False)
+        if writer is not None:
+            for key, v in _scalars(result).items():
+                writer.add_scalar(key, v, now)
+        if args.eval_freq and now - last_eval >= args.eval_freq and now < target:
+            last_eval = now
+            evaluate(now)
+        if args.checkpoint_freq and now - last_ckpt >= args.checkpoint_freq and now < target:
+            last_ckpt = now
+            t = time.perf_counter()
+            save_checkpoint(algo, run_dir)
+            ckpt_seconds += time.perf_counter() - t
+    bar.close()
+    wall = time.perf_counter() - t0
+    t = time.perf_counter()
+    save_checkpoint(algo, run_dir)
+    ckpt_seconds += time.perf_counter() - t
+    if not evals.history or evals.history[-1]["timesteps"] != steps:
+        evaluate(steps)  # the final modules always compete for best_*
+    if args.export:
+        side = score_side(args)
+        chosen = run_dir / f"best_{side}.npz"
+        Path(args.export).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(chosen if chosen.exists() else run_dir / f"last_{side}.npz", args.export)
+    seg = steps - start
+    timing = {"timesteps": int(steps), "segment_timesteps": int(seg), "wall_seconds": wall,
+              "steps_per_second": seg / max(wall, 1e-9), "eval_seconds": eval_seconds,
+              "checkpoint_seconds": ckpt_seconds, "num_env_runners": args.num_env_runners,
+              "num_envs_per_env_runner": args.num_envs_per_env_runner}
+    return {"timing": timing, "evaluation": evals.history[-1] if evals.history else None}
+
+
+# -- sampling benchmark ----------------------------------------------------------------------
+def benchmark(args: RLlibArgs) -> dict[str, Any]:
+    """Env steps per second of sampling alone (the fresh exploring policy, no learning):
+    ``benchmark_steps`` env steps collected the way PPO collects a batch, after one warm-up
+    batch of ``train_batch_size`` (which starts the runners' envs and modules)."""
+    _require_ray()
+    from ray.rllib.execution.rollout_ops import synchronous_parallel_sample
+
+    owns_ray = init_ray(args)
+    try:
+        algo = build_config(args).build_algo()
+
+        def sample(n: int) -> int:
+            episodes, _ = synchronous_parallel_sample(
+                worker_set=algo.env_runner_group, max_env_steps=n, _uses_new_env_runners=True,
+                _return_metrics=True)
+            return int(sum(e.env_steps() for e in episodes))
+
+        sample(args.train_batch_size)
+        t = time.perf_counter()
+        n = sample(args.benchmark_steps)
+        seconds = time.perf_counter() - t
+        algo.stop()
+    finally:
+        if owns_ray:
+            import ray
+
+            ray.shutdown()
+    agents = args.hunting_config().n_robots + (PREY in args.modules())
+    load = os.getloadavg()
+    return {"num_env_runners": args.num_env_runners,
+            "num_envs_per_env_runner": args.num_envs_per_env_runner, "env_steps": n,
+            "seconds": seconds, "env_steps_per_second": n / seconds,
+            "agent_steps_per_second": n * agents / seconds,
+            "cpus": os.cpu_count(), "load_average_1_5_15": [round(x, 2) for x in load]}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = parse_args(RLlibArgs, argv, "hunting-env train rllib", RLlibArgs.__doc__ or "")
+    if args.benchmark_steps:
+        print(json.dumps(benchmark(args)))
+        return 0
+    out = train(args, {"command": ["hunting-env", "train", "rllib", *(argv or [])]})
+    print(f"run folder: {out['run_dir']}")
+    print(f"timing: {out['timing']}")
+    if out["evaluation"]:
+        print(f"final evaluation: {out['evaluation']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
