@@ -21,8 +21,10 @@ from train.common import build_parser
 
 HAS_RAY = importlib.util.find_spec("ray") is not None
 # Small but real: 50-step episodes end several times per 500-step batch, so resets, episode
-# ends, evaluations and checkpoints all happen within a few thousand env steps.
+# ends, evaluations and checkpoints all happen within a few thousand env steps. Two worlds
+# per env runner (a vector env) split the batch evenly: RLlib samples exactly 500 per batch.
 TINY = ["--train-batch-size", "500", "--minibatch-size", "250", "--num-epochs", "1",
+        "--num-envs-per-env-runner", "2",
         "--net-arch", "16", "--eval-freq", "1000", "--checkpoint-freq", "1000",
         "--eval-episodes", "2", "--no-progress-bar", "--config", "max_cycles=50"]
 

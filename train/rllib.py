@@ -103,7 +103,7 @@ class RLlibArgs:
     seed: int = 0
     """Seed of RLlib (env runners' envs, torch) and of nothing else; see eval_seed."""
     total_timesteps: int = 1_000_000
-    """Env steps to sample (each gives one sample per agent); ≈ 1 h on 2 cores."""
+    """Env steps to sample (each gives one sample per agent); ≈ 25 min on 2 cores."""
     prey: str = "apollonius"
     """The prey: a scripted model (straight, sinusoid, turn, apollonius, repulsive, gap) or
     'agent' (a module of its own, trained or frozen)."""
@@ -117,8 +117,9 @@ class RLlibArgs:
     """Training scenario: 'random' (seeded placements, 2 obstacles) or 'paper' (Table 1)."""
     num_env_runners: int = 0
     """EnvRunner actors sampling in parallel (0 = sample in this process)."""
-    num_envs_per_env_runner: int = 1
-    """Worlds each EnvRunner steps as one vector env (batched module inference)."""
+    num_envs_per_env_runner: int = 8
+    """Worlds each EnvRunner steps as one vector env: one module call per step for all of
+    them (RLlib's per-step overhead, not the env, bounds sampling: 8 ≈ 2.5× 1 here)."""
     num_learners: int = 0
     """Remote Learner actors (0 = learn in this process)."""
     address: str = ""
@@ -329,7 +330,8 @@ def init_ray(args: RLlibArgs) -> bool:
         cpus = ray.cluster_resources().get("CPU", 0)
         if cpus < args.num_env_runners:  # an autoscaler may still add nodes: warn, don't fail
             print(f"warning: the cluster has {cpus:g} CPUs for {args.num_env_runners} env "
-                  "runners (1 CPU each); they wait until enough CPUs join")
+                  "runners (1 CPU each): they wait until enough CPUs join (ray start "
+                  "--address=... on more nodes, or an autoscaler); or lower --num-env-runners")
     else:
         # A local Ray with fewer CPUs than env runners would wait for them forever: declare
         # at least one CPU per runner (the OS then shares the cores).
