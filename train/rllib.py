@@ -38,7 +38,12 @@ The periodic evaluation runs the exported modules through the evaluation harness
 (``train.common.evaluate_matchup``): the robot module against the training prey (the scripted
 model, or the prey module), and a prey module also against the paper's controller
 (``prey_vs_controller_*`` keys). ``best_*`` follows the robots' score (more enclosures, then
-faster) when the robots learn, else the prey's (longer survival).
+faster) when the robots learn, else the prey's (longer survival); a resumed segment that
+changes ``--train`` to the other side starts its own best.
+
+On 2 cores sampling, not learning, bounds the speed (RLlib's per-step overhead, far above the
+env's): ``--benchmark-steps`` measures it; the README's RLlib section has the figures and the
+cluster recipe (``ray start``, KubeRay).
 """
 
 from __future__ import annotations
@@ -318,10 +323,14 @@ def build_config(args: RLlibArgs) -> Any:
 
 
 def init_ray(args: RLlibArgs) -> bool:
-    """Start a local Ray or join ``--address``; False when Ray was already initialized (then
-    the caller must not shut it down)."""
+    """Set this process's torch threads, then start a local Ray or join ``--address``; False
+    when Ray was already initialized (then the caller must not shut it down)."""
     import ray
 
+    if args.torch_threads > 0:  # this process's learner (and local sampling) uses torch
+        import torch
+
+        torch.set_num_threads(args.torch_threads)
     if ray.is_initialized():
         return False
     common: dict[str, Any] = {"logging_level": logging.ERROR, "log_to_driver": True}
@@ -535,10 +544,6 @@ def train(args: RLlibArgs, extra: dict[str, Any] | None = None) -> dict[str, Any
                               f"--overwrite, or --resume {run_dir}")
     if args.resume:
         _check_resume(args)
-    if args.torch_threads > 0:
-        import torch
-
-        torch.set_num_threads(args.torch_threads)
     run_dir = prepare_run_dir(args, "rllib", extra)  # type: ignore[arg-type]
     cfg = args.hunting_config()
     owns_ray = init_ray(args)
@@ -641,27 +646,49 @@ def _loop(algo: Any, args: RLlibArgs, cfg: HuntingConfig, run_dir: Path, evals: 
 
 
 # -- sampling benchmark ----------------------------------------------------------------------
+def _process_time(_runner: Any = None) -> float:
+    """CPU seconds of the calling process (run inside each EnvRunner by the benchmark)."""
+    return time.process_time()
+
+
 def benchmark(args: RLlibArgs) -> dict[str, Any]:
     """Env steps per second of sampling alone (the fresh exploring policy, no learning):
     ``benchmark_steps`` env steps collected the way PPO collects a batch, after one warm-up
-    batch of ``train_batch_size`` (which starts the runners' envs and modules)."""
+    batch of ``train_batch_size`` (which starts the runners' envs and modules).
+
+    Also the CPU seconds that sampling took in this process and in every EnvRunner, summed:
+    ``env_steps_per_cpu_second`` is the cost of a step on one core, which shared or busy cores
+    (a low ``env_steps_per_second``) do not change much; and one whole training iteration
+    (``iteration_seconds``), split into sampling and the learner's update
+    (``iteration_learn_seconds``: the part that more env runners do not shorten).
+    """
     _require_ray()
     from ray.rllib.execution.rollout_ops import synchronous_parallel_sample
 
     owns_ray = init_ray(args)
     try:
         algo = build_config(args).build_algo()
+        group = algo.env_runner_group
 
         def sample(n: int) -> int:
             episodes, _ = synchronous_parallel_sample(
-                worker_set=algo.env_runner_group, max_env_steps=n, _uses_new_env_runners=True,
+                worker_set=group, max_env_steps=n, _uses_new_env_runners=True,
                 _return_metrics=True)
             return int(sum(e.env_steps() for e in episodes))
 
+        def cpu() -> float:  # the driver, plus each remote runner (the local one is the driver)
+            remote = group.foreach_env_runner(_process_time, local_env_runner=False)
+            return time.process_time() + sum(remote)
+
         sample(args.train_batch_size)
-        t = time.perf_counter()
+        cpu0, t = cpu(), time.perf_counter()
         n = sample(args.benchmark_steps)
-        seconds = time.perf_counter() - t
+        seconds, cpu_seconds = time.perf_counter() - t, cpu() - cpu0
+        cpu1, t = cpu(), time.perf_counter()
+        result = algo.train()  # one whole PPO iteration: sampling a batch, then learning
+        iteration, iteration_cpu = time.perf_counter() - t, cpu() - cpu1
+        # the algorithm's first iteration: its smoothed timers still hold this one's values
+        timers = result.get("timers", {})
         algo.stop()
     finally:
         if owns_ray:
@@ -669,12 +696,17 @@ def benchmark(args: RLlibArgs) -> dict[str, Any]:
 
             ray.shutdown()
     agents = args.hunting_config().n_robots + (PREY in args.modules())
-    load = os.getloadavg()
     return {"num_env_runners": args.num_env_runners,
             "num_envs_per_env_runner": args.num_envs_per_env_runner, "env_steps": n,
             "seconds": seconds, "env_steps_per_second": n / seconds,
-            "agent_steps_per_second": n * agents / seconds,
-            "cpus": os.cpu_count(), "load_average_1_5_15": [round(x, 2) for x in load]}
+            "agent_steps_per_second": n * agents / seconds, "cpu_seconds": cpu_seconds,
+            "env_steps_per_cpu_second": n / max(cpu_seconds, 1e-9),
+            "train_batch_size": args.train_batch_size, "iteration_seconds": iteration,
+            "iteration_cpu_seconds": iteration_cpu,
+            "iteration_sample_seconds": timers.get("env_runner_sampling_timer"),
+            "iteration_learn_seconds": timers.get("learner_update_timer"),
+            "cpus": os.cpu_count(),
+            "load_average_1_5_15": [round(x, 2) for x in os.getloadavg()]}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
