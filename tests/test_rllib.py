@@ -43,7 +43,6 @@ def test_the_train_command_lists_rllib_and_its_options_document_themselves() -> 
     ({"prey": "cat"}, "--prey"),
     ({"train": ("prey",)}, "--train"),  # no prey module without --prey agent
     ({"prey": "agent", "train": ("robot", "robot")}, "--train"),
-    ({"init_prey": "runs/x"}, "--init-prey"),
     ({"prey": "agent", "init_robot": "no/such/run"}, "--init-robot"),
     ({"resume": "no/such/run"}, "--resume"),
     ({"config": ("prey=turn",)}, "--config"),
@@ -56,6 +55,24 @@ def test_the_train_command_lists_rllib_and_its_options_document_themselves() -> 
 def test_bad_arguments_name_the_option(kwargs: dict[str, Any], flag: str) -> None:
     with pytest.raises(ValueError, match=flag):
         tr.RLlibArgs(**kwargs)
+
+
+def test_a_module_from_another_run_must_fit(tmp_path: Path) -> None:
+    run = tmp_path / "earlier"
+    tr.module_checkpoint(run, "robot").mkdir(parents=True)
+    record = {"args": {"net_arch": [64, 64], "activation": "tanh"},
+              "config": {"n_robots": 4, "obs_obstacles": 2}}
+    (run / "args.json").write_text(json.dumps(record))
+    assert tr.RLlibArgs(init_robot=str(run)).init_robot == str(run)  # it fits
+    for kwargs, what in (({"net_arch": (16,)}, "net_arch"),
+                         ({"config": ("n_robots=3",)}, "n_robots"),
+                         ({"activation": "relu"}, "activation")):
+        with pytest.raises(ValueError, match=f"--init-robot.*{what}"):
+            tr.RLlibArgs(init_robot=str(run), **kwargs)
+    with pytest.raises(ValueError, match="--init-prey.*no 'prey' module"):
+        tr.RLlibArgs(init_prey=str(run))
+    with pytest.raises(ValueError, match="--init-prey.*checkpoint has a 'prey' module"):
+        tr.RLlibArgs(prey="agent", init_prey=str(run))
 
 
 def test_modules_and_mapping() -> None:

@@ -220,20 +220,36 @@ class RLlibArgs:
                "a plain folder name without '/'", self.name)
         _check(not (self.address and self.num_cpus), "num_cpus",
                "0 with --address (the cluster's nodes declare their CPUs)", self.num_cpus)
-        for name, module in (("init_robot", ROBOT), ("init_prey", PREY)):
-            path = getattr(self, name)
-            if path:
-                _check(module in self.modules(), name, "empty unless --prey agent", path)
-                _check(module_checkpoint(path, module).is_dir(), name,
-                       f"an rllib run folder whose checkpoint has a '{module}' module", path)
-        if self.resume:
-            _check((Path(self.resume) / CHECKPOINT).is_dir()
-                   and (Path(self.resume) / "args.json").is_file(), "resume",
-                   f"an rllib run folder holding {CHECKPOINT}/ and args.json", self.resume)
         self.config = tuple(self.config)
         _check("prey" not in parse_overrides(self.config), "config",
                "no prey=... override (choose the prey with --prey)", list(self.config))
         self.hunting_config()  # a bad override fails now, naming the key
+        for name, module in (("init_robot", ROBOT), ("init_prey", PREY)):
+            path = getattr(self, name)
+            if path:
+                _check(module in self.modules(), name, f"empty: this run has no '{module}' "
+                       "module (it needs --prey agent)", path)
+                _check(module_checkpoint(path, module).is_dir()
+                       and (Path(path) / "args.json").is_file(), name,
+                       f"an rllib run folder whose checkpoint has a '{module}' module", path)
+                self._check_same_modules(name, path)
+        if self.resume:
+            _check((Path(self.resume) / CHECKPOINT).is_dir()
+                   and (Path(self.resume) / "args.json").is_file(), "resume",
+                   f"an rllib run folder holding {CHECKPOINT}/ and args.json", self.resume)
+
+    def _check_same_modules(self, name: str, path: str) -> None:
+        """A module loaded from another run must have the same network and observation size."""
+        record = json.loads((Path(path) / "args.json").read_text())
+        cfg, other_cfg = self.hunting_config(), record.get("config", {})
+        other_args = record.get("args", {})
+        wanted = {"n_robots": (cfg.n_robots, other_cfg.get("n_robots")),
+                  "obs_obstacles": (cfg.obs_obstacles, other_cfg.get("obs_obstacles")),
+                  "net_arch": (list(self.net_arch), other_args.get("net_arch")),
+                  "activation": (self.activation, other_args.get("activation"))}
+        for key, (mine, theirs) in wanted.items():
+            _check(mine == theirs, name, f"a run with {key}={mine} like this one (it has "
+                   f"{theirs})", path)
 
     def modules(self) -> tuple[str, ...]:
         """The module ids of this run: ``robot``, plus ``prey`` with ``--prey agent``."""
@@ -267,8 +283,7 @@ class RLlibArgs:
 
 def module_checkpoint(run_dir: str | Path, module: str) -> Path:
     """Where a run folder's checkpoint keeps the weights of ``module``."""
-    from_run = Path(run_dir) / CHECKPOINT
-    return from_run / "learner_group" / "learner" / "rl_module" / module
+    return Path(run_dir) / CHECKPOINT / "learner_group" / "learner" / "rl_module" / module
 
 
 # -- env and algorithm -----------------------------------------------------------------------
