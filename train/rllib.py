@@ -124,7 +124,7 @@ class RLlibArgs:
     """EnvRunner actors sampling in parallel (0 = sample in this process)."""
     num_envs_per_env_runner: int = 8
     """Worlds each EnvRunner steps as one vector env: one module call per step for all of
-    them (RLlib's per-step overhead, not the env, bounds sampling: 8 ≈ 2.5× 1 here)."""
+    them (RLlib's per-step overhead, not the env, bounds sampling: 8 gave 2.5–5× 1 here)."""
     num_learners: int = 0
     """Remote Learner actors (0 = learn in this process)."""
     address: str = ""
