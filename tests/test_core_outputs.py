@@ -41,8 +41,10 @@ def test_mode_switches_report_when_the_new_mode_started():
     for i, rows in enumerate(sw):
         assert rows and rows[-1][2] == "formation"  # every robot ends in formation
         t_form = rows[-1][0]
-        # Formation mode starts the step after the robot reached l0.
-        assert t_form == pytest.approx(traj.metrics["time_to_l0"][i], abs=1e-9)
+        # Formation mode starts with the step after the one in which the robot reached l0
+        # (time_to_l0 is exact, within that step).
+        dt = traj.cfg.dt
+        assert t_form - dt - 1e-9 < traj.metrics["time_to_l0"][i] <= t_form + 1e-9
         times = [r[0] for r in rows]
         assert times == sorted(times)
 
@@ -62,18 +64,27 @@ def test_figures_command_writes_the_paper_figures_and_events(tmp_path, capsys):
 
 
 def test_paper_trajectory_reads_like_fig5_and_fig6():
-    """What the figures must show: the prey runs +x, the robots end around it on the l0
-    circle, and their headings end on the prey's (Fig. 6: small deviations)."""
+    """What the figures must show: the prey runs +x and ends enclosed (inside the robots'
+    ring); continued past the capture, the robots converge to the paper's goal, the l0 circle
+    with uniform spacing, and their headings to the prey's (Fig. 6: small deviations)."""
     traj = figures.paper_trajectory("robust")
     cfg = traj.cfg
-    assert np.isfinite(traj.metrics["time_to_enclose"])
+    assert np.isfinite(traj.metrics["time_to_enclose"]) and traj.metrics["contained"]
     assert traj.prey_pos[-1, 0] > traj.prey_pos[0, 0] + 20 and np.ptp(traj.prey_pos[:, 1]) == 0
     rel = traj.robot_pos[-1] - traj.prey_pos[-1]
+    assert (np.linalg.norm(rel, axis=1) <= cfg.enclose_band * cfg.formation_radius).all()
+    bearings = np.sort(np.degrees(np.arctan2(rel[:, 1], rel[:, 0])))
+    assert np.diff(np.r_[bearings, bearings[0] + 360]).max() < 180 - np.degrees(
+        cfg.enclose_gap_margin)
+    later = run_scripted(cfg, seed=0, steps=int(round(25.0 / cfg.dt)), stop_on_end=False)
+    assert later.metrics["time_to_formation"] > traj.metrics["time_to_enclose"]
+    rel = later.robot_pos[-1] - later.prey_pos[-1]
     np.testing.assert_allclose(np.linalg.norm(rel, axis=1), cfg.formation_radius, atol=0.1)
     bearings = np.sort(np.degrees(np.arctan2(rel[:, 1], rel[:, 0])))
     np.testing.assert_allclose(np.diff(np.r_[bearings, bearings[0] + 360]), 90, atol=5)
-    final = plots.unwrap_degrees(traj.robot_heading, reference=float(traj.prey_heading[-1]))[-1]
-    assert np.abs(final - math.degrees(traj.prey_heading[-1])).max() < 15
+    final = plots.unwrap_degrees(later.robot_heading,
+                                 reference=float(later.prey_heading[-1]))[-1]
+    assert np.abs(final - math.degrees(later.prey_heading[-1])).max() < 15
 
 
 def test_sweep_command_small(tmp_path):

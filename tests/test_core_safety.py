@@ -3,6 +3,8 @@ rule vs the paper's rule as written) and enclosure reached and held (spec §3–
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -87,3 +89,141 @@ def test_enclosure_is_reached_and_held_in_the_paper_scenario(prey):
     # Enclosed means surrounded: every robot at l0 from the prey, gaps all 2π/N.
     rho = np.linalg.norm(sim.state.robot_pos[0] - sim.state.prey_pos[0], axis=1)
     np.testing.assert_allclose(rho, cfg.formation_radius, atol=cfg.enclose_radius_tol)
+
+
+# -- contact resolution: no body ends inside an obstacle or outside the arena ----------------
+
+
+def _world(robot_pos, obstacles, prey_pos=(50.0, 50.0)):
+    from hunting_env.core.state import WorldState
+
+    rp = np.asarray(robot_pos, dtype=float)[None]
+    n = rp.shape[1]
+    ob = np.asarray(obstacles, dtype=float).reshape(1, -1, 3)
+    return WorldState(
+        robot_pos=rp.copy(), robot_heading=np.zeros((1, n)), robot_speed=np.zeros((1, n)),
+        prey_pos=np.asarray(prey_pos, float).reshape(1, 2), prey_heading=np.zeros(1),
+        prey_speed=np.zeros(1), prey_heading0=np.zeros(1),
+        obstacle_pos=np.ascontiguousarray(ob[..., :2]),
+        obstacle_radius=np.ascontiguousarray(ob[..., 2]),
+        in_formation=np.zeros((1, n), bool), time=np.zeros(1), steps=np.zeros(1, np.int64))
+
+
+def _penetration(pos, radius, state, arena) -> float:
+    """Deepest overlap (m) of discs at ``pos`` (K, 2) with an obstacle or a wall (≤ 0: none)."""
+    gap = (np.linalg.norm(pos[:, None, :] - state.obstacle_pos[0][None], axis=-1)
+           - state.obstacle_radius[0][None] - radius)
+    worst = float(-gap.min()) if gap.size else -np.inf
+    if arena is not None:
+        x0, y0, x1, y1 = arena
+        walls = np.stack([pos[:, 0] - x0, x1 - pos[:, 0], pos[:, 1] - y0, y1 - pos[:, 1]]) - radius
+        worst = max(worst, float(-walls.min()))
+    return worst
+
+
+@pytest.mark.parametrize(("start", "obstacles", "corner"), [
+    # an obstacle touching the wall x = 0: the robot slides along the wall into the notch
+    ((0.3, 12.5), [(1.5, 10.0, 1.5)], (0.3, 10.0 + math.sqrt(1.8**2 - 1.2**2))),
+    # two overlapping obstacles: the robot stops in the notch between them
+    ((10.6, 12.0), [(10.0, 10.0, 1.0), (11.2, 10.0, 1.0)], (10.6, 10.0 + math.sqrt(1.69 - .36))),
+])
+def test_a_robot_driven_into_a_notch_stops_at_its_corner(start, obstacles, corner):
+    """v0 pushed a robot out of an obstacle and the wall clamped it back (it sat 1.1 m inside
+    for a whole episode); overlapping obstacles summed their pushes. Now every step ends in free
+    space, at the nearest free point: driven straight down into the notch, the robot ends
+    exactly in its corner and stays there."""
+    from hunting_env.core.world import step_world
+
+    arena = (0.0, 0.0, 20.0, 20.0)
+    cfg = make_config(scenario="random", n_robots=1, n_obstacles=0, arena=arena)
+    s = _world([start], obstacles)
+    for _ in range(15):
+        step_world(s, np.array([[[0.0, -3.0]]]), np.zeros(1), np.zeros(1), cfg)
+        assert _penetration(s.robot_pos[0], cfg.robot_radius, s, arena) <= 1e-9
+    np.testing.assert_allclose(s.robot_pos[0, 0], corner, atol=1e-9)
+
+
+def test_bodies_never_end_inside_obstacles_or_walls_under_random_commands():
+    """Seeded stress: a small arena, overlapping obstacles and obstacles touching the walls,
+    8 robots and the prey under random full-speed commands for 150 steps. After every step no
+    body is inside an obstacle or a wall (beyond 1e-9 m), and robots pushed into each other are
+    separated (pairs ≥ 2d up to 1e-6 m; the space is never jammed here)."""
+    from hunting_env.core.world import step_world
+
+    rng = np.random.default_rng(11)
+    arena = (0.0, 0.0, 12.0, 12.0)
+    cfg = make_config(scenario="random", n_robots=8, n_obstacles=0, arena=arena)
+    d, pr = cfg.robot_radius, cfg.prey_radius
+    obstacles = [(1.0, 6.0, 1.0), (6.0, 11.2, 0.8), (5.0, 5.0, 1.2), (6.4, 5.4, 1.0),
+                 (6.0, 6.6, 0.7), (11.0, 1.0, 1.0), (9.0, 9.0, 0.6)]
+    for trial in range(6):
+        s = _world(np.zeros((8, 2)), obstacles)
+        while True:  # a feasible start, robots apart
+            pos = rng.uniform(0.5, 11.5, (9, 2))
+            if (_penetration(pos[:8], d, s, arena) < 0 and _penetration(pos[8:], pr, s, arena) < 0
+                    and (np.linalg.norm(pos[:8, None] - pos[None, :8], axis=-1)
+                         + np.eye(8) * 9).min() > 2 * d):
+                break
+        s.robot_pos[0], s.prey_pos[0] = pos[:8], pos[8]
+        for _ in range(150):
+            vel = 3.0 * np.stack([np.cos(a := rng.uniform(-np.pi, np.pi, 8)), np.sin(a)], -1)
+            step_world(s, vel[None], rng.uniform(-np.pi, np.pi, 1), np.array([2.0]), cfg)
+            assert _penetration(s.robot_pos[0], d, s, arena) <= 1e-9, trial
+            assert _penetration(s.prey_pos, pr, s, arena) <= 1e-9, trial
+            pair = np.linalg.norm(s.robot_pos[0][:, None] - s.robot_pos[0][None], axis=-1)
+            assert (pair + np.eye(8) * 9).min() >= 2 * d - 1e-6, trial
+
+
+def test_a_crowd_pressed_into_a_corner_stays_out_of_the_obstacle_and_apart():
+    """16 robots all driven at one point in a corner occupied by an obstacle touching both
+    walls: the obstacle and walls always win (no penetration), the crowd stays bounded and its
+    overlaps small (Gauss–Seidel separation, no blow-up)."""
+    from hunting_env.core.world import step_world
+
+    arena = (0.0, 0.0, 20.0, 20.0)
+    cfg = make_config(scenario="random", n_robots=16, n_obstacles=0, arena=arena)
+    d = cfg.robot_radius
+    s = _world(np.stack(np.meshgrid(np.arange(4) * 1.0 + 6, np.arange(4) * 1.0 + 6), -1)
+               .reshape(-1, 2), [(1.0, 1.0, 1.0)])
+    for _ in range(80):
+        vel = (np.zeros(2) - s.robot_pos[0]) * 10.0  # toward (0, 0), capped at 3 m/s
+        step_world(s, vel[None], np.zeros(1), np.zeros(1), cfg)
+        assert _penetration(s.robot_pos[0], d, s, arena) <= 1e-9
+        assert np.isfinite(s.robot_pos).all()
+    pair = np.linalg.norm(s.robot_pos[0][:, None] - s.robot_pos[0][None], axis=-1) + np.eye(16)
+    assert pair.min() > 2 * d - 0.05 and s.robot_pos[0].max() < 8.0
+
+
+def test_where_free_space_is_empty_a_body_keeps_its_start():
+    """An obstacle covering the whole arena (no free point at all): the body is not thrown
+    anywhere — it keeps its position from the step's start (documented fallback)."""
+    from hunting_env.core.world import step_world
+
+    arena = (0.0, 0.0, 10.0, 10.0)
+    cfg = make_config(scenario="random", n_robots=1, n_obstacles=0, arena=arena)
+    s = _world([(5.0, 5.0)], [(5.0, 5.0, 20.0)])
+    step_world(s, np.array([[[3.0, 0.0]]]), np.zeros(1), np.zeros(1), cfg)
+    np.testing.assert_array_equal(s.robot_pos[0, 0], [5.0, 5.0])
+
+
+def test_table1_is_enclosed_without_contact_and_reaches_the_papers_formation():
+    """Table 1 (straight prey, robust rule): enclosed (contained and held) with no contact; the
+    core stepping on past the capture, the robots reach the paper's geometric goal (the v0
+    capture test, now ``time_to_formation``) within ±1.5 s of v0's 18.2 s. The capture itself
+    comes earlier: the ring is closed before it is uniform."""
+    cfg = make_config(scenario="paper")
+    sim = HuntingSim(cfg, 1)
+    sim.reset(seed=0)
+    terminated_at = None
+    for _ in range(int(round(25.0 / cfg.dt))):
+        out = sim.step()
+        if out.terminated[0] and terminated_at is None:
+            terminated_at = float(sim.state.time[0])
+    m = sim.metrics.summary(0)
+    assert m["enclosed"] and terminated_at == pytest.approx(
+        m["time_to_enclose"] + cfg.enclose_hold_time, abs=cfg.dt + 1e-9)
+    assert m["robot_collisions"] == 0 and m["obstacle_collisions"] == 0 and not m["captured"]
+    assert m["min_separation"] >= 2 * cfg.robot_radius
+    assert abs(m["time_to_formation"] - 18.2) <= 1.5
+    assert m["time_to_enclose"] < m["time_to_formation"]
+    assert m["formation_radius_error"] <= cfg.enclose_radius_tol  # contained at the end

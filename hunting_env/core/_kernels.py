@@ -33,26 +33,37 @@ def _travel(v0: float, v_des: float, gain: float, h: float) -> tuple[float, floa
     return v_des + (v0 - v_des) * decay, v_des * h + (v0 - v_des) * (1.0 - decay) / gain
 
 
+RESOLVE_TOL = 1e-9
+"""Contact resolution leaves no body deeper than this inside an obstacle or a wall, and pairs of
+robots it could separate no closer than 2d minus this (m)."""
+RESOLVE_ROUNDS = 32
+"""Rounds of (robot pairs apart, then every robot into free space) at most per step."""
+TIME_TOL = 1e-9
+"""A hold that ends within this of a step's end counts as complete at that step (s)."""
+
+
 @njit(cache=True)
 def step_physics(rp, rh, rs, pp, ph, ps, op, orad, act, prey_h_cmd, prey_s_cmd,
                  dt, v_max, vp_max, k1, k2, substeps, turn_max, d, prey_r, arena, has_arena,
-                 out_pair, out_gap, out_prey, out_rlen, out_plen):
+                 out_rpath, out_ppath, out_rlen, out_plen):
     """One control step for B worlds, in place.
 
     ``act`` (B, N, 2): egocentric velocity commands as fractions of ``v_max`` (already inside
     the unit disc). Robots: speed → |cmd| by eq 12 (k1), heading → its direction by eq 13 (k2;
-    inf = direct, exact straight motion; finite = ``substeps`` sub-steps with the mid-step
-    heading). Prey: turn clipped to ``turn_max`` rad, spread uniformly (exact arc). Then
-    contacts: overlapping robots pushed apart equally, robots and prey pushed out of
-    obstacles, everything clamped into the arena. ``out_pair`` (B, N, N), ``out_gap``
-    (B, N, M) are measured after the motion and before the resolution.
+    inf = direct, exact straight motion; finite = ``substeps`` straight sub-steps with the
+    mid-step heading). Prey: turn clipped to ``turn_max`` rad, spread uniformly (exact arc).
+
+    The swept paths go to ``out_rpath`` (B, S+1, N, 2) and ``out_ppath`` (B, S+1, 2), S =
+    ``substeps``: the positions at the S+1 sub-step boundaries before contacts are resolved
+    (index 0 = the step's start); ``update_events`` finds the events on them. Then contacts are
+    resolved (``_resolve_world``): robots apart, every body into free space.
     """
     nb, n = rp.shape[0], rp.shape[1]
-    m = op.shape[1]
     h = dt / substeps
     for b in range(nb):
         # -- robots
         for i in range(n):
+            out_rpath[b, 0, i, 0], out_rpath[b, 0, i, 1] = rp[b, i, 0], rp[b, i, 1]
             c, s = math.cos(rh[b, i]), math.sin(rh[b, i])
             ux = v_max * (c * act[b, i, 0] - s * act[b, i, 1])
             uy = v_max * (s * act[b, i, 0] + c * act[b, i, 1])
@@ -60,15 +71,20 @@ def step_physics(rp, rh, rs, pp, ph, ps, op, orad, act, prey_h_cmd, prey_s_cmd,
             head_cmd = math.atan2(uy, ux) if speed_cmd > 1e-9 else rh[b, i]
             if math.isinf(k2):
                 rh[b, i] = _wrap(head_cmd)
+                cx, cy = math.cos(rh[b, i]), math.sin(rh[b, i])
+                x0, y0 = rp[b, i, 0], rp[b, i, 1]
+                for k in range(1, substeps):  # points on the straight path, exact in time
+                    _, dk = _travel(rs[b, i], speed_cmd, k1, k * h)
+                    out_rpath[b, k, i, 0], out_rpath[b, k, i, 1] = x0 + dk * cx, y0 + dk * cy
                 v1, dist = _travel(rs[b, i], speed_cmd, k1, dt)
-                rp[b, i, 0] += dist * math.cos(rh[b, i])
-                rp[b, i, 1] += dist * math.sin(rh[b, i])
+                rp[b, i, 0] += dist * cx
+                rp[b, i, 1] += dist * cy
                 rs[b, i] = v1
                 out_rlen[b, i] = dist
             else:
                 decay, half = math.exp(-k2 * h), math.exp(-k2 * h / 2)
                 total = 0.0
-                for _ in range(substeps):
+                for k in range(substeps):
                     err = _wrap(rh[b, i] - head_cmd)
                     mid = head_cmd + err * half
                     v1, dist = _travel(rs[b, i], speed_cmd, k1, h)
@@ -77,10 +93,21 @@ def step_physics(rp, rh, rs, pp, ph, ps, op, orad, act, prey_h_cmd, prey_s_cmd,
                     rh[b, i] = _wrap(head_cmd + err * decay)
                     rs[b, i] = v1
                     total += dist
+                    out_rpath[b, k + 1, i, 0] = rp[b, i, 0]
+                    out_rpath[b, k + 1, i, 1] = rp[b, i, 1]
                 out_rlen[b, i] = total
-        # -- prey
+            out_rpath[b, substeps, i, 0], out_rpath[b, substeps, i, 1] = rp[b, i, 0], rp[b, i, 1]
+        # -- prey: an exact arc; its sub-step points are on it
         speed = min(max(prey_s_cmd[b], 0.0), vp_max)
         turn = min(max(_wrap(prey_h_cmd[b] - ph[b]), -turn_max), turn_max)
+        x0, y0, h0 = pp[b, 0], pp[b, 1], ph[b]
+        out_ppath[b, 0, 0], out_ppath[b, 0, 1] = x0, y0
+        for k in range(1, substeps):
+            frac = k / substeps
+            hk = 0.5 * turn * frac
+            chord_k = speed * dt * frac * (math.sin(hk) / hk if hk != 0.0 else 1.0)
+            out_ppath[b, k, 0] = x0 + chord_k * math.cos(h0 + hk)
+            out_ppath[b, k, 1] = y0 + chord_k * math.sin(h0 + hk)
         half_turn = 0.5 * turn
         sinc = math.sin(half_turn) / half_turn if half_turn != 0.0 else 1.0
         chord = speed * dt * sinc
@@ -89,59 +116,148 @@ def step_physics(rp, rh, rs, pp, ph, ps, op, orad, act, prey_h_cmd, prey_s_cmd,
         ph[b] = _wrap(ph[b] + turn)
         ps[b] = speed
         out_plen[b] = speed * dt
-        # -- measure
-        for i in range(n):
-            out_pair[b, i, i] = np.inf
-            for j in range(i + 1, n):
-                dx, dy = rp[b, j, 0] - rp[b, i, 0], rp[b, j, 1] - rp[b, i, 1]
-                dd = math.sqrt(dx * dx + dy * dy)
-                out_pair[b, i, j] = dd
-                out_pair[b, j, i] = dd
-            for k in range(m):
-                dx, dy = rp[b, i, 0] - op[b, k, 0], rp[b, i, 1] - op[b, k, 1]
-                out_gap[b, i, k] = math.sqrt(dx * dx + dy * dy) - orad[b, k]
-        # -- resolve: robots apart (from the measured positions), then out of obstacles
-        pushx = np.zeros(n)
-        pushy = np.zeros(n)
-        for i in range(n):
-            for j in range(n):
-                dd = out_pair[b, i, j]
-                if j != i and dd < 2.0 * d and dd > 1e-12:
-                    f = 0.5 * (2.0 * d - dd) / dd
-                    pushx[i] += f * (rp[b, i, 0] - rp[b, j, 0])
-                    pushy[i] += f * (rp[b, i, 1] - rp[b, j, 1])
-        for i in range(n):
-            rp[b, i, 0] += pushx[i]
-            rp[b, i, 1] += pushy[i]
-            _push_out(rp[b, i], op[b], orad[b], d)
-        _push_out(pp[b], op[b], orad[b], prey_r)
-        if has_arena:
-            for i in range(n):
-                rp[b, i, 0] = min(max(rp[b, i, 0], arena[0] + d), arena[2] - d)
-                rp[b, i, 1] = min(max(rp[b, i, 1], arena[1] + d), arena[3] - d)
-            pp[b, 0] = min(max(pp[b, 0], arena[0] + prey_r), arena[2] - prey_r)
-            pp[b, 1] = min(max(pp[b, 1], arena[1] + prey_r), arena[3] - prey_r)
-        for i in range(n):
-            dx, dy = pp[b, 0] - rp[b, i, 0], pp[b, 1] - rp[b, i, 1]
-            out_prey[b, i] = math.sqrt(dx * dx + dy * dy)
+        out_ppath[b, substeps, 0], out_ppath[b, substeps, 1] = pp[b, 0], pp[b, 1]
+        _resolve_world(rp[b], pp[b], op[b], orad[b], d, prey_r, arena, has_arena,
+                       out_rpath[b, 0], out_ppath[b, 0])
+
+
+# -- contact resolution ---------------------------------------------------------------------
+# Free space for a disc of radius r: outside every obstacle inflated by r, inside the arena
+# shrunk by r. Its boundary is made of circle arcs and wall segments, so the nearest free point
+# to a body that ended a step outside it is either the foot of the perpendicular on one circle
+# or wall, or a corner where two of them meet (circle–circle, circle–wall, wall–wall): trying
+# all of them and keeping the nearest free one is an exact projection, also where obstacles
+# overlap or touch a wall (a robot pushed out of an obstacle into a wall slides along the wall
+# to where the obstacle ends, instead of being clamped back inside it).
 
 
 @njit(cache=True, inline="always")
-def _push_out(p, op, orad, radius):
-    """Project the disc at ``p`` (2,) out of every obstacle it overlaps (pushes summed)."""
-    px, py = 0.0, 0.0
+def _free(x, y, op, orad, r, arena, has_arena):
+    """(x, y) is free for a disc of radius r, within RESOLVE_TOL."""
+    if has_arena and not (arena[0] + r - RESOLVE_TOL <= x <= arena[2] - r + RESOLVE_TOL
+                          and arena[1] + r - RESOLVE_TOL <= y <= arena[3] - r + RESOLVE_TOL):
+        return False
     for k in range(op.shape[0]):
-        dx, dy = p[0] - op[k, 0], p[1] - op[k, 1]
+        if orad[k] > 0.0:
+            dx, dy = x - op[k, 0], y - op[k, 1]
+            lim = orad[k] + r - RESOLVE_TOL
+            if dx * dx + dy * dy < lim * lim:
+                return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _better(cx, cy, px, py, best, bx, by, op, orad, r, arena, has_arena):
+    """Keep candidate (cx, cy) if it is free and nearer to (px, py) than the best so far."""
+    dd = (cx - px) ** 2 + (cy - py) ** 2
+    if dd < best and _free(cx, cy, op, orad, r, arena, has_arena):
+        return dd, cx, cy
+    return best, bx, by
+
+
+@njit(cache=True)
+def _project_free(p, op, orad, r, arena, has_arena, fallback):
+    """Move the disc at ``p`` (2,) to the nearest free point (see above); True if it moved.
+
+    Where no candidate is free — only possible when free space is empty around the body, i.e.
+    it started the step somewhere infeasible — the body goes back to ``fallback`` (its position
+    at the step's start) instead of being left deep inside an obstacle or thrown far away.
+    """
+    px, py = p[0], p[1]
+    if _free(px, py, op, orad, r, arena, has_arena):
+        return False
+    best, bx, by = np.inf, px, py
+    m = op.shape[0]
+    lx, ly, hx, hy = arena[0] + r, arena[1] + r, arena[2] - r, arena[3] - r
+    for k in range(m):
+        if not orad[k] > 0.0:
+            continue
+        rk = orad[k] + r
+        dx, dy = px - op[k, 0], py - op[k, 1]
         dd = math.sqrt(dx * dx + dy * dy)
-        limit = orad[k] + radius
-        if dd < limit:
-            if dd > 1e-12:
-                px += (limit - dd) * dx / dd
-                py += (limit - dd) * dy / dd
-            else:
-                px += limit - dd
-    p[0] += px
-    p[1] += py
+        if dd > 1e-12:
+            ux, uy = dx / dd, dy / dd
+        else:
+            ux, uy = 1.0, 0.0
+        best, bx, by = _better(op[k, 0] + rk * ux, op[k, 1] + rk * uy, px, py, best, bx, by,
+                               op, orad, r, arena, has_arena)
+        for q in range(k + 1, m):  # circle–circle corners
+            if not orad[q] > 0.0:
+                continue
+            rq = orad[q] + r
+            ex, ey = op[q, 0] - op[k, 0], op[q, 1] - op[k, 1]
+            dist = math.sqrt(ex * ex + ey * ey)
+            if dist < 1e-12 or dist > rk + rq or dist < abs(rk - rq):
+                continue
+            a = (rk * rk - rq * rq + dist * dist) / (2.0 * dist)
+            hh = math.sqrt(max(rk * rk - a * a, 0.0))
+            mx, my = op[k, 0] + a * ex / dist, op[k, 1] + a * ey / dist
+            for sgn in (-1.0, 1.0):
+                best, bx, by = _better(mx - sgn * hh * ey / dist, my + sgn * hh * ex / dist,
+                                       px, py, best, bx, by, op, orad, r, arena, has_arena)
+        if has_arena:  # circle–wall corners
+            for wall in range(4):
+                c = (lx, hx, ly, hy)[wall]
+                off = c - (op[k, 0] if wall < 2 else op[k, 1])
+                if abs(off) > rk:
+                    continue
+                hw = math.sqrt(rk * rk - off * off)
+                for sgn in (-1.0, 1.0):
+                    if wall < 2:
+                        cx, cy = c, op[k, 1] + sgn * hw
+                    else:
+                        cx, cy = op[k, 0] + sgn * hw, c
+                    best, bx, by = _better(cx, cy, px, py, best, bx, by, op, orad, r, arena,
+                                           has_arena)
+    if has_arena:  # the walls' feet and the arena's corners
+        qx, qy = min(max(px, lx), hx), min(max(py, ly), hy)  # p clamped into the box
+        for cx, cy in ((qx, qy), (lx, qy), (hx, qy), (qx, ly), (qx, hy), (lx, ly), (lx, hy),
+                       (hx, ly), (hx, hy)):
+            best, bx, by = _better(cx, cy, px, py, best, bx, by, op, orad, r, arena, has_arena)
+    if best == np.inf:
+        p[0], p[1] = fallback[0], fallback[1]
+    else:
+        p[0], p[1] = bx, by
+    return True
+
+
+@njit(cache=True, inline="always")
+def _resolve_world(rp, pp, op, orad, d, prey_r, arena, has_arena, r_start, p_start):
+    """Contacts of one world after its motion, in place: overlapping robots pushed apart equally
+    (pair by pair, Gauss–Seidel), then every robot projected into free space, repeated until
+    nothing moves (at most RESOLVE_ROUNDS rounds; the last word is always the projection, so a
+    robot never ends inside an obstacle or a wall — in a jam some robot pair may stay closer
+    than 2d). The prey is projected too (robots do not push the prey)."""
+    n = rp.shape[0]
+    two_d = 2.0 * d
+    for _ in range(RESOLVE_ROUNDS):
+        moved = False
+        for i in range(n):
+            for j in range(i + 1, n):
+                dx, dy = rp[j, 0] - rp[i, 0], rp[j, 1] - rp[i, 1]
+                dd = math.sqrt(dx * dx + dy * dy)
+                if dd < two_d - RESOLVE_TOL:
+                    moved = True
+                    if dd > 1e-12:
+                        ux, uy = dx / dd, dy / dd
+                    else:  # coincident: a fixed direction keeps it deterministic
+                        ux, uy = 1.0, 0.0
+                    f = 0.5 * (two_d - dd)
+                    rp[i, 0] -= f * ux
+                    rp[i, 1] -= f * uy
+                    rp[j, 0] += f * ux
+                    rp[j, 1] += f * uy
+        for i in range(n):
+            if not _free(rp[i, 0], rp[i, 1], op, orad, d, arena, has_arena):
+                _project_free(rp[i], op, orad, d, arena, has_arena, r_start[i])
+                moved = True
+        if not moved:
+            break
+    if not _free(pp[0], pp[1], op, orad, prey_r, arena, has_arena):
+        _project_free(pp, op, orad, prey_r, arena, has_arena, p_start)
+
+
+# -- formation latch and angular gaps -------------------------------------------------------
 
 
 @njit(cache=True, inline="always")
@@ -158,34 +274,6 @@ def _gap_pair(bearing, member, i):
             if TWO_PI - diff < gm:
                 gm = TWO_PI - diff
     return gp, gm
-
-
-@njit(cache=True, inline="always")
-def _gaps_uniform(bearing, ones, eps_g):
-    """Every angular gap within eps_g of 2π/N (and N ≥ 3: else the prey is never enclosed)."""
-    n = bearing.shape[0]
-    if n < 3:
-        return False
-    for i in range(n):
-        gp, _ = _gap_pair(bearing, ones, i)
-        if abs(gp - TWO_PI / n) > eps_g:
-            return False
-    return True
-
-
-@njit(cache=True)
-def enclosure_batch(rp, pp, in_form, l0, eps_r, eps_g, out):
-    """out[b] = the enclosure condition of spec §5 for world b."""
-    nb, n = rp.shape[0], rp.shape[1]
-    bearing = np.empty(n)
-    ones = np.ones(n, dtype=np.bool_)
-    for b in range(nb):
-        ok = True
-        for i in range(n):
-            dx, dy = rp[b, i, 0] - pp[b, 0], rp[b, i, 1] - pp[b, 1]
-            ok = ok and in_form[b, i] and abs(math.sqrt(dx * dx + dy * dy) - l0) <= eps_r
-            bearing[i] = math.atan2(dy, dx)
-        out[b] = ok and _gaps_uniform(bearing, ones, eps_g)
 
 
 @njit(cache=True, inline="always")
@@ -213,84 +301,429 @@ def gaps_batch(bearing, member, out_plus, out_minus):
             out_plus[r, i], out_minus[r, i] = _gap_pair(bearing[r], member[r], i)
 
 
+# -- the ring around the prey: containment (the capture test) and the formation test --------
+# Both are functions of the robots' positions relative to the prey, a_i. Within a segment of a
+# step every body moves at constant velocity, so a_i(s) = A_i + s D_i (s ∈ [0, 1]) and both
+# tests can only change value where a range crosses a threshold (|a_i(s)|² = R²: a quadratic)
+# or where the directed angle from a_i to a_j crosses a threshold φ (a_j parallel to R(φ) a_i:
+# cross(R(φ) a_i(s), a_j(s)) = 0, a quadratic, with a positive dot product). Between those
+# closed-form roots the tests are constant, so evaluating them once per interval gives their
+# exact value on the whole segment, and the roots are the exact switching times.
+
+
+@njit(cache=True, inline="always")
+def _ring(ax, ay, dx, dy, s, n, l0, bear):
+    """At a_i = A_i + s D_i: (max ρ, max |ρ − l0|, largest and smallest angular gap between
+    consecutive robots around the prey). A robot exactly on the prey has no bearing and is left
+    out of the gaps (it cannot close one)."""
+    m = 0
+    rho_max, dr_max = 0.0, 0.0
+    for i in range(n):
+        x, y = ax[i] + s * dx[i], ay[i] + s * dy[i]
+        r = math.sqrt(x * x + y * y)
+        rho_max = max(rho_max, r)
+        dr_max = max(dr_max, abs(r - l0))
+        if r > 1e-12:
+            v = math.atan2(y, x)
+            q = m
+            while q > 0 and bear[q - 1] > v:  # insertion sort (N ≤ 16)
+                bear[q] = bear[q - 1]
+                q -= 1
+            bear[q] = v
+            m += 1
+    if m == 0:
+        return rho_max, dr_max, TWO_PI, TWO_PI
+    g = bear[0] + TWO_PI - bear[m - 1]
+    g_max, g_min = g, g
+    for q in range(1, m):
+        g = bear[q] - bear[q - 1]
+        g_max = max(g_max, g)
+        g_min = min(g_min, g)
+    return rho_max, dr_max, g_max, g_min
+
+
+@njit(cache=True, inline="always")
+def _tests(rho_max, dr_max, g_max, g_min, n, band_r, gap_lim, eps_r, eps_g):
+    """(contained, formed). Contained: every ρ_i ≤ band_r and every gap < gap_lim (= π −
+    margin; this also means N ≥ 3 and the prey strictly inside the robots' convex hull).
+    Formed (the paper's geometric goal, spec §5): N ≥ 3, every |ρ_i − l0| ≤ ε_r and every gap
+    within ε_g of 2π/N."""
+    contained = rho_max <= band_r and g_max < gap_lim
+    target = TWO_PI / n
+    formed = (n >= 3 and dr_max <= eps_r and g_max <= target + eps_g
+              and g_min >= target - eps_g)
+    return contained, formed
+
+
+@njit(cache=True, inline="always")
+def _tests_at(ax, ay, dx, dy, s, n, l0, bear, band_r, gap_lim, eps_r, eps_g):
+    """(contained, formed) at a_i = A_i + s D_i."""
+    rho_max, dr_max, g_max, g_min = _ring(ax, ay, dx, dy, s, n, l0, bear)
+    return _tests(rho_max, dr_max, g_max, g_min, n, band_r, gap_lim, eps_r, eps_g)
+
+
 @njit(cache=True)
-def update_events(rp, pp, in_form, time, pair, gap, prey_dist, rlen, plen,
-                  l0, exit_factor, d, prey_r, eps_r, eps_g, hold_steps, dt,
-                  min_sep, min_clear, robot_coll, obst_coll, path, prey_path, t_l0,
-                  enclosed_now, enclosed_steps, t_enclose, t_contact, robot_contact,
-                  obst_contact, range_before, w_robot, w_prey,
-                  out_range, out_ronset, out_oonset, out_enclosed, out_contact, out_first,
-                  out_rterms, out_pterms):
-    """Fold one step into the metrics (in place), write the step's events (spec §5) and the
-    reward terms (rewards.py: ROBOT_TERMS order in ``out_rterms`` (B, N, 7) with weights
-    ``w_robot``, PREY_TERMS in ``out_pterms`` (B, 3) with ``w_prey``)."""
+def ring_batch(rp, pp, l0, band_r, gap_lim, eps_r, eps_g, out_contained, out_formed,
+               out_radius_err, out_gap_err):
+    """Containment and formation tests of B worlds now, with the formation errors
+    (max |ρ_i − l0| m, max |gap − 2π/N| rad)."""
     nb, n = rp.shape[0], rp.shape[1]
-    m = gap.shape[2]
-    bearing = np.empty(n)
-    ones = np.ones(n, dtype=np.bool_)
+    ax, ay, zero, bear = np.empty(n), np.empty(n), np.zeros(n), np.empty(n)
     for b in range(nb):
-        t = time[b]
-        all_form = True
-        max_dr = 0.0
         for i in range(n):
-            dx, dy = pp[b, 0] - rp[b, i, 0], pp[b, 1] - rp[b, i, 1]
-            r = math.sqrt(dx * dx + dy * dy)
+            ax[i], ay[i] = rp[b, i, 0] - pp[b, 0], rp[b, i, 1] - pp[b, 1]
+        rho_max, dr_max, g_max, g_min = _ring(ax, ay, zero, zero, 0.0, n, l0, bear)
+        out_contained[b], out_formed[b] = _tests(rho_max, dr_max, g_max, g_min, n, band_r,
+                                                 gap_lim, eps_r, eps_g)
+        out_radius_err[b] = dr_max
+        out_gap_err[b] = max(g_max - TWO_PI / n, TWO_PI / n - g_min)
+
+
+@njit(cache=True, inline="always")
+def _add_roots(a, b, c, out, cnt):
+    """Append the roots of a s² + b s + c in the open interval (0, 1) to out[cnt:]."""
+    if a == 0.0:
+        if b != 0.0:
+            s = -c / b
+            if 0.0 < s < 1.0:
+                out[cnt] = s
+                cnt += 1
+        return cnt
+    disc = b * b - 4.0 * a * c
+    if disc < 0.0:
+        return cnt
+    q = -0.5 * (b + math.copysign(math.sqrt(disc), b))  # the stable form of both roots
+    if q != 0.0:
+        for s in (q / a, c / q):
+            if 0.0 < s < 1.0:
+                out[cnt] = s
+                cnt += 1
+    else:
+        s = -b / (2.0 * a)
+        if 0.0 < s < 1.0:
+            out[cnt] = s
+            cnt += 1
+    return cnt
+
+
+@njit(cache=True)
+def _switch_roots(ax, ay, dx, dy, n, radii, phis, beta0, dbeta, out):
+    """All s in (0, 1) where some |a_i(s)| equals one of ``radii`` or the directed angle from
+    some a_i to some a_j equals one of ``phis`` (rad, in (0, 2π)); returns the count written
+    to ``out``. A straight segment that misses the origin sweeps its bearing monotonically, by
+    ``dbeta[i]`` (< π in magnitude), so a directed angle moves by at most |Δβ_i| + |Δβ_j|: pairs
+    that cannot reach φ are skipped without solving."""
+    cnt = 0
+    for i in range(n):
+        a2 = ax[i] * ax[i] + ay[i] * ay[i]
+        dd = dx[i] * dx[i] + dy[i] * dy[i]
+        bq = ax[i] * dx[i] + ay[i] * dy[i]
+        for rad in radii:
+            cnt = _add_roots(dd, 2.0 * bq, a2 - rad * rad, out, cnt)
+    for phi in phis:
+        cp, sp = math.cos(phi), math.sin(phi)
+        for i in range(n):
+            ux, uy = cp * ax[i] - sp * ay[i], sp * ax[i] + cp * ay[i]  # R(φ) A_i
+            wx, wy = cp * dx[i] - sp * dy[i], sp * dx[i] + cp * dy[i]  # R(φ) D_i
+            for j in range(n):
+                if j == i:
+                    continue
+                delta = np.mod(beta0[j] - beta0[i], TWO_PI)
+                if abs(_wrap(delta - phi)) > abs(dbeta[i]) + abs(dbeta[j]) + 1e-9:
+                    continue
+                c0 = ux * ay[j] - uy * ax[j]
+                c1 = ux * dy[j] - uy * dx[j] + wx * ay[j] - wy * ax[j]
+                c2 = wx * dy[j] - wy * dx[j]
+                first = cnt
+                cnt = _add_roots(c2, c1, c0, out, cnt)
+                q = first
+                while q < cnt:  # keep only parallel (not anti-parallel) roots
+                    s = out[q]
+                    dot = ((ux + s * wx) * (ax[j] + s * dx[j])
+                           + (uy + s * wy) * (ay[j] + s * dy[j]))
+                    if dot > 0.0:
+                        q += 1
+                    else:
+                        cnt -= 1
+                        out[q] = out[cnt]
+    return cnt
+
+
+@njit(cache=True, inline="always")
+def _fold(v, ta, tb, prev, since, longest, held_start, hold):
+    """Fold an interval [ta, tb] s on which a test has value ``v`` into its streak: ``since``
+    (start of the current run, NaN when false), ``longest`` run (s) and ``held_start`` (start of
+    the first run that lasted ``hold`` s, NaN until then)."""
+    if v and not prev:
+        since = ta
+    elif prev and not v:
+        longest = max(longest, ta - since)
+        since = np.nan
+    if v:
+        run = tb - since
+        longest = max(longest, run)
+        if math.isnan(held_start) and run >= hold - TIME_TOL:
+            held_start = since
+    return v, since, longest, held_start
+
+
+@njit(cache=True, inline="always")
+def _entry(ax, ay, dx, dy, rad2):
+    """For a(s) = A + s D on [0, 1]: the first s with |a(s)|² ≤ rad2 (−1 if none) and the
+    minimum of |a(s)|² (squares: no square root on the hot path)."""
+    a2 = ax * ax + ay * ay
+    bq = ax * dx + ay * dy
+    c = a2 - rad2
+    if bq >= 0.0:  # not closing in: the start is the nearest point
+        return (0.0 if c <= 0.0 else -1.0), a2
+    dd = dx * dx + dy * dy
+    s_min = min(-bq / dd, 1.0)
+    mx, my = ax + s_min * dx, ay + s_min * dy
+    dmin2 = mx * mx + my * my
+    if c <= 0.0:
+        return 0.0, dmin2
+    if dmin2 > rad2:  # misses the disc
+        return -1.0, dmin2
+    disc = max(bq * bq - dd * c, 0.0)
+    s = c / (-bq + math.sqrt(disc))  # the smaller root, in its stable form
+    return (s if s <= 1.0 else -1.0), dmin2
+
+
+@njit(cache=True)
+def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
+                  l0, exit_factor, d, prey_r, band_r, gap_lim, eps_r, eps_g, hold,
+                  min_sep, min_clear, robot_coll, obst_coll, path, prey_path, t_l0,
+                  contained_now, contained_since, longest_contained, t_enclose,
+                  formed_now, formed_since, t_formation, form_radius_err, form_gap_err,
+                  t_contact, robot_contact, obst_contact, range_before, w_robot, w_prey,
+                  out_range, out_ronset, out_oonset, out_enclosed, out_contact_time, out_first,
+                  out_rterms, out_pterms):
+    """Fold one step into the metrics (in place), write its events and reward terms.
+
+    Events are found on the swept paths of ``step_physics`` (``rpath`` (B, S+1, N, 2),
+    ``ppath`` (B, S+1, 2); every body at constant velocity within each of the S segments: exact
+    for the robots with the default infinite gains, the prey's exact arc replaced by its chords),
+    then at the resolved end positions ``rp``, ``pp`` (resolution acts at the step's end), and
+    carry their exact times: first time r ≤ l0 (``t_l0``), robot–prey contact (≤ d + prey_r,
+    ``out_contact_time``, ``t_contact``), robot–robot (< 2d) and robot–obstacle (< d from the
+    surface) contact onsets (a pass touched and left within the step counts; a pair resting in
+    contact is not a new onset), minimum separation and clearance on the paths, and the
+    containment and formation tests' exact switching times (streaks, ``t_enclose`` = start of
+    the first containment that held ``hold`` s, ``t_formation`` likewise). Reward terms:
+    rewards.ROBOT_TERMS order in ``out_rterms`` (B, N, 7) with weights ``w_robot``,
+    PREY_TERMS in ``out_pterms`` (B, 3) with ``w_prey``.
+    """
+    nb, s_n, n = rpath.shape[0], rpath.shape[1] - 1, rpath.shape[2]
+    m = op.shape[1]
+    h = dt / s_n
+    ax, ay, dx, dy = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    beta0, dbeta, bear = np.empty(n), np.empty(n), np.empty(n)
+    roots = np.empty(4 * n * n + 8)
+    radii_c = np.array([band_r])
+    phis_c = np.array([gap_lim])
+    radii_f = np.array([l0 - eps_r, l0 + eps_r])
+    phis_f = np.array([TWO_PI / n - eps_g, TWO_PI / n + eps_g])
+    zero, low = np.zeros(n), np.empty(n)
+    rc, two_d = d + prey_r, 2.0 * d
+    band2, form_lo2, form_hi2 = band_r * band_r, max(l0 - eps_r, 0.0) ** 2, (l0 + eps_r) ** 2
+    reach = max(band_r, l0 + eps_r)
+    reach2 = reach * reach
+    l0_2, rc2, two_d2 = l0 * l0, rc * rc, two_d * two_d
+    two_d_in2, two_d_out2 = (two_d - RESOLVE_TOL) ** 2, (two_d + RESOLVE_TOL) ** 2
+    for b in range(nb):
+        t1 = time[b]
+        t0 = t1 - dt
+        # -- robot–prey: l0 and contact on the path, then at the resolved end
+        first_touch = np.inf
+        far = False  # some robot stays beyond the ring's reach all step: both tests false
+        max_r = 0.0  # the largest range at the resolved end (m)
+        for i in range(n):
+            f_l0, f_touch = np.nan, np.nan
+            r2_min = np.inf
+            for k in range(s_n):
+                qx, qy = rpath[b, k, i, 0] - ppath[b, k, 0], rpath[b, k, i, 1] - ppath[b, k, 1]
+                ex = rpath[b, k + 1, i, 0] - ppath[b, k + 1, 0] - qx
+                ey = rpath[b, k + 1, i, 1] - ppath[b, k + 1, 1] - qy
+                s, dmin2 = _entry(qx, qy, ex, ey, l0_2)
+                r2_min = min(r2_min, dmin2)
+                if math.isnan(f_l0) and s >= 0.0:
+                    f_l0 = t0 + (k + s) * h
+                if math.isnan(f_touch) and dmin2 <= rc2:
+                    s, _ = _entry(qx, qy, ex, ey, rc2)
+                    if s >= 0.0:
+                        f_touch = t0 + (k + s) * h
+            ex, ey = pp[b, 0] - rp[b, i, 0], pp[b, 1] - rp[b, i, 1]
+            r = math.sqrt(ex * ex + ey * ey)
             out_range[b, i] = r
-            in_form[b, i] = _latch(in_form[b, i], r, l0, exit_factor)
-            all_form = all_form and in_form[b, i]
-            max_dr = max(max_dr, abs(r - l0))
-            if r <= l0 and math.isnan(t_l0[b, i]):
-                t_l0[b, i] = t
-            bearing[i] = math.atan2(-dy, -dx)
+            far = far or min(r2_min, r * r) > reach2
+            max_r = max(max_r, r)
+            if math.isnan(f_l0) and r <= l0:
+                f_l0 = t1
+            if math.isnan(f_touch) and r <= rc:
+                f_touch = t1
+            if math.isnan(t_l0[b, i]) and not math.isnan(f_l0):
+                t_l0[b, i] = f_l0
+            in_form[b, i] = (in_form[b, i] or not math.isnan(f_l0)) and r <= exit_factor * l0
+            out_contact_time[b, i] = f_touch
+            if f_touch < first_touch:
+                first_touch = f_touch
             path[b, i] += rlen[b, i]
         prey_path[b] += plen[b]
+        # -- robot–robot and robot–obstacle contacts (a pair resting in contact after the
+        # resolution, at 2d, is in contact: its next touch is not a new onset)
         coll = 0
+        sep2 = np.inf
+        clear = min_clear[b]
         for i in range(n):
-            ons = 0
-            for j in range(n):
-                pd = pair[b, i, j]
-                if pd < min_sep[b]:
-                    min_sep[b] = pd
-                touching = pd < 2.0 * d
-                if touching and not robot_contact[b, i, j]:
-                    ons += 1
-                robot_contact[b, i, j] = touching
-            out_ronset[b, i] = ons
-            coll += ons
+            out_ronset[b, i] = 0
+        for i in range(n):
+            for j in range(i + 1, n):
+                touched = False
+                for k in range(s_n):
+                    qx = rpath[b, k, j, 0] - rpath[b, k, i, 0]
+                    qy = rpath[b, k, j, 1] - rpath[b, k, i, 1]
+                    ex = rpath[b, k + 1, j, 0] - rpath[b, k + 1, i, 0] - qx
+                    ey = rpath[b, k + 1, j, 1] - rpath[b, k + 1, i, 1] - qy
+                    s, dmin2 = _entry(qx, qy, ex, ey, two_d2)
+                    touched = touched or s >= 0.0
+                    sep2 = min(sep2, dmin2)
+                ex, ey = rp[b, j, 0] - rp[b, i, 0], rp[b, j, 1] - rp[b, i, 1]
+                de2 = ex * ex + ey * ey
+                sep2 = min(sep2, de2)
+                touched = touched or de2 < two_d_in2
+                if touched and not robot_contact[b, i, j]:
+                    out_ronset[b, i] += 1
+                    out_ronset[b, j] += 1
+                    coll += 1
+                state = de2 <= two_d_out2
+                robot_contact[b, i, j] = state
+                robot_contact[b, j, i] = state
             oons = 0
-            for k in range(m):
-                g = gap[b, i, k]
-                if g < min_clear[b]:
-                    min_clear[b] = g
-                hit = g < d
-                if hit and not obst_contact[b, i, k]:
+            for q in range(m):
+                touched = False
+                lim = orad[b, q] + d
+                lim2 = lim * lim
+                g2 = np.inf
+                for k in range(s_n):
+                    qx, qy = rpath[b, k, i, 0] - op[b, q, 0], rpath[b, k, i, 1] - op[b, q, 1]
+                    ex = rpath[b, k + 1, i, 0] - rpath[b, k, i, 0]
+                    ey = rpath[b, k + 1, i, 1] - rpath[b, k, i, 1]
+                    s, dmin2 = _entry(qx, qy, ex, ey, lim2)
+                    touched = touched or s >= 0.0
+                    g2 = min(g2, dmin2)
+                ex, ey = rp[b, i, 0] - op[b, q, 0], rp[b, i, 1] - op[b, q, 1]
+                ge2 = ex * ex + ey * ey
+                clear = min(clear, math.sqrt(min(g2, ge2)) - orad[b, q])
+                touched = touched or ge2 < (lim - RESOLVE_TOL) ** 2
+                if touched and not obst_contact[b, i, q]:
                     oons += 1
-                obst_contact[b, i, k] = hit
+                obst_contact[b, i, q] = ge2 <= (lim + RESOLVE_TOL) ** 2
             out_oonset[b, i] = oons
             obst_coll[b] += oons
-        robot_coll[b] += coll // 2
-        any_contact = False
-        for i in range(n):
-            c = prey_dist[b, i] <= d + prey_r
-            out_contact[b, i] = c
-            any_contact = any_contact or c
-        out_first[b] = any_contact and math.isnan(t_contact[b])
+        robot_coll[b] += coll
+        min_sep[b] = min(min_sep[b], math.sqrt(sep2))
+        min_clear[b] = clear
+        # -- contact capture: the first touch of the episode, at its exact time
+        out_first[b] = first_touch < np.inf and math.isnan(t_contact[b])
         if out_first[b]:
-            t_contact[b] = t
-        now = all_form and max_dr <= eps_r and _gaps_uniform(bearing, ones, eps_g)
-        enclosed_now[b] = now
-        enclosed_steps[b] = enclosed_steps[b] + 1 if now else 0
-        held = enclosed_steps[b] >= hold_steps and math.isnan(t_enclose[b])
+            t_contact[b] = first_touch
+        # -- containment and formation: exact switching times on the path, then the end
+        c_prev, c_since, c_long, c_held = (contained_now[b], contained_since[b],
+                                           longest_contained[b], t_enclose[b])
+        f_prev, f_since, f_held = formed_now[b], formed_since[b], t_formation[b]
+        f_long = 0.0
+        for k in range(0 if far else s_n):
+            ta = t0 + k * h
+            tb = t1 if k == s_n - 1 else t0 + (k + 1) * h
+            can_c, can_f = n >= 3, n >= 3
+            for i in range(n):
+                ax[i] = rpath[b, k, i, 0] - ppath[b, k, 0]
+                ay[i] = rpath[b, k, i, 1] - ppath[b, k, 1]
+                dx[i] = rpath[b, k + 1, i, 0] - ppath[b, k + 1, 0] - ax[i]
+                dy[i] = rpath[b, k + 1, i, 1] - ppath[b, k + 1, 1] - ay[i]
+                # The range on the segment spans [r_lo, r_hi] (closest approach, farther end):
+                # a test that needs every range in a band is false throughout if one misses it.
+                dd = dx[i] * dx[i] + dy[i] * dy[i]
+                s_min = min(max(-(ax[i] * dx[i] + ay[i] * dy[i]) / dd, 0.0), 1.0) if dd > 0 else 0.0
+                lo2 = (ax[i] + s_min * dx[i]) ** 2 + (ay[i] + s_min * dy[i]) ** 2
+                hi2 = max(ax[i] ** 2 + ay[i] ** 2, (ax[i] + dx[i]) ** 2 + (ay[i] + dy[i]) ** 2)
+                low[i] = lo2
+                can_c = can_c and lo2 <= band2  # else false on the whole segment
+                can_f = can_f and lo2 <= form_hi2 and hi2 >= form_lo2
+            if can_c or can_f:
+                for i in range(n):
+                    if low[i] > 1e-24:
+                        beta0[i] = math.atan2(ay[i], ax[i])
+                        dbeta[i] = _wrap(math.atan2(ay[i] + dy[i], ax[i] + dx[i]) - beta0[i])
+                    else:  # passes through the prey: no bound on its bearing
+                        beta0[i], dbeta[i] = 0.0, 4.0 * PI
+            if k == 0:  # the step's start (equal to the last step's end)
+                vc, vf = False, False
+                if can_c or can_f:
+                    vc, vf = _tests_at(ax, ay, dx, dy, 0.0, n, l0, bear, band_r, gap_lim,
+                                       eps_r, eps_g)
+                c_prev, c_since, c_long, c_held = _fold(vc, t0, t0, c_prev, c_since, c_long,
+                                                        c_held, hold)
+                f_prev, f_since, f_long, f_held = _fold(vf, t0, t0, f_prev, f_since, f_long,
+                                                        f_held, hold)
+            for which in range(2):
+                if not (can_c if which == 0 else can_f):
+                    cnt = -1
+                elif which == 0:
+                    cnt = _switch_roots(ax, ay, dx, dy, n, radii_c, phis_c, beta0, dbeta, roots)
+                else:
+                    cnt = _switch_roots(ax, ay, dx, dy, n, radii_f, phis_f, beta0, dbeta, roots)
+                if cnt > 1:
+                    roots[:cnt].sort()
+                lo = 0.0
+                for q in range(max(cnt, 0) + 1):
+                    hi = roots[q] if q < cnt else 1.0
+                    if q < cnt and (hi - lo < 1e-12 or hi > 1.0 - 1e-12):
+                        continue  # a double root or one at the ends: no interval of its own
+                    v = False
+                    if cnt >= 0:
+                        v = _tests_at(ax, ay, dx, dy, 0.5 * (lo + hi), n, l0, bear, band_r,
+                                      gap_lim, eps_r, eps_g)[which]
+                    t_lo = ta + lo * h
+                    t_hi = tb if q == max(cnt, 0) else ta + hi * h
+                    if which == 0:
+                        c_prev, c_since, c_long, c_held = _fold(v, t_lo, t_hi, c_prev, c_since,
+                                                                c_long, c_held, hold)
+                    else:
+                        f_prev, f_since, f_long, f_held = _fold(v, t_lo, t_hi, f_prev, f_since,
+                                                                f_long, f_held, hold)
+                    lo = hi
+        if far:
+            c_prev, c_since, c_long, c_held = _fold(False, t0, t1, c_prev, c_since, c_long,
+                                                    c_held, hold)
+            f_prev, f_since, f_long, f_held = _fold(False, t0, t1, f_prev, f_since, f_long,
+                                                    f_held, hold)
+        vc, vf = False, False
+        if max_r <= reach:  # the resolved end (beyond reach both tests are false)
+            for i in range(n):
+                ax[i], ay[i] = rp[b, i, 0] - pp[b, 0], rp[b, i, 1] - pp[b, 1]
+            rho_max, dr_max, g_max, g_min = _ring(ax, ay, zero, zero, 0.0, n, l0, bear)
+            vc, vf = _tests(rho_max, dr_max, g_max, g_min, n, band_r, gap_lim, eps_r, eps_g)
+            if vc:  # the ring's shape while it holds the prey
+                form_radius_err[b] = dr_max
+                form_gap_err[b] = max(g_max - TWO_PI / n, TWO_PI / n - g_min)
+        c_prev, c_since, c_long, c_held = _fold(vc, t1, t1, c_prev, c_since, c_long, c_held,
+                                                hold)
+        f_prev, f_since, f_long, f_held = _fold(vf, t1, t1, f_prev, f_since, f_long, f_held,
+                                                hold)
+        held = math.isnan(t_enclose[b]) and not math.isnan(c_held)
+        contained_now[b], contained_since[b], longest_contained[b] = c_prev, c_since, c_long
+        t_enclose[b] = c_held
+        formed_now[b], formed_since[b], t_formation[b] = f_prev, f_since, f_held
         out_enclosed[b] = held
-        if held:
-            t_enclose[b] = t - (hold_steps - 1) * dt
+        # -- reward terms
         for i in range(n):
             rt = out_rterms[b, i]
             rt[0] = w_robot[0] * (max(range_before[b, i] - l0, 0.0)
                                   - max(out_range[b, i] - l0, 0.0))
             rt[1] = w_robot[1] if in_form[b, i] else 0.0
             rt[2] = w_robot[2] if held else 0.0
-            rt[3] = w_robot[3] if (out_contact[b, i] and out_first[b]) else 0.0
+            rt[3] = w_robot[3] if (out_first[b] and out_contact_time[b, i] == first_touch) else 0.0
             rt[4] = -w_robot[4] * out_ronset[b, i]
             rt[5] = -w_robot[5] * out_oonset[b, i]
             rt[6] = -w_robot[6]

@@ -412,21 +412,33 @@ class HuntingConfig:
     the prey in it and shrink the robots' start range to fit; with 'paper' it must contain the
     Table 1 bodies."""
     capture: str = "enclosure"
-    """What terminates an episode: 'enclosure' (enclosed and held) or 'contact'."""
+    """What terminates an episode: 'enclosure' (the prey contained for enclose_hold_time) or
+    'contact' (the first robot–prey contact)."""
     robot_action: str = "direct"
     """What an external robot action means: 'direct' = the desired velocity (fraction of vi,
     egocentric); 'residual' = a velocity (same units) added to the paper controller's command
     (``controller``) before its last safety layer — the robust rule's separation filter, none
     under the other rules — so a zero action drives the robots exactly as the built-in
     controller does. Robots without actions run the controller either way."""
+    # -- enclosure: the capture test (contained, and held) and the formation test (a metric).
+    enclose_band: float = 1.5
+    """Contained needs every robot within enclose_band × l0 of the prey (dimensionless, in
+    [1, 100]). No lower edge: a robot nearer than l0 only tightens the ring."""
+    enclose_gap_margin: float = 10 * DEG
+    """Contained needs every angular gap between consecutive robots around the prey to be
+    < π − enclose_gap_margin (rad, in [0, π − 2π/max(N, 3))): the prey is then strictly inside
+    the robots' convex hull, at least ρ·sin(margin/2) from its edge."""
+    enclose_hold_time: float = 1.0
+    """Contained without a break for this long (s), in [0, 1e9], = enclosed (timed exactly, from
+    the containment's start within its step). 1 s: the time the prey needs to run l0 at vp with
+    the defaults — a ring it could leave would not hold that long. A hold longer than
+    max_cycles steps warns (see dt)."""
     enclose_radius_tol: float = 0.1
-    """ε_r: max |ρi − l0| for enclosure (m), in (0, 1000]; below l0 with
+    """ε_r of the formation test (the paper's geometric goal, metric ``time_to_formation``; not
+    the capture test since v1): max |ρi − l0| (m), in (0, 1000]; below l0 with
     capture='enclosure'."""
     enclose_gap_tol: float = 5 * DEG
-    """ε_g: max |gap − 2π/N| for enclosure (rad), in (0, π]."""
-    enclose_hold_time: float = 1.0
-    """The enclosure must hold this long to count (s), in [0, 1e9], rounded to whole steps (at
-    least one); more steps than max_cycles warns (see dt)."""
+    """ε_g of the formation test: max |gap − 2π/N| (rad), in (0, π]."""
     max_cycles: int = 600
     """Episode truncation (env steps), 1–10⁹."""
     obs_obstacles: int = 2
@@ -476,6 +488,11 @@ class HuntingConfig:
             _check(self.enclose_radius_tol < l0, "enclose_radius_tol",
                    f"a tolerance (m) in (0, formation_radius = {l0:g}) with "
                    "capture='enclosure'", self.enclose_radius_tol)
+        # A uniform ring (gaps 2π/N) must be able to contain the prey.
+        top = math.pi - 2 * math.pi / max(n, 3)
+        _check(self.enclose_gap_margin < top, "enclose_gap_margin",
+               f"an angle (rad) in [0, π − 2π/max(N, 3)) = [0, {top:.4f}) with n_robots={n}",
+               self.enclose_gap_margin)
         if self.capture == "enclosure" and self.hold_steps > self.max_cycles:
             # A warning, not an error: short episodes (smoke tests, TimeLimit wrappers, MPE's
             # max_cycles=25 habit) are legitimate; they just cannot end by enclosure.
@@ -542,7 +559,8 @@ class HuntingConfig:
 
     @property
     def hold_steps(self) -> int:
-        """Steps the enclosure must hold to count."""
+        """enclose_hold_time in control steps, rounded (≥ 1). The hold itself is timed exactly
+        (from the containment's start within its step), not counted in steps."""
         return max(1, int(round(self.enclose_hold_time / self.dt)))
 
     @property
@@ -582,6 +600,8 @@ CONFIG_RULES: dict[str, Rule] = {
     "arena": NoneOr(Record((_COORD,) * 4, "(x_min, y_min, x_max, y_max) m")),
     "capture": Choice(CAPTURE_MODES),
     "robot_action": Choice(ROBOT_ACTIONS),
+    "enclose_band": Real(1.0, 100.0),
+    "enclose_gap_margin": Real(0.0, math.pi, "rad", hi_open=True),
     "enclose_radius_tol": _LENGTH,
     "enclose_gap_tol": Real(0.0, math.pi, "rad", lo_open=True),
     "enclose_hold_time": Real(0.0, 1e9, "s"),

@@ -5,14 +5,17 @@ Robot terms (each reported separately in infos):
 - ``progress``: w_progress · (reduction of max(r − l0, 0)) / (vi·dt): about +1 per step at full
   speed straight at the prey.
 - ``formation``: w_formation per step while the robot is in formation mode.
-- ``enclose``: w_enclose to every robot on the step the enclosure becomes held (team outcome).
-- ``capture``: w_capture to the robot that touches the prey first.
-- ``collision``: −w_collision per robot–robot contact onset this robot is part of.
+- ``enclose``: w_enclose to every robot on the step the containment has held for
+  enclose_hold_time (the prey is enclosed: team outcome; once per episode).
+- ``capture``: w_capture to the robot that touches the prey first (the earliest contact time
+  within the step, found on the swept paths; robots touching at the same instant share it).
+- ``collision``: −w_collision per robot–robot contact onset this robot is part of (a pass that
+  touches and leaves within one step counts).
 - ``obstacle``: −w_obstacle per obstacle contact onset.
 - ``time``: −w_time per step.
 
-The prey receives ``survive`` +w_time per step, ``enclosed`` −w_enclose when the enclosure
-becomes held and ``captured`` −w_capture on the first contact. The terms are computed in the
+The prey receives ``survive`` +w_time per step, ``enclosed`` −w_enclose on the step it becomes
+enclosed and ``captured`` −w_capture on the first contact. The terms are computed in the
 compiled event pass (``_kernels.update_events``); this module names and weighs them.
 """
 

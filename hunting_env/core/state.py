@@ -126,15 +126,27 @@ class GuidanceMemory(_Arrays):
 
 @dataclass
 class Metrics(_Arrays):
-    """Running episode metrics and event times of B worlds (NaN = not happened yet)."""
+    """Running episode metrics and event times of B worlds (NaN = not happened yet).
+
+    Every time is exact within its step (s since reset), found on the swept paths
+    (``events.update_metrics``), not rounded to the step's end.
+
+    The capture test is *containment* (``HuntingConfig`` enclosure fields): every robot within
+    ``enclose_band`` × l0 of the prey and every angular gap between consecutive robots around
+    the prey < π − ``enclose_gap_margin`` — the prey is inside the robots' ring, whatever it
+    does there. Contained without a break for ``enclose_hold_time`` = enclosed. The paper's
+    geometric goal (uniform spacing on the l0 circle) is measured separately: the formation
+    test (every |ρ_i − l0| ≤ ε_r, every gap within ε_g of 2π/N) and the formation errors.
+    """
 
     min_separation: np.ndarray
-    """(B,) m: smallest centre distance between two robots (contact below 2d)."""
+    """(B,) m: smallest centre distance between two robots on their paths (contact below 2d)."""
     min_obstacle_clearance: np.ndarray
-    """(B,) m: smallest centre distance of a robot to an obstacle minus its radius (contact
-    below d)."""
+    """(B,) m: smallest centre distance of a robot to an obstacle minus its radius, on the
+    paths (contact below d)."""
     robot_collisions: np.ndarray
-    """(B,) int: robot–robot contact onsets (pairs)."""
+    """(B,) int: robot–robot contact onsets (pairs), passes touched and left in a step
+    included."""
     obstacle_collisions: np.ndarray
     """(B,) int: robot–obstacle contact onsets."""
     path_length: np.ndarray
@@ -143,16 +155,31 @@ class Metrics(_Arrays):
     """(B,) m."""
     time_to_l0: np.ndarray
     """(B, N) s: first time r_i ≤ l0."""
-    enclosed_now: np.ndarray
-    """(B,) bool: the enclosure condition (spec §5) holds at this step."""
-    enclosed_steps: np.ndarray
-    """(B,) int: consecutive steps it has held."""
+    contained_now: np.ndarray
+    """(B,) bool: the prey is contained at the end of the last step."""
+    contained_since: np.ndarray
+    """(B,) s: start of the current containment (NaN when not contained)."""
+    longest_contained: np.ndarray
+    """(B,) s: the longest containment without a break so far (the current one included)."""
     time_to_enclose: np.ndarray
-    """(B,) s: start of the first enclosure that held for enclose_hold_time."""
+    """(B,) s: start of the first containment that held for enclose_hold_time (enclosed at
+    time_to_enclose + enclose_hold_time)."""
+    formed_now: np.ndarray
+    """(B,) bool: the formation test holds at the end of the last step."""
+    formed_since: np.ndarray
+    """(B,) s: start of the current run of the formation test (NaN when it fails)."""
+    time_to_formation: np.ndarray
+    """(B,) s: start of the first run of the formation test that held for enclose_hold_time
+    (what v0 called the time to enclose; the paper's geometric goal reached)."""
+    formation_radius_error: np.ndarray
+    """(B,) m: max_i |ρ_i − l0| at the end of the last step."""
+    formation_gap_error: np.ndarray
+    """(B,) rad: max |gap − 2π/N| over the angular gaps between consecutive robots at the end
+    of the last step."""
     time_to_contact: np.ndarray
-    """(B,) s: first robot–prey contact."""
+    """(B,) s: first robot–prey contact (centres ≤ d + prey_radius apart)."""
     robot_contact: np.ndarray
-    """(B, N, N) bool: pairs in contact at the last step (for onsets)."""
+    """(B, N, N) bool: pairs in contact at the end of the last step (for onsets)."""
     obstacle_contact: np.ndarray
     """(B, N, M) bool."""
 
@@ -167,21 +194,39 @@ class Metrics(_Arrays):
             path_length=np.zeros((batch, n)),
             prey_path_length=np.zeros(batch),
             time_to_l0=np.full((batch, n), np.nan),
-            enclosed_now=np.zeros(batch, dtype=bool),
-            enclosed_steps=np.zeros(batch, dtype=np.int64),
+            contained_now=np.zeros(batch, dtype=bool),
+            contained_since=nan.copy(),
+            longest_contained=np.zeros(batch),
             time_to_enclose=nan.copy(),
+            formed_now=np.zeros(batch, dtype=bool),
+            formed_since=nan.copy(),
+            time_to_formation=nan.copy(),
+            formation_radius_error=np.zeros(batch),
+            formation_gap_error=np.zeros(batch),
             time_to_contact=nan.copy(),
             robot_contact=np.zeros((batch, n, n), dtype=bool),
             obstacle_contact=np.zeros((batch, n, m), dtype=bool),
         )
 
     def summary(self, b: int = 0) -> dict[str, float]:
-        """Plain-Python episode metrics of world ``b`` (for infos and reports)."""
+        """Plain-Python episode metrics of world ``b`` (for infos and reports).
+
+        ``enclosed`` / ``time_to_enclose``: the capture by containment held (its start, s);
+        ``contained`` (at the end) and ``longest_contained`` (s); ``captured`` /
+        ``time_to_contact``: first robot–prey contact; ``time_to_formation`` (s) and
+        ``formation_radius_error`` (m) / ``formation_gap_error`` (rad) at the end: the paper's
+        geometric goal; separation, clearance, collision counts, path lengths, ``time_to_l0``.
+        """
         return {
             "enclosed": bool(np.isfinite(self.time_to_enclose[b])),
             "time_to_enclose": float(self.time_to_enclose[b]),
+            "contained": bool(self.contained_now[b]),
+            "longest_contained": float(self.longest_contained[b]),
             "captured": bool(np.isfinite(self.time_to_contact[b])),
             "time_to_contact": float(self.time_to_contact[b]),
+            "time_to_formation": float(self.time_to_formation[b]),
+            "formation_radius_error": float(self.formation_radius_error[b]),
+            "formation_gap_error": float(self.formation_gap_error[b]),
             "min_separation": float(self.min_separation[b]),
             "min_obstacle_clearance": float(self.min_obstacle_clearance[b]),
             "robot_collisions": int(self.robot_collisions[b]),

@@ -3,7 +3,10 @@
 One control step holds the commands constant. Straight motion under a held heading and the
 exponential speed response are integrated in closed form; the prey's turn-rate-limited heading
 change is integrated exactly as a circular arc; only a finite heading gain needs sub-steps.
-The loops themselves are compiled (``_kernels.step_physics``).
+The step also returns the swept paths (the bodies at the sub-step boundaries), on which
+``events.update_metrics`` finds every event at its exact time within the step. Contacts are
+resolved at the step's end: no body ends inside an obstacle or outside the arena. The loops
+themselves are compiled (``_kernels.step_physics``).
 """
 
 from __future__ import annotations
@@ -19,15 +22,18 @@ from .state import WorldState
 
 
 @dataclass
-class Contacts:
-    """Distances measured after the motion and before contacts are resolved."""
+class StepPaths:
+    """What one step swept: the positions at the S + 1 sub-step boundaries (S = ``substeps``;
+    index 0 = the step's start), before contacts were resolved. Within each of the S segments
+    every body is taken to move at constant velocity: exact for robots with the default infinite
+    gains (with a finite ``speed_gain`` the path is exact and its timing linearised); the prey's
+    arc is replaced by its chords (at most v_p·h·Δθ/8 away from the arc: ≤ 4 mm at the
+    defaults)."""
 
-    pair_distance: np.ndarray
-    """(B, N, N) m: robot centre distances (inf on the diagonal)."""
-    obstacle_gap: np.ndarray
-    """(B, N, M) m: robot centre to obstacle surface."""
-    prey_distance: np.ndarray
-    """(B, N) m: robot centre to prey centre."""
+    robot_path: np.ndarray
+    """(B, S+1, N, 2) m."""
+    prey_path: np.ndarray
+    """(B, S+1, 2) m."""
     robot_step_length: np.ndarray
     """(B, N) m moved this step."""
     prey_step_length: np.ndarray
@@ -35,8 +41,8 @@ class Contacts:
 
 
 def step_world_actions(state: WorldState, robot_actions: np.ndarray, prey_heading_cmd: np.ndarray,
-                       prey_speed_cmd: np.ndarray, cfg: HuntingConfig) -> Contacts:
-    """Advance B worlds by one control step (in place) and return the contacts measured.
+                       prey_speed_cmd: np.ndarray, cfg: HuntingConfig) -> StepPaths:
+    """Advance B worlds by one control step (in place) and return the paths it swept.
 
     ``robot_actions`` (B, N, 2): each robot's desired velocity in its egocentric frame as a
     fraction of robot_speed, inside the unit disc. Its direction is θ_des and its length
@@ -45,13 +51,14 @@ def step_world_actions(state: WorldState, robot_actions: np.ndarray, prey_headin
     takes ``substeps`` sub-steps at the mid-step heading, the speed response stays exact).
     The prey turns toward ``prey_heading_cmd`` (B,) rad at most prey_turn_rate, spread over
     the step (an exact arc), at ``prey_speed_cmd`` (B,) m/s capped at prey_speed. Then
-    contacts are measured and resolved: overlapping robots are pushed apart equally, robots
-    and prey out of obstacles, everything into the arena.
+    contacts are resolved: overlapping robots are pushed apart equally, and every body is moved
+    to the nearest point of free space (outside every obstacle, inside the arena) — exactly,
+    also where obstacles overlap or touch a wall; see ``_kernels._resolve_world``.
     """
     b, n = state.robot_pos.shape[:2]
-    m = state.obstacle_pos.shape[1]
-    contacts = Contacts(np.empty((b, n, n)), np.empty((b, n, m)), np.empty((b, n)),
-                        np.empty((b, n)), np.empty(b))
+    sub = cfg.substeps
+    paths = StepPaths(np.empty((b, sub + 1, n, 2)), np.empty((b, sub + 1, 2)), np.empty((b, n)),
+                      np.empty(b))
     arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
     step_physics(
         state.robot_pos, state.robot_heading, state.robot_speed, state.prey_pos,
@@ -60,16 +67,16 @@ def step_world_actions(state: WorldState, robot_actions: np.ndarray, prey_headin
         np.ascontiguousarray(prey_heading_cmd, dtype=np.float64),
         np.ascontiguousarray(prey_speed_cmd, dtype=np.float64),
         cfg.dt, cfg.robot_speed, cfg.prey_speed, cfg.speed_gain, cfg.heading_gain,
-        cfg.substeps, cfg.prey_turn_rate * cfg.dt, cfg.robot_radius, cfg.prey_radius,
-        arena, cfg.arena is not None, contacts.pair_distance, contacts.obstacle_gap,
-        contacts.prey_distance, contacts.robot_step_length, contacts.prey_step_length)
+        sub, cfg.prey_turn_rate * cfg.dt, cfg.robot_radius, cfg.prey_radius,
+        arena, cfg.arena is not None, paths.robot_path, paths.prey_path,
+        paths.robot_step_length, paths.prey_step_length)
     state.time = state.time + cfg.dt
     state.steps = state.steps + 1
-    return contacts
+    return paths
 
 
 def step_world(state: WorldState, robot_cmd_vel: np.ndarray, prey_heading_cmd: np.ndarray,
-               prey_speed_cmd: np.ndarray, cfg: HuntingConfig) -> Contacts:
+               prey_speed_cmd: np.ndarray, cfg: HuntingConfig) -> StepPaths:
     """``step_world_actions`` with world-frame robot velocity commands (B, N, 2) m/s (their
     length is capped at robot_speed)."""
     ego = rotate(np.asarray(robot_cmd_vel, dtype=float) / cfg.robot_speed, -state.robot_heading)

@@ -1,0 +1,311 @@
+"""Events of the core against hand-computed, closed-form crossings (constructed trajectories).
+
+Capture by enclosure (the prey contained in the robots' ring, held), never for a prey outside
+the ring; exact event times within a step: robot–prey contact (grazing passes included, near
+misses excluded), robot–robot contact, entering l0, the start and end of a containment (a range
+and an angular-gap crossing); contact capture ends the episode at the exact time.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from hunting_env.core.config import make_config
+from hunting_env.core.events import enclosure_condition, update_metrics
+from hunting_env.core.geometry import norm, unit, wrap_angle
+from hunting_env.core.sim import HuntingSim
+from hunting_env.core.state import Metrics, WorldState
+from hunting_env.core.world import step_world
+
+TOL = 1e-9  # s or m: event times and distances are exact up to rounding
+
+
+def world(robot_pos, prey_pos=(0.0, 0.0), prey_heading=0.0, robot_heading=None,
+          obstacles=()) -> WorldState:
+    """One world (B = 1) at rest, from positions (m)."""
+    rp = np.asarray(robot_pos, dtype=float)[None]
+    n = rp.shape[1]
+    heading = np.zeros(n) if robot_heading is None else np.asarray(robot_heading, float)
+    ob = np.asarray(obstacles, dtype=float).reshape(1, -1, 3)
+    return WorldState(
+        robot_pos=rp.copy(), robot_heading=heading.reshape(1, n), robot_speed=np.zeros((1, n)),
+        prey_pos=np.asarray(prey_pos, float).reshape(1, 2),
+        prey_heading=np.array([prey_heading], float), prey_speed=np.zeros(1),
+        prey_heading0=np.array([prey_heading], float),
+        obstacle_pos=np.ascontiguousarray(ob[..., :2]),
+        obstacle_radius=np.ascontiguousarray(ob[..., 2]),
+        in_formation=np.zeros((1, n), bool), time=np.zeros(1), steps=np.zeros(1, np.int64))
+
+
+class Run:
+    """Steps a constructed world with world-frame robot velocities (m/s) and prey commands,
+    folding every step into fresh metrics exactly as the simulator does."""
+
+    def __init__(self, state: WorldState, cfg) -> None:
+        self.s, self.cfg = state, cfg
+        self.m = Metrics.fresh(1, state.n_robots, state.obstacle_pos.shape[1])
+        self.events = []
+
+    def step(self, vel, prey_heading_cmd=None, prey_speed=None):
+        s = self.s
+        before = norm(s.robot_pos - s.prey_pos[:, None, :])
+        heading = s.prey_heading if prey_heading_cmd is None else np.array([prey_heading_cmd])
+        speed = np.array([self.cfg.prey_speed if prey_speed is None else prey_speed], float)
+        paths = step_world(s, np.asarray(vel, float).reshape(1, -1, 2), heading, speed, self.cfg)
+        ev = update_metrics(s, self.m, paths, before, self.cfg)
+        self.events.append(ev)
+        return ev
+
+
+def prey_next(state: WorldState, cfg, heading_cmd: float, speed: float) -> np.ndarray:
+    """The prey's position after one step (its exact arc), from a copy of the world."""
+    probe = state.copy()
+    step_world(probe, np.zeros((1, state.n_robots, 2)), np.array([heading_cmd]),
+               np.array([speed]), cfg)
+    return probe.prey_pos[0]
+
+
+# -- enclosure: held inside the ring, whatever the prey does; never outside ------------------
+
+
+def test_prey_jinking_at_its_turn_limit_inside_a_lagging_ring_is_enclosed():
+    """Three robots keep a ring that breathes between 1.0 and 1.4 l0 with bearings wobbling
+    ±15° around a prey that reverses its turn every 0.5 s at its turn limit; the fourth robot
+    comes in from 5 m at 0.9 m/s relative to the prey. Containment starts exactly when it
+    crosses enclose_band·l0 = 3 m (t = 2/0.9 s, inside a step) and the episode's enclosure is
+    held one hold time later. The paper's formation test (|ρ − l0| ≤ 0.1 m, uniform gaps: the
+    v0 capture rule) never holds."""
+    cfg = make_config(scenario="random", n_obstacles=0)
+    l0, dt, turn = cfg.formation_radius, cfg.dt, cfg.prey_turn_rate * cfg.dt
+
+    def offsets(t: float) -> np.ndarray:
+        wob = math.sin(0.5 * t)
+        rho = l0 * (1.2 + 0.2 * wob)
+        angles = np.radians([90.0, 180.0, 270.0]) + math.radians(15.0) * wob * np.array(
+            [1.0, -1.0, 1.0])
+        ring = rho * unit(angles)
+        incoming = max(5.0 - 0.9 * t, 2.2) * np.array([1.0, 0.0])
+        return np.vstack([ring, incoming])
+
+    run = Run(world(offsets(0.0)), cfg)
+    t_start = 2.0 / 0.9
+    enclosed_at = None
+    for k in range(60):
+        t = k * dt
+        side = 1.0 if (k // 5) % 2 == 0 else -1.0  # reverse the turn every 0.5 s
+        cmd = run.s.prey_heading[0] + side * 0.9 * math.pi
+        target = prey_next(run.s, cfg, cmd, cfg.prey_speed) + offsets(t + dt)
+        vel = (target - run.s.robot_pos[0]) / dt
+        assert norm(vel).max() <= cfg.robot_speed  # reachable: robots end exactly on target
+        before = run.s.prey_heading[0]
+        ev = run.step(vel, cmd)
+        assert abs(wrap_angle(run.s.prey_heading[0] - before)) == pytest.approx(turn, abs=1e-12)
+        if ev.enclosed[0]:
+            enclosed_at = run.s.time[0]
+            break
+    m = run.m
+    assert m.time_to_enclose[0] == pytest.approx(t_start, abs=TOL)
+    assert enclosed_at == pytest.approx(math.ceil((t_start + cfg.enclose_hold_time) / dt) * dt)
+    assert m.longest_contained[0] == pytest.approx(enclosed_at - t_start, abs=TOL)
+    assert np.isnan(m.time_to_formation[0]) and not m.formed_now[0]
+    assert m.formation_radius_error[0] > cfg.enclose_radius_tol  # the ring is off the l0 circle
+
+
+def _ring_world(bearings_deg, rho=2.5, centre=(0.0, 0.0)):
+    pos = np.asarray(centre) + rho * unit(np.radians(np.asarray(bearings_deg, float)))
+    return world(pos)
+
+
+def _follow(run: Run, steps: int) -> None:
+    """The robots move with the straight prey: the shape of the ring is frozen."""
+    for _ in range(steps):
+        vel = np.broadcast_to(run.cfg.prey_speed * unit(run.s.prey_heading), (run.s.n_robots, 2))
+        run.step(vel)
+
+
+@pytest.mark.parametrize(("bearings", "contained"), [
+    ([0, 63, 126, 189], False),    # widest gap 171° ≥ π − 10°
+    ([0, 63.5, 127, 191], True),   # widest gap 169°
+    ([0, 60, 120, 180], False),    # a gap of exactly π: the prey on the hull's edge
+    ([0, 90, 180, 270], True),
+])
+def test_the_widest_gap_decides(bearings, contained):
+    """A frozen ring around a moving prey, every robot within the band: enclosed after the hold
+    iff every gap < π − enclose_gap_margin (10°), never otherwise, however long."""
+    cfg = make_config(scenario="random", n_obstacles=0)
+    run = Run(_ring_world(bearings), cfg)
+    _follow(run, 40)
+    m = run.m
+    assert bool(enclosure_condition(run.s, cfg)[0]) is contained
+    if contained:
+        assert m.time_to_enclose[0] == 0.0 and m.longest_contained[0] == pytest.approx(4.0)
+        assert sum(bool(e.enclosed[0]) for e in run.events) == 1  # one enclose event
+    else:
+        assert np.isnan(m.time_to_enclose[0]) and m.longest_contained[0] == 0.0
+        assert not any(e.enclosed[0] for e in run.events)
+
+
+def test_a_prey_outside_the_robots_convex_hull_is_never_enclosed():
+    """Every robot within 1.5 l0 of the prey, but the ring around a point 2 m beside it: the
+    prey is outside their convex hull (all bearings within ±30°) and never enclosed."""
+    cfg = make_config(scenario="random", n_obstacles=0)
+    run = Run(_ring_world([0, 90, 180, 270], rho=0.9, centre=(2.0, 0.0)), cfg)
+    assert (norm(run.s.robot_pos - run.s.prey_pos[:, None]) <= 1.5 * cfg.formation_radius).all()
+    _follow(run, 40)
+    assert np.isnan(run.m.time_to_enclose[0]) and run.m.longest_contained[0] == 0.0
+
+
+def test_containment_starts_and_ends_at_the_exact_gap_crossings():
+    """Static prey; robots at 0°, 75°, 150° (2 m); the fourth drives along y = −0.3 m at 3 m/s.
+    The gap from it to the robot at 0° falls below 170° when its bearing passes 190° (x =
+    −0.3/tan 10°) and the gap from the robot at 150° to it exceeds 170° when its bearing passes
+    320° (x = 0.3/tan 40°): contained exactly between those times, mid-step. With a 1 s hold
+    that is too short to be enclosed; with a 0.5 s hold it is enclosed from the first."""
+    x0, v = -2.95, 3.0
+    t_in = (-0.3 / math.tan(math.radians(10)) - x0) / v
+    t_out = (0.3 / math.tan(math.radians(40)) - x0) / v
+    for hold in (1.0, 0.5):
+        cfg = make_config(scenario="random", n_obstacles=0, enclose_hold_time=hold)
+        ring = 2.0 * unit(np.radians([0.0, 75.0, 150.0]))
+        run = Run(world(np.vstack([ring, [[x0, -0.3]]])), cfg)
+        since = []
+        for _ in range(12):
+            run.step(np.array([[0, 0], [0, 0], [0, 0], [v, 0]], float), prey_speed=0.0)
+            since.append(run.m.contained_since[0])
+        m = run.m
+        assert m.longest_contained[0] == pytest.approx(t_out - t_in, abs=TOL)
+        assert np.nanmin(since) == pytest.approx(t_in, abs=TOL)
+        assert not m.contained_now[0]
+        if hold == 1.0:
+            assert np.isnan(m.time_to_enclose[0])
+        else:
+            assert m.time_to_enclose[0] == pytest.approx(t_in, abs=TOL)
+
+
+# -- exact contact, l0 and separation times within a step ------------------------------------
+
+
+def _crossing(x0: float, dt: float = 1.0, radius: float = 0.05):
+    """A robot from (x0, −1.5) at 3 m/s along +y, the prey from the origin at 2 m/s along +x,
+    one step of dt: relative position a(τ) = (x0 − 2τ, −1.5 + 3τ). Returns the run, the event
+    and the closed-form first contact time (NaN if the discs never touch)."""
+    cfg = make_config(scenario="random", n_robots=1, n_obstacles=0, dt=dt, robot_radius=radius,
+                      prey_radius=radius, capture="contact")
+    run = Run(world([[x0, -1.5]]), cfg)
+    ev = run.step([[0.0, 3.0]], 0.0)
+    a, b, c = 13.0, 2 * (-2 * x0 - 4.5), x0**2 + 2.25 - (2 * radius) ** 2
+    disc = b * b - 4 * a * c
+    t = (-b - math.sqrt(disc)) / (2 * a) if disc >= 0 else math.nan
+    return run, ev, t
+
+
+def test_robot_crossing_the_preys_path_within_one_step_is_caught_at_the_exact_time():
+    """Both ends of the step 1.8 m apart, but the robot runs through the prey mid-step."""
+    run, ev, t = _crossing(1.0)
+    assert norm(run.s.robot_pos[0, 0] - run.s.prey_pos[0]) > 1.0  # step ends far apart
+    assert ev.first_contact[0]
+    assert run.m.time_to_contact[0] == pytest.approx(t, abs=TOL)
+    assert t == pytest.approx((13 - math.sqrt(169 - 52 * 3.24)) / 26, abs=1e-12)
+    assert ev.robot_terms[0, 0, 3] == run.cfg.reward_capture  # capture term of that robot
+
+
+@pytest.mark.parametrize(("miss", "touches"), [(0.09, True), (0.11, False)])
+def test_grazing_pass_counts_and_near_miss_does_not(miss, touches):
+    """Closest approach ``miss`` m (contact at 0.1 m): a graze entered and left within the step
+    is a contact at its first touch; a pass 1 cm wide of it is none."""
+    run, ev, t = _crossing(1.0 + miss * math.sqrt(13) / 3)
+    assert bool(ev.first_contact[0]) is touches
+    if touches:
+        assert run.m.time_to_contact[0] == pytest.approx(t, abs=TOL)
+    else:
+        assert np.isnan(run.m.time_to_contact[0]) and math.isnan(t)
+
+
+def test_collision_course_crossings_are_all_found_at_their_closed_form_time():
+    """200 random robot–prey collision courses with small discs (0.05 m) at dt = 0.1 s: every
+    contact is found, at the closed-form time of the robot's constant-velocity approach."""
+    rng = np.random.default_rng(5)
+    cfg = make_config(scenario="random", n_robots=1, n_obstacles=0, robot_radius=0.05,
+                      prey_radius=0.05, capture="contact")
+    errors = []
+    for _ in range(200):
+        heading_p = rng.uniform(-np.pi, np.pi)
+        vp = cfg.prey_speed * unit(np.array(heading_p))
+        t_hit = rng.uniform(0.3, 2.0)  # the centres would meet at t_hit
+        vr = cfg.robot_speed * unit(np.array(rng.uniform(-np.pi, np.pi)))
+        start = vp * t_hit - vr * t_hit + rng.uniform(-0.09, 0.09) * unit(np.array(heading_p))
+        run = Run(world([start], prey_heading=heading_p), cfg)
+        rel0, relv = start, vr - vp
+        # first |rel0 + relv t| = 0.1
+        a, b, c = relv @ relv, 2 * rel0 @ relv, rel0 @ rel0 - 0.01
+        t = (-b - math.sqrt(b * b - 4 * a * c)) / (2 * a)
+        for _ in range(30):
+            ev = run.step([vr], heading_p)
+            if ev.first_contact[0]:
+                break
+        assert ev.first_contact[0]
+        errors.append(abs(run.m.time_to_contact[0] - t))
+    assert max(errors) < TOL
+
+
+def test_robots_crossing_paths_within_a_step_collide_at_the_exact_time():
+    """Two robots (d = 0.05 m) cross each other's path mid-step; both ends of the step are far
+    apart. One onset (each robot of the pair), minimum separation = the closest approach."""
+    cfg = make_config(scenario="random", n_robots=2, n_obstacles=0, dt=1.0, robot_radius=0.05)
+    for offset, touches in ((0.0, True), (0.08, True), (0.16, False)):
+        run = Run(world([[-1.5, offset], [0.0, -1.5]], prey_pos=(50.0, 50.0)), cfg)
+        ev = run.step([[3.0, 0.0], [0.0, 3.0]], prey_speed=0.0)
+        # relative position (1.5, −1.5 − offset) + τ (−3, 3): closest approach |offset|/√2
+        assert run.m.min_separation[0] == pytest.approx(offset / math.sqrt(2), abs=1e-12)
+        assert norm(run.s.robot_pos[0, 0] - run.s.robot_pos[0, 1]) > 1.0
+        assert ev.robot_onsets[0].tolist() == ([1, 1] if touches else [0, 0])
+        assert run.m.robot_collisions[0] == int(touches)
+        ev = run.step([[3.0, 0.0], [0.0, 3.0]], prey_speed=0.0)  # moving apart: no new onset
+        assert ev.robot_onsets[0].tolist() == [0, 0]
+
+
+def test_entering_l0_is_timed_within_the_step():
+    """Head-on: range 5.23 m closing at 5 m/s, l0 = 2 m reached at t = 0.646 s (not 0.7)."""
+    cfg = make_config(scenario="random", n_robots=1, n_obstacles=0)
+    run = Run(world([[5.23, 0.0]]), cfg)
+    for _ in range(8):
+        run.step([[-3.0, 0.0]], 0.0)
+    assert run.m.time_to_l0[0, 0] == pytest.approx(3.23 / 5.0, abs=TOL)
+    assert run.s.in_formation[0, 0]
+
+
+def test_obstacle_grazed_within_a_step_is_a_contact_onset():
+    """A robot (d = 0.3) passes 0.25 m from the surface of an obstacle (r = 0.2): touched and
+    left within one 1 s step; clearance on its path = the closest approach."""
+    cfg = make_config(scenario="random", n_robots=1, n_obstacles=0, dt=1.0)
+    run = Run(world([[-1.5, 0.45]], prey_pos=(50.0, 50.0), obstacles=[(0.0, 0.0, 0.2)]), cfg)
+    ev = run.step([[3.0, 0.0]], prey_speed=0.0)
+    assert ev.obstacle_onsets[0, 0] == 1 and run.m.obstacle_collisions[0] == 1
+    assert run.m.min_obstacle_clearance[0] == pytest.approx(0.25, abs=1e-12)
+
+
+def test_contact_capture_ends_the_episode_at_the_exact_time():
+    """capture='contact' through the simulator: a robot driven across the prey's path within
+    one step (both ends 1.8 m apart) terminates the episode on that step, with
+    time_to_contact the closed-form touch."""
+    cfg = make_config(scenario="random", n_robots=3, n_obstacles=0, capture="contact",
+                      robot_radius=0.05, prey_radius=0.05, dt=1.0)
+    sim = HuntingSim(cfg, 1)
+    sim.reset(seed=0)
+    s = sim.state
+    s.robot_pos[0] = [[1.0, -1.5], [-40.0, 0.0], [0.0, 40.0]]
+    s.robot_heading[0] = [math.pi / 2, 0.0, 0.0]
+    s.prey_pos[0], s.prey_heading[0], s.prey_heading0[0] = (0.0, 0.0), 0.0, 0.0
+    act = np.zeros((1, 3, 2), np.float32)
+    act[0, 0] = (1.0, 0.0)  # full speed ahead (+y)
+    out = sim.step(act)
+    assert out.terminated[0] and out.events.first_contact[0]
+    assert norm(s.robot_pos[0, 0] - s.prey_pos[0]) > 1.0
+    # a(τ) = (1 − 2τ, −1.5 + 3τ); contact at |a| = 0.1
+    assert sim.metrics.time_to_contact[0] == pytest.approx(
+        (13 - math.sqrt(169 - 52 * 3.24)) / 26, abs=TOL)
+    assert out.robot_terms["capture"][0].tolist() == [cfg.reward_capture, 0.0, 0.0]
+    assert out.prey_terms["captured"][0] == -cfg.reward_capture
