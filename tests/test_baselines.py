@@ -299,7 +299,10 @@ def test_scripted_prey_policy_tracks_builtin_prey(model, scenario):
         worst = np.where(done, worst, np.maximum(worst, err))
         done |= out.terminated | out.truncated
     assert worst.max() < 1e-3  # m; float32 observations: ~1e-6 m for the continuous models
-    np.testing.assert_array_equal(ref.metrics.time_to_enclose, pol_sim.metrics.time_to_enclose)
+    # Event times are exact within the step (not on the step grid): they follow the float32
+    # path differences (≤ 1e-3 m above, so ≤ ~1e-3 s).
+    np.testing.assert_allclose(ref.metrics.time_to_enclose, pol_sim.metrics.time_to_enclose,
+                               rtol=0, atol=1e-3)
     assert isinstance(state, PreyMemory) and np.allclose(state.time, ref.state.time)
 
 

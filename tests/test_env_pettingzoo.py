@@ -345,15 +345,17 @@ def test_contact_capture_terminates_at_first_contact() -> None:
         steps += 1
         s = env.sim.state
         dist = np.linalg.norm(s.robot_pos[0] - s.prey_pos[0], axis=1)
-        touching = dist <= reach
-        assert all(term.values()) == bool(touching.any()), steps
+        # contact is found on the paths swept within the step, at its exact time
+        t_contact = env.sim.metrics.time_to_contact[0]
+        assert all(term.values()) == bool(np.isfinite(t_contact)), steps
+        assert not (dist <= reach).any() or np.isfinite(t_contact)
     assert steps < cfg.max_cycles and not any(trunc.values())
-    for i in range(cfg.n_robots):
-        capture = infos[f"robot_{i}"]["reward_capture"]
-        assert capture == (cfg.reward_capture if touching[i] else 0.0)
+    assert s.time[0] - cfg.dt < t_contact <= s.time[0]
+    capture = [infos[f"robot_{i}"]["reward_capture"] for i in range(cfg.n_robots)]
+    assert set(capture) <= {0.0, cfg.reward_capture} and cfg.reward_capture in capture
     assert infos["prey"]["reward_captured"] == -cfg.reward_capture
     assert infos["prey"]["last_episode_captured"] == 1
-    assert infos["prey"]["last_episode_time_to_contact"] == pytest.approx(steps * cfg.dt)
+    assert infos["prey"]["last_episode_time_to_contact"] == t_contact  # within the last step
 
 
 def test_aec_matches_parallel() -> None:

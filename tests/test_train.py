@@ -468,11 +468,11 @@ def test_formation_shaping_penalty_is_zero_at_enclosure_and_largest_outside() ->
     # nobody in formation at the start: the largest penalty, N
     assert np.all(shaping.penalty(sim.robot_obs[0]) == cfg.n_robots)
     while True:
-        out = sim.step()  # the paper's controller
-        if out.terminated[0]:
+        out = sim.step()  # the paper's controller (stepping on past the capture)
+        if np.isfinite(sim.metrics.time_to_formation[0]):
             break
         assert not out.truncated[0]
-    # enclosure holds: within ε_r = 0.1 m of l0 = 2 m and ε_g = 5° of 90° on both sides
+    # the formation test holds: within ε_r = 0.1 m of l0 = 2 m and ε_g = 5° of 90° both sides
     end = shaping.penalty(sim.robot_obs[0])
     assert np.all(end <= 0.1 / 2 + (5 + 5) / (2 * 90) + 1e-6)
 

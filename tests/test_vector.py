@@ -247,7 +247,8 @@ def test_prey_escape_vector_equals_sync_vector_env(mode: AutoresetMode) -> None:
     # max_episode_steps = max_cycles: the singles' TimeLimit fires on the core's limit step.
     b = 6
     seen = _assert_vector_matches_sync(
-        "hunting_env/PreyEscape-v1", {**ENCLOSE, "max_episode_steps": 85}, mode, 100, b,
+        "hunting_env/PreyEscape-v1", {**ENCLOSE, "max_cycles": 60, "max_episode_steps": 60},
+        mode, 100, b,
         lambda obs: prey_actions(b).astype(np.float32))
     assert seen["terminated"] >= 3 and seen["truncated"] >= 1, seen
     assert seen["both"] >= 1, seen  # terminated on the limit step: truncated too (TimeLimit)
