@@ -224,31 +224,121 @@ def test_grazing_pass_counts_and_near_miss_does_not(miss, touches):
         assert np.isnan(run.m.time_to_contact[0]) and math.isnan(t)
 
 
-def test_collision_course_crossings_are_all_found_at_their_closed_form_time():
-    """200 random robot–prey collision courses with small discs (0.05 m) at dt = 0.1 s: every
-    contact is found, at the closed-form time of the robot's constant-velocity approach."""
-    rng = np.random.default_rng(5)
-    cfg = make_config(scenario="random", n_robots=1, n_obstacles=0, robot_radius=0.05,
-                      prey_radius=0.05, capture="contact")
-    errors = []
-    for _ in range(200):
+def _first_touch(rel0, relv, radius) -> float:
+    """Closed form: first t ≥ 0 with |rel0 + relv t| = radius (rel0 outside)."""
+    a, b, c = relv @ relv, 2 * rel0 @ relv, rel0 @ rel0 - radius**2
+    return (-b - math.sqrt(b * b - 4 * a * c)) / (2 * a)
+
+
+def event_time_errors(n: int = 200, seed: int = 5) -> dict[str, float]:
+    """Per kind, the largest |recorded − closed-form| event time (``max_error_s``, s) over ``n``
+    random constructed crossings at dt = 0.1 s, and the events ``missed`` (0 expected):
+
+    - ``robot_prey_contact``: collision courses with small discs (d = prey radius = 0.05 m);
+    - ``robot_robot_contact``: two robots crossing (d = 0.05 m);
+    - ``robot_obstacle_contact``: a robot passing an obstacle within its surface + d;
+    - ``enter_l0``: a robot and the prey closing head-on and obliquely;
+    - ``containment_start`` / ``containment_end``: a robot passing under a static prey
+      closes the widest gap below π − 10° and opens another (the gap crossings).
+    """
+    rng = np.random.default_rng(seed)
+    err = {"robot_prey_contact": 0.0, "robot_robot_contact": 0.0, "robot_obstacle_contact": 0.0,
+           "enter_l0": 0.0, "containment_start": 0.0, "containment_end": 0.0}
+    missed = {k: 0 for k in err}
+    small = make_config(scenario="random", n_robots=1, n_obstacles=0, robot_radius=0.05,
+                        prey_radius=0.05, capture="contact")
+    pair = make_config(scenario="random", n_robots=2, n_obstacles=0, robot_radius=0.05)
+    ring = make_config(scenario="random", n_robots=4, n_obstacles=0)
+    for _ in range(n):
+        # robot–prey: the centres would meet at t_hit, offset by up to 0.09 m (< 0.1 m)
         heading_p = rng.uniform(-np.pi, np.pi)
-        vp = cfg.prey_speed * unit(np.array(heading_p))
-        t_hit = rng.uniform(0.3, 2.0)  # the centres would meet at t_hit
-        vr = cfg.robot_speed * unit(np.array(rng.uniform(-np.pi, np.pi)))
-        start = vp * t_hit - vr * t_hit + rng.uniform(-0.09, 0.09) * unit(np.array(heading_p))
-        run = Run(world([start], prey_heading=heading_p), cfg)
-        rel0, relv = start, vr - vp
-        # first |rel0 + relv t| = 0.1
-        a, b, c = relv @ relv, 2 * rel0 @ relv, rel0 @ rel0 - 0.01
-        t = (-b - math.sqrt(b * b - 4 * a * c)) / (2 * a)
+        vp = small.prey_speed * unit(np.array(heading_p))
+        vr = small.robot_speed * unit(np.array(rng.uniform(-np.pi, np.pi)))
+        t_hit = rng.uniform(0.3, 2.0)
+        start = (vp - vr) * t_hit + rng.uniform(-0.09, 0.09) * unit(np.array(heading_p))
+        run = Run(world([start], prey_heading=heading_p), small)
         for _ in range(30):
-            ev = run.step([vr], heading_p)
-            if ev.first_contact[0]:
+            if run.step([vr], heading_p).first_contact[0]:
                 break
-        assert ev.first_contact[0]
-        errors.append(abs(run.m.time_to_contact[0] - t))
-    assert max(errors) < TOL
+        t = _first_touch(start, vr - vp, 0.1)
+        missed["robot_prey_contact"] += int(np.isnan(run.m.time_to_contact[0]))
+        err["robot_prey_contact"] = max(err["robot_prey_contact"],
+                                        abs(run.m.time_to_contact[0] - t))
+        # robot–robot: two robots whose centres would meet, passing within 0.09 m
+        v1 = pair.robot_speed * unit(np.array(rng.uniform(-np.pi, np.pi)))
+        v2 = pair.robot_speed * unit(np.array(rng.uniform(-np.pi, np.pi)))
+        while norm(v1 - v2) < 1.0:  # closing at ≥ 1 m/s: apart at the start
+            v2 = pair.robot_speed * unit(np.array(rng.uniform(-np.pi, np.pi)))
+        p1 = rng.uniform(-5, 5, 2)
+        p2 = p1 + (v1 - v2) * t_hit + rng.uniform(-0.09, 0.09) * unit(np.array(heading_p))
+        run = Run(world([p1, p2], prey_pos=(500.0, 500.0)), pair)
+        for _ in range(30):
+            if run.step([v1, v2], prey_speed=0.0).robot_onsets[0, 0]:
+                break
+        t = _first_touch(p2 - p1, v2 - v1, 0.1)
+        missed["robot_robot_contact"] += int(np.isnan(run.m.time_to_robot_collision[0]))
+        err["robot_robot_contact"] = max(err["robot_robot_contact"],
+                                         abs(run.m.time_to_robot_collision[0] - t))
+        # robot–obstacle: a robot passing an obstacle (r 0.1–1 m) within its surface + d
+        radius = rng.uniform(0.1, 1.0)
+        miss = rng.uniform(-1, 1) * (radius + pair.robot_radius) * 0.95
+        vo = pair.robot_speed * unit(np.array(heading_p))
+        po = -vo * t_hit + miss * unit(np.array(heading_p + np.pi / 2))
+        run = Run(world([po, (300.0, 300.0)], prey_pos=(500.0, 500.0),
+                        obstacles=[(0.0, 0.0, radius)]), pair)
+        for _ in range(30):
+            if run.step([vo, (0.0, 0.0)], prey_speed=0.0).obstacle_onsets[0, 0]:
+                break
+        t = _first_touch(po, vo, radius + pair.robot_radius)
+        missed["robot_obstacle_contact"] += int(np.isnan(run.m.time_to_obstacle_collision[0]))
+        err["robot_obstacle_contact"] = max(err["robot_obstacle_contact"],
+                                            abs(run.m.time_to_obstacle_collision[0] - t))
+        # l0: a robot from 4–8 m closing on the prey (the prey straight on), missing its
+        # centre by up to 8 sin 0.2 m
+        bearing = rng.uniform(-np.pi, np.pi)
+        r0 = rng.uniform(4.0, 8.0)
+        pos = r0 * unit(np.array(bearing))
+        u = unit(np.array(bearing + np.pi + rng.uniform(-0.2, 0.2)))  # relative motion: at it
+        lam = -vp @ u + math.sqrt((vp @ u) ** 2 - vp @ vp + small.robot_speed**2)
+        vr = vp + lam * u  # |vr| = robot_speed
+        run = Run(world([pos], prey_heading=heading_p), small)
+        for _ in range(80):  # closing at ≥ 1 m/s
+            run.step([vr], heading_p)
+            if not np.isnan(run.m.time_to_l0[0, 0]):
+                break
+        t = _first_touch(pos, vr - vp, small.formation_radius)
+        missed["enter_l0"] += int(np.isnan(run.m.time_to_l0[0, 0]))
+        err["enter_l0"] = max(err["enter_l0"], abs(run.m.time_to_l0[0, 0] - t))
+        # containment: robots at 0°, 75°, 150° (2 m) around a static prey, the fourth along
+        # y = −c at 3 m/s: bearing 190° starts it, 320° ends it
+        c = rng.uniform(0.2, 0.5)
+        x0 = rng.uniform(-math.sqrt(9 - c * c) + 0.01, -c / math.tan(math.radians(10)) - 0.05)
+        fixed = 2.0 * unit(np.radians([0.0, 75.0, 150.0]))
+        run = Run(world(np.vstack([fixed, [[x0, -c]]])), ring)
+        since, ended = math.nan, math.nan
+        for _ in range(20):
+            run.step(np.array([[0, 0], [0, 0], [0, 0], [3.0, 0]], float), prey_speed=0.0)
+            if math.isnan(since) and run.m.contained_now[0]:
+                since = run.m.contained_since[0]
+            if not math.isnan(since) and not run.m.contained_now[0]:
+                ended = since + run.m.longest_contained[0]
+                break
+        t_in = (-c / math.tan(math.radians(10)) - x0) / 3.0
+        t_out = (c / math.tan(math.radians(40)) - x0) / 3.0
+        missed["containment_start"] += int(np.isnan(since))
+        missed["containment_end"] += int(np.isnan(ended))
+        err["containment_start"] = max(err["containment_start"], abs(since - t_in))
+        err["containment_end"] = max(err["containment_end"], abs(ended - t_out))
+    return {"max_error_s": err, "missed": missed}
+
+
+def test_random_crossings_are_all_found_at_their_closed_form_times():
+    """Random constructed crossings of every kind (``event_time_errors``): none is missed and
+    every recorded time matches its closed form to rounding."""
+    out = event_time_errors(n=60)
+    assert not any(out["missed"].values()), out["missed"]
+    for kind, value in out["max_error_s"].items():
+        assert value < TOL, (kind, value)
 
 
 def test_robots_crossing_paths_within_a_step_collide_at_the_exact_time():

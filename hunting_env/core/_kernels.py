@@ -495,7 +495,8 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
                   min_sep, min_clear, robot_coll, obst_coll, path, prey_path, t_l0,
                   contained_now, contained_since, longest_contained, t_enclose,
                   formed_now, formed_since, t_formation, form_radius_err, form_gap_err,
-                  t_contact, robot_contact, obst_contact, range_before, w_robot, w_prey,
+                  t_contact, t_rcoll, t_ocoll, robot_contact, obst_contact, range_before,
+                  w_robot, w_prey,
                   out_range, out_ronset, out_oonset, out_enclosed, out_contact_time, out_first,
                   out_rterms, out_pterms):
     """Fold one step into the metrics (in place), write its events and reward terms.
@@ -505,9 +506,10 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
     for the robots with the default infinite gains, the prey's exact arc replaced by its chords),
     then at the resolved end positions ``rp``, ``pp`` (resolution acts at the step's end), and
     carry their exact times: first time r ≤ l0 (``t_l0``), robot–prey contact (≤ d + prey_r,
-    ``out_contact_time``, ``t_contact``), robot–robot (< 2d) and robot–obstacle (< d from the
+    ``out_contact_time``, ``t_contact``), robot–robot (≤ 2d) and robot–obstacle (≤ d from the
     surface) contact onsets (a pass touched and left within the step counts; a pair resting in
-    contact is not a new onset), minimum separation and clearance on the paths, and the
+    contact is not a new onset; the first of each kind timed in ``t_rcoll``, ``t_ocoll``),
+    minimum separation and clearance on the paths, and the
     containment and formation tests' exact switching times (streaks, ``t_enclose`` = start of
     the first containment that held ``hold`` s, ``t_formation`` likewise). Reward terms:
     rewards.ROBOT_TERMS order in ``out_rterms`` (B, N, 7) with weights ``w_robot``,
@@ -573,34 +575,38 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
         # resolution, at 2d, is in contact: its next touch is not a new onset)
         coll = 0
         sep2 = np.inf
+        first_rc, first_oc = np.inf, np.inf  # earliest contact onsets this step (s)
         clear = min_clear[b]
         for i in range(n):
             out_ronset[b, i] = 0
         for i in range(n):
             for j in range(i + 1, n):
-                touched = False
+                t_touch = np.inf
                 for k in range(s_n):
                     qx = rpath[b, k, j, 0] - rpath[b, k, i, 0]
                     qy = rpath[b, k, j, 1] - rpath[b, k, i, 1]
                     ex = rpath[b, k + 1, j, 0] - rpath[b, k + 1, i, 0] - qx
                     ey = rpath[b, k + 1, j, 1] - rpath[b, k + 1, i, 1] - qy
                     s, dmin2 = _entry(qx, qy, ex, ey, two_d2)
-                    touched = touched or s >= 0.0
+                    if s >= 0.0 and t_touch == np.inf:
+                        t_touch = t0 + (k + s) * h
                     sep2 = min(sep2, dmin2)
                 ex, ey = rp[b, j, 0] - rp[b, i, 0], rp[b, j, 1] - rp[b, i, 1]
                 de2 = ex * ex + ey * ey
                 sep2 = min(sep2, de2)
-                touched = touched or de2 < two_d_in2
-                if touched and not robot_contact[b, i, j]:
+                if t_touch == np.inf and de2 < two_d_in2:
+                    t_touch = t1
+                if t_touch < np.inf and not robot_contact[b, i, j]:
                     out_ronset[b, i] += 1
                     out_ronset[b, j] += 1
                     coll += 1
+                    first_rc = min(first_rc, t_touch)
                 state = de2 <= two_d_out2
                 robot_contact[b, i, j] = state
                 robot_contact[b, j, i] = state
             oons = 0
             for q in range(m):
-                touched = False
+                t_touch = np.inf
                 lim = orad[b, q] + d
                 lim2 = lim * lim
                 g2 = np.inf
@@ -609,20 +615,27 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
                     ex = rpath[b, k + 1, i, 0] - rpath[b, k, i, 0]
                     ey = rpath[b, k + 1, i, 1] - rpath[b, k, i, 1]
                     s, dmin2 = _entry(qx, qy, ex, ey, lim2)
-                    touched = touched or s >= 0.0
+                    if s >= 0.0 and t_touch == np.inf:
+                        t_touch = t0 + (k + s) * h
                     g2 = min(g2, dmin2)
                 ex, ey = rp[b, i, 0] - op[b, q, 0], rp[b, i, 1] - op[b, q, 1]
                 ge2 = ex * ex + ey * ey
                 clear = min(clear, math.sqrt(min(g2, ge2)) - orad[b, q])
-                touched = touched or ge2 < (lim - RESOLVE_TOL) ** 2
-                if touched and not obst_contact[b, i, q]:
+                if t_touch == np.inf and ge2 < (lim - RESOLVE_TOL) ** 2:
+                    t_touch = t1
+                if t_touch < np.inf and not obst_contact[b, i, q]:
                     oons += 1
+                    first_oc = min(first_oc, t_touch)
                 obst_contact[b, i, q] = ge2 <= (lim + RESOLVE_TOL) ** 2
             out_oonset[b, i] = oons
             obst_coll[b] += oons
         robot_coll[b] += coll
         min_sep[b] = min(min_sep[b], math.sqrt(sep2))
         min_clear[b] = clear
+        if first_rc < np.inf and math.isnan(t_rcoll[b]):
+            t_rcoll[b] = first_rc
+        if first_oc < np.inf and math.isnan(t_ocoll[b]):
+            t_ocoll[b] = first_oc
         # -- contact capture: the first touch of the episode, at its exact time
         out_first[b] = first_touch < np.inf and math.isnan(t_contact[b])
         if out_first[b]:

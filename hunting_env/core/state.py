@@ -178,6 +178,10 @@ class Metrics(_Arrays):
     of the last step."""
     time_to_contact: np.ndarray
     """(B,) s: first robot–prey contact (centres ≤ d + prey_radius apart)."""
+    time_to_robot_collision: np.ndarray
+    """(B,) s: first robot–robot contact onset."""
+    time_to_obstacle_collision: np.ndarray
+    """(B,) s: first robot–obstacle contact onset."""
     robot_contact: np.ndarray
     """(B, N, N) bool: pairs in contact at the end of the last step (for onsets)."""
     obstacle_contact: np.ndarray
@@ -204,6 +208,8 @@ class Metrics(_Arrays):
             formation_radius_error=np.zeros(batch),
             formation_gap_error=np.zeros(batch),
             time_to_contact=nan.copy(),
+            time_to_robot_collision=nan.copy(),
+            time_to_obstacle_collision=nan.copy(),
             robot_contact=np.zeros((batch, n, n), dtype=bool),
             obstacle_contact=np.zeros((batch, n, m), dtype=bool),
         )
@@ -215,7 +221,8 @@ class Metrics(_Arrays):
         ``contained`` (at the end) and ``longest_contained`` (s); ``captured`` /
         ``time_to_contact``: first robot–prey contact; ``time_to_formation`` (s) and
         ``formation_radius_error`` (m) / ``formation_gap_error`` (rad) at the end: the paper's
-        geometric goal; separation, clearance, collision counts, path lengths, ``time_to_l0``.
+        geometric goal; separation, clearance, collision counts and the first collisions'
+        times, path lengths, ``time_to_l0``.
         """
         return {
             "enclosed": bool(np.isfinite(self.time_to_enclose[b])),
@@ -231,6 +238,8 @@ class Metrics(_Arrays):
             "min_obstacle_clearance": float(self.min_obstacle_clearance[b]),
             "robot_collisions": int(self.robot_collisions[b]),
             "obstacle_collisions": int(self.obstacle_collisions[b]),
+            "time_to_robot_collision": float(self.time_to_robot_collision[b]),
+            "time_to_obstacle_collision": float(self.time_to_obstacle_collision[b]),
             "path_length": float(self.path_length[b].mean()),
             "prey_path_length": float(self.prey_path_length[b]),
             "time_to_l0": [float(t) for t in self.time_to_l0[b]],
