@@ -399,3 +399,20 @@ def test_contact_capture_ends_the_episode_at_the_exact_time():
         (13 - math.sqrt(169 - 52 * 3.24)) / 26, abs=TOL)
     assert out.robot_terms["capture"][0].tolist() == [cfg.reward_capture, 0.0, 0.0]
     assert out.prey_terms["captured"][0] == -cfg.reward_capture
+
+
+def test_sub_step_segments_time_the_same_events():
+    """Infinite gains: ``substeps`` only splits each straight step into segments, so Table 1
+    (straight prey) runs the same trajectory and every event time agrees to rounding."""
+    runs = []
+    for sub in (1, 5):
+        sim = HuntingSim(make_config(substeps=sub), 1)
+        sim.reset(seed=0)
+        for _ in range(int(round(25.0 / sim.cfg.dt))):
+            sim.step()
+        runs.append(sim)
+    one, five = (r.metrics.summary(0) for r in runs)
+    np.testing.assert_array_equal(runs[0].state.robot_pos, runs[1].state.robot_pos)
+    for key in ("time_to_enclose", "time_to_formation", "longest_contained", "min_separation"):
+        assert five[key] == pytest.approx(one[key], abs=1e-9), key
+    np.testing.assert_allclose(five["time_to_l0"], one["time_to_l0"], atol=1e-9)

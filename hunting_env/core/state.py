@@ -172,10 +172,12 @@ class Metrics(_Arrays):
     """(B,) s: start of the first run of the formation test that held for enclose_hold_time
     (what v0 called the time to enclose; the paper's geometric goal reached)."""
     formation_radius_error: np.ndarray
-    """(B,) m: max_i |ρ_i − l0| at the end of the last step."""
+    """(B,) m: max_i |ρ_i − l0| at the end of the latest step that ended with the prey
+    contained — the ring's shape while it holds the prey (at an enclosure's termination: at
+    the capture). NaN until the prey has been contained."""
     formation_gap_error: np.ndarray
-    """(B,) rad: max |gap − 2π/N| over the angular gaps between consecutive robots at the end
-    of the last step."""
+    """(B,) rad: max |gap − 2π/N| over the angular gaps between consecutive robots, at the same
+    instant. NaN until the prey has been contained."""
     time_to_contact: np.ndarray
     """(B,) s: first robot–prey contact (centres ≤ d + prey_radius apart)."""
     time_to_robot_collision: np.ndarray
@@ -205,8 +207,8 @@ class Metrics(_Arrays):
             formed_now=np.zeros(batch, dtype=bool),
             formed_since=nan.copy(),
             time_to_formation=nan.copy(),
-            formation_radius_error=np.zeros(batch),
-            formation_gap_error=np.zeros(batch),
+            formation_radius_error=nan.copy(),
+            formation_gap_error=nan.copy(),
             time_to_contact=nan.copy(),
             time_to_robot_collision=nan.copy(),
             time_to_obstacle_collision=nan.copy(),
@@ -220,10 +222,9 @@ class Metrics(_Arrays):
         ``enclosed`` / ``time_to_enclose``: the capture by containment held (its start, s);
         ``contained`` (at the end) and ``longest_contained`` (s); ``captured`` /
         ``time_to_contact``: first robot–prey contact; ``time_to_formation`` (s) and
-        ``formation_radius_error`` (m) / ``formation_gap_error`` (rad) at the end: the paper's
-        geometric goal; separation, clearance, collision counts and the first collisions'
-        times, path lengths, ``time_to_l0``.
-        """
+        ``formation_radius_error`` (m) / ``formation_gap_error`` (rad) of the ring the last
+        time it held the prey: the paper's geometric goal; separation, clearance, collision
+        counts and the first collisions' times; path lengths; ``time_to_l0``."""
         return {
             "enclosed": bool(np.isfinite(self.time_to_enclose[b])),
             "time_to_enclose": float(self.time_to_enclose[b]),
