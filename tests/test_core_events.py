@@ -416,3 +416,49 @@ def test_sub_step_segments_time_the_same_events():
     for key in ("time_to_enclose", "time_to_formation", "longest_contained", "min_separation"):
         assert five[key] == pytest.approx(one[key], abs=1e-9), key
     np.testing.assert_allclose(five["time_to_l0"], one["time_to_l0"], atol=1e-9)
+
+
+def _contained_sampled(a: np.ndarray, band_r: float, gap_lim: float) -> np.ndarray:
+    """Containment of relative positions a (T, N, 2), evaluated point by point (NumPy)."""
+    bearing = np.sort(np.arctan2(a[..., 1], a[..., 0]), axis=-1)
+    gaps = np.diff(np.concatenate([bearing, bearing[:, :1] + 2 * np.pi], axis=-1), axis=-1)
+    return (norm(a).max(axis=-1) <= band_r) & (gaps.max(axis=-1) < gap_lim)
+
+
+def test_containment_switches_match_dense_sampling_of_the_swept_paths():
+    """Robots jittering around a moving, turning prey across the band's edge and the gap limit,
+    with long steps (0.5 s) so that containment switches several times within a step: the
+    kernel's exact streaks (every start, the longest run) agree with the test evaluated on
+    20,000 points per step of the same piecewise-straight paths (to the sampling resolution)."""
+    cfg = make_config(scenario="random", n_obstacles=0, dt=0.5, enclose_hold_time=100.0)
+    band_r, gap_lim = cfg.enclose_band * cfg.formation_radius, np.pi - cfg.enclose_gap_margin
+    rng = np.random.default_rng(2)
+    res = cfg.dt / 20_000
+    for trial in range(4):
+        s = world(3.0 * unit(np.radians([0.0, 95.0, 180.0, 265.0]) + rng.normal(0, 0.3, 4)))
+        m = Metrics.fresh(1, 4, 0)
+        samples, starts = [], []
+        for _ in range(40):
+            before_r, before_p = s.robot_pos[0].copy(), s.prey_pos[0].copy()
+            # each robot: toward a jittered slot on a 2.8 m ring around the prey's next
+            # position, plus noise, capped at 3 m/s
+            cmd = s.prey_heading[0] + rng.choice([-2.0, 2.0])
+            slots = prey_next(s, cfg, cmd, cfg.prey_speed) + 2.8 * unit(
+                np.radians([0.0, 95.0, 180.0, 265.0]) + rng.normal(0, 0.5, 4))
+            vel = (slots - s.robot_pos[0]) / cfg.dt + rng.normal(0, 0.5, (4, 2))
+            vel *= np.minimum(1.0, cfg.robot_speed / norm(vel))[:, None]
+            paths = step_world(s, vel[None], np.array([cmd]), np.array([cfg.prey_speed]), cfg)
+            update_metrics(s, m, paths, norm(before_r - before_p)[None], cfg)
+            starts.append(m.contained_since[0])
+            f = (np.arange(20_000) + 0.5)[:, None, None] / 20_000
+            rel0 = paths.robot_path[0, 0] - paths.prey_path[0, 0]
+            rel1 = paths.robot_path[0, 1] - paths.prey_path[0, 1]
+            samples.append(_contained_sampled(rel0 + f * (rel1 - rel0), band_r, gap_lim))
+        dense = np.concatenate(samples)
+        edges = np.flatnonzero(np.diff(np.r_[False, dense, False].astype(int)))
+        runs = (edges[1::2] - edges[::2]) * res
+        assert dense.any() and (~dense).any() and len(runs) >= 5, trial  # it does switch
+        assert m.longest_contained[0] == pytest.approx(runs.max(), abs=3 * res), trial
+        sampled_starts = edges[::2] * res
+        for t in {x for x in starts if not np.isnan(x)}:  # every recorded start is a sampled one
+            assert np.abs(sampled_starts - t).min() <= 2 * res, (trial, t)
