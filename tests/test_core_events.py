@@ -406,7 +406,7 @@ def test_sub_step_segments_time_the_same_events():
     (straight prey) runs the same trajectory and every event time agrees to rounding."""
     runs = []
     for sub in (1, 5):
-        sim = HuntingSim(make_config(substeps=sub), 1)
+        sim = HuntingSim(make_config(scenario="paper", substeps=sub), 1)
         sim.reset(seed=0)
         for _ in range(int(round(25.0 / sim.cfg.dt))):
             sim.step()
