@@ -117,8 +117,7 @@ def step_physics(rp, rh, rs, pp, ph, ps, op, orad, act, prey_h_cmd, prey_s_cmd,
         ps[b] = speed
         out_plen[b] = speed * dt
         out_ppath[b, substeps, 0], out_ppath[b, substeps, 1] = pp[b, 0], pp[b, 1]
-        _resolve_world(rp[b], pp[b], op[b], orad[b], d, prey_r, arena, has_arena,
-                       out_rpath[b, 0], out_ppath[b, 0])
+        _resolve_world(b, rp, pp, op, orad, d, prey_r, arena, has_arena, out_rpath, out_ppath)
 
 
 # -- contact resolution ---------------------------------------------------------------------
@@ -146,7 +145,7 @@ def _free(x, y, op, orad, r, arena, has_arena):
     return True
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)  # the rare path: a call, not inlined at its 20 sites (compile time)
 def _better(cx, cy, px, py, best, bx, by, op, orad, r, arena, has_arena):
     """Keep candidate (cx, cy) if it is free and nearer to (px, py) than the best so far."""
     dd = (cx - px) ** 2 + (cy - py) ** 2
@@ -222,39 +221,63 @@ def _project_free(p, op, orad, r, arena, has_arena, fallback):
 
 
 @njit(cache=True, inline="always")
-def _resolve_world(rp, pp, op, orad, d, prey_r, arena, has_arena, r_start, p_start):
-    """Contacts of one world after its motion, in place: overlapping robots pushed apart equally
+def _clear_of_obstacles(x, y, op, orad, b, r):
+    """(x, y) is outside every obstacle of world b inflated by r (within RESOLVE_TOL)."""
+    for k in range(op.shape[1]):
+        if orad[b, k] > 0.0:
+            dx, dy = x - op[b, k, 0], y - op[b, k, 1]
+            lim = orad[b, k] + r - RESOLVE_TOL
+            if dx * dx + dy * dy < lim * lim:
+                return False
+    return True
+
+
+@njit(cache=True, inline="always")
+def _free_b(x, y, op, orad, b, r, arena, has_arena):
+    """``_free`` for world b of batched obstacle arrays (no array views on the hot path)."""
+    if has_arena and not (arena[0] + r - RESOLVE_TOL <= x <= arena[2] - r + RESOLVE_TOL
+                          and arena[1] + r - RESOLVE_TOL <= y <= arena[3] - r + RESOLVE_TOL):
+        return False
+    return _clear_of_obstacles(x, y, op, orad, b, r)
+
+
+@njit(cache=True, inline="always")
+def _resolve_world(b, rp, pp, op, orad, d, prey_r, arena, has_arena, rpath, ppath):
+    """Contacts of world b after its motion, in place: overlapping robots pushed apart equally
     (pair by pair, Gauss–Seidel), then every robot projected into free space, repeated until
     nothing moves (at most RESOLVE_ROUNDS rounds; the last word is always the projection, so a
     robot never ends inside an obstacle or a wall — in a jam some robot pair may stay closer
-    than 2d). The prey is projected too (robots do not push the prey)."""
-    n = rp.shape[0]
+    than 2d). The prey is projected too (robots do not push the prey). A body with no free
+    point at all goes back to its start (``rpath[b, 0]``, ``ppath[b, 0]``)."""
+    n = rp.shape[1]
     two_d = 2.0 * d
+    sep_in2 = (two_d - RESOLVE_TOL) ** 2
     for _ in range(RESOLVE_ROUNDS):
         moved = False
         for i in range(n):
             for j in range(i + 1, n):
-                dx, dy = rp[j, 0] - rp[i, 0], rp[j, 1] - rp[i, 1]
-                dd = math.sqrt(dx * dx + dy * dy)
-                if dd < two_d - RESOLVE_TOL:
+                dx, dy = rp[b, j, 0] - rp[b, i, 0], rp[b, j, 1] - rp[b, i, 1]
+                dd2 = dx * dx + dy * dy
+                if dd2 < sep_in2:
+                    dd = math.sqrt(dd2)
                     moved = True
                     if dd > 1e-12:
                         ux, uy = dx / dd, dy / dd
                     else:  # coincident: a fixed direction keeps it deterministic
                         ux, uy = 1.0, 0.0
                     f = 0.5 * (two_d - dd)
-                    rp[i, 0] -= f * ux
-                    rp[i, 1] -= f * uy
-                    rp[j, 0] += f * ux
-                    rp[j, 1] += f * uy
+                    rp[b, i, 0] -= f * ux
+                    rp[b, i, 1] -= f * uy
+                    rp[b, j, 0] += f * ux
+                    rp[b, j, 1] += f * uy
         for i in range(n):
-            if not _free(rp[i, 0], rp[i, 1], op, orad, d, arena, has_arena):
-                _project_free(rp[i], op, orad, d, arena, has_arena, r_start[i])
+            if not _free_b(rp[b, i, 0], rp[b, i, 1], op, orad, b, d, arena, has_arena):
+                _project_free(rp[b, i], op[b], orad[b], d, arena, has_arena, rpath[b, 0, i])
                 moved = True
         if not moved:
             break
-    if not _free(pp[0], pp[1], op, orad, prey_r, arena, has_arena):
-        _project_free(pp, op, orad, prey_r, arena, has_arena, p_start)
+    if not _free_b(pp[b, 0], pp[b, 1], op, orad, b, prey_r, arena, has_arena):
+        _project_free(pp[b], op[b], orad[b], prey_r, arena, has_arena, ppath[b, 0])
 
 
 # -- formation latch and angular gaps -------------------------------------------------------
@@ -311,7 +334,7 @@ def gaps_batch(bearing, member, out_plus, out_minus):
 # exact value on the whole segment, and the roots are the exact switching times.
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _ring(ax, ay, dx, dy, s, n, l0, bear):
     """At a_i = A_i + s D_i: (max ρ, max |ρ − l0|, largest and smallest angular gap between
     consecutive robots around the prey). A robot exactly on the prey has no bearing and is left
@@ -355,7 +378,7 @@ def _tests(rho_max, dr_max, g_max, g_min, n, band_r, gap_lim, eps_r, eps_g):
     return contained, formed
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _tests_at(ax, ay, dx, dy, s, n, l0, bear, band_r, gap_lim, eps_r, eps_g):
     """(contained, formed) at a_i = A_i + s D_i."""
     rho_max, dr_max, g_max, g_min = _ring(ax, ay, dx, dy, s, n, l0, bear)
@@ -450,21 +473,101 @@ def _switch_roots(ax, ay, dx, dy, n, radii, phis, beta0, dbeta, out):
 
 
 @njit(cache=True, inline="always")
-def _fold(v, ta, tb, prev, since, longest, held_start, hold):
-    """Fold an interval [ta, tb] s on which a test has value ``v`` into its streak: ``since``
-    (start of the current run, NaN when false), ``longest`` run (s) and ``held_start`` (start of
-    the first run that lasted ``hold`` s, NaN until then)."""
+def _fold(st, w, v, ta, tb, hold):
+    """Fold an interval [ta, tb] s on which test ``w`` has value ``v`` into its streak, row
+    ``st[w]`` = (value so far, ``since``: start of the current run, NaN when false, the
+    ``longest`` run s, ``held``: start of the first run that lasted ``hold`` s, NaN until
+    then)."""
+    prev = st[w, 0] != 0.0
     if v and not prev:
-        since = ta
+        st[w, 1] = ta
     elif prev and not v:
-        longest = max(longest, ta - since)
-        since = np.nan
+        st[w, 2] = max(st[w, 2], ta - st[w, 1])
+        st[w, 1] = np.nan
     if v:
-        run = tb - since
-        longest = max(longest, run)
-        if math.isnan(held_start) and run >= hold - TIME_TOL:
-            held_start = since
-    return v, since, longest, held_start
+        run = tb - st[w, 1]
+        st[w, 2] = max(st[w, 2], run)
+        if math.isnan(st[w, 3]) and run >= hold - TIME_TOL:
+            st[w, 3] = st[w, 1]
+    st[w, 0] = 1.0 if v else 0.0
+
+
+@njit(cache=True)
+def _ring_step(b, rpath, ppath, rp, pp, t0, t1, h, l0, band_r, gap_lim, eps_r, eps_g, hold,
+               st, form_radius_err, form_gap_err, ax, ay, dx, dy, beta0, dbeta, bear, low,
+               roots):
+    """The containment (``st[0]``) and formation (``st[1]``) streaks of world b through one step
+    whose robots all come within the ring's reach: exact switching times on each segment (see
+    ``_switch_roots``), then the resolved end, where the formation errors are taken while the
+    prey is contained. ``ax`` … ``roots`` are scratch arrays."""
+    s_n, n = rpath.shape[1] - 1, rpath.shape[2]
+    band2, form_lo2, form_hi2 = band_r * band_r, max(l0 - eps_r, 0.0) ** 2, (l0 + eps_r) ** 2
+    radii_c, phis_c = np.array([band_r]), np.array([gap_lim])
+    radii_f = np.array([l0 - eps_r, l0 + eps_r])
+    phis_f = np.array([TWO_PI / n - eps_g, TWO_PI / n + eps_g])
+    for k in range(s_n):
+        ta = t0 + k * h
+        tb = t1 if k == s_n - 1 else t0 + (k + 1) * h
+        can = np.array([n >= 3, n >= 3])  # (containment, formation) can hold on the segment
+        for i in range(n):
+            ax[i] = rpath[b, k, i, 0] - ppath[b, k, 0]
+            ay[i] = rpath[b, k, i, 1] - ppath[b, k, 1]
+            dx[i] = rpath[b, k + 1, i, 0] - ppath[b, k + 1, 0] - ax[i]
+            dy[i] = rpath[b, k + 1, i, 1] - ppath[b, k + 1, 1] - ay[i]
+            # The range on the segment spans [r_lo, r_hi] (closest approach, farther end): a
+            # test that needs every range in a band is false throughout if one misses it.
+            dd = dx[i] * dx[i] + dy[i] * dy[i]
+            s_min = min(max(-(ax[i] * dx[i] + ay[i] * dy[i]) / dd, 0.0), 1.0) if dd > 0 else 0.0
+            lo2 = (ax[i] + s_min * dx[i]) ** 2 + (ay[i] + s_min * dy[i]) ** 2
+            hi2 = max(ax[i] ** 2 + ay[i] ** 2, (ax[i] + dx[i]) ** 2 + (ay[i] + dy[i]) ** 2)
+            low[i] = lo2
+            can[0] = can[0] and lo2 <= band2
+            can[1] = can[1] and lo2 <= form_hi2 and hi2 >= form_lo2
+        if can[0] or can[1]:
+            for i in range(n):
+                if low[i] > 1e-24:
+                    beta0[i] = math.atan2(ay[i], ax[i])
+                    dbeta[i] = _wrap(math.atan2(ay[i] + dy[i], ax[i] + dx[i]) - beta0[i])
+                else:  # passes through the prey: no bound on its bearing
+                    beta0[i], dbeta[i] = 0.0, 4.0 * PI
+        if k == 0:  # the step's start (equal to the last step's end)
+            vals = _tests_at(ax, ay, dx, dy, 0.0, n, l0, bear, band_r, gap_lim, eps_r, eps_g)
+            for w in range(2):
+                _fold(st, w, can[w] and vals[w], t0, t0, hold)
+        for w in range(2):
+            if not can[w]:
+                cnt = -1
+            elif w == 0:
+                cnt = _switch_roots(ax, ay, dx, dy, n, radii_c, phis_c, beta0, dbeta, roots)
+            else:
+                cnt = _switch_roots(ax, ay, dx, dy, n, radii_f, phis_f, beta0, dbeta, roots)
+            for q in range(1, cnt):  # insertion sort: a handful of roots (cheaper to compile)
+                x, j = roots[q], q
+                while j > 0 and roots[j - 1] > x:
+                    roots[j] = roots[j - 1]
+                    j -= 1
+                roots[j] = x
+            lo = 0.0
+            for q in range(max(cnt, 0) + 1):
+                hi = roots[q] if q < cnt else 1.0
+                if q < cnt and (hi - lo < 1e-12 or hi > 1.0 - 1e-12):
+                    continue  # a double root or one at the ends: no interval of its own
+                v = False
+                if cnt >= 0:
+                    v = _tests_at(ax, ay, dx, dy, 0.5 * (lo + hi), n, l0, bear, band_r,
+                                  gap_lim, eps_r, eps_g)[w]
+                _fold(st, w, v, ta + lo * h, tb if q == max(cnt, 0) else ta + hi * h, hold)
+                lo = hi
+    for i in range(n):  # the resolved end
+        ax[i], ay[i] = rp[b, i, 0] - pp[b, 0], rp[b, i, 1] - pp[b, 1]
+        dx[i] = dy[i] = 0.0
+    rho_max, dr_max, g_max, g_min = _ring(ax, ay, dx, dy, 0.0, n, l0, bear)
+    vals = _tests(rho_max, dr_max, g_max, g_min, n, band_r, gap_lim, eps_r, eps_g)
+    if vals[0]:  # the ring's shape while it holds the prey
+        form_radius_err[b] = dr_max
+        form_gap_err[b] = max(g_max - TWO_PI / n, TWO_PI / n - g_min)
+    for w in range(2):
+        _fold(st, w, vals[w], t1, t1, hold)
 
 
 @njit(cache=True, inline="always")
@@ -519,15 +622,10 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
     m = op.shape[1]
     h = dt / s_n
     ax, ay, dx, dy = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    beta0, dbeta, bear = np.empty(n), np.empty(n), np.empty(n)
+    beta0, dbeta, bear, low = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     roots = np.empty(4 * n * n + 8)
-    radii_c = np.array([band_r])
-    phis_c = np.array([gap_lim])
-    radii_f = np.array([l0 - eps_r, l0 + eps_r])
-    phis_f = np.array([TWO_PI / n - eps_g, TWO_PI / n + eps_g])
-    zero, low = np.zeros(n), np.empty(n)
+    st = np.empty((2, 4))  # the two tests' streaks of the current world (see _fold)
     rc, two_d = d + prey_r, 2.0 * d
-    band2, form_lo2, form_hi2 = band_r * band_r, max(l0 - eps_r, 0.0) ** 2, (l0 + eps_r) ** 2
     reach = max(band_r, l0 + eps_r)
     reach2 = reach * reach
     l0_2, rc2, two_d2 = l0 * l0, rc * rc, two_d * two_d
@@ -538,7 +636,6 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
         # -- robot–prey: l0 and contact on the path, then at the resolved end
         first_touch = np.inf
         far = False  # some robot stays beyond the ring's reach all step: both tests false
-        max_r = 0.0  # the largest range at the resolved end (m)
         for i in range(n):
             f_l0, f_touch = np.nan, np.nan
             r2_min = np.inf
@@ -558,7 +655,6 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
             r = math.sqrt(ex * ex + ey * ey)
             out_range[b, i] = r
             far = far or min(r2_min, r * r) > reach2
-            max_r = max(max_r, r)
             if math.isnan(f_l0) and r <= l0:
                 f_l0 = t1
             if math.isnan(f_touch) and r <= rc:
@@ -620,7 +716,12 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
                     g2 = min(g2, dmin2)
                 ex, ey = rp[b, i, 0] - op[b, q, 0], rp[b, i, 1] - op[b, q, 1]
                 ge2 = ex * ex + ey * ey
-                clear = min(clear, math.sqrt(min(g2, ge2)) - orad[b, q])
+                g2 = min(g2, ge2)
+                reach_q = clear + orad[b, q]  # only a nearer surface needs its square root
+                if reach_q > 0.0 and g2 < reach_q * reach_q:
+                    clear = math.sqrt(g2) - orad[b, q]
+                elif reach_q <= 0.0:
+                    clear = min(clear, math.sqrt(g2) - orad[b, q])
                 if t_touch == np.inf and ge2 < (lim - RESOLVE_TOL) ** 2:
                     t_touch = t1
                 if t_touch < np.inf and not obst_contact[b, i, q]:
@@ -641,93 +742,20 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
         if out_first[b]:
             t_contact[b] = first_touch
         # -- containment and formation: exact switching times on the path, then the end
-        c_prev, c_since, c_long, c_held = (contained_now[b], contained_since[b],
-                                           longest_contained[b], t_enclose[b])
-        f_prev, f_since, f_held = formed_now[b], formed_since[b], t_formation[b]
-        f_long = 0.0
-        for k in range(0 if far else s_n):
-            ta = t0 + k * h
-            tb = t1 if k == s_n - 1 else t0 + (k + 1) * h
-            can_c, can_f = n >= 3, n >= 3
-            for i in range(n):
-                ax[i] = rpath[b, k, i, 0] - ppath[b, k, 0]
-                ay[i] = rpath[b, k, i, 1] - ppath[b, k, 1]
-                dx[i] = rpath[b, k + 1, i, 0] - ppath[b, k + 1, 0] - ax[i]
-                dy[i] = rpath[b, k + 1, i, 1] - ppath[b, k + 1, 1] - ay[i]
-                # The range on the segment spans [r_lo, r_hi] (closest approach, farther end):
-                # a test that needs every range in a band is false throughout if one misses it.
-                dd = dx[i] * dx[i] + dy[i] * dy[i]
-                s_min = min(max(-(ax[i] * dx[i] + ay[i] * dy[i]) / dd, 0.0), 1.0) if dd > 0 else 0.0
-                lo2 = (ax[i] + s_min * dx[i]) ** 2 + (ay[i] + s_min * dy[i]) ** 2
-                hi2 = max(ax[i] ** 2 + ay[i] ** 2, (ax[i] + dx[i]) ** 2 + (ay[i] + dy[i]) ** 2)
-                low[i] = lo2
-                can_c = can_c and lo2 <= band2  # else false on the whole segment
-                can_f = can_f and lo2 <= form_hi2 and hi2 >= form_lo2
-            if can_c or can_f:
-                for i in range(n):
-                    if low[i] > 1e-24:
-                        beta0[i] = math.atan2(ay[i], ax[i])
-                        dbeta[i] = _wrap(math.atan2(ay[i] + dy[i], ax[i] + dx[i]) - beta0[i])
-                    else:  # passes through the prey: no bound on its bearing
-                        beta0[i], dbeta[i] = 0.0, 4.0 * PI
-            if k == 0:  # the step's start (equal to the last step's end)
-                vc, vf = False, False
-                if can_c or can_f:
-                    vc, vf = _tests_at(ax, ay, dx, dy, 0.0, n, l0, bear, band_r, gap_lim,
-                                       eps_r, eps_g)
-                c_prev, c_since, c_long, c_held = _fold(vc, t0, t0, c_prev, c_since, c_long,
-                                                        c_held, hold)
-                f_prev, f_since, f_long, f_held = _fold(vf, t0, t0, f_prev, f_since, f_long,
-                                                        f_held, hold)
-            for which in range(2):
-                if not (can_c if which == 0 else can_f):
-                    cnt = -1
-                elif which == 0:
-                    cnt = _switch_roots(ax, ay, dx, dy, n, radii_c, phis_c, beta0, dbeta, roots)
-                else:
-                    cnt = _switch_roots(ax, ay, dx, dy, n, radii_f, phis_f, beta0, dbeta, roots)
-                if cnt > 1:
-                    roots[:cnt].sort()
-                lo = 0.0
-                for q in range(max(cnt, 0) + 1):
-                    hi = roots[q] if q < cnt else 1.0
-                    if q < cnt and (hi - lo < 1e-12 or hi > 1.0 - 1e-12):
-                        continue  # a double root or one at the ends: no interval of its own
-                    v = False
-                    if cnt >= 0:
-                        v = _tests_at(ax, ay, dx, dy, 0.5 * (lo + hi), n, l0, bear, band_r,
-                                      gap_lim, eps_r, eps_g)[which]
-                    t_lo = ta + lo * h
-                    t_hi = tb if q == max(cnt, 0) else ta + hi * h
-                    if which == 0:
-                        c_prev, c_since, c_long, c_held = _fold(v, t_lo, t_hi, c_prev, c_since,
-                                                                c_long, c_held, hold)
-                    else:
-                        f_prev, f_since, f_long, f_held = _fold(v, t_lo, t_hi, f_prev, f_since,
-                                                                f_long, f_held, hold)
-                    lo = hi
-        if far:
-            c_prev, c_since, c_long, c_held = _fold(False, t0, t1, c_prev, c_since, c_long,
-                                                    c_held, hold)
-            f_prev, f_since, f_long, f_held = _fold(False, t0, t1, f_prev, f_since, f_long,
-                                                    f_held, hold)
-        vc, vf = False, False
-        if max_r <= reach:  # the resolved end (beyond reach both tests are false)
-            for i in range(n):
-                ax[i], ay[i] = rp[b, i, 0] - pp[b, 0], rp[b, i, 1] - pp[b, 1]
-            rho_max, dr_max, g_max, g_min = _ring(ax, ay, zero, zero, 0.0, n, l0, bear)
-            vc, vf = _tests(rho_max, dr_max, g_max, g_min, n, band_r, gap_lim, eps_r, eps_g)
-            if vc:  # the ring's shape while it holds the prey
-                form_radius_err[b] = dr_max
-                form_gap_err[b] = max(g_max - TWO_PI / n, TWO_PI / n - g_min)
-        c_prev, c_since, c_long, c_held = _fold(vc, t1, t1, c_prev, c_since, c_long, c_held,
-                                                hold)
-        f_prev, f_since, f_long, f_held = _fold(vf, t1, t1, f_prev, f_since, f_long, f_held,
-                                                hold)
-        held = math.isnan(t_enclose[b]) and not math.isnan(c_held)
-        contained_now[b], contained_since[b], longest_contained[b] = c_prev, c_since, c_long
-        t_enclose[b] = c_held
-        formed_now[b], formed_since[b], t_formation[b] = f_prev, f_since, f_held
+        st[0, 0], st[0, 1] = contained_now[b], contained_since[b]
+        st[0, 2], st[0, 3] = longest_contained[b], t_enclose[b]
+        st[1, 0], st[1, 1], st[1, 2], st[1, 3] = formed_now[b], formed_since[b], 0.0, t_formation[b]
+        if far:  # a robot beyond reach all step (and at its end): both tests false
+            for w in range(2):
+                _fold(st, w, False, t0, t1, hold)
+        else:
+            _ring_step(b, rpath, ppath, rp, pp, t0, t1, h, l0, band_r, gap_lim, eps_r, eps_g,
+                       hold, st, form_radius_err, form_gap_err, ax, ay, dx, dy, beta0, dbeta,
+                       bear, low, roots)
+        held = math.isnan(t_enclose[b]) and not math.isnan(st[0, 3])
+        contained_now[b], contained_since[b] = st[0, 0] != 0.0, st[0, 1]
+        longest_contained[b], t_enclose[b] = st[0, 2], st[0, 3]
+        formed_now[b], formed_since[b], t_formation[b] = st[1, 0] != 0.0, st[1, 1], st[1, 3]
         out_enclosed[b] = held
         # -- reward terms
         for i in range(n):
