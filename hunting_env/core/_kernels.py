@@ -592,6 +592,33 @@ def _entry(ax, ay, dx, dy, rad2):
     return (s if s <= 1.0 else -1.0), dmin2
 
 
+@njit(cache=True, inline="always")
+def _rel(rpath, ppath, b, k, i, j, ox, oy):
+    """Robot i at sub-step boundary k relative to robot j (j ≥ 0), the prey (j = −1) or the
+    fixed point (ox, oy) (j = −2)."""
+    x, y = rpath[b, k, i, 0], rpath[b, k, i, 1]
+    if j >= 0:
+        return x - rpath[b, k, j, 0], y - rpath[b, k, j, 1]
+    if j == -1:
+        return x - ppath[b, k, 0], y - ppath[b, k, 1]
+    return x - ox, y - oy
+
+
+@njit(cache=True, inline="always")
+def _sweep(rpath, ppath, b, i, j, ox, oy, rad2, t0, h):
+    """Over the step's segments (see ``_rel``): the first time (s) the distance is ≤ √rad2
+    (inf if never) and the smallest squared distance."""
+    t_first, min2 = np.inf, np.inf
+    for k in range(rpath.shape[1] - 1):
+        qx, qy = _rel(rpath, ppath, b, k, i, j, ox, oy)
+        ex, ey = _rel(rpath, ppath, b, k + 1, i, j, ox, oy)
+        s, d2 = _entry(qx, qy, ex - qx, ey - qy, rad2)
+        if s >= 0.0 and t_first == np.inf:
+            t_first = t0 + (k + s) * h
+        min2 = min(min2, d2)
+    return t_first, min2
+
+
 @njit(cache=True)
 def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
                   l0, exit_factor, d, prey_r, band_r, gap_lim, eps_r, eps_g, hold,
@@ -637,32 +664,22 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
         first_touch = np.inf
         far = False  # some robot stays beyond the ring's reach all step: both tests false
         for i in range(n):
-            f_l0, f_touch = np.nan, np.nan
-            r2_min = np.inf
-            for k in range(s_n):
-                qx, qy = rpath[b, k, i, 0] - ppath[b, k, 0], rpath[b, k, i, 1] - ppath[b, k, 1]
-                ex = rpath[b, k + 1, i, 0] - ppath[b, k + 1, 0] - qx
-                ey = rpath[b, k + 1, i, 1] - ppath[b, k + 1, 1] - qy
-                s, dmin2 = _entry(qx, qy, ex, ey, l0_2)
-                r2_min = min(r2_min, dmin2)
-                if math.isnan(f_l0) and s >= 0.0:
-                    f_l0 = t0 + (k + s) * h
-                if math.isnan(f_touch) and dmin2 <= rc2:
-                    s, _ = _entry(qx, qy, ex, ey, rc2)
-                    if s >= 0.0:
-                        f_touch = t0 + (k + s) * h
+            f_l0, r2_min = _sweep(rpath, ppath, b, i, -1, 0.0, 0.0, l0_2, t0, h)
+            f_touch = np.inf
+            if r2_min <= rc2:
+                f_touch, _ = _sweep(rpath, ppath, b, i, -1, 0.0, 0.0, rc2, t0, h)
             ex, ey = pp[b, 0] - rp[b, i, 0], pp[b, 1] - rp[b, i, 1]
             r = math.sqrt(ex * ex + ey * ey)
             out_range[b, i] = r
             far = far or min(r2_min, r * r) > reach2
-            if math.isnan(f_l0) and r <= l0:
+            if f_l0 == np.inf and r <= l0:
                 f_l0 = t1
-            if math.isnan(f_touch) and r <= rc:
+            if f_touch == np.inf and r <= rc:
                 f_touch = t1
-            if math.isnan(t_l0[b, i]) and not math.isnan(f_l0):
+            if math.isnan(t_l0[b, i]) and f_l0 < np.inf:
                 t_l0[b, i] = f_l0
-            in_form[b, i] = (in_form[b, i] or not math.isnan(f_l0)) and r <= exit_factor * l0
-            out_contact_time[b, i] = f_touch
+            in_form[b, i] = (in_form[b, i] or f_l0 < np.inf) and r <= exit_factor * l0
+            out_contact_time[b, i] = f_touch if f_touch < np.inf else np.nan
             if f_touch < first_touch:
                 first_touch = f_touch
             path[b, i] += rlen[b, i]
@@ -677,16 +694,8 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
             out_ronset[b, i] = 0
         for i in range(n):
             for j in range(i + 1, n):
-                t_touch = np.inf
-                for k in range(s_n):
-                    qx = rpath[b, k, j, 0] - rpath[b, k, i, 0]
-                    qy = rpath[b, k, j, 1] - rpath[b, k, i, 1]
-                    ex = rpath[b, k + 1, j, 0] - rpath[b, k + 1, i, 0] - qx
-                    ey = rpath[b, k + 1, j, 1] - rpath[b, k + 1, i, 1] - qy
-                    s, dmin2 = _entry(qx, qy, ex, ey, two_d2)
-                    if s >= 0.0 and t_touch == np.inf:
-                        t_touch = t0 + (k + s) * h
-                    sep2 = min(sep2, dmin2)
+                t_touch, dmin2 = _sweep(rpath, ppath, b, i, j, 0.0, 0.0, two_d2, t0, h)
+                sep2 = min(sep2, dmin2)
                 ex, ey = rp[b, j, 0] - rp[b, i, 0], rp[b, j, 1] - rp[b, i, 1]
                 de2 = ex * ex + ey * ey
                 sep2 = min(sep2, de2)
@@ -702,18 +711,9 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
                 robot_contact[b, j, i] = state
             oons = 0
             for q in range(m):
-                t_touch = np.inf
                 lim = orad[b, q] + d
-                lim2 = lim * lim
-                g2 = np.inf
-                for k in range(s_n):
-                    qx, qy = rpath[b, k, i, 0] - op[b, q, 0], rpath[b, k, i, 1] - op[b, q, 1]
-                    ex = rpath[b, k + 1, i, 0] - rpath[b, k, i, 0]
-                    ey = rpath[b, k + 1, i, 1] - rpath[b, k, i, 1]
-                    s, dmin2 = _entry(qx, qy, ex, ey, lim2)
-                    if s >= 0.0 and t_touch == np.inf:
-                        t_touch = t0 + (k + s) * h
-                    g2 = min(g2, dmin2)
+                t_touch, g2 = _sweep(rpath, ppath, b, i, -2, op[b, q, 0], op[b, q, 1], lim * lim,
+                                     t0, h)
                 ex, ey = rp[b, i, 0] - op[b, q, 0], rp[b, i, 1] - op[b, q, 1]
                 ge2 = ex * ex + ey * ey
                 g2 = min(g2, ge2)
