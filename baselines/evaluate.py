@@ -137,8 +137,11 @@ SCENARIOS: dict[str, dict[str, Any]] = {
 config made for another scenario does not raise)."""
 FAST_PREY_SPEED = 2.7
 """m/s: the prey of the ``*-fast`` scenarios (vp/vi = 0.9 with the default vi = 3 m/s)."""
+FASTER_PREY_SPEED = 2.8
+"""m/s: the prey of ``random-faster`` (vp/vi ≈ 0.93 with the default vi = 3 m/s)."""
 SCENARIOS.update({
     "random-fast": {**SCENARIOS["random"], "prey_speed": FAST_PREY_SPEED},
+    "random-faster": {**SCENARIOS["random"], "prey_speed": FASTER_PREY_SPEED},
     "random-n3-fast": {**SCENARIOS["random"], "n_robots": 3, "prey_speed": FAST_PREY_SPEED},
     "chase-fast": {**SCENARIOS["chase"], "prey_speed": FAST_PREY_SPEED},
 })
@@ -151,13 +154,17 @@ _DEFAULT_CELLS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("random-fast", ("gap", "breakout")),
     ("chase-fast", ("straight", "breakout")),
     ("random-n3-fast", ("breakout",)),
+    ("random-faster", ("breakout",)),
 )
 DEFAULT_CELLS: dict[str, tuple[str, ...]] = dict(_DEFAULT_CELLS)
 """The default evaluation: scenario → the prey it runs, each against every default predator.
 Every prey on the paper and random scenarios; the hard cells where the controllers part: a
 tail chase, a prey at vp/vi = 0.9 (pure pursuit loses the gap prey and the straight tail chase,
-the paper's α = ±15° the breakout prey), and N = 3 (the paper's avoidance rule loses robots
-at the ring). ``evaluate`` runs these cells when neither prey nor scenarios are given."""
+the paper's α = ±15° the breakout prey), N = 3 (the paper's avoidance rule loses robots
+at the ring), and the breakout prey at vp/vi ≈ 0.93 (``random-faster``: under v1's containment
+rule the one cell where the paper's controller, robust rule, stays below 90 %: the breakout
+prey keeps the last robot in a tail chase closing at 0.2 m/s past max_cycles). ``evaluate``
+runs these cells when neither prey nor scenarios are given."""
 DEFAULT_PREY = PREY_MODELS
 DEFAULT_SCENARIOS = tuple(DEFAULT_CELLS)
 DEFAULT_EPISODES = 100

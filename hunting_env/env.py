@@ -148,12 +148,21 @@ class HuntingEnv(ParallelEnv):
 
     ## Episode End
 
-    <!-- v1 "Episode End" text: from the events work (issue 8); replaces the two items below. -->
-    - Termination (all agents): with ``capture="enclosure"`` (default) when the enclosure holds
-      for ``enclose_hold_time`` s — every robot in formation mode, max |ρi − l0| ≤
-      ``enclose_radius_tol`` and every angular gap within ``enclose_gap_tol`` of 2π/N; with
-      ``capture="contact"`` at the first robot–prey contact.
+    - Termination (all agents), ``capture="enclosure"`` (default): the prey is enclosed once it
+      has been contained without a break for ``enclose_hold_time`` s (1 s). Contained = every
+      robot within ``enclose_band``·l0 (1.5·l0) of the prey and every angular gap between
+      consecutive robots around it < π − ``enclose_gap_margin`` (170°): the prey is strictly
+      inside the robots' convex hull, whatever it does there. The episode ends on the step in
+      which the hold completes; ``time_to_enclose`` is the containment's start.
+    - Termination (all agents), ``capture="contact"``: the step in which a robot first touches
+      the prey (centres ≤ ``robot_radius + prey_radius``), also when it touches and leaves
+      within the step.
     - Truncation (all agents): after ``max_cycles`` steps without termination.
+
+    Event times (contacts, entering l0, the containment's start) are exact within the step:
+    found on the swept paths, not at the step's end. The paper's geometric goal (every robot
+    within ``enclose_radius_tol`` ε_r of l0, every gap within ``enclose_gap_tol`` ε_g of 2π/N)
+    is reported as ``time_to_formation`` and the formation errors; it does not end episodes.
 
     After the step that ends the episode ``env.agents`` is empty and ``step()`` raises
     ``RuntimeError`` until ``reset()``.
@@ -213,8 +222,10 @@ class HuntingEnv(ParallelEnv):
       the final step's nested ``"episode"`` dict; ``mode`` is an int code, not a name; reward
       terms are ``reward_<term>`` keys); finite observation bounds with clipping beyond
       ``OBS_POSITION_LIMIT`` (the layout is unchanged); every bad input refused before anything
-      changes.
-      <!-- v1 changes of the episode end and events (issue 8) go here. -->
+      changes; capture by containment held (band, gap margin, hold: the prey inside the ring is
+      caught whatever it does there) instead of v0's formation test, which is now the metric
+      ``time_to_formation``; contact capture exact within the step; event times exact on the
+      swept paths; the default scenario draws a random start from the seed.
     - v0: initial release.
     """
 

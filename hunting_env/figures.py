@@ -2,14 +2,17 @@
 
 Runs the Table 1 scenario (``scenario='paper'`` with the other defaults: prey at (12, 12)
 heading +x at 2 m/s, four robots at 3 m/s with α = ±15°) under the paper's controller until the
-enclosure holds, and writes into ``--out`` (default ``figures/``):
+capture holds (v1: the prey contained for the hold time) and on until the paper's own criterion —
+the uniform ring on the l0 circle, ``time_to_formation`` — has held too, so Fig. 5 ends on the
+formed ring; and writes into ``--out`` (default ``figures/``):
 
 - ``fig5_paths.png``: paths of the prey and the robots (Fig. 5);
 - ``fig6_headings.png``: orientation angles θi and θp over time (Fig. 6);
 - ``fig5_rules.png``: the paper's avoidance rule as written beside the robust rule (same
   scenario), unless ``--no-compare``;
 - ``events.md``: per robot, the controller's mode switches with their times, the time to
-  reach l0 and the time to enclose (also printed on stdout), for every rule drawn.
+  reach l0, the v1 capture rule (band, gap margin, hold) with the capture time and the paper's
+  criterion (``time_to_formation``) beside it (also printed on stdout), for every rule drawn.
 
 Example::
 
@@ -27,20 +30,38 @@ import sys
 import numpy as np
 
 from .core.config import AVOIDANCE_RULES, PREY_MODELS, HuntingConfig, make_config
-from .core.rollout import Trajectory, run_scripted
+from .core.rollout import Recorder, Trajectory
+from .core.sim import HuntingSim
 
 
 def paper_trajectory(avoidance: str = "robust", prey: str = "straight",
                      config: HuntingConfig | None = None) -> Trajectory:
-    """The Table 1 scenario under the paper's controller, recorded until the enclosure holds
-    (or max_cycles). ``config`` (default ``HuntingConfig()``) gives the other settings; its
-    random-obstacle count does not apply to Table 1."""
+    """The Table 1 scenario under the paper's controller, recorded until both the capture
+    (termination) and the paper's formation criterion (``time_to_formation``) have held, or
+    max_cycles. The world keeps stepping past the termination step (no reset) because v1's
+    containment ends the episode before the ring is uniform; the figures show the formed ring.
+    ``config`` (default ``HuntingConfig()``) gives the other settings; its random-obstacle
+    count does not apply to Table 1."""
     cfg = make_config(config, scenario="paper", n_obstacles=None, avoidance=avoidance, prey=prey)
-    return run_scripted(cfg, seed=0)
+    sim = HuntingSim(cfg, 1)
+    sim.reset(seed=0)
+    rec = Recorder(sim)
+    ended = False
+    for _ in range(cfg.max_cycles):
+        out = sim.step()
+        rec.add()
+        ended = ended or bool(out.terminated[0])
+        if bool(out.truncated[0]) or (ended and np.isfinite(sim.metrics.time_to_formation[0])):
+            break
+    return rec.trajectory()
 
 
 def _fmt_time(t: float) -> str:
     return f"{t:.1f}" if math.isfinite(t) else "—"
+
+
+def _fmt_time2(t: float) -> str:
+    return f"{t:.2f}" if math.isfinite(t) else "—"
 
 
 def events_table(traj: Trajectory, title: str | None = None) -> str:
@@ -68,9 +89,14 @@ def events_table(traj: Trajectory, title: str | None = None) -> str:
                      f"| {_fmt_time(t_l0)} | {steps[i]:.1f} |")
     lines += [
         "",
-        f"- time to enclose: {_fmt_time(m.get('time_to_enclose', math.nan))} s "
-        f"(held {cfg.enclose_hold_time:g} s; tolerances {cfg.enclose_radius_tol:g} m, "
-        f"{math.degrees(cfg.enclose_gap_tol):g}°)",
+        f"- capture (v1, capture='{cfg.capture}'): contained from "
+        f"{_fmt_time2(m.get('time_to_enclose', math.nan))} s, held {cfg.enclose_hold_time:g} s "
+        f"(every robot within {cfg.enclose_band:g}·l0 of the prey, every angular gap < 180° − "
+        f"{math.degrees(cfg.enclose_gap_margin):g}°)",
+        f"- the paper's criterion (formation: every robot within {cfg.enclose_radius_tol:g} m "
+        f"of l0, gaps within {math.degrees(cfg.enclose_gap_tol):g}° of uniform, held "
+        f"{cfg.enclose_hold_time:g} s): time_to_formation "
+        f"{_fmt_time2(m.get('time_to_formation', math.nan))} s",
         f"- robot–robot contacts: {m.get('robot_collisions', 0)}, minimum separation "
         f"{m.get('min_separation', math.nan):.2f} m (contact below 2d = "
         f"{2 * cfg.robot_radius:g} m)",

@@ -144,17 +144,25 @@ class PreyEscapeEnv(_HuntingGymEnv):
     corners), the same for every seed. Geometry: ``hunting_env.core.scenarios``.
 
     ## Episode End
-    <!-- v1 "Episode End" text: from the events work (issue 8); replaces the Termination item. -->
-    - Termination: with ``capture='enclosure'`` (default), every robot in formation mode at
-      |ρi − l0| ≤ ``enclose_radius_tol`` with every angular gap within ``enclose_gap_tol`` of
-      2π/N, held for ``enclose_hold_time`` s; with ``capture='contact'``, the first robot–prey
-      contact.
+    - Termination, ``capture='enclosure'`` (default): the prey is enclosed once it has been
+      contained without a break for ``enclose_hold_time`` s (1 s). Contained = every robot
+      within ``enclose_band``·l0 (1.5·l0) of the prey and every angular gap between
+      consecutive robots around it < π − ``enclose_gap_margin`` (170°): the prey is strictly
+      inside the robots' convex hull, whatever it does there. The episode ends on the step in
+      which the hold completes; ``time_to_enclose`` is the containment's start.
+    - Termination, ``capture='contact'``: the step in which a robot first touches the prey
+      (centres ≤ ``robot_radius + prey_radius``), also when it touches and leaves within the
+      step.
     - Truncation: after ``min(max_cycles, max_episode_steps)`` steps (600 by default). The core
       counts ``max_cycles``; ``gym.make``'s ``TimeLimit`` (the registry's 600, or
       ``max_episode_steps=``) counts the same steps, so only the smaller one can end an episode
       and truncation is reported once. To lengthen episodes pass both,
       e.g. ``gym.make(id, max_cycles=1000, max_episode_steps=1000)``. As with ``TimeLimit``,
       ``truncated`` is also True when the limit falls on the terminating step.
+
+    Event times are exact within the step (swept paths). The paper's geometric goal (ε_r =
+    ``enclose_radius_tol``, ε_g = ``enclose_gap_tol``) is reported as ``time_to_formation``
+    and the formation errors; it does not end episodes.
 
     ## Infos
     Flat, with the same keys from ``reset()`` on, every value a NumPy scalar (``np.int64`` or
@@ -202,8 +210,10 @@ class PreyEscapeEnv(_HuntingGymEnv):
     - v1: flat numeric infos with the same keys from reset on (``reward_<term>``, ``mode_<i>``,
       ``last_episode_*`` replace the nested ``reward_terms``, the (N,) ``mode`` and the last
       step's ``metrics``); finite observation bounds (the layout is unchanged); Python-worded
-      unknown keywords; bad input refused before it changes anything.
-      <!-- v1 changes of the episode end and events (issue 8) go here. -->
+      unknown keywords; bad input refused before it changes anything; capture by containment
+      held (band, gap margin, hold) instead of v0's formation test (now ``time_to_formation``);
+      contact capture and event times exact within the step; random start from the seed by
+      default.
     - v0: initial release.
     """
 
@@ -271,8 +281,11 @@ class PredatorsEnv(_HuntingGymEnv):
     the default), a seeded tail chase (``'chase'``) or Table 1 (``'paper'``).
 
     ## Episode End
-    As for ``PreyEscapeEnv``: termination on enclosure held (or first contact with
-    ``capture='contact'``), truncation after ``min(max_cycles, max_episode_steps)`` steps.
+    As for ``PreyEscapeEnv``: termination once the prey has been contained (every robot within
+    ``enclose_band``·l0, every angular gap < π − ``enclose_gap_margin``) for
+    ``enclose_hold_time`` s, or with ``capture='contact'`` on the step of the first robot–prey
+    contact; truncation after ``min(max_cycles, max_episode_steps)`` steps. Event times exact
+    within the step; ``time_to_formation`` (the paper's goal) does not end episodes.
 
     ## Infos
     As for ``PreyEscapeEnv``, with ``reward_<term>_<i>`` per robot i; every ``mode_<i>`` is −1
