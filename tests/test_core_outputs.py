@@ -59,7 +59,9 @@ def test_figures_command_writes_the_paper_figures_and_events(tmp_path, capsys):
         assert f"{rule} avoidance rule" in text
     for i in range(1, 5):
         assert f"| R{i} |" in text
-    assert "time to enclose:" in text and "→ formation" in text
+    assert "contained from 14.97 s, held 1 s" in text and "→ formation" in text
+    assert "1.5·l0" in text and "180° − 10°" in text  # the v1 capture rule, printed
+    assert "time_to_formation 18.15 s" in text  # the paper's criterion beside it
     assert text.split("### ")[1] in printed  # the same table on stdout
 
 
@@ -70,6 +72,10 @@ def test_paper_trajectory_reads_like_fig5_and_fig6():
     traj = figures.paper_trajectory("robust")
     cfg = traj.cfg
     assert np.isfinite(traj.metrics["time_to_enclose"]) and traj.metrics["contained"]
+    # The figures run on past the termination until the formation has held (Fig. 5: the ring).
+    assert traj.metrics["time_to_formation"] > traj.metrics["time_to_enclose"]
+    assert traj.time[-1] == pytest.approx(traj.metrics["time_to_formation"]
+                                          + cfg.enclose_hold_time, abs=cfg.dt)
     assert traj.prey_pos[-1, 0] > traj.prey_pos[0, 0] + 20 and np.ptp(traj.prey_pos[:, 1]) == 0
     rel = traj.robot_pos[-1] - traj.prey_pos[-1]
     assert (np.linalg.norm(rel, axis=1) <= cfg.enclose_band * cfg.formation_radius).all()
