@@ -85,8 +85,12 @@ import argparse
 import csv
 import json
 import math
+import os
 import sys
+import tempfile
 import time
+import zipfile
+from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -99,6 +103,7 @@ from hunting_env.core.config import PAPER_ALPHAS, PREY_MODELS, GuidanceParams, H
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
 from hunting_env.core.rollout import Trajectory
 from hunting_env.core.rollout import run_episodes as run_batch
+from hunting_env.extras import MissingExtraError, check_installed, require
 from hunting_env.predictors import PolicyRunner, is_predictor
 
 from .controllers import RandomPolicy
@@ -239,34 +244,102 @@ class Side:
     """Same observations ⇒ same actions (a deterministic scenario then needs one episode)."""
 
 
+SB3_ALGORITHMS = ("PPO", "A2C", "SAC", "TD3", "DDPG")
+"""Algorithms whose ``.zip`` loads here (continuous ``Box(-1, 1, (2,))`` actions)."""
+
+
+def _sb3_class(policy_class: Any, sb3: Any, label: str) -> Any:
+    """The SB3 algorithm class that loads a model with this policy class (SAC, TD3 — also
+    DDPG's —, otherwise PPO, which also runs A2C's actor-critic policies)."""
+    module = getattr(policy_class, "__module__", "") or ""
+    name = getattr(policy_class, "__name__", repr(policy_class))
+    if ".sac." in module:
+        return sb3.SAC
+    if ".td3." in module or ".ddpg." in module:
+        return sb3.TD3
+    if ".ppo." in module or ".a2c." in module or module == "stable_baselines3.common.policies":
+        return sb3.PPO
+    parts = module.split(".")
+    algo = (f"a {parts[1].upper()}" if len(parts) > 2 and parts[0] == "stable_baselines3"
+            else "another kind of")
+    raise ValueError(f"{label!r} is {algo} model (policy {module}.{name}): "
+                     f"allowed one of {', '.join(SB3_ALGORITHMS)} (continuous actions)")
+
+
+def _policy_file(path: str | Path) -> Path:
+    """``path`` as a Path if it is a file; else ValueError saying what it is instead."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{str(path)!r} is a folder: allowed the path of an SB3 .zip or an "
+                         "exported .npz (a run folder holds best.zip and last.zip)")
+    if not path.is_file():
+        raise ValueError(f"{str(path)!r}: no such file; allowed a policy name or the path of "
+                         "an SB3 .zip or an exported .npz")
+    return path
+
+
+def load_exported(path: str | Path) -> Any:
+    """An exported NumPy policy (``hunting_env.mlp_policy.MLPPolicy``); a missing, damaged or
+    foreign ``.npz`` raises ``ValueError`` naming the file."""
+    from hunting_env.mlp_policy import MLPPolicy
+
+    path = _policy_file(path)
+    try:
+        return MLPPolicy.load(path)
+    except ValueError:
+        raise
+    except Exception as exc:  # a damaged archive fails anywhere in zipfile, NumPy or json
+        raise ValueError(f"{str(path)!r} is not a readable exported policy (truncated, or not "
+                         f"written by MLPPolicy.save()): {type(exc).__name__}: {exc}") from None
+
+
 def load_sb3(path: str | Path) -> Any:
     """Load a Stable-Baselines3 model from a ``.zip``, choosing the algorithm by its policy
-    class (SAC, TD3; otherwise PPO, which also runs A2C's actor-critic policies)."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"{str(path)!r} is not a file: allowed a policy name or the path of an "
-                         "SB3 .zip")
+    class (:data:`SB3_ALGORITHMS`). A missing file, a file that is not an SB3 model (truncated,
+    another zip) or a model of another algorithm (DQN, ...) raises ``ValueError`` naming the
+    file; without stable-baselines3, a ``MissingExtraError`` naming the install command."""
+    path = _policy_file(path)
+    sb3 = require("stable_baselines3", f"loading the policy {str(path)!r}")
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    what = (f"{str(path)!r} is not a readable Stable-Baselines3 model (truncated, or not "
+            "written by model.save())")
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"{what}: it is not a zip archive")
     try:
-        from stable_baselines3 import PPO, SAC, TD3
-        from stable_baselines3.common.save_util import load_from_zip_file
-    except ImportError:  # pragma: no cover - depends on the installation
-        raise ImportError("loading .zip policies needs stable-baselines3: "
-                          "pip install 'hunting-env[train]'") from None
-    data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
-    module = getattr((data or {}).get("policy_class"), "__module__", "")
-    cls = SAC if ".sac." in module else TD3 if ".td3." in module else PPO
-    return cls.load(path, device="cpu")
+        data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
+    except Exception as exc:  # a damaged file fails anywhere in zipfile, json or torch
+        raise ValueError(f"{what}: {type(exc).__name__}: {exc}") from None
+    if not isinstance(data, dict) or "policy_class" not in data:
+        raise ValueError(f"{what}: it has no 'data' entry naming a policy class")
+    cls = _sb3_class(data["policy_class"], sb3, str(path))
+    try:
+        return cls.load(path, device="cpu")
+    except Exception as exc:
+        raise ValueError(f"{str(path)!r} could not be loaded as {cls.__name__}: "
+                         f"{type(exc).__name__}: {exc}") from None
 
 
 def _check_spaces(model: Any, size: int, who: str, label: str) -> None:
     obs_space, act_space = getattr(model, "observation_space", None), getattr(model,
                                                                             "action_space", None)
-    if obs_space is not None and tuple(obs_space.shape) != (size,):
+    if obs_space is not None and tuple(obs_space.shape or ()) != (size,):
         raise ValueError(f"{who} policy {label!r} takes observations of shape {obs_space.shape}; "
                          f"this configuration's {who} observations have shape ({size},)")
-    if act_space is not None and tuple(act_space.shape) != (2,):
-        raise ValueError(f"{who} policy {label!r} has actions of shape {act_space.shape}; "
-                         "expected (2,)")
+    if act_space is not None and (type(act_space).__name__ != "Box"
+                                  or tuple(act_space.shape) != (2,)):
+        raise ValueError(f"{who} policy {label!r} has actions {act_space}: allowed Box(-1, 1, "
+                         "(2,)), a velocity command")
+
+
+def _is_policy_file(spec: Any) -> bool:
+    """A policy file by its suffix: an SB3 ``.zip`` or an exported ``.npz``."""
+    return isinstance(spec, (str, Path)) and str(spec).endswith((".zip", ".npz"))
+
+
+def _looks_like_path(spec: Any) -> bool:
+    return isinstance(spec, Path) or (isinstance(spec, str) and (
+        "/" in spec or os.sep in spec or Path(spec).exists()))
 
 
 def _resolve_policy(spec: Any, label: str | None, obs_dim: int, who: str) -> Side | None:
@@ -275,20 +348,18 @@ def _resolve_policy(spec: Any, label: str | None, obs_dim: int, who: str) -> Sid
     ``obs_dim``) or a predictor object; None otherwise."""
     if spec == "random":
         return Side(label or spec, make_policy=RandomPolicy, deterministic=False)
-    if isinstance(spec, (str, Path)) and str(spec).endswith(".zip"):
-        model = load_sb3(spec)
-        _check_spaces(model, obs_dim, who, str(spec))
-        return Side(label or Path(spec).stem, make_policy=lambda _seed: model,
-                    robot_action=_robot_action(model, who))
     if isinstance(spec, (str, Path)) and str(spec).endswith(".npz"):
-        from hunting_env.mlp_policy import MLPPolicy
-
-        mlp = MLPPolicy.load(spec)
+        mlp = load_exported(spec)
         if mlp.side != who:
             raise ValueError(f"{who} policy {str(spec)!r} was exported for the {mlp.side} side")
         _check_spaces(mlp, obs_dim, who, str(spec))
         return Side(label or Path(spec).stem, make_policy=lambda _seed: mlp,
                     robot_action=_robot_action(mlp, who))
+    if _is_policy_file(spec) or _looks_like_path(spec):
+        model = load_sb3(spec)
+        _check_spaces(model, obs_dim, who, str(spec))
+        return Side(label or Path(spec).stem, make_policy=lambda _seed: model,
+                    robot_action=_robot_action(model, who))
     if not isinstance(spec, (str, Path)) and is_predictor(spec):
         return Side(label or type(spec).__name__, make_policy=lambda _seed: spec,
                     robot_action=_robot_action(spec, who))
@@ -310,7 +381,8 @@ def resolve_predator(spec: Any, cfg: HuntingConfig, label: str | None = None) ->
                                                                   cfg.obs_obstacles)), "robot")
     if side is None:
         raise ValueError(f"predator {spec!r} is invalid: allowed one of {sorted(PREDATORS)}, the "
-                         "path of an SB3 .zip or an exported .npz, or an object with predict()")
+                         "path of an SB3 .zip or an exported .npz (optionally LABEL=PATH), "
+                         "or an object with predict()")
     return side
 
 
@@ -322,7 +394,8 @@ def resolve_prey(spec: Any, cfg: HuntingConfig, label: str | None = None) -> Sid
                                                                  cfg.obs_obstacles)), "prey")
     if side is None:
         raise ValueError(f"prey {spec!r} is invalid: allowed one of {sorted(PREY)}, the path of "
-                         "an SB3 .zip or an exported .npz, or an object with predict()")
+                         "an SB3 .zip or an exported .npz (optionally LABEL=PATH), or an "
+                         "object with predict()")
     return side
 
 
@@ -332,12 +405,58 @@ def _check_scenario(name: Any) -> str:
     return name
 
 
+def split_label(spec: Any) -> tuple[str | None, Any]:
+    """``"LABEL=SPEC"`` → ``(LABEL, SPEC)``; anything else → ``(None, spec)``.
+
+    The part before the first ``=`` is a label only if it is not empty and holds no path
+    separator, and the whole string is not itself an existing file (so a path with ``=`` in a
+    folder name still works).
+    """
+    if not isinstance(spec, str) or "=" not in spec or Path(spec).is_file():
+        return None, spec
+    label, _, rest = spec.partition("=")
+    if not label or "/" in label or os.sep in label:
+        return None, spec
+    if not rest:
+        raise ValueError(f"{spec!r} is invalid: allowed LABEL=NAME or LABEL=PATH.zip (nothing "
+                         "after '=')")
+    return label, rest
+
+
 def _labelled(specs: Any) -> list[tuple[str | None, Any]]:
     if isinstance(specs, (str, Path)) or is_predictor(specs):
         specs = [specs]
     if isinstance(specs, Mapping):
         return [(str(k), v) for k, v in specs.items()]
-    return [(None, s) for s in specs]
+    return [split_label(s) for s in specs]
+
+
+def default_labels(items: Sequence[tuple[str | None, Any]]) -> list[str]:
+    """A label per ``(label, spec)``: the explicit label; a name as itself; a predictor by its
+    class name; a ``.zip`` by its file name without the suffix, lengthened by its folders
+    (``a/best``, ``run1/a/best``) while another label is the same — so ``runs/a/best.zip`` and
+    ``runs/b/best.zip`` come out as ``a/best`` and ``b/best``."""
+    labels: list[str] = []
+    parts: dict[int, tuple[str, ...]] = {}
+    for k, (label, spec) in enumerate(items):
+        if label is not None:
+            labels.append(label)
+        elif _is_policy_file(spec):
+            parts[k] = Path(os.path.abspath(spec)).with_suffix("").parts[1:]  # no root
+            labels.append(parts[k][-1])
+        elif isinstance(spec, (str, Path)):
+            labels.append(str(spec))
+        else:
+            labels.append(type(spec).__name__)
+    depth = dict.fromkeys(parts, 1)
+    while True:
+        count = Counter(labels)
+        grow = [k for k in parts if count[labels[k]] > 1 and depth[k] < len(parts[k])]
+        if not grow:
+            return labels
+        for k in grow:
+            depth[k] += 1
+            labels[k] = "/".join(parts[k][-depth[k]:])
 
 
 # -- running -----------------------------------------------------------------------------------
@@ -438,29 +557,77 @@ def scenario_config(scenario: str, base: HuntingConfig | None = None,
     return base.replace(**SCENARIOS[_check_scenario(scenario)], **extra)
 
 
-def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
-             scenarios: Sequence[str] | None = None, episodes: int = DEFAULT_EPISODES,
-             seed: int = 0, out: str | Path | None = DEFAULT_OUT, max_cycles: int | None = None,
-             gif: bool = True, plots: bool = True, progress: bool | None = None,
-             config: HuntingConfig | None = None, confidence: float = CONFIDENCE,
-             echo: bool = False) -> dict[str, Any]:
-    """Evaluate every predator × prey × scenario combination; write the report to ``out``.
+OUTPUT_FILES = ("results.json", "results.csv", "episodes.csv", "comparison.png",
+                "trajectories.png", "episode.gif")
+"""What ``evaluate`` writes into its output folder (the figures and the GIF unless skipped)."""
 
-    ``predators`` / ``prey``: names, ``.zip`` paths or predictors (or ``{label: spec}``);
-    with neither ``prey`` nor ``scenarios`` the cells of ``DEFAULT_CELLS`` run (each scenario
-    with its own prey; a cell whose N a policy was not trained for is skipped), with one of
-    them the other defaults to ``DEFAULT_PREY`` / ``DEFAULT_SCENARIOS`` (every combination);
-    ``episodes`` per combination (a deterministic combination on the paper scenario runs one);
-    ``config``: the base HuntingConfig the scenarios override; ``out=None`` writes nothing;
-    ``progress``: a tqdm bar (None = only on a terminal); ``echo``: print the table.
-    Returns the content of ``results.json`` (``settings``, ``timing``, ``results``, ``files``;
-    NaN where the file has null).
-    """
+
+@dataclass
+class Plan:
+    """An evaluation resolved and checked, ready to run (:func:`prepare_evaluation`)."""
+
+    predators: list[Side]
+    prey: list[Side]
+    scenarios: list[str]
+    configs: dict[str, HuntingConfig]
+    """Scenario name → its HuntingConfig (before the predator/prey of a combination)."""
+    episodes: int
+    seed: int
+    out: Path | None
+    gif: bool
+    plots: bool
+    confidence: float
+    cells: dict[str, tuple[str, ...]] | None = None
+    """The default cells (scenario → prey labels it runs), or None: every combination."""
+
+
+def check_out(out: str | Path) -> Path:
+    """The output folder, created if missing and proven writable (a probe file is created and
+    removed), else ``ValueError`` saying why — so a bad ``out`` fails before any episode."""
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"output folder {str(path)!r} is a file: allowed a folder (created if "
+                         "missing)")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as exc:
+        raise ValueError(f"output folder {str(path)!r} cannot be written "
+                         f"({exc.strerror or exc}): allowed a writable folder") from None
+    for name in OUTPUT_FILES:
+        if (path / name).is_dir():
+            raise ValueError(f"output folder {str(path)!r} holds a folder {name!r} where the "
+                             "file goes: allowed another folder, or remove it")
+    return path
+
+
+def _check_seed(seed: Any) -> int:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed={seed!r} is invalid: allowed an integer >= 0 (episode b is "
+                         "seeded seed + b)")
+    return int(seed)
+
+
+def prepare_evaluation(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
+                       scenarios: Sequence[str] | None = None,
+                       episodes: int = DEFAULT_EPISODES, seed: int = 0,
+                       out: str | Path | None = DEFAULT_OUT, max_cycles: int | None = None,
+                       gif: bool = True, plots: bool = True, config: HuntingConfig | None = None,
+                       confidence: float = CONFIDENCE) -> Plan:
+    """Resolve and check everything :func:`evaluate` needs before any episode runs: names,
+    ``.zip`` policies (loaded, their spaces checked), labels, configs, the output folder
+    (created and probed) and the optional packages the figures and the GIF need. Raises
+    ``ValueError`` / ``TypeError`` (bad input) or ``MissingExtraError`` (an extra to install).
+    Arguments as for :func:`evaluate`."""
     base = config if config is not None else HuntingConfig()
     if not isinstance(base, HuntingConfig):
         raise TypeError(f"config must be a HuntingConfig or None, got {type(base).__name__}")
-    if not (isinstance(episodes, (int, np.integer)) and episodes >= 1):
+    if isinstance(episodes, bool) or not (isinstance(episodes, (int, np.integer))
+                                          and episodes >= 1):
         raise ValueError(f"episodes={episodes!r} is invalid: allowed an integer >= 1")
+    seed = _check_seed(seed)
+    _z(confidence)
     cells = DEFAULT_CELLS if prey is None and scenarios is None else None
     prey = list(dict.fromkeys(q for qs in DEFAULT_CELLS.values() for q in qs)
                 if cells else DEFAULT_PREY) if prey is None else prey
@@ -470,30 +637,94 @@ def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
     scenarios = [_check_scenario(s) for s in scenarios]
     cfgs = {s: scenario_config(s, base, max_cycles) for s in scenarios}
     any_cfg = cfgs[scenarios[0]] if scenarios else base
-    preds = [resolve_predator(s, any_cfg, lab) for lab, s in _labelled(predators)]
-    preys = [resolve_prey(s, any_cfg, lab) for lab, s in _labelled(prey)]
-    for who, sides in (("predator", preds), ("prey", preys)):
-        labels = [x.label for x in sides]
+    sides: dict[str, list[Side]] = {}
+    for who, specs, resolve in (("predator", predators, resolve_predator),
+                                ("prey", prey, resolve_prey)):
+        items = _labelled(specs)
+        labels = default_labels(items)
         if len(set(labels)) != len(labels):
-            raise ValueError(f"{who} labels {labels} repeat: pass each once, or a {{label: spec}} "
-                             "mapping to name them apart")
-    if not (preds and preys and scenarios):
+            raise ValueError(f"{who} labels {labels} repeat: pass each once, or name them apart "
+                             "with LABEL=PATH (a {label: spec} mapping from Python)")
+        sides[who] = [resolve(s, any_cfg, lab) for lab, (_, s) in zip(labels, items,
+                                                                       strict=True)]
+    if not (sides["predator"] and sides["prey"] and scenarios):
         raise ValueError("nothing to evaluate: give at least one predator, prey and scenario")
+    path = None
+    if out is not None:
+        if plots:
+            _check_extra(("matplotlib",), "writing comparison.png and trajectories.png",
+                         "--no-plots (plots=False)")
+        if gif:
+            _check_extra(("imageio", "PIL"), "writing episode.gif", "--no-gif (gif=False)")
+        path = check_out(out)
+    return Plan(sides["predator"], sides["prey"], scenarios, cfgs, int(episodes), seed, path,
+                bool(gif), bool(plots), float(confidence), cells)
+
+
+def _check_extra(modules: Sequence[str], what: str, skip: str) -> None:
+    try:
+        check_installed(modules, what)
+    except MissingExtraError as exc:
+        raise MissingExtraError(f"{exc}; or skip it with {skip}", name=exc.name) from None
+
+
+def _progress(items: Sequence[Any], enabled: bool | None) -> Any:
+    """A tqdm bar over ``items`` when tqdm is installed (None = only on a terminal), else the
+    items themselves: the bar is a convenience, not a dependency."""
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        return items
+    return tqdm(items, desc="evaluate", unit="combo", file=sys.stderr,
+                disable=None if enabled is None else not enabled)
+
+
+def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
+             scenarios: Sequence[str] | None = None, episodes: int = DEFAULT_EPISODES,
+             seed: int = 0, out: str | Path | None = DEFAULT_OUT, max_cycles: int | None = None,
+             gif: bool = True, plots: bool = True, progress: bool | None = None,
+             config: HuntingConfig | None = None, confidence: float = CONFIDENCE,
+             echo: bool = False) -> dict[str, Any]:
+    """Evaluate every predator × prey × scenario combination; write the report to ``out``.
+
+    ``predators`` / ``prey``: names, ``.zip`` paths or predictors, each optionally
+    ``"LABEL=SPEC"`` (or a ``{label: spec}`` mapping); two ``.zip`` files with one file name get
+    labels from their folders (:func:`default_labels`); with neither ``prey`` nor
+    ``scenarios`` the cells of ``DEFAULT_CELLS`` run (each scenario with its own prey; a cell
+    whose N a policy was not trained for is skipped), with one of them the other defaults to
+    ``DEFAULT_PREY`` / ``DEFAULT_SCENARIOS`` (every combination); ``episodes`` per combination (a
+    deterministic combination on the paper scenario runs one); ``seed``: episode b is seeded
+    ``seed + b``; ``config``: the base HuntingConfig the scenarios override; ``out=None``
+    writes nothing; ``progress``: a tqdm bar if tqdm is installed (None = only on a terminal);
+    ``echo``: print the table. Every input is checked before the first episode
+    (:func:`prepare_evaluation`). Returns the content of ``results.json`` (``settings``,
+    ``timing``, ``results``, ``files``; NaN where the file has null).
+    """
+    plan = prepare_evaluation(predators, prey, scenarios, episodes, seed, out, max_cycles, gif,
+                              plots, config, confidence)
+    return run_evaluation(plan, progress, echo)
+
+
+def run_evaluation(plan: Plan, progress: bool | None = None, echo: bool = False
+                   ) -> dict[str, Any]:
+    """Run a :class:`Plan` (:func:`evaluate` without the checks, which the plan has passed)."""
+    preds, preys, scenarios, cfgs = plan.predators, plan.prey, plan.scenarios, plan.configs
+    episodes, seed, confidence = plan.episodes, plan.seed, plan.confidence
+    any_cfg = cfgs[scenarios[0]]
+    cells = plan.cells
     combos = [(p, q, s) for s in scenarios for p in preds for q in preys
               if cells is None or (q.label in cells[s] and _fits(p, cfgs[s], "robot")
                                    and _fits(q, cfgs[s], "prey"))]
-
-    from tqdm.auto import tqdm
 
     rows: list[dict[str, Any]] = []
     episode_rows: list[dict[str, Any]] = []
     trajs: dict[tuple[str, str, str], Trajectory] = {}
     env_steps = 0
     t0 = time.perf_counter()
-    bar = tqdm(combos, desc="evaluate", unit="combo", disable=None if progress is None
-               else not progress, file=sys.stderr)
+    bar = _progress(combos, progress)
     for pred, pr, scen in bar:
-        bar.set_postfix_str(f"{pred.label} × {pr.label} × {scen}", refresh=False)
+        if hasattr(bar, "set_postfix_str"):
+            bar.set_postfix_str(f"{pred.label} × {pr.label} × {scen}", refresh=False)
         cfg = cfgs[scen]
         if pred.controller is not None:
             cfg = cfg.replace(controller=pred.controller)
@@ -516,7 +747,8 @@ def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
         episode_rows += [{"predator": pred.label, "prey": pr.label, "scenario": scen, **r,
                           "time_to_l0": ";".join(f"{t:.2f}" for t in r["time_to_l0"])}
                          for r in batch.records]
-    bar.close()
+    if hasattr(bar, "close"):
+        bar.close()
     wall = time.perf_counter() - t0
     n_eps = sum(r["episodes"] for r in rows)
     report: dict[str, Any] = {
@@ -531,10 +763,11 @@ def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
     }
     if echo:
         print(markdown_table(rows))
-    if out is not None:
-        report["files"] = write_report(report, episode_rows, trajs, Path(out), gif, plots)
+    if plan.out is not None:
+        report["files"] = write_report(report, episode_rows, trajs, plan.out, plan.gif,
+                                       plan.plots)
         report["timing"]["total_wall_s"] = time.perf_counter() - t0
-        _write_json(report, Path(out) / "results.json")
+        _write_json(report, plan.out / "results.json")
     return report
 
 
@@ -627,8 +860,9 @@ def plot_comparison(rows: Sequence[Mapping[str, Any]], confidence: float = CONFI
                 val = np.array([np.nan if g is None else g[key] for g in got], dtype=float)
                 lo = np.array([np.nan if g is None else g[lo_key] for g in got], dtype=float)
                 hi = np.array([np.nan if g is None else g[hi_key] for g in got], dtype=float)
-                err = np.stack((np.where(np.isfinite(lo), val - lo, 0.0),
-                                np.where(np.isfinite(hi), hi - val, 0.0)))
+                # ≥ 0: a bootstrap interval of equal values can sit an ulp off the mean
+                err = np.stack((np.where(np.isfinite(lo), np.maximum(val - lo, 0.0), 0.0),
+                                np.where(np.isfinite(hi), np.maximum(hi - val, 0.0), 0.0)))
                 ok = np.isfinite(val)  # no bar where undefined (e.g. never enclosed)
                 ax.bar((x + (j - (len(preds) - 1) / 2) * width)[ok], val[ok], width,
                        yerr=err[:, ok], capsize=2, label=p if (r, c) == (0, 0) else None,
@@ -691,12 +925,30 @@ def _with_ci(r: Mapping[str, Any], key: str, spec: str, lo: str | None = None,
     return s
 
 
+TABLE_COLUMNS: dict[str, str] = {
+    "n": "episodes run (1 for a deterministic combination on the paper scenario)",
+    "enclosed": "fraction of episodes enclosed (and held) before max_cycles [Wilson 95% CI]",
+    "touched prey": "fraction of episodes in which a robot touched the prey (capture by "
+                    "contact; not robot–robot contact) [Wilson 95% CI]",
+    "time to enclose s": "mean over the enclosed episodes only [bootstrap 95% CI] "
+                         "(median in parentheses)",
+    "min sep m": "each episode's smallest robot–robot centre distance: mean (worst); contact "
+                 "below 2d = 0.6 m",
+    "robot–robot contacts": "contact onsets per episode, mean (% of episodes with any)",
+    "obstacle contacts": "robot–obstacle contact onsets per episode, mean (% of episodes with "
+                         "any)",
+    "obstacle clearance m": "each episode's smallest robot-centre to obstacle-surface distance: "
+                            "mean (worst); contact below d = 0.3 m; — without obstacles",
+    "path m": "mean path length of a robot",
+}
+"""Header of each column of :func:`markdown_table` → what it means (printed under the table)."""
+
+
 def markdown_table(rows: Sequence[Mapping[str, Any]]) -> str:
-    """The results as a GitHub-flavoured markdown table (95% intervals in brackets)."""
-    head = ("| predator | prey | scenario | n | enclosed | contact | time to enclose s "
-            "(median) | min sep m (worst) | robot coll/ep (eps with any) | obstacle coll/ep "
-            "(eps with any) | min clearance m (worst) | path m |")
-    lines = [head, "|" + "---|" * 12]
+    """The results as a GitHub-flavoured markdown table (95% intervals in brackets; the
+    columns are explained in :data:`TABLE_COLUMNS`)."""
+    head = "| predator | prey | scenario | " + " | ".join(TABLE_COLUMNS) + " |"
+    lines = [head, "|" + "---|" * (3 + len(TABLE_COLUMNS))]
     for r in rows:
         tte = _with_ci(r, "time_to_enclose_mean", ".1f")
         if tte != "—":
@@ -717,22 +969,41 @@ def markdown_table(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def table_notes() -> str:
+    """What each column of :func:`markdown_table` means, one line each."""
+    return "\n".join(f"- {head}: {meaning}" for head, meaning in TABLE_COLUMNS.items())
+
+
 # -- command line ------------------------------------------------------------------------------
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a refusal is one line (the message), not the whole usage block."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="hunting-env evaluate",
         description="Evaluate predator policies × prey policies × scenarios with 95% confidence\n"
                     "intervals; writes results.json, results.csv, episodes.csv, comparison.png,\n"
-                    "trajectories.png and episode.gif into --out (and the table to stdout).",
+                    "trajectories.png and episode.gif into --out (and the table to stdout).\n"
+                    "Every argument, policy file and the output folder are checked before the\n"
+                    "first episode runs.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="predators: " + ", ".join(PREDATORS) + ", an SB3 .zip or an exported .npz\n"
                "prey:      " + ", ".join(PREY) + ", an SB3 .zip or an exported .npz\n"
                "scenarios: " + ", ".join(SCENARIOS) + "\n"
                "default cells (scenario: prey, against every default predator):\n"
-               + "\n".join(f"  {s}: {' '.join(q)}" for s, q in DEFAULT_CELLS.items()))
+               + "\n".join(f"  {s}: {' '.join(q)}" for s, q in DEFAULT_CELLS.items()) + "\n"
+               "labels:    LABEL=NAME or LABEL=PATH names a policy in the results; two policy\n"
+               "           files with the same name are told apart by their folders (a/best,\n"
+               "           b/best)\n\n"
+               "table columns:\n" + table_notes())
     p.add_argument("--predators", nargs="+", default=list(DEFAULT_PREDATORS),
-                   metavar="NAME|ZIP|NPZ", help="predator policies (default: %(default)s)")
-    p.add_argument("--prey", nargs="+", default=None, metavar="NAME|ZIP|NPZ",
+                   metavar="[LABEL=]NAME|ZIP|NPZ",
+                   help="predator policies (default: %(default)s)")
+    p.add_argument("--prey", nargs="+", default=None, metavar="[LABEL=]NAME|ZIP|NPZ",
                    help="prey policies (default: with --scenarios, " + " ".join(DEFAULT_PREY)
                    + "; without, the default cells below)")
     p.add_argument("--scenarios", nargs="+", default=None, metavar="NAME",
@@ -741,10 +1012,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=int, default=DEFAULT_EPISODES, metavar="N",
                    help="episodes per combination (a deterministic combination on the paper "
                         "scenario runs 1; default: %(default)s)")
-    p.add_argument("--seed", type=int, default=0, help="episode b is seeded SEED + b "
+    p.add_argument("--seed", type=int, default=0, help="episode b is seeded SEED + b, SEED >= 0 "
                    "(default: %(default)s)")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
-                   help="output folder (default: %(default)s)")
+                   help="output folder, created if missing (default: %(default)s)")
     p.add_argument("--max-cycles", type=int, default=None, metavar="N",
                    help=f"episode truncation in steps (default: {HuntingConfig().max_cycles})")
     p.add_argument("--no-gif", action="store_true", help="skip episode.gif")
@@ -754,20 +1025,26 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``hunting-env evaluate [options]``: run, print the table, write the folder."""
+    """``hunting-env evaluate [options]``: check everything, run, print the table, write the
+    folder. A refused input (a bad name, a damaged or foreign .zip, an unwritable --out, a
+    missing extra) prints one line and returns 2 before any episode runs."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error(f"--episodes={args.episodes} is invalid: allowed an integer >= 1")
-    if args.max_cycles is not None and args.max_cycles < 1:
-        parser.error(f"--max-cycles={args.max_cycles} is invalid: allowed an integer >= 1")
+    for flag, value in (("--episodes", args.episodes), ("--max-cycles", args.max_cycles)):
+        if value is not None and value < 1:
+            parser.error(f"{flag}={value} is invalid: allowed an integer >= 1")
+    if args.seed < 0:
+        parser.error(f"--seed={args.seed} is invalid: allowed an integer >= 0")
     try:
-        report = evaluate(args.predators, args.prey, args.scenarios, args.episodes, args.seed,
-                          args.out, args.max_cycles, gif=not args.no_gif,
-                          plots=not args.no_plots, progress=False if args.no_progress else None)
-    except ValueError as exc:
-        parser.error(str(exc))
+        plan = prepare_evaluation(args.predators, args.prey, args.scenarios, args.episodes,
+                                  args.seed, args.out, args.max_cycles, gif=not args.no_gif,
+                                  plots=not args.no_plots)
+    except (MissingExtraError, ValueError, TypeError) as exc:
+        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+        return 2
+    report = run_evaluation(plan, progress=False if args.no_progress else None)
     print(markdown_table(report["results"]))
+    print("\n" + table_notes())
     t = report["timing"]
     print(f"\n{t['episodes']} episodes in {t['wall_s']:.1f} s: {t['episodes_per_s']:.1f} "
           f"episodes/s, {t['env_steps_per_s']:.0f} world-steps/s "

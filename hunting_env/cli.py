@@ -2,12 +2,17 @@
 
 Each sub-command lives with the code it runs and is imported only when called (``evaluate``
 from ``baselines``, ``train`` from ``train``: the one place this package reaches them, lazily).
+A sub-command that needs an optional extra which is not installed (``train`` without
+stable-baselines3, say) stops with one line naming the install command (exit status 2), not a
+traceback.
 """
 
 from __future__ import annotations
 
 import importlib
 import sys
+
+from .extras import MissingExtraError, hint
 
 COMMANDS = {
     "evaluate": ("baselines.evaluate", "evaluate policies × prey × scenarios (the main job)"),
@@ -33,8 +38,17 @@ def main(argv: list[str] | None = None) -> int:
     if name not in COMMANDS:
         print(f"hunting-env: unknown command {name!r}\n\n{_usage()}", file=sys.stderr)
         return 2
-    module = importlib.import_module(COMMANDS[name][0])
-    return int(module.main(rest) or 0)
+    try:
+        module = importlib.import_module(COMMANDS[name][0])
+        return int(module.main(rest) or 0)
+    except ImportError as exc:
+        line = hint(exc, f"hunting-env {name}")
+        if line is None:
+            raise
+        if isinstance(exc, MissingExtraError):  # its message names the feature, not the command
+            line = f"hunting-env {name}: {line}"
+        print(line, file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

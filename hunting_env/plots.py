@@ -27,6 +27,7 @@ import numpy as np
 
 from .core.rollout import Trajectory
 from .core.state import MODE_AVOIDANCE, MODE_FORMATION, MODE_NAMES, MODE_OBSTACLE
+from .extras import require
 
 if TYPE_CHECKING:  # pragma: no cover - typing only
     from matplotlib.axes import Axes
@@ -41,13 +42,7 @@ _MODE_MARKERS = {MODE_OBSTACLE: "s", MODE_AVOIDANCE: "x", MODE_FORMATION: "o"}
 
 def _pyplot() -> Any:
     """``matplotlib.pyplot`` on a non-interactive backend, or a clear ImportError."""
-    try:
-        import matplotlib
-    except ImportError as exc:  # pragma: no cover - depends on the installation
-        raise ImportError(
-            "hunting_env.plots needs matplotlib: pip install 'hunting-env[render]' "
-            "(or pip install matplotlib)"
-        ) from exc
+    matplotlib = require("matplotlib", "hunting_env.plots")
     if matplotlib.get_backend().lower() not in ("agg", "pdf", "svg", "ps", "cairo"):
         # Figures are written to files; never open windows (works headless and in tests).
         matplotlib.use("Agg", force=True)

@@ -54,6 +54,7 @@ from .core.geometry import unit, wrap_angle
 from .core.prey import prey_heading_command
 from .core.rollout import Snapshot, Trajectory
 from .core.state import MODE_NAMES, WorldState
+from .extras import install_command
 
 Colour = tuple[int, int, int]
 
@@ -702,8 +703,8 @@ def _human_pygame():
         import pygame
     except ImportError:
         raise RuntimeError(
-            "render_mode='human' needs pygame: pip install pygame-ce (or "
-            "pip install 'hunting-env[render]'); or use render_mode='rgb_array'.") from None
+            "render_mode='human' needs pygame-ce (the [render] extra): "
+            f"{install_command('render')}; or use render_mode='rgb_array'.") from None
     return pygame
 
 
@@ -766,8 +767,8 @@ def save_video(frames: Sequence[np.ndarray], path: str | os.PathLike, fps: float
     try:
         import imageio.v3 as iio
     except ImportError:
-        raise RuntimeError("save_video needs imageio: pip install imageio "
-                           "(or pip install 'hunting-env[render]')") from None
+        raise RuntimeError("save_video needs imageio (the [render] extra): "
+                           f"{install_command('render')}") from None
     if suffix == ".mp4":
         try:
             import imageio_ffmpeg  # noqa: F401

@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -174,18 +175,14 @@ def test_bad_names_raise_listing_allowed(tmp_path):
         ev.evaluate(prey=["wolf"], out=None)
     with pytest.raises(ValueError, match="allowed one of .*random-free"):
         ev.evaluate(scenarios=["forest"], out=None)
-    with pytest.raises(ValueError, match="not a file"):
+    with pytest.raises(ValueError, match="no such file"):
         ev.evaluate(predators=[str(tmp_path / "missing.zip")], out=None)
 
 
-def test_cli_bad_name_exits_2_with_message(capsys):
-    from hunting_env.cli import main
-
-    with pytest.raises(SystemExit) as exc:
-        main(["evaluate", "--prey", "wolf", "--out", "unused"])
-    assert exc.value.code == 2
-    err = capsys.readouterr().err
-    assert "wolf" in err and "apollonius" in err
+def test_cli_bad_name_exits_2_with_message(capsys, no_episodes):
+    rc, err = _cli(["--prey", "wolf", "--out", "unused"], capsys)
+    assert rc == 2
+    assert "wolf" in _one_line(err) and "apollonius" in err
 
 
 def test_cli_runs_and_prints_table(tmp_path, capsys):
@@ -223,3 +220,232 @@ def test_sb3_zip_policies(tmp_path):
     assert row["path_length_mean"] > 0
     with pytest.raises(ValueError, match=r"shape \(\d+,\)"):
         ev.evaluate(predators=[str(tmp_path / "bad.zip")], scenarios=["paper"], out=None)
+
+
+
+# -- refusals: one line, before any episode -------------------------------------------------------
+@pytest.fixture
+def no_episodes(monkeypatch):
+    """Fail the test if an episode runs: every refusal below must come before the first."""
+    def boom(*args, **kwargs):
+        raise AssertionError("an episode ran before the input was refused")
+
+    monkeypatch.setattr(ev, "run_batch", boom)
+
+
+def _cli(argv, capsys) -> tuple[int, str]:
+    from hunting_env.cli import main
+
+    try:
+        rc = main(["evaluate", "--no-progress", *argv])
+    except SystemExit as exc:  # argparse's own refusals
+        rc = exc.code
+    err = capsys.readouterr().err
+    return rc, err
+
+
+def _one_line(err: str) -> str:
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err  # one clear line, no traceback
+    assert "Traceback" not in err
+    return lines[0]
+
+
+@pytest.fixture
+def bad_files(tmp_path):
+    shipped = Path(ev.__file__).parent / "policies" / "predators_ppo.zip"
+    data = shipped.read_bytes()
+    (tmp_path / "truncated.zip").write_bytes(data[: len(data) // 2])
+    (tmp_path / "tail_cut.zip").write_bytes(data[: len(data) - 100])
+    (tmp_path / "noise.zip").write_bytes(bytes(range(256)) * 4)
+    import zipfile
+
+    with zipfile.ZipFile(tmp_path / "other.zip", "w") as z:
+        z.writestr("readme.txt", "not a model")
+    (tmp_path / "afile").write_text("x")
+    return tmp_path
+
+
+@pytest.mark.parametrize("name", ["truncated.zip", "tail_cut.zip", "noise.zip", "other.zip"])
+def test_damaged_or_foreign_zip_is_refused_in_one_line(name, bad_files, no_episodes, capsys):
+    pytest.importorskip("stable_baselines3")
+    for side in ("--predators", "--prey"):
+        rc, err = _cli([side, str(bad_files / name), "--out", str(bad_files / "out")], capsys)
+        line = _one_line(err)
+        assert rc == 2 and name in line and "not a readable Stable-Baselines3 model" in line
+    assert not (bad_files / "out").exists()  # refused before the output folder was made
+
+
+def test_wrong_algorithm_zip_is_refused(tmp_path, no_episodes, capsys):
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    from stable_baselines3 import DQN
+
+    DQN("MlpPolicy", gym.make("CartPole-v1"), buffer_size=64, learning_starts=0,
+        device="cpu").save(tmp_path / "dqn")
+    rc, err = _cli(["--predators", str(tmp_path / "dqn.zip"), "--out", str(tmp_path / "o")],
+                   capsys)
+    line = _one_line(err)
+    assert rc == 2 and "DQN" in line and "PPO" in line and "SAC" in line
+
+
+def test_missing_policy_paths_are_refused(tmp_path, no_episodes, capsys):
+    for spec, words in ((tmp_path / "nope.zip", "no such file"),
+                        (tmp_path / "runs" / "best", "no such file"),
+                        (tmp_path, "is a folder")):
+        rc, err = _cli(["--predators", str(spec), "--out", str(tmp_path / "o")], capsys)
+        line = _one_line(err)
+        assert rc == 2 and words in line and str(spec) in line
+
+
+def test_unusable_out_is_refused_before_any_episode(bad_files, no_episodes, capsys, monkeypatch):
+    args = ["--predators", "pure", "--prey", "turn", "--scenarios", "paper"]
+    rc, err = _cli([*args, "--out", str(bad_files / "afile")], capsys)
+    assert rc == 2 and "is a file" in _one_line(err)
+    rc, err = _cli([*args, "--out", str(bad_files / "afile" / "sub")], capsys)
+    assert rc == 2 and "cannot be written" in _one_line(err)
+    (bad_files / "taken" / "results.json").mkdir(parents=True)
+    rc, err = _cli([*args, "--out", str(bad_files / "taken")], capsys)
+    assert rc == 2 and "'results.json'" in _one_line(err)
+
+    def read_only(*a, **k):  # a read-only folder (chmod does not stop root, so simulate it)
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(ev.tempfile, "TemporaryFile", read_only)
+    rc, err = _cli([*args, "--out", str(bad_files / "ro")], capsys)
+    line = _one_line(err)
+    assert rc == 2 and "cannot be written (Permission denied)" in line
+
+
+def test_bad_numbers_are_one_line(tmp_path, no_episodes, capsys):
+    for argv, words in ((["--seed", "-5"], "--seed=-5"), (["--episodes", "0"], "--episodes=0"),
+                        (["--max-cycles", "1e3"], "--max-cycles"),
+                        (["--prey", "wolf"], "wolf")):
+        rc, err = _cli([*argv, "--out", str(tmp_path)], capsys)
+        assert rc == 2 and words in _one_line(err)
+    with pytest.raises(ValueError, match="seed=-1"):
+        ev.evaluate(seed=-1, out=None)
+    with pytest.raises(ValueError, match="episodes=True"):
+        ev.evaluate(episodes=True, out=None)
+
+
+# -- labels ---------------------------------------------------------------------------------------
+def test_split_label():
+    assert ev.split_label("mine=runs/a/best.zip") == ("mine", "runs/a/best.zip")
+    assert ev.split_label("fast=pure") == ("fast", "pure")
+    assert ev.split_label("runs/x=1/best.zip") == (None, "runs/x=1/best.zip")  # '=' in a folder
+    assert ev.split_label("deviated") == (None, "deviated")
+    with pytest.raises(ValueError, match="nothing after '='"):
+        ev.split_label("mine=")
+
+
+def test_split_label_keeps_an_existing_file_whole(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    Path("lr=3e-4.zip").write_bytes(b"")
+    assert ev.split_label("lr=3e-4.zip") == (None, "lr=3e-4.zip")
+
+
+def test_default_labels_tell_same_named_files_apart():
+    assert ev.default_labels([(None, "runs/a/best.zip")]) == ["best"]
+    assert ev.default_labels([(None, "runs/a/best.zip"), (None, "runs/b/best.zip"),
+                              (None, "deviated")]) == ["a/best", "b/best", "deviated"]
+    assert ev.default_labels([(None, "x/a/best.zip"), (None, "y/a/best.zip"),
+                              (None, "z/c/last.zip")]) == ["x/a/best", "y/a/best", "last"]
+    assert ev.default_labels([(None, "runs/deviated.zip"), (None, "deviated")]) == [
+        "runs/deviated", "deviated"]
+    assert ev.default_labels([("mine", "a/best.zip"), (None, "b/best.zip")]) == ["mine", "best"]
+    same = ev.default_labels([(None, "a/best.zip"), (None, "a/best.zip")])
+    assert same[0] == same[1]  # the same file twice stays a repeat (refused by evaluate)
+
+
+def test_cli_labels_name_policies(tmp_path, capsys):
+    from hunting_env.cli import main
+
+    assert main(["evaluate", "--predators", "fast=collision_course", "slow=pure", "--prey",
+                 "turn", "--scenarios", "paper", "--out", str(tmp_path), "--no-gif",
+                 "--no-plots", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "| fast | turn | paper |" in out and "| slow | turn | paper |" in out
+    rows = json.loads((tmp_path / "results.json").read_text())["results"]
+    assert [r["predator"] for r in rows] == ["fast", "slow"]
+    with pytest.raises(ValueError, match="repeat"):
+        ev.evaluate(predators=["x=pure", "x=deviated"], out=None)
+
+
+def test_two_zips_with_one_file_name_side_by_side(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    import gymnasium as gym
+    from stable_baselines3 import A2C, PPO, SAC
+
+    from hunting_env.core.observe import obs_size, robot_obs_layout
+
+    cfg = make_config(scenario="paper")
+    d = obs_size(robot_obs_layout(cfg.n_robots, cfg.obs_obstacles))
+
+    class Dummy(gym.Env):
+        observation_space = gym.spaces.Box(-np.inf, np.inf, (d,), np.float32)
+        action_space = gym.spaces.Box(-1, 1, (2,), np.float32)
+
+    for folder, algo in (("a", PPO), ("b", A2C), ("c", SAC)):
+        (tmp_path / folder).mkdir()
+        kw = {"buffer_size": 64} if algo is SAC else {"n_steps": 8}
+        kw |= {"batch_size": 8} if algo is PPO else {}
+        algo("MlpPolicy", Dummy(), device="cpu", **kw).save(tmp_path / folder / "best")
+    specs = [str(tmp_path / f / "best.zip") for f in "abc"]
+    report = ev.evaluate(predators=specs, prey=["straight"], scenarios=["paper"], episodes=1,
+                         max_cycles=10, out=None)
+    assert [r["predator"] for r in report["results"]] == ["a/best", "b/best", "c/best"]
+
+
+# -- missing extras -------------------------------------------------------------------------------
+def test_missing_sb3_for_a_zip_names_the_install_command(tmp_path, monkeypatch, capsys):
+    (tmp_path / "p.zip").write_bytes(b"")
+    monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # as if not installed
+    rc, err = _cli(["--predators", str(tmp_path / "p.zip"), "--out", str(tmp_path)], capsys)
+    line = _one_line(err)
+    assert rc == 2 and 'pip install "hunting-env[train]"' in line and "stable-baselines3" in line
+
+
+def test_missing_matplotlib_or_imageio_is_refused_before_running(tmp_path, monkeypatch, capsys,
+                                                                   no_episodes):
+    args = ["--predators", "pure", "--prey", "turn", "--scenarios", "paper", "--out",
+            str(tmp_path)]
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    rc, err = _cli(args, capsys)
+    line = _one_line(err)
+    assert rc == 2 and 'pip install "hunting-env[render]"' in line and "--no-plots" in line
+    monkeypatch.setitem(sys.modules, "imageio", None)
+    rc, err = _cli([*args, "--no-plots"], capsys)
+    line = _one_line(err)
+    assert rc == 2 and 'pip install "hunting-env[render]"' in line and "--no-gif" in line
+
+
+def test_evaluate_runs_without_tqdm(tmp_path, monkeypatch, capsys):
+    """tqdm (the progress bar) is a convenience of the [train] extra, not a need of evaluate."""
+    from hunting_env.cli import main
+
+    monkeypatch.setitem(sys.modules, "tqdm", None)
+    monkeypatch.setitem(sys.modules, "tqdm.auto", None)
+    assert main(["evaluate", "--predators", "pure", "--prey", "turn", "--scenarios", "paper",
+                 "--out", str(tmp_path), "--no-gif", "--no-plots"]) == 0
+    assert "| pure | turn | paper | 1 | 1.00 |" in capsys.readouterr().out
+
+
+# -- output ---------------------------------------------------------------------------------------
+def test_table_headers_are_explained(tiny):
+    _, report = tiny
+    head = ev.markdown_table(report["results"]).splitlines()[0]
+    cols = [c.strip() for c in head.strip("|").split("|")]
+    assert cols[3:] == list(ev.TABLE_COLUMNS)
+    notes = ev.table_notes()
+    assert "enclosed episodes only" in notes and "not robot–robot" in notes
+
+
+def test_comparison_tolerates_an_interval_an_ulp_off_the_mean(tiny):
+    """A bootstrap interval of equal values can sit a rounding error above the mean."""
+    _, report = tiny
+    rows = [dict(r) for r in report["results"]]
+    r = next(r for r in rows if np.isfinite(r["time_to_enclose_mean"]) and not r["deterministic"])
+    r["time_to_enclose_mean_ci_low"] = r["time_to_enclose_mean"] + 1e-12
+    fig = ev.plot_comparison(rows)
+    assert len(fig.axes) >= 3
