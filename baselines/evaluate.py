@@ -815,24 +815,36 @@ def write_report(report: Mapping[str, Any], episode_rows: Sequence[Mapping[str, 
         fig = plot_comparison(rows, confidence=report["settings"]["confidence"])
         files["comparison_png"] = hplots.save(fig, str(out / "comparison.png"))
         sample = {k: v for k, v in trajs.items() if k[1] == rows[0]["prey"]}
-        fig = plot_trajectories(sample, f"episode 0, prey '{rows[0]['prey']}'")
-        files["trajectories_png"] = hplots.save(fig, str(out / "trajectories.png"), dpi=90)
+        seed = report["settings"]["seed"]
+        fig = plot_trajectories(sample, f"Paths in episode 0 (seed {seed}) of each predator × "
+                                        f"scenario, against the prey '{rows[0]['prey']}'")
+        files["trajectories_png"] = hplots.save(fig, str(out / "trajectories.png"), dpi=130)
     if gif and trajs:
         from hunting_env.render import render_trajectory, save_video
 
-        traj = next(iter(trajs.values()))
+        (pred, prey, scen), traj = next(iter(trajs.items()))
         # ≤ GIF_FRAMES frames: GIF encoding (colour quantisation) costs ~70 ms a frame.
         every = max(1, math.ceil(len(traj) / GIF_FRAMES))
-        frames = render_trajectory(traj, width=GIF_SIZE, height=GIF_SIZE, every=every)
+        title = (f"{pred} vs {prey}, {scen} scenario, episode 0: "
+                 f"{_outcome(traj.metrics)}")
+        frames = render_trajectory(traj, width=GIF_SIZE, height=GIF_SIZE, every=every,
+                                   title=title)
         files["gif"] = str(save_video(frames, out / "episode.gif",
                                       fps=min(30.0, 1.0 / (traj.cfg.dt * every))))
     return files
 
 
+def _outcome(metrics: Mapping[str, Any]) -> str:
+    tte = metrics.get("time_to_enclose", math.nan)
+    return f"enclosed at {tte:.1f} s" if tte is not None and math.isfinite(tte) else \
+        "not enclosed"
+
+
 def plot_comparison(rows: Sequence[Mapping[str, Any]], confidence: float = CONFIDENCE) -> Any:
-    """Enclosure rate, time to enclose and the share of episodes with a robot–robot contact per
-    combination, with interval error bars: one column per scenario, groups of bars by prey, one
-    colour per predator. Returns a matplotlib Figure."""
+    """Enclosure rate, time to enclose (mean over the enclosed episodes only) and the shares of
+    episodes with a robot–robot and a robot–obstacle contact per combination, with interval
+    error bars: one column per scenario, groups of bars by prey, one colour per predator.
+    Returns a matplotlib Figure."""
     from matplotlib.figure import Figure
 
     scen = list(dict.fromkeys(r["scenario"] for r in rows))
@@ -840,18 +852,23 @@ def plot_comparison(rows: Sequence[Mapping[str, Any]], confidence: float = CONFI
     preys = list(dict.fromkeys(r["prey"] for r in rows))
     table = {(r["predator"], r["prey"], r["scenario"]): r for r in rows}
     width_in = min(24.0, 1.5 + len(scen) * (1.2 + 0.2 * len(preds) * len(preys)))
-    fig = Figure(figsize=(width_in, 8.5), layout="constrained")
-    axes = fig.subplots(3, len(scen), squeeze=False, sharey="row")
+    fig = Figure(figsize=(width_in, 11.0), layout="constrained")
+    axes = fig.subplots(4, len(scen), squeeze=False, sharey="row")
     x = np.arange(len(preys))
     width = 0.8 / len(preds)
     pct = round(100 * confidence)
     panels = (("enclosure_rate", "enclosure_rate_ci_low", "enclosure_rate_ci_high",
                f"enclosure rate\n(Wilson {pct}% CI)"),
               ("time_to_enclose_mean", "time_to_enclose_mean_ci_low",
-               "time_to_enclose_mean_ci_high", f"time to enclose (s)\n(mean, bootstrap {pct}% CI)"),
+               "time_to_enclose_mean_ci_high",
+               f"time to enclose (s), enclosed\nepisodes only (mean, bootstrap\n"
+               f"{pct}% CI)"),
               ("robot_collision_episode_rate", "robot_collision_episode_rate_ci_low",
                "robot_collision_episode_rate_ci_high",
-               f"episodes with robot–robot\ncontact (Wilson {pct}% CI)"))
+               f"episodes with robot–robot\ncontact (Wilson {pct}% CI)"),
+              ("obstacle_collision_episode_rate", "obstacle_collision_episode_rate_ci_low",
+               "obstacle_collision_episode_rate_ci_high",
+               f"episodes with robot–obstacle\ncontact (Wilson {pct}% CI)"))
     for c, s in enumerate(scen):
         for r, (key, lo_key, hi_key, ylabel) in enumerate(panels):
             ax = axes[r, c]
@@ -864,11 +881,23 @@ def plot_comparison(rows: Sequence[Mapping[str, Any]], confidence: float = CONFI
                 err = np.stack((np.where(np.isfinite(lo), np.maximum(val - lo, 0.0), 0.0),
                                 np.where(np.isfinite(hi), np.maximum(hi - val, 0.0), 0.0)))
                 ok = np.isfinite(val)  # no bar where undefined (e.g. never enclosed)
-                ax.bar((x + (j - (len(preds) - 1) / 2) * width)[ok], val[ok], width,
-                       yerr=err[:, ok], capsize=2, label=p if (r, c) == (0, 0) else None,
-                       color=f"C{j}", error_kw={"lw": 0.8})
+                pos = x + (j - (len(preds) - 1) / 2) * width
+                ax.bar(pos[ok], val[ok], width, yerr=err[:, ok], capsize=2,
+                       label=p if (r, c) == (0, 0) else None, color=f"C{j}",
+                       error_kw={"lw": 0.8})
+                if key == "time_to_enclose_mean":  # say why a bar is missing
+                    for u in pos[~ok & np.array([g is not None for g in got])]:
+                        ax.text(u, 0.03, "none enclosed", rotation=90, fontsize=7,
+                                ha="center", va="bottom", color=f"C{j}",
+                                transform=ax.get_xaxis_transform())
+            if key == "obstacle_collision_episode_rate" and all(
+                    not np.isfinite(t.get("min_obstacle_clearance_mean") or np.nan)
+                    for t in rows if t["scenario"] == s):
+                ax.text(0.5, 0.5, "no obstacles in this scenario", ha="center", va="center",
+                        fontsize=9, color="0.4", transform=ax.transAxes)
             ax.set_xticks(x, preys if r == len(panels) - 1 else [""] * len(preys),
                           rotation=30, ha="right")
+            ax.set_xlim(-0.5, len(preys) - 0.5)  # every group's slot, with or without bars
             ax.grid(True, axis="y", alpha=0.3)
             if key.endswith("rate"):
                 ax.set_ylim(0, 1.05)
@@ -884,30 +913,43 @@ def plot_comparison(rows: Sequence[Mapping[str, Any]], confidence: float = CONFI
 def plot_trajectories(trajs: Mapping[tuple[str, str, str], Trajectory], title: str = "") -> Any:
     """Paths of prey and robots (``hunting_env.plots.plot_paths``): one panel per recorded
     episode ``{(predator, prey, scenario): trajectory}``, rows = scenario × prey, columns =
-    predators."""
+    predators, one legend for all (prey path and start, robots R1…RN and their starts, the l0
+    circle at the end, obstacles)."""
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 
     from hunting_env.plots import plot_paths
 
     preds = list(dict.fromkeys(k[0] for k in trajs))
     lines = list(dict.fromkeys((k[2], k[1]) for k in trajs))
-    fig = Figure(figsize=(3.6 * len(preds), 3.4 * len(lines)), layout="constrained")
+    fig = Figure(figsize=(3.9 * len(preds), 3.6 * len(lines) + 1.0), layout="constrained")
     axes = fig.subplots(len(lines), len(preds), squeeze=False)
     for ax in axes.ravel():
         ax.set_visible(False)
+    handles: dict[str, Any] = {}
     for (p, q, s), tr in trajs.items():
         ax = axes[lines.index((s, q)), preds.index(p)]
         ax.set_visible(True)
-        tte = tr.metrics.get("time_to_enclose", math.nan)
-        state = f"enclosed at {tte:.1f} s" if math.isfinite(tte) else "not enclosed"
-        plot_paths(tr, ax=ax, title=f"{p} × {q} × {s}\n{state}", mark_modes=False,
-                   legend=False)
-        ax.title.set_fontsize(8)
-        ax.tick_params(labelsize=7)
-        ax.xaxis.label.set_fontsize(7)
-        ax.yaxis.label.set_fontsize(7)
+        plot_paths(tr, ax=ax, title=f"{p} × {q} × {s}\n{_outcome(tr.metrics)}",
+                   mark_modes=False, legend=False)
+        ax.title.set_fontsize(10)
+        ax.tick_params(labelsize=8)
+        ax.xaxis.label.set_fontsize(9)
+        ax.yaxis.label.set_fontsize(9)
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(lab, h)
+    extra = {"prey start": Line2D([], [], ls="", marker="^", color="k", ms=8),
+             "robot start": Line2D([], [], ls="", marker="o", color="0.3", mfc="white", mew=2),
+             "obstacle": Patch(color="0.6", alpha=0.7, lw=0)}
+    order = ["prey", "prey start"] + [k for k in handles if k.startswith("R")]
+    order += ["robot start"] + [k for k in handles if k.startswith("l0")] + ["obstacle"]
+    merged = {**handles, **extra}
+    fig.legend([merged[k] for k in order if k in merged], [k for k in order if k in merged],
+               loc="outside lower center", ncols=min(len(order), 9), fontsize=9,
+               frameon=False)
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize=12)
     return fig
 
 

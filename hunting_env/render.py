@@ -10,7 +10,7 @@ Typical use::
     from hunting_env.core.rollout import run_scripted
     from hunting_env.render import render_trajectory, save_video
     traj = run_scripted(HuntingConfig())
-    save_video(render_trajectory(traj, every=2), "/tmp/hunt.gif", fps=10)
+    save_video(render_trajectory(traj, every=2, title="paper scenario"), "hunt.gif", fps=10)
 
 or, step by step::
 
@@ -21,23 +21,28 @@ What a frame shows (world y points up):
 
 - a light grid every 1 m (every 2, 5, 10, … m when zoomed out, so lines stay ≥ 10 px apart);
 - obstacles as grey discs of their true radius;
-- robots as discs of their true radius (at least ``MIN_DISC_RADIUS_PX``) coloured by controller
-  mode (:data:`MODE_COLOURS`; −1 = driven by external actions), each with a dark heading mark;
+- robots as anti-aliased discs of their true radius (at least ``MIN_DISC_RADIUS_PX``) coloured
+  by controller mode (:data:`MODE_COLOURS`; −1 = driven by external actions), each with a dark
+  anti-aliased heading mark;
 - the prey (:data:`PREY_COLOUR`) with its heading mark, and the l0 circle (``formation_radius``)
-  around it as a thin ring (:data:`RING_COLOUR`);
+  around it as a thin anti-aliased ring (:data:`RING_COLOUR`);
 - trails: the robots' recent paths (:data:`TRAIL_COLOUR`) and the prey's
   (:data:`PREY_TRAIL_COLOUR`) as thin polylines;
-- the time (top left) and a legend (top right), in a built-in 3×5 pixel font.
+- the time (top left), a legend (top right) and, optionally, a title strip across the top, in
+  DejaVu Sans (anti-aliased, from the glyph atlas of ``hunting_env/_font.py``);
+- an arrowhead on the frame's edge pointing to any robot or prey outside the frame (the prey's
+  labelled with its distance beyond the edge).
 
 The camera is fixed for a whole episode (:func:`camera_bounds`, chosen at reset): obstacles stay
 where they are on screen, unlike renderers that auto-zoom to follow the agents. It is a guess
-from the initial layout and the prey's model; a run that strays out of it is still drawn (what
-lies outside is simply cut off).
+from the initial layout and the prey's model; a run that strays out of it is still drawn, and
+whoever leaves the frame is marked on its edge rather than lost.
 
-Speed: the grid, obstacles and legend are drawn once into a cached background; each frame copies
-it and draws discs in small bounding boxes and lines/rings as vectorised point sets. This NumPy
-path measured faster than drawing the same scene with pygame's C primitives and converting the
-surface to an array (see ``benchmarks/bench_render.py --compare-pygame``).
+Speed: the grid, obstacles, legend and title are drawn once into a cached background; each
+frame copies it, draws discs in small bounding boxes, trails as vectorised point sets, and the
+ring, heading marks and text as cached or vectorised coverage masks. This NumPy path measured
+faster than drawing the same scene with pygame's C primitives and converting the surface to an
+array (see ``benchmarks/bench_render.py --compare-pygame``).
 """
 
 from __future__ import annotations
@@ -49,6 +54,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._font import Font, font
 from .core.config import HuntingConfig
 from .core.geometry import unit, wrap_angle
 from .core.prey import prey_heading_command
@@ -202,42 +208,112 @@ def _check_bounds(bounds: object) -> tuple[float, float, float, float]:
 
 
 # --------------------------------------------------------------------------------------------
-# a 3×5 pixel font: enough for the time and the legend, without any font files
-
-_FONT_ROWS = {
-    "0": "###|#.#|#.#|#.#|###", "1": ".#.|##.|.#.|.#.|###", "2": "###|..#|###|#..|###",
-    "3": "###|..#|.##|..#|###", "4": "#.#|#.#|###|..#|..#", "5": "###|#..|###|..#|###",
-    "6": "###|#..|###|#.#|###", "7": "###|..#|..#|.#.|.#.", "8": "###|#.#|###|#.#|###",
-    "9": "###|#.#|###|..#|###", ".": "...|...|...|...|.#.", "=": "...|###|...|###|...",
-    "-": "...|...|###|...|...", ":": "...|.#.|...|.#.|...", " ": "...|...|...|...|...",
-    "A": ".#.|#.#|###|#.#|#.#", "B": "##.|#.#|##.|#.#|##.", "C": ".##|#..|#..|#..|.##",
-    "D": "##.|#.#|#.#|#.#|##.", "E": "###|#..|##.|#..|###", "F": "###|#..|##.|#..|#..",
-    "G": ".##|#..|#.#|#.#|.##", "H": "#.#|#.#|###|#.#|#.#", "I": "###|.#.|.#.|.#.|###",
-    "J": "..#|..#|..#|#.#|.#.", "K": "#.#|#.#|##.|#.#|#.#", "L": "#..|#..|#..|#..|###",
-    "M": "#.#|###|###|#.#|#.#", "N": "##.|#.#|#.#|#.#|#.#", "O": ".#.|#.#|#.#|#.#|.#.",
-    "P": "##.|#.#|##.|#..|#..", "Q": ".#.|#.#|#.#|##.|.##", "R": "##.|#.#|##.|#.#|#.#",
-    "S": ".##|#..|.#.|..#|##.", "T": "###|.#.|.#.|.#.|.#.", "U": "#.#|#.#|#.#|#.#|###",
-    "V": "#.#|#.#|#.#|.#.|.#.", "W": "#.#|#.#|###|###|#.#", "X": "#.#|#.#|.#.|#.#|#.#",
-    "Y": "#.#|#.#|.#.|.#.|.#.", "Z": "###|..#|.#.|#..|###",
-}
-_GLYPHS = {ch: np.array([[c == "#" for c in row] for row in rows.split("|")])
-           for ch, rows in _FONT_ROWS.items()}
+# anti-aliased coverage: (flat pixel index, alpha) sets blended onto a frame
 
 
-def _text_mask(text: str, scale: int) -> np.ndarray:
-    """Boolean (5·scale, 4·scale·len − scale) mask of ``text`` (upper-cased; unknown → space)."""
-    glyphs = [_GLYPHS.get(ch, _GLYPHS[" "]) for ch in text.upper()]
-    cells = [np.pad(g, ((0, 0), (0, 1))) for g in glyphs]  # 1 px letter spacing
-    mask = np.concatenate(cells, axis=1)[:, :-1] if cells else np.zeros((5, 0), bool)
-    return np.kron(mask, np.ones((scale, scale), dtype=bool)).astype(bool)
+def _blend(frame: np.ndarray, idx: np.ndarray, alpha: np.ndarray, colour: Sequence[float]
+           ) -> None:
+    """frame.flat pixels ``idx`` (row·width + column, distinct) := mix towards ``colour`` by
+    ``alpha`` (0–1 coverage)."""
+    flat = frame.reshape(-1, 3)
+    sub = flat[idx].astype(np.float32)
+    col = np.asarray(colour, dtype=np.float32)
+    flat[idx] = sub + alpha[:, None] * (col - sub) + 0.5
 
 
-def _draw_mask(frame: np.ndarray, mask: np.ndarray, row: int, col: int, colour: Colour) -> None:
-    h, w = frame.shape[:2]
-    r0, c0 = max(row, 0), max(col, 0)
-    r1, c1 = min(row + mask.shape[0], h), min(col + mask.shape[1], w)
-    if r1 > r0 and c1 > c0:
-        frame[r0:r1, c0:c1][mask[r0 - row:r1 - row, c0 - col:c1 - col]] = colour
+def _blend_union(frame: np.ndarray, idx: np.ndarray, alpha: np.ndarray, colour: Sequence[float]
+                 ) -> None:
+    """:func:`_blend` of possibly repeated pixels (shapes in one colour that overlap): each
+    pixel once, at its largest coverage — not a later zero overwriting an earlier stroke."""
+    keep = alpha > 0.0
+    idx, alpha = idx[keep], alpha[keep]
+    if idx.size == 0:
+        return
+    order = np.argsort(idx, kind="stable")
+    idx, alpha = idx[order], alpha[order]
+    first = np.flatnonzero(np.concatenate(([True], idx[1:] != idx[:-1])))
+    _blend(frame, idx[first], np.maximum.reduceat(alpha, first), colour)
+
+
+def _box_grid(shape: tuple[int, int], corner: np.ndarray, size: int
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """K boxes ``size`` × ``size`` px with top-left pixels ``corner`` (K, 2) (j, i): the
+    pixel-centre x (K, 1, S) and y (K, S, 1) px, the flat indices (K, S, S) and an in-frame
+    mask (K, S, S)."""
+    h, w = shape
+    off = np.arange(size)
+    cols = corner[:, 0, None] + off  # (K, S)
+    rows = corner[:, 1, None] + off
+    inside = (((rows >= 0) & (rows < h))[:, :, None] & ((cols >= 0) & (cols < w))[:, None, :])
+    idx = rows[:, :, None] * w + cols[:, None, :]
+    return (cols + 0.5)[:, None, :], (rows + 0.5)[:, :, None], idx, inside
+
+
+def _segments_coverage(shape: tuple[int, int], p0: np.ndarray, p1: np.ndarray, width: float
+                       ) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Anti-aliased strokes of ``width`` px along short segments p0[k] → p1[k] (px): flat
+    pixel indices, coverage (distance to the segment, ramped over one pixel), and whether the
+    strokes' boxes are disjoint (then no pixel repeats)."""
+    half = width / 2
+    lo = np.floor(np.minimum(p0, p1) - half - 1).astype(np.int64)
+    d = p1 - p0
+    size = int(np.ceil((np.abs(d).max() if len(p0) else 0) + width + 3))
+    x, y, idx, inside = _box_grid(shape, lo, size)
+    dx, dy = d[:, 0, None, None], d[:, 1, None, None]
+    rx, ry = x - p0[:, 0, None, None], y - p0[:, 1, None, None]
+    t = np.clip((rx * dx + ry * dy) / np.maximum(dx * dx + dy * dy, 1e-12), 0.0, 1.0)
+    ex, ey = rx - t * dx, ry - t * dy
+    alpha = half + 0.5 - np.sqrt(ex * ex + ey * ey)
+    ok = inside & (alpha > 0.0)
+    return idx[ok], np.minimum(alpha[ok], 1.0).astype(np.float32), _boxes_disjoint(lo, size)
+
+
+def _boxes_disjoint(corner: np.ndarray, size: int) -> bool:
+    """Whether K boxes ``size`` px wide with top-left corners (K, 2) share no pixel."""
+    k = len(corner)
+    if k < 2:
+        return True
+    gap = np.abs(corner[:, None, :] - corner[None, :, :]).max(axis=-1)
+    gap.flat[::k + 1] = size  # a box does not collide with itself
+    return bool((gap >= size).all())
+
+
+def _triangles_coverage(shape: tuple[int, int], tips: np.ndarray, dirs: np.ndarray,
+                        length: float) -> tuple[np.ndarray, np.ndarray]:
+    """Anti-aliased isosceles triangles (arrowheads) with tips (K, 2) px pointing along unit
+    ``dirs`` (K, 2), ``length`` px long and as wide: flat indices and coverage."""
+    normal = np.stack((-dirs[:, 1], dirs[:, 0]), axis=1)
+    base = tips - length * dirs
+    verts = np.stack((tips, base + 0.5 * length * normal, base - 0.5 * length * normal), 1)
+    lo = np.floor(verts.min(axis=1) - 1).astype(np.int64)
+    size = int(np.ceil(length * 1.2 + 3))
+    x, y, idx, inside = _box_grid(shape, lo, size)
+    inner = np.full(idx.shape, np.inf, dtype=np.float64)
+    for k in range(3):  # signed distance inside each edge (counter-clockwise in pixel rows)
+        a, b = verts[:, k], verts[:, (k + 1) % 3]
+        e = b - a
+        n = np.stack((e[:, 1], -e[:, 0]), axis=1) / np.hypot(e[:, 0], e[:, 1])[:, None]
+        centroid = verts.mean(axis=1)
+        sign = np.sign(((centroid - a) * n).sum(axis=1))[:, None, None]
+        dist = sign * ((x - a[:, 0, None, None]) * n[:, 0, None, None]
+                       + (y - a[:, 1, None, None]) * n[:, 1, None, None])
+        inner = np.minimum(inner, dist)
+    alpha = np.clip(inner + 0.5, 0.0, 1.0).astype(np.float32)
+    ok = inside & (alpha > 0.0)
+    return idx[ok], alpha[ok]
+
+
+def _text_coverage(shape: tuple[int, int], text: str, face: Font, row: int, col: int
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """``text`` in ``face`` with its top-left corner at pixel (row, col): flat indices and
+    coverage (cut at the frame's edges)."""
+    h, w = shape
+    mask = face.mask(text)
+    ii, jj = np.nonzero(mask > 1 / 255)
+    alpha = mask[ii, jj]
+    ii, jj = ii + row, jj + col
+    ok = (ii >= 0) & (ii < h) & (jj >= 0) & (jj < w)
+    return ii[ok] * w + jj[ok], alpha[ok]
 
 
 # --------------------------------------------------------------------------------------------
@@ -276,9 +352,7 @@ def _discs(frame: np.ndarray, centres: np.ndarray, radii: np.ndarray, colours: n
     inside = ((corner >= 0).all() and (corner[:, 0] + size <= w).all()
               and (corner[:, 1] + size <= h).all())
     if k > 1 and inside:
-        gap = np.abs(corner[:, None, :] - corner[None, :, :]).max(axis=-1)
-        gap.flat[::k + 1] = size  # a disc does not collide with itself
-        inside = bool((gap >= size).all())
+        inside = _boxes_disjoint(corner, size)
     if not inside:
         for (u, v), r, c in zip(centres, radii, colours, strict=True):
             _disc(frame, float(u), float(v), float(r), c)
@@ -406,40 +480,56 @@ class Renderer:
             :func:`camera_bounds` at reset. When its aspect differs from the frame's, the world
             keeps a uniform scale (discs stay round) and the rest is letterboxed.
         arena: walls (x_min, y_min, x_max, y_max) m to draw as a dark outline (``cfg.arena``).
-        legend: draw the mode legend in the top-right corner.
+        legend: draw the legend (modes, prey, l0 circle, grid step) in the top-right corner.
         show_time: write the snapshot's time (s) in the top-left corner.
+        title: a line of text in a strip across the top of the frame (the world is drawn
+            below it), cut with '…' if too long; None = no strip.
 
+    Text is DejaVu Sans from a glyph atlas (``hunting_env/_font.py``), sized to the frame.
     ``render`` is pure NumPy (no display needed); ``show`` puts frames in a pygame window.
     """
 
     def __init__(self, width: int = 700, height: int = 700,
                  bounds: Sequence[float] | None = None, *,
                  arena: Sequence[float] | None = None, legend: bool = True,
-                 show_time: bool = True) -> None:
+                 show_time: bool = True, title: str | None = None) -> None:
         for name, v in (("width", width), ("height", height)):
             if not (isinstance(v, (int, np.integer)) and 16 <= v <= 8192):
                 raise ValueError(f"{name}={v!r} is invalid: allowed an integer in [16, 8192] px")
         if bounds is None:
             raise ValueError("bounds is required: a fixed camera (x_min, y_min, x_max, y_max) m, "
                              "e.g. camera_bounds(cfg, state) at reset")
+        if title is not None and not isinstance(title, str):
+            raise TypeError(f"title must be a str or None, got {type(title).__name__}")
         self.width, self.height = int(width), int(height)
         self.bounds = _check_bounds(bounds)
         self.arena = None if arena is None else _check_bounds(arena)
         self.legend, self.show_time = bool(legend), bool(show_time)
+        self.title = title or None
+        self._font = font(max(11.0, min(self.width, self.height) / 42))
+        self._pad = max(3, self._font.size // 3)  # px between text and the frame's edges
+        top = self._font.height + 2 * self._pad if self.title else 0
+        if top > self.height // 3:  # a tiny frame: no room for a title strip
+            top, self.title = 0, None
+        self._top = top
+        """Rows of the title strip; the world is drawn in rows [_top, height)."""
         x0, y0, x1, y1 = self.bounds
-        self.scale = min(self.width / (x1 - x0), self.height / (y1 - y0))
+        self.scale = min(self.width / (x1 - x0), (self.height - top) / (y1 - y0))
         """Pixels per metre."""
         # Pixel (u, v) of world (x, y): u = x·scale + _off_u, v = _off_v − y·scale (y up).
         self._off_u = (self.width - (x1 - x0) * self.scale) / 2 - x0 * self.scale
-        self._off_v = (self.height - (y1 - y0) * self.scale) / 2 + y1 * self.scale
+        self._off_v = top + (self.height - top - (y1 - y0) * self.scale) / 2 + y1 * self.scale
         self._mul = np.array([self.scale, -self.scale])
         self._add = np.array([self._off_u, self._off_v])
-        self._text_scale = max(1, round(min(self.width, self.height) / 350))
+        (u0, v1), (u1, v0) = self.world_to_pixel(np.array([[x0, y0], [x1, y1]]))
+        self._view = (max(int(round(u0)), 0), max(int(round(v0)), top),
+                      min(int(round(u1)), self.width), min(int(round(v1)), self.height))
+        """Pixel box (col0, row0, col1, row1) of the camera bounds (inside any letterbox)."""
         self._max_samples = 4 * (self.width + self.height)  # cap per segment (off-screen jumps)
         self._bg: np.ndarray | None = None
         self._bg_key: tuple | None = None
-        self._circle: dict[int, np.ndarray] = {}
-        self._time_pixels: dict[str, np.ndarray] = {}
+        self._ring: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+        self._labels: dict[tuple[str, int, int], tuple[np.ndarray, np.ndarray]] = {}
         self._window = None
         self._clock = None
 
@@ -477,6 +567,7 @@ class Renderer:
         (u0, v1), (u1, v0) = self.world_to_pixel(np.array([[x0, y0], [x1, y1]]))
         c0, c1 = max(int(round(u0)), 0), min(int(round(u1)), w)
         r0, r1 = max(int(round(v0)), 0), min(int(round(v1)), h)
+        r0 = max(r0, self._top)
         bg[r0:r1, c0:c1] = BACKGROUND_COLOUR
         step = _grid_step(self.scale)
         for axis, (lo, hi) in enumerate(((x0, x1), (y0, y1))):
@@ -507,42 +598,47 @@ class Renderer:
             rp = float(r) * self.scale
             _disc(bg, u, v, rp, OBSTACLE_EDGE_COLOUR)
             _disc(bg, u, v, max(rp - 1.5, 0.5), OBSTACLE_COLOUR)
+        if self.title:
+            bg[:self._top] = BACKGROUND_COLOUR
+            bg[self._top - 1] = GRID_MAJOR_COLOUR
+            text = self._font.fit(self.title, w - 2 * self._pad)
+            col = max((w - self._font.width(text)) // 2, self._pad)
+            _blend(bg, *_text_coverage(bg.shape[:2], text, self._font, self._pad, col),
+                   TEXT_COLOUR)
         if self.legend:
             self._draw_legend(bg, step)
         return bg
 
     def _draw_legend(self, bg: np.ndarray, grid_step: float) -> None:
-        s = self._text_scale
+        face, pad = self._font, self._pad
         entries: list[tuple[str, Colour | None]] = [
             (MODE_LABELS[m], MODE_COLOURS[m]) for m in range(len(MODE_NAMES))]
-        entries += [(MODE_LABELS[MODE_EXTERNAL], MODE_COLOURS[MODE_EXTERNAL]),
-                    ("prey", PREY_COLOUR), (f"grid {grid_step:g} m", None)]
-        line = 8 * s  # px per entry
-        masks = [_text_mask(label, s) for label, _ in entries]
-        text_w = max(m.shape[1] for m in masks)
-        box_w, box_h = text_w + 10 * s, line * len(entries) + 3 * s
-        right, top = self.width - 3 * s, 3 * s
+        entries += [(MODE_LABELS[MODE_EXTERNAL] + " actions", MODE_COLOURS[MODE_EXTERNAL]),
+                    ("prey", PREY_COLOUR), ("l0 circle", RING_COLOUR),
+                    (f"grid {grid_step:g} m", None)]
+        line = face.height  # px per entry
+        symbol = face.size  # px: the column of disc symbols
+        text_w = max(face.width(label) for label, _ in entries)
+        box_w, box_h = text_w + symbol + 3 * pad, line * len(entries) + 2 * pad
+        right, top = self._view[2] - pad, self._view[1] + pad
         left = right - box_w
-        if left < 0 or top + box_h > self.height:
+        if left < self.width // 2 or top + box_h > self._view[3]:
             return  # frame too small for a legend
         bg[top:top + box_h, left:right] = BACKGROUND_COLOUR
         bg[top, left:right] = bg[top + box_h - 1, left:right] = GRID_MAJOR_COLOUR
         bg[top:top + box_h, left] = bg[top:top + box_h, right - 1] = GRID_MAJOR_COLOUR
-        for k, ((_, colour), mask) in enumerate(zip(entries, masks, strict=True)):
-            row = top + 2 * s + k * line
-            if colour is not None:
-                _disc(bg, left + 3.5 * s, row + 2.5 * s, 2.5 * s, colour)
-            _draw_mask(bg, mask, row, left + 8 * s, TEXT_COLOUR)
+        shape = bg.shape[:2]
+        for k, (label, colour) in enumerate(entries):
+            row = top + pad + k * line
+            u, v = left + pad + symbol / 2, row + line / 2
+            if label == "l0 circle":
+                _blend_union(bg, *self._ring_coverage(shape, u, v, 0.36 * symbol, 1.3), colour)
+            elif colour is not None:
+                _disc(bg, u, v, 0.3 * symbol, colour)
+            _blend(bg, *_text_coverage(shape, label, face, row, left + 2 * pad + symbol),
+                   TEXT_COLOUR)
 
     # -- per frame ----------------------------------------------------------------------------
-    def _circle_points(self, u: float, v: float, radius: float) -> np.ndarray:
-        n = max(8, int(math.ceil(2 * math.pi * radius / _SAMPLE_PX)))
-        unit = self._circle.get(n)
-        if unit is None:
-            a = np.linspace(0.0, 2 * math.pi, n, endpoint=False)
-            unit = self._circle[n] = np.stack((np.cos(a), np.sin(a)), axis=1)
-        return unit * radius + (u, v)
-
     def render(self, snap: Snapshot) -> np.ndarray:
         """The frame (height, width, 3) ``uint8`` RGB of ``snap`` (a new array every call)."""
         robot_pos = np.asarray(snap.robot_pos, dtype=np.float64)
@@ -584,8 +680,10 @@ class Renderer:
             _plot_points(frame, pts, TRAIL_COLOUR, width=2)
 
         px = bodies * self._mul + self._add  # (N+1, 2) (u, v)
-        ring = self._circle_points(px[n, 0], px[n, 1], float(snap.formation_radius) * self.scale)
-        _plot_points(frame, ring, RING_COLOUR, width=1)
+        shape = frame.shape[:2]
+        ring_r = float(snap.formation_radius) * self.scale
+        # one ring: its pixels are distinct, so a plain blend
+        _blend(frame, *self._ring_coverage(shape, px[n, 0], px[n, 1], ring_r, 1.5), RING_COLOUR)
 
         rr = self._disc_radius_px(float(snap.robot_radius))
         rp = self._disc_radius_px(float(snap.prey_radius))
@@ -596,31 +694,99 @@ class Renderer:
         colours[n] = PREY_COLOUR
         _discs(frame, px, radii, colours)
 
-        # Heading marks start inside the disc (its centre pixel keeps the fill colour) and poke
-        # out beyond it; rows grow downward, hence −sin.
+        # Heading marks start inside the disc, clear of its centre pixel (which keeps the fill
+        # colour), and poke out beyond it; rows grow downward, hence −sin.
         d = np.stack((np.cos(headings), -np.sin(headings)), axis=-1)
         r = radii[:, None]
-        marks = _segment_points(px + 0.5 * r * d, px + (r + np.maximum(4.0, 0.8 * r)) * d,
-                                self._max_samples)
-        _plot_points(frame, marks, HEADING_COLOUR, width=2 if rr >= 6 else 1)
+        pen = 2.0 if rr >= 6 else 1.5  # px
+        start = np.minimum(r, 0.5 * r + pen / 2 + 1.0)
+        p0, p1 = px + start * d, px + (r + np.maximum(4.0, 0.8 * r)) * d
+        idx, alpha, disjoint = _segments_coverage(shape, p0, p1, pen)
+        # marks of distant bodies never share a pixel (the usual case): a plain blend
+        (_blend if disjoint else _blend_union)(frame, idx, alpha, HEADING_COLOUR)
 
+        self._mark_offscreen(frame, px, n, colours)
         if self.show_time:
-            label = f"t {float(snap.time):.1f} s"
-            idx = self._time_pixels.get(label)
-            if idx is None:
-                if len(self._time_pixels) > 4096:  # bounded cache of rendered labels
-                    self._time_pixels.clear()
-                idx = self._time_pixels[label] = self._text_pixels(
-                    label, 3 * self._text_scale, 3 * self._text_scale)
-            _set_pixels(frame, idx, TEXT_COLOUR)
+            self._label(frame, f"t {float(snap.time):.1f} s", self._view[1] + self._pad,
+                        self._view[0] + self._pad)
         return frame
 
-    def _text_pixels(self, text: str, row: int, col: int) -> np.ndarray:
-        """Flat pixel indices of ``text`` with its top-left corner at (row, col)."""
-        ii, jj = np.nonzero(_text_mask(text, self._text_scale))
-        ii, jj = ii + row, jj + col
-        ok = (ii < self.height) & (jj < self.width)
-        return ii[ok] * self.width + jj[ok]
+    def _label(self, frame: np.ndarray, text: str, row: int, col: int) -> None:
+        """Blend ``text`` at (row, col) in TEXT_COLOUR, its coverage cached (bounded) by text and
+        place: a few labels (the time, off-camera distances) recur frame after frame."""
+        key = (text, row, col)
+        cov = self._labels.get(key)
+        if cov is None:
+            if len(self._labels) > 4096:
+                self._labels.clear()
+            cov = self._labels[key] = _text_coverage(frame.shape[:2], text, self._font, row, col)
+        _blend(frame, *cov, TEXT_COLOUR)
+
+    def _ring_coverage(self, shape: tuple[int, int], u: float, v: float, radius: float,
+                       width: float) -> tuple[np.ndarray, np.ndarray]:
+        """Anti-aliased circle of ``radius`` px around (u, v), ``width`` px wide: flat indices
+        and coverage. The pixels of the band (offsets from the centre's pixel) are cached per
+        radius, so a frame costs O(radius), not O(radius²)."""
+        key = (round(radius, 3), width)
+        offsets = self._ring.get(key)
+        if offsets is None:
+            reach = int(math.ceil(radius + width + 2))
+            di, dj = np.mgrid[-reach:reach + 1, -reach:reach + 1]
+            # distance from the pixel's centre to any sub-pixel centre position is within
+            # ±0.71 px of this: keep the band wide enough for both.
+            dist = np.hypot(di.astype(float), dj.astype(float))
+            band = np.abs(dist - radius) <= width / 2 + 1.5
+            offsets = self._ring[key] = (di[band].astype(np.int64), dj[band].astype(np.int64))
+            if len(self._ring) > 64:
+                self._ring.clear()
+                self._ring[key] = offsets
+        di, dj = offsets
+        h, w = shape
+        i0, j0 = math.floor(v), math.floor(u)
+        ii, jj = di + i0, dj + j0
+        ok = (ii >= 0) & (ii < h) & (jj >= 0) & (jj < w)
+        ii, jj = ii[ok], jj[ok]
+        dist = np.hypot(jj + 0.5 - u, ii + 0.5 - v)
+        alpha = np.clip(width / 2 + 0.5 - np.abs(dist - radius), 0.0, 1.0).astype(np.float32)
+        on = alpha > 0.0
+        return ii[on] * w + jj[on], alpha[on]
+
+    def _mark_offscreen(self, frame: np.ndarray, px: np.ndarray, n: int, colours: np.ndarray
+                        ) -> None:
+        """An arrowhead on the frame's edge pointing to each body outside it (the prey's with
+        its distance beyond the edge): the fixed camera never loses anyone silently."""
+        h, w, top = self.height, self.width, self._top
+        out = (px[:, 0] < 0) | (px[:, 0] >= w) | (px[:, 1] < top) | (px[:, 1] >= h)
+        if not out.any():
+            return
+        shape = frame.shape[:2]
+        centre = np.array([w / 2, (top + h) / 2])
+        size = max(8.0, 0.9 * self._font.size)  # px: the prey's arrowhead
+        margin = 2.0 + 0.2 * size
+        half = np.array([w / 2 - margin, (h - top) / 2 - margin])
+        for k in np.flatnonzero(out):
+            d = px[k] - centre
+            dist = float(np.hypot(*d))
+            if dist == 0:
+                continue
+            with np.errstate(divide="ignore"):
+                t = float(np.min(half / np.abs(d)))
+            tip, unit_d = centre + t * d, (d / dist)[None]
+            length = size if k == n else 0.75 * size
+            _blend(frame, *_triangles_coverage(shape, tip[None], unit_d, length + 2.5),
+                   HEADING_COLOUR)
+            _blend(frame, *_triangles_coverage(shape, (tip - 1.2 * unit_d[0])[None], unit_d,
+                                               length), colours[k])
+            if k == n:
+                gap = np.hypot(max(-px[k, 0], 0.0, px[k, 0] - w),
+                               max(top - px[k, 1], 0.0, px[k, 1] - h)) / self.scale  # m
+                text = f"prey {gap:.0f} m off-camera" if gap >= 10 else \
+                    f"prey {gap:.1f} m off-camera"
+                tw, th = self._font.width(text), self._font.height
+                anchor = tip - (length + 2 * self._pad) * unit_d[0]
+                col = int(np.clip(anchor[0] - tw * (0.5 + 0.5 * unit_d[0, 0]), 0, w - tw))
+                row = int(np.clip(anchor[1] - th * (0.5 + 0.5 * unit_d[0, 1]), top, h - th))
+                self._label(frame, text, row, col)
 
     def _pixels(self, trail: np.ndarray, name: str, tail: tuple[int, ...]) -> np.ndarray:
         """Pixel coordinates of a (T, *tail) trail in m, checked."""

@@ -56,7 +56,7 @@ def test_require_and_check_installed(monkeypatch):
     monkeypatch.setitem(sys.modules, "matplotlib", None)
     with pytest.raises(extras.MissingExtraError, match=r'plotting needs matplotlib \(the '
                        r'\[render\] extra\): pip install "hunting-env\[render\]"'):
-        extras.require("matplotlib.pyplot", "plotting")
+        extras.require("matplotlib", "plotting")
     with pytest.raises(ImportError, match="hunting-env"):
         extras.check_installed(["math", "matplotlib"], "plotting")
     extras.check_installed(["math", "json"], "nothing")

@@ -130,10 +130,17 @@ def test_l0_ring_at_the_right_pixel_radius():
     f = r.render(s)
     i, j = pixel(r, s.prey_pos)
     expect = 3.0 * r.scale  # px
+    ring = np.array(RING_COLOUR, dtype=float)
     for di, dj in ((0, 1), (0, -1), (1, 0), (-1, 0)):  # along the four axes from the centre
-        hits = [k for k in range(8, 200) if tuple(f[i + di * k, j + dj * k]) == RING_COLOUR]
-        assert hits, (di, dj)
-        assert all(abs(k - expect) <= 1.5 for k in hits), (di, dj, hits, expect)
+        k0 = int(0.3 * r.scale) + 4  # beyond the prey's disc and its edge
+        line = np.array([f[i + di * k, j + dj * k] for k in range(k0, 200)], dtype=float)
+        off = np.abs(line - ring).sum(axis=1)  # 0 = the ring's colour
+        k = k0 + int(np.argmin(off))
+        # coverage ≥ 0.6 at the ring (L1 distance of the background to the ring colour: 330)
+        assert abs(k - expect) <= 1.5 and off.min() < 130, (di, dj, k, expect, off.min())
+        # anti-aliased, but only at the ring: nothing reddish further than 2.5 px from it
+        reddish = np.flatnonzero(line[:, 0] - line[:, 2] > 30) + k0
+        assert all(abs(q - expect) <= 2.5 for q in reddish), (di, dj, reddish, expect)
 
 
 def test_trails_change_the_frame_and_lie_on_the_path():
@@ -358,8 +365,8 @@ def test_renderer_imports_only_numpy_and_the_core():
             top |= {a.name for a in node.names}
         elif isinstance(node, ast.ImportFrom):
             top.add("." * node.level + (node.module or ""))
-    assert all(m in {"__future__", "math", "os", "collections.abc", "pathlib", "numpy"}
-               or m.startswith(".core.") for m in top), top
+    assert all(m in {"__future__", "math", "os", "collections.abc", "pathlib", "numpy",
+                     "._font", ".extras"} or m.startswith(".core.") for m in top), top
     code = ("import sys, hunting_env.render\n"
             "bad = [m for m in ('pettingzoo', 'pygame', 'imageio', 'hunting_env.env', "
             "'hunting_env.hunting_v1', 'hunting_env.gym_envs', 'hunting_env.vector') "
@@ -367,3 +374,93 @@ def test_renderer_imports_only_numpy_and_the_core():
             "print(bad)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.stdout.strip() == "[]", (out.stdout, out.stderr)
+
+
+# -- text, title, anti-aliasing, off-camera markers -----------------------------------------------
+def _is_text(f: np.ndarray) -> np.ndarray:
+    """Pixels with a grey of text (neutral, clearly darker than the grid)."""
+    f = f.astype(int)
+    return (f.max(-1) - f.min(-1) < 12) & (f.max(-1) < 200)
+
+
+def test_time_is_antialiased_text_in_the_top_left():
+    r = Renderer(bounds=BOUNDS, legend=False)
+    f = r.render(make_snap(time=12.3))
+    corner = f[:40, :120]
+    assert _is_text(corner).sum() > 40  # the label is there
+    grey = corner[_is_text(corner)].max(-1)
+    assert len(np.unique(grey)) > 8  # anti-aliased: many grey levels, not one ink colour
+    other = r.render(make_snap(time=45.6))
+    assert not np.array_equal(f[:40, :120], other[:40, :120])  # it is the time
+
+
+def test_title_strip_above_the_world():
+    plain = Renderer(400, 400, bounds=BOUNDS)
+    titled = Renderer(400, 400, bounds=BOUNDS, title="deviated × straight × paper")
+    assert titled._top > 0 and titled.scale < plain.scale  # the world is drawn below the strip
+    f = titled.render(make_snap())
+    strip = f[:titled._top - 1]
+    assert _is_text(strip).sum() > 60
+    assert tuple(f[titled._top - 1, 5]) != tuple(f[titled._top + 5, 5])  # a rule under it
+    i, j = pixel(titled, make_snap().robot_pos[0])
+    assert i > titled._top and tuple(f[i, j]) == MODE_COLOURS[0]
+    long = Renderer(200, 200, bounds=BOUNDS, title="x" * 500)  # cut to fit, not wrapped
+    assert long.render(make_snap()).shape == (200, 200, 3)
+    with pytest.raises(TypeError, match="title"):
+        Renderer(bounds=BOUNDS, title=3)
+
+
+def test_legend_lists_modes_prey_and_the_l0_circle():
+    with_legend = Renderer(bounds=BOUNDS).render(make_snap())
+    without = Renderer(bounds=BOUNDS, legend=False).render(make_snap())
+    box = (slice(0, 200), slice(450, 700))
+    assert _is_text(with_legend[box]).sum() > 300 > _is_text(without[box]).sum()
+    for colour in (*[MODE_COLOURS[m] for m in range(4)], PREY_COLOUR):
+        assert (with_legend[box] == colour).all(-1).any(), colour
+
+
+def test_robot_discs_are_antialiased():
+    r = Renderer(bounds=BOUNDS, legend=False, show_time=False)
+    f = r.render(make_snap()).astype(int)
+    i, j = pixel(r, make_snap().robot_pos[1])
+    rad = int(0.3 * r.scale) + 2
+    patch = f[i - rad:i + rad + 1, j - rad:j + rad + 1]
+    blue, white = np.array(MODE_COLOURS[0]), np.array([255, 255, 255])
+    # pixels part way between the fill and the background ring the disc
+    t = ((patch - white) @ (blue - white)) / ((blue - white) @ (blue - white))
+    assert ((t > 0.15) & (t < 0.85)).sum() >= 8
+
+
+def test_prey_outside_the_camera_is_marked_on_the_edge():
+    r = Renderer(400, 400, bounds=BOUNDS, legend=False)
+    inside = r.render(make_snap())
+    away = make_snap(prey_pos=np.array([40.0, 0.0]))  # 30 m beyond the right edge
+    f = r.render(away)
+    right = f[:, -30:]
+    assert (np.abs(right.astype(int) - PREY_COLOUR).sum(-1) < 40).sum() > 10  # an arrowhead
+    assert not (np.abs(inside[:, -30:].astype(int) - PREY_COLOUR).sum(-1) < 40).any()
+    rows = np.flatnonzero((np.abs(right.astype(int) - PREY_COLOUR).sum(-1) < 40).any(1))
+    prey_row = r.world_to_pixel([40.0, 0.0])[1]
+    assert abs(rows.mean() - prey_row) < 15  # on the line towards the prey
+    label = f[int(prey_row) - 30:int(prey_row) + 30, 150:370]
+    assert _is_text(label).sum() > 80  # "prey 30 m off-camera"
+    # below and left: the marker follows the prey round the frame
+    f = r.render(make_snap(prey_pos=np.array([-30.0, -30.0])))
+    corner = f[-40:, :40].astype(int)
+    assert (np.abs(corner - PREY_COLOUR).sum(-1) < 40).sum() > 10
+    # robots outside get (smaller) markers too
+    f = r.render(make_snap(robot_pos=np.array([[-6.0, 0.0], [-6.0, 4.0], [0.0, 25.0]])))
+    top = f[:30].astype(int)
+    assert (np.abs(top - MODE_COLOURS[0]).sum(-1) < 40).sum() > 5
+
+
+def test_glyph_atlas_covers_the_labels():
+    from hunting_env import _font
+
+    face = _font.font(16)
+    for text in ("t 12.3 s", "deviated × straight × paper", "l0 circle", "α = 15°"):
+        m = face.mask(text)
+        assert m.shape[0] == face.height and m.max() > 0.9 and m.min() == 0.0
+    assert face.width("iiii") < face.width("MMMM")  # proportional, not a pixel font
+    assert _font.font(5).size == _font.SIZES[0] and _font.font(1e4).size == _font.SIZES[-1]
+    assert face.fit("a" * 200, 100).endswith("…") and face.width(face.fit("a" * 200, 100)) <= 100
