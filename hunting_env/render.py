@@ -486,7 +486,7 @@ class Renderer:
             below it), cut with '…' if too long; None = no strip.
 
     Text is DejaVu Sans from a glyph atlas (``hunting_env/_font.py``), sized to the frame.
-    ``render`` is pure NumPy (no display needed); ``show`` puts frames in a pygame window.
+    ``render`` needs only NumPy (no display); ``show`` puts frames in a pygame window.
     """
 
     def __init__(self, width: int = 700, height: int = 700,

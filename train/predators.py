@@ -2,7 +2,7 @@
 
 ::
 
-    hunting-env train predators                             # default run (≈ 20 min on 2 cores)
+    hunting-env train predators                             # default: 12 M robot-steps, ≈ 14 min
     hunting-env train predators --prey repulsive
     hunting-env train predators --prey runs/prey_ppo_seed0/best.zip
     hunting-env train predators --resume runs/predators_ppo_seed0

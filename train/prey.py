@@ -2,7 +2,7 @@
 
 ::
 
-    hunting-env train prey                                  # default run (≈ 20 min on 2 cores)
+    hunting-env train prey                                  # default: 6 M steps, ≈ 8 min on 2 cores
     hunting-env train prey --algo sac --total-timesteps 100000
     hunting-env train prey --predators runs/predators_ppo_seed0/best.zip
     hunting-env train prey --resume runs/prey_ppo_seed0 --total-timesteps 8000000

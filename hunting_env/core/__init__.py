@@ -1,6 +1,8 @@
-"""The simulation core: pure NumPy, batch-first (B environments × N robots).
+"""The simulation core: NumPy + numba (the compiled per-step kernels), batch-first
+(B environments × N robots).
 
-Imports nothing beyond NumPy and the standard library (a test checks it).
+Imports nothing beyond NumPy, numba and the standard library: no RL or GUI library (a test
+checks it).
 """
 
 from .config import (
