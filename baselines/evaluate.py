@@ -31,6 +31,15 @@ Prey (``PREY``): the scripted models ``straight``, ``sinusoid``, ``turn``, ``apo
 or a ``.zip`` / ``.npz`` trained on prey observations. Python callers may also pass any object
 with SB3's ``predict()`` (or a ``{label: spec}`` mapping).
 
+Labels: each policy is named in the results by ``LABEL=SPEC`` when given so
+(``mine=runs/a/best.zip``), else by its name, or a ``.zip`` by its file name without the
+suffix — lengthened by its folders (``a/best``, ``b/best``) when two files share a name.
+
+Checks: :func:`prepare_evaluation` resolves and checks everything (names, ``.zip`` files loaded
+with their algorithm and spaces checked, labels, seed, the output folder created and probed,
+the packages the figures need) before the first episode, so a bad input never costs a run;
+the command prints such a refusal as one line and exits with status 2.
+
 Scenarios (``SCENARIOS``): ``paper`` (Table 1; no randomness, so a combination of deterministic
 policies runs one episode: every further one would repeat it exactly), ``random`` (seeded
 placements with ``n_obstacles=2``), ``random-free`` (no obstacles) and ``chase`` (robots start
@@ -72,8 +81,8 @@ path), ``episode_time_mean`` (s). Empty values (no enclosed episode, no obstacle
 
 Output folder (default ``out/evaluate/``): ``results.json`` (``settings``, ``timing``,
 ``results``, ``files``), ``results.csv`` (the rows), ``episodes.csv`` (one row per episode),
-``comparison.png`` (enclosure rate, time to enclose and episodes with robot–robot contact per
-combination, with intervals),
+``comparison.png`` (enclosure rate, time to enclose over the enclosed episodes, episodes with
+robot–robot and with robot–obstacle contact per combination, with intervals),
 ``trajectories.png`` (paths of prey and robots in episode 0 of every predator × scenario
 against the first prey) and ``episode.gif`` (episode 0 of the first combination). The
 markdown table goes to stdout.
@@ -651,21 +660,31 @@ def prepare_evaluation(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
         raise ValueError("nothing to evaluate: give at least one predator, prey and scenario")
     path = None
     if out is not None:
-        if plots:
-            _check_extra(("matplotlib",), "writing comparison.png and trajectories.png",
-                         "--no-plots (plots=False)")
-        if gif:
-            _check_extra(("imageio", "PIL"), "writing episode.gif", "--no-gif (gif=False)")
+        _check_figure_extras(plots, gif)
         path = check_out(out)
     return Plan(sides["predator"], sides["prey"], scenarios, cfgs, int(episodes), seed, path,
                 bool(gif), bool(plots), float(confidence), cells)
 
 
-def _check_extra(modules: Sequence[str], what: str, skip: str) -> None:
-    try:
-        check_installed(modules, what)
-    except MissingExtraError as exc:
-        raise MissingExtraError(f"{exc}; or skip it with {skip}", name=exc.name) from None
+def _check_figure_extras(plots: bool, gif: bool) -> None:
+    """MissingExtraError naming every output the installation cannot write (the figures need
+    matplotlib, the GIF imageio and Pillow), the command that installs them and the flags that
+    skip them — all at once, so one retry suffices."""
+    needs = [(want, modules, what, flag) for want, modules, what, flag in (
+        (plots, ("matplotlib",), "comparison.png and trajectories.png", "--no-plots"),
+        (gif, ("imageio", "PIL"), "episode.gif", "--no-gif")) if want]
+    missing = []
+    for _, modules, what, flag in needs:
+        try:
+            check_installed(modules, f"writing {what}")
+        except MissingExtraError as exc:
+            missing.append((exc, what, flag))
+    if missing:
+        first = missing[0][0]
+        whats = " and ".join(w for _, w, _ in missing)
+        flags = " ".join(f for _, _, f in missing)
+        msg = str(first).replace(f"writing {missing[0][1]}", f"writing {whats}", 1)
+        raise MissingExtraError(f"{msg}; or skip them with {flags}", name=first.name)
 
 
 def _progress(items: Sequence[Any], enabled: bool | None) -> Any:

@@ -414,7 +414,12 @@ def test_missing_matplotlib_or_imageio_is_refused_before_running(tmp_path, monke
     rc, err = _cli(args, capsys)
     line = _one_line(err)
     assert rc == 2 and 'pip install "hunting-env[render]"' in line and "--no-plots" in line
+    assert "--no-gif" not in line  # imageio is there: the GIF can be written
     monkeypatch.setitem(sys.modules, "imageio", None)
+    rc, err = _cli(args, capsys)
+    line = _one_line(err)  # both at once: one retry suffices
+    assert rc == 2 and "comparison.png and trajectories.png and episode.gif" in line
+    assert line.endswith("--no-plots --no-gif")
     rc, err = _cli([*args, "--no-plots"], capsys)
     line = _one_line(err)
     assert rc == 2 and 'pip install "hunting-env[render]"' in line and "--no-gif" in line
