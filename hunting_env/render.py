@@ -110,6 +110,7 @@ _TRAIL_SPACING_PX = 1.5  # a 2 px pen leaves no gaps at this spacing, even diago
 _PATH_STEP = 0.5  # s: time step of the camera's prediction of the prey's path
 _SAMPLE_PX = 0.5  # spacing of the points that make up a line or ring (px): no gaps at 1 px width
 _GRID_MIN_PX = 10.0  # grid lines at least this far apart (px)
+_MAX_AA_MARK_PX = 40.0  # bodies up to this radius (px) get anti-aliased heading marks
 _GRID_STEPS = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)  # m
 _MODE_LUT = np.array([MODE_COLOURS[m] for m in range(-1, len(MODE_NAMES))], dtype=np.float32)
 
@@ -244,8 +245,8 @@ def _box_grid(shape: tuple[int, int], corner: np.ndarray, size: int
     off = np.arange(size)
     cols = corner[:, 0, None] + off  # (K, S)
     rows = corner[:, 1, None] + off
-    inside = (((rows >= 0) & (rows < h))[:, :, None] & ((cols >= 0) & (cols < w))[:, None, :])
     idx = rows[:, :, None] * w + cols[:, None, :]
+    inside = (((rows >= 0) & (rows < h))[:, :, None] & ((cols >= 0) & (cols < w))[:, None, :])
     return (cols + 0.5)[:, None, :], (rows + 0.5)[:, :, None], idx, inside
 
 
@@ -314,6 +315,66 @@ def _text_coverage(shape: tuple[int, int], text: str, face: Font, row: int, col:
     ii, jj = ii + row, jj + col
     ok = (ii >= 0) & (ii < h) & (jj >= 0) & (jj < w)
     return ii[ok] * w + jj[ok], alpha[ok]
+
+
+def _ring_band(v: float, u: float, outer: float, inner: float, rows: np.ndarray,
+               w: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (row, column) of ``rows`` whose centres lie between the circles of radius
+    ``inner`` and ``outer`` around (u, v) px (columns clipped to [0, w) unless w is None)."""
+    dy2 = (rows + 0.5 - v) ** 2
+    xo = np.sqrt(np.maximum(outer * outer - dy2, 0.0))
+    xi = np.sqrt(np.maximum(inner * inner - dy2, 0.0))
+    # pixel centres j + 0.5 in [u + xi, u + xo] (right) and [u − xo, u − xi] (left)
+    lo_r, hi_r = np.ceil(u + xi - 0.5), np.floor(u + xo - 0.5)
+    lo_l, hi_l = np.ceil(u - xo - 0.5), np.floor(u - xi - 0.5)
+    merged = lo_r <= hi_l + 1  # near the top and bottom the two spans meet: take them once
+    hi_l = np.where(merged, np.maximum(hi_l, hi_r), hi_l)
+    lo_r = np.where(merged, hi_r + 1, lo_r)
+    lo, hi = np.concatenate((lo_l, lo_r)), np.concatenate((hi_l, hi_r))
+    if w is not None:
+        lo, hi = np.maximum(lo, 0), np.minimum(hi, w - 1)
+    lo, hi = lo.astype(np.int64), hi.astype(np.int64)
+    count = np.maximum(hi - lo + 1, 0)
+    ii = np.repeat(np.concatenate((rows, rows)), count)
+    start = np.repeat(lo - (np.cumsum(count) - count), count)  # column = start + running index
+    return ii, start + np.arange(ii.size)
+
+
+_RING_CACHE_MAX_PX = 2048.0
+"""Rings up to this radius (px) reuse their band of pixel offsets; larger ones (zoomed far in)
+are computed per frame on the frame's rows only."""
+
+
+def _ring_coverage(shape: tuple[int, int], u: float, v: float, radius: float, width: float,
+                   cache: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Anti-aliased circle of ``radius`` px around (u, v), ``width`` px wide: flat indices (each
+    pixel once) and coverage. Only pixels near the circle are visited: O(radius), never
+    O(radius²). With a ``cache`` (dict), the band of offsets from the centre's pixel is built
+    once per radius, so a frame only shifts it and ramps the coverage."""
+    h, w = shape
+    band = width / 2 + 0.5  # coverage > 0 within this distance of the circle (px)
+    if cache is not None and radius <= _RING_CACHE_MAX_PX:
+        key = (round(radius, 6), width)
+        offsets = cache.get(key)
+        if offsets is None:
+            if len(cache) > 64:
+                cache.clear()
+            reach = radius + band + 1.0  # the centre may sit anywhere in its pixel: ±0.71 px
+            rows = np.arange(-math.ceil(reach), math.ceil(reach) + 1)
+            offsets = cache[key] = _ring_band(0.5, 0.5, reach, max(radius - band - 1.0, 0.0),
+                                              rows, None)
+        i0, j0 = math.floor(v), math.floor(u)
+        ii, jj = offsets[0] + i0, offsets[1] + j0
+        ok = (ii >= 0) & (ii < h) & (jj >= 0) & (jj < w)
+        ii, jj = ii[ok], jj[ok]
+    else:
+        rows = np.arange(max(math.floor(v - radius - band), 0),
+                         min(math.ceil(v + radius + band) + 1, h))
+        ii, jj = _ring_band(v, u, radius + band, max(radius - band, 0.0), rows, w)
+    dist = np.hypot(jj + 0.5 - u, ii + 0.5 - v)
+    alpha = np.clip(band - np.abs(dist - radius), 0.0, 1.0).astype(np.float32)
+    on = alpha > 0.0
+    return ii[on] * w + jj[on], alpha[on]
 
 
 # --------------------------------------------------------------------------------------------
@@ -528,8 +589,8 @@ class Renderer:
         self._max_samples = 4 * (self.width + self.height)  # cap per segment (off-screen jumps)
         self._bg: np.ndarray | None = None
         self._bg_key: tuple | None = None
-        self._ring: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self._labels: dict[tuple[str, int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self._rings: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
         self._window = None
         self._clock = None
 
@@ -632,7 +693,7 @@ class Renderer:
             row = top + pad + k * line
             u, v = left + pad + symbol / 2, row + line / 2
             if label == "l0 circle":
-                _blend_union(bg, *self._ring_coverage(shape, u, v, 0.36 * symbol, 1.3), colour)
+                _blend(bg, *_ring_coverage(shape, u, v, 0.36 * symbol, 1.3), colour)
             elif colour is not None:
                 _disc(bg, u, v, 0.3 * symbol, colour)
             _blend(bg, *_text_coverage(shape, label, face, row, left + 2 * pad + symbol),
@@ -683,7 +744,8 @@ class Renderer:
         shape = frame.shape[:2]
         ring_r = float(snap.formation_radius) * self.scale
         # one ring: its pixels are distinct, so a plain blend
-        _blend(frame, *self._ring_coverage(shape, px[n, 0], px[n, 1], ring_r, 1.5), RING_COLOUR)
+        _blend(frame, *_ring_coverage(shape, px[n, 0], px[n, 1], ring_r, 1.5, self._rings),
+               RING_COLOUR)
 
         rr = self._disc_radius_px(float(snap.robot_radius))
         rp = self._disc_radius_px(float(snap.prey_radius))
@@ -701,9 +763,13 @@ class Renderer:
         pen = 2.0 if rr >= 6 else 1.5  # px
         start = np.minimum(r, 0.5 * r + pen / 2 + 1.0)
         p0, p1 = px + start * d, px + (r + np.maximum(4.0, 0.8 * r)) * d
-        idx, alpha, disjoint = _segments_coverage(shape, p0, p1, pen)
-        # marks of distant bodies never share a pixel (the usual case): a plain blend
-        (_blend if disjoint else _blend_union)(frame, idx, alpha, HEADING_COLOUR)
+        if rr <= _MAX_AA_MARK_PX:
+            idx, alpha, disjoint = _segments_coverage(shape, p0, p1, pen)
+            # marks of distant bodies never share a pixel (the usual case): a plain blend
+            (_blend if disjoint else _blend_union)(frame, idx, alpha, HEADING_COLOUR)
+        else:  # zoomed far in: the boxes would be huge, and at this size aliasing is invisible
+            _plot_points(frame, _segment_points(p0, p1, self._max_samples), HEADING_COLOUR,
+                         width=max(2, int(rr / 10)))
 
         self._mark_offscreen(frame, px, n, colours)
         if self.show_time:
@@ -721,35 +787,6 @@ class Renderer:
                 self._labels.clear()
             cov = self._labels[key] = _text_coverage(frame.shape[:2], text, self._font, row, col)
         _blend(frame, *cov, TEXT_COLOUR)
-
-    def _ring_coverage(self, shape: tuple[int, int], u: float, v: float, radius: float,
-                       width: float) -> tuple[np.ndarray, np.ndarray]:
-        """Anti-aliased circle of ``radius`` px around (u, v), ``width`` px wide: flat indices
-        and coverage. The pixels of the band (offsets from the centre's pixel) are cached per
-        radius, so a frame costs O(radius), not O(radius²)."""
-        key = (round(radius, 3), width)
-        offsets = self._ring.get(key)
-        if offsets is None:
-            reach = int(math.ceil(radius + width + 2))
-            di, dj = np.mgrid[-reach:reach + 1, -reach:reach + 1]
-            # distance from the pixel's centre to any sub-pixel centre position is within
-            # ±0.71 px of this: keep the band wide enough for both.
-            dist = np.hypot(di.astype(float), dj.astype(float))
-            band = np.abs(dist - radius) <= width / 2 + 1.5
-            offsets = self._ring[key] = (di[band].astype(np.int64), dj[band].astype(np.int64))
-            if len(self._ring) > 64:
-                self._ring.clear()
-                self._ring[key] = offsets
-        di, dj = offsets
-        h, w = shape
-        i0, j0 = math.floor(v), math.floor(u)
-        ii, jj = di + i0, dj + j0
-        ok = (ii >= 0) & (ii < h) & (jj >= 0) & (jj < w)
-        ii, jj = ii[ok], jj[ok]
-        dist = np.hypot(jj + 0.5 - u, ii + 0.5 - v)
-        alpha = np.clip(width / 2 + 0.5 - np.abs(dist - radius), 0.0, 1.0).astype(np.float32)
-        on = alpha > 0.0
-        return ii[on] * w + jj[on], alpha[on]
 
     def _mark_offscreen(self, frame: np.ndarray, px: np.ndarray, n: int, colours: np.ndarray
                         ) -> None:

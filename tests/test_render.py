@@ -464,3 +464,41 @@ def test_glyph_atlas_covers_the_labels():
     assert face.width("iiii") < face.width("MMMM")  # proportional, not a pixel font
     assert _font.font(5).size == _font.SIZES[0] and _font.font(1e4).size == _font.SIZES[-1]
     assert face.fit("a" * 200, 100).endswith("…") and face.width(face.fit("a" * 200, 100)) <= 100
+
+
+@pytest.mark.parametrize("u,v,radius", [(100.3, 80.7, 23.4), (5.2, 190.9, 60.0),
+                                        (100.0, 100.0, 0.4), (-40.0, 50.5, 70.2)])
+def test_ring_coverage_matches_brute_force(u, v, radius):
+    from hunting_env.render import _ring_coverage
+
+    shape, width = (200, 160), 1.5
+    ii, jj = np.mgrid[:shape[0], :shape[1]]
+    d = np.hypot(jj + 0.5 - u, ii + 0.5 - v)
+    full = np.clip(width / 2 + 0.5 - np.abs(d - radius), 0, 1).ravel()
+    cache: dict = {}
+    for _ in range(2):  # per frame, then from the cached band (built on the first call)
+        for c in (None, cache):
+            idx, alpha = _ring_coverage(shape, u, v, radius, width, c)
+            assert len(np.unique(idx)) == len(idx)  # each pixel once (blended once)
+            got = np.zeros(full.size)
+            got[idx] = alpha
+            np.testing.assert_allclose(got, full, atol=1e-6)
+    assert len(cache) == 1
+
+
+def test_huge_ring_costs_no_more_than_the_frame():
+    from hunting_env.render import _ring_coverage
+
+    idx, alpha = _ring_coverage((700, 700), 350.0, 1e6 + 300.0, 1e6, 1.5)  # zoomed far in
+    assert 0 < idx.size <= 3 * 700 and (alpha > 0).all()
+    r = Renderer(bounds=(0.0, 0.0, 0.5, 0.5), legend=False)  # 1400 px/m: the l0 ring is huge
+    assert r.render(make_snap()).shape == (700, 700, 3)
+
+
+def test_zoomed_far_in_stays_bounded():
+    """Marks and rings of bodies hundreds of px wide: drawn, without huge temporary boxes."""
+    r = Renderer(200, 200, bounds=(-6.05, -0.05, -5.95, 0.05), legend=False)  # 2000 px/m
+    f = r.render(make_snap())
+    i, j = pixel(r, make_snap().robot_pos[0])
+    assert tuple(f[i + 60, j]) == MODE_COLOURS[0]  # (the prey's off-camera label is on row i)
+    assert (f.reshape(-1, 3) == MODE_COLOURS[0]).all(-1).mean() > 0.5  # the disc fills the view
