@@ -916,13 +916,15 @@ def _human_pygame():
 
 
 def render_trajectory(traj: Trajectory, width: int = 700, height: int = 700, every: int = 1,
-                      trail: int | None = 100, **renderer_kwargs) -> list[np.ndarray]:
-    """Frames of a recorded trajectory: instants 0, every, 2·every, … and always the last.
+                      trail: int | None = 100, instants: Sequence[int] | None = None,
+                      **renderer_kwargs) -> list[np.ndarray]:
+    """Frames of a recorded trajectory: instants 0, every, 2·every, … and always the last (or
+    exactly ``instants``, indices into the trajectory).
 
     One fixed camera for the whole run: the square around everything the robots and the prey
     did (with :func:`camera_bounds`'s margin and obstacles), or the arena. ``trail``: instants
     of trail behind each robot and the prey (None = since the start). Extra keyword arguments
-    go to :class:`Renderer`.
+    go to :class:`Renderer` (e.g. ``title``).
     """
     if not isinstance(traj, Trajectory):
         raise TypeError(f"traj must be a Trajectory, got {type(traj).__name__}")
@@ -932,6 +934,13 @@ def render_trajectory(traj: Trajectory, width: int = 700, height: int = 700, eve
         raise ValueError(f"trail={trail!r} is invalid: allowed None or an integer >= 1")
     if len(traj) == 0:
         raise ValueError("traj is empty: allowed a trajectory with at least one instant")
+    if instants is not None:
+        instants = list(instants)
+        bad = [t for t in instants if not (isinstance(t, (int, np.integer))
+                                           and -len(traj) <= t < len(traj))]
+        if bad:
+            raise ValueError(f"instants {bad} are invalid: allowed indices in "
+                             f"[-{len(traj)}, {len(traj)}) of the trajectory")
     cfg = traj.cfg
     points = np.concatenate((traj.robot_pos.reshape(-1, 2), traj.prey_pos))
     bounds = _camera(cfg, points, traj.obstacle_pos, traj.obstacle_radius)
@@ -940,6 +949,8 @@ def render_trajectory(traj: Trajectory, width: int = 700, height: int = 700, eve
     steps = list(range(0, len(traj), every))
     if steps[-1] != len(traj) - 1:
         steps.append(len(traj) - 1)
+    if instants is not None:
+        steps = [int(t) % len(traj) for t in instants]
     return [renderer.render(traj.snapshot(t, trail)) for t in steps]
 
 

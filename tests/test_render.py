@@ -502,3 +502,12 @@ def test_zoomed_far_in_stays_bounded():
     i, j = pixel(r, make_snap().robot_pos[0])
     assert tuple(f[i + 60, j]) == MODE_COLOURS[0]  # (the prey's off-camera label is on row i)
     assert (f.reshape(-1, 3) == MODE_COLOURS[0]).all(-1).mean() > 0.5  # the disc fills the view
+
+
+def test_render_trajectory_instants(paper_traj):
+    every = render_trajectory(paper_traj, width=120, height=120, every=1, trail=20)
+    picked = render_trajectory(paper_traj, width=120, height=120, trail=20, instants=[5, -1])
+    np.testing.assert_array_equal(picked[0], every[5])
+    np.testing.assert_array_equal(picked[1], every[-1])
+    with pytest.raises(ValueError, match="instants"):
+        render_trajectory(paper_traj, instants=[len(paper_traj)])
