@@ -112,6 +112,7 @@ from hunting_env.core.config import PAPER_ALPHAS, PREY_MODELS, GuidanceParams, H
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
 from hunting_env.core.rollout import Trajectory
 from hunting_env.core.rollout import run_episodes as run_batch
+from hunting_env.core.sim import check_seed
 from hunting_env.extras import MissingExtraError, check_installed, require
 from hunting_env.predictors import PolicyRunner, is_predictor
 
@@ -612,10 +613,12 @@ def check_out(out: str | Path) -> Path:
 
 
 def _check_seed(seed: Any) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed={seed!r} is invalid: allowed an integer >= 0 (episode b is "
-                         "seeded seed + b)")
-    return int(seed)
+    """The core's seed check (``core.sim.check_seed``), without None: episode b is seeded
+    seed + b, so an evaluation needs an integer."""
+    if seed is None:
+        raise TypeError("seed=None is invalid: allowed an integer >= 0 (episode b is seeded "
+                        "seed + b)")
+    return int(check_seed(seed))
 
 
 def prepare_evaluation(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
