@@ -54,7 +54,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._font import Font, font
+from ._font import font
 from .core.config import HuntingConfig
 from .core.geometry import unit, wrap_angle
 from .core.prey import prey_heading_command
@@ -280,41 +280,30 @@ def _boxes_disjoint(corner: np.ndarray, size: int) -> bool:
 
 
 def _triangles_coverage(shape: tuple[int, int], tips: np.ndarray, dirs: np.ndarray,
-                        length: float) -> tuple[np.ndarray, np.ndarray]:
+                        lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Anti-aliased isosceles triangles (arrowheads) with tips (K, 2) px pointing along unit
-    ``dirs`` (K, 2), ``length`` px long and as wide: flat indices and coverage."""
+    ``dirs`` (K, 2), ``lengths`` (K,) px long and as wide: flat indices, coverage, and which
+    triangle each pixel belongs to."""
+    lengths = np.asarray(lengths, dtype=np.float64)
     normal = np.stack((-dirs[:, 1], dirs[:, 0]), axis=1)
-    base = tips - length * dirs
-    verts = np.stack((tips, base + 0.5 * length * normal, base - 0.5 * length * normal), 1)
+    base = tips - lengths[:, None] * dirs
+    side = 0.5 * lengths[:, None] * normal
+    verts = np.stack((tips, base + side, base - side), 1)  # (K, 3, 2)
     lo = np.floor(verts.min(axis=1) - 1).astype(np.int64)
-    size = int(np.ceil(length * 1.2 + 3))
+    size = int(np.ceil(lengths.max() * 1.2 + 3))
     x, y, idx, inside = _box_grid(shape, lo, size)
+    centroid = verts.mean(axis=1)
     inner = np.full(idx.shape, np.inf, dtype=np.float64)
-    for k in range(3):  # signed distance inside each edge (counter-clockwise in pixel rows)
-        a, b = verts[:, k], verts[:, (k + 1) % 3]
-        e = b - a
+    for k in range(3):  # signed distance inside each edge
+        a, e = verts[:, k], verts[:, (k + 1) % 3] - verts[:, k]
         n = np.stack((e[:, 1], -e[:, 0]), axis=1) / np.hypot(e[:, 0], e[:, 1])[:, None]
-        centroid = verts.mean(axis=1)
-        sign = np.sign(((centroid - a) * n).sum(axis=1))[:, None, None]
-        dist = sign * ((x - a[:, 0, None, None]) * n[:, 0, None, None]
-                       + (y - a[:, 1, None, None]) * n[:, 1, None, None])
-        inner = np.minimum(inner, dist)
+        n *= np.sign(((centroid - a) * n).sum(axis=1))[:, None]  # pointing inwards
+        inner = np.minimum(inner, (x - a[:, 0, None, None]) * n[:, 0, None, None]
+                           + (y - a[:, 1, None, None]) * n[:, 1, None, None])
     alpha = np.clip(inner + 0.5, 0.0, 1.0).astype(np.float32)
     ok = inside & (alpha > 0.0)
-    return idx[ok], alpha[ok]
-
-
-def _text_coverage(shape: tuple[int, int], text: str, face: Font, row: int, col: int
-                   ) -> tuple[np.ndarray, np.ndarray]:
-    """``text`` in ``face`` with its top-left corner at pixel (row, col): flat indices and
-    coverage (cut at the frame's edges)."""
-    h, w = shape
-    mask = face.mask(text)
-    ii, jj = np.nonzero(mask > 1 / 255)
-    alpha = mask[ii, jj]
-    ii, jj = ii + row, jj + col
-    ok = (ii >= 0) & (ii < h) & (jj >= 0) & (jj < w)
-    return ii[ok] * w + jj[ok], alpha[ok]
+    which = np.broadcast_to(np.arange(len(tips))[:, None, None], idx.shape)
+    return idx[ok], alpha[ok], which[ok]
 
 
 def _ring_band(v: float, u: float, outer: float, inner: float, rows: np.ndarray,
@@ -589,7 +578,7 @@ class Renderer:
         self._max_samples = 4 * (self.width + self.height)  # cap per segment (off-screen jumps)
         self._bg: np.ndarray | None = None
         self._bg_key: tuple | None = None
-        self._labels: dict[tuple[str, int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self._labels: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, int]] = {}
         self._rings: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
         self._window = None
         self._clock = None
@@ -663,9 +652,7 @@ class Renderer:
             bg[:self._top] = BACKGROUND_COLOUR
             bg[self._top - 1] = GRID_MAJOR_COLOUR
             text = self._font.fit(self.title, w - 2 * self._pad)
-            col = max((w - self._font.width(text)) // 2, self._pad)
-            _blend(bg, *_text_coverage(bg.shape[:2], text, self._font, self._pad, col),
-                   TEXT_COLOUR)
+            self._label(bg, text, self._pad, max((w - self._text(text)[3]) // 2, self._pad))
         if self.legend:
             self._draw_legend(bg, step)
         return bg
@@ -679,7 +666,7 @@ class Renderer:
                     (f"grid {grid_step:g} m", None)]
         line = face.height  # px per entry
         symbol = face.size  # px: the column of disc symbols
-        text_w = max(face.width(label) for label, _ in entries)
+        text_w = max(self._text(label)[3] for label, _ in entries)
         box_w, box_h = text_w + symbol + 3 * pad, line * len(entries) + 2 * pad
         right, top = self._view[2] - pad, self._view[1] + pad
         left = right - box_w
@@ -696,8 +683,7 @@ class Renderer:
                 _blend(bg, *_ring_coverage(shape, u, v, 0.36 * symbol, 1.3), colour)
             elif colour is not None:
                 _disc(bg, u, v, 0.3 * symbol, colour)
-            _blend(bg, *_text_coverage(shape, label, face, row, left + 2 * pad + symbol),
-                   TEXT_COLOUR)
+            self._label(bg, label, row, left + 2 * pad + symbol)
 
     # -- per frame ----------------------------------------------------------------------------
     def render(self, snap: Snapshot) -> np.ndarray:
@@ -777,16 +763,24 @@ class Renderer:
                         self._view[0] + self._pad)
         return frame
 
-    def _label(self, frame: np.ndarray, text: str, row: int, col: int) -> None:
-        """Blend ``text`` at (row, col) in TEXT_COLOUR, its coverage cached (bounded) by text and
-        place: a few labels (the time, off-camera distances) recur frame after frame."""
-        key = (text, row, col)
-        cov = self._labels.get(key)
-        if cov is None:
+    def _text(self, text: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """Rows, columns and coverage of ``text``'s pixels from its top-left corner, and its
+        width (px); cached (bounded) by text: the time and off-camera labels recur."""
+        got = self._labels.get(text)
+        if got is None:
             if len(self._labels) > 4096:
                 self._labels.clear()
-            cov = self._labels[key] = _text_coverage(frame.shape[:2], text, self._font, row, col)
-        _blend(frame, *cov, TEXT_COLOUR)
+            mask = self._font.mask(text)
+            ii, jj = np.nonzero(mask > 1 / 255)
+            got = self._labels[text] = (ii, jj, mask[ii, jj], mask.shape[1])
+        return got
+
+    def _label(self, frame: np.ndarray, text: str, row: int, col: int) -> None:
+        """Blend ``text`` with its top-left corner at pixel (row, col) in TEXT_COLOUR."""
+        ii, jj, alpha, _ = self._text(text)
+        ii, jj = ii + row, jj + col
+        ok = (ii >= 0) & (ii < self.height) & (jj >= 0) & (jj < self.width)
+        _blend(frame, ii[ok] * self.width + jj[ok], alpha[ok], TEXT_COLOUR)
 
     def _mark_offscreen(self, frame: np.ndarray, px: np.ndarray, n: int, colours: np.ndarray
                         ) -> None:
@@ -796,34 +790,38 @@ class Renderer:
         out = (px[:, 0] < 0) | (px[:, 0] >= w) | (px[:, 1] < top) | (px[:, 1] >= h)
         if not out.any():
             return
-        shape = frame.shape[:2]
+        ks = np.flatnonzero(out)
         centre = np.array([w / 2, (top + h) / 2])
+        d = px[ks] - centre
+        dist = np.hypot(d[:, 0], d[:, 1])  # > 0: the centre is inside the frame
         size = max(8.0, 0.9 * self._font.size)  # px: the prey's arrowhead
         margin = 2.0 + 0.2 * size
         half = np.array([w / 2 - margin, (h - top) / 2 - margin])
-        for k in np.flatnonzero(out):
-            d = px[k] - centre
-            dist = float(np.hypot(*d))
-            if dist == 0:
-                continue
-            with np.errstate(divide="ignore"):
-                t = float(np.min(half / np.abs(d)))
-            tip, unit_d = centre + t * d, (d / dist)[None]
-            length = size if k == n else 0.75 * size
-            _blend(frame, *_triangles_coverage(shape, tip[None], unit_d, length + 2.5),
-                   HEADING_COLOUR)
-            _blend(frame, *_triangles_coverage(shape, (tip - 1.2 * unit_d[0])[None], unit_d,
-                                               length), colours[k])
-            if k == n:
-                gap = np.hypot(max(-px[k, 0], 0.0, px[k, 0] - w),
-                               max(top - px[k, 1], 0.0, px[k, 1] - h)) / self.scale  # m
-                text = f"prey {gap:.0f} m off-camera" if gap >= 10 else \
-                    f"prey {gap:.1f} m off-camera"
-                tw, th = self._font.width(text), self._font.height
-                anchor = tip - (length + 2 * self._pad) * unit_d[0]
-                col = int(np.clip(anchor[0] - tw * (0.5 + 0.5 * unit_d[0, 0]), 0, w - tw))
-                row = int(np.clip(anchor[1] - th * (0.5 + 0.5 * unit_d[0, 1]), top, h - th))
-                self._label(frame, text, row, col)
+        with np.errstate(divide="ignore"):
+            t = np.min(half / np.abs(d), axis=1)  # to the frame's edge, inset by the margin
+        tips, unit_d = centre + t[:, None] * d, d / dist[:, None]
+        lengths = np.where(ks == n, size, 0.75 * size)
+        # one pass for the dark outlines (K) and the fills inside them (K more)
+        idx, alpha, which = _triangles_coverage(
+            frame.shape[:2], np.concatenate((tips, tips - 1.2 * unit_d)),
+            np.concatenate((unit_d, unit_d)), np.concatenate((lengths + 2.5, lengths)))
+        k = len(ks)
+        outline = which < k
+        _blend_union(frame, idx[outline], alpha[outline], HEADING_COLOUR)
+        for j in range(k):
+            m = which == k + j
+            _blend(frame, idx[m], alpha[m], colours[ks[j]])
+        if ks[-1] == n:  # the prey (last body): its distance beyond the edge, by the marker
+            gap = np.hypot(max(-px[n, 0], 0.0, px[n, 0] - w),
+                           max(top - px[n, 1], 0.0, px[n, 1] - h)) / self.scale  # m
+            # whole metres: the label (and its cached mask) changes only every metre or so
+            text = f"prey {max(1, round(gap))} m off-camera"
+            tw, th = self._text(text)[3], self._font.height
+            u = unit_d[-1]
+            anchor = tips[-1] - (lengths[-1] + 2 * self._pad) * u
+            col = int(np.clip(anchor[0] - tw * (0.5 + 0.5 * u[0]), 0, max(w - tw, 0)))
+            row = int(np.clip(anchor[1] - th * (0.5 + 0.5 * u[1]), top, max(h - th, top)))
+            self._label(frame, text, row, col)
 
     def _pixels(self, trail: np.ndarray, name: str, tail: tuple[int, ...]) -> np.ndarray:
         """Pixel coordinates of a (T, *tail) trail in m, checked."""
