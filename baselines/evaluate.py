@@ -865,34 +865,37 @@ def _outcome(metrics: Mapping[str, Any]) -> str:
 def plot_comparison(rows: Sequence[Mapping[str, Any]], confidence: float = CONFIDENCE) -> Any:
     """Enclosure rate, time to enclose (mean over the enclosed episodes only) and the shares of
     episodes with a robot–robot and a robot–obstacle contact per combination, with interval
-    error bars: one column per scenario, groups of bars by prey, one colour per predator.
-    Returns a matplotlib Figure."""
+    error bars: one column per measure, one row per scenario (with the prey it ran: the
+    default cells run different prey per scenario), groups of bars by prey, one colour per
+    predator. Returns a matplotlib Figure."""
     from matplotlib.figure import Figure
 
     scen = list(dict.fromkeys(r["scenario"] for r in rows))
     preds = list(dict.fromkeys(r["predator"] for r in rows))
-    preys = list(dict.fromkeys(r["prey"] for r in rows))
+    prey_of = {s: list(dict.fromkeys(r["prey"] for r in rows if r["scenario"] == s))
+               for s in scen}
     table = {(r["predator"], r["prey"], r["scenario"]): r for r in rows}
-    width_in = min(24.0, 1.5 + len(scen) * (1.2 + 0.2 * len(preds) * len(preys)))
-    fig = Figure(figsize=(width_in, 11.0), layout="constrained")
-    axes = fig.subplots(4, len(scen), squeeze=False, sharey="row")
-    x = np.arange(len(preys))
+    most = max(len(q) for q in prey_of.values())
+    panel_w = min(6.0, max(3.6, 1.2 + most * (0.2 + 0.1 * len(preds))))  # in: titles fit
+    fig = Figure(figsize=(4 * panel_w, 1.0 + 2.5 * len(scen)), layout="constrained")
+    axes = fig.subplots(len(scen), 4, squeeze=False, sharey="col")
     width = 0.8 / len(preds)
     pct = round(100 * confidence)
     panels = (("enclosure_rate", "enclosure_rate_ci_low", "enclosure_rate_ci_high",
                f"enclosure rate\n(Wilson {pct}% CI)"),
               ("time_to_enclose_mean", "time_to_enclose_mean_ci_low",
                "time_to_enclose_mean_ci_high",
-               f"time to enclose (s), enclosed\nepisodes only (mean, bootstrap\n"
-               f"{pct}% CI)"),
+               f"time to enclose (s), enclosed episodes\nonly (mean, bootstrap {pct}% CI)"),
               ("robot_collision_episode_rate", "robot_collision_episode_rate_ci_low",
                "robot_collision_episode_rate_ci_high",
-               f"episodes with robot–robot\ncontact (Wilson {pct}% CI)"),
+               f"episodes with robot–robot contact\n(Wilson {pct}% CI)"),
               ("obstacle_collision_episode_rate", "obstacle_collision_episode_rate_ci_low",
                "obstacle_collision_episode_rate_ci_high",
-               f"episodes with robot–obstacle\ncontact (Wilson {pct}% CI)"))
-    for c, s in enumerate(scen):
-        for r, (key, lo_key, hi_key, ylabel) in enumerate(panels):
+               f"episodes with robot–obstacle contact\n(Wilson {pct}% CI)"))
+    for r, s in enumerate(scen):
+        preys = prey_of[s]
+        x = np.arange(len(preys))
+        for c, (key, lo_key, hi_key, title) in enumerate(panels):
             ax = axes[r, c]
             for j, p in enumerate(preds):
                 got = [table.get((p, q, s)) for q in preys]
@@ -915,20 +918,21 @@ def plot_comparison(rows: Sequence[Mapping[str, Any]], confidence: float = CONFI
             if key == "obstacle_collision_episode_rate" and all(
                     not np.isfinite(t.get("min_obstacle_clearance_mean") or np.nan)
                     for t in rows if t["scenario"] == s):
-                ax.text(0.5, 0.5, "no obstacles in this scenario", ha="center", va="center",
+                ax.text(0.5, 0.5, "no obstacles\nin this scenario", ha="center", va="center",
                         fontsize=9, color="0.4", transform=ax.transAxes)
-            ax.set_xticks(x, preys if r == len(panels) - 1 else [""] * len(preys),
-                          rotation=30, ha="right")
-            ax.set_xlim(-0.5, len(preys) - 0.5)  # every group's slot, with or without bars
+            ax.set_xticks(x, preys, rotation=25, ha="right", fontsize=8)
+            # every group's slot, with or without bars; one bar width in every row
+            ax.set_xlim(-0.5, most - 0.5)
             ax.grid(True, axis="y", alpha=0.3)
+            ax.tick_params(axis="y", labelsize=8)
             if key.endswith("rate"):
                 ax.set_ylim(0, 1.05)
             if r == 0:
-                ax.set_title(f"scenario '{s}'")
+                ax.set_title(title, fontsize=10)
             if c == 0:
-                ax.set_ylabel(ylabel, fontsize=9)
+                ax.set_ylabel(f"scenario '{s}'", fontsize=10)
     fig.legend(title="predators", loc="outside upper center", ncols=min(len(preds), 6),
-               fontsize=8)
+               fontsize=9)
     return fig
 
 
