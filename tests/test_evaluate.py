@@ -454,3 +454,15 @@ def test_comparison_tolerates_an_interval_an_ulp_off_the_mean(tiny):
     r["time_to_enclose_mean_ci_low"] = r["time_to_enclose_mean"] + 1e-12
     fig = ev.plot_comparison(rows)
     assert len(fig.axes) >= 3
+
+
+def test_damaged_or_missing_exported_policy_is_one_line(tmp_path, no_episodes, capsys):
+    (tmp_path / "cut.npz").write_bytes(b"PK\x03\x04" + bytes(200))  # a zip header, then nothing
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    for spec, words in ((tmp_path / "cut.npz", "not a readable exported policy"),
+                        (tmp_path / "none.npz", "no such file")):
+        rc, err = _cli(["--predators", str(spec), "--out", str(tmp_path / "o")], capsys)
+        line = _one_line(err)
+        assert rc == 2 and words in line and str(spec) in line
+    assert ev.default_labels([(None, "a/pol.npz"), (None, "b/pol.npz")]) == ["a/pol", "b/pol"]
