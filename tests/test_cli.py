@@ -16,9 +16,16 @@ def _forget(monkeypatch, *prefixes: str) -> None:
         monkeypatch.delitem(sys.modules, name)
 
 
+def _uninstall(monkeypatch, package: str) -> None:
+    """As if ``package`` were not installed, even where other tests imported it already."""
+    for name in [m for m in sys.modules if m.split(".")[0] == package]:
+        monkeypatch.setitem(sys.modules, name, None)
+    monkeypatch.setitem(sys.modules, package, None)
+
+
 def test_train_without_sb3_names_the_install_command(monkeypatch, capsys):
     _forget(monkeypatch, "train")
-    monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # as if not installed
+    _uninstall(monkeypatch, "stable_baselines3")
     assert main(["train", "prey", "--total-timesteps", "10"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "Traceback" not in err
@@ -29,7 +36,7 @@ def test_train_without_sb3_names_the_install_command(monkeypatch, capsys):
 
 def test_train_usage_needs_no_extra(monkeypatch, capsys):
     _forget(monkeypatch, "train")
-    monkeypatch.setitem(sys.modules, "stable_baselines3", None)
+    _uninstall(monkeypatch, "stable_baselines3")
     assert main(["train"]) == 0
     assert "prey" in capsys.readouterr().out
 
