@@ -111,6 +111,7 @@ _PATH_STEP = 0.5  # s: time step of the camera's prediction of the prey's path
 _SAMPLE_PX = 0.5  # spacing of the points that make up a line or ring (px): no gaps at 1 px width
 _GRID_MIN_PX = 10.0  # grid lines at least this far apart (px)
 _MAX_AA_MARK_PX = 40.0  # bodies up to this radius (px) get anti-aliased heading marks
+_ARROW_DIRECTIONS = 64  # off-camera arrowheads point in one of this many directions
 _GRID_STEPS = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)  # m
 _MODE_LUT = np.array([MODE_COLOURS[m] for m in range(-1, len(MODE_NAMES))], dtype=np.float32)
 
@@ -280,10 +281,9 @@ def _boxes_disjoint(corner: np.ndarray, size: int) -> bool:
 
 
 def _triangles_coverage(shape: tuple[int, int], tips: np.ndarray, dirs: np.ndarray,
-                        lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                        lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Anti-aliased isosceles triangles (arrowheads) with tips (K, 2) px pointing along unit
-    ``dirs`` (K, 2), ``lengths`` (K,) px long and as wide: flat indices, coverage, and which
-    triangle each pixel belongs to."""
+    ``dirs`` (K, 2), ``lengths`` (K,) px long and as wide: flat indices and coverage."""
     lengths = np.asarray(lengths, dtype=np.float64)
     normal = np.stack((-dirs[:, 1], dirs[:, 0]), axis=1)
     base = tips - lengths[:, None] * dirs
@@ -302,8 +302,7 @@ def _triangles_coverage(shape: tuple[int, int], tips: np.ndarray, dirs: np.ndarr
                            + (y - a[:, 1, None, None]) * n[:, 1, None, None])
     alpha = np.clip(inner + 0.5, 0.0, 1.0).astype(np.float32)
     ok = inside & (alpha > 0.0)
-    which = np.broadcast_to(np.arange(len(tips))[:, None, None], idx.shape)
-    return idx[ok], alpha[ok], which[ok]
+    return idx[ok], alpha[ok]
 
 
 def _ring_band(v: float, u: float, outer: float, inner: float, rows: np.ndarray,
@@ -580,6 +579,7 @@ class Renderer:
         self._bg_key: tuple | None = None
         self._labels: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, int]] = {}
         self._rings: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
+        self._arrows: dict[tuple[int, float], list] = {}
         self._window = None
         self._clock = None
 
@@ -782,6 +782,26 @@ class Renderer:
         ok = (ii >= 0) & (ii < self.height) & (jj >= 0) & (jj < self.width)
         _blend(frame, ii[ok] * self.width + jj[ok], alpha[ok], TEXT_COLOUR)
 
+    def _arrow(self, step: int, length: float, colour: Sequence[float]
+               ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, Sequence[float]]]:
+        """The arrowhead pointing along direction ``step`` (of ``_ARROW_DIRECTIONS``) with its
+        tip at pixel (0, 0): a dark outline, then the fill — (row offsets, column offsets,
+        coverage, colour) each, the offsets cached per direction and length."""
+        key = (step, length)
+        sprite = self._arrows.get(key)
+        if sprite is None:
+            a = 2 * math.pi * step / _ARROW_DIRECTIONS
+            d = np.array([[math.cos(a), math.sin(a)]])
+            r = int(math.ceil(length + 6))
+            shape, tip = (2 * r + 1, 2 * r + 1), np.array([[r + 0.5, r + 0.5]])
+            sprite = []
+            for t, ln in ((tip, length + 2.5), (tip - 1.2 * d, length)):
+                idx, alpha = _triangles_coverage(shape, t, d, np.array([ln]))
+                sprite.append((idx // shape[1] - r, idx % shape[1] - r, alpha))
+            self._arrows[key] = sprite
+        (oi, oj, oa), (fi, fj, fa) = sprite
+        return [(oi, oj, oa, HEADING_COLOUR), (fi, fj, fa, colour)]
+
     def _mark_offscreen(self, frame: np.ndarray, px: np.ndarray, n: int, colours: np.ndarray
                         ) -> None:
         """An arrowhead on the frame's edge pointing to each body outside it (the prey's with
@@ -801,16 +821,17 @@ class Renderer:
             t = np.min(half / np.abs(d), axis=1)  # to the frame's edge, inset by the margin
         tips, unit_d = centre + t[:, None] * d, d / dist[:, None]
         lengths = np.where(ks == n, size, 0.75 * size)
-        # one pass for the dark outlines (K) and the fills inside them (K more)
-        idx, alpha, which = _triangles_coverage(
-            frame.shape[:2], np.concatenate((tips, tips - 1.2 * unit_d)),
-            np.concatenate((unit_d, unit_d)), np.concatenate((lengths + 2.5, lengths)))
-        k = len(ks)
-        outline = which < k
-        _blend_union(frame, idx[outline], alpha[outline], HEADING_COLOUR)
-        for j in range(k):
-            m = which == k + j
-            _blend(frame, idx[m], alpha[m], colours[ks[j]])
+        # Arrowheads from cached sprites, one per 64th of a turn and size: a marker costs a
+        # few array operations, not a rasterisation, however many bodies stray.
+        steps = np.round(np.arctan2(unit_d[:, 1], unit_d[:, 0]) / (2 * math.pi)
+                         * _ARROW_DIRECTIONS).astype(np.int64) % _ARROW_DIRECTIONS
+        for j, kb in enumerate(ks):
+            ti, tj = int(round(tips[j, 1])), int(round(tips[j, 0]))
+            for di, dj, alpha, colour in self._arrow(int(steps[j]), float(lengths[j]),
+                                                     colours[kb]):
+                ii, jj = di + ti, dj + tj
+                ok = (ii >= 0) & (ii < h) & (jj >= 0) & (jj < w)
+                _blend(frame, ii[ok] * w + jj[ok], alpha[ok], colour)
         if ks[-1] == n:  # the prey (last body): its distance beyond the edge, by the marker
             gap = np.hypot(max(-px[n, 0], 0.0, px[n, 0] - w),
                            max(top - px[n, 1], 0.0, px[n, 1] - h)) / self.scale  # m
