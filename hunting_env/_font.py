@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -28,30 +28,64 @@ CHARS = "".join(chr(c) for c in range(32, 127)) + "×–—°±≈·…αβθπ�
 @dataclass(frozen=True)
 class Font:
     """One size of the atlas: per character an alpha bitmap (line height × width, 0–1), the
-    column of the pen at which the bitmap starts (``left``, px) and the pen's advance (px)."""
+    column of the pen at which the bitmap starts (``left``, px) and the pen's advance (px).
+
+    Text is laid out from each glyph's cached pixel list (:meth:`pixels`), so a new label — the
+    time, a distance — costs a few concatenations, not a rasterisation."""
 
     size: int
     height: int
     """Line height (px): ascent + descent."""
     glyphs: dict[str, tuple[np.ndarray, int, float]]
+    _cache: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def _glyph(self, ch: str) -> tuple[np.ndarray, int, int, float]:
+        """The pixels of ``ch`` as one (3, K) array of rows, columns and coverage, its left,
+        width and advance (px)."""
+        got = self._cache.get(ch)
+        if got is None:
+            bitmap, left, advance = self.glyphs.get(ch) or self.glyphs["?"]
+            ii, jj = np.nonzero(bitmap > 1 / 255)
+            packed = np.stack((ii, jj, bitmap[ii, jj])).astype(np.float32)
+            got = self._cache[ch] = (packed, left, bitmap.shape[1], advance)
+        return got
+
+    def pixels(self, text: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """Rows, columns (each pixel once) and coverage (0–1) of ``text`` on one line with its
+        top-left corner at (0, 0), and its width (px)."""
+        pen, xs, ws, parts = 0.0, [], [], []
+        for ch in text:
+            packed, left, w, advance = self._glyph(ch)
+            xs.append(int(round(pen)) + left)
+            ws.append(w)
+            parts.append(packed)
+            pen += advance
+        if not parts:
+            empty = np.zeros(0, dtype=np.int64)
+            return empty, empty, np.zeros(0, dtype=np.float32), 0
+        lo = min(0, min(xs))
+        hi = max(int(math.ceil(pen)), max(x + w for x, w in zip(xs, ws, strict=True)))
+        cat = np.concatenate(parts, axis=1)  # one copy for the whole line
+        shift = np.repeat(np.array(xs) - lo, [p.shape[1] for p in parts])
+        ii, jj, alpha = cat[0].astype(np.int64), cat[1].astype(np.int64) + shift, cat[2]
+        if any(a + wa > b for a, wa, b in zip(xs, ws, xs[1:], strict=False)):
+            # neighbouring glyphs share columns: each pixel once, at its darker coverage
+            key = ii * (hi - lo) + jj
+            order = np.argsort(key, kind="stable")
+            key, ii, jj, alpha = key[order], ii[order], jj[order], alpha[order]
+            first = np.flatnonzero(np.concatenate(([True], key[1:] != key[:-1])))
+            ii, jj, alpha = ii[first], jj[first], np.maximum.reduceat(alpha, first)
+        return ii, jj, alpha, hi - lo
 
     def width(self, text: str) -> int:
-        """Width (px) of ``text`` drawn by :meth:`mask`."""
-        return self.mask(text).shape[1]
+        """Width (px) of ``text``."""
+        return self.pixels(text)[3]
 
     def mask(self, text: str) -> np.ndarray:
         """Alpha (height, width) float32 in [0, 1] of ``text`` on one line, pen from x = 0."""
-        pen, placed = 0.0, []
-        for ch in text:
-            bitmap, left, advance = self.glyphs.get(ch) or self.glyphs["?"]
-            placed.append((int(round(pen)) + left, bitmap))
-            pen += advance
-        lo = min([0] + [x for x, _ in placed])
-        hi = max([int(math.ceil(pen))] + [x + b.shape[1] for x, b in placed])
-        out = np.zeros((self.height, hi - lo), dtype=np.float32)
-        for x, bitmap in placed:
-            sub = out[:, x - lo:x - lo + bitmap.shape[1]]
-            np.maximum(sub, bitmap, out=sub)  # overlapping glyph edges: keep the darker
+        ii, jj, alpha, width = self.pixels(text)
+        out = np.zeros((self.height, width), dtype=np.float32)
+        out[ii, jj] = alpha
         return out
 
     def fit(self, text: str, width: int) -> str:

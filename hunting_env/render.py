@@ -112,6 +112,7 @@ _SAMPLE_PX = 0.5  # spacing of the points that make up a line or ring (px): no g
 _GRID_MIN_PX = 10.0  # grid lines at least this far apart (px)
 _MAX_AA_MARK_PX = 40.0  # bodies up to this radius (px) get anti-aliased heading marks
 _ARROW_DIRECTIONS = 64  # off-camera arrowheads point in one of this many directions
+_MARK_DIRECTIONS = 128  # heading marks are drawn in one of this many directions
 _GRID_STEPS = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)  # m
 _MODE_LUT = np.array([MODE_COLOURS[m] for m in range(-1, len(MODE_NAMES))], dtype=np.float32)
 
@@ -580,6 +581,7 @@ class Renderer:
         self._labels: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, int]] = {}
         self._rings: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
         self._arrows: dict[tuple[int, float], list] = {}
+        self._marks: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._window = None
         self._clock = None
 
@@ -744,16 +746,13 @@ class Renderer:
 
         # Heading marks start inside the disc, clear of its centre pixel (which keeps the fill
         # colour), and poke out beyond it; rows grow downward, hence −sin.
-        d = np.stack((np.cos(headings), -np.sin(headings)), axis=-1)
-        r = radii[:, None]
         pen = 2.0 if rr >= 6 else 1.5  # px
-        start = np.minimum(r, 0.5 * r + pen / 2 + 1.0)
-        p0, p1 = px + start * d, px + (r + np.maximum(4.0, 0.8 * r)) * d
         if rr <= _MAX_AA_MARK_PX:
-            idx, alpha, disjoint = _segments_coverage(shape, p0, p1, pen)
-            # marks of distant bodies never share a pixel (the usual case): a plain blend
-            (_blend if disjoint else _blend_union)(frame, idx, alpha, HEADING_COLOUR)
-        else:  # zoomed far in: the boxes would be huge, and at this size aliasing is invisible
+            self._heading_marks(frame, px, headings, radii, pen)
+        else:  # zoomed far in: sprites would be huge, and at this size aliasing is invisible
+            d = np.stack((np.cos(headings), -np.sin(headings)), axis=-1)
+            r = radii[:, None]
+            p0, p1 = px + 0.5 * r * d, px + (r + np.maximum(4.0, 0.8 * r)) * d
             _plot_points(frame, _segment_points(p0, p1, self._max_samples), HEADING_COLOUR,
                          width=max(2, int(rr / 10)))
 
@@ -765,14 +764,12 @@ class Renderer:
 
     def _text(self, text: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
         """Rows, columns and coverage of ``text``'s pixels from its top-left corner, and its
-        width (px); cached (bounded) by text: the time and off-camera labels recur."""
+        width (px); cached (bounded) by text: the legend and most labels recur."""
         got = self._labels.get(text)
         if got is None:
             if len(self._labels) > 4096:
                 self._labels.clear()
-            mask = self._font.mask(text)
-            ii, jj = np.nonzero(mask > 1 / 255)
-            got = self._labels[text] = (ii, jj, mask[ii, jj], mask.shape[1])
+            got = self._labels[text] = self._font.pixels(text)
         return got
 
     def _label(self, frame: np.ndarray, text: str, row: int, col: int) -> None:
@@ -781,6 +778,45 @@ class Renderer:
         ii, jj = ii + row, jj + col
         ok = (ii >= 0) & (ii < self.height) & (jj >= 0) & (jj < self.width)
         _blend(frame, ii[ok] * self.width + jj[ok], alpha[ok], TEXT_COLOUR)
+
+    def _heading_marks(self, frame: np.ndarray, px: np.ndarray, headings: np.ndarray,
+                       radii: np.ndarray, pen: float) -> None:
+        """Anti-aliased heading marks of bodies at ``px`` (K, 2) px: strokes that start inside
+        each disc, clear of its centre pixel (which keeps the fill colour), and poke out
+        beyond it. Each is a cached sprite — one per 128th of a turn, disc radius and
+        quarter-pixel phase of the centre — so a frame only shifts and blends them."""
+        h, w = frame.shape[:2]
+        steps = np.round(headings / (2 * math.pi) * _MARK_DIRECTIONS).astype(np.int64)
+        base = np.floor(px).astype(np.int64)
+        phase = ((px - base) >= 0.5).astype(np.int64)
+        parts = []
+        for k in range(len(px)):
+            key = (int(steps[k]) % _MARK_DIRECTIONS, float(radii[k]), pen,
+                   int(phase[k, 0]), int(phase[k, 1]))
+            sprite = self._marks.get(key)
+            if sprite is None:
+                if len(self._marks) > 4096:
+                    self._marks.clear()
+                a = 2 * math.pi * key[0] / _MARK_DIRECTIONS
+                d = np.array([[math.cos(a), -math.sin(a)]])  # rows grow downward
+                r = key[1]
+                reach = int(math.ceil(r + max(4.0, 0.8 * r) + pen + 2))
+                c = np.array([[reach + 0.25 + 0.5 * key[3], reach + 0.25 + 0.5 * key[4]]])
+                start = min(r, 0.5 * r + pen / 2 + 1.0)
+                size = 2 * reach + 1
+                idx, alpha, _ = _segments_coverage((size, size), c + start * d,
+                                                   c + (r + max(4.0, 0.8 * r)) * d, pen)
+                sprite = self._marks[key] = (idx // size - reach, idx % size - reach, alpha)
+            parts.append(sprite)
+        counts = [len(p[2]) for p in parts]
+        ii = np.concatenate([p[0] for p in parts]) + np.repeat(base[:, 1], counts)
+        jj = np.concatenate([p[1] for p in parts]) + np.repeat(base[:, 0], counts)
+        alpha = np.concatenate([p[2] for p in parts])
+        ok = (ii >= 0) & (ii < h) & (jj >= 0) & (jj < w)
+        # marks of distant bodies never share a pixel (the usual case): a plain blend
+        reach = int(math.ceil(max(float(r) + max(4.0, 0.8 * float(r)) for r in radii) + pen + 2))
+        blend = _blend if _boxes_disjoint(base - reach, 2 * reach + 1) else _blend_union
+        blend(frame, ii[ok] * w + jj[ok], alpha[ok], HEADING_COLOUR)
 
     def _arrow(self, step: int, length: float, colour: Sequence[float]
                ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, Sequence[float]]]:
