@@ -31,6 +31,15 @@ Prey (``PREY``): the scripted models ``straight``, ``sinusoid``, ``turn``, ``apo
 or a ``.zip`` / ``.npz`` trained on prey observations. Python callers may also pass any object
 with SB3's ``predict()`` (or a ``{label: spec}`` mapping).
 
+Labels: each policy is named in the results by ``LABEL=SPEC`` when given so
+(``mine=runs/a/best.zip``), else by its name, or a ``.zip`` by its file name without the
+suffix — lengthened by its folders (``a/best``, ``b/best``) when two files share a name.
+
+Checks: :func:`prepare_evaluation` resolves and checks everything (names, ``.zip`` files loaded
+with their algorithm and spaces checked, labels, seed, the output folder created and probed,
+the packages the figures need) before the first episode, so a bad input never costs a run;
+the command prints such a refusal as one line and exits with status 2.
+
 Scenarios (``SCENARIOS``): ``paper`` (Table 1; no randomness, so a combination of deterministic
 policies runs one episode: every further one would repeat it exactly), ``random`` (seeded
 placements with ``n_obstacles=2``), ``random-free`` (no obstacles) and ``chase`` (robots start
@@ -72,8 +81,8 @@ path), ``episode_time_mean`` (s). Empty values (no enclosed episode, no obstacle
 
 Output folder (default ``out/evaluate/``): ``results.json`` (``settings``, ``timing``,
 ``results``, ``files``), ``results.csv`` (the rows), ``episodes.csv`` (one row per episode),
-``comparison.png`` (enclosure rate, time to enclose and episodes with robot–robot contact per
-combination, with intervals),
+``comparison.png`` (enclosure rate, time to enclose over the enclosed episodes, episodes with
+robot–robot and with robot–obstacle contact per combination, with intervals),
 ``trajectories.png`` (paths of prey and robots in episode 0 of every predator × scenario
 against the first prey) and ``episode.gif`` (episode 0 of the first combination). The
 markdown table goes to stdout.
@@ -85,8 +94,12 @@ import argparse
 import csv
 import json
 import math
+import os
 import sys
+import tempfile
 import time
+import zipfile
+from collections import Counter
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -99,6 +112,8 @@ from hunting_env.core.config import PAPER_ALPHAS, PREY_MODELS, GuidanceParams, H
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
 from hunting_env.core.rollout import Trajectory
 from hunting_env.core.rollout import run_episodes as run_batch
+from hunting_env.core.sim import check_seed
+from hunting_env.extras import MissingExtraError, check_installed, require
 from hunting_env.predictors import PolicyRunner, is_predictor
 
 from .controllers import RandomPolicy
@@ -239,34 +254,102 @@ class Side:
     """Same observations ⇒ same actions (a deterministic scenario then needs one episode)."""
 
 
+SB3_ALGORITHMS = ("PPO", "A2C", "SAC", "TD3", "DDPG")
+"""Algorithms whose ``.zip`` loads here (continuous ``Box(-1, 1, (2,))`` actions)."""
+
+
+def _sb3_class(policy_class: Any, sb3: Any, label: str) -> Any:
+    """The SB3 algorithm class that loads a model with this policy class (SAC, TD3 — also
+    DDPG's —, otherwise PPO, which also runs A2C's actor-critic policies)."""
+    module = getattr(policy_class, "__module__", "") or ""
+    name = getattr(policy_class, "__name__", repr(policy_class))
+    if ".sac." in module:
+        return sb3.SAC
+    if ".td3." in module or ".ddpg." in module:
+        return sb3.TD3
+    if ".ppo." in module or ".a2c." in module or module == "stable_baselines3.common.policies":
+        return sb3.PPO
+    parts = module.split(".")
+    algo = (f"a {parts[1].upper()}" if len(parts) > 2 and parts[0] == "stable_baselines3"
+            else "another kind of")
+    raise ValueError(f"{label!r} is {algo} model (policy {module}.{name}): "
+                     f"allowed one of {', '.join(SB3_ALGORITHMS)} (continuous actions)")
+
+
+def _policy_file(path: str | Path) -> Path:
+    """``path`` as a Path if it is a file; else ValueError saying what it is instead."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{str(path)!r} is a folder: allowed the path of an SB3 .zip or an "
+                         "exported .npz (a run folder holds best.zip and last.zip)")
+    if not path.is_file():
+        raise ValueError(f"{str(path)!r}: no such file; allowed a policy name or the path of "
+                         "an SB3 .zip or an exported .npz")
+    return path
+
+
+def load_exported(path: str | Path) -> Any:
+    """An exported NumPy policy (``hunting_env.mlp_policy.MLPPolicy``); a missing, damaged or
+    foreign ``.npz`` raises ``ValueError`` naming the file."""
+    from hunting_env.mlp_policy import MLPPolicy
+
+    path = _policy_file(path)
+    try:
+        return MLPPolicy.load(path)
+    except ValueError:
+        raise
+    except Exception as exc:  # a damaged archive fails anywhere in zipfile, NumPy or json
+        raise ValueError(f"{str(path)!r} is not a readable exported policy (truncated, or not "
+                         f"written by MLPPolicy.save()): {type(exc).__name__}: {exc}") from None
+
+
 def load_sb3(path: str | Path) -> Any:
     """Load a Stable-Baselines3 model from a ``.zip``, choosing the algorithm by its policy
-    class (SAC, TD3; otherwise PPO, which also runs A2C's actor-critic policies)."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"{str(path)!r} is not a file: allowed a policy name or the path of an "
-                         "SB3 .zip")
+    class (:data:`SB3_ALGORITHMS`). A missing file, a file that is not an SB3 model (truncated,
+    another zip) or a model of another algorithm (DQN, ...) raises ``ValueError`` naming the
+    file; without stable-baselines3, a ``MissingExtraError`` naming the install command."""
+    path = _policy_file(path)
+    sb3 = require("stable_baselines3", f"loading the policy {str(path)!r}")
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    what = (f"{str(path)!r} is not a readable Stable-Baselines3 model (truncated, or not "
+            "written by model.save())")
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"{what}: it is not a zip archive")
     try:
-        from stable_baselines3 import PPO, SAC, TD3
-        from stable_baselines3.common.save_util import load_from_zip_file
-    except ImportError:  # pragma: no cover - depends on the installation
-        raise ImportError("loading .zip policies needs stable-baselines3: "
-                          "pip install 'hunting-env[train]'") from None
-    data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
-    module = getattr((data or {}).get("policy_class"), "__module__", "")
-    cls = SAC if ".sac." in module else TD3 if ".td3." in module else PPO
-    return cls.load(path, device="cpu")
+        data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
+    except Exception as exc:  # a damaged file fails anywhere in zipfile, json or torch
+        raise ValueError(f"{what}: {type(exc).__name__}: {exc}") from None
+    if not isinstance(data, dict) or "policy_class" not in data:
+        raise ValueError(f"{what}: it has no 'data' entry naming a policy class")
+    cls = _sb3_class(data["policy_class"], sb3, str(path))
+    try:
+        return cls.load(path, device="cpu")
+    except Exception as exc:
+        raise ValueError(f"{str(path)!r} could not be loaded as {cls.__name__}: "
+                         f"{type(exc).__name__}: {exc}") from None
 
 
 def _check_spaces(model: Any, size: int, who: str, label: str) -> None:
     obs_space, act_space = getattr(model, "observation_space", None), getattr(model,
                                                                             "action_space", None)
-    if obs_space is not None and tuple(obs_space.shape) != (size,):
+    if obs_space is not None and tuple(obs_space.shape or ()) != (size,):
         raise ValueError(f"{who} policy {label!r} takes observations of shape {obs_space.shape}; "
                          f"this configuration's {who} observations have shape ({size},)")
-    if act_space is not None and tuple(act_space.shape) != (2,):
-        raise ValueError(f"{who} policy {label!r} has actions of shape {act_space.shape}; "
-                         "expected (2,)")
+    if act_space is not None and (type(act_space).__name__ != "Box"
+                                  or tuple(act_space.shape) != (2,)):
+        raise ValueError(f"{who} policy {label!r} has actions {act_space}: allowed Box(-1, 1, "
+                         "(2,)), a velocity command")
+
+
+def _is_policy_file(spec: Any) -> bool:
+    """A policy file by its suffix: an SB3 ``.zip`` or an exported ``.npz``."""
+    return isinstance(spec, (str, Path)) and str(spec).endswith((".zip", ".npz"))
+
+
+def _looks_like_path(spec: Any) -> bool:
+    return isinstance(spec, Path) or (isinstance(spec, str) and (
+        "/" in spec or os.sep in spec or Path(spec).exists()))
 
 
 def _resolve_policy(spec: Any, label: str | None, obs_dim: int, who: str) -> Side | None:
@@ -275,20 +358,18 @@ def _resolve_policy(spec: Any, label: str | None, obs_dim: int, who: str) -> Sid
     ``obs_dim``) or a predictor object; None otherwise."""
     if spec == "random":
         return Side(label or spec, make_policy=RandomPolicy, deterministic=False)
-    if isinstance(spec, (str, Path)) and str(spec).endswith(".zip"):
-        model = load_sb3(spec)
-        _check_spaces(model, obs_dim, who, str(spec))
-        return Side(label or Path(spec).stem, make_policy=lambda _seed: model,
-                    robot_action=_robot_action(model, who))
     if isinstance(spec, (str, Path)) and str(spec).endswith(".npz"):
-        from hunting_env.mlp_policy import MLPPolicy
-
-        mlp = MLPPolicy.load(spec)
+        mlp = load_exported(spec)
         if mlp.side != who:
             raise ValueError(f"{who} policy {str(spec)!r} was exported for the {mlp.side} side")
         _check_spaces(mlp, obs_dim, who, str(spec))
         return Side(label or Path(spec).stem, make_policy=lambda _seed: mlp,
                     robot_action=_robot_action(mlp, who))
+    if _is_policy_file(spec) or _looks_like_path(spec):
+        model = load_sb3(spec)
+        _check_spaces(model, obs_dim, who, str(spec))
+        return Side(label or Path(spec).stem, make_policy=lambda _seed: model,
+                    robot_action=_robot_action(model, who))
     if not isinstance(spec, (str, Path)) and is_predictor(spec):
         return Side(label or type(spec).__name__, make_policy=lambda _seed: spec,
                     robot_action=_robot_action(spec, who))
@@ -310,7 +391,8 @@ def resolve_predator(spec: Any, cfg: HuntingConfig, label: str | None = None) ->
                                                                   cfg.obs_obstacles)), "robot")
     if side is None:
         raise ValueError(f"predator {spec!r} is invalid: allowed one of {sorted(PREDATORS)}, the "
-                         "path of an SB3 .zip or an exported .npz, or an object with predict()")
+                         "path of an SB3 .zip or an exported .npz (optionally LABEL=PATH), "
+                         "or an object with predict()")
     return side
 
 
@@ -322,7 +404,8 @@ def resolve_prey(spec: Any, cfg: HuntingConfig, label: str | None = None) -> Sid
                                                                  cfg.obs_obstacles)), "prey")
     if side is None:
         raise ValueError(f"prey {spec!r} is invalid: allowed one of {sorted(PREY)}, the path of "
-                         "an SB3 .zip or an exported .npz, or an object with predict()")
+                         "an SB3 .zip or an exported .npz (optionally LABEL=PATH), or an "
+                         "object with predict()")
     return side
 
 
@@ -332,12 +415,58 @@ def _check_scenario(name: Any) -> str:
     return name
 
 
+def split_label(spec: Any) -> tuple[str | None, Any]:
+    """``"LABEL=SPEC"`` → ``(LABEL, SPEC)``; anything else → ``(None, spec)``.
+
+    The part before the first ``=`` is a label only if it is not empty and holds no path
+    separator, and the whole string is not itself an existing file (so a path with ``=`` in a
+    folder name still works).
+    """
+    if not isinstance(spec, str) or "=" not in spec or Path(spec).is_file():
+        return None, spec
+    label, _, rest = spec.partition("=")
+    if not label or "/" in label or os.sep in label:
+        return None, spec
+    if not rest:
+        raise ValueError(f"{spec!r} is invalid: allowed LABEL=NAME or LABEL=PATH.zip (nothing "
+                         "after '=')")
+    return label, rest
+
+
 def _labelled(specs: Any) -> list[tuple[str | None, Any]]:
     if isinstance(specs, (str, Path)) or is_predictor(specs):
         specs = [specs]
     if isinstance(specs, Mapping):
         return [(str(k), v) for k, v in specs.items()]
-    return [(None, s) for s in specs]
+    return [split_label(s) for s in specs]
+
+
+def default_labels(items: Sequence[tuple[str | None, Any]]) -> list[str]:
+    """A label per ``(label, spec)``: the explicit label; a name as itself; a predictor by its
+    class name; a ``.zip`` by its file name without the suffix, lengthened by its folders
+    (``a/best``, ``run1/a/best``) while another label is the same — so ``runs/a/best.zip`` and
+    ``runs/b/best.zip`` come out as ``a/best`` and ``b/best``."""
+    labels: list[str] = []
+    parts: dict[int, tuple[str, ...]] = {}
+    for k, (label, spec) in enumerate(items):
+        if label is not None:
+            labels.append(label)
+        elif _is_policy_file(spec):
+            parts[k] = Path(os.path.abspath(spec)).with_suffix("").parts[1:]  # no root
+            labels.append(parts[k][-1])
+        elif isinstance(spec, (str, Path)):
+            labels.append(str(spec))
+        else:
+            labels.append(type(spec).__name__)
+    depth = dict.fromkeys(parts, 1)
+    while True:
+        count = Counter(labels)
+        grow = [k for k in parts if count[labels[k]] > 1 and depth[k] < len(parts[k])]
+        if not grow:
+            return labels
+        for k in grow:
+            depth[k] += 1
+            labels[k] = "/".join(parts[k][-depth[k]:])
 
 
 # -- running -----------------------------------------------------------------------------------
@@ -438,29 +567,79 @@ def scenario_config(scenario: str, base: HuntingConfig | None = None,
     return base.replace(**SCENARIOS[_check_scenario(scenario)], **extra)
 
 
-def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
-             scenarios: Sequence[str] | None = None, episodes: int = DEFAULT_EPISODES,
-             seed: int = 0, out: str | Path | None = DEFAULT_OUT, max_cycles: int | None = None,
-             gif: bool = True, plots: bool = True, progress: bool | None = None,
-             config: HuntingConfig | None = None, confidence: float = CONFIDENCE,
-             echo: bool = False) -> dict[str, Any]:
-    """Evaluate every predator × prey × scenario combination; write the report to ``out``.
+OUTPUT_FILES = ("results.json", "results.csv", "episodes.csv", "comparison.png",
+                "trajectories.png", "episode.gif")
+"""What ``evaluate`` writes into its output folder (the figures and the GIF unless skipped)."""
 
-    ``predators`` / ``prey``: names, ``.zip`` paths or predictors (or ``{label: spec}``);
-    with neither ``prey`` nor ``scenarios`` the cells of ``DEFAULT_CELLS`` run (each scenario
-    with its own prey; a cell whose N a policy was not trained for is skipped), with one of
-    them the other defaults to ``DEFAULT_PREY`` / ``DEFAULT_SCENARIOS`` (every combination);
-    ``episodes`` per combination (a deterministic combination on the paper scenario runs one);
-    ``config``: the base HuntingConfig the scenarios override; ``out=None`` writes nothing;
-    ``progress``: a tqdm bar (None = only on a terminal); ``echo``: print the table.
-    Returns the content of ``results.json`` (``settings``, ``timing``, ``results``, ``files``;
-    NaN where the file has null).
-    """
+
+@dataclass
+class Plan:
+    """An evaluation resolved and checked, ready to run (:func:`prepare_evaluation`)."""
+
+    predators: list[Side]
+    prey: list[Side]
+    scenarios: list[str]
+    configs: dict[str, HuntingConfig]
+    """Scenario name → its HuntingConfig (before the predator/prey of a combination)."""
+    episodes: int
+    seed: int
+    out: Path | None
+    gif: bool
+    plots: bool
+    confidence: float
+    cells: dict[str, tuple[str, ...]] | None = None
+    """The default cells (scenario → prey labels it runs), or None: every combination."""
+
+
+def check_out(out: str | Path) -> Path:
+    """The output folder, created if missing and proven writable (a probe file is created and
+    removed), else ``ValueError`` saying why — so a bad ``out`` fails before any episode."""
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"output folder {str(path)!r} is a file: allowed a folder (created if "
+                         "missing)")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as exc:
+        raise ValueError(f"output folder {str(path)!r} cannot be written "
+                         f"({exc.strerror or exc}): allowed a writable folder") from None
+    for name in OUTPUT_FILES:
+        if (path / name).is_dir():
+            raise ValueError(f"output folder {str(path)!r} holds a folder {name!r} where the "
+                             "file goes: allowed another folder, or remove it")
+    return path
+
+
+def _check_seed(seed: Any) -> int:
+    """The core's seed check (``core.sim.check_seed``), without None: episode b is seeded
+    seed + b, so an evaluation needs an integer."""
+    if seed is None:
+        raise TypeError("seed=None is invalid: allowed an integer >= 0 (episode b is seeded "
+                        "seed + b)")
+    return int(check_seed(seed))
+
+
+def prepare_evaluation(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
+                       scenarios: Sequence[str] | None = None,
+                       episodes: int = DEFAULT_EPISODES, seed: int = 0,
+                       out: str | Path | None = DEFAULT_OUT, max_cycles: int | None = None,
+                       gif: bool = True, plots: bool = True, config: HuntingConfig | None = None,
+                       confidence: float = CONFIDENCE) -> Plan:
+    """Resolve and check everything :func:`evaluate` needs before any episode runs: names,
+    ``.zip`` policies (loaded, their spaces checked), labels, configs, the output folder
+    (created and probed) and the optional packages the figures and the GIF need. Raises
+    ``ValueError`` / ``TypeError`` (bad input) or ``MissingExtraError`` (an extra to install).
+    Arguments as for :func:`evaluate`."""
     base = config if config is not None else HuntingConfig()
     if not isinstance(base, HuntingConfig):
         raise TypeError(f"config must be a HuntingConfig or None, got {type(base).__name__}")
-    if not (isinstance(episodes, (int, np.integer)) and episodes >= 1):
+    if isinstance(episodes, bool) or not (isinstance(episodes, (int, np.integer))
+                                          and episodes >= 1):
         raise ValueError(f"episodes={episodes!r} is invalid: allowed an integer >= 1")
+    seed = _check_seed(seed)
+    _z(confidence)
     cells = DEFAULT_CELLS if prey is None and scenarios is None else None
     prey = list(dict.fromkeys(q for qs in DEFAULT_CELLS.values() for q in qs)
                 if cells else DEFAULT_PREY) if prey is None else prey
@@ -470,30 +649,104 @@ def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
     scenarios = [_check_scenario(s) for s in scenarios]
     cfgs = {s: scenario_config(s, base, max_cycles) for s in scenarios}
     any_cfg = cfgs[scenarios[0]] if scenarios else base
-    preds = [resolve_predator(s, any_cfg, lab) for lab, s in _labelled(predators)]
-    preys = [resolve_prey(s, any_cfg, lab) for lab, s in _labelled(prey)]
-    for who, sides in (("predator", preds), ("prey", preys)):
-        labels = [x.label for x in sides]
+    sides: dict[str, list[Side]] = {}
+    for who, specs, resolve in (("predator", predators, resolve_predator),
+                                ("prey", prey, resolve_prey)):
+        items = _labelled(specs)
+        labels = default_labels(items)
         if len(set(labels)) != len(labels):
-            raise ValueError(f"{who} labels {labels} repeat: pass each once, or a {{label: spec}} "
-                             "mapping to name them apart")
-    if not (preds and preys and scenarios):
+            raise ValueError(f"{who} labels {labels} repeat: pass each once, or name them apart "
+                             "with LABEL=PATH (a {label: spec} mapping from Python)")
+        sides[who] = [resolve(s, any_cfg, lab) for lab, (_, s) in zip(labels, items,
+                                                                       strict=True)]
+    if not (sides["predator"] and sides["prey"] and scenarios):
         raise ValueError("nothing to evaluate: give at least one predator, prey and scenario")
+    path = None
+    if out is not None:
+        _check_figure_extras(plots, gif)
+        path = check_out(out)
+    return Plan(sides["predator"], sides["prey"], scenarios, cfgs, int(episodes), seed, path,
+                bool(gif), bool(plots), float(confidence), cells)
+
+
+def _check_figure_extras(plots: bool, gif: bool) -> None:
+    """MissingExtraError naming every output the installation cannot write (the figures need
+    matplotlib, the GIF imageio and Pillow), the command that installs them and the flags that
+    skip them — all at once, so one retry suffices."""
+    needs = [(want, modules, what, flag) for want, modules, what, flag in (
+        (plots, ("matplotlib",), "comparison.png and trajectories.png", "--no-plots"),
+        (gif, ("imageio", "PIL"), "episode.gif", "--no-gif")) if want]
+    missing = []
+    for _, modules, what, flag in needs:
+        try:
+            check_installed(modules, f"writing {what}")
+        except MissingExtraError as exc:
+            missing.append((exc, what, flag))
+    if missing:
+        first = missing[0][0]
+        whats = " and ".join(w for _, w, _ in missing)
+        flags = " ".join(f for _, _, f in missing)
+        msg = str(first).replace(f"writing {missing[0][1]}", f"writing {whats}", 1)
+        raise MissingExtraError(f"{msg}; or skip them with {flags}", name=first.name)
+
+
+def _progress(items: Sequence[Any], enabled: bool | None) -> Any:
+    """A tqdm bar over ``items`` when tqdm is installed (None = only on a terminal), else the
+    items themselves: the bar is a convenience, not a dependency."""
+    try:
+        from tqdm.auto import tqdm
+    except ImportError:
+        return items
+    return tqdm(items, desc="evaluate", unit="combo", file=sys.stderr,
+                disable=None if enabled is None else not enabled)
+
+
+def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
+             scenarios: Sequence[str] | None = None, episodes: int = DEFAULT_EPISODES,
+             seed: int = 0, out: str | Path | None = DEFAULT_OUT, max_cycles: int | None = None,
+             gif: bool = True, plots: bool = True, progress: bool | None = None,
+             config: HuntingConfig | None = None, confidence: float = CONFIDENCE,
+             echo: bool = False) -> dict[str, Any]:
+    """Evaluate every predator × prey × scenario combination; write the report to ``out``.
+
+    ``predators`` / ``prey``: names, ``.zip`` paths or predictors, each optionally
+    ``"LABEL=SPEC"`` (or a ``{label: spec}`` mapping); two ``.zip`` files with one file name get
+    labels from their folders (:func:`default_labels`); with neither ``prey`` nor
+    ``scenarios`` the cells of ``DEFAULT_CELLS`` run (each scenario with its own prey; a cell
+    whose N a policy was not trained for is skipped), with one of them the other defaults to
+    ``DEFAULT_PREY`` / ``DEFAULT_SCENARIOS`` (every combination); ``episodes`` per combination (a
+    deterministic combination on the paper scenario runs one); ``seed``: episode b is seeded
+    ``seed + b``; ``config``: the base HuntingConfig the scenarios override; ``out=None``
+    writes nothing; ``progress``: a tqdm bar if tqdm is installed (None = only on a terminal);
+    ``echo``: print the table. Every input is checked before the first episode
+    (:func:`prepare_evaluation`). Returns the content of ``results.json`` (``settings``,
+    ``timing``, ``results``, ``files``; NaN where the file has null).
+    """
+    plan = prepare_evaluation(predators, prey, scenarios, episodes, seed, out, max_cycles, gif,
+                              plots, config, confidence)
+    return run_evaluation(plan, progress, echo)
+
+
+def run_evaluation(plan: Plan, progress: bool | None = None, echo: bool = False
+                   ) -> dict[str, Any]:
+    """Run a :class:`Plan` (:func:`evaluate` without the checks, which the plan has passed)."""
+    preds, preys, scenarios, cfgs = plan.predators, plan.prey, plan.scenarios, plan.configs
+    episodes, seed, confidence = plan.episodes, plan.seed, plan.confidence
+    any_cfg = cfgs[scenarios[0]]
+    cells = plan.cells
     combos = [(p, q, s) for s in scenarios for p in preds for q in preys
               if cells is None or (q.label in cells[s] and _fits(p, cfgs[s], "robot")
                                    and _fits(q, cfgs[s], "prey"))]
-
-    from tqdm.auto import tqdm
 
     rows: list[dict[str, Any]] = []
     episode_rows: list[dict[str, Any]] = []
     trajs: dict[tuple[str, str, str], Trajectory] = {}
     env_steps = 0
     t0 = time.perf_counter()
-    bar = tqdm(combos, desc="evaluate", unit="combo", disable=None if progress is None
-               else not progress, file=sys.stderr)
+    bar = _progress(combos, progress)
     for pred, pr, scen in bar:
-        bar.set_postfix_str(f"{pred.label} × {pr.label} × {scen}", refresh=False)
+        if hasattr(bar, "set_postfix_str"):
+            bar.set_postfix_str(f"{pred.label} × {pr.label} × {scen}", refresh=False)
         cfg = cfgs[scen]
         if pred.controller is not None:
             cfg = cfg.replace(controller=pred.controller)
@@ -516,7 +769,8 @@ def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
         episode_rows += [{"predator": pred.label, "prey": pr.label, "scenario": scen, **r,
                           "time_to_l0": ";".join(f"{t:.2f}" for t in r["time_to_l0"])}
                          for r in batch.records]
-    bar.close()
+    if hasattr(bar, "close"):
+        bar.close()
     wall = time.perf_counter() - t0
     n_eps = sum(r["episodes"] for r in rows)
     report: dict[str, Any] = {
@@ -531,10 +785,11 @@ def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
     }
     if echo:
         print(markdown_table(rows))
-    if out is not None:
-        report["files"] = write_report(report, episode_rows, trajs, Path(out), gif, plots)
+    if plan.out is not None:
+        report["files"] = write_report(report, episode_rows, trajs, plan.out, plan.gif,
+                                       plan.plots)
         report["timing"]["total_wall_s"] = time.perf_counter() - t0
-        _write_json(report, Path(out) / "results.json")
+        _write_json(report, plan.out / "results.json")
     return report
 
 
@@ -582,98 +837,145 @@ def write_report(report: Mapping[str, Any], episode_rows: Sequence[Mapping[str, 
         fig = plot_comparison(rows, confidence=report["settings"]["confidence"])
         files["comparison_png"] = hplots.save(fig, str(out / "comparison.png"))
         sample = {k: v for k, v in trajs.items() if k[1] == rows[0]["prey"]}
-        fig = plot_trajectories(sample, f"episode 0, prey '{rows[0]['prey']}'")
-        files["trajectories_png"] = hplots.save(fig, str(out / "trajectories.png"), dpi=90)
+        seed = report["settings"]["seed"]
+        fig = plot_trajectories(sample, f"Paths in episode 0 (seed {seed}) of each predator × "
+                                        f"scenario, against the prey '{rows[0]['prey']}'")
+        files["trajectories_png"] = hplots.save(fig, str(out / "trajectories.png"), dpi=130)
     if gif and trajs:
         from hunting_env.render import render_trajectory, save_video
 
-        traj = next(iter(trajs.values()))
+        (pred, prey, scen), traj = next(iter(trajs.items()))
         # ≤ GIF_FRAMES frames: GIF encoding (colour quantisation) costs ~70 ms a frame.
         every = max(1, math.ceil(len(traj) / GIF_FRAMES))
-        frames = render_trajectory(traj, width=GIF_SIZE, height=GIF_SIZE, every=every)
+        title = (f"{pred} vs {prey}, {scen} scenario, episode 0: "
+                 f"{_outcome(traj.metrics)}")
+        frames = render_trajectory(traj, width=GIF_SIZE, height=GIF_SIZE, every=every,
+                                   title=title)
         files["gif"] = str(save_video(frames, out / "episode.gif",
                                       fps=min(30.0, 1.0 / (traj.cfg.dt * every))))
     return files
 
 
+def _outcome(metrics: Mapping[str, Any]) -> str:
+    tte = metrics.get("time_to_enclose", math.nan)
+    return f"enclosed at {tte:.1f} s" if tte is not None and math.isfinite(tte) else \
+        "not enclosed"
+
+
 def plot_comparison(rows: Sequence[Mapping[str, Any]], confidence: float = CONFIDENCE) -> Any:
-    """Enclosure rate, time to enclose and the share of episodes with a robot–robot contact per
-    combination, with interval error bars: one column per scenario, groups of bars by prey, one
-    colour per predator. Returns a matplotlib Figure."""
+    """Enclosure rate, time to enclose (mean over the enclosed episodes only) and the shares of
+    episodes with a robot–robot and a robot–obstacle contact per combination, with interval
+    error bars: one column per measure, one row per scenario (with the prey it ran: the
+    default cells run different prey per scenario), groups of bars by prey, one colour per
+    predator. Returns a matplotlib Figure."""
     from matplotlib.figure import Figure
 
     scen = list(dict.fromkeys(r["scenario"] for r in rows))
     preds = list(dict.fromkeys(r["predator"] for r in rows))
-    preys = list(dict.fromkeys(r["prey"] for r in rows))
+    prey_of = {s: list(dict.fromkeys(r["prey"] for r in rows if r["scenario"] == s))
+               for s in scen}
     table = {(r["predator"], r["prey"], r["scenario"]): r for r in rows}
-    width_in = min(24.0, 1.5 + len(scen) * (1.2 + 0.2 * len(preds) * len(preys)))
-    fig = Figure(figsize=(width_in, 8.5), layout="constrained")
-    axes = fig.subplots(3, len(scen), squeeze=False, sharey="row")
-    x = np.arange(len(preys))
+    most = max(len(q) for q in prey_of.values())
+    panel_w = min(6.0, max(3.6, 1.2 + most * (0.2 + 0.1 * len(preds))))  # in: titles fit
+    fig = Figure(figsize=(4 * panel_w, 1.0 + 2.5 * len(scen)), layout="constrained")
+    axes = fig.subplots(len(scen), 4, squeeze=False, sharey="col")
     width = 0.8 / len(preds)
     pct = round(100 * confidence)
     panels = (("enclosure_rate", "enclosure_rate_ci_low", "enclosure_rate_ci_high",
                f"enclosure rate\n(Wilson {pct}% CI)"),
               ("time_to_enclose_mean", "time_to_enclose_mean_ci_low",
-               "time_to_enclose_mean_ci_high", f"time to enclose (s)\n(mean, bootstrap {pct}% CI)"),
+               "time_to_enclose_mean_ci_high",
+               f"time to enclose (s), enclosed episodes\nonly (mean, bootstrap {pct}% CI)"),
               ("robot_collision_episode_rate", "robot_collision_episode_rate_ci_low",
                "robot_collision_episode_rate_ci_high",
-               f"episodes with robot–robot\ncontact (Wilson {pct}% CI)"))
-    for c, s in enumerate(scen):
-        for r, (key, lo_key, hi_key, ylabel) in enumerate(panels):
+               f"episodes with robot–robot contact\n(Wilson {pct}% CI)"),
+              ("obstacle_collision_episode_rate", "obstacle_collision_episode_rate_ci_low",
+               "obstacle_collision_episode_rate_ci_high",
+               f"episodes with robot–obstacle contact\n(Wilson {pct}% CI)"))
+    for r, s in enumerate(scen):
+        preys = prey_of[s]
+        x = np.arange(len(preys))
+        for c, (key, lo_key, hi_key, title) in enumerate(panels):
             ax = axes[r, c]
             for j, p in enumerate(preds):
                 got = [table.get((p, q, s)) for q in preys]
                 val = np.array([np.nan if g is None else g[key] for g in got], dtype=float)
                 lo = np.array([np.nan if g is None else g[lo_key] for g in got], dtype=float)
                 hi = np.array([np.nan if g is None else g[hi_key] for g in got], dtype=float)
-                err = np.stack((np.where(np.isfinite(lo), val - lo, 0.0),
-                                np.where(np.isfinite(hi), hi - val, 0.0)))
+                # ≥ 0: a bootstrap interval of equal values can sit an ulp off the mean
+                err = np.stack((np.where(np.isfinite(lo), np.maximum(val - lo, 0.0), 0.0),
+                                np.where(np.isfinite(hi), np.maximum(hi - val, 0.0), 0.0)))
                 ok = np.isfinite(val)  # no bar where undefined (e.g. never enclosed)
-                ax.bar((x + (j - (len(preds) - 1) / 2) * width)[ok], val[ok], width,
-                       yerr=err[:, ok], capsize=2, label=p if (r, c) == (0, 0) else None,
-                       color=f"C{j}", error_kw={"lw": 0.8})
-            ax.set_xticks(x, preys if r == len(panels) - 1 else [""] * len(preys),
-                          rotation=30, ha="right")
+                pos = x + (j - (len(preds) - 1) / 2) * width
+                ax.bar(pos[ok], val[ok], width, yerr=err[:, ok], capsize=2,
+                       label=p if (r, c) == (0, 0) else None, color=f"C{j}",
+                       error_kw={"lw": 0.8})
+                if key == "time_to_enclose_mean":  # say why a bar is missing
+                    for u in pos[~ok & np.array([g is not None for g in got])]:
+                        ax.text(u, 0.03, "none enclosed", rotation=90, fontsize=7,
+                                ha="center", va="bottom", color=f"C{j}",
+                                transform=ax.get_xaxis_transform())
+            if key == "obstacle_collision_episode_rate" and all(
+                    not np.isfinite(t.get("min_obstacle_clearance_mean") or np.nan)
+                    for t in rows if t["scenario"] == s):
+                ax.text(0.5, 0.5, "no obstacles\nin this scenario", ha="center", va="center",
+                        fontsize=9, color="0.4", transform=ax.transAxes)
+            ax.set_xticks(x, preys, rotation=25, ha="right", fontsize=8)
+            # every group's slot, with or without bars; one bar width in every row
+            ax.set_xlim(-0.5, most - 0.5)
             ax.grid(True, axis="y", alpha=0.3)
+            ax.tick_params(axis="y", labelsize=8)
             if key.endswith("rate"):
                 ax.set_ylim(0, 1.05)
             if r == 0:
-                ax.set_title(f"scenario '{s}'")
+                ax.set_title(title, fontsize=10)
             if c == 0:
-                ax.set_ylabel(ylabel, fontsize=9)
+                ax.set_ylabel(f"scenario '{s}'", fontsize=10)
     fig.legend(title="predators", loc="outside upper center", ncols=min(len(preds), 6),
-               fontsize=8)
+               fontsize=9)
     return fig
 
 
 def plot_trajectories(trajs: Mapping[tuple[str, str, str], Trajectory], title: str = "") -> Any:
     """Paths of prey and robots (``hunting_env.plots.plot_paths``): one panel per recorded
     episode ``{(predator, prey, scenario): trajectory}``, rows = scenario × prey, columns =
-    predators."""
+    predators, one legend for all (prey path and start, robots R1…RN and their starts, the l0
+    circle at the end, obstacles)."""
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 
     from hunting_env.plots import plot_paths
 
     preds = list(dict.fromkeys(k[0] for k in trajs))
     lines = list(dict.fromkeys((k[2], k[1]) for k in trajs))
-    fig = Figure(figsize=(3.6 * len(preds), 3.4 * len(lines)), layout="constrained")
+    fig = Figure(figsize=(3.9 * len(preds), 3.6 * len(lines) + 1.0), layout="constrained")
     axes = fig.subplots(len(lines), len(preds), squeeze=False)
     for ax in axes.ravel():
         ax.set_visible(False)
+    handles: dict[str, Any] = {}
     for (p, q, s), tr in trajs.items():
         ax = axes[lines.index((s, q)), preds.index(p)]
         ax.set_visible(True)
-        tte = tr.metrics.get("time_to_enclose", math.nan)
-        state = f"enclosed at {tte:.1f} s" if math.isfinite(tte) else "not enclosed"
-        plot_paths(tr, ax=ax, title=f"{p} × {q} × {s}\n{state}", mark_modes=False,
-                   legend=False)
-        ax.title.set_fontsize(8)
-        ax.tick_params(labelsize=7)
-        ax.xaxis.label.set_fontsize(7)
-        ax.yaxis.label.set_fontsize(7)
+        plot_paths(tr, ax=ax, title=f"{p} × {q} × {s}\n{_outcome(tr.metrics)}",
+                   mark_modes=False, legend=False)
+        ax.title.set_fontsize(10)
+        ax.tick_params(labelsize=8)
+        ax.xaxis.label.set_fontsize(9)
+        ax.yaxis.label.set_fontsize(9)
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(lab, h)
+    extra = {"prey start": Line2D([], [], ls="", marker="^", color="k", ms=8),
+             "robot start": Line2D([], [], ls="", marker="o", color="0.3", mfc="white", mew=2),
+             "obstacle": Patch(color="0.6", alpha=0.7, lw=0)}
+    order = ["prey", "prey start"] + [k for k in handles if k.startswith("R")]
+    order += ["robot start"] + [k for k in handles if k.startswith("l0")] + ["obstacle"]
+    merged = {**handles, **extra}
+    fig.legend([merged[k] for k in order if k in merged], [k for k in order if k in merged],
+               loc="outside lower center", ncols=min(len(order), 9), fontsize=9,
+               frameon=False)
     if title:
-        fig.suptitle(title)
+        fig.suptitle(title, fontsize=12)
     return fig
 
 
@@ -691,12 +993,30 @@ def _with_ci(r: Mapping[str, Any], key: str, spec: str, lo: str | None = None,
     return s
 
 
+TABLE_COLUMNS: dict[str, str] = {
+    "n": "episodes run (1 for a deterministic combination on the paper scenario)",
+    "enclosed": "fraction of episodes enclosed (and held) before max_cycles [Wilson 95% CI]",
+    "touched prey": "fraction of episodes in which a robot touched the prey (capture by "
+                    "contact; not robot–robot contact) [Wilson 95% CI]",
+    "time to enclose s": "mean over the enclosed episodes only [bootstrap 95% CI] "
+                         "(median in parentheses)",
+    "min sep m": "each episode's smallest robot–robot centre distance: mean (worst); contact "
+                 "below 2d = 0.6 m",
+    "robot–robot contacts": "contact onsets per episode, mean (% of episodes with any)",
+    "obstacle contacts": "robot–obstacle contact onsets per episode, mean (% of episodes with "
+                         "any)",
+    "obstacle clearance m": "each episode's smallest robot-centre to obstacle-surface distance: "
+                            "mean (worst); contact below d = 0.3 m; — without obstacles",
+    "path m": "mean path length of a robot",
+}
+"""Header of each column of :func:`markdown_table` → what it means (printed under the table)."""
+
+
 def markdown_table(rows: Sequence[Mapping[str, Any]]) -> str:
-    """The results as a GitHub-flavoured markdown table (95% intervals in brackets)."""
-    head = ("| predator | prey | scenario | n | enclosed | contact | time to enclose s "
-            "(median) | min sep m (worst) | robot coll/ep (eps with any) | obstacle coll/ep "
-            "(eps with any) | min clearance m (worst) | path m |")
-    lines = [head, "|" + "---|" * 12]
+    """The results as a GitHub-flavoured markdown table (95% intervals in brackets; the
+    columns are explained in :data:`TABLE_COLUMNS`)."""
+    head = "| predator | prey | scenario | " + " | ".join(TABLE_COLUMNS) + " |"
+    lines = [head, "|" + "---|" * (3 + len(TABLE_COLUMNS))]
     for r in rows:
         tte = _with_ci(r, "time_to_enclose_mean", ".1f")
         if tte != "—":
@@ -717,22 +1037,41 @@ def markdown_table(rows: Sequence[Mapping[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def table_notes() -> str:
+    """What each column of :func:`markdown_table` means, one line each."""
+    return "\n".join(f"- {head}: {meaning}" for head, meaning in TABLE_COLUMNS.items())
+
+
 # -- command line ------------------------------------------------------------------------------
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a refusal is one line (the message), not the whole usage block."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="hunting-env evaluate",
         description="Evaluate predator policies × prey policies × scenarios with 95% confidence\n"
                     "intervals; writes results.json, results.csv, episodes.csv, comparison.png,\n"
-                    "trajectories.png and episode.gif into --out (and the table to stdout).",
+                    "trajectories.png and episode.gif into --out (and the table to stdout).\n"
+                    "Every argument, policy file and the output folder are checked before the\n"
+                    "first episode runs.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="predators: " + ", ".join(PREDATORS) + ", an SB3 .zip or an exported .npz\n"
                "prey:      " + ", ".join(PREY) + ", an SB3 .zip or an exported .npz\n"
                "scenarios: " + ", ".join(SCENARIOS) + "\n"
                "default cells (scenario: prey, against every default predator):\n"
-               + "\n".join(f"  {s}: {' '.join(q)}" for s, q in DEFAULT_CELLS.items()))
+               + "\n".join(f"  {s}: {' '.join(q)}" for s, q in DEFAULT_CELLS.items()) + "\n"
+               "labels:    LABEL=NAME or LABEL=PATH names a policy in the results; two policy\n"
+               "           files with the same name are told apart by their folders (a/best,\n"
+               "           b/best)\n\n"
+               "table columns:\n" + table_notes())
     p.add_argument("--predators", nargs="+", default=list(DEFAULT_PREDATORS),
-                   metavar="NAME|ZIP|NPZ", help="predator policies (default: %(default)s)")
-    p.add_argument("--prey", nargs="+", default=None, metavar="NAME|ZIP|NPZ",
+                   metavar="[LABEL=]NAME|ZIP|NPZ",
+                   help="predator policies (default: %(default)s)")
+    p.add_argument("--prey", nargs="+", default=None, metavar="[LABEL=]NAME|ZIP|NPZ",
                    help="prey policies (default: with --scenarios, " + " ".join(DEFAULT_PREY)
                    + "; without, the default cells below)")
     p.add_argument("--scenarios", nargs="+", default=None, metavar="NAME",
@@ -741,10 +1080,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=int, default=DEFAULT_EPISODES, metavar="N",
                    help="episodes per combination (a deterministic combination on the paper "
                         "scenario runs 1; default: %(default)s)")
-    p.add_argument("--seed", type=int, default=0, help="episode b is seeded SEED + b "
+    p.add_argument("--seed", type=int, default=0, help="episode b is seeded SEED + b, SEED >= 0 "
                    "(default: %(default)s)")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
-                   help="output folder (default: %(default)s)")
+                   help="output folder, created if missing (default: %(default)s)")
     p.add_argument("--max-cycles", type=int, default=None, metavar="N",
                    help=f"episode truncation in steps (default: {HuntingConfig().max_cycles})")
     p.add_argument("--no-gif", action="store_true", help="skip episode.gif")
@@ -754,20 +1093,26 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``hunting-env evaluate [options]``: run, print the table, write the folder."""
+    """``hunting-env evaluate [options]``: check everything, run, print the table, write the
+    folder. A refused input (a bad name, a damaged or foreign .zip, an unwritable --out, a
+    missing extra) prints one line and returns 2 before any episode runs."""
     parser = build_parser()
     args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error(f"--episodes={args.episodes} is invalid: allowed an integer >= 1")
-    if args.max_cycles is not None and args.max_cycles < 1:
-        parser.error(f"--max-cycles={args.max_cycles} is invalid: allowed an integer >= 1")
+    for flag, value in (("--episodes", args.episodes), ("--max-cycles", args.max_cycles)):
+        if value is not None and value < 1:
+            parser.error(f"{flag}={value} is invalid: allowed an integer >= 1")
+    if args.seed < 0:
+        parser.error(f"--seed={args.seed} is invalid: allowed an integer >= 0")
     try:
-        report = evaluate(args.predators, args.prey, args.scenarios, args.episodes, args.seed,
-                          args.out, args.max_cycles, gif=not args.no_gif,
-                          plots=not args.no_plots, progress=False if args.no_progress else None)
-    except ValueError as exc:
-        parser.error(str(exc))
+        plan = prepare_evaluation(args.predators, args.prey, args.scenarios, args.episodes,
+                                  args.seed, args.out, args.max_cycles, gif=not args.no_gif,
+                                  plots=not args.no_plots)
+    except (MissingExtraError, ValueError, TypeError) as exc:
+        print(f"{parser.prog}: error: {exc}", file=sys.stderr)
+        return 2
+    report = run_evaluation(plan, progress=False if args.no_progress else None)
     print(markdown_table(report["results"]))
+    print("\n" + table_notes())
     t = report["timing"]
     print(f"\n{t['episodes']} episodes in {t['wall_s']:.1f} s: {t['episodes_per_s']:.1f} "
           f"episodes/s, {t['env_steps_per_s']:.0f} world-steps/s "

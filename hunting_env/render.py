@@ -10,7 +10,7 @@ Typical use::
     from hunting_env.core.rollout import run_scripted
     from hunting_env.render import render_trajectory, save_video
     traj = run_scripted(HuntingConfig())
-    save_video(render_trajectory(traj, every=2), "/tmp/hunt.gif", fps=10)
+    save_video(render_trajectory(traj, every=2, title="paper scenario"), "hunt.gif", fps=10)
 
 or, step by step::
 
@@ -21,23 +21,28 @@ What a frame shows (world y points up):
 
 - a light grid every 1 m (every 2, 5, 10, … m when zoomed out, so lines stay ≥ 10 px apart);
 - obstacles as grey discs of their true radius;
-- robots as discs of their true radius (at least ``MIN_DISC_RADIUS_PX``) coloured by controller
-  mode (:data:`MODE_COLOURS`; −1 = driven by external actions), each with a dark heading mark;
+- robots as anti-aliased discs of their true radius (at least ``MIN_DISC_RADIUS_PX``) coloured
+  by controller mode (:data:`MODE_COLOURS`; −1 = driven by external actions), each with a dark
+  anti-aliased heading mark;
 - the prey (:data:`PREY_COLOUR`) with its heading mark, and the l0 circle (``formation_radius``)
-  around it as a thin ring (:data:`RING_COLOUR`);
+  around it as a thin anti-aliased ring (:data:`RING_COLOUR`);
 - trails: the robots' recent paths (:data:`TRAIL_COLOUR`) and the prey's
   (:data:`PREY_TRAIL_COLOUR`) as thin polylines;
-- the time (top left) and a legend (top right), in a built-in 3×5 pixel font.
+- the time (top left), a legend (top right) and, optionally, a title strip across the top, in
+  DejaVu Sans (anti-aliased, from the glyph atlas of ``hunting_env/_font.py``);
+- an arrowhead on the frame's edge pointing to any robot or prey outside the frame (the prey's
+  labelled with its distance beyond the edge).
 
 The camera is fixed for a whole episode (:func:`camera_bounds`, chosen at reset): obstacles stay
 where they are on screen, unlike renderers that auto-zoom to follow the agents. It is a guess
-from the initial layout and the prey's model; a run that strays out of it is still drawn (what
-lies outside is simply cut off).
+from the initial layout and the prey's model; a run that strays out of it is still drawn, and
+whoever leaves the frame is marked on its edge rather than lost.
 
-Speed: the grid, obstacles and legend are drawn once into a cached background; each frame copies
-it and draws discs in small bounding boxes and lines/rings as vectorised point sets. This NumPy
-path measured faster than drawing the same scene with pygame's C primitives and converting the
-surface to an array (see ``benchmarks/bench_render.py --compare-pygame``).
+Speed: the grid, obstacles, legend and title are drawn once into a cached background; each
+frame copies it, draws discs in small bounding boxes, trails as vectorised point sets, and the
+ring, heading marks and text as cached or vectorised coverage masks. This NumPy path measured
+faster than drawing the same scene with pygame's C primitives and converting the surface to an
+array (see ``benchmarks/bench_render.py --compare-pygame``).
 """
 
 from __future__ import annotations
@@ -49,11 +54,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ._font import font
 from .core.config import HuntingConfig
 from .core.geometry import unit, wrap_angle
 from .core.prey import prey_heading_command
 from .core.rollout import Snapshot, Trajectory
 from .core.state import MODE_NAMES, WorldState
+from .extras import install_command
 
 Colour = tuple[int, int, int]
 
@@ -103,6 +110,9 @@ _TRAIL_SPACING_PX = 1.5  # a 2 px pen leaves no gaps at this spacing, even diago
 _PATH_STEP = 0.5  # s: time step of the camera's prediction of the prey's path
 _SAMPLE_PX = 0.5  # spacing of the points that make up a line or ring (px): no gaps at 1 px width
 _GRID_MIN_PX = 10.0  # grid lines at least this far apart (px)
+_MAX_AA_MARK_PX = 40.0  # bodies up to this radius (px) get anti-aliased heading marks
+_ARROW_DIRECTIONS = 64  # off-camera arrowheads point in one of this many directions
+_MARK_DIRECTIONS = 128  # heading marks are drawn in one of this many directions
 _GRID_STEPS = (1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0, 1000.0)  # m
 _MODE_LUT = np.array([MODE_COLOURS[m] for m in range(-1, len(MODE_NAMES))], dtype=np.float32)
 
@@ -201,42 +211,159 @@ def _check_bounds(bounds: object) -> tuple[float, float, float, float]:
 
 
 # --------------------------------------------------------------------------------------------
-# a 3×5 pixel font: enough for the time and the legend, without any font files
-
-_FONT_ROWS = {
-    "0": "###|#.#|#.#|#.#|###", "1": ".#.|##.|.#.|.#.|###", "2": "###|..#|###|#..|###",
-    "3": "###|..#|.##|..#|###", "4": "#.#|#.#|###|..#|..#", "5": "###|#..|###|..#|###",
-    "6": "###|#..|###|#.#|###", "7": "###|..#|..#|.#.|.#.", "8": "###|#.#|###|#.#|###",
-    "9": "###|#.#|###|..#|###", ".": "...|...|...|...|.#.", "=": "...|###|...|###|...",
-    "-": "...|...|###|...|...", ":": "...|.#.|...|.#.|...", " ": "...|...|...|...|...",
-    "A": ".#.|#.#|###|#.#|#.#", "B": "##.|#.#|##.|#.#|##.", "C": ".##|#..|#..|#..|.##",
-    "D": "##.|#.#|#.#|#.#|##.", "E": "###|#..|##.|#..|###", "F": "###|#..|##.|#..|#..",
-    "G": ".##|#..|#.#|#.#|.##", "H": "#.#|#.#|###|#.#|#.#", "I": "###|.#.|.#.|.#.|###",
-    "J": "..#|..#|..#|#.#|.#.", "K": "#.#|#.#|##.|#.#|#.#", "L": "#..|#..|#..|#..|###",
-    "M": "#.#|###|###|#.#|#.#", "N": "##.|#.#|#.#|#.#|#.#", "O": ".#.|#.#|#.#|#.#|.#.",
-    "P": "##.|#.#|##.|#..|#..", "Q": ".#.|#.#|#.#|##.|.##", "R": "##.|#.#|##.|#.#|#.#",
-    "S": ".##|#..|.#.|..#|##.", "T": "###|.#.|.#.|.#.|.#.", "U": "#.#|#.#|#.#|#.#|###",
-    "V": "#.#|#.#|#.#|.#.|.#.", "W": "#.#|#.#|###|###|#.#", "X": "#.#|#.#|.#.|#.#|#.#",
-    "Y": "#.#|#.#|.#.|.#.|.#.", "Z": "###|..#|.#.|#..|###",
-}
-_GLYPHS = {ch: np.array([[c == "#" for c in row] for row in rows.split("|")])
-           for ch, rows in _FONT_ROWS.items()}
+# anti-aliased coverage: (flat pixel index, alpha) sets blended onto a frame
 
 
-def _text_mask(text: str, scale: int) -> np.ndarray:
-    """Boolean (5·scale, 4·scale·len − scale) mask of ``text`` (upper-cased; unknown → space)."""
-    glyphs = [_GLYPHS.get(ch, _GLYPHS[" "]) for ch in text.upper()]
-    cells = [np.pad(g, ((0, 0), (0, 1))) for g in glyphs]  # 1 px letter spacing
-    mask = np.concatenate(cells, axis=1)[:, :-1] if cells else np.zeros((5, 0), bool)
-    return np.kron(mask, np.ones((scale, scale), dtype=bool)).astype(bool)
+def _blend(frame: np.ndarray, idx: np.ndarray, alpha: np.ndarray, colour: Sequence[float]
+           ) -> None:
+    """frame.flat pixels ``idx`` (row·width + column, distinct) := mix towards ``colour`` by
+    ``alpha`` (0–1 coverage)."""
+    flat = frame.reshape(-1, 3)
+    sub = flat[idx].astype(np.float32)
+    col = np.asarray(colour, dtype=np.float32)
+    flat[idx] = sub + alpha[:, None] * (col - sub) + 0.5
 
 
-def _draw_mask(frame: np.ndarray, mask: np.ndarray, row: int, col: int, colour: Colour) -> None:
-    h, w = frame.shape[:2]
-    r0, c0 = max(row, 0), max(col, 0)
-    r1, c1 = min(row + mask.shape[0], h), min(col + mask.shape[1], w)
-    if r1 > r0 and c1 > c0:
-        frame[r0:r1, c0:c1][mask[r0 - row:r1 - row, c0 - col:c1 - col]] = colour
+def _blend_union(frame: np.ndarray, idx: np.ndarray, alpha: np.ndarray, colour: Sequence[float]
+                 ) -> None:
+    """:func:`_blend` of possibly repeated pixels (shapes in one colour that overlap): each
+    pixel once, at its largest coverage — not a later zero overwriting an earlier stroke."""
+    keep = alpha > 0.0
+    idx, alpha = idx[keep], alpha[keep]
+    if idx.size == 0:
+        return
+    order = np.argsort(idx, kind="stable")
+    idx, alpha = idx[order], alpha[order]
+    first = np.flatnonzero(np.concatenate(([True], idx[1:] != idx[:-1])))
+    _blend(frame, idx[first], np.maximum.reduceat(alpha, first), colour)
+
+
+def _box_grid(shape: tuple[int, int], corner: np.ndarray, size: int
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """K boxes ``size`` × ``size`` px with top-left pixels ``corner`` (K, 2) (j, i): the
+    pixel-centre x (K, 1, S) and y (K, S, 1) px, the flat indices (K, S, S) and an in-frame
+    mask (K, S, S)."""
+    h, w = shape
+    off = np.arange(size)
+    cols = corner[:, 0, None] + off  # (K, S)
+    rows = corner[:, 1, None] + off
+    idx = rows[:, :, None] * w + cols[:, None, :]
+    inside = (((rows >= 0) & (rows < h))[:, :, None] & ((cols >= 0) & (cols < w))[:, None, :])
+    return (cols + 0.5)[:, None, :], (rows + 0.5)[:, :, None], idx, inside
+
+
+def _segments_coverage(shape: tuple[int, int], p0: np.ndarray, p1: np.ndarray, width: float
+                       ) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Anti-aliased strokes of ``width`` px along short segments p0[k] → p1[k] (px): flat
+    pixel indices, coverage (distance to the segment, ramped over one pixel), and whether the
+    strokes' boxes are disjoint (then no pixel repeats)."""
+    half = width / 2
+    lo = np.floor(np.minimum(p0, p1) - half - 1).astype(np.int64)
+    d = p1 - p0
+    size = int(np.ceil((np.abs(d).max() if len(p0) else 0) + width + 3))
+    x, y, idx, inside = _box_grid(shape, lo, size)
+    dx, dy = d[:, 0, None, None], d[:, 1, None, None]
+    rx, ry = x - p0[:, 0, None, None], y - p0[:, 1, None, None]
+    t = np.clip((rx * dx + ry * dy) / np.maximum(dx * dx + dy * dy, 1e-12), 0.0, 1.0)
+    ex, ey = rx - t * dx, ry - t * dy
+    alpha = half + 0.5 - np.sqrt(ex * ex + ey * ey)
+    ok = inside & (alpha > 0.0)
+    return idx[ok], np.minimum(alpha[ok], 1.0).astype(np.float32), _boxes_disjoint(lo, size)
+
+
+def _boxes_disjoint(corner: np.ndarray, size: int) -> bool:
+    """Whether K boxes ``size`` px wide with top-left corners (K, 2) share no pixel."""
+    k = len(corner)
+    if k < 2:
+        return True
+    gap = np.abs(corner[:, None, :] - corner[None, :, :]).max(axis=-1)
+    gap.flat[::k + 1] = size  # a box does not collide with itself
+    return bool((gap >= size).all())
+
+
+def _triangles_coverage(shape: tuple[int, int], tips: np.ndarray, dirs: np.ndarray,
+                        lengths: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Anti-aliased isosceles triangles (arrowheads) with tips (K, 2) px pointing along unit
+    ``dirs`` (K, 2), ``lengths`` (K,) px long and as wide: flat indices and coverage."""
+    lengths = np.asarray(lengths, dtype=np.float64)
+    normal = np.stack((-dirs[:, 1], dirs[:, 0]), axis=1)
+    base = tips - lengths[:, None] * dirs
+    side = 0.5 * lengths[:, None] * normal
+    verts = np.stack((tips, base + side, base - side), 1)  # (K, 3, 2)
+    lo = np.floor(verts.min(axis=1) - 1).astype(np.int64)
+    size = int(np.ceil(lengths.max() * 1.2 + 3))
+    x, y, idx, inside = _box_grid(shape, lo, size)
+    centroid = verts.mean(axis=1)
+    inner = np.full(idx.shape, np.inf, dtype=np.float64)
+    for k in range(3):  # signed distance inside each edge
+        a, e = verts[:, k], verts[:, (k + 1) % 3] - verts[:, k]
+        n = np.stack((e[:, 1], -e[:, 0]), axis=1) / np.hypot(e[:, 0], e[:, 1])[:, None]
+        n *= np.sign(((centroid - a) * n).sum(axis=1))[:, None]  # pointing inwards
+        inner = np.minimum(inner, (x - a[:, 0, None, None]) * n[:, 0, None, None]
+                           + (y - a[:, 1, None, None]) * n[:, 1, None, None])
+    alpha = np.clip(inner + 0.5, 0.0, 1.0).astype(np.float32)
+    ok = inside & (alpha > 0.0)
+    return idx[ok], alpha[ok]
+
+
+def _ring_band(v: float, u: float, outer: float, inner: float, rows: np.ndarray,
+               w: int | None) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (row, column) of ``rows`` whose centres lie between the circles of radius
+    ``inner`` and ``outer`` around (u, v) px (columns clipped to [0, w) unless w is None)."""
+    dy2 = (rows + 0.5 - v) ** 2
+    xo = np.sqrt(np.maximum(outer * outer - dy2, 0.0))
+    xi = np.sqrt(np.maximum(inner * inner - dy2, 0.0))
+    # pixel centres j + 0.5 in [u + xi, u + xo] (right) and [u − xo, u − xi] (left)
+    lo_r, hi_r = np.ceil(u + xi - 0.5), np.floor(u + xo - 0.5)
+    lo_l, hi_l = np.ceil(u - xo - 0.5), np.floor(u - xi - 0.5)
+    merged = lo_r <= hi_l + 1  # near the top and bottom the two spans meet: take them once
+    hi_l = np.where(merged, np.maximum(hi_l, hi_r), hi_l)
+    lo_r = np.where(merged, hi_r + 1, lo_r)
+    lo, hi = np.concatenate((lo_l, lo_r)), np.concatenate((hi_l, hi_r))
+    if w is not None:
+        lo, hi = np.maximum(lo, 0), np.minimum(hi, w - 1)
+    lo, hi = lo.astype(np.int64), hi.astype(np.int64)
+    count = np.maximum(hi - lo + 1, 0)
+    ii = np.repeat(np.concatenate((rows, rows)), count)
+    start = np.repeat(lo - (np.cumsum(count) - count), count)  # column = start + running index
+    return ii, start + np.arange(ii.size)
+
+
+_RING_CACHE_MAX_PX = 2048.0
+"""Rings up to this radius (px) reuse their band of pixel offsets; larger ones (zoomed far in)
+are computed per frame on the frame's rows only."""
+
+
+def _ring_coverage(shape: tuple[int, int], u: float, v: float, radius: float, width: float,
+                   cache: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Anti-aliased circle of ``radius`` px around (u, v), ``width`` px wide: flat indices (each
+    pixel once) and coverage. Only pixels near the circle are visited: O(radius), never
+    O(radius²). With a ``cache`` (dict), the band of offsets from the centre's pixel is built
+    once per radius, so a frame only shifts it and ramps the coverage."""
+    h, w = shape
+    band = width / 2 + 0.5  # coverage > 0 within this distance of the circle (px)
+    if cache is not None and radius <= _RING_CACHE_MAX_PX:
+        key = (round(radius, 6), width)
+        offsets = cache.get(key)
+        if offsets is None:
+            if len(cache) > 64:
+                cache.clear()
+            reach = radius + band + 1.0  # the centre may sit anywhere in its pixel: ±0.71 px
+            rows = np.arange(-math.ceil(reach), math.ceil(reach) + 1)
+            offsets = cache[key] = _ring_band(0.5, 0.5, reach, max(radius - band - 1.0, 0.0),
+                                              rows, None)
+        i0, j0 = math.floor(v), math.floor(u)
+        ii, jj = offsets[0] + i0, offsets[1] + j0
+        ok = (ii >= 0) & (ii < h) & (jj >= 0) & (jj < w)
+        ii, jj = ii[ok], jj[ok]
+    else:
+        rows = np.arange(max(math.floor(v - radius - band), 0),
+                         min(math.ceil(v + radius + band) + 1, h))
+        ii, jj = _ring_band(v, u, radius + band, max(radius - band, 0.0), rows, w)
+    dist = np.hypot(jj + 0.5 - u, ii + 0.5 - v)
+    alpha = np.clip(band - np.abs(dist - radius), 0.0, 1.0).astype(np.float32)
+    on = alpha > 0.0
+    return ii[on] * w + jj[on], alpha[on]
 
 
 # --------------------------------------------------------------------------------------------
@@ -275,9 +402,7 @@ def _discs(frame: np.ndarray, centres: np.ndarray, radii: np.ndarray, colours: n
     inside = ((corner >= 0).all() and (corner[:, 0] + size <= w).all()
               and (corner[:, 1] + size <= h).all())
     if k > 1 and inside:
-        gap = np.abs(corner[:, None, :] - corner[None, :, :]).max(axis=-1)
-        gap.flat[::k + 1] = size  # a disc does not collide with itself
-        inside = bool((gap >= size).all())
+        inside = _boxes_disjoint(corner, size)
     if not inside:
         for (u, v), r, c in zip(centres, radii, colours, strict=True):
             _disc(frame, float(u), float(v), float(r), c)
@@ -405,40 +530,58 @@ class Renderer:
             :func:`camera_bounds` at reset. When its aspect differs from the frame's, the world
             keeps a uniform scale (discs stay round) and the rest is letterboxed.
         arena: walls (x_min, y_min, x_max, y_max) m to draw as a dark outline (``cfg.arena``).
-        legend: draw the mode legend in the top-right corner.
+        legend: draw the legend (modes, prey, l0 circle, grid step) in the top-right corner.
         show_time: write the snapshot's time (s) in the top-left corner.
+        title: a line of text in a strip across the top of the frame (the world is drawn
+            below it), cut with '…' if too long; None = no strip.
 
-    ``render`` is pure NumPy (no display needed); ``show`` puts frames in a pygame window.
+    Text is DejaVu Sans from a glyph atlas (``hunting_env/_font.py``), sized to the frame.
+    ``render`` needs only NumPy (no display); ``show`` puts frames in a pygame window.
     """
 
     def __init__(self, width: int = 700, height: int = 700,
                  bounds: Sequence[float] | None = None, *,
                  arena: Sequence[float] | None = None, legend: bool = True,
-                 show_time: bool = True) -> None:
+                 show_time: bool = True, title: str | None = None) -> None:
         for name, v in (("width", width), ("height", height)):
             if not (isinstance(v, (int, np.integer)) and 16 <= v <= 8192):
                 raise ValueError(f"{name}={v!r} is invalid: allowed an integer in [16, 8192] px")
         if bounds is None:
             raise ValueError("bounds is required: a fixed camera (x_min, y_min, x_max, y_max) m, "
                              "e.g. camera_bounds(cfg, state) at reset")
+        if title is not None and not isinstance(title, str):
+            raise TypeError(f"title must be a str or None, got {type(title).__name__}")
         self.width, self.height = int(width), int(height)
         self.bounds = _check_bounds(bounds)
         self.arena = None if arena is None else _check_bounds(arena)
         self.legend, self.show_time = bool(legend), bool(show_time)
+        self.title = title or None
+        self._font = font(max(11.0, min(self.width, self.height) / 42))
+        self._pad = max(3, self._font.size // 3)  # px between text and the frame's edges
+        top = self._font.height + 2 * self._pad if self.title else 0
+        if top > self.height // 3:  # a tiny frame: no room for a title strip
+            top, self.title = 0, None
+        self._top = top
+        """Rows of the title strip; the world is drawn in rows [_top, height)."""
         x0, y0, x1, y1 = self.bounds
-        self.scale = min(self.width / (x1 - x0), self.height / (y1 - y0))
+        self.scale = min(self.width / (x1 - x0), (self.height - top) / (y1 - y0))
         """Pixels per metre."""
         # Pixel (u, v) of world (x, y): u = x·scale + _off_u, v = _off_v − y·scale (y up).
         self._off_u = (self.width - (x1 - x0) * self.scale) / 2 - x0 * self.scale
-        self._off_v = (self.height - (y1 - y0) * self.scale) / 2 + y1 * self.scale
+        self._off_v = top + (self.height - top - (y1 - y0) * self.scale) / 2 + y1 * self.scale
         self._mul = np.array([self.scale, -self.scale])
         self._add = np.array([self._off_u, self._off_v])
-        self._text_scale = max(1, round(min(self.width, self.height) / 350))
+        (u0, v1), (u1, v0) = self.world_to_pixel(np.array([[x0, y0], [x1, y1]]))
+        self._view = (max(int(round(u0)), 0), max(int(round(v0)), top),
+                      min(int(round(u1)), self.width), min(int(round(v1)), self.height))
+        """Pixel box (col0, row0, col1, row1) of the camera bounds (inside any letterbox)."""
         self._max_samples = 4 * (self.width + self.height)  # cap per segment (off-screen jumps)
         self._bg: np.ndarray | None = None
         self._bg_key: tuple | None = None
-        self._circle: dict[int, np.ndarray] = {}
-        self._time_pixels: dict[str, np.ndarray] = {}
+        self._labels: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, int]] = {}
+        self._rings: dict[tuple[float, float], tuple[np.ndarray, np.ndarray]] = {}
+        self._arrows: dict[tuple[int, float], list] = {}
+        self._marks: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._window = None
         self._clock = None
 
@@ -476,6 +619,7 @@ class Renderer:
         (u0, v1), (u1, v0) = self.world_to_pixel(np.array([[x0, y0], [x1, y1]]))
         c0, c1 = max(int(round(u0)), 0), min(int(round(u1)), w)
         r0, r1 = max(int(round(v0)), 0), min(int(round(v1)), h)
+        r0 = max(r0, self._top)
         bg[r0:r1, c0:c1] = BACKGROUND_COLOUR
         step = _grid_step(self.scale)
         for axis, (lo, hi) in enumerate(((x0, x1), (y0, y1))):
@@ -506,42 +650,44 @@ class Renderer:
             rp = float(r) * self.scale
             _disc(bg, u, v, rp, OBSTACLE_EDGE_COLOUR)
             _disc(bg, u, v, max(rp - 1.5, 0.5), OBSTACLE_COLOUR)
+        if self.title:
+            bg[:self._top] = BACKGROUND_COLOUR
+            bg[self._top - 1] = GRID_MAJOR_COLOUR
+            text = self._font.fit(self.title, w - 2 * self._pad)
+            self._label(bg, text, self._pad, max((w - self._text(text)[3]) // 2, self._pad))
         if self.legend:
             self._draw_legend(bg, step)
         return bg
 
     def _draw_legend(self, bg: np.ndarray, grid_step: float) -> None:
-        s = self._text_scale
+        face, pad = self._font, self._pad
         entries: list[tuple[str, Colour | None]] = [
             (MODE_LABELS[m], MODE_COLOURS[m]) for m in range(len(MODE_NAMES))]
-        entries += [(MODE_LABELS[MODE_EXTERNAL], MODE_COLOURS[MODE_EXTERNAL]),
-                    ("prey", PREY_COLOUR), (f"grid {grid_step:g} m", None)]
-        line = 8 * s  # px per entry
-        masks = [_text_mask(label, s) for label, _ in entries]
-        text_w = max(m.shape[1] for m in masks)
-        box_w, box_h = text_w + 10 * s, line * len(entries) + 3 * s
-        right, top = self.width - 3 * s, 3 * s
+        entries += [(MODE_LABELS[MODE_EXTERNAL] + " actions", MODE_COLOURS[MODE_EXTERNAL]),
+                    ("prey", PREY_COLOUR), ("l0 circle", RING_COLOUR),
+                    (f"grid {grid_step:g} m", None)]
+        line = face.height  # px per entry
+        symbol = face.size  # px: the column of disc symbols
+        text_w = max(self._text(label)[3] for label, _ in entries)
+        box_w, box_h = text_w + symbol + 3 * pad, line * len(entries) + 2 * pad
+        right, top = self._view[2] - pad, self._view[1] + pad
         left = right - box_w
-        if left < 0 or top + box_h > self.height:
+        if left < self.width // 2 or top + box_h > self._view[3]:
             return  # frame too small for a legend
         bg[top:top + box_h, left:right] = BACKGROUND_COLOUR
         bg[top, left:right] = bg[top + box_h - 1, left:right] = GRID_MAJOR_COLOUR
         bg[top:top + box_h, left] = bg[top:top + box_h, right - 1] = GRID_MAJOR_COLOUR
-        for k, ((_, colour), mask) in enumerate(zip(entries, masks, strict=True)):
-            row = top + 2 * s + k * line
-            if colour is not None:
-                _disc(bg, left + 3.5 * s, row + 2.5 * s, 2.5 * s, colour)
-            _draw_mask(bg, mask, row, left + 8 * s, TEXT_COLOUR)
+        shape = bg.shape[:2]
+        for k, (label, colour) in enumerate(entries):
+            row = top + pad + k * line
+            u, v = left + pad + symbol / 2, row + line / 2
+            if label == "l0 circle":
+                _blend(bg, *_ring_coverage(shape, u, v, 0.36 * symbol, 1.3), colour)
+            elif colour is not None:
+                _disc(bg, u, v, 0.3 * symbol, colour)
+            self._label(bg, label, row, left + 2 * pad + symbol)
 
     # -- per frame ----------------------------------------------------------------------------
-    def _circle_points(self, u: float, v: float, radius: float) -> np.ndarray:
-        n = max(8, int(math.ceil(2 * math.pi * radius / _SAMPLE_PX)))
-        unit = self._circle.get(n)
-        if unit is None:
-            a = np.linspace(0.0, 2 * math.pi, n, endpoint=False)
-            unit = self._circle[n] = np.stack((np.cos(a), np.sin(a)), axis=1)
-        return unit * radius + (u, v)
-
     def render(self, snap: Snapshot) -> np.ndarray:
         """The frame (height, width, 3) ``uint8`` RGB of ``snap`` (a new array every call)."""
         robot_pos = np.asarray(snap.robot_pos, dtype=np.float64)
@@ -583,8 +729,11 @@ class Renderer:
             _plot_points(frame, pts, TRAIL_COLOUR, width=2)
 
         px = bodies * self._mul + self._add  # (N+1, 2) (u, v)
-        ring = self._circle_points(px[n, 0], px[n, 1], float(snap.formation_radius) * self.scale)
-        _plot_points(frame, ring, RING_COLOUR, width=1)
+        shape = frame.shape[:2]
+        ring_r = float(snap.formation_radius) * self.scale
+        # one ring: its pixels are distinct, so a plain blend
+        _blend(frame, *_ring_coverage(shape, px[n, 0], px[n, 1], ring_r, 1.5, self._rings),
+               RING_COLOUR)
 
         rr = self._disc_radius_px(float(snap.robot_radius))
         rp = self._disc_radius_px(float(snap.prey_radius))
@@ -595,31 +744,141 @@ class Renderer:
         colours[n] = PREY_COLOUR
         _discs(frame, px, radii, colours)
 
-        # Heading marks start inside the disc (its centre pixel keeps the fill colour) and poke
-        # out beyond it; rows grow downward, hence −sin.
-        d = np.stack((np.cos(headings), -np.sin(headings)), axis=-1)
-        r = radii[:, None]
-        marks = _segment_points(px + 0.5 * r * d, px + (r + np.maximum(4.0, 0.8 * r)) * d,
-                                self._max_samples)
-        _plot_points(frame, marks, HEADING_COLOUR, width=2 if rr >= 6 else 1)
+        # Heading marks start inside the disc, clear of its centre pixel (which keeps the fill
+        # colour), and poke out beyond it; rows grow downward, hence −sin.
+        pen = 2.0 if rr >= 6 else 1.5  # px
+        if rr <= _MAX_AA_MARK_PX:
+            self._heading_marks(frame, px, headings, radii, pen)
+        else:  # zoomed far in: sprites would be huge, and at this size aliasing is invisible
+            d = np.stack((np.cos(headings), -np.sin(headings)), axis=-1)
+            r = radii[:, None]
+            p0, p1 = px + 0.5 * r * d, px + (r + np.maximum(4.0, 0.8 * r)) * d
+            _plot_points(frame, _segment_points(p0, p1, self._max_samples), HEADING_COLOUR,
+                         width=max(2, int(rr / 10)))
 
+        self._mark_offscreen(frame, px, n, colours)
         if self.show_time:
-            label = f"t {float(snap.time):.1f} s"
-            idx = self._time_pixels.get(label)
-            if idx is None:
-                if len(self._time_pixels) > 4096:  # bounded cache of rendered labels
-                    self._time_pixels.clear()
-                idx = self._time_pixels[label] = self._text_pixels(
-                    label, 3 * self._text_scale, 3 * self._text_scale)
-            _set_pixels(frame, idx, TEXT_COLOUR)
+            self._label(frame, f"t {float(snap.time):.1f} s", self._view[1] + self._pad,
+                        self._view[0] + self._pad)
         return frame
 
-    def _text_pixels(self, text: str, row: int, col: int) -> np.ndarray:
-        """Flat pixel indices of ``text`` with its top-left corner at (row, col)."""
-        ii, jj = np.nonzero(_text_mask(text, self._text_scale))
+    def _text(self, text: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """Rows, columns and coverage of ``text``'s pixels from its top-left corner, and its
+        width (px); cached (bounded) by text: the legend and most labels recur."""
+        got = self._labels.get(text)
+        if got is None:
+            if len(self._labels) > 4096:
+                self._labels.clear()
+            got = self._labels[text] = self._font.pixels(text)
+        return got
+
+    def _label(self, frame: np.ndarray, text: str, row: int, col: int) -> None:
+        """Blend ``text`` with its top-left corner at pixel (row, col) in TEXT_COLOUR."""
+        ii, jj, alpha, _ = self._text(text)
         ii, jj = ii + row, jj + col
-        ok = (ii < self.height) & (jj < self.width)
-        return ii[ok] * self.width + jj[ok]
+        ok = (ii >= 0) & (ii < self.height) & (jj >= 0) & (jj < self.width)
+        _blend(frame, ii[ok] * self.width + jj[ok], alpha[ok], TEXT_COLOUR)
+
+    def _heading_marks(self, frame: np.ndarray, px: np.ndarray, headings: np.ndarray,
+                       radii: np.ndarray, pen: float) -> None:
+        """Anti-aliased heading marks of bodies at ``px`` (K, 2) px: strokes that start inside
+        each disc, clear of its centre pixel (which keeps the fill colour), and poke out
+        beyond it. Each is a cached sprite — one per 128th of a turn, disc radius and
+        quarter-pixel phase of the centre — so a frame only shifts and blends them."""
+        h, w = frame.shape[:2]
+        steps = np.round(headings / (2 * math.pi) * _MARK_DIRECTIONS).astype(np.int64)
+        base = np.floor(px).astype(np.int64)
+        phase = ((px - base) >= 0.5).astype(np.int64)
+        parts = []
+        for k in range(len(px)):
+            key = (int(steps[k]) % _MARK_DIRECTIONS, float(radii[k]), pen,
+                   int(phase[k, 0]), int(phase[k, 1]))
+            sprite = self._marks.get(key)
+            if sprite is None:
+                if len(self._marks) > 4096:
+                    self._marks.clear()
+                a = 2 * math.pi * key[0] / _MARK_DIRECTIONS
+                d = np.array([[math.cos(a), -math.sin(a)]])  # rows grow downward
+                r = key[1]
+                reach = int(math.ceil(r + max(4.0, 0.8 * r) + pen + 2))
+                c = np.array([[reach + 0.25 + 0.5 * key[3], reach + 0.25 + 0.5 * key[4]]])
+                start = min(r, 0.5 * r + pen / 2 + 1.0)
+                size = 2 * reach + 1
+                idx, alpha, _ = _segments_coverage((size, size), c + start * d,
+                                                   c + (r + max(4.0, 0.8 * r)) * d, pen)
+                sprite = self._marks[key] = (idx // size - reach, idx % size - reach, alpha)
+            parts.append(sprite)
+        counts = [len(p[2]) for p in parts]
+        ii = np.concatenate([p[0] for p in parts]) + np.repeat(base[:, 1], counts)
+        jj = np.concatenate([p[1] for p in parts]) + np.repeat(base[:, 0], counts)
+        alpha = np.concatenate([p[2] for p in parts])
+        ok = (ii >= 0) & (ii < h) & (jj >= 0) & (jj < w)
+        # marks of distant bodies never share a pixel (the usual case): a plain blend
+        reach = int(math.ceil(max(float(r) + max(4.0, 0.8 * float(r)) for r in radii) + pen + 2))
+        blend = _blend if _boxes_disjoint(base - reach, 2 * reach + 1) else _blend_union
+        blend(frame, ii[ok] * w + jj[ok], alpha[ok], HEADING_COLOUR)
+
+    def _arrow(self, step: int, length: float, colour: Sequence[float]
+               ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, Sequence[float]]]:
+        """The arrowhead pointing along direction ``step`` (of ``_ARROW_DIRECTIONS``) with its
+        tip at pixel (0, 0): a dark outline, then the fill — (row offsets, column offsets,
+        coverage, colour) each, the offsets cached per direction and length."""
+        key = (step, length)
+        sprite = self._arrows.get(key)
+        if sprite is None:
+            a = 2 * math.pi * step / _ARROW_DIRECTIONS
+            d = np.array([[math.cos(a), math.sin(a)]])
+            r = int(math.ceil(length + 6))
+            shape, tip = (2 * r + 1, 2 * r + 1), np.array([[r + 0.5, r + 0.5]])
+            sprite = []
+            for t, ln in ((tip, length + 2.5), (tip - 1.2 * d, length)):
+                idx, alpha = _triangles_coverage(shape, t, d, np.array([ln]))
+                sprite.append((idx // shape[1] - r, idx % shape[1] - r, alpha))
+            self._arrows[key] = sprite
+        (oi, oj, oa), (fi, fj, fa) = sprite
+        return [(oi, oj, oa, HEADING_COLOUR), (fi, fj, fa, colour)]
+
+    def _mark_offscreen(self, frame: np.ndarray, px: np.ndarray, n: int, colours: np.ndarray
+                        ) -> None:
+        """An arrowhead on the frame's edge pointing to each body outside it (the prey's with
+        its distance beyond the edge): the fixed camera never loses anyone silently."""
+        h, w, top = self.height, self.width, self._top
+        out = (px[:, 0] < 0) | (px[:, 0] >= w) | (px[:, 1] < top) | (px[:, 1] >= h)
+        if not out.any():
+            return
+        ks = np.flatnonzero(out)
+        centre = np.array([w / 2, (top + h) / 2])
+        d = px[ks] - centre
+        dist = np.hypot(d[:, 0], d[:, 1])  # > 0: the centre is inside the frame
+        size = max(8.0, 0.9 * self._font.size)  # px: the prey's arrowhead
+        margin = 2.0 + 0.2 * size
+        half = np.array([w / 2 - margin, (h - top) / 2 - margin])
+        with np.errstate(divide="ignore"):
+            t = np.min(half / np.abs(d), axis=1)  # to the frame's edge, inset by the margin
+        tips, unit_d = centre + t[:, None] * d, d / dist[:, None]
+        lengths = np.where(ks == n, size, 0.75 * size)
+        # Arrowheads from cached sprites, one per 64th of a turn and size: a marker costs a
+        # few array operations, not a rasterisation, however many bodies stray.
+        steps = np.round(np.arctan2(unit_d[:, 1], unit_d[:, 0]) / (2 * math.pi)
+                         * _ARROW_DIRECTIONS).astype(np.int64) % _ARROW_DIRECTIONS
+        for j, kb in enumerate(ks):
+            ti, tj = int(round(tips[j, 1])), int(round(tips[j, 0]))
+            for di, dj, alpha, colour in self._arrow(int(steps[j]), float(lengths[j]),
+                                                     colours[kb]):
+                ii, jj = di + ti, dj + tj
+                ok = (ii >= 0) & (ii < h) & (jj >= 0) & (jj < w)
+                _blend(frame, ii[ok] * w + jj[ok], alpha[ok], colour)
+        if ks[-1] == n:  # the prey (last body): its distance beyond the edge, by the marker
+            gap = np.hypot(max(-px[n, 0], 0.0, px[n, 0] - w),
+                           max(top - px[n, 1], 0.0, px[n, 1] - h)) / self.scale  # m
+            # whole metres: the label (and its cached mask) changes only every metre or so
+            text = f"prey {max(1, round(gap))} m off-camera"
+            tw, th = self._text(text)[3], self._font.height
+            u = unit_d[-1]
+            anchor = tips[-1] - (lengths[-1] + 2 * self._pad) * u
+            col = int(np.clip(anchor[0] - tw * (0.5 + 0.5 * u[0]), 0, max(w - tw, 0)))
+            row = int(np.clip(anchor[1] - th * (0.5 + 0.5 * u[1]), top, max(h - th, top)))
+            self._label(frame, text, row, col)
 
     def _pixels(self, trail: np.ndarray, name: str, tail: tuple[int, ...]) -> np.ndarray:
         """Pixel coordinates of a (T, *tail) trail in m, checked."""
@@ -702,8 +961,8 @@ def _human_pygame():
         import pygame
     except ImportError:
         raise RuntimeError(
-            "render_mode='human' needs pygame: pip install pygame-ce (or "
-            "pip install 'hunting-env[render]'); or use render_mode='rgb_array'.") from None
+            "render_mode='human' needs pygame-ce (the [render] extra): "
+            f"{install_command('render')}; or use render_mode='rgb_array'.") from None
     return pygame
 
 
@@ -712,13 +971,15 @@ def _human_pygame():
 
 
 def render_trajectory(traj: Trajectory, width: int = 700, height: int = 700, every: int = 1,
-                      trail: int | None = 100, **renderer_kwargs) -> list[np.ndarray]:
-    """Frames of a recorded trajectory: instants 0, every, 2·every, … and always the last.
+                      trail: int | None = 100, instants: Sequence[int] | None = None,
+                      **renderer_kwargs) -> list[np.ndarray]:
+    """Frames of a recorded trajectory: instants 0, every, 2·every, … and always the last (or
+    exactly ``instants``, indices into the trajectory).
 
     One fixed camera for the whole run: the square around everything the robots and the prey
     did (with :func:`camera_bounds`'s margin and obstacles), or the arena. ``trail``: instants
     of trail behind each robot and the prey (None = since the start). Extra keyword arguments
-    go to :class:`Renderer`.
+    go to :class:`Renderer` (e.g. ``title``).
     """
     if not isinstance(traj, Trajectory):
         raise TypeError(f"traj must be a Trajectory, got {type(traj).__name__}")
@@ -728,6 +989,13 @@ def render_trajectory(traj: Trajectory, width: int = 700, height: int = 700, eve
         raise ValueError(f"trail={trail!r} is invalid: allowed None or an integer >= 1")
     if len(traj) == 0:
         raise ValueError("traj is empty: allowed a trajectory with at least one instant")
+    if instants is not None:
+        instants = list(instants)
+        bad = [t for t in instants if not (isinstance(t, (int, np.integer))
+                                           and -len(traj) <= t < len(traj))]
+        if bad:
+            raise ValueError(f"instants {bad} are invalid: allowed indices in "
+                             f"[-{len(traj)}, {len(traj)}) of the trajectory")
     cfg = traj.cfg
     points = np.concatenate((traj.robot_pos.reshape(-1, 2), traj.prey_pos))
     bounds = _camera(cfg, points, traj.obstacle_pos, traj.obstacle_radius)
@@ -736,6 +1004,8 @@ def render_trajectory(traj: Trajectory, width: int = 700, height: int = 700, eve
     steps = list(range(0, len(traj), every))
     if steps[-1] != len(traj) - 1:
         steps.append(len(traj) - 1)
+    if instants is not None:
+        steps = [int(t) % len(traj) for t in instants]
     return [renderer.render(traj.snapshot(t, trail)) for t in steps]
 
 
@@ -766,8 +1036,8 @@ def save_video(frames: Sequence[np.ndarray], path: str | os.PathLike, fps: float
     try:
         import imageio.v3 as iio
     except ImportError:
-        raise RuntimeError("save_video needs imageio: pip install imageio "
-                           "(or pip install 'hunting-env[render]')") from None
+        raise RuntimeError("save_video needs imageio (the [render] extra): "
+                           f"{install_command('render')}") from None
     if suffix == ".mp4":
         try:
             import imageio_ffmpeg  # noqa: F401
