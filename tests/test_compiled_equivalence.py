@@ -1,20 +1,24 @@
-"""The compiled controller and prey models equal the NumPy laws they replaced (issue 11).
+"""The compiled controller and prey models equal the NumPy laws (issue 11).
 
-The NumPy implementations of core/guidance.py and core/prey.py are gone; what they computed is
-kept in ``tests/data/compiled_reference.npz``, made by ``tests/data/make_compiled_reference.py``
-(its docstring says how). Inputs are regenerated here from the script's seeds and checked
-against the SHA-256 stored with the outputs, so the comparison is always on the same inputs.
+What the NumPy implementations of core/guidance.py and core/prey.py compute is kept in
+``tests/data/compiled_reference.npz``, made by ``tests/data/make_compiled_reference.py`` (its
+docstring says how: NumPy's AVX-512 loops off, so that both sides call the C library's atan2,
+asin and pow). Inputs are regenerated here from the script's seeds and checked against the
+SHA-256 stored with the outputs, so the comparison is always on the same inputs.
 
-Tolerances: the kernels evaluate the same formulas in the same order, so +, −, ×, ÷, sqrt, sin
-and cos round identically; NumPy's SIMD atan2/asin/pow differ from libm's by an ulp, so commands
-and headings agree to ≤ 1e-12 (measured ≈ 3e-15), and discrete outputs (modes, sides, partners)
-exactly. Closed loop, those ulps grow with time (measured: ≤ 3.1e-14 m up to step 50,
-2e-12 m by step 100), so trajectories are compared to ≤ 1e-12 over their first 50 steps and
-then by their events: every robot's mode at every step, each episode's end and termination,
-and the times of enclosure, contact and l0 exactly over whole episodes. Whole-episode metrics
-(collision counts exactly, lengths to 1e-9 m) too, except for the repulsive prey: its
-1/r³ repulsion is chaotic (an ulp of its heading grows to 0.3 m of path in 600 steps pinned in
-an arena, measured), so only its episode ends, modes and capture times are compared.
+Until the switch-over the simulator still runs the NumPy laws: the kernels are reached through
+``_guidance_kernels.guidance_view`` / ``guidance_actions`` and ``_prey_kernels``, and the
+trajectories run a simulator whose controller and prey are the kernels.
+
+Tolerances: the kernels evaluate the same formulas in the same order, so with the same libm
+every view, prey heading and trajectory is bitwise equal (measured); the assertions allow
+≤ 1e-12 for commands, headings and float memory (another libm may round an atan2 differently),
+discrete outputs (modes, sides, partners, seen) exactly. Trajectories: positions ≤ 1e-12 over
+the first 50 steps, then their events — every robot's mode at every step, each episode's end and
+termination, the times of enclosure, contact and l0 — exactly over whole episodes, collision
+counts exactly, lengths to 1e-9 m; except for the repulsive prey, whose 1/r³ repulsion is
+chaotic (an ulp of its heading grows to 0.3 m of path in 600 steps pinned in an arena,
+measured): only its episode ends, modes and capture times are compared.
 """
 
 from __future__ import annotations
@@ -26,10 +30,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hunting_env.core._guidance_kernels import guidance_actions
-from hunting_env.core.guidance import guidance_step
+from hunting_env.core import sim as sim_module
+from hunting_env.core._guidance_kernels import guidance_actions, guidance_view
+from hunting_env.core._prey_kernels import prey_heading_state
+from hunting_env.core.guidance import closing_robots
 from hunting_env.core.observe import decode_obs
-from hunting_env.core.prey import prey_heading_command
 from hunting_env.core.sim import HuntingSim, clip_unit_disc, velocity_to_action
 from hunting_env.core.state import MODE_NAMES, GuidanceMemory, WorldState
 
@@ -41,6 +46,10 @@ REF = np.load(mk.FIXTURE, allow_pickle=False)
 EVENT_METRICS = ("enclosed", "captured", "time_to_enclose", "time_to_contact", "time_to_l0")
 COUNT_METRICS = ("robot_collisions", "obstacle_collisions")
 CHAOTIC_PREY = ("repulsive",)
+
+
+def guidance_step(view, memory, alpha, cfg):
+    return guidance_view(view, memory, alpha, cfg)
 
 
 def _records(kind: str) -> dict[str, dict[str, np.ndarray]]:
@@ -60,19 +69,35 @@ def _memory_equal(key: str, got: GuidanceMemory, ref: dict[str, np.ndarray]) -> 
 
 
 def test_views_cover_every_mode_and_enough_rows():
+    assert set(VIEWS) == {key for key, _ in mk.view_configs()}  # N = 1 included
     modes = np.concatenate([r["mem_mode"] for r in VIEWS.values()])
     assert modes.size >= 10_000
     counts = np.bincount(modes, minlength=len(MODE_NAMES))
     assert (counts > 100).all(), dict(zip(MODE_NAMES, counts.tolist(), strict=True))
     sides = np.concatenate([r["mem_avoid_side"] for r in VIEWS.values()])
     assert (sides == 1).sum() > 100 and (sides == -1).sum() > 100
+    seen = np.concatenate([r["mem_prey_seen"] for r in VIEWS.values()])
+    rate = np.concatenate([r["mem_prey_turn_rate"] for r in VIEWS.values()])
+    assert (seen == 1).sum() > 1000 and (np.abs(rate) > 0.1).sum() > 1000
+    one = sum(r["cmd"].shape[0] for k, r in VIEWS.items() if k.startswith("view/n1/"))
+    assert one >= 1000
+
+
+def test_contact_views_reach_the_closing_phase():
+    """The contact-capture views exercise the final phase (all robots closing, and the lowest
+    index alone where N robots do not fit around the prey)."""
+    closing = {}
+    for key, cfg in mk.view_configs():
+        if cfg.capture == "contact":
+            obs, _, _ = mk.view_inputs(key, cfg)
+            closing[cfg.n_robots] = closing.get(cfg.n_robots, 0) + int(
+                closing_robots(decode_obs(obs, cfg), cfg).sum())
+    assert all(closing[n] > 20 for n in (1, 2, 3, 4, 8)), closing
 
 
 def test_guidance_step_equals_the_numpy_laws_on_random_views():
     rows = bitwise = 0
     for key, cfg in mk.view_configs():
-        if key not in VIEWS:
-            continue
         ref = VIEWS[key]
         obs, mem, alpha = mk.view_inputs(key, cfg)
         assert mk.digest(obs, alpha, *mk.memory_arrays(mem)) == str(ref["inputs_sha256"]), (
@@ -83,18 +108,13 @@ def test_guidance_step_equals_the_numpy_laws_on_random_views():
         rows += cmd.shape[0]
         bitwise += int((cmd == ref["cmd"]).all(axis=1).sum())
     assert rows >= 10_000
-    assert bitwise > 0.5 * rows  # most rows meet no atan2/asin ulp at all
+    assert bitwise > 0.9 * rows  # all with the same libm (measured); most with any
 
 
-@pytest.mark.xfail(strict=True, reason="the kernels still run v0's laws: the v1 formation "
-                   "law (turn feed-forward, contact closing), its memory fields and N = 1 fixes "
-                   "are to be ported (issue 11); remove this mark with the port")
 def test_fused_observation_path_equals_guidance_step():
     """guidance_actions (observations → actions in one kernel) = decode_obs → guidance_step →
     velocity_to_action, and the memory is the same."""
     for key, cfg in mk.view_configs():
-        if key not in VIEWS:
-            continue
         obs, mem, alpha = mk.view_inputs(key, cfg)
         act, act64, new = guidance_actions(obs, mem, alpha, cfg)
         cmd, ref_mem = guidance_step(decode_obs(obs, cfg), mem, alpha, cfg)
@@ -111,7 +131,7 @@ def test_prey_heading_command_equals_the_numpy_laws():
         state = mk.prey_inputs(key, cfg, m)
         assert mk.digest(*(getattr(state, f.name) for f in fields(WorldState))) == str(
             ref["inputs_sha256"]), f"{key}: the regenerated inputs differ"
-        got = prey_heading_command(state, cfg)
+        got = prey_heading_state(state, cfg)
         err = np.abs(np.pi - np.mod(np.pi - (got - ref["heading"]), 2 * np.pi))
         assert err.max() <= 1e-12, (key, float(err.max()))
         worlds += got.size
@@ -122,9 +142,11 @@ TRAJECTORY_CONFIGS = dict(mk.trajectory_configs())
 
 
 @pytest.mark.parametrize("key", list(TRAJECTORY_CONFIGS))
-def test_trajectories_equal_the_numpy_laws(key):
-    """Every prey × avoidance rule × scenario (and the other tracking laws), closed loop from
-    the recorded initial states."""
+def test_trajectories_equal_the_numpy_laws(key, monkeypatch):
+    """Every prey × avoidance rule × scenario, N = 1 included (and the other tracking laws),
+    closed loop from the recorded initial states."""
+    monkeypatch.setattr(sim_module, "guidance_step", guidance_step)
+    monkeypatch.setattr(sim_module, "prey_heading_command", prey_heading_state)
     cfg = TRAJECTORY_CONFIGS[key]
     ref = TRAJECTORIES[key]
     start = {name: ref[f"state0_{name}"] for name in mk.STATE_FIELDS}

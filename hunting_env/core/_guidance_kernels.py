@@ -37,6 +37,7 @@ EPS_ANGLE = 1e-3  # rad kept inside ±π/2 when an obstacle leaves no admissible
 TIE_TOL = 1e-5  # relative: ranges closer than this count as equal in the priority rule
 SEPARATION_EPS = 0.02  # m kept free beyond contact by the separation filter (float32 views)
 PROJECTION_SWEEPS = 4  # cyclic projections of the separation filter before its grid fallback
+PROJECTION_TOL = 1e-9  # m/s: a projected velocity this close to its constraints is feasible
 
 MODE_TRACKING, MODE_OBSTACLE, MODE_AVOIDANCE, MODE_FORMATION = 0, 1, 2, 3
 TRACK_DEVIATED, TRACK_PURE, TRACK_COLLISION_COURSE = 0, 1, 2
@@ -45,10 +46,14 @@ TRACKING_CODES = {"deviated": TRACK_DEVIATED, "pure": TRACK_PURE,
                   "collision_course": TRACK_COLLISION_COURSE}
 AVOIDANCE_CODES = {"robust": AVOID_ROBUST, "paper": AVOID_PAPER, "none": AVOID_NONE}
 
+MOVING_SPEED = 1e-6  # m/s: a slower prey has no heading to estimate a turn from
+TURN_ITERATIONS = 3  # fixed-point iterations of the turn-rate estimate (contraction ≈ vp·dt/2r)
+CLOSING_GAP_MARGIN = math.pi / 6  # rad: contact closing starts once every gap < π − this
+
 # Indices into the parameter array.
 (PRM_VI, PRM_D, PRM_MARGIN, PRM_OBSTACLE_RANGE, PRM_AVOID_RANGE, PRM_VELOCITY_RANGE, PRM_KR,
- PRM_KPHI, PRM_L0, PRM_DT) = range(10)
-N_PRM = 10
+ PRM_KPHI, PRM_L0, PRM_DT, PRM_PREY_TURN, PRM_CLOSING, PRM_CLOSE_ALL, PRM_GAP_LIMIT) = range(14)
+N_PRM = 14
 
 
 @lru_cache(maxsize=64)  # configs are frozen and hashable; the arrays are only read
@@ -70,6 +75,14 @@ def guidance_params(cfg) -> tuple[np.ndarray, int, int, np.ndarray, np.ndarray]:
     prm[PRM_KPHI] = p.formation_gain_angular
     prm[PRM_L0] = cfg.formation_radius
     prm[PRM_DT] = cfg.dt
+    prm[PRM_PREY_TURN] = cfg.prey_turn_rate
+    # Contact capture's final phase (guidance.closing_robots): whether robots close at all,
+    # and whether all of them fit around the prey at contact range (else the lowest index).
+    prm[PRM_CLOSING] = 1.0 if cfg.capture == "contact" else 0.0
+    contact = cfg.robot_radius + cfg.prey_radius
+    prm[PRM_CLOSE_ALL] = float(2 * contact * math.sin(math.pi / cfg.n_robots)
+                               >= 2 * cfg.robot_radius + p.margin)
+    prm[PRM_GAP_LIMIT] = math.pi - CLOSING_GAP_MARGIN
     k = int(math.ceil(math.pi / p.robust_step))
     steps = np.arange(1, k + 1, dtype=float) * p.robust_step
     offsets = np.concatenate(([0.0], np.stack((steps, -steps), axis=1).ravel()))
@@ -150,7 +163,8 @@ def obstacle_deflection_row(heading, rel, inflated, considered, detect_range, si
     phi = math.atan2(rel[best, 1], rel[best, 0])
     ratio = _clip(r_inf / max(rho, 1e-9), 0.0, 1.0)
     # Inside the inflated disc the tangent is not enough: lean outward, up to 45° more.
-    lean = (PI / 4) * _clip(4 * (r_inf - rho) / r_inf, 0.0, 1.0) if rho < r_inf else 0.0
+    lean = ((PI / 4) * _clip(4 * (r_inf - rho) / max(r_inf, 1e-9), 0.0, 1.0) if rho < r_inf
+            else 0.0)
     gamma = math.asin(ratio) + lean
     c_plus, c_minus = phi + gamma, phi - gamma
     adm_plus = adm_minus = True
@@ -363,22 +377,89 @@ def _paper_avoidance(h, speed_now, pvx, pvy, rel, vel, oinf, relevant, side, par
     return out_h, True, out_side, j, speed
 
 
-# -- formation (spec §5) --------------------------------------------------------------------------
+# -- formation (spec §5) with the prey's turn fed forward ----------------------------------------
 @njit(cache=True, inline="always")
-def _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, prm):
-    """u = vp ê(θp) + sat_{vi−vp}[k_r(l0−ρ)ê_r + ρ ω ê_φ], ω = (k_φ/2)(g⁺ − g⁻) (m/s)."""
+def _sinc(x):
+    """np.sinc(x) = sin(πx)/(πx), the same formula (1 at x = 0, where NumPy divides sin(ε)/ε)."""
+    y = PI * x
+    return math.sin(y) / y if y != 0 else 1.0
+
+
+@njit(cache=True, inline="always")
+def _estimate_turn_rate(speed, prx, pry, pvx, pvy, m_aspect, m_rate, m_seen, prm):
+    """guidance.estimate_prey_turn_rate for one view: the prey's turn rate over the last step
+    (rad/s, clipped to ±prey_turn_rate; 0 without a previous view of a moving prey) from the
+    frame-invariant aspect ψ of the last view (``m_aspect``). Returns (rate, ψ now, seen)."""
+    dt = prm[PRM_DT]
+    vp = _norm(pvx, pvy)
+    moving = vp > MOVING_SPEED
+    heading = math.atan2(pvy, pvx)
+    aspect = _wrap(heading - math.atan2(pry, prx))
+    own_x = speed * dt
+    phi = m_rate * dt
+    for _ in range(TURN_ITERATIONS):
+        half = 0.5 * phi
+        c = vp * dt * _sinc(half / PI)
+        a = heading - half
+        chx, chy = c * math.cos(a), c * math.sin(a)
+        # rel − chord + (v·dt, 0): "+ 0.0" as NumPy adds the zero y component (−0 → +0).
+        phi = _wrap(heading - math.atan2((pry - chy) + 0.0, (prx - chx) + own_x) - m_aspect)
+    rate = 0.0
+    if moving and m_seen > 0:
+        limit = prm[PRM_PREY_TURN]
+        rate = _clip(phi / dt, -limit, limit)
+    return rate, aspect if moving else 0.0, 1 if moving else 0
+
+
+@njit(cache=True, inline="always")
+def _ring_closed(in_form, prx, pry, rel, oinf, bear):
+    """guidance.ring_closed for one view: every robot in formation and every angular gap
+    between the robots' bearings around the prey below π − CLOSING_GAP_MARGIN (N ≥ 3; with
+    fewer robots, in formation suffices). ``bear`` (J + 1,) scratch."""
+    if not in_form:
+        return False
+    nj = rel.shape[0]
+    for j in range(nj):
+        if not oinf[j]:
+            return False
+    if nj + 1 < 3:
+        return True
+    bear[0] = math.atan2(-pry, -prx)
+    for j in range(nj):
+        bear[j + 1] = math.atan2(rel[j, 1] - pry, rel[j, 0] - prx)
+    for i in range(1, nj + 1):  # insertion sort: a handful of bearings
+        x, k = bear[i], i - 1
+        while k >= 0 and bear[k] > x:
+            bear[k + 1] = bear[k]
+            k -= 1
+        bear[k + 1] = x
+    widest = (bear[0] + TWO_PI) - bear[nj]
+    for i in range(nj):
+        widest = max(widest, bear[i + 1] - bear[i])
+    return widest < PI - CLOSING_GAP_MARGIN
+
+
+@njit(cache=True, inline="always")
+def _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, rate, target, prm):
+    """u = v̂p + sat_{vi−|v̂p|}[k_r(l*−ρ)ê_r + ρ ω ê_φ], ω = (k_φ/2)(g⁺ − g⁻) (m/s): v̂p the
+    prey's mean velocity over the next step at turn ``rate`` rad/s (its chord / dt,
+    guidance.predicted_prey_velocity), l* = ``target`` m."""
+    half = 0.5 * rate * prm[PRM_DT]
+    c, s = math.cos(half), math.sin(half)
+    sc = _sinc(half / PI)
+    fx, fy = (c * pvx - s * pvy) * sc, (s * pvx + c * pvy) * sc
     ox, oy = -prx, -pry  # robot relative to prey
     rho = _norm(ox, oy)
     inv = max(rho, 1e-9)
     erx, ery = ox / inv, oy / inv
     epx, epy = -ery, erx
     omega = 0.5 * prm[PRM_KPHI] * (g_plus - g_minus)
-    radial = prm[PRM_KR] * (prm[PRM_L0] - rho)
+    radial = prm[PRM_KR] * (target - rho)
     cx = radial * erx + (rho * omega) * epx
     cy = radial * ery + (rho * omega) * epy
-    limit = max(prm[PRM_VI] - _norm(pvx, pvy), 0.0)
+    limit = max(prm[PRM_VI] - _norm(fx, fy), 0.0)
     scale = min(1.0, limit / max(_norm(cx, cy), 1e-12))
-    return pvx + cx * scale, pvy + cy * scale
+    return fx + cx * scale, fy + cy * scale
 
 
 @njit(cache=True)
@@ -443,7 +524,9 @@ def _separation_filter(cx, cy, rel, orel, orad, prm, grid, e, lim):
                 vy -= excess * e[q, 1]
     scale = min(1.0, vi / max(_norm(vx, vy), 1e-12))
     vx, vy = vx * scale, vy * scale
-    if _worst_slack(vx, vy, e, lim) >= 0:
+    # A projection lands on its constraint's line, where rounding alone decides the sign of the
+    # slack: without the tolerance an ulp would send the row to the coarse grid below.
+    if _worst_slack(vx, vy, e, lim) >= -PROJECTION_TOL:
         return vx, vy
     # Grid fallback: the feasible candidate nearest the command, else the least violating one
     # (the command itself first, then speeds × headings).
@@ -474,15 +557,40 @@ def _worst_slack(vx, vy, e, lim):
 
 # -- one robot's step -----------------------------------------------------------------------------
 @njit(cache=True)
-def _guide_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, olow, g_plus,
-               g_minus, alpha, m_oside, m_aside, m_partner, prm, tracking, avoidance, offsets,
-               grid, s):
+def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, olow, g_plus,
+               g_minus, alpha, m_oside, m_aside, m_partner, m_aspect, m_rate, m_seen, prm,
+               tracking, avoidance, offsets, s):
     """One control step of the paper's controller for one robot's view (SI units, egocentric;
     ``orel``/``orad`` (K, 2)/(K,) obstacles, ``rel``/``vel``/``oinf``/``olow`` (J, ...) the other
-    robots). ``s``: the ``Scratch`` arrays.
-    Returns (cmd_x, cmd_y m/s egocentric, mode, obstacle_side, avoid_side, partner)."""
+    robots), *before* the last safety layer (``_separation_filter``). ``m_*``: the robot's
+    memory; ``s``: the ``Scratch`` arrays. Returns (cmd_x, cmd_y m/s egocentric, mode,
+    obstacle_side, avoid_side, partner, prey_aspect rad, prey_turn_rate rad/s, prey_seen)."""
     vi, d, margin = prm[PRM_VI], prm[PRM_D], prm[PRM_MARGIN]
     nj, nk = rel.shape[0], orel.shape[0]
+    rate, aspect, seen = _estimate_turn_rate(speed, prx, pry, pvx, pvy, m_aspect, m_rate,
+                                             m_seen, prm)
+    if in_form:
+        # The final phase of contact capture closes onto the prey's centre (the radial term
+        # then runs at its saturation, vi − vp); the gap term keeps the robots spread. All
+        # robots close if they fit around the prey at contact range, else the lowest index.
+        target = prm[PRM_L0]
+        if prm[PRM_CLOSING] > 0:
+            closer = prm[PRM_CLOSE_ALL] > 0
+            if not closer:
+                closer = True
+                for j in range(nj):
+                    if olow[j]:
+                        closer = False
+            if closer and _ring_closed(in_form, prx, pry, rel, oinf, s.bear):
+                target = 0.0
+        fx, fy = _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, rate, target, prm)
+        # Formation robots keep off obstacles too, under every rule (their side is remembered
+        # in obstacle_side, as a tracking robot's is). Their tracking laws would be discarded:
+        # they are not evaluated (a robot in formation never yields, so no avoidance either).
+        cx, cy, obs_side = _formation_obstacle_safety(fx, fy, m_oside, rel, vel, orel, orad, prm,
+                                                      offsets, s.relevant, s.rad, s.infl,
+                                                      s.near)
+        return cx, cy, MODE_FORMATION, obs_side, 0, -1, aspect, rate, seen
     beta = math.atan2(pry, prx)
     # -- tracking law (spec §2)
     if tracking == TRACK_PURE:
@@ -501,13 +609,13 @@ def _guide_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
         s.considered[k] = _norm(orel[k, 0], orel[k, 1]) - orad[k] < r_prey
     h, obs_active, obs_side, _ = obstacle_deflection_row(
         h, orel, s.infl, s.considered, prm[PRM_OBSTACLE_RANGE], m_oside, True, beta, PI / 2)
-    # -- priority rule (spec §4): this robot acts for a pair if it is not in formation and the
-    # other is, or it is farther from the prey (ties: the lower index acts).
+    # -- priority rule (spec §4): this robot acts for a pair if the other is in formation, or
+    # it is farther from the prey (ties: the lower index acts).
     for j in range(nj):
         r_other = _norm(prx - rel[j, 0], pry - rel[j, 1])
         tie = abs(r_prey - r_other) <= TIE_TOL * max(r_prey, 1.0)
         farther = r_prey > r_other and not tie
-        acts = (oinf[j] or farther or (tie and not olow[j])) and not in_form
+        acts = oinf[j] or farther or (tie and not olow[j])
         s.relevant[j] = acts and _norm(rel[j, 0], rel[j, 1]) < prm[PRM_AVOID_RANGE]
     sp = vi
     avoid_active, avoid_side, partner = False, 0, -1
@@ -520,22 +628,14 @@ def _guide_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
             h, speed, pvx, pvy, rel, vel, oinf, s.relevant, m_aside, m_partner, prm, s.tcpa,
             s.dist, s.threat, s.hold)
     cx, cy = sp * math.cos(h), sp * math.sin(h)
-    if in_form:
-        fx, fy = _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, prm)
-        # Formation robots keep off obstacles too, under every rule.
-        cx, cy, obs_side = _formation_obstacle_safety(fx, fy, m_oside, rel, vel, orel, orad, prm,
-                                                      offsets, s.relevant, s.rad, s.infl,
-                                                      s.near)
-    if avoidance == AVOID_ROBUST:
-        cx, cy = _separation_filter(cx, cy, rel, orel, orad, prm, grid, s.e, s.lim)
-    if in_form:
-        return cx, cy, MODE_FORMATION, obs_side, 0, -1
     mode = MODE_AVOIDANCE if avoid_active else (MODE_OBSTACLE if obs_active else MODE_TRACKING)
-    return cx, cy, mode, obs_side, avoid_side if avoid_active else 0, partner
+    return (cx, cy, mode, obs_side, avoid_side if avoid_active else 0, partner, aspect, rate,
+            seen)
 
 
 # -- drivers --------------------------------------------------------------------------------------
-Scratch = namedtuple("Scratch", "infl considered near relevant rad tcpa dist threat hold e lim")
+Scratch = namedtuple("Scratch",
+                     "infl considered near relevant rad tcpa dist threat hold e lim bear")
 
 
 @njit(cache=True)
@@ -543,31 +643,51 @@ def _scratch(nj, nk):
     return Scratch(np.zeros(nk), np.zeros(nk, np.bool_), np.zeros(nk, np.bool_),
                    np.zeros(nj, np.bool_), np.zeros(nj), np.zeros(nj), np.zeros(nj),
                    np.zeros(nj, np.bool_), np.zeros(nj, np.bool_), np.zeros((nj + nk, 2)),
-                   np.zeros(nj + nk))
+                   np.zeros(nj + nk), np.zeros(nj + 1))
 
 
 @njit(cache=True)
 def guidance_view_rows(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
-                       other_inf, other_lower, gaps, m_oside, m_aside, m_partner, alpha, prm,
-                       tracking, avoidance, offsets, grid, out_cmd, out_mode, out_oside,
-                       out_aside, out_partner):
+                       other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect,
+                       m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
+                       apply_filter, out_cmd, out_mode, out_oside, out_aside, out_partner,
+                       out_aspect, out_rate, out_seen):
     """The controller over R rows of a decoded view (LocalView fields flattened to rows:
-    (R,), (R, 2), (R, K, 2), (R, J, 2), ...); memory in ``m_*`` (R,), results in ``out_*``."""
+    (R,), (R, 2), (R, K, 2), (R, J, 2), ...); memory in ``m_*`` (R,), results in ``out_*``.
+    ``apply_filter``: pass the command through the last safety layer (the robust rule's
+    separation filter); False gives the paper command alone."""
     s = _scratch(other_rel.shape[1], orel.shape[1])
     for r in range(speed.shape[0]):
-        cx, cy, mode, os_, as_, pt = _guide_row(
+        cx, cy, mode, os_, as_, pt, asp, rate, seen = _paper_row(
             speed[r], in_form[r], prey_rel[r, 0], prey_rel[r, 1], prey_vel[r, 0], prey_vel[r, 1],
             orel[r], orad[r], other_rel[r], other_vel[r], other_inf[r], other_lower[r],
-            gaps[r, 0], gaps[r, 1], alpha[r], m_oside[r], m_aside[r], m_partner[r], prm,
-            tracking, avoidance, offsets, grid, s)
+            gaps[r, 0], gaps[r, 1], alpha[r], m_oside[r], m_aside[r], m_partner[r],
+            m_aspect[r], m_rate[r], m_seen[r], prm, tracking, avoidance, offsets, s)
+        if apply_filter and avoidance == AVOID_ROBUST:
+            cx, cy = _separation_filter(cx, cy, other_rel[r], orel[r], orad[r], prm, grid, s.e,
+                                        s.lim)
         out_cmd[r, 0], out_cmd[r, 1] = cx, cy
         out_mode[r], out_oside[r], out_aside[r], out_partner[r] = mode, os_, as_, pt
+        out_aspect[r], out_rate[r], out_seen[r] = asp, rate, seen
+
+
+@njit(cache=True)
+def separation_view_rows(other_rel, orel, orad, cmd, prm, grid, out_cmd):
+    """The robust rule's separation filter alone over R rows: commands ``cmd`` (R, 2) m/s of
+    the views (other robots ``other_rel`` (R, J, 2), obstacles ``orel``/``orad``) into
+    ``out_cmd`` (R, 2)."""
+    s = _scratch(other_rel.shape[1], orel.shape[1])
+    for r in range(cmd.shape[0]):
+        out_cmd[r, 0], out_cmd[r, 1] = _separation_filter(cmd[r, 0], cmd[r, 1], other_rel[r],
+                                                          orel[r], orad[r], prm, grid, s.e,
+                                                          s.lim)
 
 
 @njit(cache=True)
 def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
-                      alpha, prm, tracking, avoidance, offsets, grid, out_act, out_act64,
-                      out_mode, out_oside, out_aside, out_partner):
+                      m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
+                      out_act, out_act64, out_mode, out_oside, out_aside, out_partner,
+                      out_aspect, out_rate, out_seen):
     """The controller over R rows of robot observations ``obs`` (R, D) (float32 or float64),
     decoded as ``observe.decode_obs`` does (``layout``: the start offsets of self_speed,
     self_in_formation, prey_pos, prey_vel, formation_gaps, obstacles, others), written as
@@ -593,17 +713,21 @@ def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_asi
             rel[j, 0], rel[j, 1] = np.float64(o[b]) * big_l, np.float64(o[b + 1]) * big_l
             vel[j, 0], vel[j, 1] = np.float64(o[b + 2]) * vi, np.float64(o[b + 3]) * vi
             oinf[j], olow[j] = o[b + 4] > 0.5, o[b + 5] > 0.5
-        cx, cy, mode, os_, as_, pt = _guide_row(
+        cx, cy, mode, os_, as_, pt, asp, rate, seen = _paper_row(
             np.float64(o[o_sp]) * vi, o[o_form] > 0.5, np.float64(o[o_prey]) * big_l,
             np.float64(o[o_prey + 1]) * big_l, np.float64(o[o_pvel]) * vi,
             np.float64(o[o_pvel + 1]) * vi, orel, orad, rel, vel, oinf, olow,
             np.float64(o[o_gaps]) * TWO_PI, np.float64(o[o_gaps + 1]) * TWO_PI, alpha[r],
-            m_oside[r], m_aside[r], m_partner[r], prm, tracking, avoidance, offsets, grid, s)
+            m_oside[r], m_aside[r], m_partner[r], m_aspect[r], m_rate[r], m_seen[r], prm,
+            tracking, avoidance, offsets, s)
+        if avoidance == AVOID_ROBUST:
+            cx, cy = _separation_filter(cx, cy, rel, orel, orad, prm, grid, s.e, s.lim)
         ax, ay = _to_action(cx, cy, vi)
         out_act[r, 0], out_act[r, 1] = ax, ay
         f = min(1.0, 1.0 / max(_norm(np.float64(ax), np.float64(ay)), 1e-12))
         out_act64[r, 0], out_act64[r, 1] = np.float64(ax) * f, np.float64(ay) * f
         out_mode[r], out_oside[r], out_aside[r], out_partner[r] = mode, os_, as_, pt
+        out_aspect[r], out_rate[r], out_seen[r] = asp, rate, seen
 
 
 @njit(cache=True, inline="always")
@@ -614,30 +738,41 @@ def _to_action(cx, cy, vi):
     return np.float32(ax * f), np.float32(ay * f)
 
 
-def _rows(x: np.ndarray, rows: int, tail: int, dtype=np.float64) -> np.ndarray:
+# -- Python side: arrays in the kernels' layout ---------------------------------------------------
+VIEW_FIELDS = (("speed", 0, np.float64), ("in_formation", 0, np.bool_),
+               ("prey_rel", 1, np.float64), ("prey_vel", 1, np.float64),
+               ("obstacle_rel", 2, np.float64), ("obstacle_radius", 1, np.float64),
+               ("other_rel", 2, np.float64), ("other_vel", 2, np.float64),
+               ("other_in_formation", 1, np.bool_), ("other_lower", 1, np.bool_),
+               ("gaps", 1, np.float64))
+"""LocalView fields in the kernels' order: (name, trailing axes, dtype)."""
+MEMORY_FIELDS = (("obstacle_side", np.int8), ("avoid_side", np.int8),
+                 ("avoid_partner", np.int8), ("prey_aspect", np.float64),
+                 ("prey_turn_rate", np.float64), ("prey_seen", np.int8))
+"""The GuidanceMemory fields the kernels read, in their order (``mode`` is only written)."""
+
+
+def rows_of(x, rows: int, tail: int, dtype) -> np.ndarray:
+    """``x`` as a C-contiguous (rows, *trailing ``tail`` axes) array of ``dtype`` (no copy when
+    it already is one)."""
     x = np.asarray(x)
     shape = (rows,) + x.shape[x.ndim - tail:] if tail else (rows,)
     return np.ascontiguousarray(x.reshape(shape), dtype=dtype)
 
 
-def guidance_step_rows(view, mode, obstacle_side, avoid_side, avoid_partner, alpha, cfg):
-    """``guidance_step`` on a LocalView whose fields are already flattened to rows: returns
-    (cmd (R, 2) m/s, mode, obstacle_side, avoid_side, avoid_partner) (R,) int8."""
-    prm, tracking, avoidance, offsets, grid = guidance_params(cfg)
-    rows = view.speed.shape[0]
-    f = _rows
-    out_cmd = np.empty((rows, 2))
-    out = [np.empty(rows, np.int8) for _ in range(4)]
-    guidance_view_rows(
-        f(view.speed, rows, 0), f(view.in_formation, rows, 0, np.bool_),
-        f(view.prey_rel, rows, 1), f(view.prey_vel, rows, 1), f(view.obstacle_rel, rows, 2),
-        f(view.obstacle_radius, rows, 1), f(view.other_rel, rows, 2),
-        f(view.other_vel, rows, 2), f(view.other_in_formation, rows, 1, np.bool_),
-        f(view.other_lower, rows, 1, np.bool_), f(view.gaps, rows, 1),
-        f(obstacle_side, rows, 0, np.int8), f(avoid_side, rows, 0, np.int8),
-        f(avoid_partner, rows, 0, np.int8), f(alpha, rows, 0), prm, tracking, avoidance,
-        offsets, grid, out_cmd, *out)
-    return (out_cmd, *out)
+def memory_rows(memory, rows: int) -> list[np.ndarray]:
+    """The memory arrays the kernels read (MEMORY_FIELDS), flattened to ``rows``."""
+    return [rows_of(getattr(memory, name), rows, 0, dt) for name, dt in MEMORY_FIELDS]
+
+
+def new_memory_rows(lead: tuple[int, ...]) -> list[np.ndarray]:
+    """Empty output arrays of a GuidanceMemory with leading shape ``lead``, in field order."""
+    return [np.empty(lead, np.int8), *(np.empty(lead, dt) for _, dt in MEMORY_FIELDS)]
+
+
+def view_rows(view, rows: int) -> list[np.ndarray]:
+    """The LocalView fields (VIEW_FIELDS) flattened to ``rows``."""
+    return [rows_of(getattr(view, name), rows, tail, dt) for name, tail, dt in VIEW_FIELDS]
 
 
 @lru_cache(maxsize=64)
@@ -652,10 +787,45 @@ def obs_layout_offsets(cfg) -> np.ndarray:
     return np.array([lay[k].start for k in names], dtype=np.int64)
 
 
+def guidance_view(view, memory, alpha, cfg, apply_filter: bool = True):
+    """The controller on a LocalView with any leading shape: (command (..., 2) m/s egocentric,
+    new GuidanceMemory (...)); ``apply_filter`` = False stops before the last safety layer."""
+    from .state import GuidanceMemory
+
+    lead = np.shape(view.speed)
+    rows = math.prod(lead)
+    prm, tracking, avoidance, offsets, grid = guidance_params(cfg)
+    al = rows_of(np.broadcast_to(np.asarray(alpha, dtype=np.float64), lead), rows, 0,
+                 np.float64)
+    cmd = np.empty(lead + (2,))
+    out = new_memory_rows(lead)
+    guidance_view_rows(*view_rows(view, rows), *memory_rows(memory, rows), al, prm, tracking,
+                       avoidance, offsets, grid, apply_filter, cmd.reshape(rows, 2),
+                       *(o.reshape(rows) for o in out))
+    return cmd, GuidanceMemory(*out)
+
+
+def separation_view(view, cmd, cfg):
+    """The robust rule's separation filter alone on commands ``cmd`` (..., 2) m/s of ``view``
+    (the other rules have none: ``cmd`` comes back unchanged)."""
+    if cfg.controller.avoidance != "robust":
+        return cmd
+    lead = np.shape(view.speed)
+    rows = math.prod(lead)
+    prm, _, _, _, grid = guidance_params(cfg)
+    out = np.empty(lead + (2,))
+    separation_view_rows(rows_of(view.other_rel, rows, 2, np.float64),
+                         rows_of(view.obstacle_rel, rows, 2, np.float64),
+                         rows_of(view.obstacle_radius, rows, 1, np.float64),
+                         rows_of(cmd, rows, 1, np.float64), prm, grid, out.reshape(rows, 2))
+    return out
+
+
 def guidance_actions(obs, memory, alpha, cfg):
-    """The controller on robot observations ``obs`` (..., D): (actions float32 (..., 2),
-    actions float64 on the unit disc (..., 2), new GuidanceMemory (...)). ``alpha`` (rad)
-    broadcasts to the leading shape."""
+    """The controller on robot observations ``obs`` (..., D) (float32 or float64, the layout of
+    ``observe.robot_obs_layout``), fused with ``decode_obs`` and ``sim.velocity_to_action``:
+    (actions float32 (..., 2), the same actions in float64 on the unit disc as the simulator
+    steps them (..., 2), the new GuidanceMemory (...))."""
     from .state import GuidanceMemory
 
     obs = np.asarray(obs)
@@ -664,16 +834,13 @@ def guidance_actions(obs, memory, alpha, cfg):
     flat = obs.reshape(rows, obs.shape[-1])
     if flat.dtype not in (np.float32, np.float64) or not flat.flags.c_contiguous:
         flat = np.ascontiguousarray(flat, dtype=np.float64)
-    alpha = np.asarray(alpha, dtype=np.float64)
-    if alpha.shape != lead or not alpha.flags.c_contiguous:
-        alpha = np.ascontiguousarray(np.broadcast_to(alpha, lead))
+    al = rows_of(np.broadcast_to(np.asarray(alpha, dtype=np.float64), lead), rows, 0,
+                 np.float64)
     prm, tracking, avoidance, offsets, grid = guidance_params(cfg)
     act, act64 = np.empty(lead + (2,), np.float32), np.empty(lead + (2,))
-    out = [np.empty(lead, np.int8) for _ in range(4)]
-    mem = [np.ascontiguousarray(x, dtype=np.int8).reshape(rows) for x in
-           (memory.obstacle_side, memory.avoid_side, memory.avoid_partner)]
+    out = new_memory_rows(lead)
     guidance_obs_rows(flat, obs_layout_offsets(cfg), cfg.obs_obstacles, cfg.n_robots - 1,
-                      cfg.obs_length_scale, *mem, alpha.reshape(rows), prm, tracking,
+                      cfg.obs_length_scale, *memory_rows(memory, rows), al, prm, tracking,
                       avoidance, offsets, grid, act.reshape(rows, 2), act64.reshape(rows, 2),
                       *(o.reshape(rows) for o in out))
     return act, act64, GuidanceMemory(*out)

@@ -21,14 +21,23 @@ TWO_PI = 2.0 * math.pi
 INF = math.inf
 
 PREY_MARGIN = 0.2  # m added to obstacle radius + prey radius when the prey steers around them
+JINK_AMPLITUDE = math.pi / 6
+"""rad: the jink prey swings its heading this far either side of the gap bisector."""
+BREAKOUT_LEAD = 0.5
+"""The breakout prey extrapolates each approaching robot over this fraction of its time to
+arrive (|p_j − p_p| / vi): the gap as it will be when the prey slips through it. (Measured at
+vp/vi = 0.9: 0.25 and 1.0 both make a weaker prey.)"""
 
-PREY_STRAIGHT, PREY_SINUSOID, PREY_TURN, PREY_APOLLONIUS, PREY_REPULSIVE, PREY_GAP = range(6)
+(PREY_STRAIGHT, PREY_SINUSOID, PREY_TURN, PREY_APOLLONIUS, PREY_REPULSIVE, PREY_GAP, PREY_JINK,
+ PREY_BREAKOUT) = range(8)
 PREY_CODES = {"straight": PREY_STRAIGHT, "sinusoid": PREY_SINUSOID, "turn": PREY_TURN,
-              "apollonius": PREY_APOLLONIUS, "repulsive": PREY_REPULSIVE, "gap": PREY_GAP}
+              "apollonius": PREY_APOLLONIUS, "repulsive": PREY_REPULSIVE, "gap": PREY_GAP,
+              "jink": PREY_JINK, "breakout": PREY_BREAKOUT}
 
 # Indices into the parameter array.
-(PP_VP, PP_VI, PP_PREY_R, PP_DT, PP_AMP, PP_FREQ, PP_TURN, PP_OBSTACLE_RANGE) = range(8)
-N_PP = 8
+(PP_VP, PP_VI, PP_PREY_R, PP_DT, PP_AMP, PP_FREQ, PP_TURN, PP_OBSTACLE_RANGE,
+ PP_JINK_PERIOD) = range(9)
+N_PP = 9
 
 
 @lru_cache(maxsize=64)  # configs are frozen and hashable; the arrays are only read
@@ -43,6 +52,8 @@ def prey_params(cfg) -> tuple[np.ndarray, int, np.ndarray, bool, int]:
     prm[PP_FREQ] = cfg.sinusoid_frequency
     prm[PP_TURN] = cfg.turn_rate
     prm[PP_OBSTACLE_RANGE] = cfg.controller.obstacle_range
+    # T = 4A/ω_max: half a period swings the heading from −A to +A at the turn limit.
+    prm[PP_JINK_PERIOD] = 4 * JINK_AMPLITUDE / cfg.prey_turn_rate
     arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
     return prm, PREY_CODES[cfg.prey], arena, cfg.arena is not None, cfg.apollonius_headings
 
@@ -118,29 +129,56 @@ def _repulsive(pp, pr):
 
 
 @njit(cache=True, inline="always")
-def _gap(pp, pr, bearing, ones):
-    """The bisector of the largest angular gap between the robots' bearings from the prey."""
-    n = pr.shape[0]
-    for j in range(n):
-        bearing[j] = math.atan2(pr[j, 1] - pp[1], pr[j, 0] - pp[0])
+def _widest_gap_bisector(bearing, member):
+    """The bisector (rad) of the widest angular gap between consecutive ``member`` bearings
+    (N,); with one member, straight away from it (its gap is the full turn)."""
     best, best_g = 0, -INF
-    for j in range(n):
-        gp, _ = _gap_pair(bearing, ones, j)
+    for j in range(bearing.shape[0]):
+        if not member[j]:
+            continue
+        gp, _ = _gap_pair(bearing, member, j)
         if gp > best_g:
             best, best_g = j, gp
     return bearing[best] + 0.5 * best_g
 
 
+@njit(cache=True, inline="always")
+def _gap(pp, pr, bearing, ones):
+    """The bisector of the largest angular gap between the robots' bearings from the prey."""
+    for j in range(pr.shape[0]):
+        bearing[j] = math.atan2(pr[j, 1] - pp[1], pr[j, 0] - pp[0])
+    return _widest_gap_bisector(bearing, ones)
+
+
+@njit(cache=True, inline="always")
+def _breakout(pp, pvx, pvy, pr, rh, rs, in_form, vi, bearing, member):
+    """Flee the robots not yet in formation, each seen BREAKOUT_LEAD of its time to arrive
+    ahead along its velocity relative to the prey: the bisector of the widest gap between
+    them (between all robots once every one is in formation)."""
+    n = pr.shape[0]
+    any_late = False
+    for j in range(n):
+        any_late = any_late or not in_form[j]
+    for j in range(n):
+        rx, ry = pr[j, 0] - pp[0], pr[j, 1] - pp[1]
+        lead = BREAKOUT_LEAD * (_norm(rx, ry) / vi)
+        ax = rx + lead * (rs[j] * math.cos(rh[j]) - pvx)
+        ay = ry + lead * (rs[j] * math.sin(rh[j]) - pvy)
+        bearing[j] = math.atan2(ay, ax)
+        member[j] = (not in_form[j]) if any_late else True
+    return _widest_gap_bisector(bearing, member)
+
+
 @njit(cache=True)
-def prey_heading_batch(pp, ph, th0, time, pr, op, orad, prm, model, arena, has_arena, n_cand,
-                       out):
+def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model, arena,
+                       has_arena, n_cand, out):
     """Desired prey heading (rad, wrapped) of B worlds into ``out`` (B,): the scripted
     ``model`` (PREY_CODES); the time-varying laws at the step's end t + dt; models other than
     Apollonius deflected around obstacles by the robots' collision-cone rule (no side memory,
     no admissibility limit)."""
     n, m = pr.shape[1], op.shape[1]
     cw, crho = np.zeros((n, 2)), np.zeros(n)
-    bearing, ones = np.zeros(n), np.ones(n, np.bool_)
+    bearing, ones, member = np.zeros(n), np.ones(n, np.bool_), np.zeros(n, np.bool_)
     rel, infl, considered = np.zeros((m, 2)), np.zeros(m), np.ones(m, np.bool_)
     for b in range(pp.shape[0]):
         if model == PREY_APOLLONIUS:  # accounts for obstacles and walls in its run lengths
@@ -159,6 +197,13 @@ def prey_heading_batch(pp, ph, th0, time, pr, op, orad, prm, model, arena, has_a
             h = _repulsive(pp[b], pr[b])
         elif model == PREY_GAP:
             h = _gap(pp[b], pr[b], bearing, ones)
+        elif model == PREY_JINK:  # the gap heading ± A, a square wave of period T
+            period = prm[PP_JINK_PERIOD]
+            swing = 1.0 if np.mod(t, period) < 0.5 * period else -1.0
+            h = _gap(pp[b], pr[b], bearing, ones) + swing * JINK_AMPLITUDE
+        elif model == PREY_BREAKOUT:
+            h = _breakout(pp[b], ps[b] * math.cos(ph[b]), ps[b] * math.sin(ph[b]), pr[b], rh[b],
+                          rs[b], in_form[b], prm[PP_VI], bearing, member)
         else:
             h = th0[b]
         if m:
@@ -176,8 +221,10 @@ def prey_heading_state(state, cfg) -> np.ndarray:
     out = np.empty(state.prey_pos.shape[0])
     f = np.ascontiguousarray
     prey_heading_batch(f(state.prey_pos, dtype=float), f(state.prey_heading, dtype=float),
-                       f(state.prey_heading0, dtype=float), f(state.time, dtype=float),
-                       f(state.robot_pos, dtype=float), f(state.obstacle_pos, dtype=float),
+                       f(state.prey_speed, dtype=float), f(state.prey_heading0, dtype=float),
+                       f(state.time, dtype=float), f(state.robot_pos, dtype=float),
+                       f(state.robot_heading, dtype=float), f(state.robot_speed, dtype=float),
+                       f(state.in_formation, dtype=np.bool_), f(state.obstacle_pos, dtype=float),
                        f(state.obstacle_radius, dtype=float), prm, model, arena, has_arena,
                        n_cand, out)
     return out

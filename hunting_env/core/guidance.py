@@ -55,6 +55,7 @@ _EPS_ANGLE = 1e-3  # rad kept inside ±π/2 when an obstacle leaves no admissibl
 _TIE_TOL = 1e-5  # relative: ranges closer than this count as equal in the priority rule
 _SEPARATION_EPS = 0.02  # m kept free beyond contact by the separation filter (float32 views)
 _PROJECTION_SWEEPS = 4  # cyclic projections of the separation filter before its grid fallback
+_PROJECTION_TOL = 1e-9  # m/s: a projected velocity this close to its constraints is feasible
 _MOVING_SPEED = 1e-6  # m/s: a slower prey has no heading to estimate a turn from
 _TURN_ITERATIONS = 3  # fixed-point iterations of the turn-rate estimate (contraction ≈ vp·dt/2r)
 _CLOSING_GAP_MARGIN = math.pi / 6  # rad: contact closing starts once every gap < π − this
@@ -430,16 +431,21 @@ def _separation_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> 
     def worst_slack(v: np.ndarray) -> np.ndarray:  # (Rn,) min over constraints, ≥ 0 = fine
         return (lim - (v[:, None, 0] * e[..., 0] + v[:, None, 1] * e[..., 1])).min(axis=1)
 
-    c = cmd[rows]
-    if (worst_slack(c) >= 0).all():
+    # Only the rows whose command violates a constraint change (no row depends on another).
+    bad = worst_slack(cmd[rows]) < 0
+    if not bad.any():
         return cmd
+    rows, e, lim = rows[bad], e[bad], lim[bad]
+    c = cmd[rows]
     v = c.copy()
     for _ in range(_PROJECTION_SWEEPS):
         for k in range(e.shape[1]):
             excess = v[:, 0] * e[:, k, 0] + v[:, 1] * e[:, k, 1] - lim[:, k]
             v -= np.where(excess > 0, excess, 0.0)[:, None] * e[:, k]
     v *= np.minimum(1.0, vi / np.maximum(norm(v), 1e-12))[:, None]
-    stuck = np.flatnonzero(worst_slack(v) < 0)
+    # A projection lands on its constraint's line, where rounding alone decides the sign of the
+    # slack: without the tolerance an ulp would send the row to the coarse grid below.
+    stuck = np.flatnonzero(worst_slack(v) < -_PROJECTION_TOL)
     if stuck.size:
         k = int(math.ceil(math.pi / cfg.controller.robust_step))
         angles = np.arange(2 * k) * (math.pi / k)

@@ -6,6 +6,12 @@ the compiled kernels; see CHANGELOG), as::
 
     PYTHONPATH=. python tests/data/make_compiled_reference.py
 
+It re-executes itself with NumPy's AVX-512 loops switched off (``NPY_DISABLE_CPU_FEATURES``,
+``SIMD_OFF``): those evaluate atan2, asin and pow with SVML, which differs from the C library
+by an ulp in ≈ 7 % of calls, while the kernels (and NumPy without AVX-512) call the C library.
+With the same libm on both sides the reference is the NumPy laws' exact arithmetic, and the
+kernels can be checked bit for bit; it is also the same on a machine without AVX-512.
+
 It calls only public functions (``guidance_step``, ``prey_heading_command``, ``HuntingSim``),
 so after the switch-over it runs the compiled code: re-run it then only when the *world*
 changes (physics, events, scenarios: the recorded trajectories depend on them), never to make a
@@ -16,18 +22,20 @@ seeds below with the same generators, and checked against the SHA-256 stored her
 
 - views: random robot observation rows (float32, the layout of ``robot_obs_layout``) with
   random controller memory, for N in {1, 2, 3, 4, 8}, 0 or 2 obstacles, every tracking law ×
-  avoidance rule; the command (m/s) and the new memory of ``guidance_step``;
+  avoidance rule, and every rule under capture='contact' (most robots in formation, so that
+  rings close: the final phase); the command (m/s) and the new memory of ``guidance_step``;
 - prey: random worlds for every prey model, N in {1, 2, 3, 4, 8}, 0 or 3 obstacles, with and
   without arena walls, a prey slower and faster than the robots; ``prey_heading_command``;
-- trajectories: every prey × avoidance rule × scenario (and the other tracking laws once),
-  from recorded initial states: positions every 5 steps up to step 50, every robot's mode at
-  every step, each episode's end and its metrics.
+- trajectories: every prey × avoidance rule × scenario, one robot (N = 1) included (and the
+  other tracking laws once), from recorded initial states: positions every 5 steps up to
+  step 50, every robot's mode at every step, each episode's end and its metrics.
 """
 
 from __future__ import annotations
 
 import hashlib
 import itertools
+import os
 import sys
 from dataclasses import fields
 from pathlib import Path
@@ -40,7 +48,7 @@ from hunting_env.core.state import GuidanceMemory, WorldState
 
 FIXTURE = Path(__file__).with_name("compiled_reference.npz")
 VIEW_SEED, PREY_SEED, TRAJ_SEED = 11, 12, 13
-VIEW_ROWS = 130  # per configuration: 90 configurations → 11,700 views
+VIEW_ROWS = 130  # per configuration: 120 configurations → 15,600 views
 PREY_WORLDS = 50  # per configuration: 240 configurations → 12,000 worlds
 TRAJ_STEPS = 600  # at most (max_cycles); episodes end at termination
 TRAJ_POS_EVERY, TRAJ_POS_UNTIL = 5, 50
@@ -54,7 +62,10 @@ SCENARIOS = {
     "random-free": {"scenario": "random", "n_obstacles": 0},
     "random-contact": {"scenario": "random", "n_obstacles": 2, "capture": "contact"},
     "random-arena": {"scenario": "random", "n_obstacles": 2, "arena": (-20.0, -20.0, 20.0, 20.0)},
+    "random-n1": {"scenario": "random", "n_obstacles": 2, "n_robots": 1, "capture": "contact"},
 }
+SIMD_OFF = "AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR X86_V4"
+"""NumPy CPU features disabled while recording (their SVML loops round unlike the C library)."""
 
 
 # -- inputs (shared with the test) ---------------------------------------------------------------
@@ -64,11 +75,15 @@ def view_configs():
                                           AVOIDANCE_RULES):
         yield f"view/n{n}/k{k}/{tr}/{av}", make_config(
             n_robots=n, scenario="random", obs_obstacles=k, tracking=tr, avoidance=av)
+    for n, k, av in itertools.product((1, 2, 3, 4, 8), (0, 2), AVOIDANCE_RULES):
+        yield f"view/n{n}/k{k}/deviated/{av}/contact", make_config(
+            n_robots=n, scenario="random", obs_obstacles=k, avoidance=av, capture="contact")
 
 
 def random_obs(rng: np.random.Generator, rows: int, cfg) -> np.ndarray:
     """Random robot observation rows (rows, D) float32 that exercise every mode: prey near and
-    far, obstacles often on the way, other robots within the avoidance range."""
+    far, obstacles often on the way, other robots within the avoidance range; under
+    capture='contact' most robots in formation (rings that hold the prey)."""
     n, k = cfg.n_robots, cfg.obs_obstacles
     big_l, v = cfg.obs_length_scale, cfg.robot_speed
     lay = robot_obs_layout(n, k)
@@ -77,7 +92,8 @@ def random_obs(rng: np.random.Generator, rows: int, cfg) -> np.ndarray:
     pb = rng.uniform(-np.pi, np.pi, rows)
     ph, ps = rng.uniform(-np.pi, np.pi, rows), rng.uniform(0, cfg.prey_speed, rows)
     obs[:, lay["self_speed"].start] = rng.uniform(0, 1, rows)
-    obs[:, lay["self_in_formation"].start] = rng.random(rows) < 0.3
+    p_form = 0.85 if cfg.capture == "contact" else 0.3
+    obs[:, lay["self_in_formation"].start] = rng.random(rows) < p_form
     obs[:, lay["prey_pos"]] = np.stack((prey_r * np.cos(pb), prey_r * np.sin(pb)), -1) / big_l
     obs[:, lay["prey_range"].start] = prey_r / big_l
     obs[:, lay["prey_vel"]] = np.stack((ps * np.cos(ph), ps * np.sin(ph)), -1) / v
@@ -97,9 +113,20 @@ def random_obs(rng: np.random.Generator, rows: int, cfg) -> np.ndarray:
         j = n - 1
         dist, bearing = rng.uniform(0.4, 6, (rows, j)), rng.uniform(-np.pi, np.pi, (rows, j))
         vh, vs = rng.uniform(-np.pi, np.pi, (rows, j)), rng.uniform(0, 1, (rows, j))
-        ot = np.stack((dist * np.cos(bearing) / big_l, dist * np.sin(bearing) / big_l,
-                       vs * np.cos(vh), vs * np.sin(vh), rng.random((rows, j)) < 0.3,
-                       rng.random((rows, j)) < 0.5), axis=-1)
+        x, y = dist * np.cos(bearing), dist * np.sin(bearing)
+        if cfg.capture == "contact":  # 60 % of rows: a ring around the prey, evenly spaced ± noise
+            ring = rng.random(rows) < 0.6
+            around = pb[:, None] + np.pi + 2 * np.pi * np.arange(1, n) / n
+            around = around + rng.normal(0, 0.25, (rows, j))
+            rr = rng.uniform(0.5, 3.0, (rows, j))
+            px, py = prey_r * np.cos(pb), prey_r * np.sin(pb)
+            x = np.where(ring[:, None], px[:, None] + rr * np.cos(around), x)
+            y = np.where(ring[:, None], py[:, None] + rr * np.sin(around), y)
+        lower = rng.random((rows, j)) < 0.5
+        if cfg.capture == "contact":  # consistent indices: the lowest one closes alone (N = 8)
+            lower = np.arange(j)[None, :] < rng.integers(0, n, rows)[:, None]
+        ot = np.stack((x / big_l, y / big_l, vs * np.cos(vh), vs * np.sin(vh),
+                       rng.random((rows, j)) < p_form, lower), axis=-1)
         obs[:, lay["others"]] = ot.reshape(rows, -1)
     return obs.astype(np.float32)
 
@@ -262,6 +289,10 @@ def run_trajectory(sim, start: dict[str, np.ndarray] | None = None) -> dict[str,
 
 
 def main() -> int:
+    if os.environ.get("NPY_DISABLE_CPU_FEATURES") != SIMD_OFF:  # see the module docstring
+        env = dict(os.environ, NPY_DISABLE_CPU_FEATURES=SIMD_OFF)
+        os.execve(sys.executable, [sys.executable, os.path.abspath(__file__), *sys.argv[1:]],
+                  env)
     from hunting_env.core.guidance import guidance_step
     from hunting_env.core.observe import decode_obs
     from hunting_env.core.prey import prey_heading_command
@@ -272,11 +303,7 @@ def main() -> int:
     trajs: dict[str, dict[str, np.ndarray]] = {}
     for key, cfg in view_configs():
         obs, mem, alpha = view_inputs(key, cfg)
-        try:
-            cmd, new = guidance_step(decode_obs(obs, cfg), mem, alpha, cfg)
-        except (IndexError, ValueError) as e:  # the v0 laws crashed on N = 1 (paper rule)
-            print(key, "skipped: the NumPy laws raise", type(e).__name__, e)
-            continue
+        cmd, new = guidance_step(decode_obs(obs, cfg), mem, alpha, cfg)
         views[key] = {"inputs_sha256": np.array(digest(obs, alpha, *memory_arrays(mem))),
                       "cmd": cmd}
         for f in fields(GuidanceMemory):
