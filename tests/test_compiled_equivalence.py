@@ -1,14 +1,10 @@
-"""The compiled controller and prey models equal the NumPy laws (issue 11).
+"""The compiled controller and prey models equal the NumPy laws they replaced (issue 11).
 
-What the NumPy implementations of core/guidance.py and core/prey.py compute is kept in
-``tests/data/compiled_reference.npz``, made by ``tests/data/make_compiled_reference.py`` (its
-docstring says how: NumPy's AVX-512 loops off, so that both sides call the C library's atan2,
-asin and pow). Inputs are regenerated here from the script's seeds and checked against the
+The NumPy implementations of core/guidance.py and core/prey.py are gone; what they computed is
+kept in ``tests/data/compiled_reference.npz``, made by ``tests/data/make_compiled_reference.py``
+(its docstring says how: NumPy's AVX-512 loops off, so that both sides call the C library's
+atan2, asin and pow). Inputs are regenerated here from the script's seeds and checked against the
 SHA-256 stored with the outputs, so the comparison is always on the same inputs.
-
-Until the switch-over the simulator still runs the NumPy laws: the kernels are reached through
-``_guidance_kernels.guidance_view`` / ``guidance_actions`` and ``_prey_kernels``, and the
-trajectories run a simulator whose controller and prey are the kernels.
 
 Tolerances: the kernels evaluate the same formulas in the same order, so with the same libm
 every view, prey heading and trajectory is bitwise equal (measured); the assertions allow
@@ -30,11 +26,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hunting_env.core import sim as sim_module
-from hunting_env.core._guidance_kernels import guidance_actions, guidance_view
-from hunting_env.core._prey_kernels import prey_heading_state
-from hunting_env.core.guidance import closing_robots
+from hunting_env.core.guidance import closing_robots, guidance_actions, guidance_step
 from hunting_env.core.observe import decode_obs
+from hunting_env.core.prey import prey_heading_command
 from hunting_env.core.sim import HuntingSim, clip_unit_disc, velocity_to_action
 from hunting_env.core.state import MODE_NAMES, GuidanceMemory, WorldState
 
@@ -46,10 +40,6 @@ REF = np.load(mk.FIXTURE, allow_pickle=False)
 EVENT_METRICS = ("enclosed", "captured", "time_to_enclose", "time_to_contact", "time_to_l0")
 COUNT_METRICS = ("robot_collisions", "obstacle_collisions")
 CHAOTIC_PREY = ("repulsive",)
-
-
-def guidance_step(view, memory, alpha, cfg):
-    return guidance_view(view, memory, alpha, cfg)
 
 
 def _records(kind: str) -> dict[str, dict[str, np.ndarray]]:
@@ -131,7 +121,7 @@ def test_prey_heading_command_equals_the_numpy_laws():
         state = mk.prey_inputs(key, cfg, m)
         assert mk.digest(*(getattr(state, f.name) for f in fields(WorldState))) == str(
             ref["inputs_sha256"]), f"{key}: the regenerated inputs differ"
-        got = prey_heading_state(state, cfg)
+        got = prey_heading_command(state, cfg)
         err = np.abs(np.pi - np.mod(np.pi - (got - ref["heading"]), 2 * np.pi))
         assert err.max() <= 1e-12, (key, float(err.max()))
         worlds += got.size
@@ -142,11 +132,9 @@ TRAJECTORY_CONFIGS = dict(mk.trajectory_configs())
 
 
 @pytest.mark.parametrize("key", list(TRAJECTORY_CONFIGS))
-def test_trajectories_equal_the_numpy_laws(key, monkeypatch):
+def test_trajectories_equal_the_numpy_laws(key):
     """Every prey × avoidance rule × scenario, N = 1 included (and the other tracking laws),
     closed loop from the recorded initial states."""
-    monkeypatch.setattr(sim_module, "guidance_step", guidance_step)
-    monkeypatch.setattr(sim_module, "prey_heading_command", prey_heading_state)
     cfg = TRAJECTORY_CONFIGS[key]
     ref = TRAJECTORIES[key]
     start = {name: ref[f"state0_{name}"] for name in mk.STATE_FIELDS}

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from hunting_env.core import guidance
+from hunting_env.core import _guidance_kernels, guidance
 from hunting_env.core.config import make_config
 from hunting_env.core.geometry import angle_of, norm, unit, wrap_angle
 from hunting_env.core.guidance import estimate_prey_turn_rate, guidance_step
@@ -73,14 +73,16 @@ def ring_errors(sim: HuntingSim, pattern, seconds: float = 20.0, settle: float =
 
 
 def _v0_law(monkeypatch) -> None:
-    """The v0 formation law: the prey's current velocity fed forward (no turn estimate)."""
-    real = guidance.estimate_prey_turn_rate
+    """The v0 formation law: the prey's current velocity fed forward (no turn estimate). A
+    memory that has not seen the prey yet estimates no turn (rate 0: the feed-forward is then
+    exactly the current velocity), so every step starts from such a memory."""
+    real = HuntingSim.step
 
-    def no_turn(view, memory, cfg):
-        rate, aspect, seen = real(view, memory, cfg)
-        return np.zeros_like(rate), aspect, seen
+    def step(self, *args, **kwargs):
+        self.memory.prey_seen[...] = 0
+        return real(self, *args, **kwargs)
 
-    monkeypatch.setattr(guidance, "estimate_prey_turn_rate", no_turn)
+    monkeypatch.setattr(HuntingSim, "step", step)
 
 
 # -- turn-rate estimate ---------------------------------------------------------------------------
@@ -196,14 +198,11 @@ def test_boxed_in_search_without_other_robots():
     """The boxed-in fallback (every heading blocked) with no other robot: the latest first
     contact is taken over obstacles alone (used to reduce over an empty robot axis)."""
     cfg = make_config(scenario="random", n_robots=1, n_obstacles=0, max_cycles=10)
-    cand = np.array([[0.0, math.pi / 2, math.pi]])
-    t = guidance._min_time_to_contact(
-        cand, np.array([1.0]), np.zeros((1, 0, 2)), np.zeros((1, 0, 2)),
-        np.zeros((1, 0), bool), np.array([[[2.0, 0.0]]]), np.array([[1.0]]),
-        np.ones((1, 1), bool), cfg)
-    assert t.shape == (1, 3)
-    assert t[0, 0] == pytest.approx(2.0 - 1.0 - cfg.robot_radius)  # straight at it
-    assert np.isinf(t[0, 1:]).all()
+    t = np.array([_guidance_kernels._min_time_to_contact(
+        c, 1.0, np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, bool), np.array([[2.0, 0.0]]),
+        np.array([1.0]), np.ones(1, bool), cfg.robot_radius) for c in (0.0, math.pi / 2, math.pi)])
+    assert t[0] == pytest.approx(2.0 - 1.0 - cfg.robot_radius)  # straight at it
+    assert np.isinf(t[1:]).all()
 
 
 def test_guidance_step_keeps_every_memory_field():

@@ -60,9 +60,9 @@ def _budget(examples: int, **kw: Any) -> settings:
 
 
 MAX_STEPS = 25  # steps per fuzzed episode (max_cycles is drawn in [1, MAX_STEPS])
-MIN_SCRIPTED_ROBOTS = 2
-"""The paper's controller crashes with one robot (guidance.py: an empty list of other robots;
-being fixed under issue 8). Set to 1 once it runs, and drop the xfail test below."""
+MIN_SCRIPTED_ROBOTS = 1
+"""The paper's controller runs with any number of robots, one included (issue 8's N = 1 fixes,
+compiled under issue 11)."""
 NOT_HAPPENED = {"time_to_enclose", "time_to_contact", "time_to_l0", "min_separation",
                 "min_obstacle_clearance"}
 """Info keys where the core still reports NaN ("did not happen") or inf ("no pair") — the views
@@ -324,9 +324,7 @@ def test_vector_env_with_autoreset_on_random_valid_configs(cfg: HuntingConfig, s
     _in_space(obs, envs.observation_space, "vector")
 
 
-@pytest.mark.xfail(reason="the paper's controller crashes with n_robots=1 (guidance.py: no "
-                          "other robots); being fixed under issue 8", strict=False)
-@pytest.mark.parametrize("avoidance", ["paper"])  # robust: found by the fuzz, rarer
+@pytest.mark.parametrize("avoidance", ["robust", "paper", "none"])
 def test_one_scripted_robot_runs(avoidance: str) -> None:
     env = PreyEscapeEnv(scenario="random", n_robots=1, n_obstacles=3, avoidance=avoidance,
                         max_cycles=60)

@@ -6,13 +6,16 @@ search); it held a 4-robot world to ≈ 1,800 steps/s alone and a B = 4096 batch
 VMAS (benchmarks/). Here every row runs the same scalar code, in the same arithmetic order as
 the laws' definitions (spec §2–§5), inside one compiled loop.
 
-Two entry points share one row function (``_guide_row``):
+One row function (``_paper_row``: everything up to the last safety layer) and the separation
+filter (``_separation_filter``, callable on its own) serve every entry point:
 
 - ``guidance_view_rows``: rows of a decoded ``LocalView`` (float64, SI units), the public
-  ``guidance_step``;
+  ``guidance_step`` / ``paper_command`` (``apply_filter``);
+- ``separation_view_rows``: the filter alone (``guidance.safety_filter``);
 - ``guidance_obs_rows``: rows of float32 robot observations, decoded in place from
   ``robot_obs_layout`` offsets and written straight to the simulator's actions (fused: no
-  ``LocalView``, no temporary arrays).
+  ``LocalView``, no temporary arrays) — ``guidance.guidance_actions``;
+- ``turn_rate_rows``, ``closing_rows``: the turn-rate estimate and the closing test alone.
 
 Parameters travel as one float64 array (``PRM_*`` indices) and two codes (tracking law,
 avoidance rule); ``guidance_params`` builds them from a ``HuntingConfig``.
@@ -440,6 +443,20 @@ def _ring_closed(in_form, prx, pry, rel, oinf, bear):
 
 
 @njit(cache=True, inline="always")
+def _closing(in_form, prx, pry, rel, oinf, olow, prm, bear):
+    """guidance.closing_robots for one view: under capture='contact', the ring holds the prey
+    and this robot closes (all do if N robots fit around the prey at contact range, else the
+    one of lowest index: no other robot has a lower one)."""
+    if prm[PRM_CLOSING] <= 0:
+        return False
+    if prm[PRM_CLOSE_ALL] <= 0:
+        for j in range(rel.shape[0]):
+            if olow[j]:
+                return False
+    return _ring_closed(in_form, prx, pry, rel, oinf, bear)
+
+
+@njit(cache=True, inline="always")
 def _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, rate, target, prm):
     """u = v̂p + sat_{vi−|v̂p|}[k_r(l*−ρ)ê_r + ρ ω ê_φ], ω = (k_φ/2)(g⁺ − g⁻) (m/s): v̂p the
     prey's mean velocity over the next step at turn ``rate`` rad/s (its chord / dt,
@@ -573,16 +590,8 @@ def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
         # The final phase of contact capture closes onto the prey's centre (the radial term
         # then runs at its saturation, vi − vp); the gap term keeps the robots spread. All
         # robots close if they fit around the prey at contact range, else the lowest index.
-        target = prm[PRM_L0]
-        if prm[PRM_CLOSING] > 0:
-            closer = prm[PRM_CLOSE_ALL] > 0
-            if not closer:
-                closer = True
-                for j in range(nj):
-                    if olow[j]:
-                        closer = False
-            if closer and _ring_closed(in_form, prx, pry, rel, oinf, s.bear):
-                target = 0.0
+        closing = _closing(in_form, prx, pry, rel, oinf, olow, prm, s.bear)
+        target = 0.0 if closing else prm[PRM_L0]
         fx, fy = _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, rate, target, prm)
         # Formation robots keep off obstacles too, under every rule (their side is remembered
         # in obstacle_side, as a tracking robot's is). Their tracking laws would be discarded:
@@ -681,6 +690,31 @@ def separation_view_rows(other_rel, orel, orad, cmd, prm, grid, out_cmd):
         out_cmd[r, 0], out_cmd[r, 1] = _separation_filter(cmd[r, 0], cmd[r, 1], other_rel[r],
                                                           orel[r], orad[r], prm, grid, s.e,
                                                           s.lim)
+
+
+@njit(cache=True)
+def turn_rate_rows(speed, prey_rel, prey_vel, m_aspect, m_rate, m_seen, prm, out_rate,
+                   out_aspect, out_seen):
+    """The prey turn-rate estimate alone over R rows (``_estimate_turn_rate``)."""
+    for r in range(speed.shape[0]):
+        out_rate[r], out_aspect[r], out_seen[r] = _estimate_turn_rate(
+            speed[r], prey_rel[r, 0], prey_rel[r, 1], prey_vel[r, 0], prey_vel[r, 1],
+            m_aspect[r], m_rate[r], m_seen[r], prm)
+
+
+@njit(cache=True)
+def closing_rows(in_form, prey_rel, other_rel, other_inf, other_lower, prm, ring_only,
+                 out):
+    """Over R rows: the ring holds the prey (``ring_only``) or this robot is in contact
+    capture's closing phase (``_closing``), into ``out`` (R,) bool."""
+    bear = np.zeros(other_rel.shape[1] + 1)
+    for r in range(in_form.shape[0]):
+        if ring_only:
+            out[r] = _ring_closed(in_form[r], prey_rel[r, 0], prey_rel[r, 1], other_rel[r],
+                                  other_inf[r], bear)
+        else:
+            out[r] = _closing(in_form[r], prey_rel[r, 0], prey_rel[r, 1], other_rel[r],
+                              other_inf[r], other_lower[r], prm, bear)
 
 
 @njit(cache=True)
@@ -786,61 +820,3 @@ def obs_layout_offsets(cfg) -> np.ndarray:
              "obstacles", "others")
     return np.array([lay[k].start for k in names], dtype=np.int64)
 
-
-def guidance_view(view, memory, alpha, cfg, apply_filter: bool = True):
-    """The controller on a LocalView with any leading shape: (command (..., 2) m/s egocentric,
-    new GuidanceMemory (...)); ``apply_filter`` = False stops before the last safety layer."""
-    from .state import GuidanceMemory
-
-    lead = np.shape(view.speed)
-    rows = math.prod(lead)
-    prm, tracking, avoidance, offsets, grid = guidance_params(cfg)
-    al = rows_of(np.broadcast_to(np.asarray(alpha, dtype=np.float64), lead), rows, 0,
-                 np.float64)
-    cmd = np.empty(lead + (2,))
-    out = new_memory_rows(lead)
-    guidance_view_rows(*view_rows(view, rows), *memory_rows(memory, rows), al, prm, tracking,
-                       avoidance, offsets, grid, apply_filter, cmd.reshape(rows, 2),
-                       *(o.reshape(rows) for o in out))
-    return cmd, GuidanceMemory(*out)
-
-
-def separation_view(view, cmd, cfg):
-    """The robust rule's separation filter alone on commands ``cmd`` (..., 2) m/s of ``view``
-    (the other rules have none: ``cmd`` comes back unchanged)."""
-    if cfg.controller.avoidance != "robust":
-        return cmd
-    lead = np.shape(view.speed)
-    rows = math.prod(lead)
-    prm, _, _, _, grid = guidance_params(cfg)
-    out = np.empty(lead + (2,))
-    separation_view_rows(rows_of(view.other_rel, rows, 2, np.float64),
-                         rows_of(view.obstacle_rel, rows, 2, np.float64),
-                         rows_of(view.obstacle_radius, rows, 1, np.float64),
-                         rows_of(cmd, rows, 1, np.float64), prm, grid, out.reshape(rows, 2))
-    return out
-
-
-def guidance_actions(obs, memory, alpha, cfg):
-    """The controller on robot observations ``obs`` (..., D) (float32 or float64, the layout of
-    ``observe.robot_obs_layout``), fused with ``decode_obs`` and ``sim.velocity_to_action``:
-    (actions float32 (..., 2), the same actions in float64 on the unit disc as the simulator
-    steps them (..., 2), the new GuidanceMemory (...))."""
-    from .state import GuidanceMemory
-
-    obs = np.asarray(obs)
-    lead = obs.shape[:-1]
-    rows = math.prod(lead)
-    flat = obs.reshape(rows, obs.shape[-1])
-    if flat.dtype not in (np.float32, np.float64) or not flat.flags.c_contiguous:
-        flat = np.ascontiguousarray(flat, dtype=np.float64)
-    al = rows_of(np.broadcast_to(np.asarray(alpha, dtype=np.float64), lead), rows, 0,
-                 np.float64)
-    prm, tracking, avoidance, offsets, grid = guidance_params(cfg)
-    act, act64 = np.empty(lead + (2,), np.float32), np.empty(lead + (2,))
-    out = new_memory_rows(lead)
-    guidance_obs_rows(flat, obs_layout_offsets(cfg), cfg.obs_obstacles, cfg.n_robots - 1,
-                      cfg.obs_length_scale, *memory_rows(memory, rows), al, prm, tracking,
-                      avoidance, offsets, grid, act.reshape(rows, 2), act64.reshape(rows, 2),
-                      *(o.reshape(rows) for o in out))
-    return act, act64, GuidanceMemory(*out)

@@ -171,11 +171,12 @@ def _breakout(pp, pvx, pvy, pr, rh, rs, in_form, vi, bearing, member):
 
 @njit(cache=True)
 def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model, arena,
-                       has_arena, n_cand, out):
+                       has_arena, n_cand, raw, out):
     """Desired prey heading (rad, wrapped) of B worlds into ``out`` (B,): the scripted
     ``model`` (PREY_CODES); the time-varying laws at the step's end t + dt; models other than
     Apollonius deflected around obstacles by the robots' collision-cone rule (no side memory,
-    no admissibility limit)."""
+    no admissibility limit). ``raw``: the model's heading alone (no deflection, not
+    wrapped)."""
     n, m = pr.shape[1], op.shape[1]
     cw, crho = np.zeros((n, 2)), np.zeros(n)
     bearing, ones, member = np.zeros(n), np.ones(n, np.bool_), np.zeros(n, np.bool_)
@@ -183,10 +184,11 @@ def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm
     for b in range(pp.shape[0]):
         if model == PREY_APOLLONIUS:  # accounts for obstacles and walls in its run lengths
             if prm[PP_VP] / prm[PP_VI] < 1.0:
-                out[b] = _wrap(_apollonius(pp[b], ph[b], pr[b], op[b], orad[b], prm, arena,
-                                           has_arena, n_cand, cw, crho))
+                h = _apollonius(pp[b], ph[b], pr[b], op[b], orad[b], prm, arena, has_arena,
+                                n_cand, cw, crho)
             else:  # no Apollonius discs for a prey at least as fast: run from them instead
-                out[b] = _wrap(_repulsive(pp[b], pr[b]))
+                h = _repulsive(pp[b], pr[b])
+            out[b] = h if raw else _wrap(h)
             continue
         t = time[b] + prm[PP_DT]
         if model == PREY_SINUSOID:
@@ -206,6 +208,9 @@ def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm
                           rs[b], in_form[b], prm[PP_VI], bearing, member)
         else:
             h = th0[b]
+        if raw:
+            out[b] = h
+            continue
         if m:
             for k in range(m):
                 rel[k, 0], rel[k, 1] = op[b, k, 0] - pp[b, 0], op[b, k, 1] - pp[b, 1]
@@ -215,9 +220,13 @@ def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm
         out[b] = _wrap(h)
 
 
-def prey_heading_state(state, cfg) -> np.ndarray:
-    """``prey_heading_command`` on a WorldState: desired prey heading (B,) rad."""
-    prm, model, arena, has_arena, n_cand = prey_params(cfg)
+def prey_heading_state(state, cfg, model: str | None = None, raw: bool = False) -> np.ndarray:
+    """``prey_heading_command`` on a WorldState: desired prey heading (B,) rad, of ``model``
+    (a PREY_CODES name; None = ``cfg.prey``), ``raw`` = before the obstacle deflection and not
+    wrapped."""
+    prm, code, arena, has_arena, n_cand = prey_params(cfg)
+    if model is not None:
+        code = PREY_CODES[model]
     out = np.empty(state.prey_pos.shape[0])
     f = np.ascontiguousarray
     prey_heading_batch(f(state.prey_pos, dtype=float), f(state.prey_heading, dtype=float),
@@ -225,6 +234,6 @@ def prey_heading_state(state, cfg) -> np.ndarray:
                        f(state.time, dtype=float), f(state.robot_pos, dtype=float),
                        f(state.robot_heading, dtype=float), f(state.robot_speed, dtype=float),
                        f(state.in_formation, dtype=np.bool_), f(state.obstacle_pos, dtype=float),
-                       f(state.obstacle_radius, dtype=float), prm, model, arena, has_arena,
-                       n_cand, out)
+                       f(state.obstacle_radius, dtype=float), prm, code, arena, has_arena,
+                       n_cand, raw, out)
     return out

@@ -16,7 +16,7 @@ import numpy as np
 from .config import HuntingConfig
 from .events import StepEvents, update_formation, update_metrics
 from .geometry import angle_of, norm
-from .guidance import guidance_step, paper_command, safety_filter
+from .guidance import guidance_actions, paper_command, safety_filter
 from .observe import decode_obs, observe_all
 from .prey import prey_heading_command
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
@@ -213,11 +213,16 @@ class HuntingSim:
                          memory: GuidanceMemory | None = None
                          ) -> tuple[np.ndarray, GuidanceMemory]:
         """The paper controller's actions (B, N, 2) float32 from float32 observations."""
+        act, _, new_mem = self._controller(obs, memory)
+        return act, new_mem
+
+    def _controller(self, obs: np.ndarray | None, memory: GuidanceMemory | None
+                    ) -> tuple[np.ndarray, np.ndarray, GuidanceMemory]:
+        """(actions float32, the same on the unit disc float64, new memory) of the paper's
+        controller: decode → guidance_step → velocity_to_action fused in one compiled call."""
         obs = self.robot_obs if obs is None else obs
         memory = self.memory if memory is None else memory
-        view = decode_obs(obs, self.cfg)
-        cmd, new_mem = guidance_step(view, memory, self.alpha, self.cfg)
-        return velocity_to_action(cmd, self.cfg.robot_speed), new_mem
+        return guidance_actions(obs, memory, self.alpha, self.cfg)
 
     def residual_actions(self, residual: np.ndarray, obs: np.ndarray | None = None,
                          memory: GuidanceMemory | None = None
@@ -262,8 +267,7 @@ class HuntingSim:
         pa = None if prey_actions is None else check_action_array(prey_actions, (b, 2),
                                                                   "prey actions")
         if given is None:
-            scripted, new_memory = self.scripted_actions()
-            acts = clip_unit_disc(scripted.astype(np.float64))
+            _, acts, new_memory = self._controller(None, None)
         elif cfg.robot_action == "residual":
             summed, new_memory = self.residual_actions(given)
             acts = clip_unit_disc(summed.astype(np.float64))
