@@ -212,9 +212,19 @@ class HuntingBatchEnv:
             raise RuntimeError("no observations before reset(); call reset() first")
         return BatchObs(self._obs.robot.copy(), self._obs.prey.copy())
 
-    def _observe(self) -> None:
-        self._obs = BatchObs(self.bounds.robot.clip(self.sim.robot_obs.copy()),
-                             self.bounds.prey.clip(self.sim.prey_obs.copy()))
+    def _observe(self, rows: np.ndarray | None = None) -> None:
+        """Take the simulator's observations, clipped into their bounds: every world's, or
+        only worlds ``rows``' (the others keep theirs)."""
+        sim = self.sim
+        if rows is None or self._obs is None:
+            self._obs = BatchObs(self.bounds.robot.clip(sim.robot_obs.copy()),
+                                 self.bounds.prey.clip(sim.prey_obs.copy()))
+        else:
+            # Fresh arrays: an earlier step's final_obs may be the same objects.
+            robot, prey = self._obs.robot.copy(), self._obs.prey.copy()
+            robot[rows] = self.bounds.robot.clip(sim.robot_obs[rows])
+            prey[rows] = self.bounds.prey.clip(sim.prey_obs[rows])
+            self._obs = BatchObs(robot, prey)
 
     def episode_metrics(self, b: int = 0) -> dict[str, Any]:
         """World ``b``'s running episode metrics (``Metrics.summary``: NaN = not happened)."""
@@ -273,7 +283,7 @@ class HuntingBatchEnv:
         if self._robot_runner is not None:
             self._robot_runner.reset(None if everything else
                                      (rows[:, None] * n + np.arange(n)).ravel())
-        self._observe()
+        self._observe(None if everything else rows)
         if self.render_mode is not None and rows.size and rows[0] == 0:
             self._camera.start(self.sim.state)  # world 0, the rendered one, began an episode
 
@@ -316,25 +326,32 @@ class HuntingBatchEnv:
         for runner, state in commits:
             runner.commit(state)
         pending, self._pending = self._pending, np.zeros(b, dtype=bool)
+        any_pending = bool(pending.any())  # NEXT_STEP only: the common path skips the masking
 
         out = sim.step(robot, prey)  # pending worlds step too; their results are discarded
         state = sim.state
         assert state is not None
         self.robot_return += out.robot_reward
         self.prey_return += out.prey_reward
-        step_mode = np.where(pending[:, None], MODE_EXTERNAL, sim.memory.mode).astype(np.int8)
+        if any_pending:
+            step_mode = np.where(pending[:, None], MODE_EXTERNAL, sim.memory.mode)
+            step_mode = step_mode.astype(np.int8)
+            elapsed = np.where(pending, 0, state.steps)
+            terminated, truncated = out.terminated & ~pending, out.truncated & ~pending
+        else:  # out's arrays are this call's own: no copies needed
+            step_mode, elapsed = sim.memory.mode.astype(np.int8), state.steps.copy()
+            terminated, truncated = out.terminated, out.truncated
         self.mode = step_mode.copy()
-        elapsed = np.where(pending, 0, state.steps)
         self._observe()
         obs = self.obs
-        terminated, truncated = out.terminated & ~pending, out.truncated & ~pending
         robot_terms, prey_terms = out.robot_terms, out.prey_terms
         if self.render_mode is not None:
             self._camera.record(state)
 
         infos: dict[str, Any] = {}
         done = terminated | truncated
-        if done.any():
+        any_done = bool(done.any())
+        if any_done:
             idx = np.flatnonzero(done)
             rows = []
             for i in idx:
@@ -352,12 +369,12 @@ class HuntingBatchEnv:
             reset |= done
         elif self.autoreset_mode is AutoresetMode.NEXT_STEP:
             self._pending = done.copy()
-        if reset.any():
+        if any_pending or (any_done and self.autoreset_mode is AutoresetMode.SAME_STEP):
             idx = np.flatnonzero(reset)
             sim.reset(index=idx)
             self._started(idx)
             obs = self.obs
-        if pending.any():  # the ignored step of the worlds reset now: nothing happened
+        if any_pending:  # the ignored step of the worlds reset now: nothing happened
             rewards = BatchRewards(np.where(pending[:, None], 0.0, out.robot_reward),
                                    np.where(pending, 0.0, out.prey_reward))
             robot_terms = {k: np.where(pending[:, None], 0.0, v) for k, v in robot_terms.items()}

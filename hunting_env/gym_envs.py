@@ -64,7 +64,7 @@ class _HuntingGymEnv(gym.Env):
     def _info(self, binfo: dict[str, Any] | None) -> dict[str, np.number]:
         # NumPy scalars (np.int64, np.float64): what Gymnasium's vector envs stack them into
         # and what TorchRL's info reader expects (it reads their dtype).
-        return {k: v[0] for k, v in self._view.info_columns(binfo).items()}
+        return self._view.info_columns(binfo, row=0)
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:

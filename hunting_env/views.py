@@ -59,13 +59,23 @@ class View:
         """(B, rows_per_env) episode returns from ``final_info``."""
         raise NotImplementedError
 
-    def info_columns(self, infos: dict[str, Any] | None) -> dict[str, np.ndarray]:
+    def info_columns(self, infos: dict[str, Any] | None, row: int | None = None
+                     ) -> dict[str, Any]:
         """The flat infos of every world as columns {key: (B,) array}: this step's reward
         terms, the robots' ``mode_<i>`` codes and the ``last_episode_*`` metrics. ``infos`` is
-        a batch step's; None gives the infos of a reset (terms 0, modes −1)."""
+        a batch step's; None gives the infos of a reset (terms 0, modes −1). With ``row``: the
+        infos of that world alone, {key: NumPy scalar} (the single envs' infos, read without
+        copying every column)."""
         batch = self.batch
         cols = self.terms(_zero_terms(batch) if infos is None else infos)
         mode = batch.mode if infos is None else infos["mode"]
+        if row is not None:
+            out = {k: v[row] for k, v in cols.items()}
+            for i in range(batch.n_robots):
+                out[f"mode_{i}"] = np.int64(mode[row, i])
+            for k, v in batch.last_episode.items():
+                out[k] = v[row]
+            return out
         for i in range(batch.n_robots):
             cols[f"mode_{i}"] = mode[:, i].astype(np.int64)
         cols.update({k: v.copy() for k, v in batch.last_episode.items()})

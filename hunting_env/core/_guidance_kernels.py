@@ -756,20 +756,36 @@ def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_asi
             tracking, avoidance, offsets, s)
         if avoidance == AVOID_ROBUST:
             cx, cy = _separation_filter(cx, cy, rel, orel, orad, prm, grid, s.e, s.lim)
-        ax, ay = _to_action(cx, cy, vi)
+        # sim.velocity_to_action (the command / vi on the unit disc, as float32), then
+        # sim.clip_unit_disc of that action in float64.
+        ux, uy = unit_disc(cx / vi, cy / vi)
+        ax, ay = np.float32(ux), np.float32(uy)
         out_act[r, 0], out_act[r, 1] = ax, ay
-        f = min(1.0, 1.0 / max(_norm(np.float64(ax), np.float64(ay)), 1e-12))
-        out_act64[r, 0], out_act64[r, 1] = np.float64(ax) * f, np.float64(ay) * f
+        out_act64[r, 0], out_act64[r, 1] = unit_disc(np.float64(ax), np.float64(ay))
         out_mode[r], out_oside[r], out_aside[r], out_partner[r] = mode, os_, as_, pt
         out_aspect[r], out_rate[r], out_seen[r] = asp, rate, seen
 
 
 @njit(cache=True, inline="always")
-def _to_action(cx, cy, vi):
-    """sim.velocity_to_action: the command / vi on the unit disc, as float32."""
-    ax, ay = cx / vi, cy / vi
-    f = min(1.0, 1.0 / max(_norm(ax, ay), 1e-12))
-    return np.float32(ax * f), np.float32(ay * f)
+def unit_disc(x, y):
+    """(x, y) scaled back onto the unit disc if longer than 1 (``sim.clip_unit_disc``): any
+    finite vector keeps its direction, also one whose length overflows (scaled by its largest
+    component first: a unit vector at full speed, not a zero one)."""
+    n = _norm(x, y)
+    if math.isinf(n):
+        big = max(abs(x), abs(y))  # the largest entry becomes ±1
+        bx, by = x / big, y / big
+        nb = _norm(bx, by)
+        return bx / nb, by / nb
+    f = min(1.0, 1.0 / max(n, 1e-12))
+    return x * f, y * f
+
+
+@njit(cache=True)
+def unit_disc_rows(a, out):
+    """``unit_disc`` of every row of ``a`` (R, 2) into ``out`` (R, 2)."""
+    for r in range(a.shape[0]):
+        out[r, 0], out[r, 1] = unit_disc(a[r, 0], a[r, 1])
 
 
 # -- Python side: arrays in the kernels' layout ---------------------------------------------------
@@ -796,12 +812,22 @@ def rows_of(x, rows: int, tail: int, dtype) -> np.ndarray:
 
 def memory_rows(memory, rows: int) -> list[np.ndarray]:
     """The memory arrays the kernels read (MEMORY_FIELDS), flattened to ``rows``."""
-    return [rows_of(getattr(memory, name), rows, 0, dt) for name, dt in MEMORY_FIELDS]
+    out = []
+    for name, dt in MEMORY_FIELDS:
+        x = getattr(memory, name)
+        # The simulator's own memory is already in the kernels' layout: a reshape suffices.
+        if type(x) is np.ndarray and x.dtype == dt and x.flags.c_contiguous and x.size == rows:
+            out.append(x.reshape(rows))
+        else:
+            out.append(rows_of(x, rows, 0, dt))
+    return out
 
 
 def new_memory_rows(lead: tuple[int, ...]) -> list[np.ndarray]:
     """Empty output arrays of a GuidanceMemory with leading shape ``lead``, in field order."""
-    return [np.empty(lead, np.int8), *(np.empty(lead, dt) for _, dt in MEMORY_FIELDS)]
+    i8, f8 = np.int8, np.float64
+    return [np.empty(lead, i8), np.empty(lead, i8), np.empty(lead, i8), np.empty(lead, i8),
+            np.empty(lead, f8), np.empty(lead, f8), np.empty(lead, i8)]
 
 
 def view_rows(view, rows: int) -> list[np.ndarray]:
@@ -820,3 +846,40 @@ def obs_layout_offsets(cfg) -> np.ndarray:
              "obstacles", "others")
     return np.array([lay[k].start for k in names], dtype=np.int64)
 
+
+
+class ObsController:
+    """The fused controller (``guidance_obs_rows``) of one configuration, with everything that
+    depends only on the configuration prepared once: what ``guidance.guidance_actions`` runs,
+    and what the simulator keeps (no per-step parameter look-up)."""
+
+    def __init__(self, cfg) -> None:
+        self.prm, self.tracking, self.avoidance, self.offsets, self.grid = guidance_params(cfg)
+        self.layout = obs_layout_offsets(cfg)
+        self.k_obs, self.n_others = cfg.obs_obstacles, cfg.n_robots - 1
+        self.length_scale = cfg.obs_length_scale
+
+    def __call__(self, obs: np.ndarray, memory, alpha_rows: np.ndarray):
+        """(actions float32 (..., 2), actions float64 on the unit disc (..., 2), new
+        GuidanceMemory (...)) for observations ``obs`` (..., D) and ``alpha_rows`` (R,) rad
+        float64, C-contiguous (R = the rows of the leading shape)."""
+        from .state import GuidanceMemory
+
+        lead = obs.shape[:-1]
+        rows = alpha_rows.shape[0]
+        flat = obs.reshape(rows, obs.shape[-1])
+        if flat.dtype not in (np.float32, np.float64) or not flat.flags.c_contiguous:
+            flat = np.ascontiguousarray(flat, dtype=np.float64)
+        act, act64 = np.empty((rows, 2), np.float32), np.empty((rows, 2))
+        out = new_memory_rows((rows,))
+        guidance_obs_rows(flat, self.layout, self.k_obs, self.n_others, self.length_scale,
+                          *memory_rows(memory, rows), alpha_rows, self.prm, self.tracking,
+                          self.avoidance, self.offsets, self.grid, act, act64, *out)
+        return (act.reshape(lead + (2,)), act64.reshape(lead + (2,)),
+                GuidanceMemory(*(o.reshape(lead) for o in out)))
+
+
+@lru_cache(maxsize=64)
+def obs_controller(cfg) -> ObsController:
+    """The ``ObsController`` of ``cfg`` (cached: configurations are frozen)."""
+    return ObsController(cfg)

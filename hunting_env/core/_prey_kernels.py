@@ -220,20 +220,38 @@ def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm
         out[b] = _wrap(h)
 
 
+class PreyHeadings:
+    """The compiled scripted prey of one configuration, its parameters prepared once (what
+    ``prey.prey_heading_command`` runs, and what the simulator keeps)."""
+
+    def __init__(self, cfg) -> None:
+        self.prm, self.code, self.arena, self.has_arena, self.n_cand = prey_params(cfg)
+
+    def __call__(self, state, model: str | None = None, raw: bool = False) -> np.ndarray:
+        """Desired prey heading (B,) rad of ``model`` (a PREY_CODES name; None = the
+        configuration's), ``raw`` = before the obstacle deflection and not wrapped."""
+        code = self.code if model is None else PREY_CODES[model]
+        out = np.empty(state.prey_pos.shape[0])
+        f = np.ascontiguousarray
+        prey_heading_batch(f(state.prey_pos, dtype=float), f(state.prey_heading, dtype=float),
+                           f(state.prey_speed, dtype=float), f(state.prey_heading0, dtype=float),
+                           f(state.time, dtype=float), f(state.robot_pos, dtype=float),
+                           f(state.robot_heading, dtype=float), f(state.robot_speed, dtype=float),
+                           f(state.in_formation, dtype=np.bool_),
+                           f(state.obstacle_pos, dtype=float),
+                           f(state.obstacle_radius, dtype=float), self.prm, code, self.arena,
+                           self.has_arena, self.n_cand, raw, out)
+        return out
+
+
+@lru_cache(maxsize=64)
+def prey_headings(cfg) -> PreyHeadings:
+    """The ``PreyHeadings`` of ``cfg`` (cached: configurations are frozen)."""
+    return PreyHeadings(cfg)
+
+
 def prey_heading_state(state, cfg, model: str | None = None, raw: bool = False) -> np.ndarray:
     """``prey_heading_command`` on a WorldState: desired prey heading (B,) rad, of ``model``
     (a PREY_CODES name; None = ``cfg.prey``), ``raw`` = before the obstacle deflection and not
     wrapped."""
-    prm, code, arena, has_arena, n_cand = prey_params(cfg)
-    if model is not None:
-        code = PREY_CODES[model]
-    out = np.empty(state.prey_pos.shape[0])
-    f = np.ascontiguousarray
-    prey_heading_batch(f(state.prey_pos, dtype=float), f(state.prey_heading, dtype=float),
-                       f(state.prey_speed, dtype=float), f(state.prey_heading0, dtype=float),
-                       f(state.time, dtype=float), f(state.robot_pos, dtype=float),
-                       f(state.robot_heading, dtype=float), f(state.robot_speed, dtype=float),
-                       f(state.in_formation, dtype=np.bool_), f(state.obstacle_pos, dtype=float),
-                       f(state.obstacle_radius, dtype=float), prm, code, arena, has_arena,
-                       n_cand, raw, out)
-    return out
+    return prey_headings(cfg)(state, model, raw)

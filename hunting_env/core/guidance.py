@@ -117,19 +117,7 @@ def guidance_actions(obs: np.ndarray, memory: GuidanceMemory, alpha: np.ndarray,
     steps them (..., 2), the new memory (...))."""
     obs = np.asarray(obs)
     lead = obs.shape[:-1]
-    rows = math.prod(lead)
-    flat = obs.reshape(rows, obs.shape[-1])
-    if flat.dtype not in (np.float32, np.float64) or not flat.flags.c_contiguous:
-        flat = np.ascontiguousarray(flat, dtype=np.float64)
-    prm, tracking, avoidance, offsets, grid = _k.guidance_params(cfg)
-    act, act64 = np.empty(lead + (2,), np.float32), np.empty(lead + (2,))
-    out = _k.new_memory_rows(lead)
-    _k.guidance_obs_rows(flat, _k.obs_layout_offsets(cfg), cfg.obs_obstacles, cfg.n_robots - 1,
-                         cfg.obs_length_scale, *_k.memory_rows(memory, rows),
-                         _alpha_rows(alpha, lead, rows), prm, tracking, avoidance, offsets,
-                         grid, act.reshape(rows, 2), act64.reshape(rows, 2),
-                         *(o.reshape(rows) for o in out))
-    return act, act64, GuidanceMemory(*out)
+    return _k.obs_controller(cfg)(obs, memory, _alpha_rows(alpha, lead, math.prod(lead)))
 
 
 def estimate_prey_turn_rate(view: LocalView, memory: GuidanceMemory, cfg: HuntingConfig

@@ -9,6 +9,7 @@ and a policy over observations see exactly the same thing.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -122,10 +123,20 @@ def decode_obs(obs: np.ndarray, cfg: HuntingConfig) -> LocalView:
     )
 
 
-def _observe(state: WorldState, cfg: HuntingConfig) -> tuple[np.ndarray, np.ndarray]:
+@lru_cache(maxsize=256)
+def _sizes(n: int, k: int) -> tuple[int, int]:
+    """(robot, prey) observation sizes for N robots and K observed obstacles."""
+    return obs_size(robot_obs_layout(n, k)), obs_size(prey_obs_layout(n, k))
+
+
+def _observe(state: WorldState, cfg: HuntingConfig, dtype: type = np.float64
+             ) -> tuple[np.ndarray, np.ndarray]:
     b, n, k = state.batch_size, state.n_robots, cfg.obs_obstacles
-    robot = np.empty((b, n, obs_size(robot_obs_layout(n, k))))
-    prey = np.empty((b, obs_size(prey_obs_layout(n, k))))
+    d_robot, d_prey = _sizes(n, k)
+    # The kernel computes in float64 and rounds once when it stores into a float32 array:
+    # exactly float64 observations .astype(float32), without the float64 copies.
+    robot = np.empty((b, n, d_robot), dtype)
+    prey = np.empty((b, d_prey), dtype)
     arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
     observe(state.robot_pos, state.robot_heading, state.robot_speed, state.prey_pos,
             state.prey_heading, state.prey_speed, state.obstacle_pos, state.obstacle_radius,
@@ -134,9 +145,11 @@ def _observe(state: WorldState, cfg: HuntingConfig) -> tuple[np.ndarray, np.ndar
     return robot, prey
 
 
-def observe_all(state: WorldState, cfg: HuntingConfig) -> tuple[np.ndarray, np.ndarray]:
-    """(robot observations (B, N, D), prey observations (B, Dp)) float64, in one pass."""
-    return _observe(state, cfg)
+def observe_all(state: WorldState, cfg: HuntingConfig, dtype: type = np.float64
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(robot observations (B, N, D), prey observations (B, Dp)) in one pass, float64 or
+    ``dtype`` (np.float32: each value rounded once from the float64 one)."""
+    return _observe(state, cfg, dtype)
 
 
 def observe_robots(state: WorldState, cfg: HuntingConfig) -> np.ndarray:

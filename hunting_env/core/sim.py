@@ -13,12 +13,13 @@ from typing import Any
 
 import numpy as np
 
+from ._guidance_kernels import obs_controller, unit_disc_rows
+from ._prey_kernels import prey_headings
 from .config import HuntingConfig
 from .events import StepEvents, update_formation, update_metrics
 from .geometry import angle_of, norm
 from .guidance import guidance_actions, paper_command, safety_filter
 from .observe import decode_obs, observe_all
-from .prey import prey_heading_command
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
 from .scenarios import draws_per_reset, initial_state
 from .state import GuidanceMemory, Metrics, WorldState
@@ -89,13 +90,9 @@ def clip_unit_disc(a: np.ndarray) -> np.ndarray:
     (e.g. (1e300, 1e300)): it is scaled by its largest component first, so it becomes a unit
     vector at full speed rather than a zero one.
     """
-    with np.errstate(over="ignore"):  # an overflowing length is handled just below
-        n = norm(a)
-    out = a * np.minimum(1.0, 1.0 / np.maximum(n, 1e-12))[..., None]
-    huge = np.isinf(n)
-    if huge.any():
-        big = a[huge] / np.abs(a[huge]).max(axis=-1, keepdims=True)  # largest entry ±1
-        out[huge] = big / norm(big)[..., None]
+    a = np.asarray(a, dtype=np.float64)
+    out = np.empty(a.shape)
+    unit_disc_rows(np.ascontiguousarray(a).reshape(-1, 2), out.reshape(-1, 2))
     return out
 
 
@@ -126,6 +123,11 @@ class HuntingSim:
         self.batch_size = int(batch_size)
         self.alpha = np.broadcast_to(np.asarray(cfg.alphas, dtype=float),
                                      (self.batch_size, cfg.n_robots))
+        # The compiled controller and prey with their parameters prepared once (the step
+        # path does no per-call configuration look-up).
+        self._guide = obs_controller(cfg)
+        self._alpha_rows = np.ascontiguousarray(self.alpha).reshape(-1)
+        self._prey_heading = prey_headings(cfg)
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in
                                                 range(self.batch_size)]
         self.state: WorldState | None = None
@@ -201,12 +203,17 @@ class HuntingSim:
             self.metrics.put(idx, met)
             self._range[idx] = ranges
         self.done[idx] = False
-        self._refresh_obs()
+        if index is None:
+            self._refresh_obs()
+        else:  # only the reset worlds' observations change (each world is observed alone)
+            robot, prey = observe_all(fresh, cfg, OBS_DTYPE)
+            # New arrays, not writes into the old ones: a caller may hold the last step's.
+            self.robot_obs, self.prey_obs = self.robot_obs.copy(), self.prey_obs.copy()
+            self.robot_obs[idx], self.prey_obs[idx] = robot, prey
 
     def _refresh_obs(self) -> None:
         assert self.state is not None
-        robot, prey = observe_all(self.state, self.cfg)
-        self.robot_obs, self.prey_obs = robot.astype(OBS_DTYPE), prey.astype(OBS_DTYPE)
+        self.robot_obs, self.prey_obs = observe_all(self.state, self.cfg, OBS_DTYPE)
 
     # -- control -------------------------------------------------------------------------------
     def scripted_actions(self, obs: np.ndarray | None = None,
@@ -220,9 +227,11 @@ class HuntingSim:
                     ) -> tuple[np.ndarray, np.ndarray, GuidanceMemory]:
         """(actions float32, the same on the unit disc float64, new memory) of the paper's
         controller: decode → guidance_step → velocity_to_action fused in one compiled call."""
-        obs = self.robot_obs if obs is None else obs
+        obs = self.robot_obs if obs is None else np.asarray(obs)
         memory = self.memory if memory is None else memory
-        return guidance_actions(obs, memory, self.alpha, self.cfg)
+        if obs.shape[:-1] != self.alpha.shape:  # not this simulator's batch: broadcast alpha
+            return guidance_actions(obs, memory, self.alpha, self.cfg)
+        return self._guide(obs, memory, self._alpha_rows)
 
     def residual_actions(self, residual: np.ndarray, obs: np.ndarray | None = None,
                          memory: GuidanceMemory | None = None
@@ -274,7 +283,7 @@ class HuntingSim:
         else:
             acts, new_memory = clip_unit_disc(given), None
         if pa is None:
-            prey_heading = prey_heading_command(s, cfg)
+            prey_heading = self._prey_heading(s)
             prey_speed = np.full(b, cfg.prey_speed)
         else:
             pa = clip_unit_disc(pa)
