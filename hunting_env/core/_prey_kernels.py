@@ -70,24 +70,23 @@ def _ray_exit(px, py, ux, uy, arena, has_arena, r):
 
 
 @njit(cache=True, inline="always")
-def _ray_obstacles(px, py, ux, uy, op, orad, r):
-    """Distance (m) along (ux, uy) before the prey's disc (radius ``r`` + margin) meets an
-    obstacle."""
+def _ray_obstacles(ux, uy, ow):
+    """Distance (m) along (ux, uy) before the prey's disc (radius + margin) meets an obstacle;
+    ``ow`` (M, 4): each obstacle's offset w from the prey, |w|² and (R_o + r + margin)²."""
     t = INF
-    for m in range(op.shape[0]):
-        wx, wy = op[m, 0] - px, op[m, 1] - py
-        big_r = orad[m] + r + PREY_MARGIN
-        proj = ux * wx + uy * wy
-        disc = proj * proj - (wx * wx + wy * wy) + big_r * big_r
+    for m in range(ow.shape[0]):
+        proj = ux * ow[m, 0] + uy * ow[m, 1]
+        disc = proj * proj - ow[m, 2] + ow[m, 3]
         if disc > 0 and proj > 0:
             t = min(t, max(proj - math.sqrt(max(disc, 0.0)), 0.0))
     return t
 
 
 @njit(cache=True)
-def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho):
-    """Head where the prey gets farthest before any robot can reach it (spec §6); ``cw`` (N, 2)
-    and ``crho`` (N,) scratch."""
+def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho, ow):
+    """Head where the prey gets farthest before any robot can reach it (spec §6). Scratch: ``cw``
+    (N, 3) (w, |w|²), ``crho`` (N,) (ρ²), ``ow`` (M, 4) (``_ray_obstacles``): what does not
+    depend on the heading, computed once."""
     gamma = prm[PP_VP] / prm[PP_VI]
     g2 = gamma * gamma
     n = pr.shape[0]
@@ -95,8 +94,15 @@ def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho):
     for j in range(n):
         centre_x = (px - g2 * pr[j, 0]) / (1 - g2)
         centre_y = (py - g2 * pr[j, 1]) / (1 - g2)
-        crho[j] = gamma * _norm(px - pr[j, 0], py - pr[j, 1]) / (1 - g2)
-        cw[j, 0], cw[j, 1] = px - centre_x, py - centre_y
+        rho = gamma * _norm(px - pr[j, 0], py - pr[j, 1]) / (1 - g2)
+        wx, wy = px - centre_x, py - centre_y
+        cw[j, 0], cw[j, 1] = wx, wy
+        cw[j, 2] = wx * wx + wy * wy  # |w|² and ρ² do not depend on the heading
+        crho[j] = rho * rho
+    for m in range(op.shape[0]):
+        wx, wy = op[m, 0] - px, op[m, 1] - py
+        big_r = orad[m] + prm[PP_PREY_R] + PREY_MARGIN
+        ow[m, 0], ow[m, 1], ow[m, 2], ow[m, 3] = wx, wy, wx * wx + wy * wy, big_r * big_r
     best_run, best_h = -INF, ph
     for c in range(n_cand):
         cand = ph + TWO_PI * c / n_cand  # includes "keep going"
@@ -104,10 +110,9 @@ def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho):
         run = INF
         for j in range(n):
             wu = ux * cw[j, 0] + uy * cw[j, 1]
-            ww = cw[j, 0] * cw[j, 0] + cw[j, 1] * cw[j, 1]
-            run = min(run, -wu + math.sqrt(max(wu * wu - ww + crho[j] * crho[j], 0.0)))
+            run = min(run, -wu + math.sqrt(max(wu * wu - cw[j, 2] + crho[j], 0.0)))
         run = min(run, _ray_exit(px, py, ux, uy, arena, has_arena, prm[PP_PREY_R]))
-        run = min(run, _ray_obstacles(px, py, ux, uy, op, orad, prm[PP_PREY_R]))
+        run = min(run, _ray_obstacles(ux, uy, ow))
         if run > best_run or c == 0:
             best_run, best_h = run, cand
     return best_h
@@ -178,14 +183,14 @@ def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm
     no admissibility limit). ``raw``: the model's heading alone (no deflection, not
     wrapped)."""
     n, m = pr.shape[1], op.shape[1]
-    cw, crho = np.zeros((n, 2)), np.zeros(n)
+    cw, crho, ow = np.zeros((n, 3)), np.zeros(n), np.zeros((m, 4))
     bearing, ones, member = np.zeros(n), np.ones(n, np.bool_), np.zeros(n, np.bool_)
     rel, infl, considered = np.zeros((m, 2)), np.zeros(m), np.ones(m, np.bool_)
     for b in range(pp.shape[0]):
         if model == PREY_APOLLONIUS:  # accounts for obstacles and walls in its run lengths
             if prm[PP_VP] / prm[PP_VI] < 1.0:
                 h = _apollonius(pp[b], ph[b], pr[b], op[b], orad[b], prm, arena, has_arena,
-                                n_cand, cw, crho)
+                                n_cand, cw, crho, ow)
             else:  # no Apollonius discs for a prey at least as fast: run from them instead
                 h = _repulsive(pp[b], pr[b])
             out[b] = h if raw else _wrap(h)
