@@ -26,7 +26,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hunting_env.core.guidance import closing_robots, guidance_actions, guidance_step
+from hunting_env.core.guidance import (
+    closing_robots,
+    guidance_actions,
+    guidance_step,
+    paper_command,
+    safety_filter,
+)
 from hunting_env.core.observe import decode_obs
 from hunting_env.core.prey import prey_heading_command
 from hunting_env.core.sim import HuntingSim, clip_unit_disc, velocity_to_action
@@ -110,6 +116,30 @@ def test_fused_observation_path_equals_guidance_step():
         cmd, ref_mem = guidance_step(decode_obs(obs, cfg), mem, alpha, cfg)
         np.testing.assert_array_equal(act, velocity_to_action(cmd, cfg.robot_speed), key)
         np.testing.assert_array_equal(act64, clip_unit_disc(act.astype(np.float64)), key)
+        for f in fields(GuidanceMemory):
+            np.testing.assert_array_equal(getattr(new, f.name), getattr(ref_mem, f.name))
+
+
+def test_fused_residual_path_equals_the_split_controller():
+    """guidance_actions with a residual (robot_action='residual', fused) = paper_command → the
+    residual added (each scaled back onto the unit disc, the sum capped at vi) →
+    safety_filter → velocity_to_action; a zero residual row is the controller's own action."""
+    rng = np.random.default_rng(4)
+    for key, cfg in mk.view_configs():
+        obs, mem, alpha = mk.view_inputs(key, cfg)
+        res = rng.uniform(-1.5, 1.5, (obs.shape[0], 2)) * (rng.random((obs.shape[0], 1)) < 0.8)
+        act, act64, new = guidance_actions(obs, mem, alpha, cfg, residual=res)
+        view = decode_obs(obs, cfg)
+        cmd, ref_mem = paper_command(view, mem, alpha, cfg)
+        vi = cfg.robot_speed
+        r = clip_unit_disc(res) * vi
+        moved = (r != 0).any(axis=-1)
+        cmd[moved] = clip_unit_disc((cmd[moved] + r[moved]) / vi) * vi
+        np.testing.assert_array_equal(act, velocity_to_action(safety_filter(view, cmd, cfg), vi),
+                                      key)
+        np.testing.assert_array_equal(act64, clip_unit_disc(act.astype(np.float64)), key)
+        plain, _, _ = guidance_actions(obs, mem, alpha, cfg)
+        np.testing.assert_array_equal(act[~moved], plain[~moved], key)
         for f in fields(GuidanceMemory):
             np.testing.assert_array_equal(getattr(new, f.name), getattr(ref_mem, f.name))
 

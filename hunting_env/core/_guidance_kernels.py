@@ -720,14 +720,16 @@ def closing_rows(in_form, prey_rel, other_rel, other_inf, other_lower, prm, ring
 @njit(cache=True)
 def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
                       m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
-                      out_act, out_act64, out_mode, out_oside, out_aside, out_partner,
-                      out_aspect, out_rate, out_seen):
+                      residual, has_residual, out_act, out_act64, out_mode, out_oside,
+                      out_aside, out_partner, out_aspect, out_rate, out_seen):
     """The controller over R rows of robot observations ``obs`` (R, D) (float32 or float64),
     decoded as ``observe.decode_obs`` does (``layout``: the start offsets of self_speed,
     self_in_formation, prey_pos, prey_vel, formation_gaps, obstacles, others), written as
     actions: ``out_act`` (R, 2) float32 = ``sim.velocity_to_action`` of the command, and
     ``out_act64`` (R, 2) = that action in float64 after ``sim.clip_unit_disc`` (what the
-    simulator steps with)."""
+    simulator steps with). With ``has_residual``, ``residual`` (R, 2) (fractions of vi,
+    scaled back onto the unit disc) is added to the paper command before the safety filter,
+    the sum capped at vi (``robot_action='residual'``); a zero residual changes nothing."""
     big_l, vi = length_scale, prm[PRM_VI]
     o_sp, o_form, o_prey, o_pvel, o_gaps, o_obs, o_oth = (layout[0], layout[1], layout[2],
                                                           layout[3], layout[4], layout[5],
@@ -754,6 +756,12 @@ def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_asi
             np.float64(o[o_gaps]) * TWO_PI, np.float64(o[o_gaps + 1]) * TWO_PI, alpha[r],
             m_oside[r], m_aside[r], m_partner[r], m_aspect[r], m_rate[r], m_seen[r], prm,
             tracking, avoidance, offsets, s)
+        if has_residual:
+            rx, ry = unit_disc(residual[r, 0], residual[r, 1])
+            rx, ry = rx * vi, ry * vi
+            if rx != 0 or ry != 0:  # untouched rows keep the controller's bits exactly
+                sx, sy = unit_disc((cx + rx) / vi, (cy + ry) / vi)
+                cx, cy = sx * vi, sy * vi
         if avoidance == AVOID_ROBUST:
             cx, cy = _separation_filter(cx, cy, rel, orel, orad, prm, grid, s.e, s.lim)
         # sim.velocity_to_action (the command / vi on the unit disc, as float32), then
@@ -848,6 +856,9 @@ def obs_layout_offsets(cfg) -> np.ndarray:
 
 
 
+_NO_RESIDUAL = np.zeros((1, 2))
+
+
 class ObsController:
     """The fused controller (``guidance_obs_rows``) of one configuration, with everything that
     depends only on the configuration prepared once: what ``guidance.guidance_actions`` runs,
@@ -859,10 +870,12 @@ class ObsController:
         self.k_obs, self.n_others = cfg.obs_obstacles, cfg.n_robots - 1
         self.length_scale = cfg.obs_length_scale
 
-    def __call__(self, obs: np.ndarray, memory, alpha_rows: np.ndarray):
+    def __call__(self, obs: np.ndarray, memory, alpha_rows: np.ndarray,
+                 residual: np.ndarray | None = None):
         """(actions float32 (..., 2), actions float64 on the unit disc (..., 2), new
         GuidanceMemory (...)) for observations ``obs`` (..., D) and ``alpha_rows`` (R,) rad
-        float64, C-contiguous (R = the rows of the leading shape)."""
+        float64, C-contiguous (R = the rows of the leading shape); ``residual`` (..., 2): see
+        ``guidance_obs_rows``."""
         from .state import GuidanceMemory
 
         lead = obs.shape[:-1]
@@ -872,9 +885,12 @@ class ObsController:
             flat = np.ascontiguousarray(flat, dtype=np.float64)
         act, act64 = np.empty((rows, 2), np.float32), np.empty((rows, 2))
         out = new_memory_rows((rows,))
+        res = (_NO_RESIDUAL if residual is None
+               else np.ascontiguousarray(residual, dtype=np.float64).reshape(rows, 2))
         guidance_obs_rows(flat, self.layout, self.k_obs, self.n_others, self.length_scale,
                           *memory_rows(memory, rows), alpha_rows, self.prm, self.tracking,
-                          self.avoidance, self.offsets, self.grid, act, act64, *out)
+                          self.avoidance, self.offsets, self.grid, res, residual is not None,
+                          act, act64, *out)
         return (act.reshape(lead + (2,)), act64.reshape(lead + (2,)),
                 GuidanceMemory(*(o.reshape(lead) for o in out)))
 

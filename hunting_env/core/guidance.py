@@ -110,14 +110,21 @@ def safety_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> np.nd
 
 
 def guidance_actions(obs: np.ndarray, memory: GuidanceMemory, alpha: np.ndarray,
-                     cfg: HuntingConfig) -> tuple[np.ndarray, np.ndarray, GuidanceMemory]:
+                     cfg: HuntingConfig, residual: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray, GuidanceMemory]:
     """``guidance_step`` on robot observations ``obs`` (..., D) (float32 or float64, the layout
     of ``observe.robot_obs_layout``), fused with ``decode_obs`` and ``sim.velocity_to_action``:
     (actions float32 (..., 2), the same actions in float64 on the unit disc as the simulator
-    steps them (..., 2), the new memory (...))."""
+    steps them (..., 2), the new memory (...)).
+
+    ``residual`` (..., 2), fractions of robot_speed (``robot_action='residual'``): added to
+    :func:`paper_command` before :func:`safety_filter` — scaled back onto the unit disc,
+    × robot_speed, the sum capped at robot_speed; a robot whose residual is exactly zero gets
+    the controller's own action, bit for bit."""
     obs = np.asarray(obs)
     lead = obs.shape[:-1]
-    return _k.obs_controller(cfg)(obs, memory, _alpha_rows(alpha, lead, math.prod(lead)))
+    return _k.obs_controller(cfg)(obs, memory, _alpha_rows(alpha, lead, math.prod(lead)),
+                                  residual)
 
 
 def estimate_prey_turn_rate(view: LocalView, memory: GuidanceMemory, cfg: HuntingConfig

@@ -18,8 +18,8 @@ from ._prey_kernels import prey_headings
 from .config import HuntingConfig
 from .events import StepEvents, update_formation, update_metrics
 from .geometry import angle_of, norm
-from .guidance import guidance_actions, paper_command, safety_filter
-from .observe import decode_obs, observe_all
+from .guidance import guidance_actions
+from .observe import observe_all
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
 from .scenarios import draws_per_reset, initial_state
 from .state import GuidanceMemory, Metrics, WorldState
@@ -223,15 +223,17 @@ class HuntingSim:
         act, _, new_mem = self._controller(obs, memory)
         return act, new_mem
 
-    def _controller(self, obs: np.ndarray | None, memory: GuidanceMemory | None
+    def _controller(self, obs: np.ndarray | None, memory: GuidanceMemory | None,
+                    residual: np.ndarray | None = None
                     ) -> tuple[np.ndarray, np.ndarray, GuidanceMemory]:
         """(actions float32, the same on the unit disc float64, new memory) of the paper's
-        controller: decode → guidance_step → velocity_to_action fused in one compiled call."""
+        controller (plus ``residual``, see ``guidance_actions``): decode → paper command →
+        residual → safety filter → velocity_to_action fused in one compiled call."""
         obs = self.robot_obs if obs is None else np.asarray(obs)
         memory = self.memory if memory is None else memory
         if obs.shape[:-1] != self.alpha.shape:  # not this simulator's batch: broadcast alpha
-            return guidance_actions(obs, memory, self.alpha, self.cfg)
-        return self._guide(obs, memory, self._alpha_rows)
+            return guidance_actions(obs, memory, self.alpha, self.cfg, residual)
+        return self._guide(obs, memory, self._alpha_rows, residual)
 
     def residual_actions(self, residual: np.ndarray, obs: np.ndarray | None = None,
                          memory: GuidanceMemory | None = None
@@ -240,18 +242,8 @@ class HuntingSim:
         (scaled back onto the unit disc, × robot_speed) added to the paper controller's command
         before its last safety layer, the sum capped at robot_speed. A robot whose residual is
         exactly zero gets the controller's own action, bit for bit."""
-        cfg = self.cfg
-        obs = self.robot_obs if obs is None else obs
-        memory = self.memory if memory is None else memory
-        view = decode_obs(obs, cfg)
-        cmd, new_mem = paper_command(view, memory, self.alpha, cfg)
-        res = clip_unit_disc(residual) * cfg.robot_speed
-        moved = (res != 0).any(axis=-1)  # untouched rows keep the controller's bits exactly
-        if moved.any():
-            cmd = cmd.copy()
-            summed = cmd[moved] + res[moved]
-            cmd[moved] = clip_unit_disc(summed / cfg.robot_speed) * cfg.robot_speed
-        return velocity_to_action(safety_filter(view, cmd, cfg), cfg.robot_speed), new_mem
+        act, _, new_mem = self._controller(obs, memory, residual)
+        return act, new_mem
 
     def step(self, robot_actions: np.ndarray | None = None,
              prey_actions: np.ndarray | None = None) -> StepOutput:
@@ -278,8 +270,7 @@ class HuntingSim:
         if given is None:
             _, acts, new_memory = self._controller(None, None)
         elif cfg.robot_action == "residual":
-            summed, new_memory = self.residual_actions(given)
-            acts = clip_unit_disc(summed.astype(np.float64))
+            _, acts, new_memory = self._controller(None, None, given)
         else:
             acts, new_memory = clip_unit_disc(given), None
         if pa is None:
