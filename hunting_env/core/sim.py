@@ -126,7 +126,6 @@ class HuntingSim:
         # The compiled controller and prey with their parameters prepared once (the step
         # path does no per-call configuration look-up).
         self._guide = obs_controller(cfg)
-        self._alpha_rows = np.ascontiguousarray(self.alpha).reshape(-1)
         self._prey_heading = prey_headings(cfg)
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in
                                                 range(self.batch_size)]
@@ -138,6 +137,17 @@ class HuntingSim:
         self.done = np.ones(self.batch_size, dtype=bool)
         self._weights = (robot_weights(cfg), prey_weights(cfg))
         self._range = np.zeros((self.batch_size, cfg.n_robots))  # robot–prey ranges (m) now
+
+    @property
+    def alpha(self) -> np.ndarray:
+        """(B, N) rad: each robot's deviation angle α of the deviated pursuit law."""
+        return self._alpha
+
+    @alpha.setter
+    def alpha(self, value: np.ndarray) -> None:
+        self._alpha = np.broadcast_to(np.asarray(value, dtype=float),
+                                      (self.batch_size, self.cfg.n_robots))
+        self._alpha_rows = np.ascontiguousarray(self._alpha).reshape(-1)  # the kernel's rows
 
     # -- reset ---------------------------------------------------------------------------------
     def _check_index(self, index: Any) -> np.ndarray:
