@@ -69,7 +69,9 @@ def memory_mib(batch: int) -> float:
 
 
 def profile(batch: int, steps: int = 50) -> str:
-    """The 12 functions with the most own time over ``steps`` controller steps at ``batch``."""
+    """The 12 functions with the most own time over ``steps`` controller steps at ``batch``,
+    and each one's share of the profiled time (cProfile's own overhead inflates the many small
+    calls of B = 1)."""
     sim = HuntingSim(_cfg("controller"), batch)
     sim.reset(seed=0)
     sim.step()
@@ -79,8 +81,17 @@ def profile(batch: int, steps: int = 50) -> str:
         sim.step()
     prof.disable()
     out = io.StringIO()
-    pstats.Stats(prof, stream=out).sort_stats("tottime").print_stats(12)
-    return out.getvalue()
+    stats = pstats.Stats(prof, stream=out).sort_stats("tottime")
+    stats.print_stats(12)
+    own = stats.stats  # type: ignore[attr-defined]  # {(file, line, name): (.., .., tottime, ..)}
+    total = stats.total_tt  # type: ignore[attr-defined]
+
+    def label(func: tuple) -> str:
+        return func[2] if func[0] == "~" else f"{func[2]} ({os.path.basename(func[0])})"
+
+    top = sorted(own.items(), key=lambda kv: -kv[1][2])[:8]
+    shares = ", ".join(f"{label(f)} {100 * v[2] / total:.0f} %" for f, v in top)
+    return out.getvalue() + f"own-time shares: {shares}\n"
 
 
 _COLD = """
@@ -136,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.profile or args.smoke:
         for b in (1, 64) if args.smoke else (1, 4096):
             print(f"\nprofile, controller + Apollonius prey, B={b}:")
-            print(profile(b, 2 if args.smoke else 50))
+            print(profile(b, 2 if args.smoke else (2000 if b == 1 else 50)))
     cold = None
     if args.cold_start:
         cold = cold_start()
