@@ -21,14 +21,23 @@ TWO_PI = 2.0 * math.pi
 INF = math.inf
 
 PREY_MARGIN = 0.2  # m added to obstacle radius + prey radius when the prey steers around them
+JINK_AMPLITUDE = math.pi / 6
+"""rad: the jink prey swings its heading this far either side of the gap bisector."""
+BREAKOUT_LEAD = 0.5
+"""The breakout prey extrapolates each approaching robot over this fraction of its time to
+arrive (|p_j − p_p| / vi): the gap as it will be when the prey slips through it. (Measured at
+vp/vi = 0.9: 0.25 and 1.0 both make a weaker prey.)"""
 
-PREY_STRAIGHT, PREY_SINUSOID, PREY_TURN, PREY_APOLLONIUS, PREY_REPULSIVE, PREY_GAP = range(6)
+(PREY_STRAIGHT, PREY_SINUSOID, PREY_TURN, PREY_APOLLONIUS, PREY_REPULSIVE, PREY_GAP, PREY_JINK,
+ PREY_BREAKOUT) = range(8)
 PREY_CODES = {"straight": PREY_STRAIGHT, "sinusoid": PREY_SINUSOID, "turn": PREY_TURN,
-              "apollonius": PREY_APOLLONIUS, "repulsive": PREY_REPULSIVE, "gap": PREY_GAP}
+              "apollonius": PREY_APOLLONIUS, "repulsive": PREY_REPULSIVE, "gap": PREY_GAP,
+              "jink": PREY_JINK, "breakout": PREY_BREAKOUT}
 
 # Indices into the parameter array.
-(PP_VP, PP_VI, PP_PREY_R, PP_DT, PP_AMP, PP_FREQ, PP_TURN, PP_OBSTACLE_RANGE) = range(8)
-N_PP = 8
+(PP_VP, PP_VI, PP_PREY_R, PP_DT, PP_AMP, PP_FREQ, PP_TURN, PP_OBSTACLE_RANGE,
+ PP_JINK_PERIOD) = range(9)
+N_PP = 9
 
 
 @lru_cache(maxsize=64)  # configs are frozen and hashable; the arrays are only read
@@ -43,6 +52,8 @@ def prey_params(cfg) -> tuple[np.ndarray, int, np.ndarray, bool, int]:
     prm[PP_FREQ] = cfg.sinusoid_frequency
     prm[PP_TURN] = cfg.turn_rate
     prm[PP_OBSTACLE_RANGE] = cfg.controller.obstacle_range
+    # T = 4A/ω_max: half a period swings the heading from −A to +A at the turn limit.
+    prm[PP_JINK_PERIOD] = 4 * JINK_AMPLITUDE / cfg.prey_turn_rate
     arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
     return prm, PREY_CODES[cfg.prey], arena, cfg.arena is not None, cfg.apollonius_headings
 
@@ -59,24 +70,23 @@ def _ray_exit(px, py, ux, uy, arena, has_arena, r):
 
 
 @njit(cache=True, inline="always")
-def _ray_obstacles(px, py, ux, uy, op, orad, r):
-    """Distance (m) along (ux, uy) before the prey's disc (radius ``r`` + margin) meets an
-    obstacle."""
+def _ray_obstacles(ux, uy, ow):
+    """Distance (m) along (ux, uy) before the prey's disc (radius + margin) meets an obstacle;
+    ``ow`` (M, 4): each obstacle's offset w from the prey, |w|² and (R_o + r + margin)²."""
     t = INF
-    for m in range(op.shape[0]):
-        wx, wy = op[m, 0] - px, op[m, 1] - py
-        big_r = orad[m] + r + PREY_MARGIN
-        proj = ux * wx + uy * wy
-        disc = proj * proj - (wx * wx + wy * wy) + big_r * big_r
+    for m in range(ow.shape[0]):
+        proj = ux * ow[m, 0] + uy * ow[m, 1]
+        disc = proj * proj - ow[m, 2] + ow[m, 3]
         if disc > 0 and proj > 0:
             t = min(t, max(proj - math.sqrt(max(disc, 0.0)), 0.0))
     return t
 
 
 @njit(cache=True)
-def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho):
-    """Head where the prey gets farthest before any robot can reach it (spec §6); ``cw`` (N, 2)
-    and ``crho`` (N,) scratch."""
+def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho, ow):
+    """Head where the prey gets farthest before any robot can reach it (spec §6). Scratch: ``cw``
+    (N, 3) (w, |w|²), ``crho`` (N,) (ρ²), ``ow`` (M, 4) (``_ray_obstacles``): what does not
+    depend on the heading, computed once."""
     gamma = prm[PP_VP] / prm[PP_VI]
     g2 = gamma * gamma
     n = pr.shape[0]
@@ -84,8 +94,15 @@ def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho):
     for j in range(n):
         centre_x = (px - g2 * pr[j, 0]) / (1 - g2)
         centre_y = (py - g2 * pr[j, 1]) / (1 - g2)
-        crho[j] = gamma * _norm(px - pr[j, 0], py - pr[j, 1]) / (1 - g2)
-        cw[j, 0], cw[j, 1] = px - centre_x, py - centre_y
+        rho = gamma * _norm(px - pr[j, 0], py - pr[j, 1]) / (1 - g2)
+        wx, wy = px - centre_x, py - centre_y
+        cw[j, 0], cw[j, 1] = wx, wy
+        cw[j, 2] = wx * wx + wy * wy  # |w|² and ρ² do not depend on the heading
+        crho[j] = rho * rho
+    for m in range(op.shape[0]):
+        wx, wy = op[m, 0] - px, op[m, 1] - py
+        big_r = orad[m] + prm[PP_PREY_R] + PREY_MARGIN
+        ow[m, 0], ow[m, 1], ow[m, 2], ow[m, 3] = wx, wy, wx * wx + wy * wy, big_r * big_r
     best_run, best_h = -INF, ph
     for c in range(n_cand):
         cand = ph + TWO_PI * c / n_cand  # includes "keep going"
@@ -93,10 +110,9 @@ def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho):
         run = INF
         for j in range(n):
             wu = ux * cw[j, 0] + uy * cw[j, 1]
-            ww = cw[j, 0] * cw[j, 0] + cw[j, 1] * cw[j, 1]
-            run = min(run, -wu + math.sqrt(max(wu * wu - ww + crho[j] * crho[j], 0.0)))
+            run = min(run, -wu + math.sqrt(max(wu * wu - cw[j, 2] + crho[j], 0.0)))
         run = min(run, _ray_exit(px, py, ux, uy, arena, has_arena, prm[PP_PREY_R]))
-        run = min(run, _ray_obstacles(px, py, ux, uy, op, orad, prm[PP_PREY_R]))
+        run = min(run, _ray_obstacles(ux, uy, ow))
         if run > best_run or c == 0:
             best_run, best_h = run, cand
     return best_h
@@ -118,37 +134,66 @@ def _repulsive(pp, pr):
 
 
 @njit(cache=True, inline="always")
-def _gap(pp, pr, bearing, ones):
-    """The bisector of the largest angular gap between the robots' bearings from the prey."""
-    n = pr.shape[0]
-    for j in range(n):
-        bearing[j] = math.atan2(pr[j, 1] - pp[1], pr[j, 0] - pp[0])
+def _widest_gap_bisector(bearing, member):
+    """The bisector (rad) of the widest angular gap between consecutive ``member`` bearings
+    (N,); with one member, straight away from it (its gap is the full turn)."""
     best, best_g = 0, -INF
-    for j in range(n):
-        gp, _ = _gap_pair(bearing, ones, j)
+    for j in range(bearing.shape[0]):
+        if not member[j]:
+            continue
+        gp, _ = _gap_pair(bearing, member, j)
         if gp > best_g:
             best, best_g = j, gp
     return bearing[best] + 0.5 * best_g
 
 
+@njit(cache=True, inline="always")
+def _gap(pp, pr, bearing, ones):
+    """The bisector of the largest angular gap between the robots' bearings from the prey."""
+    for j in range(pr.shape[0]):
+        bearing[j] = math.atan2(pr[j, 1] - pp[1], pr[j, 0] - pp[0])
+    return _widest_gap_bisector(bearing, ones)
+
+
+@njit(cache=True, inline="always")
+def _breakout(pp, pvx, pvy, pr, rh, rs, in_form, vi, bearing, member):
+    """Flee the robots not yet in formation, each seen BREAKOUT_LEAD of its time to arrive
+    ahead along its velocity relative to the prey: the bisector of the widest gap between
+    them (between all robots once every one is in formation)."""
+    n = pr.shape[0]
+    any_late = False
+    for j in range(n):
+        any_late = any_late or not in_form[j]
+    for j in range(n):
+        rx, ry = pr[j, 0] - pp[0], pr[j, 1] - pp[1]
+        lead = BREAKOUT_LEAD * (_norm(rx, ry) / vi)
+        ax = rx + lead * (rs[j] * math.cos(rh[j]) - pvx)
+        ay = ry + lead * (rs[j] * math.sin(rh[j]) - pvy)
+        bearing[j] = math.atan2(ay, ax)
+        member[j] = (not in_form[j]) if any_late else True
+    return _widest_gap_bisector(bearing, member)
+
+
 @njit(cache=True)
-def prey_heading_batch(pp, ph, th0, time, pr, op, orad, prm, model, arena, has_arena, n_cand,
-                       out):
+def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model, arena,
+                       has_arena, n_cand, raw, out):
     """Desired prey heading (rad, wrapped) of B worlds into ``out`` (B,): the scripted
     ``model`` (PREY_CODES); the time-varying laws at the step's end t + dt; models other than
     Apollonius deflected around obstacles by the robots' collision-cone rule (no side memory,
-    no admissibility limit)."""
+    no admissibility limit). ``raw``: the model's heading alone (no deflection, not
+    wrapped)."""
     n, m = pr.shape[1], op.shape[1]
-    cw, crho = np.zeros((n, 2)), np.zeros(n)
-    bearing, ones = np.zeros(n), np.ones(n, np.bool_)
+    cw, crho, ow = np.zeros((n, 3)), np.zeros(n), np.zeros((m, 4))
+    bearing, ones, member = np.zeros(n), np.ones(n, np.bool_), np.zeros(n, np.bool_)
     rel, infl, considered = np.zeros((m, 2)), np.zeros(m), np.ones(m, np.bool_)
     for b in range(pp.shape[0]):
         if model == PREY_APOLLONIUS:  # accounts for obstacles and walls in its run lengths
             if prm[PP_VP] / prm[PP_VI] < 1.0:
-                out[b] = _wrap(_apollonius(pp[b], ph[b], pr[b], op[b], orad[b], prm, arena,
-                                           has_arena, n_cand, cw, crho))
+                h = _apollonius(pp[b], ph[b], pr[b], op[b], orad[b], prm, arena, has_arena,
+                                n_cand, cw, crho, ow)
             else:  # no Apollonius discs for a prey at least as fast: run from them instead
-                out[b] = _wrap(_repulsive(pp[b], pr[b]))
+                h = _repulsive(pp[b], pr[b])
+            out[b] = h if raw else _wrap(h)
             continue
         t = time[b] + prm[PP_DT]
         if model == PREY_SINUSOID:
@@ -159,8 +204,18 @@ def prey_heading_batch(pp, ph, th0, time, pr, op, orad, prm, model, arena, has_a
             h = _repulsive(pp[b], pr[b])
         elif model == PREY_GAP:
             h = _gap(pp[b], pr[b], bearing, ones)
+        elif model == PREY_JINK:  # the gap heading ± A, a square wave of period T
+            period = prm[PP_JINK_PERIOD]
+            swing = 1.0 if np.mod(t, period) < 0.5 * period else -1.0
+            h = _gap(pp[b], pr[b], bearing, ones) + swing * JINK_AMPLITUDE
+        elif model == PREY_BREAKOUT:
+            h = _breakout(pp[b], ps[b] * math.cos(ph[b]), ps[b] * math.sin(ph[b]), pr[b], rh[b],
+                          rs[b], in_form[b], prm[PP_VI], bearing, member)
         else:
             h = th0[b]
+        if raw:
+            out[b] = h
+            continue
         if m:
             for k in range(m):
                 rel[k, 0], rel[k, 1] = op[b, k, 0] - pp[b, 0], op[b, k, 1] - pp[b, 1]
@@ -170,14 +225,38 @@ def prey_heading_batch(pp, ph, th0, time, pr, op, orad, prm, model, arena, has_a
         out[b] = _wrap(h)
 
 
-def prey_heading_state(state, cfg) -> np.ndarray:
-    """``prey_heading_command`` on a WorldState: desired prey heading (B,) rad."""
-    prm, model, arena, has_arena, n_cand = prey_params(cfg)
-    out = np.empty(state.prey_pos.shape[0])
-    f = np.ascontiguousarray
-    prey_heading_batch(f(state.prey_pos, dtype=float), f(state.prey_heading, dtype=float),
-                       f(state.prey_heading0, dtype=float), f(state.time, dtype=float),
-                       f(state.robot_pos, dtype=float), f(state.obstacle_pos, dtype=float),
-                       f(state.obstacle_radius, dtype=float), prm, model, arena, has_arena,
-                       n_cand, out)
-    return out
+class PreyHeadings:
+    """The compiled scripted prey of one configuration, its parameters prepared once (what
+    ``prey.prey_heading_command`` runs, and what the simulator keeps)."""
+
+    def __init__(self, cfg) -> None:
+        self.prm, self.code, self.arena, self.has_arena, self.n_cand = prey_params(cfg)
+
+    def __call__(self, state, model: str | None = None, raw: bool = False) -> np.ndarray:
+        """Desired prey heading (B,) rad of ``model`` (a PREY_CODES name; None = the
+        configuration's), ``raw`` = before the obstacle deflection and not wrapped."""
+        code = self.code if model is None else PREY_CODES[model]
+        out = np.empty(state.prey_pos.shape[0])
+        f = np.ascontiguousarray
+        prey_heading_batch(f(state.prey_pos, dtype=float), f(state.prey_heading, dtype=float),
+                           f(state.prey_speed, dtype=float), f(state.prey_heading0, dtype=float),
+                           f(state.time, dtype=float), f(state.robot_pos, dtype=float),
+                           f(state.robot_heading, dtype=float), f(state.robot_speed, dtype=float),
+                           f(state.in_formation, dtype=np.bool_),
+                           f(state.obstacle_pos, dtype=float),
+                           f(state.obstacle_radius, dtype=float), self.prm, code, self.arena,
+                           self.has_arena, self.n_cand, raw, out)
+        return out
+
+
+@lru_cache(maxsize=64)
+def prey_headings(cfg) -> PreyHeadings:
+    """The ``PreyHeadings`` of ``cfg`` (cached: configurations are frozen)."""
+    return PreyHeadings(cfg)
+
+
+def prey_heading_state(state, cfg, model: str | None = None, raw: bool = False) -> np.ndarray:
+    """``prey_heading_command`` on a WorldState: desired prey heading (B,) rad, of ``model``
+    (a PREY_CODES name; None = ``cfg.prey``), ``raw`` = before the obstacle deflection and not
+    wrapped."""
+    return prey_headings(cfg)(state, model, raw)

@@ -13,12 +13,13 @@ from typing import Any
 
 import numpy as np
 
+from ._guidance_kernels import obs_controller, unit_disc_rows
+from ._prey_kernels import prey_headings
 from .config import HuntingConfig
 from .events import StepEvents, update_formation, update_metrics
 from .geometry import angle_of, norm
-from .guidance import guidance_step, paper_command, safety_filter
-from .observe import decode_obs, observe_all
-from .prey import prey_heading_command
+from .guidance import guidance_actions
+from .observe import observe_all
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
 from .scenarios import draws_per_reset, initial_state
 from .state import GuidanceMemory, Metrics, WorldState
@@ -89,13 +90,9 @@ def clip_unit_disc(a: np.ndarray) -> np.ndarray:
     (e.g. (1e300, 1e300)): it is scaled by its largest component first, so it becomes a unit
     vector at full speed rather than a zero one.
     """
-    with np.errstate(over="ignore"):  # an overflowing length is handled just below
-        n = norm(a)
-    out = a * np.minimum(1.0, 1.0 / np.maximum(n, 1e-12))[..., None]
-    huge = np.isinf(n)
-    if huge.any():
-        big = a[huge] / np.abs(a[huge]).max(axis=-1, keepdims=True)  # largest entry ±1
-        out[huge] = big / norm(big)[..., None]
+    a = np.asarray(a, dtype=np.float64)
+    out = np.empty(a.shape)
+    unit_disc_rows(np.ascontiguousarray(a).reshape(-1, 2), out.reshape(-1, 2))
     return out
 
 
@@ -126,6 +123,10 @@ class HuntingSim:
         self.batch_size = int(batch_size)
         self.alpha = np.broadcast_to(np.asarray(cfg.alphas, dtype=float),
                                      (self.batch_size, cfg.n_robots))
+        # The compiled controller and prey with their parameters prepared once (the step
+        # path does no per-call configuration look-up).
+        self._guide = obs_controller(cfg)
+        self._prey_heading = prey_headings(cfg)
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in
                                                 range(self.batch_size)]
         self.state: WorldState | None = None
@@ -136,6 +137,17 @@ class HuntingSim:
         self.done = np.ones(self.batch_size, dtype=bool)
         self._weights = (robot_weights(cfg), prey_weights(cfg))
         self._range = np.zeros((self.batch_size, cfg.n_robots))  # robot–prey ranges (m) now
+
+    @property
+    def alpha(self) -> np.ndarray:
+        """(B, N) rad: each robot's deviation angle α of the deviated pursuit law."""
+        return self._alpha
+
+    @alpha.setter
+    def alpha(self, value: np.ndarray) -> None:
+        self._alpha = np.broadcast_to(np.asarray(value, dtype=float),
+                                      (self.batch_size, self.cfg.n_robots))
+        self._alpha_rows = np.ascontiguousarray(self._alpha).reshape(-1)  # the kernel's rows
 
     # -- reset ---------------------------------------------------------------------------------
     def _check_index(self, index: Any) -> np.ndarray:
@@ -201,23 +213,37 @@ class HuntingSim:
             self.metrics.put(idx, met)
             self._range[idx] = ranges
         self.done[idx] = False
-        self._refresh_obs()
+        if index is None:
+            self._refresh_obs()
+        else:  # only the reset worlds' observations change (each world is observed alone)
+            robot, prey = observe_all(fresh, cfg, OBS_DTYPE)
+            # New arrays, not writes into the old ones: a caller may hold the last step's.
+            self.robot_obs, self.prey_obs = self.robot_obs.copy(), self.prey_obs.copy()
+            self.robot_obs[idx], self.prey_obs[idx] = robot, prey
 
     def _refresh_obs(self) -> None:
         assert self.state is not None
-        robot, prey = observe_all(self.state, self.cfg)
-        self.robot_obs, self.prey_obs = robot.astype(OBS_DTYPE), prey.astype(OBS_DTYPE)
+        self.robot_obs, self.prey_obs = observe_all(self.state, self.cfg, OBS_DTYPE)
 
     # -- control -------------------------------------------------------------------------------
     def scripted_actions(self, obs: np.ndarray | None = None,
                          memory: GuidanceMemory | None = None
                          ) -> tuple[np.ndarray, GuidanceMemory]:
         """The paper controller's actions (B, N, 2) float32 from float32 observations."""
-        obs = self.robot_obs if obs is None else obs
+        act, _, new_mem = self._controller(obs, memory)
+        return act, new_mem
+
+    def _controller(self, obs: np.ndarray | None, memory: GuidanceMemory | None,
+                    residual: np.ndarray | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, GuidanceMemory]:
+        """(actions float32, the same on the unit disc float64, new memory) of the paper's
+        controller (plus ``residual``, see ``guidance_actions``): decode → paper command →
+        residual → safety filter → velocity_to_action fused in one compiled call."""
+        obs = self.robot_obs if obs is None else np.asarray(obs)
         memory = self.memory if memory is None else memory
-        view = decode_obs(obs, self.cfg)
-        cmd, new_mem = guidance_step(view, memory, self.alpha, self.cfg)
-        return velocity_to_action(cmd, self.cfg.robot_speed), new_mem
+        if obs.shape[:-1] != self.alpha.shape:  # not this simulator's batch: broadcast alpha
+            return guidance_actions(obs, memory, self.alpha, self.cfg, residual)
+        return self._guide(obs, memory, self._alpha_rows, residual)
 
     def residual_actions(self, residual: np.ndarray, obs: np.ndarray | None = None,
                          memory: GuidanceMemory | None = None
@@ -226,18 +252,8 @@ class HuntingSim:
         (scaled back onto the unit disc, × robot_speed) added to the paper controller's command
         before its last safety layer, the sum capped at robot_speed. A robot whose residual is
         exactly zero gets the controller's own action, bit for bit."""
-        cfg = self.cfg
-        obs = self.robot_obs if obs is None else obs
-        memory = self.memory if memory is None else memory
-        view = decode_obs(obs, cfg)
-        cmd, new_mem = paper_command(view, memory, self.alpha, cfg)
-        res = clip_unit_disc(residual) * cfg.robot_speed
-        moved = (res != 0).any(axis=-1)  # untouched rows keep the controller's bits exactly
-        if moved.any():
-            cmd = cmd.copy()
-            summed = cmd[moved] + res[moved]
-            cmd[moved] = clip_unit_disc(summed / cfg.robot_speed) * cfg.robot_speed
-        return velocity_to_action(safety_filter(view, cmd, cfg), cfg.robot_speed), new_mem
+        act, _, new_mem = self._controller(obs, memory, residual)
+        return act, new_mem
 
     def step(self, robot_actions: np.ndarray | None = None,
              prey_actions: np.ndarray | None = None) -> StepOutput:
@@ -262,15 +278,13 @@ class HuntingSim:
         pa = None if prey_actions is None else check_action_array(prey_actions, (b, 2),
                                                                   "prey actions")
         if given is None:
-            scripted, new_memory = self.scripted_actions()
-            acts = clip_unit_disc(scripted.astype(np.float64))
+            _, acts, new_memory = self._controller(None, None)
         elif cfg.robot_action == "residual":
-            summed, new_memory = self.residual_actions(given)
-            acts = clip_unit_disc(summed.astype(np.float64))
+            _, acts, new_memory = self._controller(None, None, given)
         else:
             acts, new_memory = clip_unit_disc(given), None
         if pa is None:
-            prey_heading = prey_heading_command(s, cfg)
+            prey_heading = self._prey_heading(s)
             prey_speed = np.full(b, cfg.prey_speed)
         else:
             pa = clip_unit_disc(pa)
