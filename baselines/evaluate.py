@@ -9,7 +9,7 @@ on the paper's scenario and on random scenarios with obstacles, with 95% confide
 
 or from Python::
 
-    from baselines.evaluate import evaluate
+    from hunting_env.baselines.evaluate import evaluate
     report = evaluate(predators=["deviated", "pure"], prey=["straight"], scenarios=["random"],
                       episodes=50, out="out/evaluate")
     report["results"][0]["enclosure_rate"]

@@ -24,7 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 _JOB = """
 import sys, time
-from baselines.evaluate import evaluate
+from hunting_env.baselines.evaluate import evaluate
 kw = dict(episodes={episodes}, out=None, gif=False, plots=False, progress=False)
 if {smoke}:
     kw.update(predators=["deviated"], prey=["apollonius"], scenarios=["random"])

@@ -15,10 +15,12 @@ import sys
 from .extras import MissingExtraError, hint
 
 COMMANDS = {
-    "evaluate": ("baselines.evaluate", "evaluate policies × prey × scenarios (the main job)"),
+    "evaluate": ("hunting_env.baselines.evaluate",
+                 "evaluate policies × prey × scenarios (the main job)"),
     "figures": ("hunting_env.figures", "reproduce the paper's Fig. 5 and Fig. 6 and its events"),
     "sweep": ("hunting_env.sweep", "seeded sweep of random scenarios, paper vs robust rule"),
-    "train": ("train.cli", "train with Stable-Baselines3: prey | predators | selfplay"),
+    "train": ("hunting_env.train.cli",
+              "train: prey | predators | selfplay (Stable-Baselines3) | rllib (RLlib)"),
 }
 
 

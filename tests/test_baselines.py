@@ -1,4 +1,5 @@
-"""baselines.controllers: the paper's controller and the scripted prey as predict() policies.
+"""hunting_env.baselines.controllers: the paper's controller and the scripted prey as predict()
+policies.
 
 The key property: a policy over observations reproduces the core's built-in scripted robots bit
 for bit (core stepping, PettingZoo env, SB3's evaluate_policy), for both avoidance rules.
@@ -10,8 +11,7 @@ import math
 
 import numpy as np
 import pytest
-
-from baselines.controllers import (
+from hunting_env.baselines.controllers import (
     CollisionCourse,
     DeviatedPursuit,
     GuidancePolicy,
@@ -20,6 +20,7 @@ from baselines.controllers import (
     RandomPolicy,
     ScriptedPrey,
 )
+
 from hunting_env.core import HuntingSim, make_config
 from hunting_env.core.config import DEG, PAPER_ALPHAS, PREY_MODELS
 from hunting_env.core.rollout import run_scripted
@@ -367,7 +368,8 @@ def test_default_evaluation_runs_its_cells_and_skips_cells_a_policy_cannot_see()
     a policy trained for N = 4 observations skips the N = 3 cell instead of failing in it."""
     from types import SimpleNamespace
 
-    from baselines.evaluate import DEFAULT_CELLS, evaluate
+    from hunting_env.baselines.evaluate import DEFAULT_CELLS, evaluate
+
     from hunting_env.core.observe import obs_size, robot_obs_layout
 
     quiet = dict(episodes=1, max_cycles=20, out=None, gif=False, plots=False, progress=False)

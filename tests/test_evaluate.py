@@ -1,4 +1,4 @@
-"""baselines.evaluate: the evaluation harness (``hunting-env evaluate``)."""
+"""hunting_env.baselines.evaluate: the evaluation harness (``hunting-env evaluate``)."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hunting_env.baselines import evaluate as ev
+from hunting_env.baselines.controllers import DeviatedPursuit
 
-from baselines import evaluate as ev
-from baselines.controllers import DeviatedPursuit
 from hunting_env.core import make_config
 from hunting_env.core.rollout import run_scripted
 

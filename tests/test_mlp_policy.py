@@ -8,8 +8,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hunting_env.baselines.evaluate import evaluate
 
-from baselines.evaluate import evaluate
 from hunting_env.core.config import HuntingConfig
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
 from hunting_env.mlp_policy import FORMAT, MLPPolicy

@@ -91,7 +91,7 @@ class _ZeroResidual:
 def test_evaluate_runs_a_residual_policy_in_residual_mode() -> None:
     """The harness reads ``robot_action`` from the policy: zero residuals score exactly as the
     paper's controller (deviated pursuit, robust rule) on the same episodes."""
-    from baselines.evaluate import evaluate
+    from hunting_env.baselines.evaluate import evaluate
 
     report = evaluate(predators={"zero": _ZeroResidual(), "paper": "deviated"},
                       prey=["apollonius"], scenarios=["random"], episodes=6, seed=3, out=None,

@@ -13,11 +13,11 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hunting_env.train import cli
+from hunting_env.train import rllib as tr
+from hunting_env.train.common import build_parser
 
 from hunting_env.mlp_policy import MLPPolicy
-from train import cli
-from train import rllib as tr
-from train.common import build_parser
 
 HAS_RAY = importlib.util.find_spec("ray") is not None
 # Small but real: 50-step episodes end several times per 500-step batch, so resets, episode
@@ -177,7 +177,7 @@ def test_export_acts_like_the_rllib_module(robots_run: Path) -> None:
 
 
 def test_hunting_env_evaluate_runs_the_export(robots_run: Path, tmp_path: Path) -> None:
-    from baselines import evaluate
+    from hunting_env.baselines import evaluate
 
     out = tmp_path / "eval"
     assert evaluate.main(["--predators", str(robots_run / "best_robot.npz"), "deviated",

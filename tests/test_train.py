@@ -22,12 +22,12 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 import torch  # noqa: E402
+from hunting_env.train import args as train_args  # noqa: E402
+from hunting_env.train import callbacks, cli, common, models, predators, prey, selfplay  # noqa: E402
 from stable_baselines3 import PPO, SAC  # noqa: E402
 
 from hunting_env.core.config import HuntingConfig  # noqa: E402
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout  # noqa: E402
-from train import args as train_args  # noqa: E402
-from train import callbacks, cli, common, models, predators, prey, selfplay  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 POLICIES = ROOT / "baselines" / "policies"
@@ -307,7 +307,7 @@ def test_sigint_to_a_training_process(tmp_path: Path) -> None:
     """A real Ctrl-C: the process saves last.zip, says how to resume and exits with 130."""
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     proc = subprocess.Popen(
-        [sys.executable, "-m", "train.cli", "prey",
+        [sys.executable, "-m", "hunting_env.train.cli", "prey",
          *_tiny(tmp_path, "--total-timesteps", "10000000", "--name", "s")],
         cwd=ROOT, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     evals = tmp_path / "s" / "evaluations.json"
@@ -428,7 +428,7 @@ def _shipped(name: str) -> Path:
 
 def test_shipped_prey_outlasts_every_scripted_prey() -> None:
     """The claim in the report, on 16 random scenarios against the paper's controller."""
-    from baselines.evaluate import evaluate
+    from hunting_env.baselines.evaluate import evaluate
 
     path = _shipped("prey_ppo.zip")
     scripted = ["straight", "sinusoid", "turn", "apollonius", "repulsive", "gap"]
@@ -444,7 +444,7 @@ def test_shipped_prey_outlasts_every_scripted_prey() -> None:
 
 
 def test_shipped_predators_load_and_run() -> None:
-    from baselines.evaluate import evaluate
+    from hunting_env.baselines.evaluate import evaluate
 
     path = _shipped("predators_ppo.zip")
     model = PPO.load(path, device="cpu")
@@ -478,7 +478,7 @@ def test_formation_shaping_penalty_is_zero_at_enclosure_and_largest_outside() ->
 
 
 def test_residual_predators_say_so_in_the_model(tmp_path: Path) -> None:
-    from baselines.evaluate import resolve_predator
+    from hunting_env.baselines.evaluate import resolve_predator
 
     predators.main(_tiny(tmp_path, "--total-timesteps", "256", "--prey", "straight",
                          "--name", "res", "--robot-action", "residual", "--log-std-init", "-2",

@@ -13,10 +13,15 @@ import sys
 from collections.abc import Sequence
 
 MODES = {
-    "prey": ("train.prey", "PPO/SAC prey against the paper's controller or a robot policy"),
-    "predators": ("train.predators", "parameter-shared PPO robots against a scripted/learned prey"),
-    "selfplay": ("train.selfplay", "alternating rounds, each side against the other's latest"),
-    "rllib": ("train.rllib", "multi-agent PPO on RLlib (Ray), scales out: needs [rllib]"),
+    "prey": (
+        "hunting_env.train.prey", "PPO/SAC prey against the paper's controller or a robot policy"),
+    "predators": (
+        "hunting_env.train.predators",
+        "parameter-shared PPO robots against a scripted/learned prey"),
+    "selfplay": (
+        "hunting_env.train.selfplay", "alternating rounds, each side against the other's latest"),
+    "rllib": (
+        "hunting_env.train.rllib", "multi-agent PPO on RLlib (Ray), scales out: needs [rllib]"),
 }
 
 TRAIN_DISTRIBUTIONS = {"stable_baselines3": "stable-baselines3", "torch": "torch",

@@ -41,7 +41,7 @@ def evaluate_matchup(cfg: HuntingConfig, n_episodes: int, seed: int, robot_polic
     ``robot_contact_rate`` and ``obstacle_contact_rate`` (fractions of episodes with a
     robot–robot / robot–obstacle contact) and ``episodes``.
     """
-    from baselines.evaluate import run_episodes, summarize
+    from hunting_env.baselines.evaluate import run_episodes, summarize
 
     batch = run_episodes(cfg, n_episodes, seed, robot_policy=robot_policy,
                          prey_policy=prey_policy, deterministic=deterministic)
