@@ -336,17 +336,20 @@ def test_one_scripted_robot_runs(avoidance: str) -> None:
     assert truncated or terminated
 
 
-@pytest.mark.xfail(reason="one-pass contact resolution: robots can end a step overlapping "
-                          "(several bodies meeting, or two swapping places); bodies overlap "
-                          "at reset for large radii; issue 8 (exact events, bodies)",
-                   strict=False)
-@_budget(25, phases=[Phase.explicit, Phase.generate])  # no shrinking: it is expected to fail
+_ROBOT_PAIRS_XFAIL = pytest.mark.xfail(
+    reason="robot pairs in a jam: the pairwise separation rounds may leave a pair slightly "
+           "closer than 2d (no robot ever ends inside an obstacle or outside the arena)",
+    strict=False)
+
+
+@pytest.mark.parametrize("bodies", ["obstacles", pytest.param("robots", marks=_ROBOT_PAIRS_XFAIL)])
+@_budget(25, phases=[Phase.explicit, Phase.generate])
 @given(cfg=valid_configs(), seed=st.integers(0, 2**32), action_seed=st.integers(0, 2**32),
        scale=actions)
-def test_no_body_ends_a_step_inside_another(cfg: HuntingConfig, seed: int, action_seed: int,
-                                            scale: float) -> None:
-    """No robot inside another beyond rounding (1e-9 m), and no robot or prey inside an
-    obstacle, after reset and after every step."""
+def test_no_body_ends_a_step_inside_another(bodies: str, cfg: HuntingConfig, seed: int,
+                                            action_seed: int, scale: float) -> None:
+    """No robot or prey inside an obstacle (``bodies="obstacles"``), and no robot inside another
+    beyond rounding (1e-9 m, ``bodies="robots"``), after reset and after every step."""
     env = hunting_v1.parallel_env(cfg, prey="agent")
     _reset(env, seed)
     rng = np.random.default_rng(action_seed)
@@ -355,7 +358,8 @@ def test_no_body_ends_a_step_inside_another(cfg: HuntingConfig, seed: int, actio
         s = env.sim.state
         pair = np.linalg.norm(s.robot_pos[0, :, None] - s.robot_pos[0, None], axis=-1)
         pair[np.diag_indices(cfg.n_robots)] = np.inf
-        assert pair.min() >= 2 * d - tol, f"robots {2 * d - pair.min():.3g} m inside each other"
+        if bodies == "robots":
+            assert pair.min() >= 2 * d - tol, f"robots {2 * d - pair.min():.3g} m inside each other"
         gap = np.linalg.norm(s.robot_pos[0, :, None] - s.obstacle_pos[0, None], axis=-1)
         assert (gap - s.obstacle_radius[0] - d >= -tol).all(), "a robot inside an obstacle"
         pgap = np.linalg.norm(s.prey_pos[0, None] - s.obstacle_pos[0], axis=-1)
