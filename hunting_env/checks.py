@@ -11,6 +11,7 @@ import numpy as np
 
 from .core.config import GuidanceParams, HuntingConfig
 from .core.sim import check_action_array
+from .core.sim import check_seed as _core_check_seed
 
 CONFIG_KEYS = tuple(sorted({f.name for f in fields(HuntingConfig)}
                            | {f.name for f in fields(GuidanceParams)}))
@@ -31,29 +32,9 @@ def check_kwargs(owner: str, overrides: Mapping[str, Any], own: Iterable[str] = 
                     f"allowed: {sorted(own)} and the configuration fields {list(CONFIG_KEYS)}")
 
 
-def check_seed(seed: Any, name: str = "seed") -> int | None:
-    """``seed`` as an int (None stays None); anything but None or an integer >= 0 (NumPy
-    integers included, bools and floats refused) raises ``ValueError``/``TypeError``."""
-    if seed is None:
-        return None
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
-        raise TypeError(f"{name}={seed!r} is invalid: allowed None or an integer >= 0 "
-                        f"(got {type(seed).__name__})")
-    if seed < 0:
-        raise ValueError(f"{name}={seed!r} is invalid: allowed None or an integer >= 0")
-    return int(seed)
-
-
-def check_actions(actions: Any, shape: tuple[int, ...], who: str) -> np.ndarray:
-    """``actions`` as a float64 array of ``shape``: numeric (not str, complex or object),
-    finite; otherwise ``ValueError`` naming ``who``. Ragged nestings are refused too (NumPy
-    would raise its own message)."""
-    try:
-        a = np.asarray(actions)
-    except (ValueError, TypeError) as err:
-        raise ValueError(f"{who}: actions must be a numeric array of shape {shape}; got a "
-                         f"ragged or non-numeric value ({err})") from None
-    return check_action_array(a, shape, who)
+# The views check seeds and actions with the core's own rules (one implementation):
+check_seed = _core_check_seed
+check_actions = check_action_array
 
 
 def check_mask(mask: Any, num_envs: int, name: str = "mask") -> np.ndarray:

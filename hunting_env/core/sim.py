@@ -71,8 +71,8 @@ def check_action_array(actions: Any, shape: tuple[int, ...], who: str) -> np.nda
     try:
         a = np.asarray(actions)
     except (ValueError, TypeError) as exc:  # ragged nesting, objects NumPy cannot stack
-        raise ValueError(f"{who}: actions are not a numeric array of shape {shape} "
-                         f"({exc})") from None
+        raise ValueError(f"{who}: actions must be a numeric array of shape {shape}; got a "
+                         f"ragged or non-numeric value ({exc})") from None
     if a.shape != shape:
         raise ValueError(f"{who}: action shape {a.shape} is wrong; expected {shape}")
     if a.dtype.kind not in "biuf":
