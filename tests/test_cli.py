@@ -12,7 +12,8 @@ from hunting_env.cli import main
 
 def _forget(monkeypatch, *prefixes: str) -> None:
     """Drop already-imported modules so that the next import really runs (and can fail)."""
-    for name in [m for m in sys.modules if m.split(".")[0] in prefixes or m in prefixes]:
+    for name in [m for m in sys.modules
+                 if any(m == p or m.startswith(p + ".") for p in prefixes)]:
         monkeypatch.delitem(sys.modules, name)
 
 
@@ -24,7 +25,7 @@ def _uninstall(monkeypatch, package: str) -> None:
 
 
 def test_train_without_sb3_names_the_install_command(monkeypatch, capsys):
-    _forget(monkeypatch, "train")
+    _forget(monkeypatch, "hunting_env.train")
     _uninstall(monkeypatch, "stable_baselines3")
     assert main(["train", "prey", "--total-timesteps", "10"]) == 2
     err = capsys.readouterr().err.strip()
@@ -35,7 +36,7 @@ def test_train_without_sb3_names_the_install_command(monkeypatch, capsys):
 
 
 def test_train_usage_needs_no_extra(monkeypatch, capsys):
-    _forget(monkeypatch, "train")
+    _forget(monkeypatch, "hunting_env.train")
     _uninstall(monkeypatch, "stable_baselines3")
     assert main(["train"]) == 0
     assert "prey" in capsys.readouterr().out
