@@ -33,8 +33,7 @@ from typing import Any
 import numpy as np
 
 from .core.config import HuntingConfig
-from .core.state import Metrics
-from .render import MODE_EXTERNAL, MODE_LABELS  # one table of mode codes (render draws them)
+from .core.state import MODE_EXTERNAL, MODE_LABELS, Metrics
 
 PREFIX = "last_episode_"
 """Prefix of the episode-metric info keys."""

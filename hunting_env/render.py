@@ -59,13 +59,10 @@ from .core.config import HuntingConfig
 from .core.geometry import unit, wrap_angle
 from .core.prey import prey_heading_command
 from .core.rollout import Snapshot, Trajectory
-from .core.state import MODE_NAMES, WorldState
+from .core.state import MODE_EXTERNAL, MODE_LABELS, MODE_NAMES, WorldState
 from .extras import install_command
 
 Colour = tuple[int, int, int]
-
-MODE_EXTERNAL = -1
-"""Mode code of a robot driven by external actions (a learned or user policy)."""
 
 MODE_COLOURS: dict[int, Colour] = {
     MODE_EXTERNAL: (96, 96, 96),  # dark grey
@@ -78,8 +75,6 @@ MODE_COLOURS: dict[int, Colour] = {
 −1 = external actions). Colour-blind-friendly (Okabe–Ito-based); for a matplotlib legend use
 ``np.array(MODE_COLOURS[m]) / 255`` with label ``MODE_LABELS[m]``."""
 
-MODE_LABELS: dict[int, str] = {MODE_EXTERNAL: "external", **dict(enumerate(MODE_NAMES))}
-"""Legend label by mode code."""
 
 PREY_COLOUR: Colour = (220, 30, 30)
 RING_COLOUR: Colour = (225, 105, 105)

@@ -18,6 +18,10 @@ MODE_AVOIDANCE = 2
 MODE_FORMATION = 3
 MODE_NAMES = ("tracking", "obstacle", "avoidance", "formation")
 """Controller modes by code (the paper's four navigation modes, sec 4)."""
+MODE_EXTERNAL = -1
+"""Mode code of a robot driven by external actions (a learned or user policy)."""
+MODE_LABELS: dict[int, str] = {MODE_EXTERNAL: "external", **dict(enumerate(MODE_NAMES))}
+"""Label by mode code (legends, infos' ``MODE_CODES``): the one table of mode codes."""
 
 
 class _Arrays:
