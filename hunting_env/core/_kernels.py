@@ -34,10 +34,14 @@ def _travel(v0: float, v_des: float, gain: float, h: float) -> tuple[float, floa
 
 
 RESOLVE_TOL = 1e-9
-"""Contact resolution leaves no body deeper than this inside an obstacle or a wall, and pairs of
-robots it could separate no closer than 2d minus this (m)."""
+"""Contact resolution leaves no body deeper than this inside an obstacle or a wall, and no pair
+of robots closer than 2d minus this (m; given a step that started so)."""
 RESOLVE_ROUNDS = 32
 """Rounds of (robot pairs apart, then every robot into free space) at most per step."""
+RESOLVE_JAM_ROUNDS = 224
+"""More rounds at most where the RESOLVE_ROUNDS left a violation (a jam), before robots go back
+to their starts (the jams of the recorded trajectories, tests/data, settle within 115 rounds in
+all: none goes back)."""
 TIME_TOL = 1e-9
 """A hold that ends within this of a step's end counts as complete at that step (s)."""
 
@@ -241,18 +245,81 @@ def _free_b(x, y, op, orad, b, r, arena, has_arena):
     return _clear_of_obstacles(x, y, op, orad, b, r)
 
 
+@njit(cache=True)
+def _to_send_back(b, rp, op, orad, d, arena, has_arena, back, send):
+    """Mark in ``send`` the robots of world b that a violation sends back to their starts:
+    a robot not free of obstacles and walls, and of a pair closer than 2d the one with the
+    higher index (the paper's priority order: the lower index keeps its place), or the lower
+    one if the higher is back already (``back``; both within RESOLVE_TOL). True if any."""
+    n = rp.shape[1]
+    sep_in2 = (2.0 * d - RESOLVE_TOL) ** 2
+    for i in range(n):
+        send[i] = not back[i] and not _free_b(rp[b, i, 0], rp[b, i, 1], op, orad, b, d,
+                                              arena, has_arena)
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx, dy = rp[b, j, 0] - rp[b, i, 0], rp[b, j, 1] - rp[b, i, 1]
+            if dx * dx + dy * dy < sep_in2:
+                if not back[j]:
+                    send[j] = True
+                elif not back[i]:
+                    send[i] = True
+    return send.any()
+
+
+@njit(cache=True)  # the rare path: a call, not inlined into step_physics
+def _send_back(b, rp, op, orad, d, arena, has_arena, rpath, apply):
+    """Whether world b has a violation (a robot inside an obstacle or a wall, or a pair closer
+    than 2d, beyond RESOLVE_TOL); with ``apply``, robots go back to their positions at the
+    step's start (``rpath[b, 0]``), as ``_to_send_back`` marks them, until none is left. Each
+    pass sends at least one more robot back or ends, so it ends within N passes; when it ends
+    every violation left has all its robots at their starts — none, if the step started valid
+    (the previous step's end, or a reset: placement keeps every body clear)."""
+    n = rp.shape[1]
+    back = np.zeros(n, dtype=np.bool_)
+    send = np.zeros(n, dtype=np.bool_)
+    found = _to_send_back(b, rp, op, orad, d, arena, has_arena, back, send)
+    if not apply:
+        return found
+    while send.any():
+        for i in range(n):
+            if send[i]:
+                rp[b, i, 0], rp[b, i, 1] = rpath[b, 0, i, 0], rpath[b, 0, i, 1]
+                back[i] = True
+        _to_send_back(b, rp, op, orad, d, arena, has_arena, back, send)
+    return found
+
+
 @njit(cache=True, inline="always")
 def _resolve_world(b, rp, pp, op, orad, d, prey_r, arena, has_arena, rpath, ppath):
-    """Contacts of world b after its motion, in place: overlapping robots pushed apart equally
-    (pair by pair, Gauss–Seidel), then every robot projected into free space, repeated until
-    nothing moves (at most RESOLVE_ROUNDS rounds; the last word is always the projection, so a
-    robot never ends inside an obstacle or a wall — in a jam some robot pair may stay closer
-    than 2d). The prey is projected too (robots do not push the prey). A body with no free
-    point at all goes back to its start (``rpath[b, 0]``, ``ppath[b, 0]``)."""
+    """Contacts of world b after its motion, in place. Rounds of (overlapping robots pushed
+    apart equally, pair by pair, Gauss–Seidel; then every robot projected into free space)
+    until one moves nothing — the usual case, within RESOLVE_ROUNDS rounds; its result has no
+    violation. A jam (robots pressed together against obstacles or walls) may not settle in
+    RESOLVE_ROUNDS: its result is kept if it has no violation (``_send_back``), else up to
+    RESOLVE_JAM_ROUNDS more rounds follow, and if they do not settle either (e.g. two robots
+    driven into a pocket that holds one) robots go back to their starts, the higher index of a
+    pair first, until no violation is left. So after every step that started valid no robot
+    is inside an obstacle or a wall and no pair is closer than 2d (both within RESOLVE_TOL).
+
+    Only positions change: headings and speeds stay the drive's (as for a robot held by a
+    wall), and the swept paths ``rpath`` stay the motion before resolution, on which
+    ``update_events`` finds the step's contacts; its end-of-step tests use the resolved
+    positions. The prey is projected into free space too (a body with no free point at all
+    goes back to its start, ``rpath[b, 0]``, ``ppath[b, 0]``). Robots neither push nor stop
+    at the prey: touching the prey is the capture event of the paper's model (found on the
+    swept paths at its exact time; ``capture='contact'`` ends the episode there), not a
+    collision to resolve, so a robot may end a step inside the prey's disc — never unrecorded
+    (``t_contact``)."""
     n = rp.shape[1]
     two_d = 2.0 * d
     sep_in2 = (two_d - RESOLVE_TOL) ** 2
-    for _ in range(RESOLVE_ROUNDS):
+    done = False
+    for k in range(RESOLVE_ROUNDS + RESOLVE_JAM_ROUNDS):
+        if k == RESOLVE_ROUNDS and not _send_back(b, rp, op, orad, d, arena, has_arena, rpath,
+                                                  False):
+            done = True  # unsettled but without violation: kept as it is
+            break
         moved = False
         for i in range(n):
             for j in range(i + 1, n):
@@ -275,7 +342,10 @@ def _resolve_world(b, rp, pp, op, orad, d, prey_r, arena, has_arena, rpath, ppat
                 _project_free(rp[b, i], op[b], orad[b], d, arena, has_arena, rpath[b, 0, i])
                 moved = True
         if not moved:
+            done = True
             break
+    if not done:
+        _send_back(b, rp, op, orad, d, arena, has_arena, rpath, True)
     if not _free_b(pp[b, 0], pp[b, 1], op, orad, b, prey_r, arena, has_arena):
         _project_free(pp[b], op[b], orad[b], prey_r, arena, has_arena, ppath[b, 0])
 
