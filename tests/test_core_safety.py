@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from hunting_env.core.config import PREY_MODELS, make_config
 from hunting_env.core.events import enclosure_condition
@@ -146,8 +148,7 @@ def test_a_robot_driven_into_a_notch_stops_at_its_corner(start, obstacles, corne
 def test_bodies_never_end_inside_obstacles_or_walls_under_random_commands():
     """Seeded stress: a small arena, overlapping obstacles and obstacles touching the walls,
     8 robots and the prey under random full-speed commands for 150 steps. After every step no
-    body is inside an obstacle or a wall (beyond 1e-9 m), and robots pushed into each other are
-    separated (pairs ≥ 2d up to 1e-6 m; the space is never jammed here)."""
+    body is inside an obstacle or a wall, and no robot inside another (all beyond 1e-9 m)."""
     from hunting_env.core.world import step_world
 
     rng = np.random.default_rng(11)
@@ -171,13 +172,14 @@ def test_bodies_never_end_inside_obstacles_or_walls_under_random_commands():
             assert _penetration(s.robot_pos[0], d, s, arena) <= 1e-9, trial
             assert _penetration(s.prey_pos, pr, s, arena) <= 1e-9, trial
             pair = np.linalg.norm(s.robot_pos[0][:, None] - s.robot_pos[0][None], axis=-1)
-            assert (pair + np.eye(8) * 9).min() >= 2 * d - 1e-6, trial
+            assert (pair + np.eye(8) * 9).min() >= 2 * d - 1e-9, trial
 
 
 def test_a_crowd_pressed_into_a_corner_stays_out_of_the_obstacle_and_apart():
     """16 robots all driven at one point in a corner occupied by an obstacle touching both
-    walls: the obstacle and walls always win (no penetration), the crowd stays bounded and its
-    overlaps small (Gauss–Seidel separation, no blow-up)."""
+    walls, for 80 steps: after every step no robot is inside the obstacle, a wall or another
+    robot (beyond 1e-9 m; the separation rounds alone left pairs up to 10 mm inside each other
+    in 59 of the 80 steps), and the crowd stays bounded."""
     from hunting_env.core.world import step_world
 
     arena = (0.0, 0.0, 20.0, 20.0)
@@ -189,9 +191,128 @@ def test_a_crowd_pressed_into_a_corner_stays_out_of_the_obstacle_and_apart():
         vel = (np.zeros(2) - s.robot_pos[0]) * 10.0  # toward (0, 0), capped at 3 m/s
         step_world(s, vel[None], np.zeros(1), np.zeros(1), cfg)
         assert _penetration(s.robot_pos[0], d, s, arena) <= 1e-9
-        assert np.isfinite(s.robot_pos).all()
-    pair = np.linalg.norm(s.robot_pos[0][:, None] - s.robot_pos[0][None], axis=-1) + np.eye(16)
-    assert pair.min() > 2 * d - 0.05 and s.robot_pos[0].max() < 8.0
+        assert _closest_pair(s.robot_pos[0]) >= 2 * d - 1e-9
+    assert s.robot_pos[0].max() < 8.0
+
+
+# -- jams: robots pressed together against obstacles and walls ---------------------------------
+
+
+def _closest_pair(pos) -> float:
+    """Smallest centre distance (m) between two of the discs at ``pos`` (K, 2)."""
+    dist = np.linalg.norm(pos[:, None] - pos[None], axis=-1)
+    return float((dist + np.diag(np.full(len(pos), np.inf))).min())
+
+
+# An obstacle across the wall x = 0 leaves a pocket in the corner (0, 0) that holds one robot
+# (d = 0.3 m), at the arena's corner (0.3, 0.3).
+_POCKET = (0.76, 1.72, 1.19)
+_POCKET_STARTS = ((2.375, 3.902), (2.783, 0.897))
+
+
+@pytest.mark.parametrize("order", [(0, 1), (1, 0)])
+def test_two_robots_driven_into_a_pocket_for_one(order):
+    """Both robots driven into the pocket in one step (50 m/s): the separation rounds alone
+    left them 9 mm apart (0.59 m inside each other). Now the lower index keeps the pocket and
+    the other goes back to its start — whichever robot that is."""
+    from hunting_env.core.world import step_world
+
+    arena = (0.0, 0.0, 10.0, 10.0)
+    cfg = make_config(scenario="random", n_robots=2, n_obstacles=0, arena=arena,
+                      robot_speed=50.0)
+    d = cfg.robot_radius
+    starts = np.array(_POCKET_STARTS)[list(order)]
+    s = _world(starts, [_POCKET])
+    step_world(s, -100.0 * s.robot_pos.copy(), np.zeros(1), np.zeros(1), cfg)
+    assert _closest_pair(s.robot_pos[0]) >= 2 * d - 1e-9
+    assert _penetration(s.robot_pos[0], d, s, arena) <= 1e-9
+    np.testing.assert_allclose(s.robot_pos[0, 0], (d, d), atol=1e-9)  # in the pocket
+    np.testing.assert_array_equal(s.robot_pos[0, 1], starts[1])  # back at its start
+
+
+def test_five_robots_driven_into_a_corner_by_an_obstacle():
+    """Five robots driven at the corner (0, 0) in one step, where an obstacle on the wall
+    y = 0 leaves a pocket: the separation rounds alone left two robots on the same point (0.6 m
+    inside each other). Now no pair is closer than 2d and none is in an obstacle or a wall;
+    the robots that go back keep exactly their starts, and a robot keeps the pocket."""
+    from hunting_env.core.world import step_world
+
+    arena = (0.0, 0.0, 10.0, 10.0)
+    cfg = make_config(scenario="random", n_robots=5, n_obstacles=0, arena=arena,
+                      robot_speed=50.0)
+    d = cfg.robot_radius
+    starts = np.array([(0.43, 1.24), (2.34, 2.14), (0.95, 2.36), (3.27, 2.14), (3.66, 1.46)])
+    s = _world(starts, [(1.67, 0.73, 0.94)])
+    step_world(s, -100.0 * s.robot_pos.copy(), np.zeros(1), np.zeros(1), cfg)
+    pos = s.robot_pos[0]
+    assert _closest_pair(pos) >= 2 * d - 1e-9
+    assert _penetration(pos, d, s, arena) <= 1e-9
+    back = (pos == starts).all(axis=1)
+    assert back.any() and not back.all()
+    assert (np.linalg.norm(pos[~back], axis=1) < 1.0).any()  # one in the corner's pocket
+
+
+def test_events_of_a_jam_step_are_those_of_where_the_robots_end():
+    """The pocket jam through the events: the robot sent back is measured at its start (range
+    to the prey, contact flags), and a step that leaves it there starts no contact. Its swept
+    path, which touched the obstacle, is the motion the step's onsets are found on."""
+    from hunting_env.core.events import update_formation, update_metrics
+    from hunting_env.core.state import Metrics
+    from hunting_env.core.world import step_world
+
+    arena = (0.0, 0.0, 10.0, 10.0)
+    cfg = make_config(scenario="random", n_robots=2, n_obstacles=0, arena=arena,
+                      robot_speed=50.0)
+    d = cfg.robot_radius
+    s = _world(_POCKET_STARTS, [_POCKET], prey_pos=(6.0, 6.0))
+    m = Metrics.fresh(1, 2, 1)
+    before = update_formation(s, cfg)
+    paths = step_world(s, -100.0 * s.robot_pos.copy(), np.zeros(1), np.zeros(1), cfg)
+    ev = update_metrics(s, m, paths, before, cfg)
+    np.testing.assert_array_equal(s.robot_pos[0, 1], _POCKET_STARTS[1])
+    np.testing.assert_allclose(ev.range_after[0],
+                               np.linalg.norm(s.robot_pos[0] - s.prey_pos[0], axis=1), rtol=0,
+                               atol=1e-12)
+    assert ev.obstacle_onsets[0].tolist() == [1, 1]  # both paths crossed the obstacle
+    gap = np.linalg.norm(s.robot_pos[0] - _POCKET[:2], axis=1) - _POCKET[2] - d
+    assert m.obstacle_contact[0, :, 0].tolist() == (gap <= 1e-9).tolist() == [False, False]
+    assert not m.robot_contact[0].any()
+    ev = update_metrics(s, m, step_world(s, np.zeros((1, 2, 2)), np.zeros(1), np.zeros(1), cfg),
+                        ev.range_after, cfg)
+    assert ev.robot_onsets[0].tolist() == ev.obstacle_onsets[0].tolist() == [0, 0]
+
+
+@settings(max_examples=150, deadline=None)
+@given(n=st.integers(2, 10), seed=st.integers(0, 2**32 - 1), speed=st.floats(1.0, 100.0),
+       pockets=st.integers(0, 3), steps=st.integers(1, 4))
+def test_random_jams_leave_no_body_inside_another(n, seed, speed, pockets, steps):
+    """Property: n robots at random valid starts in a 6 m arena with obstacles on its walls
+    and corners (pockets), all driven at one random point at up to 100 m/s (30 m per step) for
+    a few steps: after every step no robot is inside an obstacle, a wall or another robot
+    (beyond 1e-9 m)."""
+    from hunting_env.core.world import step_world
+
+    rng = np.random.default_rng(seed)
+    arena = (0.0, 0.0, 6.0, 6.0)
+    cfg = make_config(scenario="random", n_robots=n, n_obstacles=0, arena=arena,
+                      robot_speed=speed, formation_radius=1.0)  # l0 < side / 4
+    d = cfg.robot_radius
+    corners = rng.choice([0.0, 6.0], (pockets, 2))
+    obstacles = [(*(c + np.sign(3.0 - c) * rng.uniform(0.3, 1.5, 2)), rng.uniform(0.4, 1.2))
+                 for c in corners]
+    s = _world(np.zeros((n, 2)), obstacles)
+    for _ in range(1000):  # valid starts (rejection sampling)
+        pos = rng.uniform(d, 6.0 - d, (n, 2))
+        if _penetration(pos, d, s, arena) < 0 and _closest_pair(pos) > 2 * d:
+            break
+    else:
+        pytest.skip("no valid start drawn")
+    s.robot_pos[0] = pos
+    target = rng.uniform(0.0, 6.0, 2)
+    for _ in range(steps):
+        step_world(s, 1e3 * (target - s.robot_pos), np.zeros(1), np.zeros(1), cfg)
+        assert _penetration(s.robot_pos[0], d, s, arena) <= 1e-9
+        assert _closest_pair(s.robot_pos[0]) >= 2 * d - 1e-9
 
 
 def test_where_free_space_is_empty_a_body_keeps_its_start():

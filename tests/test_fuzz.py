@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, Phase, given, reject, settings
+from hypothesis import HealthCheck, Phase, example, given, reject, settings
 from hypothesis import strategies as st
 
 from hunting_env import hunting_v1
@@ -336,34 +336,53 @@ def test_one_scripted_robot_runs(avoidance: str) -> None:
     assert truncated or terminated
 
 
-_ROBOT_PAIRS_XFAIL = pytest.mark.xfail(
-    reason="robot pairs in a jam: the pairwise separation rounds may leave a pair slightly "
-           "closer than 2d (no robot ever ends inside an obstacle or outside the arena)",
-    strict=False)
+# A jam that the separation rounds alone left 0.1 mm deep (this test found it with
+# HUNTING_FUZZ_SCALE=8 before the jam fallback): the paper's controller, without avoidance, at
+# 406 m/s and 8.4 s steps presses the robots against the arena's walls.
+_JAM = {"robot_speed": 406.3436522674416, "formation_radius": 532.073901724058,
+        "formation_exit_factor": 66.6664579937379, "dt": 8.42913894103877,
+        "arena": (-1085.477602871136,) * 2 + (1085.477602871136,) * 2, "capture": "contact",
+        "robot_action": "residual",
+        "controller": GuidanceParams(alphas=(2.225073858507e-311, 1.1219835639977174),
+                                     avoidance="none", obstacle_range=974.8428066494761,
+                                     avoid_range=734.1090834929843,
+                                     velocity_range=2.7168441802721753e-42,
+                                     formation_gain_radial=0.99999,
+                                     formation_gain_angular=47.71530829357241)}
 
 
-@pytest.mark.parametrize("bodies", ["obstacles", pytest.param("robots", marks=_ROBOT_PAIRS_XFAIL)])
-@_budget(25, phases=[Phase.explicit, Phase.generate])
+@_budget(50, phases=[Phase.explicit, Phase.generate])
+@example(cfg=make_config(**_JAM), seed=730, action_seed=272, scale=5.960464477539063e-08)
 @given(cfg=valid_configs(), seed=st.integers(0, 2**32), action_seed=st.integers(0, 2**32),
        scale=actions)
-def test_no_body_ends_a_step_inside_another(bodies: str, cfg: HuntingConfig, seed: int,
-                                            action_seed: int, scale: float) -> None:
-    """No robot or prey inside an obstacle (``bodies="obstacles"``), and no robot inside another
-    beyond rounding (1e-9 m, ``bodies="robots"``), after reset and after every step."""
+def test_no_body_ends_a_step_inside_another(cfg: HuntingConfig, seed: int, action_seed: int,
+                                            scale: float) -> None:
+    """After reset and after every step, beyond rounding (1e-9 m): no robot inside another, no
+    robot or prey inside an obstacle or beyond a wall. Robots are not kept out of the prey:
+    touching it is the capture event (``_kernels._resolve_world``), so a robot that ends a step
+    inside the prey's disc must have touched it — the episode's contact is recorded."""
     env = hunting_v1.parallel_env(cfg, prey="agent")
     _reset(env, seed)
     rng = np.random.default_rng(action_seed)
     tol, d, rp = 1e-9, cfg.robot_radius, cfg.prey_radius
     while True:
-        s = env.sim.state
+        s, m = env.sim.state, env.sim.metrics
         pair = np.linalg.norm(s.robot_pos[0, :, None] - s.robot_pos[0, None], axis=-1)
         pair[np.diag_indices(cfg.n_robots)] = np.inf
-        if bodies == "robots":
-            assert pair.min() >= 2 * d - tol, f"robots {2 * d - pair.min():.3g} m inside each other"
+        assert pair.min() >= 2 * d - tol, f"robots {2 * d - pair.min():.3g} m inside each other"
         gap = np.linalg.norm(s.robot_pos[0, :, None] - s.obstacle_pos[0, None], axis=-1)
         assert (gap - s.obstacle_radius[0] - d >= -tol).all(), "a robot inside an obstacle"
         pgap = np.linalg.norm(s.prey_pos[0, None] - s.obstacle_pos[0], axis=-1)
         assert (pgap - s.obstacle_radius[0] - rp >= -tol).all(), "the prey inside an obstacle"
+        if cfg.arena is not None:
+            lo, hi = np.array(cfg.arena[:2]), np.array(cfg.arena[2:])
+            assert ((s.robot_pos[0] >= lo + d - tol) & (s.robot_pos[0] <= hi - d + tol)).all(), (
+                "a robot beyond a wall")
+            assert ((s.prey_pos[0] >= lo + rp - tol) & (s.prey_pos[0] <= hi - rp + tol)).all(), (
+                "the prey beyond a wall")
+        inside = np.linalg.norm(s.robot_pos[0] - s.prey_pos[0], axis=-1) < d + rp - tol
+        if inside.any():
+            assert m.time_to_contact[0] <= s.time[0], "a robot inside the prey, no contact"
         if not env.agents:
             break
         env.step({a: scale * rng.uniform(-1, 1, 2) for a in env.agents})
