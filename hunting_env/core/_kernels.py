@@ -38,7 +38,7 @@ RESOLVE_TOL = 1e-9
 of robots closer than 2d minus this (m; given a step that started so)."""
 RESOLVE_ROUNDS = 32
 """Rounds of (robot pairs apart, then every robot into free space) at most per step."""
-RESOLVE_JAM_ROUNDS = 224
+RESOLVE_JAM_ROUNDS = 96
 """More rounds at most where the RESOLVE_ROUNDS left a violation (a jam), before robots go back
 to their starts (the jams of the recorded trajectories, tests/data, settle within 115 rounds in
 all: none goes back)."""
