@@ -8,7 +8,8 @@
   actions (extreme finite ones included: 1e300, whose norm overflows) run whole episodes
   through the PettingZoo, Gymnasium and Gymnasium-vector views: observations, rewards and infos
   stay finite, every observation lies in its declared space (dtype and shape included), and
-  every episode ends by max_cycles.
+  every episode ends by max_cycles; after reset and every step no robot is inside another
+  robot, an obstacle or a wall and the prey inside no obstacle or wall (1e-9 m).
 
 Bounded: ``max_examples`` per test and short episodes, so the file runs in well under a minute
 on 2 cores; ``HUNTING_FUZZ_SCALE=20`` multiplies the examples for a deeper local run. Where a
