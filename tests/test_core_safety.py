@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given, reject, settings
 from hypothesis import strategies as st
 
 from hunting_env.core.config import PREY_MODELS, make_config
@@ -306,7 +306,7 @@ def test_random_jams_leave_no_body_inside_another(n, seed, speed, pockets, steps
         if _penetration(pos, d, s, arena) < 0 and _closest_pair(pos) > 2 * d:
             break
     else:
-        pytest.skip("no valid start drawn")
+        reject()  # crowded: no valid start drawn (this example only)
     s.robot_pos[0] = pos
     target = rng.uniform(0.0, 6.0, 2)
     for _ in range(steps):
