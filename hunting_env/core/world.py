@@ -5,7 +5,9 @@ exponential speed response are integrated in closed form; the prey's turn-rate-l
 change is integrated exactly as a circular arc; only a finite heading gain needs sub-steps.
 The step also returns the swept paths (the bodies at the sub-step boundaries), on which
 ``events.update_metrics`` finds every event at its exact time within the step. Contacts are
-resolved at the step's end: no body ends inside an obstacle or outside the arena. The loops
+resolved at the step's end: no body ends inside an obstacle or outside the arena, and no robot
+inside another (a jam that does not settle sends robots back to their step-start positions;
+robots do not stop at the prey: touching it is the capture contact). The loops
 themselves are compiled (``_kernels.step_physics``).
 """
 
