@@ -124,6 +124,7 @@ def test_args_parse_types_flags_and_repeated_config() -> None:
     (selfplay.SelfPlayArgs, {"rounds": 0}, ["--rounds", ">= 1"]),
     (selfplay.SelfPlayArgs, {"robots_start": "none.zip"}, ["--robots-start", ".zip"]),
     (selfplay.SelfPlayArgs, {"prey": "wolf"}, ["--prey", "apollonius"]),
+    (selfplay.SelfPlayArgs, {"prey_refs": ("wolf",)}, ["--prey-refs", "straight"]),
     (prey.PreyArgs, {"lr_schedule": "cosine"}, ["--lr-schedule", "linear"]),
 ])
 def test_bad_arguments_raise_clear_errors(cls: type, kwargs: dict, names: list[str]) -> None:
@@ -398,9 +399,14 @@ def test_selfplay_rounds_and_resume(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     out = selfplay.train(selfplay.SelfPlayArgs(**kwargs))
     run = Path(out["run_dir"])
     assert out["interrupted"] and [r["round"] for r in out["rounds"]] == [0]
-    # round 1's robots start from round 0's (weights; steps from 0)
-    assert _record(run / "round1_predators")["args"]["init"].endswith("round0_predators/last.zip")
-    assert _record(run / "round1_predators")["args"]["prey"].endswith("round0_prey/last.zip")
+    # round 1's robots start from round 0's frozen model (best.zip: weights; steps from 0) and
+    # face the pool: the scripted references and round 0's prey
+    rec = _record(run / "round1_predators")["args"]
+    assert rec["init"].endswith("round0_predators/best.zip")
+    assert rec["prey_pool"] == ["apollonius", "straight", str(run / "round0_prey" / "best.zip")]
+    assert _record(run / "round0_predators")["args"]["prey_pool"] == ["apollonius", "straight"]
+    assert _record(run / "round0_prey")["args"]["robot_pool"] == [
+        "paper", str(run / "round0_predators" / "best.zip")]
     round0 = (run / "round0_prey" / "last.zip").stat().st_mtime_ns
 
     out = selfplay.train(selfplay.SelfPlayArgs(**{**kwargs, "resume": str(run)}))
@@ -409,12 +415,79 @@ def test_selfplay_rounds_and_resume(tmp_path: Path, monkeypatch: pytest.MonkeyPa
     assert calls == ["round0_predators", "round1_predators", "round1_predators"]
     assert _record(run / "round1_predators")["args"]["resume"]  # the interrupted side resumed
     assert (run / "round0_prey" / "last.zip").stat().st_mtime_ns == round0  # finished: kept
+    # the pools grow by one frozen policy of the other side per round
+    assert [len(r["prey_pool"]) for r in rows] == [2, 3]
+    assert [len(r["robot_pool"]) for r in rows] == [2, 3]
+    assert rows[1]["robot_pool"][1] == rows[0]["robots"]
     for key in selfplay.MATCHUPS:
         assert 0.0 <= rows[-1][key]["enclosure_rate"] <= 1.0
     assert (run / "selfplay.png").stat().st_size > 1000
     # whole rollouts: 2 worlds × 32 steps for the prey, × 4 robots for the predators
     assert _steps(run / "round1_prey" / "last.zip") == 128
     assert _steps(run / "round1_predators" / "last.zip") == 256
+
+    # the cross-play matrix: every robot side against every prey side, on the same episodes
+    matrix = json.loads((run / "crossplay.json").read_text())
+    assert matrix["robots"] == ["paper", "round0", "round1"]
+    assert matrix["prey"] == ["apollonius", "straight", "round0", "round1"]
+    assert len(matrix["cells"]) == 12
+    for metric in ("enclosure_rate", "censored_time_to_enclose"):
+        grid = np.array(matrix[metric])
+        assert grid.shape == (3, 4) and np.isfinite(grid).all()
+    assert rows[1]["paper_vs_prey"] == matrix["cells"]["paper vs round1"]
+    assert set(matrix["not_worse"]["robots"]) == {"apollonius", "straight"}
+    assert matrix["not_worse"]["prey"]["paper"]["from"] == "round0"
+    assert isinstance(matrix["not_worse"]["ok"], bool)
+
+
+def test_selfplay_without_pool_faces_the_latest_and_starts_in_the_matrix(tmp_path: Path) -> None:
+    first = selfplay.train(selfplay.SelfPlayArgs(**{**_kwargs(tmp_path), "name": "a",
+                                                     "rounds": 1, "total_timesteps": 64,
+                                                     "eval_freq": 0, "plot": False}))
+    r0 = first["rounds"][0]
+    out = selfplay.train(selfplay.SelfPlayArgs(
+        **{**_kwargs(tmp_path), "name": "b", "rounds": 1, "total_timesteps": 64, "eval_freq": 0,
+           "pool": False, "freeze": "last", "prey_refs": (), "robots_start": r0["robots"],
+           "prey_start": r0["prey"], "plot": False}))
+    run = Path(out["run_dir"])
+    rec = _record(run / "round0_predators")["args"]
+    assert rec["prey"] == r0["prey"] and "prey_pool" not in rec  # the plain trainer
+    assert _record(run / "round0_prey")["args"]["predators"] == str(
+        run / "round0_predators" / "last.zip")
+    assert out["rounds"][0]["prey"].endswith("round0_prey/last.zip")
+    matrix = out["crossplay"]
+    assert matrix["robots"] == ["paper", "start", "round0"]
+    assert matrix["prey"] == ["apollonius", "start", "round0"]
+    assert matrix["not_worse"]["prey"]["paper"]["from"] == "start"
+    assert matrix["cells"]["start vs round0"]["episodes"] == 2
+
+
+def test_opponent_pool_splits_worlds_among_its_members() -> None:
+    from hunting_env.baselines.controllers import DeviatedPursuit, ScriptedPrey
+    from hunting_env.baselines.evaluate import run_episodes
+
+    cfg = HuntingConfig(scenario="random", max_cycles=60)
+    # two copies of the paper's controller, each on half the worlds: the built-in robots bit
+    # for bit (each member keeps its own memory; robot i of a world gets its own α)
+    pool = selfplay.OpponentPool([DeviatedPursuit(cfg), DeviatedPursuit(cfg)], cfg.n_robots)
+    ours = run_episodes(cfg, 5, 3, robot_policy=pool).records
+    built_in = run_episodes(cfg, 5, 3).records
+    for a, b in zip(ours, built_in, strict=True):
+        assert a["time_to_enclose"] == b["time_to_enclose"] or (
+            np.isnan(a["time_to_enclose"]) and np.isnan(b["time_to_enclose"]))
+        assert a["path_length"] == b["path_length"]
+    # routing: world b to member b mod 3, each member's action on its own rows
+    prey_pool = selfplay.OpponentPool([ScriptedPrey("straight", cfg), ScriptedPrey("gap", cfg),
+                                       ScriptedPrey("apollonius", cfg)], 1)
+    assert prey_pool.member_of_rows(7).tolist() == [0, 1, 2, 0, 1, 2, 0]
+    obs = np.random.default_rng(0).uniform(-1, 1, (7, PREY_D)).astype(np.float32)
+    action, state = prey_pool.predict(obs)
+    assert len(state) == 3 and action.shape == (7, 2)
+    for k, member in enumerate(prey_pool.members):
+        alone, _ = member.predict(obs[k::3])
+        np.testing.assert_array_equal(action[k::3], alone)
+    with pytest.raises(ValueError, match="whole worlds"):
+        pool.predict(np.zeros((6, ROBOT_D), dtype=np.float32))
 
 
 # -- shipped policies --------------------------------------------------------------------------

@@ -103,6 +103,10 @@ class PreyArgs(TrainArgs):
     def default_name(self) -> str:
         return f"prey_{self.algo}_seed{self.seed}"
 
+    def robot_policy(self) -> Any:
+        """The robots' predictor (None: the paper's controller runs in the core)."""
+        return load_policy(self.predators, self.device) if self.predators else None
+
 
 def make_env(args: PreyArgs, seed: int, robot_policy: Any) -> Any:
     from hunting_env.vector import PreySB3VecEnv
@@ -114,7 +118,7 @@ def make_env(args: PreyArgs, seed: int, robot_policy: Any) -> Any:
 def train(args: PreyArgs, extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """Run (or resume) one training; returns the run folder, the timing, the last and the best
     evaluation."""
-    robots = load_policy(args.predators, args.device) if args.predators else None
+    robots = args.robot_policy()
     cfg = robots_config(args.hunting_config(), robots)
     run_dir = prepare_run_dir(args, "prey", extra)
 

@@ -1,28 +1,37 @@
-"""Self-play: the robots and the prey take turns, each training against the other's latest frozen
-policy.
+"""Self-play with opponent pools (fictitious self-play): the robots and the prey take turns, each
+training against every frozen policy the other side has had so far plus fixed scripted
+references.
 
 ::
 
     hunting-env train selfplay --rounds 3 --total-timesteps 100000
-    hunting-env train selfplay --rounds 2 --total-timesteps 1000000 \\
+    hunting-env train selfplay --rounds 4 --total-timesteps 300000 \\
         --robots-start baselines/policies/predators_ppo.zip \\
         --prey-start baselines/policies/prey_ppo.zip
+    hunting-env train selfplay --no-pool ...   # the old alternation: the other side's latest
 
-Round k trains the robots for ``total_timesteps`` against the prey of round k−1 (round 0: the
-scripted ``--prey`` model, or ``--prey-start``), then the prey for ``total_timesteps`` against
-the robots just trained. Each side's model carries over from round to round: a side's run of
-round k starts from its round k−1 ``last.zip`` (``--init``: the weights, the step count from 0).
-Every side's segment is a normal run folder inside ``runs/<name>/`` (``round0_predators/``,
+Round k trains the robots for ``total_timesteps`` against the **prey pool** — the scripted
+references (``--prey`` and ``--prey-refs``: Apollonius and straight by default), the
+``--prey-start`` policy and every earlier round's frozen prey —, then the prey for
+``total_timesteps`` against the **robot pool** — the paper's controller (the config's, deviated
+pursuit with the robust rule by default), ``--robots-start`` and every round's frozen robots up
+to this round's. The training worlds are split among the pool's members, world b facing member
+``b mod len(pool)`` (:class:`OpponentPool`); the periodic evaluation that picks ``best.zip``
+faces the same mixture, so a policy that forgets an opponent scores worse. A side's frozen
+policy of a round is its ``best.zip`` (``--freeze last``: ``last.zip``); each side's run of
+round k starts from its round k−1 frozen model (``--init``: the weights, the step count from
+0). Every side's segment is a normal run folder inside ``runs/<name>/`` (``round0_predators/``,
 ``round0_prey/``, …) with its own args.json, TensorBoard logs and evaluations.
 
-After each round the three match-ups are measured on the same evaluation episodes:
-
-- ``learned_vs_learned``: this round's robots vs this round's prey,
-- ``robots_vs_scripted``: this round's robots vs the scripted ``--prey`` model,
-- ``paper_vs_prey``: the paper's controller vs this round's prey,
-
-and written to ``selfplay.json`` and plotted (enclosure rate and time to enclose per round) in
-``selfplay.png``.
+After each round the **cross-play matrix** is brought up to date (only new cells are played):
+every robot side — the paper's controller, ``start``, round 0, 1, … — against every prey side
+— the scripted references, ``start``, round 0, 1, … —, each cell ``eval_episodes`` episodes on
+the same seeds (``evaluate_matchup``), written to ``crossplay.json`` with, per side, whether its
+last round is no worse against the fixed references than where it started (``start`` when
+given, else round 0). ``selfplay.json`` keeps one row per round (its policies, pools and three
+match-ups read from the matrix: this round's robots vs this round's prey, vs the ``--prey``
+reference, and the paper's controller vs this round's prey); ``selfplay.png`` shows the matrix
+and each side against the references round by round.
 
 Ctrl-C stops the side that is training (its ``last.zip`` saved) and the rounds;
 ``--resume runs/<name>`` goes on where they stopped: finished sides are kept, the interrupted
@@ -35,7 +44,9 @@ import dataclasses
 import json
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any, ClassVar, Literal
+
+import numpy as np
 
 from hunting_env.core.config import PREY_MODELS, SCENARIOS, HuntingConfig
 
@@ -44,15 +55,131 @@ from . import prey as prey_mod
 from .args import RESUME_MAY_CHANGE, TrainArgs, check, ignored_by_prey_model, parse_train_args
 from .evaluation import evaluate_matchup, robots_config
 from .models import load_policy
-from .runs import ARGS, LAST, TIMING, prepare_run_dir, write_json
+from .runs import ARGS, BEST, LAST, TIMING, prepare_run_dir, write_json
 
 MATCHUPS = ("learned_vs_learned", "robots_vs_scripted", "paper_vs_prey")
 SIDES = ("predators", "prey")
+PAPER = "paper"
+"""The robots' fixed reference in pools and the matrix: the config's controller (the paper's)."""
+START = "start"
+"""Matrix label of --robots-start / --prey-start."""
+CROSSPLAY = "crossplay.json"
+
+
+class OpponentPool:
+    """Several opponents as one predictor: world b's rows go to member ``b mod len(members)``.
+
+    ``rows_per_world``: 1 for prey observations, n_robots for robot observation rows (robot-major
+    per world, ``row = world · N + i``, so each member sees whole worlds in order and the paper's
+    controller gives robot i its own deviation angle). Each member keeps its own state (the
+    controller's memory, a scripted prey's clock) in the tuple returned as ``state``.
+    """
+
+    robot_action = "direct"  # members are checked to be direct (not residual) robot policies
+
+    def __init__(self, members: Sequence[Any], rows_per_world: int,
+                 labels: Sequence[str] = ()) -> None:
+        if not members:
+            raise ValueError("an opponent pool needs at least one member")
+        self.members, self.rows_per_world = list(members), int(rows_per_world)
+        self.labels = list(labels) or [type(m).__name__ for m in members]
+
+    def member_of_rows(self, rows: int) -> np.ndarray:
+        """(rows,) index of the member that drives each observation row."""
+        if rows % self.rows_per_world:
+            raise ValueError(f"{rows} observation rows are not whole worlds of "
+                             f"{self.rows_per_world} rows")
+        return (np.arange(rows) // self.rows_per_world) % len(self.members)
+
+    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
+                deterministic: bool = True) -> tuple[np.ndarray, tuple[Any, ...]]:
+        obs = np.asarray(observation)
+        member = self.member_of_rows(obs.shape[0])
+        states = list(state) if state is not None else [None] * len(self.members)
+        out = np.zeros((obs.shape[0], 2), dtype=np.float32)
+        for k, policy in enumerate(self.members):
+            idx = np.flatnonzero(member == k)
+            if idx.size == 0:
+                continue
+            start = None if episode_start is None else np.asarray(episode_start)[idx]
+            action, states[k] = policy.predict(obs[idx], state=states[k], episode_start=start,
+                                               deterministic=deterministic)
+            out[idx] = np.asarray(action, dtype=np.float32).reshape(idx.size, 2)
+        return out, tuple(states)
+
+
+def _is_zip(spec: str) -> bool:
+    return spec.endswith(".zip") and Path(spec).is_file()
+
+
+def prey_member(spec: str, cfg: HuntingConfig, device: str = "cpu") -> Any:
+    """A prey pool member: a scripted model (run from the prey's observation) or a policy .zip."""
+    from hunting_env.baselines.controllers import ScriptedPrey
+
+    return ScriptedPrey(spec, cfg) if spec in PREY_MODELS else load_policy(spec, device)
+
+
+def robot_member(spec: str, cfg: HuntingConfig, device: str = "cpu") -> Any:
+    """A robot pool member: the config's controller ('paper') or a direct robot policy .zip."""
+    from hunting_env.baselines.controllers import GuidancePolicy
+
+    if spec == PAPER:
+        return GuidancePolicy(cfg, tracking=cfg.controller.tracking)
+    policy = load_policy(spec, device)
+    mode = getattr(policy, "robot_action", "direct")
+    check(mode == "direct", "robots_start", "a direct robot policy (a residual one adds to the "
+          "controller's command and cannot share a pool)", spec)
+    return policy
+
+
+@dataclasses.dataclass
+class PoolPredatorArgs(predators_mod.PredatorArgs):
+    """A predators run of self-play whose prey is a pool (world b faces prey_pool[b mod n])."""
+
+    prey_pool: tuple[str, ...] = ()
+    """The prey the worlds are split among: scripted model names or prey policy .zip files."""
+
+    def validate(self) -> None:
+        super().validate()
+        self.prey_pool = tuple(self.prey_pool)
+        for spec in self.prey_pool:
+            check(spec in PREY_MODELS or _is_zip(spec), "prey_pool",
+                  f"scripted models {PREY_MODELS} or existing prey policy .zip files", spec)
+
+    def prey_policy(self) -> Any:
+        if not self.prey_pool:
+            return super().prey_policy()
+        cfg = self.hunting_config()
+        return OpponentPool([prey_member(s, cfg, self.device) for s in self.prey_pool], 1,
+                            self.prey_pool)
+
+
+@dataclasses.dataclass
+class PoolPreyArgs(prey_mod.PreyArgs):
+    """A prey run of self-play whose robots are a pool (world b faces robot_pool[b mod n])."""
+
+    robot_pool: tuple[str, ...] = ()
+    """The robots the worlds are split among: 'paper' (the config's controller) or robot .zip."""
+
+    def validate(self) -> None:
+        super().validate()
+        self.robot_pool = tuple(self.robot_pool)
+        for spec in self.robot_pool:
+            check(spec == PAPER or _is_zip(spec), "robot_pool",
+                  f"{PAPER!r} or existing robot policy .zip files", spec)
+
+    def robot_policy(self) -> Any:
+        if not self.robot_pool:
+            return super().robot_policy()
+        cfg = self.hunting_config()
+        return OpponentPool([robot_member(s, cfg, self.device) for s in self.robot_pool],
+                            cfg.n_robots, self.robot_pool)
 
 
 @dataclasses.dataclass
 class SelfPlayArgs(TrainArgs):
-    """Alternate training of robots and prey, each against the other's latest frozen policy."""
+    """Alternate training of robots and prey, each against a pool of the other's past policies
+    and fixed references (or, --no-pool, the other's latest policy)."""
 
     resume_may_change: ClassVar[frozenset[str]] = RESUME_MAY_CHANGE | {"rounds", "plot"}
 
@@ -61,13 +188,19 @@ class SelfPlayArgs(TrainArgs):
     rounds: int = 3
     """Rounds; each trains the robots, then the prey."""
     prey: str = "apollonius"
-    """Scripted prey the robots face in round 0 (and the scripted reference every round)."""
+    """Scripted prey: the first fixed reference (in the robots' pool and the matrix)."""
+    prey_refs: tuple[str, ...] = ("straight",)
+    """More scripted prey references for the robots' pool and the cross-play matrix."""
+    pool: bool = True
+    """Train against the pool (references + all earlier frozen policies); off = the latest."""
+    freeze: Literal["best", "last"] = "best"
+    """Which model of a side's round is frozen into the pool and carried on: best.zip or last."""
     scenario: str = "random"
     """Scenario: 'random' (seeded placements, 2 obstacles), 'chase' or 'paper'."""
     robots_start: str = ""
     """Robot policy .zip to start from (e.g. baselines/policies/predators_ppo.zip); empty = new."""
     prey_start: str = ""
-    """Prey policy .zip to start from, which round 0's robots face; empty = the scripted --prey."""
+    """Prey policy .zip to start from (in the robots' pool from round 0); empty = new."""
     plot: bool = True
     """Save selfplay.png (needs matplotlib)."""
 
@@ -75,13 +208,16 @@ class SelfPlayArgs(TrainArgs):
         # before the base class builds the HuntingConfig, so the error names --scenario
         check(self.scenario in SCENARIOS, "scenario", f"one of {SCENARIOS}", self.scenario)
         check(self.prey in PREY_MODELS, "prey", f"one of {PREY_MODELS}", self.prey)
+        self.prey_refs = tuple(self.prey_refs)
+        for ref in self.prey_refs:
+            check(ref in PREY_MODELS, "prey_refs", f"scripted models from {PREY_MODELS}", ref)
+        check(self.freeze in ("best", "last"), "freeze", "'best' or 'last'", self.freeze)
         super().validate()
         check(isinstance(self.rounds, int) and self.rounds >= 1, "rounds", "an integer >= 1",
               self.rounds)
         for name in ("robots_start", "prey_start"):
             v = getattr(self, name)
-            check(not v or (v.endswith(".zip") and Path(v).is_file()), name,
-                  "empty or an existing SB3 .zip", v)
+            check(not v or _is_zip(v), name, "empty or an existing SB3 .zip", v)
         check(not self.export, "export", "empty for selfplay (each round has its own folder)",
               self.export)
         check(not self.init, "init", "empty for selfplay (--robots-start, --prey-start)",
@@ -106,11 +242,17 @@ class SelfPlayArgs(TrainArgs):
     def ignored_config(self) -> dict[str, str]:
         out = super().ignored_config()
         out["prey"] = "set it with --prey"
-        out.update(ignored_by_prey_model(self.prey))
+        # the prey-model fields that no scripted reference reads
+        ignored = [ignored_by_prey_model(ref) for ref in self.references()]
+        out.update({k: why for k, why in ignored[0].items() if all(k in i for i in ignored)})
         return out
 
     def default_name(self) -> str:
         return f"selfplay_{self.algo}_seed{self.seed}"
+
+    def references(self) -> list[str]:
+        """The scripted prey references, --prey first, without repeats."""
+        return list(dict.fromkeys((self.prey, *self.prey_refs)))
 
 
 def _side_args(cls: type, args: SelfPlayArgs, name: str, init: str, **extra: Any) -> Any:
@@ -132,57 +274,180 @@ def _finished(run_dir: Path) -> bool:
     return path.is_file() and not json.loads(path.read_text()).get("interrupted", True)
 
 
+def _frozen(folder: Path, freeze: str) -> str:
+    """The model of a finished side's run that goes into the pool: best.zip (when evaluated)
+    or last.zip."""
+    best = folder / BEST
+    return str(best if freeze == "best" and best.is_file() else folder / LAST)
+
+
 def _side(module: Any, cls: type, args: SelfPlayArgs, name: str, init: str,
           **extra: Any) -> tuple[str, dict[str, Any] | None]:
-    """Train (or resume, or reuse when finished) one side's run of a round; returns its
-    last.zip and its output (None when reused)."""
+    """Train (or resume, or reuse when finished) one side's run of a round; returns its frozen
+    model and its output (None when reused)."""
     folder = args.run_dir() / name
     if args.resume and _finished(folder):
-        return str(folder / LAST), None
+        return _frozen(folder, args.freeze), None
     out = module.train(_side_args(cls, args, name, init, **extra))
-    return str(folder / LAST), out
+    return _frozen(folder, args.freeze), out
+
+
+def _predators_run(args: SelfPlayArgs, k: int, init: str, pool: list[str]) -> Any:
+    if len(pool) == 1:
+        return _side(predators_mod, predators_mod.PredatorArgs, args, f"round{k}_predators",
+                     init, prey=pool[0])
+    return _side(predators_mod, PoolPredatorArgs, args, f"round{k}_predators", init,
+                 prey=args.prey, prey_pool=tuple(pool))
+
+
+def _prey_run(args: SelfPlayArgs, k: int, init: str, pool: list[str]) -> Any:
+    if len(pool) == 1:
+        return _side(prey_mod, prey_mod.PreyArgs, args, f"round{k}_prey", init,
+                     predators="" if pool[0] == PAPER else pool[0])
+    return _side(prey_mod, PoolPreyArgs, args, f"round{k}_prey", init, robot_pool=tuple(pool))
+
+
+def _interrupted(out: dict[str, Any] | None) -> bool:
+    return out is not None and bool(out["timing"]["interrupted"])
 
 
 def train(args: SelfPlayArgs, extra: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Run (or resume) all rounds; returns the per-round metrics (also in selfplay.json) and
-    ``interrupted`` (Ctrl-C stopped a side)."""
+    """Run (or resume) all rounds; returns the per-round rows (also in selfplay.json), the
+    cross-play matrix (crossplay.json) and ``interrupted`` (Ctrl-C stopped a side)."""
     run_dir = prepare_run_dir(args, "selfplay", extra)
-    cfg = args.hunting_config()
     path = run_dir / "selfplay.json"
     history: list[dict[str, Any]] = json.loads(path.read_text()) if (
         args.resume and path.is_file()) else []
     prey_zip, robots_zip = args.prey_start, args.robots_start
     if history:
         prey_zip, robots_zip = history[-1]["prey"], history[-1]["robots"]
+    start_prey = [args.prey_start] if args.prey_start else []
+    start_robots = [args.robots_start] if args.robots_start else []
     interrupted = False
+    matrix = load_matrix(run_dir) if args.resume else None
     for k in range(len(history), args.rounds):
-        # robots first: round 0 hunts the scripted prey, later rounds the latest learned prey
-        robots_zip, out = _side(predators_mod, predators_mod.PredatorArgs, args,
-                                f"round{k}_predators", robots_zip, prey=prey_zip or args.prey)
-        if out is not None and out["timing"]["interrupted"]:
+        if args.pool:
+            prey_pool = [*args.references(), *start_prey, *(h["prey"] for h in history)]
+        else:  # round 0 hunts --prey-start, else the scripted --prey
+            prey_pool = [prey_zip or args.prey]
+        robots_zip, out = _predators_run(args, k, robots_zip, prey_pool)
+        if _interrupted(out):
             interrupted = True
             break
-        prey_zip, out = _side(prey_mod, prey_mod.PreyArgs, args, f"round{k}_prey", prey_zip,
-                              predators=robots_zip)
-        if out is not None and out["timing"]["interrupted"]:
+        if args.pool:
+            robot_pool = [PAPER, *start_robots, *(h["robots"] for h in history), robots_zip]
+        else:
+            robot_pool = [robots_zip]
+        prey_zip, out = _prey_run(args, k, prey_zip, robot_pool)
+        if _interrupted(out):
             interrupted = True
             break
-        robots, prey = load_policy(robots_zip, args.device), load_policy(prey_zip, args.device)
-        row: dict[str, Any] = {"round": k, "robots": robots_zip, "prey": prey_zip}
-        rcfg = robots_config(cfg, robots)
-        row["learned_vs_learned"] = evaluate_matchup(rcfg, args.eval_episodes, args.eval_seed,
-                                                     robot_policy=robots, prey_policy=prey)
-        row["robots_vs_scripted"] = evaluate_matchup(rcfg, args.eval_episodes, args.eval_seed,
-                                                     robot_policy=robots)
-        row["paper_vs_prey"] = evaluate_matchup(cfg, args.eval_episodes, args.eval_seed,
-                                                prey_policy=prey)
+        row: dict[str, Any] = {"round": k, "robots": robots_zip, "prey": prey_zip,
+                               "prey_pool": prey_pool, "robot_pool": robot_pool}
         history.append(row)
+        matrix = update_matrix(args, history, matrix)
+        write_json(run_dir / CROSSPLAY, matrix)
+        label = f"round{k}"
+        row["learned_vs_learned"] = matrix["cells"][cell_key(label, label)]
+        row["robots_vs_scripted"] = matrix["cells"][cell_key(label, args.prey)]
+        row["paper_vs_prey"] = matrix["cells"][cell_key(PAPER, label)]
         write_json(path, history)
         if args.verbose:
             print(json.dumps(row, indent=1, default=str))
-    if args.plot and history:
-        plot_rounds(history, run_dir / "selfplay.png", args.prey)
-    return {"run_dir": str(run_dir), "rounds": history, "interrupted": interrupted}
+    if args.plot and history and matrix is not None:
+        plot_selfplay(matrix, run_dir / "selfplay.png")
+    return {"run_dir": str(run_dir), "rounds": history, "crossplay": matrix,
+            "interrupted": interrupted}
+
+
+# -- the cross-play matrix ---------------------------------------------------------------------
+def cell_key(robots: str, prey: str) -> str:
+    return f"{robots} vs {prey}"
+
+
+def load_matrix(run_dir: Path) -> dict[str, Any] | None:
+    path = run_dir / CROSSPLAY
+    return json.loads(path.read_text()) if path.is_file() else None
+
+
+def matrix_sides(args: SelfPlayArgs, history: Sequence[dict[str, Any]]
+                 ) -> tuple[dict[str, str], dict[str, str]]:
+    """({robot label: spec}, {prey label: spec}) of the matrix: the references, start, rounds."""
+    robots: dict[str, str] = {PAPER: PAPER}
+    prey: dict[str, str] = {ref: ref for ref in args.references()}
+    if args.robots_start:
+        robots[START] = args.robots_start
+    if args.prey_start:
+        prey[START] = args.prey_start
+    for h in history:
+        robots[f"round{h['round']}"] = h["robots"]
+        prey[f"round{h['round']}"] = h["prey"]
+    return robots, prey
+
+
+def play_cell(args: SelfPlayArgs, robots: str, prey: str) -> dict[str, float]:
+    """One cell: robot side ``robots`` ('paper' or a .zip) vs prey side ``prey`` (a scripted
+    model or a .zip), ``eval_episodes`` episodes from ``eval_seed``."""
+    cfg = args.hunting_config()
+    robot_policy = None if robots == PAPER else load_policy(robots, args.device)
+    prey_policy = None
+    if prey in PREY_MODELS:
+        cfg = cfg.replace(prey=prey)
+    else:
+        prey_policy = load_policy(prey, args.device)
+    return evaluate_matchup(robots_config(cfg, robot_policy), args.eval_episodes, args.eval_seed,
+                            robot_policy=robot_policy, prey_policy=prey_policy)
+
+
+def update_matrix(args: SelfPlayArgs, history: Sequence[dict[str, Any]],
+                  matrix: dict[str, Any] | None) -> dict[str, Any]:
+    """The matrix for ``history`` (robots × prey), playing only the cells ``matrix`` lacks; with
+    the enclosure rate and the survival (censored time to enclose, s) as grids and the check
+    that each side's last round is no worse against the fixed references than its start."""
+    robots, prey = matrix_sides(args, history)
+    cells: dict[str, Any] = dict(matrix["cells"]) if matrix else {}
+    for r_label, r_spec in robots.items():
+        for p_label, p_spec in prey.items():
+            key = cell_key(r_label, p_label)
+            if key not in cells:
+                cells[key] = play_cell(args, r_spec, p_spec)
+    out: dict[str, Any] = {"robots": list(robots), "prey": list(prey),
+                           "paths": {"robots": robots, "prey": prey},
+                           "episodes": args.eval_episodes, "eval_seed": args.eval_seed,
+                           "cells": cells}
+    for metric in ("enclosure_rate", "censored_time_to_enclose"):
+        out[metric] = [[float(cells[cell_key(r, p)][metric]) for p in prey] for r in robots]
+    out["not_worse"] = not_worse(out, args.references())
+    return out
+
+
+def not_worse(matrix: dict[str, Any], references: Sequence[str]) -> dict[str, Any]:
+    """Each side's last round against the fixed references vs where it started (``start``,
+    else round 0): the robots must enclose each reference prey at least as often and as fast
+    (survival, s, no longer); the prey must survive the paper's controller at least as long."""
+    cells = matrix["cells"]
+    rounds = [r for r in matrix["robots"] if r.startswith("round")]
+    if not rounds:
+        return {}
+    last = rounds[-1]
+    first_r = START if START in matrix["robots"] else rounds[0]
+    first_p = START if START in matrix["prey"] else rounds[0]
+    robots = {}
+    for ref in references:
+        a, b = cells[cell_key(first_r, ref)], cells[cell_key(last, ref)]
+        robots[ref] = {"from": first_r, "to": last,
+                       "enclosure_rate": [a["enclosure_rate"], b["enclosure_rate"]],
+                       "survival_s": [a["censored_time_to_enclose"],
+                                      b["censored_time_to_enclose"]],
+                       "ok": b["enclosure_rate"] >= a["enclosure_rate"]
+                       and b["censored_time_to_enclose"] <= a["censored_time_to_enclose"]}
+    a, b = cells[cell_key(PAPER, first_p)], cells[cell_key(PAPER, last)]
+    prey = {PAPER: {"from": first_p, "to": last,
+                    "enclosure_rate": [a["enclosure_rate"], b["enclosure_rate"]],
+                    "survival_s": [a["censored_time_to_enclose"], b["censored_time_to_enclose"]],
+                    "ok": b["censored_time_to_enclose"] >= a["censored_time_to_enclose"]}}
+    return {"robots": robots, "prey": prey,
+            "ok": all(v["ok"] for v in robots.values()) and prey[PAPER]["ok"]}
 
 
 def matchup_labels(prey_name: str) -> dict[str, str]:
@@ -191,28 +456,49 @@ def matchup_labels(prey_name: str) -> dict[str, str]:
             "paper_vs_prey": "paper controller vs learned prey"}
 
 
-def plot_rounds(history: list[dict[str, Any]], path: Path, prey_name: str) -> None:
-    """Enclosure rate and time to enclose per round for each match-up."""
+def plot_selfplay(matrix: dict[str, Any], path: Path) -> None:
+    """Left: the cross-play matrix (prey survival, s; enclosure rate in each cell). Right: each
+    round's robots against the scripted references and each round's prey against the paper's
+    controller (survival, s), with start (if any) at x = −1."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    labels = matchup_labels(prey_name)
-    rounds = [h["round"] for h in history]
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
-    for key in MATCHUPS:
-        ax1.plot(rounds, [h[key]["enclosure_rate"] for h in history], "o-", label=labels[key])
-        ax2.plot(rounds, [h[key]["censored_time_to_enclose"] for h in history], "o-",
-                 label=labels[key])
-    ax1.set(xlabel="round", ylabel="enclosure rate", ylim=(-0.05, 1.05),
-            title="Enclosure rate within max_cycles")
-    ax2.set(xlabel="round", ylabel="time to enclose (s; never = episode length)",
-            title="Time to enclose")
-    for ax in (ax1, ax2):
-        ax.set_xticks(rounds)
-        ax.grid(alpha=0.3)
-    ax1.legend(fontsize=8)
+    robots, prey = matrix["robots"], matrix["prey"]
+    surv = np.array(matrix["censored_time_to_enclose"], dtype=float)
+    rate = np.array(matrix["enclosure_rate"], dtype=float)
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 4.8), constrained_layout=True,
+                                   gridspec_kw={"width_ratios": [1.2, 1]})
+    im = ax1.imshow(surv, cmap="viridis", vmin=0, aspect="auto")
+    for i in range(len(robots)):
+        for j in range(len(prey)):
+            ax1.text(j, i, f"{surv[i, j]:.1f}\n{rate[i, j]:.2f}", ha="center", va="center",
+                     fontsize=7, color="w" if surv[i, j] < 0.6 * np.nanmax(surv) else "k")
+    ax1.set_xticks(range(len(prey)), prey, rotation=30, ha="right")
+    ax1.set_yticks(range(len(robots)), robots)
+    ax1.set(xlabel="prey", ylabel="robots",
+            title=f"Cross-play: prey survival (s) / enclosure rate, {matrix['episodes']} ep.")
+    fig.colorbar(im, ax=ax1, label="survival (s; never enclosed = episode length)")
+    rounds = [r for r in robots if r.startswith("round")]
+    xs = {r: int(r[5:]) for r in rounds}
+    if START in robots or START in prey:
+        xs[START] = -1
+    refs = [p for p in prey if p != START and not p.startswith("round")]
+    for ref in refs:
+        labels = [r for r in robots if r in xs]
+        ax2.plot([xs[r] for r in labels], [surv[robots.index(r), prey.index(ref)]
+                                           for r in labels], "o-",
+                 label=f"learned robots vs {ref} (lower = better)")
+    labels = [p for p in prey if p in xs]
+    ax2.plot([xs[p] for p in labels], [surv[robots.index(PAPER), prey.index(p)]
+                                       for p in labels], "s--",
+             label="paper controller vs learned prey (higher = better)")
+    ticks = sorted(set(xs.values()))
+    ax2.set_xticks(ticks, [START if t < 0 else str(t) for t in ticks])
+    ax2.set(xlabel="round", ylabel="prey survival (s)", title="Against the fixed references")
+    ax2.grid(alpha=0.3)
+    ax2.legend(fontsize=8)
     fig.savefig(path, dpi=100)
     plt.close(fig)
 
@@ -223,6 +509,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     from .report import print_rounds
 
     print_rounds(out["rounds"], matchup_labels(args.prey), out["run_dir"])
+    verdict = (out["crossplay"] or {}).get("not_worse", {})
+    if verdict:
+        print(f"no worse against the fixed references than at the start: {verdict['ok']}")
     if out["interrupted"]:
         print(f"interrupted: resume with hunting-env train selfplay --resume {out['run_dir']}")
     return 130 if out["interrupted"] else 0
