@@ -63,6 +63,7 @@ def run(cfg: HuntingConfig, episodes: int, seed: int, prey: Any) -> dict[str, An
                       "end_time": float(s.time[b])}
         alive &= ~ended
     return {"speed": np.concatenate(speed), "turn": np.concatenate(turn),
+            "flip": np.concatenate(flip),
             "clearance": np.concatenate(clear), "nearest_robot": np.concatenate(near),
             "from_start": np.concatenate(start_dist), "end": end}
 
@@ -101,6 +102,32 @@ def stats(cfg: HuntingConfig, r: dict[str, Any]) -> dict[str, float]:
     }
 
 
+def plot(cfg: HuntingConfig, policy: Any, other: str, seed: int, path: str) -> None:
+    """Paths of episodes seed … seed+2 (the policy and the scripted ``other`` prey), and the
+    policy's heading (deg, relative to its start) over the first 6 s of episode ``seed``."""
+    from hunting_env.baselines.evaluate import plot_trajectories, run_episodes
+    from matplotlib.figure import Figure
+
+    trajs = {}
+    for k in range(3):
+        for label, c, prey in (("learned prey", cfg, policy),
+                               (f"{other} prey", cfg.replace(prey=other), None)):
+            b = run_episodes(c, 1, seed + k, prey_policy=prey)
+            trajs[(label, "paper controller", f"seed {seed + k}")] = b.trajectory
+    fig = plot_trajectories(trajs, "Random scenarios: the learned prey vs a scripted one")
+    fig.savefig(path, dpi=90, bbox_inches="tight")
+    traj = trajs[("learned prey", "paper controller", f"seed {seed}")]
+    steps = int(round(6.0 / cfg.dt)) + 1
+    head = np.degrees(np.unwrap(traj.prey_heading[:steps]) - traj.prey_heading[0])
+    fig = Figure(figsize=(6, 2.6), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(traj.time[:steps], head, ".-", ms=3)
+    ax.set(xlabel="time (s)", ylabel="heading − start (deg)",
+           title=f"Learned prey, seed {seed}: heading every step (dt = {cfg.dt:g} s)")
+    ax.grid(alpha=0.3)
+    fig.savefig(path.replace(".png", "_heading.png"), dpi=100)
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("policy", help="prey policy .zip")
@@ -108,6 +135,8 @@ def main() -> None:
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", default="", help="also write the statistics here")
+    p.add_argument("--paths", default="", help="write a PNG: paths of episodes 0-2, policy vs "
+                   "the first --compare prey, and the policy's heading over the first 6 s")
     a = p.parse_args()
     from stable_baselines3 import PPO
 
@@ -117,6 +146,9 @@ def main() -> None:
         c = cfg.replace(prey=name)
         out[name] = stats(c, run(c, a.episodes, a.seed, None))
     print(json.dumps(out, indent=1))
+    if a.paths:
+        plot(cfg, PPO.load(a.policy, device="cpu"), a.compare[0] if a.compare else "straight",
+             a.seed, a.paths)
     if a.json:
         with open(a.json, "w") as f:
             json.dump(out, f, indent=1)

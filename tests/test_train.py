@@ -503,8 +503,10 @@ def test_shipped_prey_outlasts_every_scripted_prey() -> None:
     """The claim in the report, on 16 random scenarios against the paper's controller."""
     from hunting_env.baselines.evaluate import evaluate
 
+    from hunting_env.core.config import PREY_MODELS
+
     path = _shipped("prey_ppo.zip")
-    scripted = ["straight", "sinusoid", "turn", "apollonius", "repulsive", "gap"]
+    scripted = list(PREY_MODELS)  # the v1 hard prey (jink, breakout) included
     report = evaluate(predators=["deviated"], prey=[*scripted, str(path)], scenarios=["random"],
                       episodes=16, seed=0, out=None, gif=False, plots=False, progress=False)
     rows = {r["prey"]: r for r in report["results"]}
@@ -514,6 +516,21 @@ def test_shipped_prey_outlasts_every_scripted_prey() -> None:
         # survival time, with episodes never enclosed counted at the full episode length
         assert learned["episode_time_mean"] > rows[name]["episode_time_mean"], name
         assert learned["enclosure_rate"] <= rows[name]["enclosure_rate"], name
+
+
+def test_shipped_prey_survives_under_the_v1_capture_test() -> None:
+    """Whatever the shipped prey does, a containment held for enclose_hold_time ends the
+    episode: no episode has a longer containment that was not counted as an enclosure."""
+    from hunting_env.baselines.evaluate import run_episodes
+
+    cfg = HuntingConfig(scenario="random")
+    model = PPO.load(_shipped("prey_ppo.zip"), device="cpu")
+    records = run_episodes(cfg, 16, 0, prey_policy=model).records
+    for r in records:
+        if r["longest_contained"] >= cfg.enclose_hold_time:
+            assert r["enclosed"], r["seed"]
+        else:
+            assert not r["enclosed"], r["seed"]
 
 
 def test_shipped_predators_load_and_run() -> None:

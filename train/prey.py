@@ -2,7 +2,7 @@
 
 ::
 
-    hunting-env train prey                                  # default: 6 M steps, ≈ 8 min on 2 cores
+    hunting-env train prey                          # default: 6 M steps, ≈ 10 min on 2 cores
     hunting-env train prey --algo sac --total-timesteps 100000
     hunting-env train prey --predators runs/predators_ppo_seed0/best.zip
     hunting-env train prey --resume runs/prey_ppo_seed0 --total-timesteps 8000000
@@ -11,8 +11,9 @@ The learner is the prey of ``PreySB3VecEnv`` (one row per world, ``num_envs`` wo
 one process); the robots are the core's built-in paper controller, or any policy with SB3's
 ``predict()`` over robot observations (``--predators PATH.zip``: a parameter-shared PPO from
 ``train predators``). The prey's reward (``hunting_env.core.rewards``): +reward_time per step
-survived, −reward_enclose when the enclosure holds (which ends the episode); max_cycles steps
-truncate.
+survived, −reward_enclose when the enclosure holds (which ends the episode), −reward_capture on
+the first robot contact; max_cycles steps truncate. Every step survived pays and the enclosure
+penalty is discounted by how late it comes, so surviving longer is what pays.
 
 The periodic evaluation (the harness's ``run_episodes``: ``eval_episodes`` random scenarios, plus
 the paper's Table 1 scenario) keeps ``best.zip`` by the longest survival — the mean time to
@@ -51,7 +52,7 @@ class PreyArgs(TrainArgs):
     """Train the prey (PPO or SAC) against the paper's controller or a predator policy."""
 
     total_timesteps: int = 6_000_000
-    """Target total of samples (one per world per step); ≈ 8.5 min at ≈ 12k/s."""
+    """Target total of samples (one per world per step); ≈ 10 min at ≈ 10k/s."""
     algo: Literal["ppo", "sac"] = "ppo"
     """Algorithm."""
     num_envs: int = 64
