@@ -582,3 +582,6 @@ def test_residual_predators_say_so_in_the_model(tmp_path: Path) -> None:
     assert side.robot_action == "residual"
     with pytest.raises(ValueError, match="--config robot_action=.*--robot-action"):
         predators.PredatorArgs(config=("robot_action='residual'",))
+    # self-play trains direct robots: a residual start is refused before any round runs
+    with pytest.raises(ValueError, match="--robots-start=.*direct robot policy"):
+        selfplay.SelfPlayArgs(robots_start=str(run / "last.zip"))

@@ -55,7 +55,7 @@ from . import prey as prey_mod
 from .args import RESUME_MAY_CHANGE, TrainArgs, check, ignored_by_prey_model, parse_train_args
 from .evaluation import evaluate_matchup, robots_config
 from .models import load_policy
-from .runs import ARGS, BEST, LAST, TIMING, prepare_run_dir, write_json
+from .runs import ARGS, BEST, LAST, TIMING, checkpoint_data, prepare_run_dir, write_json
 
 MATCHUPS = ("learned_vs_learned", "robots_vs_scripted", "paper_vs_prey")
 SIDES = ("predators", "prey")
@@ -127,7 +127,7 @@ def robot_member(spec: str, cfg: HuntingConfig, device: str = "cpu") -> Any:
         return GuidancePolicy(cfg, tracking=cfg.controller.tracking)
     policy = load_policy(spec, device)
     mode = getattr(policy, "robot_action", "direct")
-    check(mode == "direct", "robots_start", "a direct robot policy (a residual one adds to the "
+    check(mode == "direct", "robot_pool", "a direct robot policy (a residual one adds to the "
           "controller's command and cannot share a pool)", spec)
     return policy
 
@@ -218,6 +218,10 @@ class SelfPlayArgs(TrainArgs):
         for name in ("robots_start", "prey_start"):
             v = getattr(self, name)
             check(not v or _is_zip(v), name, "empty or an existing SB3 .zip", v)
+        if self.robots_start:  # the rounds train direct robots (and pools mix direct ones)
+            check(checkpoint_data(self.robots_start).get("robot_action", "direct") == "direct",
+                  "robots_start", "a direct robot policy, not a residual one",
+                  self.robots_start)
         check(not self.export, "export", "empty for selfplay (each round has its own folder)",
               self.export)
         check(not self.init, "init", "empty for selfplay (--robots-start, --prey-start)",
