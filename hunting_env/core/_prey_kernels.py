@@ -83,10 +83,12 @@ def _ray_obstacles(ux, uy, ow):
 
 
 @njit(cache=True)
-def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho, ow):
+def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho, ow, rot):
     """Head where the prey gets farthest before any robot can reach it (spec §6). Scratch: ``cw``
     (N, 3) (w, |w|²), ``crho`` (N,) (ρ²), ``ow`` (M, 4) (``_ray_obstacles``): what does not
-    depend on the heading, computed once."""
+    depend on the heading, computed once. ``rot`` (n_cand, 2): cos and sin of the candidates'
+    offsets 2πc/n_cand, the same for every world — candidate c's direction is the prey's
+    heading rotated by them (angle addition: one cos and one sin per world, not n_cand)."""
     gamma = prm[PP_VP] / prm[PP_VI]
     g2 = gamma * gamma
     n = pr.shape[0]
@@ -103,10 +105,10 @@ def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho, o
         wx, wy = op[m, 0] - px, op[m, 1] - py
         big_r = orad[m] + prm[PP_PREY_R] + PREY_MARGIN
         ow[m, 0], ow[m, 1], ow[m, 2], ow[m, 3] = wx, wy, wx * wx + wy * wy, big_r * big_r
-    best_run, best_h = -INF, ph
-    for c in range(n_cand):
-        cand = ph + TWO_PI * c / n_cand  # includes "keep going"
-        ux, uy = math.cos(cand), math.sin(cand)
+    best_run, best_c = -INF, 0
+    ch, sh = math.cos(ph), math.sin(ph)
+    for c in range(n_cand):  # c = 0: "keep going"
+        ux, uy = ch * rot[c, 0] - sh * rot[c, 1], sh * rot[c, 0] + ch * rot[c, 1]
         run = INF
         for j in range(n):
             wu = ux * cw[j, 0] + uy * cw[j, 1]
@@ -114,8 +116,8 @@ def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho, o
         run = min(run, _ray_exit(px, py, ux, uy, arena, has_arena, prm[PP_PREY_R]))
         run = min(run, _ray_obstacles(ux, uy, ow))
         if run > best_run or c == 0:
-            best_run, best_h = run, cand
-    return best_h
+            best_run, best_c = run, c
+    return ph + TWO_PI * best_c / n_cand
 
 
 @njit(cache=True, inline="always")
@@ -186,11 +188,15 @@ def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm
     cw, crho, ow = np.zeros((n, 3)), np.zeros(n), np.zeros((m, 4))
     bearing, ones, member = np.zeros(n), np.ones(n, np.bool_), np.zeros(n, np.bool_)
     rel, infl, considered = np.zeros((m, 2)), np.zeros(m), np.ones(m, np.bool_)
+    rot = np.zeros((n_cand, 2))
+    if model == PREY_APOLLONIUS:
+        for c in range(n_cand):
+            rot[c, 0], rot[c, 1] = math.cos(TWO_PI * c / n_cand), math.sin(TWO_PI * c / n_cand)
     for b in range(pp.shape[0]):
         if model == PREY_APOLLONIUS:  # accounts for obstacles and walls in its run lengths
             if prm[PP_VP] / prm[PP_VI] < 1.0:
                 h = _apollonius(pp[b], ph[b], pr[b], op[b], orad[b], prm, arena, has_arena,
-                                n_cand, cw, crho, ow)
+                                n_cand, cw, crho, ow, rot)
             else:  # no Apollonius discs for a prey at least as fast: run from them instead
                 h = _repulsive(pp[b], pr[b])
             out[b] = h if raw else _wrap(h)
