@@ -21,8 +21,12 @@ TWO_PI = 2.0 * math.pi
 
 @njit(cache=True, inline="always")
 def _wrap(a: float) -> float:
-    """Wrap to (−π, π] (the same formula as geometry.wrap_angle)."""
-    return PI - np.mod(PI - a, TWO_PI)
+    """Wrap to (−π, π] (the same formula as geometry.wrap_angle). An angle already in range
+    skips the floating-point modulo (the common case; the modulo would return π − a exactly)."""
+    x = PI - a
+    if 0.0 <= x < TWO_PI:
+        return PI - x
+    return PI - np.mod(x, TWO_PI)
 
 
 @njit(cache=True, inline="always")
