@@ -28,7 +28,9 @@ from collections import namedtuple
 from functools import lru_cache
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 from ._kernels import _wrap
 
@@ -139,7 +141,7 @@ def _time_to_contact(px: float, py: float, vx: float, vy: float, radius: float) 
 
 
 # -- obstacles (spec §3) --------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def obstacle_deflection_row(heading, rel, inflated, considered, detect_range, side, has_center,
                             center, halfwidth):
     """Collision-cone obstacle avoidance of one mover (spec §3).
@@ -285,7 +287,7 @@ def _clear_heading(h0, sp, rel, vel, relevant, side, rad, orel, orad, prm, offse
                                                                           else 0)), sp
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _robust_avoidance(h, rel, vel, oinf, relevant, side, orel, orad, prm, offsets, rad, infl,
                       near):
     """Smallest rotation of ``h`` whose velocity (at vi) clears every relevant robot's cone
@@ -398,17 +400,17 @@ def _estimate_turn_rate(speed, prx, pry, pvx, pvy, m_aspect, m_rate, m_seen, prm
     moving = vp > MOVING_SPEED
     heading = math.atan2(pvy, pvx)
     aspect = _wrap(heading - math.atan2(pry, prx))
-    own_x = speed * dt
-    phi = m_rate * dt
-    for _ in range(TURN_ITERATIONS):
-        half = 0.5 * phi
-        c = vp * dt * _sinc(half / PI)
-        a = heading - half
-        chx, chy = c * math.cos(a), c * math.sin(a)
-        # rel − chord + (v·dt, 0): "+ 0.0" as NumPy adds the zero y component (−0 → +0).
-        phi = _wrap(heading - math.atan2((pry - chy) + 0.0, (prx - chx) + own_x) - m_aspect)
     rate = 0.0
-    if moving and m_seen > 0:
+    if moving and m_seen > 0:  # otherwise there is no rate to estimate
+        own_x = speed * dt
+        phi = m_rate * dt
+        for _ in range(TURN_ITERATIONS):
+            half = 0.5 * phi
+            c = vp * dt * _sinc(half / PI)
+            a = heading - half
+            chx, chy = c * math.cos(a), c * math.sin(a)
+            # rel − chord + (v·dt, 0): "+ 0.0" as NumPy adds the zero y component (−0 → +0).
+            phi = _wrap(heading - math.atan2((pry - chy) + 0.0, (prx - chx) + own_x) - m_aspect)
         limit = prm[PRM_PREY_TURN]
         rate = _clip(phi / dt, -limit, limit)
     return rate, aspect if moving else 0.0, 1 if moving else 0
@@ -479,7 +481,7 @@ def _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, rate, target, prm):
     return fx + cx * scale, fy + cy * scale
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _formation_obstacle_safety(cx, cy, side, rel, vel, orel, orad, prm, offsets, relevant, rad,
                                infl, near):
     """Keep a formation robot's velocity out of the cone of every obstacle within D_obs
@@ -504,7 +506,7 @@ def _formation_obstacle_safety(cx, cy, side, rel, vel, orel, orad, prm, offsets,
 
 
 # -- the separation filter (last layer of the robust rule) ----------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _separation_filter(cx, cy, rel, orel, orad, prm, grid, e, lim):
     """Keep every contact impossible within one step: each robot closes at most half of the
     remaining gap to a robot, (|Δp| − 2d − ε)/(2 dt), and at most (gap − d − ε)/dt toward an
@@ -573,7 +575,7 @@ def _worst_slack(vx, vy, e, lim):
 
 
 # -- one robot's step -----------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, olow, g_plus,
                g_minus, alpha, m_oside, m_aside, m_partner, m_aspect, m_rate, m_seen, prm,
                tracking, avoidance, offsets, s):
@@ -642,6 +644,28 @@ def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
             seen)
 
 
+# -- borrowed arrays ------------------------------------------------------------------------------
+@intrinsic
+def borrowed(typingctx, arr):
+    """A view of array ``arr`` without its reference count (NULL meminfo): handing it to the
+    row functions costs no atomic increment and decrement per argument and row (measured: those
+    were ≈ 40 % of the controller's time). Valid only while ``arr`` itself is alive — use it on
+    a kernel's own arguments (the caller holds them for the whole call), never return it."""
+    if not isinstance(arr, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        src = context.make_array(arr)(context, builder, value=args[0])
+        dst = context.make_array(arr)(context, builder)
+        dst.meminfo = cgutils.get_null_value(dst.meminfo.type)
+        dst.parent = cgutils.get_null_value(dst.parent.type)
+        dst.nitems, dst.itemsize, dst.data = src.nitems, src.itemsize, src.data
+        dst.shape, dst.strides = src.shape, src.strides
+        return dst._getvalue()
+
+    return arr(arr), codegen
+
+
 # -- drivers --------------------------------------------------------------------------------------
 Scratch = namedtuple("Scratch",
                      "infl considered near relevant rad tcpa dist threat hold e lim bear")
@@ -655,6 +679,15 @@ def _scratch(nj, nk):
                    np.zeros(nj + nk), np.zeros(nj + 1))
 
 
+@njit(cache=True, inline="always")
+def _borrowed_scratch(s):
+    """``s`` with every array ``borrowed`` (same validity rule)."""
+    return Scratch(borrowed(s.infl), borrowed(s.considered), borrowed(s.near),
+                   borrowed(s.relevant), borrowed(s.rad), borrowed(s.tcpa), borrowed(s.dist),
+                   borrowed(s.threat), borrowed(s.hold), borrowed(s.e), borrowed(s.lim),
+                   borrowed(s.bear))
+
+
 @njit(cache=True)
 def guidance_view_rows(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
                        other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect,
@@ -665,7 +698,26 @@ def guidance_view_rows(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel
     (R,), (R, 2), (R, K, 2), (R, J, 2), ...); memory in ``m_*`` (R,), results in ``out_*``.
     ``apply_filter``: pass the command through the last safety layer (the robust rule's
     separation filter); False gives the paper command alone."""
-    s = _scratch(other_rel.shape[1], orel.shape[1])
+    _view_rows_loop(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
+                    other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect, m_rate,
+                    m_seen, alpha, prm, tracking, avoidance, offsets, grid, apply_filter,
+                    out_cmd, out_mode, out_oside, out_aside, out_partner, out_aspect, out_rate,
+                    out_seen, _scratch(other_rel.shape[1], orel.shape[1]))
+
+
+@njit(cache=True)
+def _view_rows_loop(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
+                    other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect, m_rate,
+                    m_seen, alpha, prm, tracking, avoidance, offsets, grid, apply_filter,
+                    out_cmd, out_mode, out_oside, out_aside, out_partner, out_aspect, out_rate,
+                    out_seen, s):
+    """``guidance_view_rows``'s loop, scratch ``s`` given: its arguments (alive for the call)
+    are ``borrowed`` for the row functions."""
+    s = _borrowed_scratch(s)
+    orel, orad, other_rel, other_vel = (borrowed(orel), borrowed(orad), borrowed(other_rel),
+                                        borrowed(other_vel))
+    other_inf, other_lower = borrowed(other_inf), borrowed(other_lower)
+    prm, offsets, grid = borrowed(prm), borrowed(offsets), borrowed(grid)
     for r in range(speed.shape[0]):
         cx, cy, mode, os_, as_, pt, asp, rate, seen = _paper_row(
             speed[r], in_form[r], prey_rel[r, 0], prey_rel[r, 1], prey_vel[r, 0], prey_vel[r, 1],
@@ -686,10 +738,17 @@ def separation_view_rows(other_rel, orel, orad, cmd, prm, grid, out_cmd):
     the views (other robots ``other_rel`` (R, J, 2), obstacles ``orel``/``orad``) into
     ``out_cmd`` (R, 2)."""
     s = _scratch(other_rel.shape[1], orel.shape[1])
+    _separation_rows_loop(other_rel, orel, orad, cmd, prm, grid, out_cmd, s.e, s.lim)
+
+
+@njit(cache=True)
+def _separation_rows_loop(other_rel, orel, orad, cmd, prm, grid, out_cmd, e, lim):
+    """``separation_view_rows``'s loop, scratch ``e``, ``lim`` given (``borrowed`` inside)."""
+    other_rel, orel, orad = borrowed(other_rel), borrowed(orel), borrowed(orad)
+    prm, grid, e, lim = borrowed(prm), borrowed(grid), borrowed(e), borrowed(lim)
     for r in range(cmd.shape[0]):
         out_cmd[r, 0], out_cmd[r, 1] = _separation_filter(cmd[r, 0], cmd[r, 1], other_rel[r],
-                                                          orel[r], orad[r], prm, grid, s.e,
-                                                          s.lim)
+                                                          orel[r], orad[r], prm, grid, e, lim)
 
 
 @njit(cache=True)
@@ -730,14 +789,32 @@ def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_asi
     simulator steps with). With ``has_residual``, ``residual`` (R, 2) (fractions of vi,
     scaled back onto the unit disc) is added to the paper command before the safety filter,
     the sum capped at vi (``robot_action='residual'``); a zero residual changes nothing."""
+    _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
+                   m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
+                   residual, has_residual, out_act, out_act64, out_mode, out_oside, out_aside,
+                   out_partner, out_aspect, out_rate, out_seen, _scratch(n_others, k_obs),
+                   np.zeros((k_obs, 2)), np.zeros(k_obs), np.zeros((n_others, 2)),
+                   np.zeros((n_others, 2)), np.zeros(n_others, np.bool_),
+                   np.zeros(n_others, np.bool_))
+
+
+@njit(cache=True)
+def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
+                   m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
+                   residual, has_residual, out_act, out_act64, out_mode, out_oside, out_aside,
+                   out_partner, out_aspect, out_rate, out_seen, s, orel, orad, rel, vel, oinf,
+                   olow):
+    """``guidance_obs_rows``'s loop, scratch ``s`` and the decoded row's arrays (``orel`` …
+    ``olow``) given: its arguments (alive for the call) are ``borrowed`` for the row
+    functions."""
     big_l, vi = length_scale, prm[PRM_VI]
     o_sp, o_form, o_prey, o_pvel, o_gaps, o_obs, o_oth = (layout[0], layout[1], layout[2],
                                                           layout[3], layout[4], layout[5],
                                                           layout[6])
-    s = _scratch(n_others, k_obs)
-    orel, orad = np.zeros((k_obs, 2)), np.zeros(k_obs)
-    rel, vel = np.zeros((n_others, 2)), np.zeros((n_others, 2))
-    oinf, olow = np.zeros(n_others, np.bool_), np.zeros(n_others, np.bool_)
+    s, obs = _borrowed_scratch(s), borrowed(obs)
+    orel, orad, rel, vel = borrowed(orel), borrowed(orad), borrowed(rel), borrowed(vel)
+    oinf, olow = borrowed(oinf), borrowed(olow)
+    prm, offsets, grid = borrowed(prm), borrowed(offsets), borrowed(grid)
     for r in range(obs.shape[0]):
         o = obs[r]
         for k in range(k_obs):

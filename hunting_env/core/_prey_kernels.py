@@ -14,7 +14,7 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
-from ._guidance_kernels import _norm, obstacle_deflection_row
+from ._guidance_kernels import _norm, borrowed, obstacle_deflection_row
 from ._kernels import _gap_pair, _wrap
 
 TWO_PI = 2.0 * math.pi
@@ -185,13 +185,29 @@ def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm
     no admissibility limit). ``raw``: the model's heading alone (no deflection, not
     wrapped)."""
     n, m = pr.shape[1], op.shape[1]
-    cw, crho, ow = np.zeros((n, 3)), np.zeros(n), np.zeros((m, 4))
-    bearing, ones, member = np.zeros(n), np.ones(n, np.bool_), np.zeros(n, np.bool_)
-    rel, infl, considered = np.zeros((m, 2)), np.zeros(m), np.ones(m, np.bool_)
     rot = np.zeros((n_cand, 2))
     if model == PREY_APOLLONIUS:
         for c in range(n_cand):
             rot[c, 0], rot[c, 1] = math.cos(TWO_PI * c / n_cand), math.sin(TWO_PI * c / n_cand)
+    _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model, arena,
+               has_arena, n_cand, raw, out, np.zeros((n, 3)), np.zeros(n), np.zeros((m, 4)),
+               np.zeros(n), np.ones(n, np.bool_), np.zeros(n, np.bool_), np.zeros((m, 2)),
+               np.zeros(m), np.ones(m, np.bool_), rot)
+
+
+@njit(cache=True)
+def _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model, arena,
+               has_arena, n_cand, raw, out, cw, crho, ow, bearing, ones, member, rel, infl,
+               considered, rot):
+    """``prey_heading_batch``'s loop, its scratch given: the arguments (alive for the call)
+    are ``borrowed`` for the per-world functions (no atomic reference counting per world)."""
+    m = op.shape[1]
+    pp, pr, op, orad, rh, rs = (borrowed(pp), borrowed(pr), borrowed(op), borrowed(orad),
+                                borrowed(rh), borrowed(rs))
+    in_form, prm, arena, rot = borrowed(in_form), borrowed(prm), borrowed(arena), borrowed(rot)
+    cw, crho, ow, bearing = borrowed(cw), borrowed(crho), borrowed(ow), borrowed(bearing)
+    ones, member, rel = borrowed(ones), borrowed(member), borrowed(rel)
+    infl, considered = borrowed(infl), borrowed(considered)
     for b in range(pp.shape[0]):
         if model == PREY_APOLLONIUS:  # accounts for obstacles and walls in its run lengths
             if prm[PP_VP] / prm[PP_VI] < 1.0:
