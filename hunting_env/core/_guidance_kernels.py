@@ -28,11 +28,9 @@ from collections import namedtuple
 from functools import lru_cache
 
 import numpy as np
-from numba import njit, types
-from numba.core import cgutils
-from numba.extending import intrinsic
+from numba import njit
 
-from ._kernels import _wrap
+from ._kernels import _wrap, borrowed
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
@@ -642,28 +640,6 @@ def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
     mode = MODE_AVOIDANCE if avoid_active else (MODE_OBSTACLE if obs_active else MODE_TRACKING)
     return (cx, cy, mode, obs_side, avoid_side if avoid_active else 0, partner, aspect, rate,
             seen)
-
-
-# -- borrowed arrays ------------------------------------------------------------------------------
-@intrinsic
-def borrowed(typingctx, arr):
-    """A view of array ``arr`` without its reference count (NULL meminfo): handing it to the
-    row functions costs no atomic increment and decrement per argument and row (measured: those
-    were ≈ 40 % of the controller's time). Valid only while ``arr`` itself is alive — use it on
-    a kernel's own arguments (the caller holds them for the whole call), never return it."""
-    if not isinstance(arr, types.Array):
-        return None
-
-    def codegen(context, builder, signature, args):
-        src = context.make_array(arr)(context, builder, value=args[0])
-        dst = context.make_array(arr)(context, builder)
-        dst.meminfo = cgutils.get_null_value(dst.meminfo.type)
-        dst.parent = cgutils.get_null_value(dst.parent.type)
-        dst.nitems, dst.itemsize, dst.data = src.nitems, src.itemsize, src.data
-        dst.shape, dst.strides = src.shape, src.strides
-        return dst._getvalue()
-
-    return arr(arr), codegen
 
 
 # -- drivers --------------------------------------------------------------------------------------

@@ -13,10 +13,34 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
+
+
+# -- borrowed arrays ------------------------------------------------------------------------------
+@intrinsic
+def borrowed(typingctx, arr):
+    """A view of array ``arr`` without its reference count (NULL meminfo): handing it to the
+    row functions costs no atomic increment and decrement per argument and row (measured: those
+    were ≈ 40 % of the controller's time). Valid only while ``arr`` itself is alive — use it on
+    a kernel's own arguments (the caller holds them for the whole call), never return it."""
+    if not isinstance(arr, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        src = context.make_array(arr)(context, builder, value=args[0])
+        dst = context.make_array(arr)(context, builder)
+        dst.meminfo = cgutils.get_null_value(dst.meminfo.type)
+        dst.parent = cgutils.get_null_value(dst.parent.type)
+        dst.nitems, dst.itemsize, dst.data = src.nitems, src.itemsize, src.data
+        dst.shape, dst.strides = src.shape, src.strides
+        return dst._getvalue()
+
+    return arr(arr), codegen
 
 
 @njit(cache=True, inline="always")
@@ -62,6 +86,12 @@ def step_physics(rp, rh, rs, pp, ph, ps, op, orad, act, prey_h_cmd, prey_s_cmd,
     (index 0 = the step's start); ``update_events`` finds the events on them. Then contacts are
     resolved (``_resolve_world``): robots apart, every body into free space.
     """
+    # The caller holds the arguments for the whole call: refcount-free views for the
+    # per-world functions and row slices (no atomic increment per call; see ``borrowed``).
+    rp, rh, rs, pp = borrowed(rp), borrowed(rh), borrowed(rs), borrowed(pp)
+    op, orad, act, arena = borrowed(op), borrowed(orad), borrowed(act), borrowed(arena)
+    out_rpath, out_ppath = borrowed(out_rpath), borrowed(out_ppath)
+    out_rlen, out_plen = borrowed(out_rlen), borrowed(out_plen)
     nb, n = rp.shape[0], rp.shape[1]
     h = dt / substeps
     for b in range(nb):
@@ -649,6 +679,14 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
     rewards.ROBOT_TERMS order in ``out_rterms`` (B, N, 7) with weights ``w_robot``,
     PREY_TERMS in ``out_pterms`` (B, 3) with ``w_prey``.
     """
+    # The caller holds the arguments for the whole call: refcount-free views for the
+    # per-world functions and row slices (no atomic increment per call; see ``borrowed``).
+    rpath, ppath, rp, pp = borrowed(rpath), borrowed(ppath), borrowed(rp), borrowed(pp)
+    op, orad = borrowed(op), borrowed(orad)
+    in_form, form_radius_err = borrowed(in_form), borrowed(form_radius_err)
+    form_gap_err, robot_contact = borrowed(form_gap_err), borrowed(robot_contact)
+    obst_contact, w_robot = borrowed(obst_contact), borrowed(w_robot)
+    w_prey, out_rterms, out_pterms = borrowed(w_prey), borrowed(out_rterms), borrowed(out_pterms)
     nb, s_n, n = rpath.shape[0], rpath.shape[1] - 1, rpath.shape[2]
     m = op.shape[1]
     h = dt / s_n
@@ -788,6 +826,11 @@ def observe(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, aren
     Prey (its own frame): speed/vp_max, robots (xy/L, velocity/V, in_formation), k_obs nearest
     obstacles, wall distances/L (zeros without an arena).
     """
+    # The caller holds the arguments for the whole call: refcount-free views for the
+    # per-world functions and row slices (no atomic increment per call; see ``borrowed``).
+    rp, rh, rs, pp = borrowed(rp), borrowed(rh), borrowed(rs), borrowed(pp)
+    op, orad, in_form, arena = borrowed(op), borrowed(orad), borrowed(in_form), borrowed(arena)
+    robot_out, prey_out = borrowed(robot_out), borrowed(prey_out)
     nb, n = rp.shape[0], rp.shape[1]
     m = op.shape[1]
     bearing = np.empty(n)
