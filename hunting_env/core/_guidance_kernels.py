@@ -389,15 +389,17 @@ def _sinc(x):
 
 
 @njit(cache=True, inline="always")
-def _estimate_turn_rate(speed, prx, pry, pvx, pvy, m_aspect, m_rate, m_seen, prm):
+def _estimate_turn_rate(speed, prx, pry, pvx, pvy, m_aspect, m_rate, m_seen, prm, los):
     """guidance.estimate_prey_turn_rate for one view: the prey's turn rate over the last step
     (rad/s, clipped to ±prey_turn_rate; 0 without a previous view of a moving prey) from the
-    frame-invariant aspect ψ of the last view (``m_aspect``). Returns (rate, ψ now, seen)."""
+    frame-invariant aspect ψ of the last view (``m_aspect``); ``los`` = atan2(pry, prx) rad,
+    the line of sight (the caller's: the tracking laws use it too). Returns (rate, ψ now,
+    seen)."""
     dt = prm[PRM_DT]
     vp = _norm(pvx, pvy)
     moving = vp > MOVING_SPEED
     heading = math.atan2(pvy, pvx)
-    aspect = _wrap(heading - math.atan2(pry, prx))
+    aspect = _wrap(heading - los)
     rate = 0.0
     if moving and m_seen > 0:  # otherwise there is no rate to estimate
         own_x = speed * dt
@@ -584,8 +586,9 @@ def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
     obstacle_side, avoid_side, partner, prey_aspect rad, prey_turn_rate rad/s, prey_seen)."""
     vi, d, margin = prm[PRM_VI], prm[PRM_D], prm[PRM_MARGIN]
     nj, nk = rel.shape[0], orel.shape[0]
+    beta = math.atan2(pry, prx)  # the line of sight
     rate, aspect, seen = _estimate_turn_rate(speed, prx, pry, pvx, pvy, m_aspect, m_rate,
-                                             m_seen, prm)
+                                             m_seen, prm, beta)
     if in_form:
         # The final phase of contact capture closes onto the prey's centre (the radial term
         # then runs at its saturation, vi − vp); the gap term keeps the robots spread. All
@@ -600,7 +603,6 @@ def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
                                                       offsets, s.relevant, s.rad, s.infl,
                                                       s.near)
         return cx, cy, MODE_FORMATION, obs_side, 0, -1, aspect, rate, seen
-    beta = math.atan2(pry, prx)
     # -- tracking law (spec §2)
     if tracking == TRACK_PURE:
         h = beta
@@ -734,7 +736,7 @@ def turn_rate_rows(speed, prey_rel, prey_vel, m_aspect, m_rate, m_seen, prm, out
     for r in range(speed.shape[0]):
         out_rate[r], out_aspect[r], out_seen[r] = _estimate_turn_rate(
             speed[r], prey_rel[r, 0], prey_rel[r, 1], prey_vel[r, 0], prey_vel[r, 1],
-            m_aspect[r], m_rate[r], m_seen[r], prm)
+            m_aspect[r], m_rate[r], m_seen[r], prm, math.atan2(prey_rel[r, 1], prey_rel[r, 0]))
 
 
 @njit(cache=True)
