@@ -826,19 +826,27 @@ def observe(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, aren
     Prey (its own frame): speed/vp_max, robots (xy/L, velocity/V, in_formation), k_obs nearest
     obstacles, wall distances/L (zeros without an arena).
     """
+    n, m = rp.shape[1], op.shape[1]
+    _observe_loop(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, arena,
+                  has_arena, robot_out, prey_out, np.empty(n), np.empty(n), np.empty(n),
+                  np.empty(n), np.empty(n), np.empty(m), np.zeros(m, dtype=np.bool_),
+                  np.empty(k_obs, dtype=np.int64))
+
+
+@njit(cache=True)
+def _observe_loop(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, arena,
+                  has_arena, robot_out, prey_out, bearing, cos_h, sin_h, vel_x, vel_y, surf,
+                  used, nearest):
+    """``observe``'s loop, its scratch given (``bearing`` … ``nearest``)."""
     # The caller holds the arguments for the whole call: refcount-free views for the
     # per-world functions and row slices (no atomic increment per call; see ``borrowed``).
     rp, rh, rs, pp = borrowed(rp), borrowed(rh), borrowed(rs), borrowed(pp)
     op, orad, in_form, arena = borrowed(op), borrowed(orad), borrowed(in_form), borrowed(arena)
     robot_out, prey_out = borrowed(robot_out), borrowed(prey_out)
+    bearing, cos_h, sin_h, vel_x = (borrowed(bearing), borrowed(cos_h), borrowed(sin_h),
+                                    borrowed(vel_x))
+    vel_y, surf, used, nearest = borrowed(vel_y), borrowed(surf), borrowed(used), borrowed(nearest)
     nb, n = rp.shape[0], rp.shape[1]
-    m = op.shape[1]
-    bearing = np.empty(n)
-    cos_h, sin_h = np.empty(n), np.empty(n)
-    vel_x, vel_y = np.empty(n), np.empty(n)
-    surf = np.empty(m)
-    used = np.zeros(m, dtype=np.bool_)
-    nearest = np.empty(k_obs, dtype=np.int64)
     o_obs = 9
     o_oth = o_obs + 4 * k_obs
     for b in range(nb):
