@@ -679,6 +679,29 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
     rewards.ROBOT_TERMS order in ``out_rterms`` (B, N, 7) with weights ``w_robot``,
     PREY_TERMS in ``out_pterms`` (B, 3) with ``w_prey``.
     """
+    n = rpath.shape[2]
+    _events_loop(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt, l0, exit_factor, d,
+                 prey_r, band_r, gap_lim, eps_r, eps_g, hold, min_sep, min_clear, robot_coll,
+                 obst_coll, path, prey_path, t_l0, contained_now, contained_since,
+                 longest_contained, t_enclose, formed_now, formed_since, t_formation,
+                 form_radius_err, form_gap_err, t_contact, t_rcoll, t_ocoll, robot_contact,
+                 obst_contact, range_before, w_robot, w_prey, out_range, out_ronset, out_oonset,
+                 out_enclosed, out_contact_time, out_first, out_rterms, out_pterms, np.empty(n),
+                 np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+                 np.empty(n), np.empty(4 * n * n + 8), np.empty((2, 4)))
+
+
+@njit(cache=True)
+def _events_loop(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt, l0, exit_factor, d,
+                prey_r, band_r, gap_lim, eps_r, eps_g, hold, min_sep, min_clear, robot_coll,
+                obst_coll, path, prey_path, t_l0, contained_now, contained_since,
+                longest_contained, t_enclose, formed_now, formed_since, t_formation,
+                form_radius_err, form_gap_err, t_contact, t_rcoll, t_ocoll, robot_contact,
+                obst_contact, range_before, w_robot, w_prey, out_range, out_ronset, out_oonset,
+                out_enclosed, out_contact_time, out_first, out_rterms, out_pterms, ax, ay, dx, dy,
+                beta0, dbeta, bear, low, roots, st):
+    """``update_events``'s loop, its scratch given (``ax`` … ``roots``; ``st``: the two tests'
+    streaks of the current world, see ``_fold``), borrowed with the arguments."""
     # The caller holds the arguments for the whole call: refcount-free views for the
     # per-world functions and row slices (no atomic increment per call; see ``borrowed``).
     rpath, ppath, rp, pp = borrowed(rpath), borrowed(ppath), borrowed(rp), borrowed(pp)
@@ -690,10 +713,9 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
     nb, s_n, n = rpath.shape[0], rpath.shape[1] - 1, rpath.shape[2]
     m = op.shape[1]
     h = dt / s_n
-    ax, ay, dx, dy = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    beta0, dbeta, bear, low = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    roots = np.empty(4 * n * n + 8)
-    st = np.empty((2, 4))  # the two tests' streaks of the current world (see _fold)
+    ax, ay, dx, dy = borrowed(ax), borrowed(ay), borrowed(dx), borrowed(dy)
+    beta0, dbeta, bear, low = borrowed(beta0), borrowed(dbeta), borrowed(bear), borrowed(low)
+    roots, st = borrowed(roots), borrowed(st)
     rc, two_d = d + prey_r, 2.0 * d
     reach = max(band_r, l0 + eps_r)
     reach2 = reach * reach
