@@ -30,7 +30,7 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
-from ._kernels import _wrap
+from ._kernels import _wrap, borrowed
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
@@ -139,7 +139,7 @@ def _time_to_contact(px: float, py: float, vx: float, vy: float, radius: float) 
 
 
 # -- obstacles (spec §3) --------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def obstacle_deflection_row(heading, rel, inflated, considered, detect_range, side, has_center,
                             center, halfwidth):
     """Collision-cone obstacle avoidance of one mover (spec §3).
@@ -285,7 +285,7 @@ def _clear_heading(h0, sp, rel, vel, relevant, side, rad, orel, orad, prm, offse
                                                                           else 0)), sp
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _robust_avoidance(h, rel, vel, oinf, relevant, side, orel, orad, prm, offsets, rad, infl,
                       near):
     """Smallest rotation of ``h`` whose velocity (at vi) clears every relevant robot's cone
@@ -389,26 +389,28 @@ def _sinc(x):
 
 
 @njit(cache=True, inline="always")
-def _estimate_turn_rate(speed, prx, pry, pvx, pvy, m_aspect, m_rate, m_seen, prm):
+def _estimate_turn_rate(speed, prx, pry, pvx, pvy, m_aspect, m_rate, m_seen, prm, los):
     """guidance.estimate_prey_turn_rate for one view: the prey's turn rate over the last step
     (rad/s, clipped to ±prey_turn_rate; 0 without a previous view of a moving prey) from the
-    frame-invariant aspect ψ of the last view (``m_aspect``). Returns (rate, ψ now, seen)."""
+    frame-invariant aspect ψ of the last view (``m_aspect``); ``los`` = atan2(pry, prx) rad,
+    the line of sight (the caller's: the tracking laws use it too). Returns (rate, ψ now,
+    seen)."""
     dt = prm[PRM_DT]
     vp = _norm(pvx, pvy)
     moving = vp > MOVING_SPEED
     heading = math.atan2(pvy, pvx)
-    aspect = _wrap(heading - math.atan2(pry, prx))
-    own_x = speed * dt
-    phi = m_rate * dt
-    for _ in range(TURN_ITERATIONS):
-        half = 0.5 * phi
-        c = vp * dt * _sinc(half / PI)
-        a = heading - half
-        chx, chy = c * math.cos(a), c * math.sin(a)
-        # rel − chord + (v·dt, 0): "+ 0.0" as NumPy adds the zero y component (−0 → +0).
-        phi = _wrap(heading - math.atan2((pry - chy) + 0.0, (prx - chx) + own_x) - m_aspect)
+    aspect = _wrap(heading - los)
     rate = 0.0
-    if moving and m_seen > 0:
+    if moving and m_seen > 0:  # otherwise there is no rate to estimate
+        own_x = speed * dt
+        phi = m_rate * dt
+        for _ in range(TURN_ITERATIONS):
+            half = 0.5 * phi
+            c = vp * dt * _sinc(half / PI)
+            a = heading - half
+            chx, chy = c * math.cos(a), c * math.sin(a)
+            # rel − chord + (v·dt, 0): "+ 0.0" as NumPy adds the zero y component (−0 → +0).
+            phi = _wrap(heading - math.atan2((pry - chy) + 0.0, (prx - chx) + own_x) - m_aspect)
         limit = prm[PRM_PREY_TURN]
         rate = _clip(phi / dt, -limit, limit)
     return rate, aspect if moving else 0.0, 1 if moving else 0
@@ -479,7 +481,7 @@ def _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, rate, target, prm):
     return fx + cx * scale, fy + cy * scale
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _formation_obstacle_safety(cx, cy, side, rel, vel, orel, orad, prm, offsets, relevant, rad,
                                infl, near):
     """Keep a formation robot's velocity out of the cone of every obstacle within D_obs
@@ -504,7 +506,7 @@ def _formation_obstacle_safety(cx, cy, side, rel, vel, orel, orad, prm, offsets,
 
 
 # -- the separation filter (last layer of the robust rule) ----------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _separation_filter(cx, cy, rel, orel, orad, prm, grid, e, lim):
     """Keep every contact impossible within one step: each robot closes at most half of the
     remaining gap to a robot, (|Δp| − 2d − ε)/(2 dt), and at most (gap − d − ε)/dt toward an
@@ -573,7 +575,7 @@ def _worst_slack(vx, vy, e, lim):
 
 
 # -- one robot's step -----------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, olow, g_plus,
                g_minus, alpha, m_oside, m_aside, m_partner, m_aspect, m_rate, m_seen, prm,
                tracking, avoidance, offsets, s):
@@ -584,8 +586,9 @@ def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
     obstacle_side, avoid_side, partner, prey_aspect rad, prey_turn_rate rad/s, prey_seen)."""
     vi, d, margin = prm[PRM_VI], prm[PRM_D], prm[PRM_MARGIN]
     nj, nk = rel.shape[0], orel.shape[0]
+    beta = math.atan2(pry, prx)  # the line of sight
     rate, aspect, seen = _estimate_turn_rate(speed, prx, pry, pvx, pvy, m_aspect, m_rate,
-                                             m_seen, prm)
+                                             m_seen, prm, beta)
     if in_form:
         # The final phase of contact capture closes onto the prey's centre (the radial term
         # then runs at its saturation, vi − vp); the gap term keeps the robots spread. All
@@ -600,7 +603,6 @@ def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
                                                       offsets, s.relevant, s.rad, s.infl,
                                                       s.near)
         return cx, cy, MODE_FORMATION, obs_side, 0, -1, aspect, rate, seen
-    beta = math.atan2(pry, prx)
     # -- tracking law (spec §2)
     if tracking == TRACK_PURE:
         h = beta
@@ -655,6 +657,15 @@ def _scratch(nj, nk):
                    np.zeros(nj + nk), np.zeros(nj + 1))
 
 
+@njit(cache=True, inline="always")
+def _borrowed_scratch(s):
+    """``s`` with every array ``borrowed`` (same validity rule)."""
+    return Scratch(borrowed(s.infl), borrowed(s.considered), borrowed(s.near),
+                   borrowed(s.relevant), borrowed(s.rad), borrowed(s.tcpa), borrowed(s.dist),
+                   borrowed(s.threat), borrowed(s.hold), borrowed(s.e), borrowed(s.lim),
+                   borrowed(s.bear))
+
+
 @njit(cache=True)
 def guidance_view_rows(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
                        other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect,
@@ -665,7 +676,26 @@ def guidance_view_rows(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel
     (R,), (R, 2), (R, K, 2), (R, J, 2), ...); memory in ``m_*`` (R,), results in ``out_*``.
     ``apply_filter``: pass the command through the last safety layer (the robust rule's
     separation filter); False gives the paper command alone."""
-    s = _scratch(other_rel.shape[1], orel.shape[1])
+    _view_rows_loop(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
+                    other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect, m_rate,
+                    m_seen, alpha, prm, tracking, avoidance, offsets, grid, apply_filter,
+                    out_cmd, out_mode, out_oside, out_aside, out_partner, out_aspect, out_rate,
+                    out_seen, _scratch(other_rel.shape[1], orel.shape[1]))
+
+
+@njit(cache=True)
+def _view_rows_loop(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
+                    other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect, m_rate,
+                    m_seen, alpha, prm, tracking, avoidance, offsets, grid, apply_filter,
+                    out_cmd, out_mode, out_oside, out_aside, out_partner, out_aspect, out_rate,
+                    out_seen, s):
+    """``guidance_view_rows``'s loop, scratch ``s`` given: its arguments (alive for the call)
+    are ``borrowed`` for the row functions."""
+    s = _borrowed_scratch(s)
+    orel, orad, other_rel, other_vel = (borrowed(orel), borrowed(orad), borrowed(other_rel),
+                                        borrowed(other_vel))
+    other_inf, other_lower = borrowed(other_inf), borrowed(other_lower)
+    prm, offsets, grid = borrowed(prm), borrowed(offsets), borrowed(grid)
     for r in range(speed.shape[0]):
         cx, cy, mode, os_, as_, pt, asp, rate, seen = _paper_row(
             speed[r], in_form[r], prey_rel[r, 0], prey_rel[r, 1], prey_vel[r, 0], prey_vel[r, 1],
@@ -686,10 +716,17 @@ def separation_view_rows(other_rel, orel, orad, cmd, prm, grid, out_cmd):
     the views (other robots ``other_rel`` (R, J, 2), obstacles ``orel``/``orad``) into
     ``out_cmd`` (R, 2)."""
     s = _scratch(other_rel.shape[1], orel.shape[1])
+    _separation_rows_loop(other_rel, orel, orad, cmd, prm, grid, out_cmd, s.e, s.lim)
+
+
+@njit(cache=True)
+def _separation_rows_loop(other_rel, orel, orad, cmd, prm, grid, out_cmd, e, lim):
+    """``separation_view_rows``'s loop, scratch ``e``, ``lim`` given (``borrowed`` inside)."""
+    other_rel, orel, orad = borrowed(other_rel), borrowed(orel), borrowed(orad)
+    prm, grid, e, lim = borrowed(prm), borrowed(grid), borrowed(e), borrowed(lim)
     for r in range(cmd.shape[0]):
         out_cmd[r, 0], out_cmd[r, 1] = _separation_filter(cmd[r, 0], cmd[r, 1], other_rel[r],
-                                                          orel[r], orad[r], prm, grid, s.e,
-                                                          s.lim)
+                                                          orel[r], orad[r], prm, grid, e, lim)
 
 
 @njit(cache=True)
@@ -699,7 +736,7 @@ def turn_rate_rows(speed, prey_rel, prey_vel, m_aspect, m_rate, m_seen, prm, out
     for r in range(speed.shape[0]):
         out_rate[r], out_aspect[r], out_seen[r] = _estimate_turn_rate(
             speed[r], prey_rel[r, 0], prey_rel[r, 1], prey_vel[r, 0], prey_vel[r, 1],
-            m_aspect[r], m_rate[r], m_seen[r], prm)
+            m_aspect[r], m_rate[r], m_seen[r], prm, math.atan2(prey_rel[r, 1], prey_rel[r, 0]))
 
 
 @njit(cache=True)
@@ -730,14 +767,32 @@ def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_asi
     simulator steps with). With ``has_residual``, ``residual`` (R, 2) (fractions of vi,
     scaled back onto the unit disc) is added to the paper command before the safety filter,
     the sum capped at vi (``robot_action='residual'``); a zero residual changes nothing."""
+    _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
+                   m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
+                   residual, has_residual, out_act, out_act64, out_mode, out_oside, out_aside,
+                   out_partner, out_aspect, out_rate, out_seen, _scratch(n_others, k_obs),
+                   np.zeros((k_obs, 2)), np.zeros(k_obs), np.zeros((n_others, 2)),
+                   np.zeros((n_others, 2)), np.zeros(n_others, np.bool_),
+                   np.zeros(n_others, np.bool_))
+
+
+@njit(cache=True)
+def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
+                   m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
+                   residual, has_residual, out_act, out_act64, out_mode, out_oside, out_aside,
+                   out_partner, out_aspect, out_rate, out_seen, s, orel, orad, rel, vel, oinf,
+                   olow):
+    """``guidance_obs_rows``'s loop, scratch ``s`` and the decoded row's arrays (``orel`` …
+    ``olow``) given: its arguments (alive for the call) are ``borrowed`` for the row
+    functions."""
     big_l, vi = length_scale, prm[PRM_VI]
     o_sp, o_form, o_prey, o_pvel, o_gaps, o_obs, o_oth = (layout[0], layout[1], layout[2],
                                                           layout[3], layout[4], layout[5],
                                                           layout[6])
-    s = _scratch(n_others, k_obs)
-    orel, orad = np.zeros((k_obs, 2)), np.zeros(k_obs)
-    rel, vel = np.zeros((n_others, 2)), np.zeros((n_others, 2))
-    oinf, olow = np.zeros(n_others, np.bool_), np.zeros(n_others, np.bool_)
+    s, obs = _borrowed_scratch(s), borrowed(obs)
+    orel, orad, rel, vel = borrowed(orel), borrowed(orad), borrowed(rel), borrowed(vel)
+    oinf, olow = borrowed(oinf), borrowed(olow)
+    prm, offsets, grid = borrowed(prm), borrowed(offsets), borrowed(grid)
     for r in range(obs.shape[0]):
         o = obs[r]
         for k in range(k_obs):

@@ -13,16 +13,44 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
 
 
+# -- borrowed arrays ------------------------------------------------------------------------------
+@intrinsic
+def borrowed(typingctx, arr):
+    """A view of array ``arr`` without its reference count (NULL meminfo): handing it to the
+    row functions costs no atomic increment and decrement per argument and row (measured: those
+    were ≈ 40 % of the controller's time). Valid only while ``arr`` itself is alive — use it on
+    a kernel's own arguments (the caller holds them for the whole call), never return it."""
+    if not isinstance(arr, types.Array):
+        return None
+
+    def codegen(context, builder, signature, args):
+        src = context.make_array(arr)(context, builder, value=args[0])
+        dst = context.make_array(arr)(context, builder)
+        dst.meminfo = cgutils.get_null_value(dst.meminfo.type)
+        dst.parent = cgutils.get_null_value(dst.parent.type)
+        dst.nitems, dst.itemsize, dst.data = src.nitems, src.itemsize, src.data
+        dst.shape, dst.strides = src.shape, src.strides
+        return dst._getvalue()
+
+    return arr(arr), codegen
+
+
 @njit(cache=True, inline="always")
 def _wrap(a: float) -> float:
-    """Wrap to (−π, π] (the same formula as geometry.wrap_angle)."""
-    return PI - np.mod(PI - a, TWO_PI)
+    """Wrap to (−π, π] (the same formula as geometry.wrap_angle). An angle already in range
+    skips the floating-point modulo (the common case; the modulo would return π − a exactly)."""
+    x = PI - a
+    if 0.0 <= x < TWO_PI:
+        return PI - x
+    return PI - np.mod(x, TWO_PI)
 
 
 @njit(cache=True, inline="always")
@@ -62,6 +90,12 @@ def step_physics(rp, rh, rs, pp, ph, ps, op, orad, act, prey_h_cmd, prey_s_cmd,
     (index 0 = the step's start); ``update_events`` finds the events on them. Then contacts are
     resolved (``_resolve_world``): robots apart, every body into free space.
     """
+    # The caller holds the arguments for the whole call: refcount-free views for the
+    # per-world functions and row slices (no atomic increment per call; see ``borrowed``).
+    rp, rh, rs, pp = borrowed(rp), borrowed(rh), borrowed(rs), borrowed(pp)
+    op, orad, act, arena = borrowed(op), borrowed(orad), borrowed(act), borrowed(arena)
+    out_rpath, out_ppath = borrowed(out_rpath), borrowed(out_ppath)
+    out_rlen, out_plen = borrowed(out_rlen), borrowed(out_plen)
     nb, n = rp.shape[0], rp.shape[1]
     h = dt / substeps
     for b in range(nb):
@@ -715,13 +749,43 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
     rewards.ROBOT_TERMS order in ``out_rterms`` (B, N, 7) with weights ``w_robot``,
     PREY_TERMS in ``out_pterms`` (B, 3) with ``w_prey``.
     """
+    n = rpath.shape[2]
+    _events_loop(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt, l0, exit_factor, d,
+                 prey_r, band_r, gap_lim, eps_r, eps_g, hold, min_sep, min_clear, robot_coll,
+                 obst_coll, path, prey_path, t_l0, contained_now, contained_since,
+                 longest_contained, t_enclose, formed_now, formed_since, t_formation,
+                 form_radius_err, form_gap_err, t_contact, t_rcoll, t_ocoll, robot_contact,
+                 obst_contact, range_before, w_robot, w_prey, out_range, out_ronset, out_oonset,
+                 out_enclosed, out_contact_time, out_first, out_rterms, out_pterms, np.empty(n),
+                 np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
+                 np.empty(n), np.empty(4 * n * n + 8), np.empty((2, 4)))
+
+
+@njit(cache=True)
+def _events_loop(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt, l0, exit_factor, d,
+                prey_r, band_r, gap_lim, eps_r, eps_g, hold, min_sep, min_clear, robot_coll,
+                obst_coll, path, prey_path, t_l0, contained_now, contained_since,
+                longest_contained, t_enclose, formed_now, formed_since, t_formation,
+                form_radius_err, form_gap_err, t_contact, t_rcoll, t_ocoll, robot_contact,
+                obst_contact, range_before, w_robot, w_prey, out_range, out_ronset, out_oonset,
+                out_enclosed, out_contact_time, out_first, out_rterms, out_pterms, ax, ay, dx, dy,
+                beta0, dbeta, bear, low, roots, st):
+    """``update_events``'s loop, its scratch given (``ax`` … ``roots``; ``st``: the two tests'
+    streaks of the current world, see ``_fold``), borrowed with the arguments."""
+    # The caller holds the arguments for the whole call: refcount-free views for the
+    # per-world functions and row slices (no atomic increment per call; see ``borrowed``).
+    rpath, ppath, rp, pp = borrowed(rpath), borrowed(ppath), borrowed(rp), borrowed(pp)
+    op, orad = borrowed(op), borrowed(orad)
+    in_form, form_radius_err = borrowed(in_form), borrowed(form_radius_err)
+    form_gap_err, robot_contact = borrowed(form_gap_err), borrowed(robot_contact)
+    obst_contact, w_robot = borrowed(obst_contact), borrowed(w_robot)
+    w_prey, out_rterms, out_pterms = borrowed(w_prey), borrowed(out_rterms), borrowed(out_pterms)
     nb, s_n, n = rpath.shape[0], rpath.shape[1] - 1, rpath.shape[2]
     m = op.shape[1]
     h = dt / s_n
-    ax, ay, dx, dy = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    beta0, dbeta, bear, low = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    roots = np.empty(4 * n * n + 8)
-    st = np.empty((2, 4))  # the two tests' streaks of the current world (see _fold)
+    ax, ay, dx, dy = borrowed(ax), borrowed(ay), borrowed(dx), borrowed(dy)
+    beta0, dbeta, bear, low = borrowed(beta0), borrowed(dbeta), borrowed(bear), borrowed(low)
+    roots, st = borrowed(roots), borrowed(st)
     rc, two_d = d + prey_r, 2.0 * d
     reach = max(band_r, l0 + eps_r)
     reach2 = reach * reach
@@ -854,14 +918,27 @@ def observe(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, aren
     Prey (its own frame): speed/vp_max, robots (xy/L, velocity/V, in_formation), k_obs nearest
     obstacles, wall distances/L (zeros without an arena).
     """
+    n, m = rp.shape[1], op.shape[1]
+    _observe_loop(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, arena,
+                  has_arena, robot_out, prey_out, np.empty(n), np.empty(n), np.empty(n),
+                  np.empty(n), np.empty(n), np.empty(m), np.zeros(m, dtype=np.bool_),
+                  np.empty(k_obs, dtype=np.int64))
+
+
+@njit(cache=True)
+def _observe_loop(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, arena,
+                  has_arena, robot_out, prey_out, bearing, cos_h, sin_h, vel_x, vel_y, surf,
+                  used, nearest):
+    """``observe``'s loop, its scratch given (``bearing`` … ``nearest``)."""
+    # The caller holds the arguments for the whole call: refcount-free views for the
+    # per-world functions and row slices (no atomic increment per call; see ``borrowed``).
+    rp, rh, rs, pp = borrowed(rp), borrowed(rh), borrowed(rs), borrowed(pp)
+    op, orad, in_form, arena = borrowed(op), borrowed(orad), borrowed(in_form), borrowed(arena)
+    robot_out, prey_out = borrowed(robot_out), borrowed(prey_out)
+    bearing, cos_h, sin_h, vel_x = (borrowed(bearing), borrowed(cos_h), borrowed(sin_h),
+                                    borrowed(vel_x))
+    vel_y, surf, used, nearest = borrowed(vel_y), borrowed(surf), borrowed(used), borrowed(nearest)
     nb, n = rp.shape[0], rp.shape[1]
-    m = op.shape[1]
-    bearing = np.empty(n)
-    cos_h, sin_h = np.empty(n), np.empty(n)
-    vel_x, vel_y = np.empty(n), np.empty(n)
-    surf = np.empty(m)
-    used = np.zeros(m, dtype=np.bool_)
-    nearest = np.empty(k_obs, dtype=np.int64)
     o_obs = 9
     o_oth = o_obs + 4 * k_obs
     for b in range(nb):

@@ -14,7 +14,7 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
-from ._guidance_kernels import _norm, obstacle_deflection_row
+from ._guidance_kernels import _norm, borrowed, obstacle_deflection_row
 from ._kernels import _gap_pair, _wrap
 
 TWO_PI = 2.0 * math.pi
@@ -83,10 +83,12 @@ def _ray_obstacles(ux, uy, ow):
 
 
 @njit(cache=True)
-def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho, ow):
+def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho, ow, rot):
     """Head where the prey gets farthest before any robot can reach it (spec §6). Scratch: ``cw``
     (N, 3) (w, |w|²), ``crho`` (N,) (ρ²), ``ow`` (M, 4) (``_ray_obstacles``): what does not
-    depend on the heading, computed once."""
+    depend on the heading, computed once. ``rot`` (n_cand, 2): cos and sin of the candidates'
+    offsets 2πc/n_cand, the same for every world — candidate c's direction is the prey's
+    heading rotated by them (angle addition: one cos and one sin per world, not n_cand)."""
     gamma = prm[PP_VP] / prm[PP_VI]
     g2 = gamma * gamma
     n = pr.shape[0]
@@ -103,10 +105,10 @@ def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho, o
         wx, wy = op[m, 0] - px, op[m, 1] - py
         big_r = orad[m] + prm[PP_PREY_R] + PREY_MARGIN
         ow[m, 0], ow[m, 1], ow[m, 2], ow[m, 3] = wx, wy, wx * wx + wy * wy, big_r * big_r
-    best_run, best_h = -INF, ph
-    for c in range(n_cand):
-        cand = ph + TWO_PI * c / n_cand  # includes "keep going"
-        ux, uy = math.cos(cand), math.sin(cand)
+    best_run, best_c = -INF, 0
+    ch, sh = math.cos(ph), math.sin(ph)
+    for c in range(n_cand):  # c = 0: "keep going"
+        ux, uy = ch * rot[c, 0] - sh * rot[c, 1], sh * rot[c, 0] + ch * rot[c, 1]
         run = INF
         for j in range(n):
             wu = ux * cw[j, 0] + uy * cw[j, 1]
@@ -114,8 +116,8 @@ def _apollonius(pp, ph, pr, op, orad, prm, arena, has_arena, n_cand, cw, crho, o
         run = min(run, _ray_exit(px, py, ux, uy, arena, has_arena, prm[PP_PREY_R]))
         run = min(run, _ray_obstacles(ux, uy, ow))
         if run > best_run or c == 0:
-            best_run, best_h = run, cand
-    return best_h
+            best_run, best_c = run, c
+    return ph + TWO_PI * best_c / n_cand
 
 
 @njit(cache=True, inline="always")
@@ -183,14 +185,34 @@ def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm
     no admissibility limit). ``raw``: the model's heading alone (no deflection, not
     wrapped)."""
     n, m = pr.shape[1], op.shape[1]
-    cw, crho, ow = np.zeros((n, 3)), np.zeros(n), np.zeros((m, 4))
-    bearing, ones, member = np.zeros(n), np.ones(n, np.bool_), np.zeros(n, np.bool_)
-    rel, infl, considered = np.zeros((m, 2)), np.zeros(m), np.ones(m, np.bool_)
+    rot = np.zeros((n_cand, 2))
+    if model == PREY_APOLLONIUS:
+        for c in range(n_cand):
+            rot[c, 0], rot[c, 1] = math.cos(TWO_PI * c / n_cand), math.sin(TWO_PI * c / n_cand)
+    _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model, arena,
+               has_arena, n_cand, raw, out, np.zeros((n, 3)), np.zeros(n), np.zeros((m, 4)),
+               np.zeros(n), np.ones(n, np.bool_), np.zeros(n, np.bool_), np.zeros((m, 2)),
+               np.zeros(m), np.ones(m, np.bool_), rot)
+
+
+@njit(cache=True)
+def _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model, arena,
+               has_arena, n_cand, raw, out, cw, crho, ow, bearing, ones, member, rel, infl,
+               considered, rot):
+    """``prey_heading_batch``'s loop, its scratch given: the arguments (alive for the call)
+    are ``borrowed`` for the per-world functions (no atomic reference counting per world)."""
+    m = op.shape[1]
+    pp, pr, op, orad, rh, rs = (borrowed(pp), borrowed(pr), borrowed(op), borrowed(orad),
+                                borrowed(rh), borrowed(rs))
+    in_form, prm, arena, rot = borrowed(in_form), borrowed(prm), borrowed(arena), borrowed(rot)
+    cw, crho, ow, bearing = borrowed(cw), borrowed(crho), borrowed(ow), borrowed(bearing)
+    ones, member, rel = borrowed(ones), borrowed(member), borrowed(rel)
+    infl, considered = borrowed(infl), borrowed(considered)
     for b in range(pp.shape[0]):
         if model == PREY_APOLLONIUS:  # accounts for obstacles and walls in its run lengths
             if prm[PP_VP] / prm[PP_VI] < 1.0:
                 h = _apollonius(pp[b], ph[b], pr[b], op[b], orad[b], prm, arena, has_arena,
-                                n_cand, cw, crho, ow)
+                                n_cand, cw, crho, ow, rot)
             else:  # no Apollonius discs for a prey at least as fast: run from them instead
                 h = _repulsive(pp[b], pr[b])
             out[b] = h if raw else _wrap(h)
