@@ -1,4 +1,4 @@
-"""Configuration validation, and the core's import isolation (NumPy and numba only, no RL/GUI stack)."""
+"""Configuration validation, and the core's import isolation (NumPy and numba, no RL/GUI stack)."""
 
 from __future__ import annotations
 

@@ -4,8 +4,9 @@ Why compiled: a NumPy step of this world costs hundreds of array operations, eac
 of interpreter overhead, so one environment (B = 1) ran at ≈ 1,500 steps/s — far below the
 PettingZoo target — and B = 4096 was overhead-bound too (measured; see benchmarks/). These
 kernels are the single implementation of those laws (world.py, events.py and observe.py call
-them); they loop over environments and robots inside compiled code. Everything else (the
-controller, the prey models, rewards) stays NumPy.
+them); they loop over environments and robots inside compiled code. The controller and the
+prey models have kernels of their own (``_guidance_kernels.py``, ``_prey_kernels.py``); the
+reward terms are computed here, in the event pass.
 """
 
 from __future__ import annotations
