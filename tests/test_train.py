@@ -492,3 +492,57 @@ def test_residual_predators_say_so_in_the_model(tmp_path: Path) -> None:
     assert side.robot_action == "residual"
     with pytest.raises(ValueError, match="--config robot_action=.*--robot-action"):
         predators.PredatorArgs(config=("robot_action='residual'",))
+
+
+def test_mixed_prey_env_is_its_parts_side_by_side(tmp_path: Path) -> None:
+    from hunting_env.vector import PredatorsSB3VecEnv
+
+    args = predators.PredatorArgs(**{**_kwargs(tmp_path), "num_envs": 3, "prey": "apollonius",
+                                     "mix_prey": ("straight",), "robot_action": "residual"})
+    mixed = predators.make_env(args, 5, None)
+    # worlds split 2 + 1; part j's worlds are seeded after the worlds of the parts before it
+    assert [p.batch.num_envs for p in mixed.parts] == [2, 1]
+    assert [p.cfg.prey for p in mixed.parts] == ["apollonius", "straight"]
+    cfg = args.hunting_config()
+    alone = [PredatorsSB3VecEnv(config=cfg, num_envs=2, seed=5, prey="apollonius"),
+             PredatorsSB3VecEnv(config=cfg, num_envs=1, seed=7, prey="straight")]
+    assert mixed.num_envs == 12
+    np.testing.assert_array_equal(mixed.reset(), np.concatenate([e.reset() for e in alone]))
+    rng = np.random.default_rng(0)
+    ended = 0
+    for _ in range(45):  # past max_cycles=40: the autoreset rows too
+        act = rng.uniform(-1, 1, (12, 2)).astype(np.float32)
+        mixed.step_async(act)
+        obs, rew, done, infos = mixed.step_wait()
+        parts = []
+        for e, a in zip(alone, (act[:8], act[8:]), strict=True):
+            e.step_async(a)
+            parts.append(e.step_wait())
+        np.testing.assert_array_equal(obs, np.concatenate([p[0] for p in parts]))
+        np.testing.assert_array_equal(rew, np.concatenate([p[1] for p in parts]))
+        np.testing.assert_array_equal(done, np.concatenate([p[2] for p in parts]))
+        assert len(infos) == 12
+        ended += sum("terminal_observation" in i for i in infos)
+    assert ended >= 12  # every world's first episode ended within 45 steps
+    # seed(s) numbers every world once
+    assert mixed.seed(100) == [100, 100, 100, 100, 101, 101, 101, 101, 102, 102, 102, 102]
+    assert mixed.get_attr("cfg", [0, 11])[1].prey == "straight"
+    # the evaluation scores the mean over the prey, each prey's own metrics kept
+    metrics = predators.evaluate_all_prey(args, cfg, None, None)
+    for key in ("enclosure_rate", "censored_time_to_enclose"):
+        assert metrics[key] == pytest.approx((metrics[f"apollonius_{key}"]
+                                              + metrics[f"straight_{key}"]) / 2)
+    assert metrics["episodes"] == 4
+
+
+def test_mix_prey_arguments() -> None:
+    with pytest.raises(ValueError, match="--mix-prey"):
+        predators.PredatorArgs(mix_prey=("wolf",))
+    with pytest.raises(ValueError, match="--mix-prey"):
+        predators.PredatorArgs(prey="straight", mix_prey=("straight",))
+    with pytest.raises(ValueError, match="--num-envs"):
+        predators.PredatorArgs(num_envs=1, mix_prey=("straight",))
+    # a field only one of the prey reads is allowed once that prey is trained against
+    with pytest.raises(ValueError, match="does not read"):
+        predators.PredatorArgs(prey="apollonius", config=("turn_rate=0.3",))
+    predators.PredatorArgs(prey="apollonius", mix_prey=("turn",), config=("turn_rate=0.3",))

@@ -5,13 +5,16 @@
     hunting-env train predators                             # default: 12 M robot-steps, ≈ 14 min
     hunting-env train predators --prey repulsive
     hunting-env train predators --prey runs/prey_ppo_seed0/best.zip
+    hunting-env train predators --prey apollonius --mix-prey straight   # half the worlds each
     hunting-env train predators --resume runs/predators_ppo_seed0
 
 ``PredatorsSB3VecEnv`` gives SB3 one row per robot per world (``num_envs × n_robots`` rows, row
 ``env * N + i``), so one network learns from every robot's experience and, like the paper's
 controller, acts on each robot's local view only (decentralized execution). The prey is a
 scripted model (default ``apollonius``, the smartest) or any policy with SB3's ``predict()`` over
-prey observations (``--prey PATH.zip``). Each robot's reward is its own reward terms
+prey observations (``--prey PATH.zip``); ``--mix-prey`` adds scripted prey models, the worlds
+split evenly between them (:class:`MixedPreyVecEnv`), and the periodic evaluation then scores
+the mean over every prey trained against. Each robot's reward is its own reward terms
 (``hunting_env.core.rewards``: progress to the l0 circle, formation, the team's enclosure bonus,
 collision and time penalties).
 
@@ -31,7 +34,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from stable_baselines3.common.vec_env import VecEnvWrapper
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from hunting_env.core.config import PREY_MODELS, ROBOT_ACTIONS, SCENARIOS, HuntingConfig
 from hunting_env.core.observe import robot_obs_layout
@@ -62,6 +65,9 @@ class PredatorArgs(TrainArgs):
     """Prey: straight, sinusoid, turn, apollonius, repulsive, gap, or a prey policy .zip."""
     scenario: str = "random"
     """Training scenario: 'random' (seeded placements, 2 obstacles), 'chase' or 'paper'."""
+    mix_prey: tuple[str, ...] = ()
+    """More scripted prey trained against at once: the worlds split evenly between --prey and
+    these (e.g. --mix-prey straight); the periodic evaluation scores the mean over all of them."""
     shaping: float = 0.3
     """Weight w of the dense formation penalty added in training (FormationShaping; 0 = off)."""
     robot_action: Literal["direct", "residual"] = "direct"
@@ -75,6 +81,13 @@ class PredatorArgs(TrainArgs):
         check(self.prey in PREY_MODELS or (self.prey.endswith(".zip")
                                            and Path(self.prey).is_file()),
               "prey", f"one of {PREY_MODELS} or an existing prey policy .zip", self.prey)
+        self.mix_prey = tuple(self.mix_prey)
+        check(all(name in PREY_MODELS for name in self.mix_prey), "mix_prey",
+              f"scripted prey models among {PREY_MODELS}", self.mix_prey)
+        check(len(set(self.all_prey())) == len(self.all_prey()), "mix_prey",
+              "prey models other than --prey and each other", self.mix_prey)
+        check(self.num_envs >= len(self.all_prey()), "num_envs",
+              f"at least one world per prey ({len(self.all_prey())})", self.num_envs)
         super().validate()
         check(isinstance(self.shaping, (int, float)) and math.isfinite(self.shaping)
               and self.shaping >= 0, "shaping", "a finite number >= 0", self.shaping)
@@ -88,7 +101,10 @@ class PredatorArgs(TrainArgs):
         out = super().ignored_config()
         out["prey"] = "set it with --prey"
         out["robot_action"] = "set it with --robot-action"
-        out.update(ignored_by_prey_model(self.prey if self.prey in PREY_MODELS else "learned"))
+        # a prey-model field is ignored when no prey trained against reads it
+        per_prey = [ignored_by_prey_model(p if p in PREY_MODELS else "learned")
+                    for p in self.all_prey()]
+        out.update({k: v for k, v in per_prey[0].items() if all(k in d for d in per_prey)})
         if self.robot_action == "direct":  # residual actions add to the controller's command
             out.update({k: "the robots are the policy being trained, not the paper's controller "
                         "(it runs under --robot-action residual)" for k in CONTROLLER_ONLY_FIELDS})
@@ -99,6 +115,10 @@ class PredatorArgs(TrainArgs):
 
     def default_name(self) -> str:
         return f"predators_{self.algo}_seed{self.seed}"
+
+    def all_prey(self) -> tuple[str, ...]:
+        """--prey then the --mix-prey models: every prey the run trains against."""
+        return (self.prey, *self.mix_prey)
 
     def prey_policy(self) -> Any:
         """The prey predictor (None for a scripted prey: the config's model runs in the core)."""
@@ -156,12 +176,113 @@ class FormationShaping(VecEnvWrapper):
         return obs, shaped.astype(np.float32), dones, infos
 
 
+class MixedPreyVecEnv(VecEnv):
+    """Several :class:`~hunting_env.sb3.PredatorsSB3VecEnv` (one per prey model) as one SB3
+    ``VecEnv``: their rows one after the other (part 0's rows first), the actions split the
+    same way. ``seed(s)`` seeds part j's worlds from ``s`` plus the worlds of the parts before
+    it, so no two worlds share a seed. Attributes and methods act on every part."""
+
+    def __init__(self, parts: Sequence[Any]) -> None:
+        self.parts = list(parts)
+        self._rows = np.cumsum([0, *(p.num_envs for p in self.parts)])
+        self._worlds = np.cumsum([0, *(p.batch.num_envs for p in self.parts)])
+        first = self.parts[0]
+        super().__init__(int(self._rows[-1]), first.observation_space, first.action_space)
+
+    def seed(self, seed: int | None = None) -> list[int | None]:
+        if seed is None:
+            seed = int(np.random.default_rng().integers(0, np.iinfo(np.uint32).max // 2))
+        return [s for p, w in zip(self.parts, self._worlds[:-1], strict=True)
+                for s in p.seed(seed + int(w))]
+
+    def reset(self) -> np.ndarray:
+        obs = np.concatenate([p.reset() for p in self.parts])
+        self._reset_seeds()
+        self._reset_options()
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return obs
+
+    def step_async(self, actions: np.ndarray) -> None:
+        for p, a, b in zip(self.parts, self._rows[:-1], self._rows[1:], strict=True):
+            p.step_async(actions[a:b])
+
+    def step_wait(self) -> Any:
+        outs = [p.step_wait() for p in self.parts]
+        return (np.concatenate([o[0] for o in outs]), np.concatenate([o[1] for o in outs]),
+                np.concatenate([o[2] for o in outs]), [i for o in outs for i in o[3]])
+
+    def close(self) -> None:
+        for p in self.parts:
+            p.close()
+
+    def get_images(self) -> list[Any]:
+        return self.parts[0].get_images()
+
+    def _local(self, indices: Any) -> list[tuple[Any, int]]:
+        """(part, row within the part) of each requested row."""
+        out = []
+        for row in self._get_indices(indices):
+            j = int(np.searchsorted(self._rows, row, side="right")) - 1
+            out.append((self.parts[j], row - int(self._rows[j])))
+        return out
+
+    def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+        return [p.get_attr(attr_name, [r])[0] for p, r in self._local(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+        if set(self._get_indices(indices)) != set(range(self.num_envs)):
+            raise ValueError("set_attr applies to all rows at once (indices=None)")
+        for p in self.parts:
+            p.set_attr(attr_name, value)
+
+    def env_method(self, method_name: str, *method_args: Any, indices: Any = None,
+                   **method_kwargs: Any) -> list[Any]:
+        results = {id(p): p.env_method(method_name, *method_args, **method_kwargs)[0]
+                   for p in self.parts}
+        return [results[id(p)] for p, _ in self._local(indices)]
+
+    def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
+        return [p.env_is_wrapped(wrapper_class, [r])[0] for p, r in self._local(indices)]
+
+
 def make_env(args: PredatorArgs, seed: int, prey_policy: Any) -> Any:
+    """The training VecEnv: one ``PredatorsSB3VecEnv`` of ``--num-envs`` worlds against the
+    prey, or with ``--mix-prey`` a :class:`MixedPreyVecEnv` splitting them between the prey
+    (``prey_policy``, when given, is ``--prey``'s)."""
     from hunting_env.vector import PredatorsSB3VecEnv
 
     cfg = args.hunting_config()
-    prey = cfg.prey if prey_policy is None else prey_policy
-    return PredatorsSB3VecEnv(config=cfg, num_envs=args.num_envs, seed=seed, prey=prey)
+    if not args.mix_prey:
+        prey = cfg.prey if prey_policy is None else prey_policy
+        return PredatorsSB3VecEnv(config=cfg, num_envs=args.num_envs, seed=seed, prey=prey)
+    worlds = [len(w) for w in np.array_split(np.arange(args.num_envs), len(args.all_prey()))]
+    parts, first = [], seed
+    for j, (name, n) in enumerate(zip(args.all_prey(), worlds, strict=True)):
+        prey = prey_policy if j == 0 and prey_policy is not None else name
+        parts.append(PredatorsSB3VecEnv(config=cfg, num_envs=n, seed=first, prey=prey))
+        first += n
+    return MixedPreyVecEnv(parts)
+
+
+def evaluate_all_prey(args: PredatorArgs, cfg: HuntingConfig, model: Any,
+                      prey_policy: Any) -> dict[str, float]:
+    """The periodic evaluation: ``evaluate_matchup`` against --prey (``prey_policy`` when it is
+    a learned one) and, with --mix-prey, each of those too — then every metric is the mean over
+    the prey (the pooled rate for the rates, equal episodes each), with each prey's own as
+    ``<prey>_<metric>``, and ``episodes`` the total."""
+    first = evaluate_matchup(cfg, args.eval_episodes, args.eval_seed, robot_policy=model,
+                             prey_policy=prey_policy)
+    if not args.mix_prey:
+        return first
+    each = {args.prey if prey_policy is None else "prey_policy": first}
+    for name in args.mix_prey:
+        each[name] = evaluate_matchup(cfg.replace(prey=name), args.eval_episodes, args.eval_seed,
+                                      robot_policy=model)
+    out = {key: float(np.mean([m[key] for m in each.values()])) for key in first}
+    out["episodes"] = sum(m["episodes"] for m in each.values())
+    out.update({f"{name}_{key}": v for name, m in each.items() for key, v in m.items()
+                if key != "episodes"})
+    return out
 
 
 def train(args: PredatorArgs, extra: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -175,8 +296,7 @@ def train(args: PredatorArgs, extra: dict[str, Any] | None = None) -> dict[str, 
         env = FormationShaping(env, cfg, args.shaping)
 
     def evaluate(model: Any) -> dict[str, float]:
-        return evaluate_matchup(cfg, args.eval_episodes, args.eval_seed, robot_policy=model,
-                                prey_policy=prey)
+        return evaluate_all_prey(args, cfg, model, prey)
 
     return {"mode": "predators",
             **fit(args, env, run_dir, evaluate, predators_score, "predators")}
