@@ -31,4 +31,4 @@ def test_the_shipped_policies_are_package_data() -> None:
     import hunting_env.baselines as baselines
 
     shipped = sorted(p.name for p in (Path(baselines.__file__).parent / "policies").glob("*.zip"))
-    assert shipped == ["predators_ppo.zip", "prey_ppo.zip"]
+    assert shipped == ["predators_ppo.zip", "predators_residual.zip", "prey_ppo.zip"]

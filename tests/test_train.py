@@ -457,6 +457,26 @@ def test_shipped_predators_load_and_run() -> None:
     assert row["path_length_mean"] > 1.0  # the robots move
 
 
+def test_shipped_residual_predators_beat_the_paper_without_contact() -> None:
+    """The shipped residual policy (README: 100 episodes per prey) on 16 random episodes: it
+    runs in residual mode, encloses every one like the paper's controller, sooner on the same
+    seeds, with no robot–robot or robot–obstacle contact."""
+    from hunting_env.baselines.evaluate import evaluate
+
+    path = _shipped("predators_residual.zip")
+    assert PPO.load(path, device="cpu").robot_action == "residual"
+    report = evaluate(predators=["deviated", str(path)], prey=["apollonius", "straight"],
+                      scenarios=["random"], episodes=16, seed=0, out=None, gif=False,
+                      plots=False, progress=False)
+    rows = {(r["predator"], r["prey"]): r for r in report["results"]}
+    for prey_name in ("apollonius", "straight"):
+        paper, learned = rows[("deviated", prey_name)], rows[("predators_residual", prey_name)]
+        assert learned["enclosure_rate"] == paper["enclosure_rate"] == 1.0, prey_name
+        assert learned["time_to_enclose_mean"] < paper["time_to_enclose_mean"], prey_name
+        assert learned["robot_collision_episode_rate"] == 0.0, prey_name
+        assert learned["obstacle_collision_episode_rate"] == 0.0, prey_name
+
+
 def test_formation_shaping_penalty_is_zero_at_enclosure_and_largest_outside() -> None:
     from hunting_env.core.sim import HuntingSim
     from hunting_env.vector import PredatorsSB3VecEnv

@@ -18,8 +18,15 @@ the mean over every prey trained against. Each robot's reward is its own reward 
 (``hunting_env.core.rewards``: progress to the l0 circle, formation, the team's enclosure bonus,
 collision and time penalties).
 
-The periodic evaluation keeps ``best.zip`` by the highest enclosure rate, then the shortest time
-to enclose (episodes never enclosed count at max_cycles·dt).
+The periodic evaluation keeps ``best.zip`` by ``evaluation.predators_score``: the enclosure rate
+less the episodes with a robot–robot or robot–obstacle contact, then the shortest time to enclose
+(episodes never enclosed count at max_cycles·dt).
+
+``--robot-action residual`` trains a correction added to the paper controller's command, before
+its safety filter (``HuntingConfig.robot_action``). The shipped ``predators_residual.zip``, faster
+than the paper's controller with no contact, came from the env's reward reweighted for speed in
+training only (``--config reward_formation=0 reward_time=0.1 reward_capture=0``; the README's
+training section has the command and the runs).
 
 ``--total-timesteps`` is the run's target total: ``--resume`` trains on from the checkpoint's
 step count up to it (by default, to the target the run was started with).
@@ -66,8 +73,7 @@ class PredatorArgs(TrainArgs):
     scenario: str = "random"
     """Training scenario: 'random' (seeded placements, 2 obstacles), 'chase' or 'paper'."""
     mix_prey: tuple[str, ...] = ()
-    """More scripted prey trained against at once: the worlds split evenly between --prey and
-    these (e.g. --mix-prey straight); the periodic evaluation scores the mean over all of them."""
+    """More scripted prey to train against: the worlds split evenly between --prey and these."""
     shaping: float = 0.3
     """Weight w of the dense formation penalty added in training (FormationShaping; 0 = off)."""
     robot_action: Literal["direct", "residual"] = "direct"
