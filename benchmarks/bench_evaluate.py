@@ -1,12 +1,15 @@
-"""Wall time of ``hunting-env evaluate``'s default main job (the project's main job).
+"""Wall time of ``hunting-env evaluate``'s main job, this checkout against another one.
 
-The default matrix (4 controllers × every scripted prey × paper and random scenarios) with
-``--episodes`` per combination, no plots or GIF (those are the same work whatever the speed of
-the simulation), in a fresh process. ``--against DIR`` times another checkout of the project in
-the same way, alternated with this one (e.g. the commit before the compiled laws), to give the
-speed-up on the same machine::
+``--matrix v0`` (default) times v0's default main job on both sides: 4 controllers (deviated,
+deviated-paper, pure, collision_course) × the 6 scripted prey of v0 × the paper and random
+scenarios, ``--episodes`` per combination — the same work on both sides (v1's own default
+matrix has other cells). ``--matrix default`` times each checkout's own default job instead.
+No plots or GIF (the same work whatever the speed of the simulation), each run in a fresh
+process with the checkout first on the path. ``--against DIR`` times another checkout (of
+either layout: v0's top-level ``baselines`` or the installed ``hunting_env.baselines``),
+alternated with this one, to give the speed-up on the same machine::
 
-    python benchmarks/bench_evaluate.py --episodes 100 --repeats 3 --against ../main
+    python benchmarks/bench_evaluate.py --episodes 100 --repeats 3 --against ../v0
     python benchmarks/bench_evaluate.py --smoke     # 2 episodes of one combination
 """
 
@@ -24,8 +27,25 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 _JOB = """
 import sys, time
-from hunting_env.baselines.evaluate import evaluate
+from pathlib import Path
+root = Path.cwd()
+# an editable install of another checkout must not supply hunting_env.baselines: drop the
+# editable finders, import hunting_env from this root, and find its baselines/ and train/ here
+sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in type(f).__module__.lower()
+                    and "editable" not in getattr(f, "__name__", "").lower()]
+if (root / "baselines" / "evaluate.py").exists() and "hunting_env.baselines" in (
+        root / "pyproject.toml").read_text():
+    import hunting_env
+    hunting_env.__path__.append(str(root))
+    from hunting_env.baselines.evaluate import evaluate
+else:
+    from baselines.evaluate import evaluate
+assert Path(sys.modules[evaluate.__module__].__file__).resolve().is_relative_to(root)
 kw = dict(episodes={episodes}, out=None, gif=False, plots=False, progress=False)
+if {v0}:
+    kw.update(predators=["deviated", "deviated-paper", "pure", "collision_course"],
+              prey=["straight", "sinusoid", "turn", "apollonius", "repulsive", "gap"],
+              scenarios=["paper", "random"])
 if {smoke}:
     kw.update(predators=["deviated"], prey=["apollonius"], scenarios=["random"])
 t0 = time.perf_counter()
@@ -33,13 +53,12 @@ evaluate(**kw)
 print(time.perf_counter() - t0)
 """
 
-
-def run(root: Path, episodes: int, smoke: bool) -> dict[str, float]:
+def run(root: Path, episodes: int, smoke: bool, v0: bool = True) -> dict[str, float]:
     """Seconds of one evaluate() call in a fresh process with ``root`` first on the path."""
     env = {**os.environ, "PYTHONPATH": str(root)}
     load = os.getloadavg()[0]
     t0 = time.perf_counter()
-    out = subprocess.run([sys.executable, "-c", _JOB.format(episodes=episodes, smoke=smoke)],
+    out = subprocess.run([sys.executable, "-c", _JOB.format(episodes=episodes, smoke=smoke, v0=v0)],
                          env=env, cwd=root, check=True, capture_output=True, text=True).stdout
     return {"evaluate_s": float(out.split()[-1]), "process_s": time.perf_counter() - t0,
             "load": load}
@@ -50,6 +69,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--episodes", type=int, default=100, help="per combination (default 100)")
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--against", type=Path, help="another checkout to time the same way")
+    ap.add_argument("--matrix", choices=("v0", "default"), default="v0",
+                    help="v0: v0's default matrix on both sides (the same work); default: "
+                         "each checkout's own default job")
     ap.add_argument("--smoke", action="store_true", help="one combination, 2 episodes")
     ap.add_argument("--json", help="write the results here")
     args = ap.parse_args(argv)
@@ -61,11 +83,11 @@ def main(argv: list[str] | None = None) -> int:
     runs: dict[str, list[dict[str, float]]] = {k: [] for k in sides}
     for _ in range(args.repeats):
         for label, root in sides.items():
-            runs[label].append(run(root, args.episodes, args.smoke))
+            runs[label].append(run(root, args.episodes, args.smoke, args.matrix == "v0"))
     med = {k: statistics.median(r["evaluate_s"] for r in v) for k, v in runs.items()}
     for label, t in med.items():
         loads = [r["load"] for r in runs[label]]
-        print(f"evaluate(), default matrix, {args.episodes} episodes/combination, {label}: "
+        print(f"evaluate(), {args.matrix} matrix, {args.episodes} episodes/combination, {label}: "
               f"{t:.1f} s (median of {args.repeats}; load {min(loads):.1f}–{max(loads):.1f})")
     if args.against:
         ours, other = med["this checkout"], med["against " + str(args.against)]
