@@ -288,15 +288,18 @@ class HuntingBatchEnv:
             self._camera.start(self.sim.state)  # world 0, the rendered one, began an episode
 
     # -- step ------------------------------------------------------------------------------------
-    def _actions(self, robot_actions: Any, prey_actions: Any
+    def _actions(self, robot_actions: Any, prey_actions: Any, checked: bool = False
                  ) -> tuple[np.ndarray | None, np.ndarray | None, list]:
         """Checked actions of every world and the policies' proposals to commit; raises before
-        anything is changed."""
+        anything is changed. ``checked``: the actions are ``check_actions``' output already."""
         b, n = self.num_envs, self.n_robots
-        robot = None if robot_actions is None else check_actions(robot_actions, (b, n, 2),
-                                                                 "robot actions")
-        prey = None if prey_actions is None else check_actions(prey_actions, (b, 2),
-                                                               "prey actions")
+        if checked:
+            robot, prey = robot_actions, prey_actions
+        else:
+            robot = None if robot_actions is None else check_actions(robot_actions, (b, n, 2),
+                                                                     "robot actions")
+            prey = None if prey_actions is None else check_actions(prey_actions, (b, 2),
+                                                                   "prey actions")
         if prey is None and self.prey_kind == "agent":
             raise ValueError(f"prey='agent': step() needs prey_actions of shape ({b}, 2) in "
                              "[-1, 1]")
@@ -315,6 +318,13 @@ class HuntingBatchEnv:
              prey_actions: np.ndarray | None = None
              ) -> tuple[BatchObs, BatchRewards, np.ndarray, np.ndarray, dict[str, Any]]:
         """Advance every world one control step (``cfg.dt`` s); see the class docstring."""
+        return self._step(robot_actions, prey_actions)
+
+    def _step(self, robot_actions: np.ndarray | None = None,
+              prey_actions: np.ndarray | None = None, checked: bool = False
+              ) -> tuple[BatchObs, BatchRewards, np.ndarray, np.ndarray, dict[str, Any]]:
+        """:meth:`step`; ``checked``: the actions are ``check_actions``' output already (the
+        views check their input once, at their public entry, and pass it on checked)."""
         if self._needs_reset:
             raise RuntimeError("step() called before reset(); call reset() first")
         sim, b = self.sim, self.num_envs
@@ -322,13 +332,13 @@ class HuntingBatchEnv:
             ended = np.flatnonzero(sim.done).tolist()
             raise RuntimeError(f"world(s) {ended} ended (terminated or truncated); call reset() "
                                "before stepping again")
-        robot, prey, commits = self._actions(robot_actions, prey_actions)
+        robot, prey, commits = self._actions(robot_actions, prey_actions, checked)
         for runner, state in commits:
             runner.commit(state)
         pending, self._pending = self._pending, np.zeros(b, dtype=bool)
         any_pending = bool(pending.any())  # NEXT_STEP only: the common path skips the masking
 
-        out = sim.step(robot, prey)  # pending worlds step too; their results are discarded
+        out = sim._step_checked(robot, prey)  # pending worlds step too; their results are discarded
         state = sim.state
         assert state is not None
         self.robot_return += out.robot_reward

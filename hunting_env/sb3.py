@@ -76,8 +76,8 @@ class _HuntingSB3VecEnv(VecEnv):
             raise RuntimeError("step_wait() called without step_async(actions)")
         view, k = self._view, self._k
         actions, self._actions = self._actions, None  # consumed even if rejected below
-        drive = view.drive(actions)
-        obs, rewards, terminated, truncated, binfo = self.batch.step(**drive)
+        drive = view.drive(actions)  # checked here, once
+        obs, rewards, terminated, truncated, binfo = self.batch._step(**drive, checked=True)
         dones = np.repeat(terminated | truncated, k)
         infos: list[dict[str, Any]] = [{"TimeLimit.truncated": False}
                                        for _ in range(self.num_envs)]

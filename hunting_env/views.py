@@ -46,6 +46,12 @@ class View:
         raise NotImplementedError
 
     def drive(self, actions: Any) -> dict[str, np.ndarray]:
+        """The ``HuntingBatchEnv.step`` keywords of the learner's ``actions`` (checked)."""
+        return self.drive_checked(self._actions(actions))
+
+    def drive_checked(self, actions: np.ndarray) -> dict[str, np.ndarray]:
+        """:meth:`drive` on actions already checked (``check_actions``' float64
+        (num_rows, …action shape) array): what ``HuntingBatchEnv._step(checked=True)`` takes."""
         raise NotImplementedError
 
     def reward(self, rewards: BatchRewards) -> np.ndarray:
@@ -106,8 +112,8 @@ class PreyView(View):
     def observe(self, obs: BatchObs) -> np.ndarray:
         return obs.prey
 
-    def drive(self, actions: Any) -> dict[str, np.ndarray]:
-        return {"prey_actions": self._actions(actions)}
+    def drive_checked(self, actions: np.ndarray) -> dict[str, np.ndarray]:
+        return {"prey_actions": actions}
 
     def reward(self, rewards: BatchRewards) -> np.ndarray:
         return rewards.prey
@@ -135,9 +141,8 @@ class TeamView(View):
     def observe(self, obs: BatchObs) -> np.ndarray:
         return obs.robot.reshape(obs.robot.shape[0], -1)
 
-    def drive(self, actions: Any) -> dict[str, np.ndarray]:
-        a = self._actions(actions)
-        return {"robot_actions": a.reshape(self.batch.num_envs, self.batch.n_robots, 2)}
+    def drive_checked(self, actions: np.ndarray) -> dict[str, np.ndarray]:
+        return {"robot_actions": actions.reshape(self.batch.num_envs, self.batch.n_robots, 2)}
 
     def reward(self, rewards: BatchRewards) -> np.ndarray:
         return rewards.robot.mean(axis=1)
@@ -164,9 +169,8 @@ class RobotRowsView(View):
     def observe(self, obs: BatchObs) -> np.ndarray:
         return obs.robot.reshape(-1, obs.robot.shape[-1])
 
-    def drive(self, actions: Any) -> dict[str, np.ndarray]:
-        a = self._actions(actions)
-        return {"robot_actions": a.reshape(self.batch.num_envs, self.batch.n_robots, 2)}
+    def drive_checked(self, actions: np.ndarray) -> dict[str, np.ndarray]:
+        return {"robot_actions": actions.reshape(self.batch.num_envs, self.batch.n_robots, 2)}
 
     def reward(self, rewards: BatchRewards) -> np.ndarray:
         return rewards.robot.reshape(-1)

@@ -274,14 +274,22 @@ class HuntingSim:
         """
         if self.state is None:
             raise RuntimeError("step() called before reset()")
-        cfg, s = self.cfg, self.state
-        b, n = self.batch_size, cfg.n_robots
+        b, n = self.batch_size, self.cfg.n_robots
         # Everything is checked and computed before the first write (controller memory
         # included): a refused call leaves the simulator exactly as it was.
         given = None if robot_actions is None else check_action_array(robot_actions, (b, n, 2),
                                                                        "robot actions")
         pa = None if prey_actions is None else check_action_array(prey_actions, (b, 2),
                                                                   "prey actions")
+        return self._step_checked(given, pa)
+
+    def _step_checked(self, given: np.ndarray | None, pa: np.ndarray | None) -> StepOutput:
+        """:meth:`step` on actions already checked (``check_action_array``'s float64 arrays of
+        shapes (B, N, 2) and (B, 2), or None) after a reset: the views check their input once,
+        at their public entry, and come here."""
+        cfg, s = self.cfg, self.state
+        assert s is not None
+        b = self.batch_size
         if given is None:
             _, acts, new_memory = self._controller(None, None)
         elif cfg.robot_action == "residual":
