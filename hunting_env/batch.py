@@ -187,6 +187,8 @@ class HuntingBatchEnv:
         """Flattens ``Metrics.summary()`` into the ``last_episode_*`` entries."""
         self.last_episode = {k: np.full(b, v) for k, v in self.episode_info.initial.items()}
         """{``last_episode_*`` key: (B,) array}: each world's latest ended episode (flat)."""
+        self.last_episode_version = 0
+        """Counts the steps that changed :attr:`last_episode` (readers may cache its rows)."""
         self.mode = np.full((b, n), MODE_EXTERNAL, dtype=np.int8)
         """(B, N) int8: the ``mode`` codes of the last call (−1 at an episode's start)."""
         self._pending = np.zeros(b, dtype=bool)  # NEXT_STEP: ended, reset at the next step
@@ -362,6 +364,7 @@ class HuntingBatchEnv:
         done = terminated | truncated
         any_done = bool(done.any())
         if any_done:
+            self.last_episode_version += 1
             idx = np.flatnonzero(done)
             rows = []
             for i in idx:

@@ -33,6 +33,18 @@ class View:
         self.batch = batch
         self.observation_space: spaces.Box
         self.action_space: spaces.Box
+        self._mode_keys = tuple(f"mode_{i}" for i in range(batch.n_robots))
+        self._last_row: tuple[int, int, dict[str, Any]] | None = None  # (version, row, infos)
+
+    def _last_episode_row(self, row: int) -> dict[str, Any]:
+        """World ``row``'s ``last_episode_*`` infos {key: NumPy scalar}, read again only after
+        the batch changed them (``HuntingBatchEnv.last_episode_version``)."""
+        version = self.batch.last_episode_version
+        cached = self._last_row
+        if cached is None or cached[0] != version or cached[1] != row:
+            cached = self._last_row = (version, row, {k: v[row] for k, v in
+                                                      self.batch.last_episode.items()})
+        return cached[2]
 
     @property
     def num_rows(self) -> int:
@@ -77,10 +89,8 @@ class View:
         mode = batch.mode if infos is None else infos["mode"]
         if row is not None:
             out = {k: v[row] for k, v in cols.items()}
-            for i in range(batch.n_robots):
-                out[f"mode_{i}"] = np.int64(mode[row, i])
-            for k, v in batch.last_episode.items():
-                out[k] = v[row]
+            out.update(zip(self._mode_keys, mode[row].astype(np.int64), strict=True))
+            out.update(self._last_episode_row(row))
             return out
         for i in range(batch.n_robots):
             cols[f"mode_{i}"] = mode[:, i].astype(np.int64)
