@@ -330,7 +330,7 @@ class HuntingBatchEnv:
         if self._needs_reset:
             raise RuntimeError("step() called before reset(); call reset() first")
         sim, b = self.sim, self.num_envs
-        if self.autoreset_mode is AutoresetMode.DISABLED and sim.done.any():
+        if self.autoreset_mode is AutoresetMode.DISABLED and np.count_nonzero(sim.done):
             ended = np.flatnonzero(sim.done).tolist()
             raise RuntimeError(f"world(s) {ended} ended (terminated or truncated); call reset() "
                                "before stepping again")
@@ -338,7 +338,8 @@ class HuntingBatchEnv:
         for runner, state in commits:
             runner.commit(state)
         pending, self._pending = self._pending, np.zeros(b, dtype=bool)
-        any_pending = bool(pending.any())  # NEXT_STEP only: the common path skips the masking
+        # count_nonzero: a tiny array's any() costs a ufunc reduction (~1 µs) per call
+        any_pending = bool(np.count_nonzero(pending))  # NEXT_STEP only: else no masking
 
         out = sim._step_checked(robot, prey)  # pending worlds step too; their results are discarded
         state = sim.state
@@ -362,7 +363,7 @@ class HuntingBatchEnv:
 
         infos: dict[str, Any] = {}
         done = terminated | truncated
-        any_done = bool(done.any())
+        any_done = bool(np.count_nonzero(done))
         if any_done:
             self.last_episode_version += 1
             idx = np.flatnonzero(done)

@@ -82,7 +82,7 @@ def check_action_array(actions: Any, shape: tuple[int, ...], who: str) -> np.nda
     if a.dtype.kind not in "biuf":
         raise ValueError(f"{who}: actions must be numeric, got dtype {a.dtype}")
     a = a.astype(np.float64)
-    if not np.isfinite(a).all():
+    if np.count_nonzero(np.isfinite(a)) != a.size:  # all finite (without a ufunc reduction)
         raise ValueError(f"{who}: actions contain NaN or inf; finite values in [-1, 1] expected")
     return a
 
