@@ -24,6 +24,7 @@ avoidance rule); ``guidance_params`` builds them from a ``HuntingConfig``.
 from __future__ import annotations
 
 import math
+import operator
 from collections import namedtuple
 from functools import lru_cache
 
@@ -863,6 +864,7 @@ MEMORY_FIELDS = (("obstacle_side", np.int8), ("avoid_side", np.int8),
                  ("avoid_partner", np.int8), ("prey_aspect", np.float64),
                  ("prey_turn_rate", np.float64), ("prey_seen", np.int8))
 """The GuidanceMemory fields the kernels read, in their order (``mode`` is only written)."""
+_memory_fields = operator.attrgetter(*(name for name, _ in MEMORY_FIELDS))
 
 
 def rows_of(x, rows: int, tail: int, dtype) -> np.ndarray:
@@ -924,6 +926,16 @@ class ObsController:
         self.layout = obs_layout_offsets(cfg)
         self.k_obs, self.n_others = cfg.obs_obstacles, cfg.n_robots - 1
         self.length_scale = cfg.obs_length_scale
+        self._last: tuple = ()  # (the last new memory, its fields, its kernel rows)
+
+    def _memory_rows(self, memory, rows: int) -> list[np.ndarray]:
+        """``memory_rows(memory, rows)``; for the memory this controller returned last (what
+        the simulator passes back every step, fields unchanged) its kernel rows as they are."""
+        last = self._last
+        if (last and memory is last[0] and last[2][0].shape[0] == rows
+                and all(map(operator.is_, _memory_fields(memory), last[1]))):
+            return last[2]
+        return memory_rows(memory, rows)
 
     def __call__(self, obs: np.ndarray, memory, alpha_rows: np.ndarray,
                  residual: np.ndarray | None = None):
@@ -943,11 +955,13 @@ class ObsController:
         res = (_NO_RESIDUAL if residual is None
                else np.ascontiguousarray(residual, dtype=np.float64).reshape(rows, 2))
         guidance_obs_rows(flat, self.layout, self.k_obs, self.n_others, self.length_scale,
-                          *memory_rows(memory, rows), alpha_rows, self.prm, self.tracking,
-                          self.avoidance, self.offsets, self.grid, res, residual is not None,
-                          act, act64, *out)
-        return (act.reshape(lead + (2,)), act64.reshape(lead + (2,)),
-                GuidanceMemory(*(o.reshape(lead) for o in out)))
+                          *self._memory_rows(memory, rows), alpha_rows, self.prm,
+                          self.tracking, self.avoidance, self.offsets, self.grid, res,
+                          residual is not None, act, act64, *out)
+        fields = [o.reshape(lead) for o in out]
+        new = GuidanceMemory(*fields)
+        self._last = (new, fields[1:], out[1:])  # MEMORY_FIELDS: every field but ``mode``
+        return act.reshape(lead + (2,)), act64.reshape(lead + (2,)), new
 
 
 @lru_cache(maxsize=64)
