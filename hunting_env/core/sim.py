@@ -23,7 +23,7 @@ from .observe import observe_all
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
 from .scenarios import draws_per_reset, initial_state
 from .state import GuidanceMemory, Metrics, WorldState
-from .world import step_world_actions
+from .world import StepPaths, step_world_actions
 
 OBS_DTYPE = np.float32
 RESET_CHUNK = 4096
@@ -141,6 +141,8 @@ class HuntingSim:
         self.done = np.ones(self.batch_size, dtype=bool)
         self._weights = (robot_weights(cfg), prey_weights(cfg))
         self._range = np.zeros((self.batch_size, cfg.n_robots))  # robot–prey ranges (m) now
+        # The swept paths of a step, rewritten by every step (only update_metrics reads them).
+        self._paths = StepPaths.empty(self.batch_size, cfg.n_robots, cfg.substeps)
 
     @property
     def alpha(self) -> np.ndarray:
@@ -308,7 +310,7 @@ class HuntingSim:
             self.memory.mode[...] = -1  # not driven by the controller
         else:
             self.memory = new_memory
-        contacts = step_world_actions(s, acts, prey_heading, prey_speed, cfg)
+        contacts = step_world_actions(s, acts, prey_heading, prey_speed, cfg, self._paths)
         ev = update_metrics(s, self.metrics, contacts, self._range, cfg, self._weights)
         self._range = ev.range_after
         terminated = ev.enclosed.copy() if cfg.capture == "enclosure" else ev.first_contact.copy()

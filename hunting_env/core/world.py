@@ -42,9 +42,16 @@ class StepPaths:
     prey_step_length: np.ndarray
     """(B,) m moved this step."""
 
+    @classmethod
+    def empty(cls, b: int, n: int, substeps: int) -> StepPaths:
+        """Uninitialised paths of B worlds with N robots and ``substeps`` sub-steps."""
+        return cls(np.empty((b, substeps + 1, n, 2)), np.empty((b, substeps + 1, 2)),
+                   np.empty((b, n)), np.empty(b))
+
 
 def step_world_actions(state: WorldState, robot_actions: np.ndarray, prey_heading_cmd: np.ndarray,
-                       prey_speed_cmd: np.ndarray, cfg: HuntingConfig) -> StepPaths:
+                       prey_speed_cmd: np.ndarray, cfg: HuntingConfig,
+                       paths: StepPaths | None = None) -> StepPaths:
     """Advance B worlds by one control step (in place) and return the paths it swept.
 
     ``robot_actions`` (B, N, 2): each robot's desired velocity in its egocentric frame as a
@@ -57,11 +64,14 @@ def step_world_actions(state: WorldState, robot_actions: np.ndarray, prey_headin
     contacts are resolved: overlapping robots are pushed apart equally, and every body is moved
     to the nearest point of free space (outside every obstacle, inside the arena) — exactly,
     also where obstacles overlap or touch a wall; see ``_kernels._resolve_world``.
+
+    ``paths``: a ``StepPaths.empty(B, N, substeps)`` to write the paths into (every entry is
+    overwritten; the simulator reuses one, it keeps no step's paths); None = new arrays.
     """
     b, n = state.robot_pos.shape[:2]
     sub = cfg.substeps
-    paths = StepPaths(np.empty((b, sub + 1, n, 2)), np.empty((b, sub + 1, 2)), np.empty((b, n)),
-                      np.empty(b))
+    if paths is None:
+        paths = StepPaths.empty(b, n, sub)
     arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
     step_physics(
         state.robot_pos, state.robot_heading, state.robot_speed, state.prey_pos,
