@@ -397,7 +397,9 @@ class HuntingBatchEnv:
             rewards = BatchRewards(out.robot_reward, out.prey_reward)
         infos.update(robot_terms=robot_terms, prey_terms=prey_terms, mode=step_mode,
                      elapsed_steps=elapsed, autoreset=reset)
-        return obs, rewards, terminated.copy(), truncated.copy(), infos
+        # terminated and truncated are this call's own arrays (the simulator's fresh ones, or
+        # the masked copies above): returned without another copy.
+        return obs, rewards, terminated, truncated, infos
 
     # -- rendering -------------------------------------------------------------------------------
     def render(self) -> np.ndarray | None:
