@@ -187,6 +187,8 @@ class HuntingBatchEnv:
         """Flattens ``Metrics.summary()`` into the ``last_episode_*`` entries."""
         self.last_episode = {k: np.full(b, v) for k, v in self.episode_info.initial.items()}
         """{``last_episode_*`` key: (B,) array}: each world's latest ended episode (flat)."""
+        self.last_episode_version = 0
+        """Counts the steps that changed :attr:`last_episode` (readers may cache its rows)."""
         self.mode = np.full((b, n), MODE_EXTERNAL, dtype=np.int8)
         """(B, N) int8: the ``mode`` codes of the last call (−1 at an episode's start)."""
         self._pending = np.zeros(b, dtype=bool)  # NEXT_STEP: ended, reset at the next step
@@ -288,15 +290,18 @@ class HuntingBatchEnv:
             self._camera.start(self.sim.state)  # world 0, the rendered one, began an episode
 
     # -- step ------------------------------------------------------------------------------------
-    def _actions(self, robot_actions: Any, prey_actions: Any
+    def _actions(self, robot_actions: Any, prey_actions: Any, checked: bool = False
                  ) -> tuple[np.ndarray | None, np.ndarray | None, list]:
         """Checked actions of every world and the policies' proposals to commit; raises before
-        anything is changed."""
+        anything is changed. ``checked``: the actions are ``check_actions``' output already."""
         b, n = self.num_envs, self.n_robots
-        robot = None if robot_actions is None else check_actions(robot_actions, (b, n, 2),
-                                                                 "robot actions")
-        prey = None if prey_actions is None else check_actions(prey_actions, (b, 2),
-                                                               "prey actions")
+        if checked:
+            robot, prey = robot_actions, prey_actions
+        else:
+            robot = None if robot_actions is None else check_actions(robot_actions, (b, n, 2),
+                                                                     "robot actions")
+            prey = None if prey_actions is None else check_actions(prey_actions, (b, 2),
+                                                                   "prey actions")
         if prey is None and self.prey_kind == "agent":
             raise ValueError(f"prey='agent': step() needs prey_actions of shape ({b}, 2) in "
                              "[-1, 1]")
@@ -315,20 +320,28 @@ class HuntingBatchEnv:
              prey_actions: np.ndarray | None = None
              ) -> tuple[BatchObs, BatchRewards, np.ndarray, np.ndarray, dict[str, Any]]:
         """Advance every world one control step (``cfg.dt`` s); see the class docstring."""
+        return self._step(robot_actions, prey_actions)
+
+    def _step(self, robot_actions: np.ndarray | None = None,
+              prey_actions: np.ndarray | None = None, checked: bool = False
+              ) -> tuple[BatchObs, BatchRewards, np.ndarray, np.ndarray, dict[str, Any]]:
+        """:meth:`step`; ``checked``: the actions are ``check_actions``' output already (the
+        views check their input once, at their public entry, and pass it on checked)."""
         if self._needs_reset:
             raise RuntimeError("step() called before reset(); call reset() first")
         sim, b = self.sim, self.num_envs
-        if self.autoreset_mode is AutoresetMode.DISABLED and sim.done.any():
+        if self.autoreset_mode is AutoresetMode.DISABLED and np.count_nonzero(sim.done):
             ended = np.flatnonzero(sim.done).tolist()
             raise RuntimeError(f"world(s) {ended} ended (terminated or truncated); call reset() "
                                "before stepping again")
-        robot, prey, commits = self._actions(robot_actions, prey_actions)
+        robot, prey, commits = self._actions(robot_actions, prey_actions, checked)
         for runner, state in commits:
             runner.commit(state)
         pending, self._pending = self._pending, np.zeros(b, dtype=bool)
-        any_pending = bool(pending.any())  # NEXT_STEP only: the common path skips the masking
+        # count_nonzero: a tiny array's any() costs a ufunc reduction (~1 µs) per call
+        any_pending = bool(np.count_nonzero(pending))  # NEXT_STEP only: else no masking
 
-        out = sim.step(robot, prey)  # pending worlds step too; their results are discarded
+        out = sim._step_checked(robot, prey)  # pending worlds step too; their results are discarded
         state = sim.state
         assert state is not None
         self.robot_return += out.robot_reward
@@ -350,8 +363,9 @@ class HuntingBatchEnv:
 
         infos: dict[str, Any] = {}
         done = terminated | truncated
-        any_done = bool(done.any())
+        any_done = bool(np.count_nonzero(done))
         if any_done:
+            self.last_episode_version += 1
             idx = np.flatnonzero(done)
             rows = []
             for i in idx:
@@ -383,7 +397,9 @@ class HuntingBatchEnv:
             rewards = BatchRewards(out.robot_reward, out.prey_reward)
         infos.update(robot_terms=robot_terms, prey_terms=prey_terms, mode=step_mode,
                      elapsed_steps=elapsed, autoreset=reset)
-        return obs, rewards, terminated.copy(), truncated.copy(), infos
+        # terminated and truncated are this call's own arrays (the simulator's fresh ones, or
+        # the masked copies above): returned without another copy.
+        return obs, rewards, terminated, truncated, infos
 
     # -- rendering -------------------------------------------------------------------------------
     def render(self) -> np.ndarray | None:

@@ -33,6 +33,18 @@ class View:
         self.batch = batch
         self.observation_space: spaces.Box
         self.action_space: spaces.Box
+        self._mode_keys = tuple(f"mode_{i}" for i in range(batch.n_robots))
+        self._last_row: tuple[int, int, dict[str, Any]] | None = None  # (version, row, infos)
+
+    def _last_episode_row(self, row: int) -> dict[str, Any]:
+        """World ``row``'s ``last_episode_*`` infos {key: NumPy scalar}, read again only after
+        the batch changed them (``HuntingBatchEnv.last_episode_version``)."""
+        version = self.batch.last_episode_version
+        cached = self._last_row
+        if cached is None or cached[0] != version or cached[1] != row:
+            cached = self._last_row = (version, row, {k: v[row] for k, v in
+                                                      self.batch.last_episode.items()})
+        return cached[2]
 
     @property
     def num_rows(self) -> int:
@@ -46,6 +58,12 @@ class View:
         raise NotImplementedError
 
     def drive(self, actions: Any) -> dict[str, np.ndarray]:
+        """The ``HuntingBatchEnv.step`` keywords of the learner's ``actions`` (checked)."""
+        return self.drive_checked(self._actions(actions))
+
+    def drive_checked(self, actions: np.ndarray) -> dict[str, np.ndarray]:
+        """:meth:`drive` on actions already checked (``check_actions``' float64
+        (num_rows, …action shape) array): what ``HuntingBatchEnv._step(checked=True)`` takes."""
         raise NotImplementedError
 
     def reward(self, rewards: BatchRewards) -> np.ndarray:
@@ -71,10 +89,8 @@ class View:
         mode = batch.mode if infos is None else infos["mode"]
         if row is not None:
             out = {k: v[row] for k, v in cols.items()}
-            for i in range(batch.n_robots):
-                out[f"mode_{i}"] = np.int64(mode[row, i])
-            for k, v in batch.last_episode.items():
-                out[k] = v[row]
+            out.update(zip(self._mode_keys, mode[row].astype(np.int64), strict=True))
+            out.update(self._last_episode_row(row))
             return out
         for i in range(batch.n_robots):
             cols[f"mode_{i}"] = mode[:, i].astype(np.int64)
@@ -106,8 +122,8 @@ class PreyView(View):
     def observe(self, obs: BatchObs) -> np.ndarray:
         return obs.prey
 
-    def drive(self, actions: Any) -> dict[str, np.ndarray]:
-        return {"prey_actions": self._actions(actions)}
+    def drive_checked(self, actions: np.ndarray) -> dict[str, np.ndarray]:
+        return {"prey_actions": actions}
 
     def reward(self, rewards: BatchRewards) -> np.ndarray:
         return rewards.prey
@@ -135,9 +151,8 @@ class TeamView(View):
     def observe(self, obs: BatchObs) -> np.ndarray:
         return obs.robot.reshape(obs.robot.shape[0], -1)
 
-    def drive(self, actions: Any) -> dict[str, np.ndarray]:
-        a = self._actions(actions)
-        return {"robot_actions": a.reshape(self.batch.num_envs, self.batch.n_robots, 2)}
+    def drive_checked(self, actions: np.ndarray) -> dict[str, np.ndarray]:
+        return {"robot_actions": actions.reshape(self.batch.num_envs, self.batch.n_robots, 2)}
 
     def reward(self, rewards: BatchRewards) -> np.ndarray:
         return rewards.robot.mean(axis=1)
@@ -164,9 +179,8 @@ class RobotRowsView(View):
     def observe(self, obs: BatchObs) -> np.ndarray:
         return obs.robot.reshape(-1, obs.robot.shape[-1])
 
-    def drive(self, actions: Any) -> dict[str, np.ndarray]:
-        a = self._actions(actions)
-        return {"robot_actions": a.reshape(self.batch.num_envs, self.batch.n_robots, 2)}
+    def drive_checked(self, actions: np.ndarray) -> dict[str, np.ndarray]:
+        return {"robot_actions": actions.reshape(self.batch.num_envs, self.batch.n_robots, 2)}
 
     def reward(self, rewards: BatchRewards) -> np.ndarray:
         return rewards.robot.reshape(-1)

@@ -23,7 +23,7 @@ from .observe import observe_all
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
 from .scenarios import draws_per_reset, initial_state
 from .state import GuidanceMemory, Metrics, WorldState
-from .world import step_world_actions
+from .world import StepPaths, step_world_actions
 
 OBS_DTYPE = np.float32
 RESET_CHUNK = 4096
@@ -82,7 +82,7 @@ def check_action_array(actions: Any, shape: tuple[int, ...], who: str) -> np.nda
     if a.dtype.kind not in "biuf":
         raise ValueError(f"{who}: actions must be numeric, got dtype {a.dtype}")
     a = a.astype(np.float64)
-    if not np.isfinite(a).all():
+    if np.count_nonzero(np.isfinite(a)) != a.size:  # all finite (without a ufunc reduction)
         raise ValueError(f"{who}: actions contain NaN or inf; finite values in [-1, 1] expected")
     return a
 
@@ -141,6 +141,8 @@ class HuntingSim:
         self.done = np.ones(self.batch_size, dtype=bool)
         self._weights = (robot_weights(cfg), prey_weights(cfg))
         self._range = np.zeros((self.batch_size, cfg.n_robots))  # robot–prey ranges (m) now
+        # The swept paths of a step, rewritten by every step (only update_metrics reads them).
+        self._paths = StepPaths.empty(self.batch_size, cfg.n_robots, cfg.substeps)
 
     @property
     def alpha(self) -> np.ndarray:
@@ -274,14 +276,22 @@ class HuntingSim:
         """
         if self.state is None:
             raise RuntimeError("step() called before reset()")
-        cfg, s = self.cfg, self.state
-        b, n = self.batch_size, cfg.n_robots
+        b, n = self.batch_size, self.cfg.n_robots
         # Everything is checked and computed before the first write (controller memory
         # included): a refused call leaves the simulator exactly as it was.
         given = None if robot_actions is None else check_action_array(robot_actions, (b, n, 2),
                                                                        "robot actions")
         pa = None if prey_actions is None else check_action_array(prey_actions, (b, 2),
                                                                   "prey actions")
+        return self._step_checked(given, pa)
+
+    def _step_checked(self, given: np.ndarray | None, pa: np.ndarray | None) -> StepOutput:
+        """:meth:`step` on actions already checked (``check_action_array``'s float64 arrays of
+        shapes (B, N, 2) and (B, 2), or None) after a reset: the views check their input once,
+        at their public entry, and come here."""
+        cfg, s = self.cfg, self.state
+        assert s is not None
+        b = self.batch_size
         if given is None:
             _, acts, new_memory = self._controller(None, None)
         elif cfg.robot_action == "residual":
@@ -300,7 +310,7 @@ class HuntingSim:
             self.memory.mode[...] = -1  # not driven by the controller
         else:
             self.memory = new_memory
-        contacts = step_world_actions(s, acts, prey_heading, prey_speed, cfg)
+        contacts = step_world_actions(s, acts, prey_heading, prey_speed, cfg, self._paths)
         ev = update_metrics(s, self.metrics, contacts, self._range, cfg, self._weights)
         self._range = ev.range_after
         terminated = ev.enclosed.copy() if cfg.capture == "enclosure" else ev.first_contact.copy()
