@@ -38,8 +38,9 @@ if (root / "baselines" / "evaluate.py").exists() and "hunting_env.baselines" in 
     import hunting_env
     hunting_env.__path__.append(str(root))
     from hunting_env.baselines.evaluate import evaluate
-else:
-    from baselines.evaluate import evaluate
+else:  # v0's layout: its baselines/ was a top-level package
+    import importlib
+    evaluate = importlib.import_module("baselines.evaluate").evaluate
 assert Path(sys.modules[evaluate.__module__].__file__).resolve().is_relative_to(root)
 kw = dict(episodes={episodes}, out=None, gif=False, plots=False, progress=False)
 if {v0}:
