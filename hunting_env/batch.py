@@ -219,8 +219,8 @@ class HuntingBatchEnv:
         only worlds ``rows``' (the others keep theirs)."""
         sim = self.sim
         if rows is None or self._obs is None:
-            self._obs = BatchObs(self.bounds.robot.clip(sim.robot_obs.copy()),
-                                 self.bounds.prey.clip(sim.prey_obs.copy()))
+            self._obs = BatchObs(self.bounds.robot.clipped(sim.robot_obs),
+                                 self.bounds.prey.clipped(sim.prey_obs))
         else:
             # Fresh arrays: an earlier step's final_obs may be the same objects.
             robot, prey = self._obs.robot.copy(), self._obs.prey.copy()

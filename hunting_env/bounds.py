@@ -25,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from gymnasium.spaces import Box
+from numba import njit
 
 from .core.config import HuntingConfig
 from .core.observe import obs_size, prey_obs_layout, robot_obs_layout
@@ -84,6 +85,27 @@ def _layout_bounds(layout: dict[str, slice], blocks: dict
             np.asarray(xs, dtype=np.intp))
 
 
+@njit(cache=True)
+def _clip_copy(src: np.ndarray, low: np.ndarray, high: np.ndarray, limit: float,
+               out: np.ndarray) -> bool:
+    """``out`` = ``src`` (M, D) clipped per value into [low, high] (D,), in one compiled,
+    branch-free pass (NumPy's ufunc calls and temporaries were ≈ 12 % of a batched
+    given-actions step). Returns True if some value is beyond ``limit`` or not finite: then
+    ``out`` is not the answer, and the observations need the pair scaling of ``_Bounds.clip``.
+    The selects are NumPy's (``minimum(a, b)``: a if a < b else b; ``maximum(a, b)``: a if
+    a > b else b — equal values give b), so the values, signed zeros included, are those of
+    ``clip``."""
+    far = False
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            v = src[i, j]
+            far |= not abs(v) <= limit
+            h, lo = high[j], low[j]
+            w = v if v < h else h
+            out[i, j] = w if w > lo else lo
+    return far
+
+
 @dataclass(frozen=True)
 class _Bounds:
     low: np.ndarray
@@ -108,6 +130,17 @@ class _Bounds:
         np.minimum(obs, self.high, out=obs)  # np.clip, without its per-call overhead
         np.maximum(obs, self.low, out=obs)
         return obs
+
+    def clipped(self, obs: np.ndarray) -> np.ndarray:
+        """A fresh array: observations (..., D) float32 clipped into the box (``clip`` of a
+        copy, the same values; one compiled pass where no body is far)."""
+        out = np.empty(obs.shape, np.float32)
+        if obs.dtype != np.float32 or not obs.size or _clip_copy(
+                obs.reshape(-1, obs.shape[-1]), self.low, self.high,
+                np.float32(OBS_POSITION_LIMIT), out.reshape(-1, obs.shape[-1])):
+            out[...] = obs
+            self.clip(out)
+        return out
 
 
 class ObservationBounds:

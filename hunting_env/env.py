@@ -382,8 +382,8 @@ class HuntingEnv(ParallelEnv):
 
     def _observe(self) -> None:
         """Clip the core's observations into the spaces (kept for the next call)."""
-        self._robot_obs = self.bounds.robot.clip(self.sim.robot_obs[0].copy())
-        self._prey_obs = self.bounds.prey.clip(self.sim.prey_obs[0].copy())
+        self._robot_obs = self.bounds.robot.clipped(self.sim.robot_obs[0])
+        self._prey_obs = self.bounds.prey.clipped(self.sim.prey_obs[0])
 
     def _observations(self) -> dict[str, np.ndarray]:
         robot = self._robot_obs.copy()  # users may write into what they receive

@@ -200,6 +200,31 @@ def test_far_positions_are_clipped_keeping_their_bearing() -> None:
     np.testing.assert_array_equal(obs["robot_0"][near], env.sim.robot_obs[0, 0, near])
 
 
+def test_compiled_clip_gives_the_values_of_the_numpy_clip() -> None:
+    """``clipped`` (one compiled pass) is ``clip`` of a copy, bit for bit: values beyond the
+    bounds, signed zeros at a zero bound, far pairs, inf and NaN (the slow path)."""
+    from hunting_env.bounds import ObservationBounds
+
+    b = ObservationBounds(hunting_v1.parallel_env().config).robot
+    rng = np.random.default_rng(0)
+    d = b.low.size
+    cases = [rng.uniform(-3, 3, (5, 4, d)), rng.uniform(-3, 3, (7, d)), np.zeros((0, d))]
+    signed = rng.uniform(-3, 3, (3, d))
+    signed[0] = -0.0  # at a 0 bound NumPy's maximum(-0.0, 0.0) gives the bound, 0.0
+    cases.append(signed)
+    for bad in (5e3, np.inf, -np.inf, np.nan):
+        x = rng.uniform(-3, 3, (4, 4, d))
+        x[2, 1, b.xs[0]] = bad
+        cases.append(x)
+    for x in cases:
+        x = x.astype(np.float32)
+        before = x.copy()
+        got, want = b.clipped(x), b.clip(x.copy())
+        np.testing.assert_array_equal(x, before)  # the input is not touched
+        assert got.dtype == np.float32 and got.shape == x.shape
+        assert got.tobytes() == want.tobytes()
+
+
 def test_docstring_documents_every_observation_slice() -> None:
     doc = HuntingEnv.__doc__
     for section in ("## Description", "## Agents", "## Action Space", "## Observation Space",
