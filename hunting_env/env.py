@@ -352,7 +352,7 @@ class HuntingEnv(ParallelEnv):
         if self._prey_runner is not None:
             prey_actions, state = self._prey_runner.propose(self._prey_obs[None])
             self._prey_runner.commit(state)
-        out = self.sim.step(robot_actions, prey_actions)
+        out = self.sim._step_checked(robot_actions, prey_actions)  # checked above, once
         self._steps += 1
         self._observe()
 
@@ -426,18 +426,15 @@ class HuntingEnv(ParallelEnv):
             raise ValueError(f"no action for agent(s) {missing}: every live agent must act every "
                              f"step (agents: {self.agents})")
         try:  # the fast path: one array, checked once; on failure, name the agent
-            robot = np.asarray([actions[a] for a in self._robot_names])
-            ok = (robot.shape == (self.config.n_robots, 2) and robot.dtype.kind in "biuf"
-                  and bool(np.isfinite(robot).all()))
-        except (ValueError, TypeError):
-            ok = False
-        if not ok:  # name the first bad agent (or, if each is fine alone, stack them)
+            robot = check_actions([actions[a] for a in self._robot_names],
+                                  (self.config.n_robots, 2), "robot actions")
+        except ValueError:  # name the first bad agent (or, if each is fine alone, stack them)
             robot = np.stack([check_actions(actions[a], (2,), f"agent {a!r}")
                               for a in self._robot_names])
         prey = None
         if self.prey_control == "agent":
             prey = check_actions(actions[PREY_AGENT], (2,), f"agent {PREY_AGENT!r}")[None]
-        return robot.astype(np.float64)[None], prey
+        return robot[None], prey
 
     def _mode_codes(self) -> np.ndarray:
         """(N,) mode codes of the last step (``hunting_env.infos.MODE_CODES``): −1 = driven by

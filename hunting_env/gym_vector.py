@@ -118,7 +118,9 @@ class _HuntingVectorEnv(VectorEnv):
         and their last infos in ``infos["final_info"]``; ``DISABLED``: reset with
         ``reset(options={"reset_mask": …})``."""
         view = self._view
-        obs, rewards, terminated, truncated, binfo = self.batch.step(**view.drive(actions))
+        # drive() checks the actions, once: the batch takes them as they are
+        obs, rewards, terminated, truncated, binfo = self.batch._step(**view.drive(actions),
+                                                                      checked=True)
         truncated = time_limit_truncated(terminated, truncated, binfo, self.cfg.max_cycles)
         cols = view.info_columns(binfo)
         everyone = np.ones(self.num_envs, dtype=bool)
