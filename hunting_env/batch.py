@@ -187,6 +187,9 @@ class HuntingBatchEnv:
         """Flattens ``Metrics.summary()`` into the ``last_episode_*`` entries."""
         self.last_episode = {k: np.full(b, v) for k, v in self.episode_info.initial.items()}
         """{``last_episode_*`` key: (B,) array}: each world's latest ended episode (flat)."""
+        self.last_episode_rows = [self.episode_info.initial] * b
+        """World b's ``last_episode_*`` entries as one dict of Python numbers (the values of
+        ``last_episode[key][b]``; shared, read-only: copy before changing)."""
         self.last_episode_version = 0
         """Counts the steps that changed :attr:`last_episode` (readers may cache its rows)."""
         self.mode = np.full((b, n), MODE_EXTERNAL, dtype=np.int8)
@@ -224,8 +227,8 @@ class HuntingBatchEnv:
         else:
             # Fresh arrays: an earlier step's final_obs may be the same objects.
             robot, prey = self._obs.robot.copy(), self._obs.prey.copy()
-            robot[rows] = self.bounds.robot.clip(sim.robot_obs[rows])
-            prey[rows] = self.bounds.prey.clip(sim.prey_obs[rows])
+            robot[rows] = self.bounds.robot.clipped(sim.robot_obs[rows])
+            prey[rows] = self.bounds.prey.clipped(sim.prey_obs[rows])
             self._obs = BatchObs(robot, prey)
 
     def episode_metrics(self, b: int = 0) -> dict[str, Any]:
@@ -323,10 +326,13 @@ class HuntingBatchEnv:
         return self._step(robot_actions, prey_actions)
 
     def _step(self, robot_actions: np.ndarray | None = None,
-              prey_actions: np.ndarray | None = None, checked: bool = False
+              prey_actions: np.ndarray | None = None, checked: bool = False,
+              final_metrics: bool = True
               ) -> tuple[BatchObs, BatchRewards, np.ndarray, np.ndarray, dict[str, Any]]:
         """:meth:`step`; ``checked``: the actions are ``check_actions``' output already (the
-        views check their input once, at their public entry, and pass it on checked)."""
+        views check their input once, at their public entry, and pass it on checked);
+        ``final_metrics=False``: ``final_info`` leaves out ``metrics`` (the views read the
+        episodes' metrics from :attr:`last_episode` and :attr:`last_episode_rows`)."""
         if self._needs_reset:
             raise RuntimeError("step() called before reset(); call reset() first")
         sim, b = self.sim, self.num_envs
@@ -367,16 +373,27 @@ class HuntingBatchEnv:
         if any_done:
             self.last_episode_version += 1
             idx = np.flatnonzero(done)
-            rows = []
-            for i in idx:
-                summary = sim.metrics.summary(int(i))
-                rows.append({"metrics": summary, "robot_return": self.robot_return[i].copy(),
-                             "prey_return": float(self.prey_return[i]),
-                             "episode_length": int(elapsed[i]), "mode": step_mode[i]})
-                for k, v in self.episode_info.flat(summary, int(elapsed[i])).items():
+            summaries = []
+            for i in idx.tolist():
+                summary = sim.metrics.summary(i)
+                summaries.append(summary)
+                flat = self.episode_info.flat(summary, int(elapsed[i]))
+                self.last_episode_rows[i] = flat
+                for k, v in flat.items():
                     self.last_episode[k][i] = v
+            # Gymnasium's vector layout (what stack_infos gives), the arrays built at once
+            final: dict[str, Any] = {}
+            if final_metrics:
+                final["metrics"], final["_metrics"] = stack_infos(idx, summaries, b), done.copy()
+            final["robot_return"] = np.where(done[:, None], self.robot_return, 0.0)
+            final["_robot_return"] = done.copy()
+            final["prey_return"], final["_prey_return"] = (np.where(done, self.prey_return, 0.0),
+                                                           done.copy())
+            final["episode_length"] = np.where(done, elapsed, 0).astype(np.int64)
+            final["_episode_length"] = done.copy()
+            final["mode"], final["_mode"] = np.where(done[:, None], step_mode, 0), done.copy()
             infos["final_obs"], infos["_final_obs"] = obs, done.copy()
-            infos["final_info"], infos["_final_info"] = stack_infos(idx, rows, b), done.copy()
+            infos["final_info"], infos["_final_info"] = final, done.copy()
 
         reset = pending.copy()
         if self.autoreset_mode is AutoresetMode.SAME_STEP:
@@ -385,7 +402,7 @@ class HuntingBatchEnv:
             self._pending = done.copy()
         if any_pending or (any_done and self.autoreset_mode is AutoresetMode.SAME_STEP):
             idx = np.flatnonzero(reset)
-            sim.reset(index=idx)
+            sim._reset(None, idx, partial=True)  # distinct np.intp indices: no checks needed
             self._started(idx)
             obs = self.obs
         if any_pending:  # the ignored step of the worlds reset now: nothing happened

@@ -119,8 +119,8 @@ class _HuntingVectorEnv(VectorEnv):
         ``reset(options={"reset_mask": …})``."""
         view = self._view
         # drive() checks the actions, once: the batch takes them as they are
-        obs, rewards, terminated, truncated, binfo = self.batch._step(**view.drive(actions),
-                                                                      checked=True)
+        obs, rewards, terminated, truncated, binfo = self.batch._step(
+            **view.drive(actions), checked=True, final_metrics=False)
         truncated = time_limit_truncated(terminated, truncated, binfo, self.cfg.max_cycles)
         cols = view.info_columns(binfo)
         everyone = np.ones(self.num_envs, dtype=bool)

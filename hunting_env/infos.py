@@ -54,9 +54,19 @@ RESERVED_KEYS = ("episode", "terminal_observation", "final_info", "final_obs", "
 """Info keys other libraries own (SB3, Gymnasium vector, Gymnasium wrappers)."""
 
 
+_SCALARS = {float: float, int: int, bool: int}
+"""Exact types taken without the isinstance chain (what ``Metrics.summary()`` returns)."""
+
+
 def _flatten(name: str, value: Any, out: dict[str, Any]) -> None:
     """``value`` of metric ``name`` as flat numeric entries of ``out`` (NaN/inf kept)."""
-    if isinstance(value, Mapping):
+    cast = _SCALARS.get(type(value))
+    if cast is not None:  # the common case first: a Python float, int or bool
+        out[name] = cast(value)
+    elif type(value) is list and all(type(v) is float for v in value):  # a list of floats
+        for i, v in enumerate(value):
+            out[f"{name}_{i}"] = v
+    elif isinstance(value, Mapping):
         for k, v in value.items():
             _flatten(f"{name}_{k}", v, out)
     elif isinstance(value, (list, tuple, np.ndarray)):
@@ -87,6 +97,8 @@ class EpisodeInfo:
         """The metrics that may not happen: each has a ``_valid`` flag."""
         self.keys = tuple(self._keys())
         """Every key an info gets, in order."""
+        self._plan = tuple((k, kind, k + VALID if k in self.flagged else None)
+                           for k, kind in self.kinds.items())  # flat()'s loop, precomputed
         self.initial = self.flat(fresh, length=0)
         """The entries before any episode has ended."""
 
@@ -107,14 +119,13 @@ class EpisodeInfo:
             raise ValueError(f"Metrics.summary() changed its keys: {sorted(raw)} instead of "
                              f"{sorted(self.kinds)}; infos must keep the same keys")
         out: dict[str, int | float] = {}
-        for k, kind in self.kinds.items():
+        for k, kind, valid_key in self._plan:
             v = kind(raw[k])
             real = math.isfinite(v)
+            # not happened, or non-finite though not flagged: never NaN or inf in infos
             out[k] = v if real else NOT_HAPPENED
-            if k in self.flagged:
-                out[k + VALID] = int(real)
-            elif not real:  # not "may not happen", yet non-finite: still never NaN in infos
-                out[k] = NOT_HAPPENED
+            if valid_key is not None:
+                out[valid_key] = int(real)
         out[LENGTH_KEY] = int(length)
         return out
 

@@ -77,7 +77,8 @@ class _HuntingSB3VecEnv(VecEnv):
         view, k = self._view, self._k
         actions, self._actions = self._actions, None  # consumed even if rejected below
         drive = view.drive(actions)  # checked here, once
-        obs, rewards, terminated, truncated, binfo = self.batch._step(**drive, checked=True)
+        obs, rewards, terminated, truncated, binfo = self.batch._step(**drive, checked=True,
+                                                                      final_metrics=False)
         dones = np.repeat(terminated | truncated, k)
         infos: list[dict[str, Any]] = [{"TimeLimit.truncated": False}
                                        for _ in range(self.num_envs)]
@@ -87,7 +88,7 @@ class _HuntingSB3VecEnv(VecEnv):
             returns = view.episode_return(fi)
             t = round(time.time() - self._t_start, 6)
             for b in np.flatnonzero(binfo["_final_obs"]):
-                metrics = {key: v[b].item() for key, v in self.batch.last_episode.items()}
+                metrics = self.batch.last_episode_rows[b]  # Python numbers, copied below
                 length = int(fi["episode_length"][b])
                 # SB3's flag: cut by the time limit, not ended by the MDP (bootstrap).
                 cut = bool(truncated[b] and not terminated[b])

@@ -84,6 +84,63 @@ def test_batch_env_equals_sim_with_partial_autoreset() -> None:
     assert len(ended_at) == b and len(steps) >= 3, f"too few autoresets: {ended_at}"
 
 
+def test_final_info_is_the_vector_layout_of_each_ended_worlds_record() -> None:
+    """``final_info`` (built column-wise) is ``stack_infos`` of each ended world's own record;
+    ``final_metrics=False`` (the views') leaves out only ``metrics``; ``last_episode_rows[b]``
+    is ``last_episode``'s row b as Python numbers; and a world reset in the middle of a batch
+    starts with fresh metrics and controller memory (``clear``), like a new simulator."""
+    from hunting_env.core.state import GuidanceMemory, Metrics
+
+    cfg = make_config(**CHASE)
+    b, n = 6, cfg.n_robots
+    full, lean = HuntingBatchEnv(cfg, b), HuntingBatchEnv(cfg, b)
+    obs, _ = full.reset(seed=3)
+    lean.reset(seed=3)
+    ends = 0
+    for _ in range(70):
+        act = chase(obs.robot, n)
+        # the record of each world as it stands before the step, to compare after it ends
+        returns_before, prey_before = full.robot_return.copy(), full.prey_return.copy()
+        obs, rew, term, trunc, info = full.step(act)
+        _, _, _, _, lean_info = lean._step(act, final_metrics=False)
+        done = term | trunc
+        if not done.any():
+            assert "final_info" not in info and "final_info" not in lean_info
+            continue
+        ends += int(done.sum())
+        idx = np.flatnonzero(done)
+        rows = [{"metrics": None, "robot_return": returns_before[i] + rew.robot[i],
+                 "prey_return": prey_before[i] + rew.prey[i],
+                 "episode_length": int(info["elapsed_steps"][i]), "mode": info["mode"][i]}
+                for i in idx]
+        ref = stack_infos(idx, rows, b)
+        fi = info["final_info"]
+        assert list(fi) == list(ref)  # same keys, same order
+        for key in ("robot_return", "prey_return", "episode_length", "mode"):
+            assert fi[key].dtype == ref[key].dtype and fi[key].shape == ref[key].shape, key
+            np.testing.assert_array_equal(fi[key], ref[key])
+            np.testing.assert_array_equal(fi["_" + key], done)
+        assert list(lean_info["final_info"]) == [k for k in fi if k not in ("metrics",
+                                                                            "_metrics")]
+        for key, value in lean_info["final_info"].items():
+            np.testing.assert_array_equal(value, fi[key])
+        for i in idx:
+            row = full.last_episode_rows[i]
+            assert row == {k: v[i].item() for k, v in full.last_episode.items()}
+            assert all(type(v) is type(full.last_episode[k][i].item()) for k, v in row.items())
+            assert row["last_episode_length"] == info["elapsed_steps"][i] > 0
+            assert fi["metrics"]["robot_collisions"][i] == row["last_episode_robot_collisions"]
+        # the reset worlds start as in a fresh simulator
+        fresh_m = Metrics.fresh(len(idx), n, cfg.n_obstacles_total)
+        fresh_g = GuidanceMemory.zeros((len(idx), n))
+        for got, want in ((full.sim.metrics.take(idx), fresh_m),
+                          (full.sim.memory.take(idx), fresh_g)):
+            for key, value in vars(want).items():
+                np.testing.assert_array_equal(getattr(got, key), value, err_msg=key)
+                assert getattr(got, key).dtype == value.dtype, key
+    assert ends >= 6, ends
+
+
 def test_batch_env_scripted_controller_equals_sim() -> None:
     cfg = make_config(**ENCLOSE)
     env, sim = HuntingBatchEnv(cfg, 3, prey="agent"), HuntingSim(cfg, 3)

@@ -185,13 +185,18 @@ class HuntingSim:
         ``seed``: None or an integer >= 0 (env b gets ``default_rng(seed + b)``); ``index``:
         None or distinct environment indices. Bad arguments raise before anything changes.
         """
-        cfg = self.cfg
         idx = self._check_index(index)
         seed = check_seed(seed)
         if index is not None and self.state is None:
             raise RuntimeError("reset all environments once before a partial reset")
+        self._reset(seed, idx, partial=index is not None)
+
+    def _reset(self, seed: int | None, idx: np.ndarray, partial: bool) -> None:
+        """:meth:`reset` of the checked ``seed`` and distinct indices ``idx`` (np.intp, every
+        world when not ``partial``); a partial reset needs a state."""
+        cfg = self.cfg
         if seed is None:
-            gens = [self.rngs[b] for b in idx]
+            gens = [self.rngs[b] for b in idx.tolist()]
             saved = [g.bit_generator.state for g in gens]
         else:
             gens = [np.random.default_rng(seed + int(b)) for b in idx]
@@ -206,21 +211,20 @@ class HuntingSim:
             for g, st in zip(gens, saved, strict=False):  # undo the draws: nothing changed
                 g.bit_generator.state = st
             raise
-        for b, g in zip(idx, gens, strict=True):
+        for b, g in zip(idx.tolist(), gens, strict=True):
             self.rngs[b] = g
-        mem = GuidanceMemory.zeros((idx.size, cfg.n_robots))
-        met = Metrics.fresh(idx.size, cfg.n_robots, cfg.n_obstacles_total)
-        if index is None:
-            self.state, self.memory, self.metrics = fresh, mem, met
-            self._range = ranges
+        if not partial:
+            self.state, self._range = fresh, ranges
+            self.memory = GuidanceMemory.zeros((idx.size, cfg.n_robots))
+            self.metrics = Metrics.fresh(idx.size, cfg.n_robots, cfg.n_obstacles_total)
         else:
             assert self.state is not None
             self.state.put(idx, fresh)
-            self.memory.put(idx, mem)
-            self.metrics.put(idx, met)
+            self.memory.clear(idx)
+            self.metrics.clear(idx)
             self._range[idx] = ranges
         self.done[idx] = False
-        if index is None:
+        if not partial:
             self._refresh_obs()
         else:  # only the reset worlds' observations change (each world is observed alone)
             robot, prey = observe_all(fresh, cfg, OBS_DTYPE)

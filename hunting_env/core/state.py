@@ -6,6 +6,7 @@ Axis order is always (batch, robot, xy).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -40,6 +41,19 @@ class _Arrays:
         """Write ``other`` (a sub-batch) into rows ``index``."""
         for f in fields(self):
             getattr(self, f.name)[index] = getattr(other, f.name)
+
+    FRESH: dict[str, tuple[object, type]] = {}
+    """{field: (value, dtype)} of a fresh entry (subclasses that have one)."""
+
+    def clear(self, index: np.ndarray | slice) -> None:
+        """Make rows ``index`` fresh (each field's ``FRESH`` value) in place."""
+        for name, (value, _) in self.FRESH.items():
+            getattr(self, name)[index] = value
+
+    @classmethod
+    def _fresh_fields(cls, shapes: dict[str, tuple[int, ...]]) -> dict[str, np.ndarray]:
+        return {name: np.full(shapes[name], value, dtype=dtype)
+                for name, (value, dtype) in cls.FRESH.items()}
 
     @classmethod
     def concat(cls, parts: list):
@@ -120,12 +134,14 @@ class GuidanceMemory(_Arrays):
     prey_seen: np.ndarray
     """int8 1 once ``prey_aspect`` holds a view of a moving prey, 0 = none (fresh memory)."""
 
+    FRESH = {"mode": (0, np.int8), "obstacle_side": (0, np.int8), "avoid_side": (0, np.int8),
+             "avoid_partner": (-1, np.int8), "prey_aspect": (0.0, np.float64),
+             "prey_turn_rate": (0.0, np.float64), "prey_seen": (0, np.int8)}
+
     @classmethod
     def zeros(cls, shape: tuple[int, ...]) -> GuidanceMemory:
-        z = np.zeros(shape, dtype=np.int8)
-        f = np.zeros(shape, dtype=np.float64)
-        return cls(z.copy(), z.copy(), z.copy(), np.full(shape, -1, dtype=np.int8), f.copy(),
-                   f.copy(), z.copy())
+        """Fresh memory (nothing seen or chosen yet) of leading shape ``shape``."""
+        return cls(**cls._fresh_fields(dict.fromkeys(cls.FRESH, shape)))
 
 
 @dataclass
@@ -193,32 +209,37 @@ class Metrics(_Arrays):
     obstacle_contact: np.ndarray
     """(B, N, M) bool."""
 
+    FRESH = {
+        "min_separation": (np.inf, np.float64),
+        "min_obstacle_clearance": (np.inf, np.float64),
+        "robot_collisions": (0, np.int64),
+        "obstacle_collisions": (0, np.int64),
+        "path_length": (0.0, np.float64),
+        "prey_path_length": (0.0, np.float64),
+        "time_to_l0": (np.nan, np.float64),
+        "contained_now": (False, np.bool_),
+        "contained_since": (np.nan, np.float64),
+        "longest_contained": (0.0, np.float64),
+        "time_to_enclose": (np.nan, np.float64),
+        "formed_now": (False, np.bool_),
+        "formed_since": (np.nan, np.float64),
+        "time_to_formation": (np.nan, np.float64),
+        "formation_radius_error": (np.nan, np.float64),
+        "formation_gap_error": (np.nan, np.float64),
+        "time_to_contact": (np.nan, np.float64),
+        "time_to_robot_collision": (np.nan, np.float64),
+        "time_to_obstacle_collision": (np.nan, np.float64),
+        "robot_contact": (False, np.bool_),
+        "obstacle_contact": (False, np.bool_),
+    }
+
     @classmethod
     def fresh(cls, batch: int, n: int, m: int) -> Metrics:
-        nan = np.full(batch, np.nan)
-        return cls(
-            min_separation=np.full(batch, np.inf),
-            min_obstacle_clearance=np.full(batch, np.inf),
-            robot_collisions=np.zeros(batch, dtype=np.int64),
-            obstacle_collisions=np.zeros(batch, dtype=np.int64),
-            path_length=np.zeros((batch, n)),
-            prey_path_length=np.zeros(batch),
-            time_to_l0=np.full((batch, n), np.nan),
-            contained_now=np.zeros(batch, dtype=bool),
-            contained_since=nan.copy(),
-            longest_contained=np.zeros(batch),
-            time_to_enclose=nan.copy(),
-            formed_now=np.zeros(batch, dtype=bool),
-            formed_since=nan.copy(),
-            time_to_formation=nan.copy(),
-            formation_radius_error=nan.copy(),
-            formation_gap_error=nan.copy(),
-            time_to_contact=nan.copy(),
-            time_to_robot_collision=nan.copy(),
-            time_to_obstacle_collision=nan.copy(),
-            robot_contact=np.zeros((batch, n, n), dtype=bool),
-            obstacle_contact=np.zeros((batch, n, m), dtype=bool),
-        )
+        """Metrics of B = ``batch`` episodes that have just begun (N robots, M obstacles)."""
+        shapes = dict.fromkeys(cls.FRESH, (batch,))
+        shapes.update(path_length=(batch, n), time_to_l0=(batch, n),
+                      robot_contact=(batch, n, n), obstacle_contact=(batch, n, m))
+        return cls(**cls._fresh_fields(shapes))
 
     def summary(self, b: int = 0) -> dict[str, float]:
         """Plain-Python episode metrics of world ``b`` (for infos and reports).
@@ -229,13 +250,15 @@ class Metrics(_Arrays):
         ``formation_radius_error`` (m) / ``formation_gap_error`` (rad) of the ring the last
         time it held the prey: the paper's geometric goal; separation, clearance, collision
         counts and the first collisions' times; path lengths; ``time_to_l0``."""
+        time_to_enclose, time_to_contact = float(self.time_to_enclose[b]), \
+            float(self.time_to_contact[b])
         return {
-            "enclosed": bool(np.isfinite(self.time_to_enclose[b])),
-            "time_to_enclose": float(self.time_to_enclose[b]),
+            "enclosed": math.isfinite(time_to_enclose),
+            "time_to_enclose": time_to_enclose,
             "contained": bool(self.contained_now[b]),
             "longest_contained": float(self.longest_contained[b]),
-            "captured": bool(np.isfinite(self.time_to_contact[b])),
-            "time_to_contact": float(self.time_to_contact[b]),
+            "captured": math.isfinite(time_to_contact),
+            "time_to_contact": time_to_contact,
             "time_to_formation": float(self.time_to_formation[b]),
             "formation_radius_error": float(self.formation_radius_error[b]),
             "formation_gap_error": float(self.formation_gap_error[b]),
@@ -247,5 +270,5 @@ class Metrics(_Arrays):
             "time_to_obstacle_collision": float(self.time_to_obstacle_collision[b]),
             "path_length": float(self.path_length[b].mean()),
             "prey_path_length": float(self.prey_path_length[b]),
-            "time_to_l0": [float(t) for t in self.time_to_l0[b]],
+            "time_to_l0": self.time_to_l0[b].tolist(),  # Python floats
         }
