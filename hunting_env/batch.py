@@ -217,16 +217,18 @@ class HuntingBatchEnv:
             raise RuntimeError("no observations before reset(); call reset() first")
         return BatchObs(self._obs.robot.copy(), self._obs.prey.copy())
 
-    def _observe(self, rows: np.ndarray | None = None) -> None:
+    def _observe(self, rows: np.ndarray | None = None, in_place: bool = False) -> None:
         """Take the simulator's observations, clipped into their bounds: every world's, or
-        only worlds ``rows``' (the others keep theirs)."""
+        only worlds ``rows``' (the others keep theirs). ``in_place``: write the rows into the
+        current arrays (only when no one else has seen them: made earlier in the same call)."""
         sim = self.sim
         if rows is None or self._obs is None:
             self._obs = BatchObs(self.bounds.robot.clipped(sim.robot_obs),
                                  self.bounds.prey.clipped(sim.prey_obs))
         else:
-            # Fresh arrays: an earlier step's final_obs may be the same objects.
-            robot, prey = self._obs.robot.copy(), self._obs.prey.copy()
+            # Else fresh arrays: a policy was handed the current ones at the last step.
+            robot, prey = ((self._obs.robot, self._obs.prey) if in_place
+                           else (self._obs.robot.copy(), self._obs.prey.copy()))
             robot[rows] = self.bounds.robot.clipped(sim.robot_obs[rows])
             prey[rows] = self.bounds.prey.clipped(sim.prey_obs[rows])
             self._obs = BatchObs(robot, prey)
@@ -276,8 +278,10 @@ class HuntingBatchEnv:
             raise RuntimeError("reset every world once (mask=None) before a masked reset")
         return m
 
-    def _started(self, rows: np.ndarray, everything: bool = False) -> None:
-        """Worlds ``rows`` have just been reset: clear their episode bookkeeping."""
+    def _started(self, rows: np.ndarray, everything: bool = False,
+                 in_place: bool = False) -> None:
+        """Worlds ``rows`` have just been reset: clear their episode bookkeeping
+        (``in_place``: see :meth:`_observe`)."""
         self.robot_return[rows] = 0.0
         self.prey_return[rows] = 0.0
         self.mode[rows] = MODE_EXTERNAL
@@ -288,7 +292,7 @@ class HuntingBatchEnv:
         if self._robot_runner is not None:
             self._robot_runner.reset(None if everything else
                                      (rows[:, None] * n + np.arange(n)).ravel())
-        self._observe(None if everything else rows)
+        self._observe(None if everything else rows, in_place)
         if self.render_mode is not None and rows.size and rows[0] == 0:
             self._camera.start(self.sim.state)  # world 0, the rendered one, began an episode
 
@@ -403,7 +407,7 @@ class HuntingBatchEnv:
         if any_pending or (any_done and self.autoreset_mode is AutoresetMode.SAME_STEP):
             idx = np.flatnonzero(reset)
             sim._reset(None, idx, partial=True)  # distinct np.intp indices: no checks needed
-            self._started(idx)
+            self._started(idx, in_place=True)  # self._obs: this call's, only copies handed out
             obs = self.obs
         if any_pending:  # the ignored step of the worlds reset now: nothing happened
             rewards = BatchRewards(np.where(pending[:, None], 0.0, out.robot_reward),
