@@ -298,3 +298,200 @@ def test_chase_with_three_robots_and_a_fast_prey_runs():
     assert ((r0 - r1) <= (cfg.robot_speed - cfg.prey_speed * math.cos(math.pi / 4)) * 2.0
             + 1e-6).all()
     assert (r1 < r0).mean() > 0.5  # and they do gain on it
+
+
+# -- the compiled start placement is bit for bit the NumPy one ----------------------------------
+# _reference_*: the pre-kernel NumPy implementation of initial_state / _place_robots / _random
+# (scenarios.py before _start_kernels), frozen here as the oracle — do not "fix" or speed it up.
+# It calls the scenarios helpers the kernels did not replace (start_region, _search_windows,
+# _clear_of, _inside, the constants).
+def _reference_initial_state(cfg: HuntingConfig, uniforms: np.ndarray) -> WorldState:
+    S = scenarios
+    b, n = uniforms.shape[0], cfg.n_robots
+    if cfg.scenario == "paper":
+        robot_pos = np.broadcast_to(np.array(S.PAPER_ROBOTS), (b, n, 2)).copy()
+        prey_pos = np.broadcast_to(np.array(S.PAPER_PREY), (b, 2)).copy()
+        prey_heading = np.full(b, float(wrap_angle(cfg.paper_heading)))
+        rand_obs = np.zeros((b, 0, 3))
+    else:
+        prey_pos, prey_heading, robot_pos, rand_obs = _reference_random(cfg, uniforms)
+    fixed = S._fixed_obstacles(cfg)
+    obstacles = np.concatenate((rand_obs, np.broadcast_to(fixed, (b,) + fixed.shape)), axis=1)
+    los = angle_of(prey_pos[:, None, :] - robot_pos)
+    return WorldState(
+        robot_pos=robot_pos,
+        robot_heading=los,
+        robot_speed=np.full((b, n), float(cfg.robot_speed)),
+        prey_pos=prey_pos,
+        prey_heading=prey_heading.copy(),
+        prey_speed=np.full(b, float(cfg.prey_speed)),
+        prey_heading0=prey_heading.copy(),
+        obstacle_pos=np.ascontiguousarray(obstacles[..., :2]),
+        obstacle_radius=np.ascontiguousarray(obstacles[..., 2]),
+        in_formation=np.zeros((b, n), dtype=bool),
+        time=np.zeros(b),
+        steps=np.zeros(b, dtype=np.int64),
+    )
+
+
+def _reference_place_robots(cfg, region, first, u):
+    S = scenarios
+    n = cfg.n_robots
+    centre = np.asarray(region.centre)
+    bearing = first[:, None, None] + (np.arange(n)[None, :, None]
+                                      + 2 * region.jitter_frac * (u[..., 0] - 0.5)) * region.slot
+    rng = region.r_min + (region.r_max - region.r_min) * u[..., 1]
+    cand = centre + rng[..., None] * np.stack((np.cos(bearing), np.sin(bearing)), axis=-1)
+    fixed = S._fixed_obstacles(cfg)
+    if not len(fixed):
+        return cand[:, :, 0]
+    ok = S._clear_of(cand, fixed, cfg.robot_radius)
+    pick = np.argmax(ok, axis=-1)
+    pos = np.take_along_axis(cand, pick[..., None, None], axis=-2)[..., 0, :]
+    missed = ~ok.any(axis=-1)
+    if missed.any():
+        middle = first[:, None] + region.slot * np.arange(n)
+        found_pos, found = S._search_windows(region, middle[missed], rng[..., 0][missed],
+                                             u[..., 0, 0][missed], cfg.obstacles,
+                                             cfg.robot_radius)
+        if not (found & S._clear_of(found_pos, fixed, cfg.robot_radius)).all():
+            raise ValueError(S._blocked_message(cfg, region))
+        pos[missed] = found_pos
+    return pos
+
+
+def _reference_random(cfg, u):
+    S = scenarios
+    b, n = u.shape[0], cfg.n_robots
+    region = S.start_region(cfg)
+    prey_pos = np.broadcast_to(np.asarray(region.centre), (b, 2)).copy()
+    prey_heading = 2.0 * np.pi * u[:, 0] - np.pi
+    prey_heading = np.where(prey_heading <= -np.pi, np.pi, prey_heading)
+    if cfg.scenario == "random":
+        first = 2.0 * np.pi * u[:, 1 + n]
+    else:
+        first = prey_heading + np.pi - S.CHASE_HALF_ANGLE + region.slot / 2
+    m = S.n_random_obstacles(cfg)
+    k = 2 + 2 * n + m * S.OBSTACLE_TRIES * 4
+    tries = np.empty((b, n, S.PLACEMENT_TRIES if cfg.obstacles else 1, 2))
+    tries[:, :, 0, 0], tries[:, :, 0, 1] = u[:, 2 + n:2 + 2 * n], u[:, 1:1 + n]
+    if cfg.obstacles:
+        tries[:, :, 1:] = u[:, k:].reshape(b, n, S.PLACEMENT_TRIES - 1, 2)
+    robot_pos = _reference_place_robots(cfg, region, first, tries)
+    k = 2 + 2 * n
+    fixed = S._fixed_obstacles(cfg)
+    obstacles = np.zeros((b, m, 3))
+    d = cfg.robot_radius
+    rows = np.arange(b)
+    for slot in range(m):
+        cu = u[:, k:k + S.OBSTACLE_TRIES * 4].reshape(b, S.OBSTACLE_TRIES, 4)
+        k += S.OBSTACLE_TRIES * 4
+        radius = (S.OBSTACLE_RADIUS[0]
+                  + (S.OBSTACLE_RADIUS[1] - S.OBSTACLE_RADIUS[0]) * cu[..., 0])
+        who = np.minimum((cu[..., 1] * n).astype(int), n - 1)
+        start = robot_pos[rows[:, None], who]
+        frac = 0.3 + 0.5 * cu[..., 2]
+        along = prey_pos[:, None, :] + frac[..., None] * (start - prey_pos[:, None, :])
+        side_angle = angle_of(start - prey_pos[:, None, :]) + np.pi / 2
+        side = np.stack((np.cos(side_angle), np.sin(side_angle)), axis=-1)
+        centre_c = along + (3.0 * (cu[..., 3] - 0.5))[..., None] * side
+        ok = norm(centre_c - prey_pos[:, None, :]) > radius + max(3.0, cfg.prey_radius + 1.0)
+        gap_r = norm(centre_c[:, :, None, :] - robot_pos[:, None, :, :])
+        ok &= (gap_r > (radius + d + 1.0)[..., None]).all(axis=-1)
+        prev = np.concatenate((obstacles[:, :slot], np.broadcast_to(fixed, (b,) + fixed.shape)),
+                              axis=1)
+        if prev.shape[1]:
+            gap_o = norm(centre_c[:, :, None, :] - prev[:, None, :, :2])
+            ok &= (gap_o > radius[..., None] + prev[:, None, :, 2] + 2 * d + 1.0).all(axis=-1)
+        if cfg.arena is not None:
+            ok &= S._inside(centre_c, radius, cfg.arena)
+        first_ok = np.argmax(ok, axis=1)
+        found = ok[rows, first_ok]
+        obstacles[:, slot, :2] = np.where(found[:, None], centre_c[rows, first_ok], S._FAR)
+        obstacles[:, slot, 2] = np.where(found, radius[rows, first_ok], 0.0)
+    return prey_pos, prey_heading, robot_pos, obstacles
+
+
+def _assert_bitwise_equal(got: WorldState, want: WorldState) -> None:
+    for field in ("robot_pos", "robot_heading", "robot_speed", "prey_pos", "prey_heading",
+                  "prey_speed", "prey_heading0", "obstacle_pos", "obstacle_radius",
+                  "in_formation", "time", "steps"):
+        g, w = getattr(got, field), getattr(want, field)
+        assert g.dtype == w.dtype and g.shape == w.shape, field
+        assert g.flags.c_contiguous, field
+        np.testing.assert_array_equal(g, w, err_msg=field)
+        if g.dtype == np.float64:  # the bits: signed zeros too
+            np.testing.assert_array_equal(g.view(np.uint64), w.view(np.uint64), err_msg=field)
+
+
+def _edge_uniforms(cfg: HuntingConfig, batch: int, seed: int) -> np.ndarray:
+    """Uniforms with the interval's edges in some rows: 0 (the prey heading −π → π), the
+    largest float below 1, and ½ (no jitter, no sideways shift)."""
+    u = np.random.default_rng(seed).random((batch, scenarios.draws_per_reset(cfg)))
+    u[0, 0] = 0.0
+    u[1, ::2] = np.nextafter(1.0, 0.0)
+    u[2, 1::3] = 0.5
+    return u
+
+
+# Fixed obstacles on the robots' ranges (so candidates miss them and further ones are tried),
+# one set for the open plane and one inside the arena.
+_FIXED_OPEN = ((15.0, 5.0, 2.0), (-9.0, -4.5, 1.0), (-2.0, 15.0, 1.2), (7.5, -4.0, 1.0))
+_ARENA = (-11.0, -10.0, 12.0, 11.0)
+_FIXED_ARENA = ((7.0, 3.0, 1.5), (-3.5, -5.0, 1.0), (-1.0, 7.5, 1.2))
+
+
+@pytest.mark.parametrize("arena", [False, True], ids=["open", "arena"])
+@pytest.mark.parametrize("fixed", [False, True], ids=["no-fixed", "fixed"])
+@pytest.mark.parametrize("scenario", ["random", "chase"])
+def test_compiled_starts_equal_the_numpy_reference_bit_for_bit(scenario, fixed, arena):
+    """initial_state (kernels + NumPy's atan2) against the frozen NumPy implementation: every
+    field bitwise equal, 5 × 5 configs × 64 worlds each here, 12,800 worlds over the 8 cases."""
+    worlds = 0
+    for n in (1, 2, 3, 4, 8):
+        for m in range(5):
+            kw = dict(scenario=scenario, n_robots=n, n_obstacles=m)
+            if arena:
+                kw["arena"] = _ARENA
+            if fixed:
+                kw["obstacles"] = _FIXED_ARENA if arena else _FIXED_OPEN
+            cfg = make_config(**kw)
+            u = _edge_uniforms(cfg, 64, seed=1000 * n + 10 * m + 2 * arena + fixed)
+            _assert_bitwise_equal(scenarios.initial_state(cfg, u),
+                                  _reference_initial_state(cfg, u))
+            worlds += len(u)
+    assert worlds == 1600
+
+
+@pytest.mark.parametrize("name", list(PLACEABLE))
+def test_compiled_starts_equal_the_numpy_reference_on_the_placeable_configs(name):
+    """The same on the placement tests' configs (16 robots, tight arenas, a ring of fixed
+    obstacles that sends robots to the exact search), and batches of 0 and 1."""
+    cfg = make_config(**PLACEABLE[name])
+    u = _edge_uniforms(cfg, 300, seed=5)
+    _assert_bitwise_equal(scenarios.initial_state(cfg, u), _reference_initial_state(cfg, u))
+    for part in (u[:0], u[7:8], u[3:5]):
+        _assert_bitwise_equal(scenarios.initial_state(cfg, part),
+                              _reference_initial_state(cfg, part))
+
+
+def test_the_bit_for_bit_check_exercises_every_branch(monkeypatch):
+    """The reference comparisons above reach the paths they claim to check: further robot
+    candidates, the exact search, absent and present obstacle slots."""
+    calls = []
+    search = scenarios._search_windows
+    monkeypatch.setattr(scenarios, "_search_windows",
+                        lambda *a: calls.append(len(a[1])) or search(*a))
+    cfg = make_config(**PLACEABLE["fixed-ring"])
+    scenarios.initial_state(cfg, _edge_uniforms(cfg, 300, seed=5))
+    assert sum(calls) > 0
+    for arena, fixed in ((None, _FIXED_OPEN), (_ARENA, _FIXED_ARENA)):
+        cfg = make_config(n_robots=4, n_obstacles=4, arena=arena, obstacles=fixed)
+        u = _edge_uniforms(cfg, 64, seed=1000 * 4 + 10 * 4 + 2 * (arena is not None) + 1)
+        s = scenarios.initial_state(cfg, u)
+        # The first candidates are where the same uniforms put robots without fixed obstacles.
+        bare = cfg.replace(obstacles=())
+        first = scenarios.initial_state(bare, u[:, :scenarios.draws_per_reset(bare)])
+        assert (s.robot_pos != first.robot_pos).any()  # a further candidate was taken
+        assert (s.obstacle_radius[:, :4] == 0).any()  # a slot no candidate fitted
+        assert (s.obstacle_radius[:, :4] > 0).any()

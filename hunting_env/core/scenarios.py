@@ -32,8 +32,9 @@ or the arena, a fixed obstacle on the prey's start or leaving some window no roo
 that does not contain the Table 1 bodies or a fixed obstacle).
 
 Random scenarios are drawn from each environment's own ``np.random.Generator``: a fixed number
-of uniforms per reset (``draws_per_reset``), transformed without Python loops over
-environments, so a batch of B resets equals B single resets with the same generators.
+of uniforms per reset (``draws_per_reset``), each world's start a function of its own uniforms
+only, so a batch of B resets equals B single resets with the same generators. The placement is
+compiled (``_start_kernels``) around NumPy's atan2, bit for bit the former NumPy code's starts.
 """
 
 from __future__ import annotations
@@ -44,6 +45,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from . import _start_kernels as sk
 from .config import HuntingConfig
 from .geometry import TWO_PI, angle_of, norm, unit, wrap_angle
 from .state import WorldState
@@ -317,6 +319,29 @@ def check_start(cfg: HuntingConfig) -> None:
             raise ValueError(_blocked_message(cfg, region))
 
 
+@lru_cache(maxsize=64)  # configs are frozen and hashable; the arrays are only read
+def _start_params(cfg: HuntingConfig) -> tuple:
+    """What the start kernels take from a 'random' or 'chase' config: (region, parameters
+    (N_SP,), fixed obstacles (F, 3), arena (4,), has_arena, chase, robot candidates,
+    where their further uniforms start, random obstacles)."""
+    region = start_region(cfg)
+    prm = np.empty(sk.N_SP)
+    prm[sk.SP_CX], prm[sk.SP_CY] = region.centre
+    prm[sk.SP_R_MIN], prm[sk.SP_R_SPAN] = region.r_min, region.r_max - region.r_min
+    prm[sk.SP_SLOT], prm[sk.SP_JITTER2] = region.slot, 2 * region.jitter_frac
+    prm[sk.SP_CHASE_FIRST] = CHASE_HALF_ANGLE
+    prm[sk.SP_ROBOT_R], prm[sk.SP_CLEARANCE] = cfg.robot_radius, START_CLEARANCE
+    prm[sk.SP_OBS_R0] = OBSTACLE_RADIUS[0]
+    prm[sk.SP_OBS_R_SPAN] = OBSTACLE_RADIUS[1] - OBSTACLE_RADIUS[0]
+    prm[sk.SP_PREY_CLEAR] = max(3.0, cfg.prey_radius + 1.0)
+    prm[sk.SP_FAR] = _FAR
+    arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
+    m, n = n_random_obstacles(cfg), cfg.n_robots
+    tries = PLACEMENT_TRIES if cfg.obstacles else 1
+    return (region, prm, _fixed_obstacles(cfg), arena, cfg.arena is not None,
+            cfg.scenario == "chase", tries, 2 + 2 * n + m * OBSTACLE_TRIES * 4, m)
+
+
 def initial_state(cfg: HuntingConfig, uniforms: np.ndarray) -> WorldState:
     """B initial worlds from ``uniforms`` (B, draws_per_reset(cfg)) in [0, 1)."""
     b, n = uniforms.shape[0], cfg.n_robots
@@ -324,106 +349,55 @@ def initial_state(cfg: HuntingConfig, uniforms: np.ndarray) -> WorldState:
         robot_pos = np.broadcast_to(np.array(PAPER_ROBOTS), (b, n, 2)).copy()
         prey_pos = np.broadcast_to(np.array(PAPER_PREY), (b, 2)).copy()
         prey_heading = np.full(b, float(wrap_angle(cfg.paper_heading)))
-        rand_obs = np.zeros((b, 0, 3))
+        fixed = _fixed_obstacles(cfg)
+        obstacle_pos = np.broadcast_to(fixed[:, :2], (b, len(fixed), 2)).copy()
+        obstacle_radius = np.broadcast_to(fixed[:, 2], (b, len(fixed))).copy()
+        los = angle_of(prey_pos[:, None, :] - robot_pos)
     else:
-        prey_pos, prey_heading, robot_pos, rand_obs = _random(cfg, uniforms)
-    fixed = _fixed_obstacles(cfg)
-    obstacles = np.concatenate((rand_obs, np.broadcast_to(fixed, (b,) + fixed.shape)), axis=1)
-    los = angle_of(prey_pos[:, None, :] - robot_pos)
+        prey_pos, prey_heading, robot_pos, los, obstacle_pos, obstacle_radius = _random(
+            cfg, uniforms)
     return WorldState(
         robot_pos=robot_pos,
         robot_heading=los,
         robot_speed=np.full((b, n), float(cfg.robot_speed)),
         prey_pos=prey_pos,
-        prey_heading=prey_heading.copy(),
+        prey_heading=prey_heading,
         prey_speed=np.full(b, float(cfg.prey_speed)),
         prey_heading0=prey_heading.copy(),
-        obstacle_pos=np.ascontiguousarray(obstacles[..., :2]),
-        obstacle_radius=np.ascontiguousarray(obstacles[..., 2]),
+        obstacle_pos=obstacle_pos,
+        obstacle_radius=obstacle_radius,
         in_formation=np.zeros((b, n), dtype=bool),
         time=np.zeros(b),
         steps=np.zeros(b, dtype=np.int64),
     )
 
 
-def _place_robots(cfg: HuntingConfig, region: StartRegion, first: np.ndarray,
-                  u: np.ndarray) -> np.ndarray:
-    """Robot starts (B, N, 2), robot i's window centred at bearing ``first + i·slot`` (B,),
-    from uniforms ``u`` (B, N, tries, 2) (bearing, range): the first candidate clear
-    of the fixed obstacles, else the exact search's."""
-    n = cfg.n_robots
-    centre = np.asarray(region.centre)
-    # Written as v0 wrote it (jitter 0.35 of a slot: 0.7·(u − ½)) so that v0's seeds give v0's
-    # starts wherever the geometry is unchanged.
-    bearing = first[:, None, None] + (np.arange(n)[None, :, None]
-                                      + 2 * region.jitter_frac * (u[..., 0] - 0.5)) * region.slot
-    rng = region.r_min + (region.r_max - region.r_min) * u[..., 1]
-    cand = centre + rng[..., None] * unit(bearing)  # (B, N, T, 2)
-    fixed = _fixed_obstacles(cfg)
-    if not len(fixed):
-        return cand[:, :, 0]
-    ok = _clear_of(cand, fixed, cfg.robot_radius)
-    pick = np.argmax(ok, axis=-1)
-    pos = np.take_along_axis(cand, pick[..., None, None], axis=-2)[..., 0, :]
-    missed = ~ok.any(axis=-1)
-    if missed.any():  # rare: the window is mostly blocked
-        middle = first[:, None] + region.slot * np.arange(n)
-        found_pos, found = _search_windows(region, middle[missed], rng[..., 0][missed],
-                                           u[..., 0, 0][missed], cfg.obstacles, cfg.robot_radius)
-        if not (found & _clear_of(found_pos, fixed, cfg.robot_radius)).all():
-            raise ValueError(_blocked_message(cfg, region))  # check_start rules this out
-        pos[missed] = found_pos
-    return pos
-
-
 def _random(cfg: HuntingConfig, u: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Prey positions (B, 2), headings (B,), robot positions (B, N, 2) and headings (B, N),
+    obstacle centres (B, M, 2) and radii (B, M) of a 'random' or 'chase' scenario: the start
+    kernels (``_start_kernels``) around NumPy's atan2, which they must not replace (its SVML
+    values differ from the C library's by an ulp; v0's seeds keep v0's starts)."""
     # Uniforms: [0] prey heading, [1:1+N] ranges, [1+N] bearing of the first slot ('random'),
     # [2+N:2+2N] bearing jitters, then the obstacles, then (only with fixed obstacles) the robots'
     # further start candidates — v0's layout, so v0's seeds keep v0's starts.
+    region, prm, fixed, arena, has_arena, chase, tries, k_further, m = _start_params(cfg)
+    u = np.ascontiguousarray(u, dtype=np.float64)
     b, n = u.shape[0], cfg.n_robots
-    region = start_region(cfg)
-    prey_pos = np.broadcast_to(np.asarray(region.centre), (b, 2)).copy()
-    prey_heading = TWO_PI * u[:, 0] - np.pi
-    prey_heading = np.where(prey_heading <= -np.pi, np.pi, prey_heading)  # (−π, π]
-    if cfg.scenario == "random":  # evenly spread slots from a drawn bearing: all sides
-        first = TWO_PI * u[:, 1 + n]
-    else:  # chase: slots across the sector behind the prey
-        first = prey_heading + np.pi - CHASE_HALF_ANGLE + region.slot / 2
-    m = n_random_obstacles(cfg)
-    k = 2 + 2 * n + m * OBSTACLE_TRIES * 4  # where the further candidates start
-    tries = np.empty((b, n, PLACEMENT_TRIES if cfg.obstacles else 1, 2))
-    tries[:, :, 0, 0], tries[:, :, 0, 1] = u[:, 2 + n:2 + 2 * n], u[:, 1:1 + n]
-    if cfg.obstacles:
-        tries[:, :, 1:] = u[:, k:].reshape(b, n, PLACEMENT_TRIES - 1, 2)
-    robot_pos = _place_robots(cfg, region, first, tries)
-    k = 2 + 2 * n
-    fixed = _fixed_obstacles(cfg)
-    obstacles = np.zeros((b, m, 3))
-    d = cfg.robot_radius
-    rows = np.arange(b)
-    for slot in range(m):  # a loop over obstacle slots (few), vectorized over environments
-        cu = u[:, k:k + OBSTACLE_TRIES * 4].reshape(b, OBSTACLE_TRIES, 4)
-        k += OBSTACLE_TRIES * 4
-        radius = OBSTACLE_RADIUS[0] + (OBSTACLE_RADIUS[1] - OBSTACLE_RADIUS[0]) * cu[..., 0]
-        # Between the prey and one of the robots, where the robots will have to avoid it.
-        who = np.minimum((cu[..., 1] * n).astype(int), n - 1)
-        start = robot_pos[rows[:, None], who]  # (B, T, 2)
-        frac = 0.3 + 0.5 * cu[..., 2]
-        along = prey_pos[:, None, :] + frac[..., None] * (start - prey_pos[:, None, :])
-        side = unit(angle_of(start - prey_pos[:, None, :]) + np.pi / 2)
-        centre_c = along + (3.0 * (cu[..., 3] - 0.5))[..., None] * side
-        ok = norm(centre_c - prey_pos[:, None, :]) > radius + max(3.0, cfg.prey_radius + 1.0)
-        gap_r = norm(centre_c[:, :, None, :] - robot_pos[:, None, :, :])
-        ok &= (gap_r > (radius + d + 1.0)[..., None]).all(axis=-1)
-        prev = np.concatenate((obstacles[:, :slot], np.broadcast_to(fixed, (b,) + fixed.shape)),
-                              axis=1)  # random obstacles placed so far and the fixed ones
-        if prev.shape[1]:
-            gap_o = norm(centre_c[:, :, None, :] - prev[:, None, :, :2])
-            ok &= (gap_o > radius[..., None] + prev[:, None, :, 2] + 2 * d + 1.0).all(axis=-1)
-        if cfg.arena is not None:
-            ok &= _inside(centre_c, radius, cfg.arena)
-        first_ok = np.argmax(ok, axis=1)
-        found = ok[rows, first_ok]
-        obstacles[:, slot, :2] = np.where(found[:, None], centre_c[rows, first_ok], _FAR)
-        obstacles[:, slot, 2] = np.where(found, radius[rows, first_ok], 0.0)  # 0 = absent
-    return prey_pos, prey_heading, robot_pos, obstacles
+    robot_pos, prey_pos, prey_heading = np.empty((b, n, 2)), np.empty((b, 2)), np.empty(b)
+    missed = np.zeros((b, n) if len(fixed) else (0, 0), dtype=bool)
+    search = np.empty((b, n, 3) if len(fixed) else (0, 0, 3))
+    vec = np.empty((2 if m else 1, b, n, 2))
+    if sk.place_robots(u, prm, fixed, chase, tries, k_further, robot_pos, prey_pos, prey_heading,
+                       missed, search, vec):  # rare: some window is mostly blocked
+        found_pos, found = _search_windows(region, search[missed, 0], search[missed, 1],
+                                           search[missed, 2], cfg.obstacles, cfg.robot_radius)
+        if not (found & _clear_of(found_pos, fixed, cfg.robot_radius)).all():
+            raise ValueError(_blocked_message(cfg, region))  # check_start rules this out
+        robot_pos[missed] = found_pos
+        sk.start_vectors(robot_pos, prey_pos, vec)
+    angle = angle_of(vec)  # NumPy's atan2 (see above): [0] line of sight, [1] robot bearings
+    obstacle_pos, obstacle_radius = np.empty((b, m + len(fixed), 2)), np.empty((b, m + len(fixed)))
+    if m + len(fixed):
+        sk.place_obstacles(u, prm, fixed, arena, has_arena, OBSTACLE_TRIES, 2 + 2 * n, robot_pos,
+                           prey_pos, angle[-1], obstacle_pos, obstacle_radius)
+    return prey_pos, prey_heading, robot_pos, angle[0], obstacle_pos, obstacle_radius
