@@ -400,4 +400,5 @@ def _random(cfg: HuntingConfig, u: np.ndarray) -> tuple[np.ndarray, ...]:
     if m + len(fixed):
         sk.place_obstacles(u, prm, fixed, arena, has_arena, OBSTACLE_TRIES, 2 + 2 * n, robot_pos,
                            prey_pos, angle[-1], obstacle_pos, obstacle_radius)
-    return prey_pos, prey_heading, robot_pos, angle[0], obstacle_pos, obstacle_radius
+    los = angle[0].copy()  # the robots' headings: an array of their own, not a view
+    return prey_pos, prey_heading, robot_pos, los, obstacle_pos, obstacle_radius
