@@ -386,16 +386,15 @@ class HuntingBatchEnv:
                 for k, v in flat.items():
                     self.last_episode[k][i] = v
             # Gymnasium's vector layout (what stack_infos gives), the arrays built at once
+            cols: dict[str, Any] = {"metrics": stack_infos(idx, summaries, b)} \
+                if final_metrics else {}
+            cols.update(robot_return=np.where(done[:, None], self.robot_return, 0.0),
+                        prey_return=np.where(done, self.prey_return, 0.0),
+                        episode_length=np.where(done, elapsed, 0).astype(np.int64),
+                        mode=np.where(done[:, None], step_mode, 0))
             final: dict[str, Any] = {}
-            if final_metrics:
-                final["metrics"], final["_metrics"] = stack_infos(idx, summaries, b), done.copy()
-            final["robot_return"] = np.where(done[:, None], self.robot_return, 0.0)
-            final["_robot_return"] = done.copy()
-            final["prey_return"], final["_prey_return"] = (np.where(done, self.prey_return, 0.0),
-                                                           done.copy())
-            final["episode_length"] = np.where(done, elapsed, 0).astype(np.int64)
-            final["_episode_length"] = done.copy()
-            final["mode"], final["_mode"] = np.where(done[:, None], step_mode, 0), done.copy()
+            for key, value in cols.items():
+                final[key], final[f"_{key}"] = value, done.copy()
             infos["final_obs"], infos["_final_obs"] = obs, done.copy()
             infos["final_info"], infos["_final_info"] = final, done.copy()
 
