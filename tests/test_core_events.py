@@ -462,3 +462,32 @@ def test_containment_switches_match_dense_sampling_of_the_swept_paths():
         sampled_starts = edges[::2] * res
         for t in {x for x in starts if not np.isnan(x)}:  # every recorded start is a sampled one
             assert np.abs(sampled_starts - t).min() <= 2 * res, (trial, t)
+
+
+def test_a_worlds_reward_is_its_terms_added_in_order_whatever_the_batch_size():
+    """``StepOutput`` rewards are each row's terms added left to right (``reward_sum``), so a
+    world's reward is the same bits in a batch of 4096 as alone, by construction (NumPy's
+    ``sum(axis=-1)`` chooses its order by the array's shape: for 3 terms over 4096 rows it is
+    not left to right)."""
+    from hunting_env.core.rewards import reward_sum
+
+    cfg = make_config(scenario="random", prey="straight", reward_formation=0.3)
+    sim = HuntingSim(cfg, 4096)
+    sim.reset(seed=5)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        out = sim.step(rng.uniform(-1, 1, (4096, cfg.n_robots, 2)))
+    for terms, reward in ((out.events.robot_terms, out.robot_reward),
+                          (out.events.prey_terms, out.prey_reward)):
+        ordered = terms[..., 0].copy()
+        for k in range(1, terms.shape[-1]):
+            ordered = ordered + terms[..., k]
+        np.testing.assert_array_equal(reward.view(np.uint64), ordered.view(np.uint64))
+        alone = np.stack([reward_sum(terms[b:b + 1])[0] for b in range(0, 4096, 37)])
+        np.testing.assert_array_equal(alone.view(np.uint64), reward[::37].view(np.uint64))
+    # terms with values that make the order matter (mixed magnitudes, signed zeros)
+    terms = rng.standard_normal((4096, 3)) * 10.0 ** rng.integers(-8, 8, (4096, 3))
+    terms[rng.random(terms.shape) < 0.2] = -0.0
+    whole = reward_sum(terms)
+    for b in range(0, 4096, 7):
+        assert whole[b].tobytes() == reward_sum(terms[b:b + 1])[0].tobytes()

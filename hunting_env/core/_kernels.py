@@ -725,6 +725,19 @@ def _sweep(rpath, ppath, b, i, j, ox, oy, rad2, t0, h):
 
 
 @njit(cache=True)
+def sum_rows(terms, out):
+    """``out[r] = terms[r, 0] + terms[r, 1] + …`` added in that order, for (R, K) ``terms``
+    (K ≥ 1): a row's sum whatever the batch size (NumPy's ``sum(axis=-1)`` picks its order by
+    the array's shape, so a world's reward could move by an ulp with B)."""
+    rows = terms.shape[0]
+    for r in range(rows):
+        out[r] = terms[r, 0]
+    for k in range(1, terms.shape[1]):  # term by term over every row: the rows run in parallel
+        for r in range(rows):
+            out[r] += terms[r, k]
+
+
+@njit(cache=True)
 def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
                   l0, exit_factor, d, prey_r, band_r, gap_lim, eps_r, eps_g, hold,
                   min_sep, min_clear, robot_coll, obst_coll, path, prey_path, t_l0,

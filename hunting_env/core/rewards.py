@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._kernels import sum_rows
 from .config import HuntingConfig
 
 ROBOT_TERMS = ("progress", "formation", "enclose", "capture", "collision", "obstacle", "time")
@@ -44,3 +45,12 @@ def prey_weights(cfg: HuntingConfig) -> np.ndarray:
 def split_terms(terms: np.ndarray, names: tuple[str, ...]) -> dict[str, np.ndarray]:
     """{name: terms[..., k]} views of a (..., len(names)) array of reward terms."""
     return {name: terms[..., k] for k, name in enumerate(names)}
+
+
+def reward_sum(terms: np.ndarray) -> np.ndarray:
+    """The rewards (...) of reward terms (..., K): each row's terms added in their order
+    (``ROBOT_TERMS``/``PREY_TERMS``), the same for a world whatever the batch size."""
+    rows = np.ascontiguousarray(terms, dtype=np.float64).reshape(-1, terms.shape[-1])
+    out = np.empty(rows.shape[0])
+    sum_rows(rows, out)
+    return out.reshape(terms.shape[:-1])

@@ -20,7 +20,7 @@ from .events import StepEvents, update_formation, update_metrics
 from .geometry import angle_of, norm
 from .guidance import guidance_actions
 from .observe import observe_all
-from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
+from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, reward_sum, robot_weights, split_terms
 from .scenarios import draws_per_reset, initial_state
 from .state import GuidanceMemory, Metrics, WorldState
 from .world import StepPaths, step_world_actions
@@ -321,6 +321,6 @@ class HuntingSim:
         truncated = (s.steps >= cfg.max_cycles) & ~terminated
         self.done = self.done | terminated | truncated
         self._refresh_obs()
-        return StepOutput(split_terms(ev.robot_terms, ROBOT_TERMS), ev.robot_terms.sum(axis=-1),
-                          split_terms(ev.prey_terms, PREY_TERMS), ev.prey_terms.sum(axis=-1),
+        return StepOutput(split_terms(ev.robot_terms, ROBOT_TERMS), reward_sum(ev.robot_terms),
+                          split_terms(ev.prey_terms, PREY_TERMS), reward_sum(ev.prey_terms),
                           terminated, truncated, ev)
