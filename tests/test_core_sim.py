@@ -180,18 +180,3 @@ def test_a_finite_action_of_any_size_moves_at_full_speed_in_its_direction(action
 def test_short_actions_are_unchanged_by_clipping() -> None:
     a = np.array([[0.3, -0.4], [0.0, 0.0], [1e-300, 0.0], [0.6, 0.8]])
     np.testing.assert_array_equal(clip_unit_disc(a), a)
-
-
-@pytest.mark.parametrize("scenario", ["random", "chase", "paper"])
-def test_chunked_reset_equals_one_call(monkeypatch, scenario):
-    """A reset draws its worlds' starts in chunks of RESET_CHUNK (memory): the same worlds."""
-    cfg = make_config(scenario=scenario)
-    whole = HuntingSim(cfg, 10)
-    whole.reset(seed=5)
-    monkeypatch.setattr(sim_module, "RESET_CHUNK", 3)
-    chunked = HuntingSim(cfg, 10)
-    chunked.reset(seed=5)
-    for f in fields(whole.state):
-        np.testing.assert_array_equal(getattr(chunked.state, f.name), getattr(whole.state, f.name),
-                                      err_msg=f.name)
-    np.testing.assert_array_equal(chunked.robot_obs, whole.robot_obs)

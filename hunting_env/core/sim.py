@@ -26,10 +26,6 @@ from .state import GuidanceMemory, Metrics, WorldState
 from .world import StepPaths, step_world_actions
 
 OBS_DTYPE = np.float32
-RESET_CHUNK = 4096
-"""Worlds drawn per ``initial_state`` call in a reset: each world's start depends on its own
-draws only, and the scenarios' candidate grids are transient (B, N, candidates, 2) arrays —
-in chunks a B = 65,536 reset's peak memory stays near a step's."""
 
 
 @dataclass
@@ -204,8 +200,7 @@ class HuntingSim:
         k = draws_per_reset(cfg)
         try:
             u = np.stack([g.random(k) for g in gens]) if idx.size else np.zeros((0, k))
-            fresh = (initial_state(cfg, u) if len(u) <= RESET_CHUNK else WorldState.concat(
-                [initial_state(cfg, u[i:i + RESET_CHUNK]) for i in range(0, len(u), RESET_CHUNK)]))
+            fresh = initial_state(cfg, u)
             ranges = update_formation(fresh, cfg)
         except BaseException:
             for g, st in zip(gens, saved, strict=False):  # undo the draws: nothing changed

@@ -55,10 +55,6 @@ class _Arrays:
         return {name: np.full(shapes[name], value, dtype=dtype)
                 for name, (value, dtype) in cls.FRESH.items()}
 
-    @classmethod
-    def concat(cls, parts: list):
-        return cls(**{f.name: np.concatenate([getattr(p, f.name) for p in parts])
-                      for f in fields(cls)})
 
 
 @dataclass
