@@ -303,26 +303,31 @@ def _to_send_back(b, rp, op, orad, d, arena, has_arena, back, send):
 
 
 @njit(cache=True)  # the rare path: a call, not inlined into step_physics
-def _send_back(b, rp, op, orad, d, arena, has_arena, rpath, apply):
-    """Whether world b has a violation (a robot inside an obstacle or a wall, or a pair closer
-    than 2d, beyond RESOLVE_TOL); with ``apply``, robots go back to their positions at the
-    step's start (``rpath[b, 0]``), as ``_to_send_back`` marks them, until none is left. Each
-    pass sends at least one more robot back or ends, so it ends within N passes; when it ends
-    every violation left has all its robots at their starts — none, if the step started valid
-    (the previous step's end, or a reset: placement keeps every body clear)."""
+def _violated(b, rp, op, orad, d, arena, has_arena):
+    """Whether world b has a violation: a robot inside an obstacle or a wall, or a pair closer
+    than 2d (beyond RESOLVE_TOL)."""
+    n = rp.shape[1]
+    return _to_send_back(b, rp, op, orad, d, arena, has_arena, np.zeros(n, dtype=np.bool_),
+                         np.zeros(n, dtype=np.bool_))
+
+
+@njit(cache=True)  # the rare path: a call, not inlined into step_physics
+def _send_back(b, rp, op, orad, d, arena, has_arena, rpath):
+    """Robots of world b go back to their positions at the step's start (``rpath[b, 0]``), as
+    ``_to_send_back`` marks them, until no violation is left. Each pass sends at least one more
+    robot back or ends, so it ends within N passes; when it ends every violation left has all
+    its robots at their starts — none, if the step started valid (the previous step's end, or a
+    reset: placement keeps every body clear)."""
     n = rp.shape[1]
     back = np.zeros(n, dtype=np.bool_)
     send = np.zeros(n, dtype=np.bool_)
-    found = _to_send_back(b, rp, op, orad, d, arena, has_arena, back, send)
-    if not apply:
-        return found
+    _to_send_back(b, rp, op, orad, d, arena, has_arena, back, send)
     while send.any():
         for i in range(n):
             if send[i]:
                 rp[b, i, 0], rp[b, i, 1] = rpath[b, 0, i, 0], rpath[b, 0, i, 1]
                 back[i] = True
         _to_send_back(b, rp, op, orad, d, arena, has_arena, back, send)
-    return found
 
 
 @njit(cache=True, inline="always")
@@ -331,7 +336,7 @@ def _resolve_world(b, rp, pp, op, orad, d, prey_r, arena, has_arena, rpath, ppat
     apart equally, pair by pair, Gauss–Seidel; then every robot projected into free space)
     until one moves nothing — the usual case, within RESOLVE_ROUNDS rounds; its result has no
     violation. A jam (robots pressed together against obstacles or walls) may not settle in
-    RESOLVE_ROUNDS: its result is kept if it has no violation (``_send_back``), else up to
+    RESOLVE_ROUNDS: its result is kept if it has no violation (``_violated``), else up to
     RESOLVE_JAM_ROUNDS more rounds follow, and if they do not settle either (e.g. two robots
     driven into a pocket that holds one) robots go back to their starts, the higher index of a
     pair first, until no violation is left. So after every step that started valid no robot
@@ -351,8 +356,7 @@ def _resolve_world(b, rp, pp, op, orad, d, prey_r, arena, has_arena, rpath, ppat
     sep_in2 = (two_d - RESOLVE_TOL) ** 2
     done = False
     for k in range(RESOLVE_ROUNDS + RESOLVE_JAM_ROUNDS):
-        if k == RESOLVE_ROUNDS and not _send_back(b, rp, op, orad, d, arena, has_arena, rpath,
-                                                  False):
+        if k == RESOLVE_ROUNDS and not _violated(b, rp, op, orad, d, arena, has_arena):
             done = True  # unsettled but without violation: kept as it is
             break
         moved = False
@@ -380,7 +384,7 @@ def _resolve_world(b, rp, pp, op, orad, d, prey_r, arena, has_arena, rpath, ppat
             done = True
             break
     if not done:
-        _send_back(b, rp, op, orad, d, arena, has_arena, rpath, True)
+        _send_back(b, rp, op, orad, d, arena, has_arena, rpath)
     if not _free_b(pp[b, 0], pp[b, 1], op, orad, b, prey_r, arena, has_arena):
         _project_free(pp[b], op[b], orad[b], prey_r, arena, has_arena, ppath[b, 0])
 
