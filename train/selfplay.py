@@ -42,7 +42,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, ClassVar, Literal
 
@@ -132,6 +132,21 @@ def robot_member(spec: str, cfg: HuntingConfig, device: str = "cpu") -> Any:
     return policy
 
 
+def _checked_pool(name: str, specs: Sequence[str], is_allowed: Callable[[str], bool],
+                  allowed: str) -> tuple[str, ...]:
+    """``specs`` as a tuple, each one checked (``check``: field ``name``, ``allowed``)."""
+    specs = tuple(specs)
+    for spec in specs:
+        check(is_allowed(spec), name, allowed, spec)
+    return specs
+
+
+def _opponent_pool(specs: tuple[str, ...], member: Callable[..., Any], cfg: HuntingConfig,
+                   device: str, rows_per_world: int) -> OpponentPool:
+    """The pool of ``member(spec, cfg, device)`` for each spec, the worlds split among them."""
+    return OpponentPool([member(s, cfg, device) for s in specs], rows_per_world, specs)
+
+
 @dataclasses.dataclass
 class PoolPredatorArgs(predators_mod.PredatorArgs):
     """A predators run of self-play whose prey is a pool (world b faces prey_pool[b mod n])."""
@@ -141,17 +156,14 @@ class PoolPredatorArgs(predators_mod.PredatorArgs):
 
     def validate(self) -> None:
         super().validate()
-        self.prey_pool = tuple(self.prey_pool)
-        for spec in self.prey_pool:
-            check(spec in PREY_MODELS or _is_zip(spec), "prey_pool",
-                  f"scripted models {PREY_MODELS} or existing prey policy .zip files", spec)
+        self.prey_pool = _checked_pool(
+            "prey_pool", self.prey_pool, lambda s: s in PREY_MODELS or _is_zip(s),
+            f"scripted models {PREY_MODELS} or existing prey policy .zip files")
 
     def prey_policy(self) -> Any:
         if not self.prey_pool:
             return super().prey_policy()
-        cfg = self.hunting_config()
-        return OpponentPool([prey_member(s, cfg, self.device) for s in self.prey_pool], 1,
-                            self.prey_pool)
+        return _opponent_pool(self.prey_pool, prey_member, self.hunting_config(), self.device, 1)
 
 
 @dataclasses.dataclass
@@ -163,17 +175,15 @@ class PoolPreyArgs(prey_mod.PreyArgs):
 
     def validate(self) -> None:
         super().validate()
-        self.robot_pool = tuple(self.robot_pool)
-        for spec in self.robot_pool:
-            check(spec == PAPER or _is_zip(spec), "robot_pool",
-                  f"{PAPER!r} or existing robot policy .zip files", spec)
+        self.robot_pool = _checked_pool(
+            "robot_pool", self.robot_pool, lambda s: s == PAPER or _is_zip(s),
+            f"{PAPER!r} or existing robot policy .zip files")
 
     def robot_policy(self) -> Any:
         if not self.robot_pool:
             return super().robot_policy()
         cfg = self.hunting_config()
-        return OpponentPool([robot_member(s, cfg, self.device) for s in self.robot_pool],
-                            cfg.n_robots, self.robot_pool)
+        return _opponent_pool(self.robot_pool, robot_member, cfg, self.device, cfg.n_robots)
 
 
 @dataclasses.dataclass
