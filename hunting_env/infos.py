@@ -54,28 +54,19 @@ RESERVED_KEYS = ("episode", "terminal_observation", "final_info", "final_obs", "
 """Info keys other libraries own (SB3, Gymnasium vector, Gymnasium wrappers)."""
 
 
-_SCALARS = {float: float, int: int, bool: int}
-"""Exact types taken without the isinstance chain (what ``Metrics.summary()`` returns)."""
-
-
 def _flatten(name: str, value: Any, out: dict[str, Any]) -> None:
     """``value`` of metric ``name`` as flat numeric entries of ``out`` (NaN/inf kept)."""
-    cast = _SCALARS.get(type(value))
-    if cast is not None:  # the common case first: a Python float, int or bool
-        out[name] = cast(value)
-    elif type(value) is list and all(type(v) is float for v in value):  # a list of floats
-        for i, v in enumerate(value):
-            out[f"{name}_{i}"] = v
-    elif isinstance(value, Mapping):
-        for k, v in value.items():
-            _flatten(f"{name}_{k}", v, out)
-    elif isinstance(value, (list, tuple, np.ndarray)):
-        for i, v in enumerate(np.asarray(value).reshape(-1).tolist()):
-            _flatten(f"{name}_{i}", v, out)
-    elif isinstance(value, (bool, np.bool_, int, np.integer)):  # bools become 0/1
+    # Scalars first: they are most metrics, and a Mapping test (an ABC) is the slow one.
+    if isinstance(value, (bool, np.bool_, int, np.integer)):  # bools become 0/1
         out[name] = int(value)
     elif isinstance(value, (float, np.floating)):
         out[name] = float(value)
+    elif isinstance(value, (list, tuple, np.ndarray)):
+        for i, v in enumerate(np.asarray(value).reshape(-1).tolist()):
+            _flatten(f"{name}_{i}", v, out)
+    elif isinstance(value, Mapping):
+        for k, v in value.items():
+            _flatten(f"{name}_{k}", v, out)
     else:
         raise TypeError(f"metric {name!r} = {value!r} ({type(value).__name__}) cannot be an "
                         "info: Metrics.summary() must return numbers, bools, lists or dicts")
