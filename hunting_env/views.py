@@ -92,8 +92,8 @@ class View:
             out.update(zip(self._mode_keys, mode[row].astype(np.int64), strict=True))
             out.update(self._last_episode_row(row))
             return out
-        for i in range(batch.n_robots):
-            cols[f"mode_{i}"] = mode[:, i].astype(np.int64)
+        for i, key in enumerate(self._mode_keys):
+            cols[key] = mode[:, i].astype(np.int64)
         cols.update({k: v.copy() for k, v in batch.last_episode.items()})
         return cols
 
