@@ -304,7 +304,15 @@ def test_chase_with_three_robots_and_a_fast_prey_runs():
 # _reference_*: the pre-kernel NumPy implementation of initial_state / _place_robots / _random
 # (scenarios.py before _start_kernels), frozen here as the oracle — do not "fix" or speed it up.
 # It calls the scenarios helpers the kernels did not replace (start_region, _search_windows,
-# _clear_of, _inside, the constants).
+# _inside, the constants); the clearance test, which scenarios now takes from the kernels, is
+# frozen here too (_reference_clear_of).
+def _reference_clear_of(pos, fixed, radius):
+    if not len(fixed):
+        return np.ones(pos.shape[:-1], dtype=bool)
+    gap = norm(pos[..., None, :] - fixed[:, :2]) - fixed[:, 2] - radius
+    return (gap >= scenarios.START_CLEARANCE).all(axis=-1)
+
+
 def _reference_initial_state(cfg: HuntingConfig, uniforms: np.ndarray) -> WorldState:
     S = scenarios
     b, n = uniforms.shape[0], cfg.n_robots
@@ -345,7 +353,7 @@ def _reference_place_robots(cfg, region, first, u):
     fixed = S._fixed_obstacles(cfg)
     if not len(fixed):
         return cand[:, :, 0]
-    ok = S._clear_of(cand, fixed, cfg.robot_radius)
+    ok = _reference_clear_of(cand, fixed, cfg.robot_radius)
     pick = np.argmax(ok, axis=-1)
     pos = np.take_along_axis(cand, pick[..., None, None], axis=-2)[..., 0, :]
     missed = ~ok.any(axis=-1)
@@ -354,7 +362,7 @@ def _reference_place_robots(cfg, region, first, u):
         found_pos, found = S._search_windows(region, middle[missed], rng[..., 0][missed],
                                              u[..., 0, 0][missed], cfg.obstacles,
                                              cfg.robot_radius)
-        if not (found & S._clear_of(found_pos, fixed, cfg.robot_radius)).all():
+        if not (found & _reference_clear_of(found_pos, fixed, cfg.robot_radius)).all():
             raise ValueError(S._blocked_message(cfg, region))
         pos[missed] = found_pos
     return pos
@@ -495,3 +503,18 @@ def test_the_bit_for_bit_check_exercises_every_branch(monkeypatch):
         assert (s.robot_pos != first.robot_pos).any()  # a further candidate was taken
         assert (s.obstacle_radius[:, :4] == 0).any()  # a slot no candidate fitted
         assert (s.obstacle_radius[:, :4] > 0).any()
+
+
+def test_the_clearance_rule_is_the_numpy_one():
+    """``scenarios._clear_of`` (the start kernels' rule) equals the frozen NumPy test on random
+    discs, those exactly START_CLEARANCE away included, with and without fixed obstacles."""
+    rng = np.random.default_rng(3)
+    fixed = np.column_stack([rng.uniform(-5, 5, (6, 2)), rng.uniform(0.5, 2, 6)])
+    pos = rng.uniform(-7, 7, (40, 50, 2))
+    edge = fixed[0, :2] + (fixed[0, 2] + 0.3 + scenarios.START_CLEARANCE) * np.array([1.0, 0.0])
+    pos[0, 0] = edge
+    clear = scenarios._clear_of
+    for f in (fixed, fixed[:0]):
+        np.testing.assert_array_equal(clear(pos, f, 0.3), _reference_clear_of(pos, f, 0.3))
+    assert clear(pos, fixed, 0.3).any() and not clear(pos, fixed, 0.3).all()
+    assert clear(np.asarray(edge), fixed[:1], 0.3) == _reference_clear_of(edge, fixed[:1], 0.3)

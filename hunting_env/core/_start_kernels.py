@@ -66,6 +66,14 @@ def _clear_of_fixed(x, y, fixed, radius, clearance):
 
 
 @njit(cache=True)
+def clear_of_fixed(pos, fixed, radius, clearance, out):
+    """``out[p]`` (P,) bool: ``_clear_of_fixed`` at ``pos[p]`` (P, 2) m (the one clearance rule
+    of the starts, for ``scenarios.check_start`` and the exact search's result too)."""
+    for p in range(pos.shape[0]):
+        out[p] = _clear_of_fixed(pos[p, 0], pos[p, 1], fixed, radius, clearance)
+
+
+@njit(cache=True)
 def place_robots(u, prm, fixed, chase, tries, k_further, robot_pos, prey_pos, prey_heading,
                  missed, search, vec):
     """The prey's start and the robots' starts of B worlds from uniforms ``u`` (B, K).

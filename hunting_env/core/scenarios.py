@@ -176,11 +176,14 @@ def _fixed_obstacles(cfg: HuntingConfig) -> np.ndarray:
 
 
 def _clear_of(pos: np.ndarray, fixed: np.ndarray, radius: float) -> np.ndarray:
-    """(…) bool: discs of ``radius`` at ``pos`` (…, 2) are START_CLEARANCE clear of ``fixed``."""
-    if not len(fixed):
-        return np.ones(pos.shape[:-1], dtype=bool)
-    gap = norm(pos[..., None, :] - fixed[:, :2]) - fixed[:, 2] - radius
-    return (gap >= START_CLEARANCE).all(axis=-1)
+    """(…) bool: discs of ``radius`` at ``pos`` (…, 2) are START_CLEARANCE clear of ``fixed``
+    (the start kernels' rule, ``_start_kernels.clear_of_fixed``)."""
+    pos = np.asarray(pos, dtype=np.float64)
+    flat = np.ascontiguousarray(pos.reshape(-1, 2))
+    out = np.empty(flat.shape[0], dtype=bool)
+    sk.clear_of_fixed(flat, np.ascontiguousarray(fixed, dtype=np.float64).reshape(-1, 3),
+                      float(radius), START_CLEARANCE, out)
+    return out.reshape(pos.shape[:-1])
 
 
 def _uncovered(arcs: list[tuple[float, float]]) -> list[tuple[float, float]]:
