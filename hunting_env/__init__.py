@@ -4,6 +4,8 @@
 - Gymnasium ids registered on import: ``hunting_env/PreyEscape-v1`` (learner = prey) and
   ``hunting_env/Predators-v1`` (learner = all robots), each with a vector entry point.
 - ``hunting_env.core``: the batched simulator (NumPy + numba) and the paper's controller.
+- ``hunting_env.set_num_threads(n)``: opt-in, the compiled kernels over chunks of worlds on n
+  threads (same results bit for bit; pays for large batches).
 """
 
 from __future__ import annotations
@@ -30,6 +32,21 @@ for _id, (_env, _vec) in _IDS.items():
         )
 
 
+def set_num_threads(n: int) -> None:
+    """Step the compiled kernels on ``n`` threads (default 1: serial); results are bit for bit
+    the serial ones. See ``hunting_env.core.threads`` for when it pays and its caveats."""
+    from .core.threads import set_num_threads as _set
+
+    _set(n)
+
+
+def get_num_threads() -> int:
+    """The number of threads the compiled kernels step on (``set_num_threads``)."""
+    from .core.threads import get_num_threads as _get
+
+    return _get()
+
+
 def __getattr__(name: str):
     # The versioned env module imports PettingZoo: load it on first use so `import hunting_env`
     # stays light. An old version (``hunting_v0``) resolves, as in PettingZoo, to a module whose
@@ -43,4 +60,5 @@ def __getattr__(name: str):
     return deprecated_handler(name, __path__, __name__)
 
 
-__all__ = ["GuidanceParams", "HuntingConfig", "hunting_v1", "make_config", "__version__"]
+__all__ = ["GuidanceParams", "HuntingConfig", "get_num_threads", "hunting_v1", "make_config",
+           "set_num_threads", "__version__"]

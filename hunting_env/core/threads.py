@@ -1,0 +1,189 @@
+"""Opt-in multi-threaded stepping: the compiled kernels over chunks of worlds on several cores.
+
+Every world (every robot row, for the controller) is computed alone, so splitting the batch
+into chunks changes no bit of any result: a threaded step equals the serial one exactly (test:
+``tests/test_threads.py``). What runs on each chunk is the serial kernel itself — the wrappers
+below only slice the batch; there is no second copy of any law.
+
+Off by default (1 thread), as NumPy-style libraries are: a process that runs many envs (SB3's
+``SubprocVecEnv``, Gymnasium's ``AsyncVectorEnv``, RLlib's env runners) already uses every core,
+and more threads per process would only compete. Turn it on where one process steps a large
+batch and the cores are otherwise idle — a ``HuntingBatchEnv``/``make_vec`` of thousands of
+worlds, or SB3 training whose torch runs on one thread (``hunting-env train`` does so by
+default: ``--env-threads``)::
+
+    import hunting_env
+    hunting_env.set_num_threads(2)
+
+Details:
+
+- The threads are numba's (its threading layer: ``tbb``, ``omp`` or ``workqueue``, whichever
+  this numba finds); at most ``numba.config.NUMBA_NUM_THREADS`` (the machine's cores unless the
+  ``NUMBA_NUM_THREADS`` environment variable says otherwise).
+- Small batches stay serial: a chunk gets at least ``MIN_WORLDS_PER_CHUNK`` worlds (below that
+  a thread launch costs more than it saves).
+- A child forked from a process that has stepped on threads steps serially (GNU OpenMP aborts
+  a child that uses the threads its parent started); threaded launches are serialised by a lock
+  (numba's ``workqueue`` layer is not thread-safe).
+- The threaded kernels compile on their first use (cached on disk like the serial ones).
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+
+import numba
+import numpy as np
+from numba import njit, prange
+
+from ._guidance_kernels import guidance_obs_rows
+from ._kernels import observe, step_physics, update_events
+
+MIN_WORLDS_PER_CHUNK = 16
+"""A threaded kernel gives each chunk at least this many worlds (robot rows: this many × the
+robots per world); smaller batches run serially."""
+
+_threads = 1
+_started_in: int | None = None  # the process that launched threads (None: not yet)
+_lock = threading.Lock()
+
+
+def _forked_after_start() -> bool:
+    """True in a child forked from a process that had launched threaded kernels."""
+    return _started_in is not None and _started_in != os.getpid()
+
+
+def set_num_threads(n: int) -> None:
+    """Step the compiled kernels on ``n`` threads (1 = serial, the default); see the module
+    docstring. Results are bit-for-bit those of the serial kernels."""
+    global _threads
+    limit = numba.config.NUMBA_NUM_THREADS
+    if isinstance(n, bool) or not isinstance(n, int | np.integer):
+        raise TypeError(f"n={n!r} is invalid: allowed an integer from 1 to {limit} "
+                        "(numba.config.NUMBA_NUM_THREADS)")
+    if not 1 <= n <= limit:
+        raise ValueError(f"n={n!r} is invalid: allowed an integer from 1 to {limit} "
+                         "(numba.config.NUMBA_NUM_THREADS)")
+    _threads = int(n)
+
+
+def get_num_threads() -> int:
+    """The number of threads the compiled kernels step on (``set_num_threads``); always 1 in a
+    child forked from a process that had stepped on threads."""
+    return 1 if _forked_after_start() else _threads
+
+
+def chunks(worlds: int) -> int:
+    """How many chunks to split ``worlds`` worlds into (1 = run the serial kernel)."""
+    if _threads == 1 or _forked_after_start():
+        return 1
+    return max(1, min(_threads, worlds // MIN_WORLDS_PER_CHUNK))
+
+
+# -- the threaded wrappers: the serial kernel on each chunk of the batch ---------------------------
+@njit(cache=True, parallel=True)
+def _step_physics_chunks(rp, rh, rs, pp, ph, ps, op, orad, act, prey_h_cmd, prey_s_cmd, dt,
+                         v_max, vp_max, k1, k2, substeps, turn_max, d, prey_r, arena, has_arena,
+                         out_rpath, out_ppath, out_rlen, out_plen, n_chunks):
+    nb = rp.shape[0]
+    for c in prange(n_chunks):
+        lo, hi = nb * c // n_chunks, nb * (c + 1) // n_chunks
+        step_physics(rp[lo:hi], rh[lo:hi], rs[lo:hi], pp[lo:hi], ph[lo:hi], ps[lo:hi],
+                     op[lo:hi], orad[lo:hi], act[lo:hi], prey_h_cmd[lo:hi], prey_s_cmd[lo:hi],
+                     dt, v_max, vp_max, k1, k2, substeps, turn_max, d, prey_r, arena, has_arena,
+                     out_rpath[lo:hi], out_ppath[lo:hi], out_rlen[lo:hi], out_plen[lo:hi])
+
+
+@njit(cache=True, parallel=True)
+def _update_events_chunks(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt, l0,
+                          exit_factor, d, prey_r, band_r, gap_lim, eps_r, eps_g, hold, min_sep,
+                          min_clear, robot_coll, obst_coll, path, prey_path, t_l0,
+                          contained_now, contained_since, longest_contained, t_enclose,
+                          formed_now, formed_since, t_formation, form_radius_err, form_gap_err,
+                          t_contact, t_rcoll, t_ocoll, robot_contact, obst_contact,
+                          range_before, w_robot, w_prey, out_range, out_ronset, out_oonset,
+                          out_enclosed, out_contact_time, out_first, out_rterms, out_pterms,
+                          n_chunks):
+    nb = rp.shape[0]
+    for c in prange(n_chunks):
+        lo, hi = nb * c // n_chunks, nb * (c + 1) // n_chunks
+        update_events(rpath[lo:hi], ppath[lo:hi], rp[lo:hi], pp[lo:hi], op[lo:hi], orad[lo:hi],
+                      in_form[lo:hi], time[lo:hi], rlen[lo:hi], plen[lo:hi], dt, l0,
+                      exit_factor, d, prey_r, band_r, gap_lim, eps_r, eps_g, hold,
+                      min_sep[lo:hi], min_clear[lo:hi], robot_coll[lo:hi], obst_coll[lo:hi],
+                      path[lo:hi], prey_path[lo:hi], t_l0[lo:hi], contained_now[lo:hi],
+                      contained_since[lo:hi], longest_contained[lo:hi], t_enclose[lo:hi],
+                      formed_now[lo:hi], formed_since[lo:hi], t_formation[lo:hi],
+                      form_radius_err[lo:hi], form_gap_err[lo:hi], t_contact[lo:hi],
+                      t_rcoll[lo:hi], t_ocoll[lo:hi], robot_contact[lo:hi],
+                      obst_contact[lo:hi], range_before[lo:hi], w_robot, w_prey,
+                      out_range[lo:hi], out_ronset[lo:hi], out_oonset[lo:hi],
+                      out_enclosed[lo:hi], out_contact_time[lo:hi], out_first[lo:hi],
+                      out_rterms[lo:hi], out_pterms[lo:hi])
+
+
+@njit(cache=True, parallel=True)
+def _observe_chunks(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, arena,
+                    has_arena, robot_out, prey_out, n_chunks):
+    nb = rp.shape[0]
+    for c in prange(n_chunks):
+        lo, hi = nb * c // n_chunks, nb * (c + 1) // n_chunks
+        observe(rp[lo:hi], rh[lo:hi], rs[lo:hi], pp[lo:hi], ph[lo:hi], ps[lo:hi], op[lo:hi],
+                orad[lo:hi], in_form[lo:hi], L, V, vp_max, k_obs, arena, has_arena,
+                robot_out[lo:hi], prey_out[lo:hi])
+
+
+@njit(cache=True, parallel=True)
+def _guidance_obs_rows_chunks(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
+                              m_partner, m_aspect, m_rate, m_seen, alpha, prm, tracking,
+                              avoidance, offsets, grid, residual, has_residual, out_act,
+                              out_act64, out_mode, out_oside, out_aside, out_partner,
+                              out_aspect, out_rate, out_seen, n_chunks):
+    nr = obs.shape[0]
+    for c in prange(n_chunks):
+        lo, hi = nr * c // n_chunks, nr * (c + 1) // n_chunks
+        res = residual[lo:hi] if has_residual else residual[0:1]
+        guidance_obs_rows(obs[lo:hi], layout, k_obs, n_others, length_scale, m_oside[lo:hi],
+                          m_aside[lo:hi], m_partner[lo:hi], m_aspect[lo:hi], m_rate[lo:hi],
+                          m_seen[lo:hi], alpha[lo:hi], prm, tracking, avoidance, offsets, grid,
+                          res, has_residual, out_act[lo:hi], out_act64[lo:hi],
+                          out_mode[lo:hi], out_oside[lo:hi], out_aside[lo:hi],
+                          out_partner[lo:hi], out_aspect[lo:hi], out_rate[lo:hi],
+                          out_seen[lo:hi])
+
+
+def _launch(serial, threaded, worlds: int, *args) -> None:
+    global _started_in
+    n = chunks(worlds)
+    if n == 1:
+        serial(*args)
+    else:
+        with _lock:
+            _started_in = os.getpid()
+            threaded(*args, n)
+
+
+def run_step_physics(*args) -> None:
+    """``_kernels.step_physics(*args)``, threaded when ``set_num_threads`` asks for it."""
+    _launch(step_physics, _step_physics_chunks, args[0].shape[0], *args)
+
+
+def run_update_events(*args) -> None:
+    """``_kernels.update_events(*args)``, threaded when ``set_num_threads`` asks for it."""
+    _launch(update_events, _update_events_chunks, args[2].shape[0], *args)
+
+
+def run_observe(*args) -> None:
+    """``_kernels.observe(*args)``, threaded when ``set_num_threads`` asks for it."""
+    _launch(observe, _observe_chunks, args[0].shape[0], *args)
+
+
+def run_guidance_obs_rows(robots_per_world: int, *args) -> None:
+    """``_guidance_kernels.guidance_obs_rows(*args)`` over robot rows, threaded when
+    ``set_num_threads`` asks for it (chunks sized in worlds of ``robots_per_world`` rows)."""
+    _launch(guidance_obs_rows, _guidance_obs_rows_chunks,
+            args[0].shape[0] // max(robots_per_world, 1), *args)
+
+
+__all__ = ["MIN_WORLDS_PER_CHUNK", "get_num_threads", "set_num_threads"]
