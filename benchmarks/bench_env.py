@@ -22,6 +22,8 @@ Needs the anchors (``pip install torch==2.13.0 && pip install -e ".[bench]"``)::
 
     python benchmarks/bench_env.py --seconds 5 --repeats 3 --json benchmarks/results_env.json
     python benchmarks/bench_env.py --smoke    # every measurement, a fraction of a second each
+    python benchmarks/bench_env.py --threads 2 --only batch_actions predators_vec prey_escape_vec \
+        --json benchmarks/results_env_threads2.json   # ours on 2 threads (set_num_threads)
 
 Without the anchors installed, our side still runs and the anchor side is skipped with a
 message. ``--one NAME`` runs one measurement in this process and prints its rate as JSON.
@@ -183,11 +185,11 @@ def anchors_missing() -> str | None:
     return None
 
 
-def run_one(name: str, seconds: float, num_envs: int) -> dict[str, float]:
+def run_one(name: str, seconds: float, num_envs: int, threads: int = 1) -> dict[str, float]:
     """One measurement in a fresh process: {rate, load (1-min average at its start)}."""
     load = os.getloadavg()[0]
     cmd = [sys.executable, str(Path(__file__).resolve()), "--one", name, "--seconds",
-           str(seconds), "--num-envs", str(num_envs)]
+           str(seconds), "--num-envs", str(num_envs), "--threads", str(threads)]
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
     return {"rate": json.loads(out.strip().splitlines()[-1])["rate"], "load": load}
 
@@ -201,11 +203,18 @@ def main(argv: list[str] | None = None) -> int:
                     help="every measurement once, 0.05 s, B=64: checks that they all run")
     ap.add_argument("--only", nargs="+", choices=[p[0] for p in PAIRS],
                     help="run only these rows")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="our side on this many threads (hunting_env.set_num_threads; the "
+                         "anchors keep their own: torch uses every core)")
     ap.add_argument("--one", choices=sorted(MEASUREMENTS), help=argparse.SUPPRESS)
     ap.add_argument("--json", help="write the results here")
     args = ap.parse_args(argv)
     if args.one:
         sys.path.insert(0, str(HERE))
+        if args.one not in ANCHORS:
+            import hunting_env
+
+            hunting_env.set_num_threads(args.threads)
         print(json.dumps({"rate": MEASUREMENTS[args.one](args.seconds, args.num_envs)}))
         return 0
     if args.smoke:
@@ -220,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
             for name in (ours, None if missing else anchor):
                 if name is not None and not (args.smoke and name in runs):
                     runs.setdefault(name, []).append(run_one(name, args.seconds,
-                                                             args.num_envs))
+                                                             args.num_envs, args.threads))
     rows = []
     print("\n| what a user runs | hunting_env | anchor | ratio | goal | load |\n"
           "|---|---:|---:|---:|---|---|")
@@ -230,11 +239,14 @@ def main(argv: list[str] | None = None) -> int:
         loads = [r["load"] for r in runs[ours] + runs.get(anchor, [])]
         load = f"{min(loads):.1f}–{max(loads):.1f}"
         text = label.format(b=args.num_envs)
+        if args.threads > 1:
+            text = f"{text} (ours on {args.threads} threads)"
         ratio = f"{o / a:.1f}×" if a else "—"
         print(f"| {text} | {o:,.0f} | {'skipped' if a is None else f'{a:,.0f}'} | {ratio} | "
               f"{goal} | {load} |", flush=True)
         rows.append({"measurement": text, "name": ours, "hunting_env": o, "anchor_name": anchor,
                      "anchor": a, "ratio": None if a is None else o / a, "goal": goal,
+                     "threads": args.threads,
                      "load_1min": loads, "runs": runs[ours], "anchor_runs": runs.get(anchor)})
     print(f"\n{args.repeats} run(s) of {args.seconds:g} s per side, medians; load = 1-minute "
           f"load average on {os.cpu_count()} cores at the start of the runs.")

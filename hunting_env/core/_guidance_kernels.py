@@ -927,9 +927,6 @@ class ObsController:
         self.k_obs, self.n_others = cfg.obs_obstacles, cfg.n_robots - 1
         self.length_scale = cfg.obs_length_scale
         self._last: tuple = ()  # (the last new memory, its fields, its kernel rows)
-        from .threads import run_guidance_obs_rows  # (imports this module)
-
-        self._run = run_guidance_obs_rows
 
     def _memory_rows(self, memory, rows: int) -> list[np.ndarray]:
         """``memory_rows(memory, rows)``; for the memory this controller returned last (what
@@ -957,10 +954,10 @@ class ObsController:
         out = new_memory_rows((rows,))
         res = (_NO_RESIDUAL if residual is None
                else np.ascontiguousarray(residual, dtype=np.float64).reshape(rows, 2))
-        self._run(self.n_others + 1, flat, self.layout, self.k_obs, self.n_others,
-                  self.length_scale, *self._memory_rows(memory, rows), alpha_rows, self.prm,
-                  self.tracking, self.avoidance, self.offsets, self.grid, res,
-                  residual is not None, act, act64, *out)
+        threads.run_guidance_obs_rows(
+            flat, self.layout, self.k_obs, self.n_others, self.length_scale,
+            *self._memory_rows(memory, rows), alpha_rows, self.prm, self.tracking,
+            self.avoidance, self.offsets, self.grid, res, residual is not None, act, act64, *out)
         fields = [o.reshape(lead) for o in out]
         new = GuidanceMemory(*fields)
         self._last = (new, fields[1:], out[1:])  # MEMORY_FIELDS: every field but ``mode``
@@ -971,3 +968,7 @@ class ObsController:
 def obs_controller(cfg) -> ObsController:
     """The ``ObsController`` of ``cfg`` (cached: configurations are frozen)."""
     return ObsController(cfg)
+
+
+# Last: threads.py imports this module's kernels (its wrappers run them on chunks of worlds).
+from . import threads  # noqa: E402

@@ -260,14 +260,14 @@ class PreyHeadings:
         code = self.code if model is None else PREY_CODES[model]
         out = np.empty(state.prey_pos.shape[0])
         f = np.ascontiguousarray
-        prey_heading_batch(f(state.prey_pos, dtype=float), f(state.prey_heading, dtype=float),
-                           f(state.prey_speed, dtype=float), f(state.prey_heading0, dtype=float),
-                           f(state.time, dtype=float), f(state.robot_pos, dtype=float),
-                           f(state.robot_heading, dtype=float), f(state.robot_speed, dtype=float),
-                           f(state.in_formation, dtype=np.bool_),
-                           f(state.obstacle_pos, dtype=float),
-                           f(state.obstacle_radius, dtype=float), self.prm, code, self.arena,
-                           self.has_arena, self.n_cand, raw, out)
+        threads.run_prey_heading_batch(
+            f(state.prey_pos, dtype=float), f(state.prey_heading, dtype=float),
+            f(state.prey_speed, dtype=float), f(state.prey_heading0, dtype=float),
+            f(state.time, dtype=float), f(state.robot_pos, dtype=float),
+            f(state.robot_heading, dtype=float), f(state.robot_speed, dtype=float),
+            f(state.in_formation, dtype=np.bool_), f(state.obstacle_pos, dtype=float),
+            f(state.obstacle_radius, dtype=float), self.prm, code, self.arena, self.has_arena,
+            self.n_cand, raw, out)
         return out
 
 
@@ -282,3 +282,7 @@ def prey_heading_state(state, cfg, model: str | None = None, raw: bool = False) 
     (a PREY_CODES name; None = ``cfg.prey``), ``raw`` = before the obstacle deflection and not
     wrapped."""
     return prey_headings(cfg)(state, model, raw)
+
+
+# Last: threads.py imports this module's kernels (its wrappers run them on chunks of worlds).
+from . import threads  # noqa: E402

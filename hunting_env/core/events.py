@@ -26,11 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import threads
 from ._kernels import latch_formation, ring_batch
 from .config import HuntingConfig
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights
 from .state import Metrics, WorldState
-from .threads import run_update_events
 from .world import StepPaths
 
 
@@ -125,7 +125,7 @@ def update_metrics(state: WorldState, metrics: Metrics, paths: StepPaths,
                     np.empty((b, len(PREY_TERMS))))
     mt = metrics
     l0, band_r, gap_lim, eps_r, eps_g = _ring_args(cfg)
-    run_update_events(
+    threads.run_update_events(
         paths.robot_path, paths.prey_path, state.robot_pos, state.prey_pos,
         state.obstacle_pos, state.obstacle_radius, state.in_formation, state.time,
         paths.robot_step_length, paths.prey_step_length, cfg.dt,

@@ -13,10 +13,10 @@ from functools import lru_cache
 
 import numpy as np
 
+from . import threads
 from .config import HuntingConfig
 from .geometry import TWO_PI
 from .state import WorldState
-from .threads import run_observe
 
 OBSTACLE_FEATURES = 4  # x, y, radius, present
 OTHER_FEATURES = 6  # x, y, vx, vy, in_formation, lower_index
@@ -138,7 +138,7 @@ def _observe(state: WorldState, cfg: HuntingConfig, dtype: type = np.float64
     robot = np.empty((b, n, d_robot), dtype)
     prey = np.empty((b, d_prey), dtype)
     arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
-    run_observe(state.robot_pos, state.robot_heading, state.robot_speed, state.prey_pos,
+    threads.run_observe(state.robot_pos, state.robot_heading, state.robot_speed, state.prey_pos,
             state.prey_heading, state.prey_speed, state.obstacle_pos, state.obstacle_radius,
             state.in_formation, cfg.obs_length_scale, cfg.robot_speed, cfg.prey_speed, k, arena,
             cfg.arena is not None, robot, prey)

@@ -2,15 +2,17 @@
 
 Every world (every robot row, for the controller) is computed alone, so splitting the batch
 into chunks changes no bit of any result: a threaded step equals the serial one exactly (test:
-``tests/test_threads.py``). What runs on each chunk is the serial kernel itself — the wrappers
+``tests/test_threads.py``). What runs on each chunk is the serial kernel itself (physics, events,
+observations, the paper's controller, the scripted prey models) — the wrappers
 below only slice the batch; there is no second copy of any law.
 
 Off by default (1 thread), as NumPy-style libraries are: a process that runs many envs (SB3's
 ``SubprocVecEnv``, Gymnasium's ``AsyncVectorEnv``, RLlib's env runners) already uses every core,
 and more threads per process would only compete. Turn it on where one process steps a large
-batch and the cores are otherwise idle — a ``HuntingBatchEnv``/``make_vec`` of thousands of
-worlds, or SB3 training whose torch runs on one thread (``hunting-env train`` does so by
-default: ``--env-threads``)::
+batch and the cores are otherwise idle — a ``HuntingBatchEnv`` or ``make_vec`` of thousands of
+worlds (measured on 2 cores, ``benchmarks/bench_env.py --threads 2``: about 1.3× the serial
+env-steps/s at B = 4096; at B = 64, SB3 prey training's batch, the kernels gain ≈ 20 % and the
+step ≈ 8 %)::
 
     import hunting_env
     hunting_env.set_num_threads(2)
@@ -39,6 +41,7 @@ from numba import njit, prange
 
 from ._guidance_kernels import guidance_obs_rows
 from ._kernels import observe, step_physics, update_events
+from ._prey_kernels import prey_heading_batch
 
 MIN_WORLDS_PER_CHUNK = 16
 """A threaded kernel gives each chunk at least this many worlds (robot rows: this many × the
@@ -66,6 +69,7 @@ def set_num_threads(n: int) -> None:
         raise ValueError(f"n={n!r} is invalid: allowed an integer from 1 to {limit} "
                          "(numba.config.NUMBA_NUM_THREADS)")
     _threads = int(n)
+    _bind()
 
 
 def get_num_threads() -> int:
@@ -153,37 +157,56 @@ def _guidance_obs_rows_chunks(obs, layout, k_obs, n_others, length_scale, m_osid
                           out_seen[lo:hi])
 
 
-def _launch(serial, threaded, worlds: int, *args) -> None:
-    global _started_in
-    n = chunks(worlds)
-    if n == 1:
-        serial(*args)
-    else:
+@njit(cache=True, parallel=True)
+def _prey_heading_batch_chunks(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model,
+                               arena, has_arena, n_cand, raw, out, n_chunks):
+    nb = pp.shape[0]
+    for c in prange(n_chunks):
+        lo, hi = nb * c // n_chunks, nb * (c + 1) // n_chunks
+        prey_heading_batch(pp[lo:hi], ph[lo:hi], ps[lo:hi], th0[lo:hi], time[lo:hi], pr[lo:hi],
+                           rh[lo:hi], rs[lo:hi], in_form[lo:hi], op[lo:hi], orad[lo:hi], prm,
+                           model, arena, has_arena, n_cand, raw, out[lo:hi])
+
+
+def _threaded(serial, chunked, worlds_of):
+    """``serial(*args)`` on ``chunks(worlds_of(args))`` chunks by ``chunked`` (its last
+    argument: the chunk count); the serial kernel itself where one chunk suffices."""
+
+    def run(*args) -> None:
+        global _started_in
+        n = chunks(worlds_of(args))
+        if n == 1:
+            serial(*args)
+            return
         with _lock:
             _started_in = os.getpid()
-            threaded(*args, n)
+            chunked(*args, n)
+
+    return run
 
 
-def run_step_physics(*args) -> None:
-    """``_kernels.step_physics(*args)``, threaded when ``set_num_threads`` asks for it."""
-    _launch(step_physics, _step_physics_chunks, args[0].shape[0], *args)
+# What the callers call (``threads.run_observe(...)`` etc., with the serial kernel's arguments):
+# the serial dispatcher itself at 1 thread (no extra Python call per step), else a wrapper.
+_RUNNERS = {
+    "run_step_physics": (step_physics, _step_physics_chunks, lambda a: a[0].shape[0]),
+    "run_update_events": (update_events, _update_events_chunks, lambda a: a[2].shape[0]),
+    "run_observe": (observe, _observe_chunks, lambda a: a[0].shape[0]),
+    "run_prey_heading_batch": (prey_heading_batch, _prey_heading_batch_chunks,
+                               lambda a: a[0].shape[0]),
+    # robot rows: worlds = rows / (n_others + 1)
+    "run_guidance_obs_rows": (guidance_obs_rows, _guidance_obs_rows_chunks,
+                              lambda a: a[0].shape[0] // (a[3] + 1)),
+}
+run_step_physics = run_update_events = run_observe = step_physics  # bound by _bind() below
+run_prey_heading_batch, run_guidance_obs_rows = prey_heading_batch, guidance_obs_rows
 
 
-def run_update_events(*args) -> None:
-    """``_kernels.update_events(*args)``, threaded when ``set_num_threads`` asks for it."""
-    _launch(update_events, _update_events_chunks, args[2].shape[0], *args)
+def _bind() -> None:
+    g = globals()
+    for name, (serial, chunked, worlds_of) in _RUNNERS.items():
+        g[name] = serial if _threads == 1 else _threaded(serial, chunked, worlds_of)
 
 
-def run_observe(*args) -> None:
-    """``_kernels.observe(*args)``, threaded when ``set_num_threads`` asks for it."""
-    _launch(observe, _observe_chunks, args[0].shape[0], *args)
-
-
-def run_guidance_obs_rows(robots_per_world: int, *args) -> None:
-    """``_guidance_kernels.guidance_obs_rows(*args)`` over robot rows, threaded when
-    ``set_num_threads`` asks for it (chunks sized in worlds of ``robots_per_world`` rows)."""
-    _launch(guidance_obs_rows, _guidance_obs_rows_chunks,
-            args[0].shape[0] // max(robots_per_world, 1), *args)
-
+_bind()
 
 __all__ = ["MIN_WORLDS_PER_CHUNK", "get_num_threads", "set_num_threads"]

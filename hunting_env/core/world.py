@@ -17,10 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import threads
 from .config import HuntingConfig
 from .geometry import norm, rotate
 from .state import WorldState
-from .threads import run_step_physics
 
 
 @dataclass
@@ -73,7 +73,7 @@ def step_world_actions(state: WorldState, robot_actions: np.ndarray, prey_headin
     if paths is None:
         paths = StepPaths.empty(b, n, sub)
     arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
-    run_step_physics(
+    threads.run_step_physics(
         state.robot_pos, state.robot_heading, state.robot_speed, state.prey_pos,
         state.prey_heading, state.prey_speed, state.obstacle_pos, state.obstacle_radius,
         np.ascontiguousarray(robot_actions, dtype=np.float64),
