@@ -104,7 +104,17 @@ sim.reset(seed=0)
 t2 = time.perf_counter()
 sim.step()
 t3 = time.perf_counter()
-print(t1 - t0, t2 - t1, t3 - t2)
+import numba
+import hunting_env
+threaded = float("nan")
+if numba.config.NUMBA_NUM_THREADS >= 2:  # the first step on 2 threads: its wrappers compile
+    hunting_env.set_num_threads(2)
+    big = HuntingSim(sim.cfg, 64)
+    big.reset(seed=0)
+    t4 = time.perf_counter()
+    big.step()
+    threaded = time.perf_counter() - t4
+print(t1 - t0, t2 - t1, t3 - t2, threaded)
 """
 
 
@@ -117,7 +127,8 @@ def cold_start() -> dict[str, dict[str, float]]:
         for label in ("no cache", "cached"):
             res = subprocess.run([sys.executable, "-c", _COLD], env=env, check=True,
                                  capture_output=True, text=True).stdout.split()
-            out[label] = dict(zip(("import", "reset", "step"), map(float, res), strict=True))
+            out[label] = dict(zip(("import", "reset", "step", "threaded_step"),
+                                  map(float, res), strict=True))
     return out
 
 
@@ -153,7 +164,8 @@ def main(argv: list[str] | None = None) -> int:
         cold = cold_start()
         for label, t in cold.items():
             print(f"cold start, {label}: import {t['import']:.2f} s, first reset "
-                  f"{t['reset']:.2f} s, first step {t['step']:.2f} s")
+                  f"{t['reset']:.2f} s, first step {t['step']:.2f} s, then the first step on 2 "
+                  f"threads (B=64) {t['threaded_step']:.2f} s")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"rows": rows, "memory_mib": mem, "memory_batch": args.memory_batch,

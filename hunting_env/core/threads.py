@@ -10,9 +10,9 @@ Off by default (1 thread), as NumPy-style libraries are: a process that runs man
 ``SubprocVecEnv``, Gymnasium's ``AsyncVectorEnv``, RLlib's env runners) already uses every core,
 and more threads per process would only compete. Turn it on where one process steps a large
 batch and the cores are otherwise idle — a ``HuntingBatchEnv`` or ``make_vec`` of thousands of
-worlds (measured on 2 cores, ``benchmarks/bench_env.py --threads 2``: about 1.3× the serial
-env-steps/s at B = 4096; at B = 64, SB3 prey training's batch, the kernels gain ≈ 20 % and the
-step ≈ 8 %)::
+worlds (measured on 2 cores, ``benchmarks/bench_env.py --threads 2``: 1.3–1.7× the serial
+env-steps/s at B = 4096, each kernel ≈ 2×; at B = 64, SB3 prey training's batch, the kernels
+gain ≈ 20 % and the step ≈ 8 %)::
 
     import hunting_env
     hunting_env.set_num_threads(2)
