@@ -22,6 +22,8 @@ from hunting_env.core.config import AVOIDANCE_RULES, PREY_MODELS, make_config
 from hunting_env.core.sim import HuntingSim
 
 STEPS = 25
+two_threads = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
+                                 reason="needs NUMBA_NUM_THREADS >= 2")
 SCENARIOS = {
     "random": {"scenario": "random", "n_obstacles": 2},
     "arena-contact": {"scenario": "random", "n_obstacles": 3, "capture": "contact",
@@ -84,6 +86,7 @@ CASES += [("agent", "paper", s) for s in SCENARIOS if s != "random"]
 
 
 @pytest.mark.parametrize(("prey", "rule", "scenario"), CASES)
+@two_threads
 def test_threaded_steps_equal_serial_bit_for_bit(prey, rule, scenario):
     cfg = _config(prey, avoidance=rule, **SCENARIOS[scenario])
     batch = 37  # two chunks of 18 and 19 worlds
@@ -96,6 +99,7 @@ def test_threaded_steps_equal_serial_bit_for_bit(prey, rule, scenario):
 
 
 @pytest.mark.parametrize("robots", ["direct", "residual"])
+@two_threads
 def test_threaded_given_and_residual_actions_equal_serial(robots):
     cfg = make_config(robot_action=robots, scenario="random", n_obstacles=2)
     for batch in (16, 33, 70):  # serial (one chunk), two uneven chunks, several
@@ -103,6 +107,7 @@ def test_threaded_given_and_residual_actions_equal_serial(robots):
                         f"{robots} B={batch}")
 
 
+@two_threads
 def test_threads_in_the_views():
     """A Gymnasium vector env steps the same with threads on (what set_num_threads is for)."""
     import gymnasium as gym
@@ -144,6 +149,7 @@ def _child_steps(queue) -> None:
     queue.put((hunting_env.get_num_threads(), threads.chunks(64), got))
 
 
+@two_threads
 @pytest.mark.skipif("fork" not in multiprocessing.get_all_start_methods(),
                     reason="needs the fork start method")
 def test_a_forked_child_steps_serially_and_the_same():
@@ -164,6 +170,7 @@ def test_a_forked_child_steps_serially_and_the_same():
     _assert_bitwise(parent, got, "forked child")
 
 
+@two_threads
 def test_two_python_threads_stepping_at_once_get_their_own_results():
     cfg = make_config(scenario="random", n_obstacles=2)
     want = _run(cfg, 48, 1)
