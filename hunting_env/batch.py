@@ -377,16 +377,17 @@ class HuntingBatchEnv:
         if any_done:
             self.last_episode_version += 1
             idx = np.flatnonzero(done)
-            # the ended worlds' records at once: columns, and one dict per world for SB3
-            flat = self.episode_info.flat_columns(sim.metrics.summary_columns(idx),
-                                                  elapsed[idx])
-            for k, col in flat.items():
-                self.last_episode[k][idx] = col
-            for i, row in zip(idx.tolist(), self.episode_info.rows(flat), strict=True):
-                self.last_episode_rows[i] = row
+            summaries = []
+            for i in idx.tolist():
+                summary = sim.metrics.summary(i)
+                summaries.append(summary)
+                flat = self.episode_info.flat(summary, int(elapsed[i]))
+                self.last_episode_rows[i] = flat
+                for k, v in flat.items():
+                    self.last_episode[k][i] = v
             # Gymnasium's vector layout (what stack_infos gives), the arrays built at once
-            cols: dict[str, Any] = {} if not final_metrics else {
-                "metrics": stack_infos(idx, [sim.metrics.summary(i) for i in idx.tolist()], b)}
+            cols: dict[str, Any] = {"metrics": stack_infos(idx, summaries, b)} \
+                if final_metrics else {}
             cols.update(robot_return=np.where(done[:, None], self.robot_return, 0.0),
                         prey_return=np.where(done, self.prey_return, 0.0),
                         episode_length=np.where(done, elapsed, 0).astype(np.int64),

@@ -1,4 +1,4 @@
-"""Flat, numeric infos for every view, derived generically from ``Metrics.summary_columns()``.
+"""Flat, numeric infos for every view, derived generically from ``Metrics.summary()``.
 
 Every info value is a Python ``int`` or ``float`` (never NaN or inf, never a string, list or
 nested dict), and every info dict has the same keys from ``reset()`` on, so that PettingZoo's
@@ -11,7 +11,7 @@ that ended** (before any has ended: the values of a fresh episode and
 ``last_episode_length = 0``). They change only on the step an episode ends and are repeated in
 the infos of the following reset, so a reset's infos that replace the last step's (SuperSuit's
 vector wrapper, next-step autoreset) still carry them. The rules, applied to whatever
-``Metrics.summary_columns()`` returns (new metrics flow through without edits):
+``Metrics.summary()`` returns (new metrics flow through without edits):
 
 - a bool becomes 0/1 (``int``), an int stays an ``int``, a float a ``float``;
 - a list (one value per robot) becomes one key per entry: ``last_episode_time_to_l0_0`` …;
@@ -54,51 +54,43 @@ RESERVED_KEYS = ("episode", "terminal_observation", "final_info", "final_obs", "
 """Info keys other libraries own (SB3, Gymnasium vector, Gymnasium wrappers)."""
 
 
-def _flatten(name: str, column: Any, out: dict[str, np.ndarray]) -> None:
-    """Metric ``name``'s ``column`` (one value per world: a (k,) array; (k, ...) for a list
-    per world; a Mapping of such) as flat numeric (k,) columns of ``out`` (NaN/inf kept)."""
-    if isinstance(column, Mapping):
-        for key, v in column.items():
-            _flatten(f"{name}_{key}", v, out)
-        return
-    col = np.asarray(column)
-    if col.ndim > 1:  # one entry per robot (or per any trailing index), in order
-        flat = col.reshape(col.shape[0], -1)
-        for i in range(flat.shape[1]):
-            _flatten(f"{name}_{i}", flat[:, i], out)
-    elif col.ndim == 1 and col.dtype.kind in "biu":  # bools become 0/1
-        out[name] = col.astype(np.int64)
-    elif col.ndim == 1 and col.dtype.kind == "f":
-        out[name] = col.astype(np.float64)
+def _flatten(name: str, value: Any, out: dict[str, Any]) -> None:
+    """``value`` of metric ``name`` as flat numeric entries of ``out`` (NaN/inf kept)."""
+    # Scalars first: they are most metrics, and a Mapping test (an ABC) is the slow one.
+    if isinstance(value, (bool, np.bool_, int, np.integer)):  # bools become 0/1
+        out[name] = int(value)
+    elif isinstance(value, (float, np.floating)):
+        out[name] = float(value)
+    elif isinstance(value, (list, tuple, np.ndarray)):
+        for i, v in enumerate(np.asarray(value).reshape(-1).tolist()):
+            _flatten(f"{name}_{i}", v, out)
+    elif isinstance(value, Mapping):
+        for k, v in value.items():
+            _flatten(f"{name}_{k}", v, out)
     else:
-        raise TypeError(f"metric {name!r} = {column!r} ({col.dtype}) cannot be an info: "
-                        "Metrics.summary_columns() must give numbers, bools, lists or dicts")
-
-
-def _one_row(summary: Mapping[str, Any]) -> dict[str, Any]:
-    """A ``summary`` of plain values (nested Mappings included) as one-row columns."""
-    return {k: _one_row(v) if isinstance(v, Mapping) else np.asarray([v])
-            for k, v in summary.items()}
+        raise TypeError(f"metric {name!r} = {value!r} ({type(value).__name__}) cannot be an "
+                        "info: Metrics.summary() must return numbers, bools, lists or dicts")
 
 
 class EpisodeInfo:
-    """Turns ``Metrics.summary_columns()`` of one configuration into flat ``last_episode_*``
-    info entries (see the module docstring for the rules), for many ended worlds at once
-    (:meth:`flat_columns`, :meth:`rows`) or one (:meth:`flat`)."""
+    """Turns ``Metrics.summary()`` dicts of one configuration into flat ``last_episode_*``
+    info entries (see the module docstring for the rules)."""
 
     def __init__(self, cfg: HuntingConfig) -> None:
-        fresh = Metrics.fresh(1, cfg.n_robots, cfg.n_obstacles_total).summary_columns([0])
-        raw: dict[str, np.ndarray] = {}
+        fresh = Metrics.fresh(1, cfg.n_robots, cfg.n_obstacles_total).summary(0)
+        flat: dict[str, Any] = {}
         for k, v in fresh.items():
-            _flatten(PREFIX + k, v, raw)
-        self.kinds = {k: int if v.dtype.kind == "i" else float for k, v in raw.items()}
+            _flatten(PREFIX + k, v, flat)
+        self.kinds = {k: type(v) for k, v in flat.items()}
         """Flat metric key → its type (int or float)."""
-        self.flagged = tuple(k for k, v in raw.items()
-                             if v.dtype.kind == "f" and not np.isfinite(v[0]))
+        self.flagged = tuple(k for k, v in flat.items()
+                             if isinstance(v, float) and not math.isfinite(v))
         """The metrics that may not happen: each has a ``_valid`` flag."""
         self.keys = tuple(self._keys())
         """Every key an info gets, in order."""
-        self.initial = self.rows(self.flat_columns(fresh, np.zeros(1, np.int64)))[0]
+        self._plan = tuple((k, kind, k + VALID if k in self.flagged else None)
+                           for k, kind in self.kinds.items())  # flat()'s loop, precomputed
+        self.initial = self.flat(fresh, length=0)
         """The entries before any episode has ended."""
 
     def _keys(self) -> list[str]:
@@ -109,41 +101,24 @@ class EpisodeInfo:
                 keys.append(k + VALID)
         return [*keys, LENGTH_KEY]
 
-    def flat_columns(self, columns: Mapping[str, Any], lengths: Any) -> dict[str, np.ndarray]:
-        """The info entries of k ended episodes, as (k,) columns in :attr:`keys` order (int64
-        or float64): ``columns`` = ``Metrics.summary_columns(idx)``, ``lengths`` (k,) their
-        lengths in steps."""
-        raw: dict[str, np.ndarray] = {}
-        for k, v in columns.items():
+    def flat(self, summary: Mapping[str, Any], length: int) -> dict[str, int | float]:
+        """The info entries of an episode of ``length`` steps with metrics ``summary``."""
+        raw: dict[str, Any] = {}
+        for k, v in summary.items():
             _flatten(PREFIX + k, v, raw)
         if raw.keys() != self.kinds.keys():
-            raise ValueError(f"Metrics.summary_columns() changed its keys: {sorted(raw)} "
-                             f"instead of {sorted(self.kinds)}; infos must keep the same keys")
-        out: dict[str, np.ndarray] = {}
-        for k in self.kinds:
-            v = raw[k]
-            if v.dtype.kind == "f":
-                real = np.isfinite(v)
-                # not happened, or non-finite though not flagged: never NaN or inf in infos
-                out[k] = np.where(real, v, NOT_HAPPENED)
-                if k in self.flagged:
-                    out[k + VALID] = real.astype(np.int64)
-            else:
-                out[k] = v
-        out[LENGTH_KEY] = np.asarray(lengths, dtype=np.int64)
+            raise ValueError(f"Metrics.summary() changed its keys: {sorted(raw)} instead of "
+                             f"{sorted(self.kinds)}; infos must keep the same keys")
+        out: dict[str, int | float] = {}
+        for k, kind, valid_key in self._plan:
+            v = kind(raw[k])
+            real = math.isfinite(v)
+            # not happened, or non-finite though not flagged: never NaN or inf in infos
+            out[k] = v if real else NOT_HAPPENED
+            if valid_key is not None:
+                out[valid_key] = int(real)
+        out[LENGTH_KEY] = int(length)
         return out
-
-    @staticmethod
-    def rows(columns: Mapping[str, np.ndarray]) -> list[dict[str, int | float]]:
-        """:meth:`flat_columns`' columns as one dict of Python numbers per episode."""
-        keys = list(columns)
-        return [dict(zip(keys, row, strict=True))
-                for row in zip(*(c.tolist() for c in columns.values()), strict=True)]
-
-    def flat(self, summary: Mapping[str, Any], length: int) -> dict[str, int | float]:
-        """The info entries of one episode of ``length`` steps with metrics ``summary``
-        (``Metrics.summary(b)``; the same rules, on a one-row column)."""
-        return self.rows(self.flat_columns(_one_row(summary), [length]))[0]
 
 
 def per_robot(name: str, values: np.ndarray) -> dict[str, int | float]:

@@ -41,56 +41,17 @@ def test_summary_rules() -> None:
         info.flat({**summary, "surprise": 1.0}, 3)
 
 
-def test_column_records_equal_one_world_records() -> None:
-    """The batch builds its ended worlds' records column-wise; each equals the one-world path
-    (``Metrics.summary(b)`` → ``EpisodeInfo.flat``), types included, over real episode ends."""
-    from hunting_env.vector import HuntingBatchEnv
-
-    env = HuntingBatchEnv(num_envs=24, max_cycles=40, capture="contact", scenario="random",
-                          n_obstacles=2, autoreset=False)  # ended worlds keep their metrics
-    env.reset(seed=4)
-    rng = np.random.default_rng(1)
-    ended = 0
-    for _ in range(90):
-        _, _, term, trunc, _ = env.step(rng.uniform(-1, 1, (24, 4, 2)).astype(np.float32),
-                                        None)
-        done = np.flatnonzero(term | trunc)
-        for b in done.tolist():
-            ended += 1
-            row = env.last_episode_rows[b]
-            want = env.episode_info.flat(env.sim.metrics.summary(b), int(env.sim.state.steps[b]))
-            assert row == want and [type(v) for v in row.values()] == [
-                type(v) for v in want.values()]
-            assert {k: env.last_episode[k][b].item() for k in want} == want
-        if done.size:
-            mask = np.zeros(24, bool)
-            mask[done] = True
-            env.reset(mask=mask)
-    assert ended >= 24
-
-
-def test_path_length_column_is_each_rows_mean_bit_for_bit() -> None:
-    rng = np.random.default_rng(0)
-    for n in range(1, 17):
-        m = Metrics.fresh(300, n, 0)
-        m.path_length[...] = rng.uniform(0, 50, (300, n)) * rng.choice([1e-3, 1.0, 1e3], (300, n))
-        idx = rng.permutation(300)[:77]
-        col = m.summary_columns(idx)["path_length"]
-        assert col.tobytes() == np.array([m.path_length[b].mean() for b in idx]).tobytes()
-
-
 def test_a_new_metric_flows_through_every_view(monkeypatch: pytest.MonkeyPatch) -> None:
-    original = Metrics.summary_columns
+    original = Metrics.summary
 
-    def summary_columns(self, idx):  # what another engineer adds to Metrics.summary_columns()
-        out = original(self, idx)
-        t = self.time_to_contact[idx]
-        k = t.shape[0]
-        return {**out, "new_flag": np.isfinite(t), "new_time": t,
-                "new_per_robot": np.full((k, self.path_length.shape[1]), 1.5),
-                "new_group": {"a": np.full(k, 2), "b": np.full(k, math.inf)}}
+    def summary(self, b: int = 0):  # what another engineer adds to Metrics.summary()
+        out = original(self, b)
+        t = float(self.time_to_contact[b])
+        return {**out, "new_flag": bool(np.isfinite(t)), "new_time": t,
+                "new_per_robot": [1.5] * self.path_length.shape[1],
+                "new_group": {"a": 2, "b": math.inf}}
 
-    monkeypatch.setattr(Metrics, "summary_columns", summary_columns)
+    monkeypatch.setattr(Metrics, "summary", summary)
     new = {"last_episode_new_flag", "last_episode_new_time", "last_episode_new_time_valid",
            "last_episode_new_per_robot_0", "last_episode_new_per_robot_3",
            "last_episode_new_group_a", "last_episode_new_group_b",
@@ -112,11 +73,9 @@ def test_a_new_metric_flows_through_every_view(monkeypatch: pytest.MonkeyPatch) 
 
 
 def test_a_non_numeric_metric_is_refused_clearly(monkeypatch: pytest.MonkeyPatch) -> None:
-    original = Metrics.summary_columns
-    monkeypatch.setattr(Metrics, "summary_columns",
-                        lambda self, idx: {**original(self, idx), "who": np.array(["x"])})
-    with pytest.raises(TypeError, match=r"metric 'last_episode_who' = array\(\['x'\].*"
-                                        r"cannot be an info"):
+    original = Metrics.summary
+    monkeypatch.setattr(Metrics, "summary", lambda self, b=0: {**original(self, b), "who": "x"})
+    with pytest.raises(TypeError, match="metric 'last_episode_who' = 'x'.*cannot be an info"):
         hunting_v1.parallel_env()
 
 

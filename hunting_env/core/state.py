@@ -6,9 +6,8 @@ Axis order is always (batch, robot, xy).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import math
 from dataclasses import dataclass, fields
-from typing import Any
 
 import numpy as np
 
@@ -141,12 +140,6 @@ class GuidanceMemory(_Arrays):
         return cls(**cls._fresh_fields(dict.fromkeys(cls.FRESH, shape)))
 
 
-def _row(columns: Mapping[str, Any], i: int = 0) -> dict[str, Any]:
-    """Row ``i`` of ``columns`` (nested Mappings kept) as plain Python values."""
-    return {k: _row(v, i) if isinstance(v, Mapping) else v[i].tolist()
-            for k, v in columns.items()}
-
-
 @dataclass
 class Metrics(_Arrays):
     """Running episode metrics and event times of B worlds (NaN = not happened yet).
@@ -244,41 +237,34 @@ class Metrics(_Arrays):
                       robot_contact=(batch, n, n), obstacle_contact=(batch, n, m))
         return cls(**cls._fresh_fields(shapes))
 
-    def summary(self, b: int = 0) -> dict[str, Any]:
-        """Plain-Python episode metrics of world ``b`` (for infos and reports): row ``b`` of
-        :meth:`summary_columns` (bools, ints, floats; a list per robot)."""
-        return _row(self.summary_columns([b]))
-
-    def summary_columns(self, idx: Any) -> dict[str, np.ndarray]:
-        """The episode metrics of worlds ``idx`` (an index array or list) as columns: (k,)
-        arrays (bool, int64, float64), (k, N) for the per-robot ``time_to_l0``.
+    def summary(self, b: int = 0) -> dict[str, float]:
+        """Plain-Python episode metrics of world ``b`` (for infos and reports).
 
         ``enclosed`` / ``time_to_enclose``: the capture by containment held (its start, s);
         ``contained`` (at the end) and ``longest_contained`` (s); ``captured`` /
         ``time_to_contact``: first robot–prey contact; ``time_to_formation`` (s) and
         ``formation_radius_error`` (m) / ``formation_gap_error`` (rad) of the ring the last
         time it held the prey: the paper's geometric goal; separation, clearance, collision
-        counts and the first collisions' times; path lengths (the robots' mean);
-        ``time_to_l0``."""
-        time_to_enclose, time_to_contact = self.time_to_enclose[idx], self.time_to_contact[idx]
+        counts and the first collisions' times; path lengths; ``time_to_l0``."""
+        time_to_enclose, time_to_contact = float(self.time_to_enclose[b]), \
+            float(self.time_to_contact[b])
         return {
-            "enclosed": np.isfinite(time_to_enclose),
+            "enclosed": math.isfinite(time_to_enclose),
             "time_to_enclose": time_to_enclose,
-            "contained": self.contained_now[idx],
-            "longest_contained": self.longest_contained[idx],
-            "captured": np.isfinite(time_to_contact),
+            "contained": bool(self.contained_now[b]),
+            "longest_contained": float(self.longest_contained[b]),
+            "captured": math.isfinite(time_to_contact),
             "time_to_contact": time_to_contact,
-            "time_to_formation": self.time_to_formation[idx],
-            "formation_radius_error": self.formation_radius_error[idx],
-            "formation_gap_error": self.formation_gap_error[idx],
-            "min_separation": self.min_separation[idx],
-            "min_obstacle_clearance": self.min_obstacle_clearance[idx],
-            "robot_collisions": self.robot_collisions[idx],
-            "obstacle_collisions": self.obstacle_collisions[idx],
-            "time_to_robot_collision": self.time_to_robot_collision[idx],
-            "time_to_obstacle_collision": self.time_to_obstacle_collision[idx],
-            # each row's mean, as (N,).mean() computes it (test: bit for bit)
-            "path_length": self.path_length[idx].mean(axis=1),
-            "prey_path_length": self.prey_path_length[idx],
-            "time_to_l0": self.time_to_l0[idx],
+            "time_to_formation": float(self.time_to_formation[b]),
+            "formation_radius_error": float(self.formation_radius_error[b]),
+            "formation_gap_error": float(self.formation_gap_error[b]),
+            "min_separation": float(self.min_separation[b]),
+            "min_obstacle_clearance": float(self.min_obstacle_clearance[b]),
+            "robot_collisions": int(self.robot_collisions[b]),
+            "obstacle_collisions": int(self.obstacle_collisions[b]),
+            "time_to_robot_collision": float(self.time_to_robot_collision[b]),
+            "time_to_obstacle_collision": float(self.time_to_obstacle_collision[b]),
+            "path_length": float(self.path_length[b].mean()),
+            "prey_path_length": float(self.prey_path_length[b]),
+            "time_to_l0": self.time_to_l0[b].tolist(),  # Python floats
         }
