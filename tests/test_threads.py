@@ -89,7 +89,7 @@ CASES += [("agent", "paper", s) for s in SCENARIOS if s != "random"]
 @two_threads
 def test_threaded_steps_equal_serial_bit_for_bit(prey, rule, scenario):
     cfg = _config(prey, avoidance=rule, **SCENARIOS[scenario])
-    batch = 37  # two chunks of 18 and 19 worlds
+    batch = 67  # two chunks of 33 and 34 worlds
     assert threads.chunks(batch) == 1
     threads.set_num_threads(2)
     assert threads.chunks(batch) == 2 and threads.chunks(threads.MIN_WORLDS_PER_CHUNK) == 1
@@ -102,7 +102,7 @@ def test_threaded_steps_equal_serial_bit_for_bit(prey, rule, scenario):
 @two_threads
 def test_threaded_given_and_residual_actions_equal_serial(robots):
     cfg = make_config(robot_action=robots, scenario="random", n_obstacles=2)
-    for batch in (16, 33, 70):  # serial (one chunk), two uneven chunks, several
+    for batch in (32, 67, 140):  # serial (one chunk), two uneven chunks, two even ones
         _assert_bitwise(_run(cfg, batch, 1, robots), _run(cfg, batch, 2, robots),
                         f"{robots} B={batch}")
 
@@ -114,7 +114,7 @@ def test_threads_in_the_views():
 
     def rollout(n: int) -> list[np.ndarray]:
         hunting_env.set_num_threads(n)
-        env = gym.make_vec("hunting_env/PreyEscape-v1", num_envs=40,
+        env = gym.make_vec("hunting_env/PreyEscape-v1", num_envs=80,
                            vectorization_mode="vector_entry_point")
         obs, _ = env.reset(seed=3)
         acts = np.random.default_rng(0).uniform(-1, 1, (30,) + env.action_space.shape)
@@ -173,17 +173,17 @@ def test_a_forked_child_steps_serially_and_the_same():
 @two_threads
 def test_two_python_threads_stepping_at_once_get_their_own_results():
     cfg = make_config(scenario="random", n_obstacles=2)
-    want = _run(cfg, 48, 1)
+    want = _run(cfg, 96, 1)
     threads.set_num_threads(2)
     got: dict[int, list[np.ndarray]] = {}
 
     def work(k: int) -> None:
-        sim = HuntingSim(cfg, batch_size=48)
+        sim = HuntingSim(cfg, batch_size=96)
         sim.reset(seed=11)
         rng = np.random.default_rng(5)
         out = []
         for _ in range(STEPS):
-            res = sim.step(None, rng.uniform(-1, 1, (48, 2)))
+            res = sim.step(None, rng.uniform(-1, 1, (96, 2)))
             out += [res.robot_reward.copy(), sim.robot_obs.copy(), sim.state.robot_pos.copy()]
             if sim.done.any():
                 sim.reset(index=np.flatnonzero(sim.done))

@@ -6,7 +6,7 @@ into chunks changes no bit of any result: a threaded step equals the serial one 
 observations, the paper's controller, the scripted prey models) — the wrappers
 below only slice the batch; there is no second copy of any law.
 
-Off by default (1 thread), as NumPy-style libraries are: a process that runs many envs (SB3's
+Off by default (1 thread): a process that runs many envs (SB3's
 ``SubprocVecEnv``, Gymnasium's ``AsyncVectorEnv``, RLlib's env runners) already uses every core,
 and more threads per process would only compete. Turn it on where one process steps a large
 batch and the cores are otherwise idle — a ``HuntingBatchEnv`` or ``make_vec`` of thousands of
@@ -22,8 +22,9 @@ Details:
 - The threads are numba's (its threading layer: ``tbb``, ``omp`` or ``workqueue``, whichever
   this numba finds); at most ``numba.config.NUMBA_NUM_THREADS`` (the machine's cores unless the
   ``NUMBA_NUM_THREADS`` environment variable says otherwise).
-- Small batches stay serial: a chunk gets at least ``MIN_WORLDS_PER_CHUNK`` worlds (below that
-  a thread launch costs more than it saves).
+- Small batches stay serial: a chunk gets at least ``MIN_WORLDS_PER_CHUNK`` worlds (a thread
+  launch costs a few µs: observations of 32 worlds took 13 µs on two chunks against 10 µs
+  serially, of 64 worlds 13.5 against 28 µs).
 - A child forked from a process that has stepped on threads steps serially (GNU OpenMP aborts
   a child that uses the threads its parent started); threaded launches are serialised by a lock
   (numba's ``workqueue`` layer is not thread-safe).
@@ -43,7 +44,7 @@ from ._guidance_kernels import guidance_obs_rows
 from ._kernels import observe, step_physics, update_events
 from ._prey_kernels import prey_heading_batch
 
-MIN_WORLDS_PER_CHUNK = 16
+MIN_WORLDS_PER_CHUNK = 32
 """A threaded kernel gives each chunk at least this many worlds (robot rows: this many × the
 robots per world); smaller batches run serially."""
 
