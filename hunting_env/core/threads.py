@@ -169,13 +169,14 @@ def _prey_heading_batch_chunks(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, o
                            model, arena, has_arena, n_cand, raw, out[lo:hi])
 
 
-def _threaded(serial, chunked, worlds_of):
-    """``serial(*args)`` on ``chunks(worlds_of(args))`` chunks by ``chunked`` (its last
-    argument: the chunk count); the serial kernel itself where one chunk suffices."""
+def _threaded(serial, chunked, rows_per_world):
+    """``serial(*args)`` on ``chunks(worlds)`` chunks by ``chunked`` (its last argument: the
+    chunk count; worlds = the leading length of the first argument / ``rows_per_world(args)``);
+    the serial kernel itself where one chunk suffices."""
 
     def run(*args) -> None:
         global _started_in
-        n = chunks(worlds_of(args))
+        n = chunks(args[0].shape[0] // rows_per_world(args))
         if n == 1:
             serial(*args)
             return
@@ -186,28 +187,30 @@ def _threaded(serial, chunked, worlds_of):
     return run
 
 
-# What the callers call (``threads.run_observe(...)`` etc., with the serial kernel's arguments):
-# the serial dispatcher itself at 1 thread (no extra Python call per step), else a wrapper.
+def _one_row(args) -> int:
+    return 1
+
+
+# What the callers call (``threads.run_observe(...)`` etc., with the serial kernel's
+# arguments): at 1 thread the serial dispatcher itself (no extra Python call per step), else a
+# wrapper (``set_num_threads`` rebinds them). Each kernel's first argument leads with the
+# worlds — one row each, or for the controller one row per robot (its argument 3: N − 1).
 _RUNNERS = {
-    "run_step_physics": (step_physics, _step_physics_chunks, lambda a: a[0].shape[0]),
-    "run_update_events": (update_events, _update_events_chunks, lambda a: a[2].shape[0]),
-    "run_observe": (observe, _observe_chunks, lambda a: a[0].shape[0]),
-    "run_prey_heading_batch": (prey_heading_batch, _prey_heading_batch_chunks,
-                               lambda a: a[0].shape[0]),
-    # robot rows: worlds = rows / (n_others + 1)
+    "run_step_physics": (step_physics, _step_physics_chunks, _one_row),
+    "run_update_events": (update_events, _update_events_chunks, _one_row),
+    "run_observe": (observe, _observe_chunks, _one_row),
+    "run_prey_heading_batch": (prey_heading_batch, _prey_heading_batch_chunks, _one_row),
     "run_guidance_obs_rows": (guidance_obs_rows, _guidance_obs_rows_chunks,
-                              lambda a: a[0].shape[0] // (a[3] + 1)),
+                              lambda args: args[3] + 1),
 }
-run_step_physics = run_update_events = run_observe = step_physics  # bound by _bind() below
+run_step_physics, run_update_events, run_observe = step_physics, update_events, observe
 run_prey_heading_batch, run_guidance_obs_rows = prey_heading_batch, guidance_obs_rows
 
 
 def _bind() -> None:
     g = globals()
-    for name, (serial, chunked, worlds_of) in _RUNNERS.items():
-        g[name] = serial if _threads == 1 else _threaded(serial, chunked, worlds_of)
+    for name, (serial, chunked, rows_per_world) in _RUNNERS.items():
+        g[name] = serial if _threads == 1 else _threaded(serial, chunked, rows_per_world)
 
-
-_bind()
 
 __all__ = ["MIN_WORLDS_PER_CHUNK", "get_num_threads", "set_num_threads"]
