@@ -45,38 +45,47 @@ def _config(prey: str, **kw):
 
 
 def _run(cfg, batch: int, n_threads: int, robots: str = "controller",
-         prey_given: bool = True) -> list[np.ndarray]:
-    """Every array a step produces, for STEPS steps of ``batch`` worlds (ended worlds reset);
-    random prey actions if ``prey_given`` (else the scripted model)."""
+         prey_given: bool = True) -> list[dict[str, np.ndarray]]:
+    """Per step, a copy of every array it produces {name: array}, for STEPS steps of ``batch``
+    worlds (ended worlds reset); random prey actions if ``prey_given`` (else the scripted
+    model)."""
     threads.set_num_threads(n_threads)
     sim = HuntingSim(cfg, batch_size=batch)
     sim.reset(seed=11)
     rng = np.random.default_rng(5)
-    out = []
+    steps = []
     for _ in range(STEPS):
         prey = rng.uniform(-1, 1, (batch, 2)) if prey_given else None
         given = (rng.uniform(-1, 1, (batch, cfg.n_robots, 2)) if robots != "controller"
                  else None)
         res = sim.step(given, prey)
-        s, m = sim.state, sim.metrics
-        out += [res.robot_reward, res.prey_reward, res.terminated, res.truncated,
-                sim.robot_obs, sim.prey_obs, s.robot_pos, s.robot_heading, s.robot_speed,
-                s.prey_pos, s.prey_heading, s.in_formation, sim.memory.mode,
-                sim.memory.prey_turn_rate, sim.memory.avoid_side, m.min_separation,
-                m.time_to_enclose, m.robot_collisions, m.formation_gap_error,
-                res.events.contact_time]
-        out = [np.array(x, copy=True) for x in out]
+        s, m, mem = sim.state, sim.metrics, sim.memory
+        arrays = {"robot_reward": res.robot_reward, "prey_reward": res.prey_reward,
+                  "terminated": res.terminated, "truncated": res.truncated,
+                  "robot_obs": sim.robot_obs, "prey_obs": sim.prey_obs,
+                  "robot_pos": s.robot_pos, "robot_heading": s.robot_heading,
+                  "robot_speed": s.robot_speed, "prey_pos": s.prey_pos,
+                  "prey_heading": s.prey_heading, "in_formation": s.in_formation,
+                  "mode": mem.mode, "prey_turn_rate": mem.prey_turn_rate,
+                  "avoid_side": mem.avoid_side, "min_separation": m.min_separation,
+                  "time_to_enclose": m.time_to_enclose, "robot_collisions": m.robot_collisions,
+                  "formation_gap_error": m.formation_gap_error,
+                  "contact_time": res.events.contact_time}
+        steps.append({k: np.array(v, copy=True) for k, v in arrays.items()})
         if sim.done.any():
             sim.reset(index=np.flatnonzero(sim.done))
-    return out
+    return steps
 
 
-def _assert_bitwise(a: list[np.ndarray], b: list[np.ndarray], what: str) -> None:
+def _assert_bitwise(a: list[dict[str, np.ndarray]], b: list[dict[str, np.ndarray]],
+                    what: str) -> None:
     assert len(a) == len(b)
-    for k, (x, y) in enumerate(zip(a, b, strict=True)):
-        assert x.dtype == y.dtype and x.shape == y.shape, what
-        # bytes, not values: NaN == NaN and -0.0 != +0.0 here
-        assert x.tobytes() == y.tobytes(), f"{what}: array {k % 20} of step {k // 20} differs"
+    for t, (x, y) in enumerate(zip(a, b, strict=True)):
+        assert list(x) == list(y), what
+        for name in x:
+            assert x[name].dtype == y[name].dtype and x[name].shape == y[name].shape, what
+            # bytes, not values: NaN == NaN and -0.0 != +0.0 here
+            assert x[name].tobytes() == y[name].tobytes(), f"{what}: {name} of step {t} differs"
 
 
 CASES = [(p, r, "random") for p, r in itertools.product((*PREY_MODELS, "agent"),
@@ -112,18 +121,18 @@ def test_threads_in_the_views():
     """A Gymnasium vector env steps the same with threads on (what set_num_threads is for)."""
     import gymnasium as gym
 
-    def rollout(n: int) -> list[np.ndarray]:
+    def rollout(n: int) -> list[dict[str, np.ndarray]]:
         hunting_env.set_num_threads(n)
         env = gym.make_vec("hunting_env/PreyEscape-v1", num_envs=80,
                            vectorization_mode="vector_entry_point")
         obs, _ = env.reset(seed=3)
         acts = np.random.default_rng(0).uniform(-1, 1, (30,) + env.action_space.shape)
-        out = [obs]
+        steps = [{"obs": obs}]
         for a in acts:
             obs, rew, term, trunc, _ = env.step(a.astype(np.float32))
-            out += [obs, rew, term, trunc]
+            steps.append({"obs": obs, "reward": rew, "terminated": term, "truncated": trunc})
         env.close()
-        return out
+        return steps
 
     assert hunting_env.get_num_threads() == 1
     _assert_bitwise(rollout(1), rollout(2), "PreyEscape-v1 vector")
@@ -145,7 +154,7 @@ def test_set_num_threads_refuses_non_integers(bad):
 
 def _child_steps(queue) -> None:
     cfg = make_config(prey="apollonius", scenario="random", n_obstacles=2)
-    got = _run(cfg, 64, 2, prey_given=False)[-20:]
+    got = _run(cfg, 64, 2, prey_given=False)[-1:]
     queue.put((hunting_env.get_num_threads(), threads.chunks(64), got))
 
 
@@ -156,7 +165,7 @@ def test_a_forked_child_steps_serially_and_the_same():
     """GNU OpenMP aborts a forked child that uses the threads its parent started: the child
     must fall back to the serial kernels (same results) instead."""
     cfg = make_config(prey="apollonius", scenario="random", n_obstacles=2)
-    parent = _run(cfg, 64, 2, prey_given=False)[-20:]  # threads started in this process
+    parent = _run(cfg, 64, 2, prey_given=False)[-1:]  # threads started in this process
     assert threads.chunks(64) == 2
     ctx = multiprocessing.get_context("fork")
     queue = ctx.Queue()
@@ -174,26 +183,15 @@ def test_a_forked_child_steps_serially_and_the_same():
 def test_two_python_threads_stepping_at_once_get_their_own_results():
     cfg = make_config(scenario="random", n_obstacles=2)
     want = _run(cfg, 96, 1)
-    threads.set_num_threads(2)
-    got: dict[int, list[np.ndarray]] = {}
+    got: dict[int, list[dict[str, np.ndarray]]] = {}
 
     def work(k: int) -> None:
-        sim = HuntingSim(cfg, batch_size=96)
-        sim.reset(seed=11)
-        rng = np.random.default_rng(5)
-        out = []
-        for _ in range(STEPS):
-            res = sim.step(None, rng.uniform(-1, 1, (96, 2)))
-            out += [res.robot_reward.copy(), sim.robot_obs.copy(), sim.state.robot_pos.copy()]
-            if sim.done.any():
-                sim.reset(index=np.flatnonzero(sim.done))
-        got[k] = out
+        got[k] = _run(cfg, 96, 2)  # both threads ask for 2 threads: the same setting
 
     workers = [threading.Thread(target=work, args=(k,)) for k in range(2)]
     for w in workers:
         w.start()
     for w in workers:
         w.join()
-    ref = [x for i, x in enumerate(want) if i % 20 in (0, 4, 6)]
     for k in range(2):
-        _assert_bitwise(ref, got[k], f"python thread {k}")
+        _assert_bitwise(want, got[k], f"python thread {k}")
