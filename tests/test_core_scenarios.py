@@ -304,13 +304,19 @@ def test_chase_with_three_robots_and_a_fast_prey_runs():
 # _reference_*: the pre-kernel NumPy implementation of initial_state / _place_robots / _random
 # (scenarios.py before _start_kernels), frozen here as the oracle — do not "fix" or speed it up.
 # It calls the scenarios helpers the kernels did not replace (start_region, _search_windows,
-# _inside, the constants); the clearance test, which scenarios now takes from the kernels, is
-# frozen here too (_reference_clear_of).
+# the constants); the clearance and arena tests, which scenarios now takes from the kernels,
+# are frozen here too (_reference_clear_of, _reference_inside).
 def _reference_clear_of(pos, fixed, radius):
     if not len(fixed):
         return np.ones(pos.shape[:-1], dtype=bool)
     gap = norm(pos[..., None, :] - fixed[:, :2]) - fixed[:, 2] - radius
     return (gap >= scenarios.START_CLEARANCE).all(axis=-1)
+
+
+def _reference_inside(pos, radius, arena):
+    x0, y0, x1, y1 = arena
+    return ((pos[..., 0] - radius >= x0) & (pos[..., 0] + radius <= x1)
+            & (pos[..., 1] - radius >= y0) & (pos[..., 1] + radius <= y1))
 
 
 def _reference_initial_state(cfg: HuntingConfig, uniforms: np.ndarray) -> WorldState:
@@ -412,7 +418,7 @@ def _reference_random(cfg, u):
             gap_o = norm(centre_c[:, :, None, :] - prev[:, None, :, :2])
             ok &= (gap_o > radius[..., None] + prev[:, None, :, 2] + 2 * d + 1.0).all(axis=-1)
         if cfg.arena is not None:
-            ok &= S._inside(centre_c, radius, cfg.arena)
+            ok &= _reference_inside(centre_c, radius, cfg.arena)
         first_ok = np.argmax(ok, axis=1)
         found = ok[rows, first_ok]
         obstacles[:, slot, :2] = np.where(found[:, None], centre_c[rows, first_ok], S._FAR)
@@ -518,3 +524,17 @@ def test_the_clearance_rule_is_the_numpy_one():
         np.testing.assert_array_equal(clear(pos, f, 0.3), _reference_clear_of(pos, f, 0.3))
     assert clear(pos, fixed, 0.3).any() and not clear(pos, fixed, 0.3).all()
     assert clear(np.asarray(edge), fixed[:1], 0.3) == _reference_clear_of(edge, fixed[:1], 0.3)
+
+
+def test_the_arena_rule_is_the_numpy_one():
+    """``scenarios._inside`` (the start kernels' rule, also what places obstacles in an arena)
+    equals the frozen NumPy test on random discs, those touching a wall exactly included."""
+    rng = np.random.default_rng(4)
+    arena = (-10.0, -8.0, 12.0, 9.0)
+    pos = rng.uniform(-13, 14, (500, 2))
+    radius = rng.uniform(0.0, 3.0, 500)
+    pos[0], radius[0] = (arena[0] + 1.5, 0.0), 1.5  # touching the left wall
+    pos[1], radius[1] = (0.0, arena[3] - 2.0), 2.0  # touching the top wall
+    got = scenarios._inside(pos, radius, arena)
+    np.testing.assert_array_equal(got, _reference_inside(pos, radius, arena))
+    assert got[:2].all() and got.any() and not got.all()

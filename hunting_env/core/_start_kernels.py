@@ -73,6 +73,22 @@ def clear_of_fixed(pos, fixed, radius, clearance, out):
         out[p] = _clear_of_fixed(pos[p, 0], pos[p, 1], fixed, radius, clearance)
 
 
+@njit(cache=True, inline="always")
+def _inside_arena(x, y, radius, arena):
+    """Whether the disc of ``radius`` at (x, y) lies inside ``arena`` (x0, y0, x1, y1) m,
+    touching allowed."""
+    return (x - radius >= arena[0] and x + radius <= arena[2]
+            and y - radius >= arena[1] and y + radius <= arena[3])
+
+
+@njit(cache=True)
+def inside_arena(pos, radius, arena, out):
+    """``out[p]`` (P,) bool: ``_inside_arena`` of the disc ``radius[p]`` at ``pos[p]`` (P, 2) m
+    (the one arena rule of the starts, for ``scenarios.check_start`` too)."""
+    for p in range(pos.shape[0]):
+        out[p] = _inside_arena(pos[p, 0], pos[p, 1], radius[p], arena)
+
+
 @njit(cache=True)
 def place_robots(u, prm, fixed, chase, tries, k_further, robot_pos, prey_pos, prey_heading,
                  missed, search, vec):
@@ -177,8 +193,7 @@ def place_obstacles(u, prm, fixed, arena, has_arena, tries, k0, robot_pos, prey_
                     dx, dy = x - ox, y - oy
                     ok = math.sqrt(dx * dx + dy * dy) > radius + orad + 2 * d + 1.0
                 if ok and has_arena:
-                    ok = (x - radius >= arena[0] and x + radius <= arena[2]
-                          and y - radius >= arena[1] and y + radius <= arena[3])
+                    ok = _inside_arena(x, y, radius, arena)
                 if ok:
                     obstacle_pos[b, s, 0], obstacle_pos[b, s, 1] = x, y
                     obstacle_radius[b, s] = radius

@@ -272,9 +272,13 @@ def _blocked_message(cfg: HuntingConfig, region: StartRegion) -> str:
 
 
 def _inside(pos: np.ndarray, radius: np.ndarray, arena: tuple[float, ...]) -> np.ndarray:
-    x0, y0, x1, y1 = arena
-    return ((pos[..., 0] - radius >= x0) & (pos[..., 0] + radius <= x1)
-            & (pos[..., 1] - radius >= y0) & (pos[..., 1] + radius <= y1))
+    """(P,) bool: discs of ``radius`` (P,) at ``pos`` (P, 2) lie inside ``arena`` (the start
+    kernels' rule, ``_start_kernels.inside_arena``)."""
+    out = np.empty(len(pos), dtype=bool)
+    sk.inside_arena(np.ascontiguousarray(pos, dtype=np.float64),
+                    np.ascontiguousarray(radius, dtype=np.float64),
+                    np.asarray(arena, dtype=np.float64), out)
+    return out
 
 
 def check_start(cfg: HuntingConfig) -> None:
