@@ -56,7 +56,6 @@ class _Arrays:
                 for name, (value, dtype) in cls.FRESH.items()}
 
 
-
 @dataclass
 class WorldState(_Arrays):
     """Physical state of B worlds."""
