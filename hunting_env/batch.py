@@ -185,8 +185,8 @@ class HuntingBatchEnv:
         """(B,): the prey's return so far."""
         self.episode_info = EpisodeInfo(self.cfg)
         """Flattens ``Metrics.summary()`` into the ``last_episode_*`` entries."""
-        self.last_episode = {k: np.full(b, v) for k, v in self.episode_info.initial.items()}
-        """{``last_episode_*`` key: (B,) array}: each world's latest ended episode (flat)."""
+        self._last_episode = {k: np.full(b, v) for k, v in self.episode_info.initial.items()}
+        self._last_episode_stale: set[int] = set()  # worlds whose row is not in the columns yet
         self.last_episode_rows = [self.episode_info.initial] * b
         """World b's ``last_episode_*`` entries as one dict of Python numbers (the values of
         ``last_episode[key][b]``; shared, read-only: copy before changing)."""
@@ -198,6 +198,20 @@ class HuntingBatchEnv:
         self._needs_reset = True
         self._obs: BatchObs | None = None
         self._camera = WorldCamera(self.cfg, RENDER_SIZE, RENDER_SIZE)
+
+    @property
+    def last_episode(self) -> dict[str, np.ndarray]:
+        """{``last_episode_*`` key: (B,) array}: each world's latest ended episode (flat), the
+        columns of :attr:`last_episode_rows` (brought up to date when read; the same dict and
+        arrays every time)."""
+        stale = self._last_episode_stale
+        if stale:
+            cols, rows = self._last_episode, self.last_episode_rows
+            for i in stale:
+                for k, v in rows[i].items():
+                    cols[k][i] = v
+            stale.clear()
+        return self._last_episode
 
     @property
     def autoreset(self) -> bool:
@@ -217,7 +231,7 @@ class HuntingBatchEnv:
             raise RuntimeError("no observations before reset(); call reset() first")
         return BatchObs(self._obs.robot.copy(), self._obs.prey.copy())
 
-    def _observe(self, rows: np.ndarray | None = None, in_place: bool = False) -> None:
+    def _observe(self, rows: np.ndarray | int | None = None, in_place: bool = False) -> None:
         """Take the simulator's observations, clipped into their bounds: every world's, or
         only worlds ``rows``' (the others keep theirs). ``in_place``: write the rows into the
         current arrays (only when no one else has seen them: made earlier in the same call)."""
@@ -282,17 +296,18 @@ class HuntingBatchEnv:
                  in_place: bool = False) -> None:
         """Worlds ``rows`` have just been reset: clear their episode bookkeeping
         (``in_place``: see :meth:`_observe`)."""
-        self.robot_return[rows] = 0.0
-        self.prey_return[rows] = 0.0
-        self.mode[rows] = MODE_EXTERNAL
-        self._pending[rows] = False
+        where = int(rows[0]) if rows.size == 1 else rows  # one world: basic indexing (cheaper)
+        self.robot_return[where] = 0.0
+        self.prey_return[where] = 0.0
+        self.mode[where] = MODE_EXTERNAL
+        self._pending[where] = False
         n = self.n_robots
         if self._prey_runner is not None:
             self._prey_runner.reset(None if everything else rows)
         if self._robot_runner is not None:
             self._robot_runner.reset(None if everything else
                                      (rows[:, None] * n + np.arange(n)).ravel())
-        self._observe(None if everything else rows, in_place)
+        self._observe(None if everything else where, in_place)
         if self.render_mode is not None and rows.size and rows[0] == 0:
             self._camera.start(self.sim.state)  # world 0, the rendered one, began an episode
 
@@ -381,10 +396,8 @@ class HuntingBatchEnv:
             for i in idx.tolist():
                 summary = sim.metrics.summary(i)
                 summaries.append(summary)
-                flat = self.episode_info.flat(summary, int(elapsed[i]))
-                self.last_episode_rows[i] = flat
-                for k, v in flat.items():
-                    self.last_episode[k][i] = v
+                self.last_episode_rows[i] = self.episode_info.flat(summary, int(elapsed[i]))
+            self._last_episode_stale.update(idx.tolist())  # the columns: when read
             # Gymnasium's vector layout (what stack_infos gives), the arrays built at once
             cols: dict[str, Any] = {"metrics": stack_infos(idx, summaries, b)} \
                 if final_metrics else {}

@@ -90,6 +90,14 @@ class EpisodeInfo:
         """Every key an info gets, in order."""
         self._plan = tuple((k, kind, k + VALID if k in self.flagged else None)
                            for k, kind in self.kinds.items())  # flat()'s loop, precomputed
+        # flat()'s fast path, for a summary shaped like the fresh one (every value a Python
+        # bool, int or float, or a list of them of the fresh length): per summary key, its
+        # entries of the plan (a scalar's one, or a list's in order).
+        plan = iter(self._plan)
+        self._shape = tuple((k, isinstance(v, list), tuple(next(plan) for _ in (
+            v if isinstance(v, list) else (v,)))) for k, v in fresh.items()) \
+            if all(_plain(v) for v in fresh.values()) else ()
+        self._summary_keys = frozenset(fresh)
         self.initial = self.flat(fresh, length=0)
         """The entries before any episode has ended."""
 
@@ -103,6 +111,38 @@ class EpisodeInfo:
 
     def flat(self, summary: Mapping[str, Any], length: int) -> dict[str, int | float]:
         """The info entries of an episode of ``length`` steps with metrics ``summary``."""
+        out = self._flat_plain(summary)
+        if out is None:
+            out = self._flat_any(summary)
+        out[LENGTH_KEY] = int(length)
+        return out
+
+    def _flat_plain(self, summary: Mapping[str, Any]) -> dict[str, int | float] | None:
+        """:meth:`_flat_any`'s entries (the same keys, order and values), read straight from a
+        summary shaped like the fresh one; None for any other (the general rules decide)."""
+        if not self._shape or summary.keys() != self._summary_keys:
+            return None
+        out: dict[str, int | float] = {}
+        for key, is_list, entries in self._shape:
+            value = summary[key]
+            if is_list:
+                if type(value) is not list or len(value) != len(entries):
+                    return None
+            else:
+                value = (value,)
+            for v, (k, kind, valid_key) in zip(value, entries):
+                if type(v) not in _PLAIN:
+                    return None
+                v = kind(v)
+                real = math.isfinite(v)
+                out[k] = v if real else NOT_HAPPENED
+                if valid_key is not None:
+                    out[valid_key] = int(real)
+        return out
+
+    def _flat_any(self, summary: Mapping[str, Any]) -> dict[str, int | float]:
+        """The entries (all but the length) by the module's rules, whatever the summary's
+        values are (nested dicts, tuples, NumPy values …)."""
         raw: dict[str, Any] = {}
         for k, v in summary.items():
             _flatten(PREFIX + k, v, raw)
@@ -117,8 +157,18 @@ class EpisodeInfo:
             out[k] = v if real else NOT_HAPPENED
             if valid_key is not None:
                 out[valid_key] = int(real)
-        out[LENGTH_KEY] = int(length)
         return out
+
+
+_PLAIN = (bool, int, float)
+"""The value types :meth:`EpisodeInfo._flat_plain` reads directly (exact types)."""
+
+
+def _plain(value: Any) -> bool:
+    """A summary value of :meth:`EpisodeInfo._flat_plain`'s shape: a plain number or a list of
+    them."""
+    return type(value) in _PLAIN or (type(value) is list
+                                     and all(type(v) in _PLAIN for v in value))
 
 
 def per_robot(name: str, values: np.ndarray) -> dict[str, int | float]:

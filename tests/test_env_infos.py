@@ -92,3 +92,48 @@ def test_gym_infos_keep_their_keys_and_types(env_id: str) -> None:
         if term or trunc:
             _, again = env.reset()
             assert list(again) == list(first)
+
+
+@pytest.mark.parametrize("n_robots,n_obstacles", [(1, 0), (3, 0), (4, 2)])
+def test_the_fast_flattening_equals_the_general_rules(n_robots: int, n_obstacles: int) -> None:
+    """``EpisodeInfo.flat`` reads plain summaries by a precomputed plan; it must give what the
+    general rules give (keys, order, values and types) on any values, and hand anything not
+    shaped like the fresh summary to the general rules."""
+    cfg = make_config(n_robots=n_robots, scenario="random", n_obstacles=n_obstacles)
+    info = EpisodeInfo(cfg)
+    fresh = Metrics.fresh(1, n_robots, cfg.n_obstacles_total).summary(0)
+    rng = np.random.default_rng(0)
+    specials = (math.nan, math.inf, -math.inf, 0.0, -0.0, 1e300)
+
+    def value(v: object) -> object:
+        if isinstance(v, bool):
+            return bool(rng.integers(2))
+        if isinstance(v, int):
+            return int(rng.integers(-5, 50))
+        pick = rng.integers(len(specials) + 1)
+        return float(rng.normal()) if pick == len(specials) else specials[pick]
+
+    for _ in range(300):
+        summary = {k: [value(x) for x in v] if isinstance(v, list) else value(v)
+                   for k, v in fresh.items()}
+        fast = info._flat_plain(summary)
+        general = info._flat_any(summary)
+        assert fast is not None
+        assert list(fast) == list(general)
+        assert all(type(fast[k]) is type(general[k]) and (fast[k] == general[k])
+                   for k in general)
+        assert info.flat(summary, 7) == {**general, LENGTH_KEY: 7}
+    # not the fresh shape: NumPy values, a tuple, a longer list → the general rules
+    odd = {**fresh, "min_separation": np.float64(2.5)}
+    assert info._flat_plain(odd) is None
+    assert info.flat(odd, 1)["last_episode_min_separation"] == 2.5
+    assert info._flat_plain({**fresh, "time_to_l0": tuple(fresh["time_to_l0"])}) is None
+    longer = {**fresh, "time_to_l0": [*fresh["time_to_l0"], 1.0]}
+    assert info._flat_plain(longer) is None
+    with pytest.raises(ValueError, match="changed its keys"):
+        info.flat(longer, 1)
+    missing = dict(fresh)
+    del missing["captured"]
+    assert info._flat_plain(missing) is None
+    with pytest.raises(ValueError, match="changed its keys"):
+        info.flat(missing, 1)

@@ -199,7 +199,9 @@ class HuntingSim:
             saved = []
         k = draws_per_reset(cfg)
         try:
-            u = np.stack([g.random(k) for g in gens]) if idx.size else np.zeros((0, k))
+            u = np.empty((len(gens), k))
+            for row, g in zip(u, gens):
+                g.random(out=row)  # the numbers of g.random(k)
             fresh = initial_state(cfg, u)
             ranges = update_formation(fresh, cfg)
         except BaseException:
@@ -214,18 +216,24 @@ class HuntingSim:
             self.metrics = Metrics.fresh(idx.size, cfg.n_robots, cfg.n_obstacles_total)
         else:
             assert self.state is not None
-            self.state.put(idx, fresh)
-            self.memory.clear(idx)
-            self.metrics.clear(idx)
-            self._range[idx] = ranges
-        self.done[idx] = False
-        if not partial:
-            self._refresh_obs()
-        else:  # only the reset worlds' observations change (each world is observed alone)
-            robot, prey = observe_all(fresh, cfg, OBS_DTYPE)
+            # One world (the usual partial reset) by its int index: NumPy's basic indexing,
+            # a fraction of a fancy index's cost for each of the ~40 arrays written.
+            one = idx.size == 1
+            where = int(idx[0]) if one else idx
+            self.state.put(where, fresh)
+            self.memory.clear(where)
+            self.metrics.clear(where)
+            robot, prey = observe_all(fresh, cfg, OBS_DTYPE)  # each world is observed alone
+            if one:
+                ranges, robot, prey = ranges[0], robot[0], prey[0]
+            self._range[where] = ranges
+            self.done[where] = False
             # New arrays, not writes into the old ones: a caller may hold the last step's.
             self.robot_obs, self.prey_obs = self.robot_obs.copy(), self.prey_obs.copy()
-            self.robot_obs[idx], self.prey_obs[idx] = robot, prey
+            self.robot_obs[where], self.prey_obs[where] = robot, prey
+            return
+        self.done[idx] = False
+        self._refresh_obs()
 
     def _refresh_obs(self) -> None:
         assert self.state is not None

@@ -37,15 +37,18 @@ class _Arrays:
             index = slice(index, index + 1)
         return type(self)(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
 
-    def put(self, index: np.ndarray | slice, other) -> None:
-        """Write ``other`` (a sub-batch) into rows ``index``."""
+    def put(self, index: np.ndarray | slice | int, other) -> None:
+        """Write ``other`` (a sub-batch; of one entry for an int ``index``) into rows
+        ``index``."""
+        one = isinstance(index, int)
         for f in fields(self):
-            getattr(self, f.name)[index] = getattr(other, f.name)
+            value = getattr(other, f.name)
+            getattr(self, f.name)[index] = value[0] if one else value
 
     FRESH: dict[str, tuple[object, type]] = {}
     """{field: (value, dtype)} of a fresh entry (subclasses that have one)."""
 
-    def clear(self, index: np.ndarray | slice) -> None:
+    def clear(self, index: np.ndarray | slice | int) -> None:
         """Make rows ``index`` fresh (each field's ``FRESH`` value) in place."""
         for name, (value, _) in self.FRESH.items():
             getattr(self, name)[index] = value
@@ -263,7 +266,8 @@ class Metrics(_Arrays):
             "obstacle_collisions": int(self.obstacle_collisions[b]),
             "time_to_robot_collision": float(self.time_to_robot_collision[b]),
             "time_to_obstacle_collision": float(self.time_to_obstacle_collision[b]),
-            "path_length": float(self.path_length[b].mean()),
+            # ndarray.mean's own arithmetic (the sum, then / N), without its Python layer
+            "path_length": float(self.path_length[b].sum()) / self.path_length.shape[1],
             "prey_path_length": float(self.prey_path_length[b]),
             "time_to_l0": self.time_to_l0[b].tolist(),  # Python floats
         }
