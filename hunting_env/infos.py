@@ -130,7 +130,7 @@ class EpisodeInfo:
                     return None
             else:
                 value = (value,)
-            for v, (k, kind, valid_key) in zip(value, entries):
+            for v, (k, kind, valid_key) in zip(value, entries, strict=False):  # lengths checked
                 if type(v) not in _PLAIN:
                     return None
                 v = kind(v)

@@ -79,7 +79,9 @@ class _HuntingSB3VecEnv(VecEnv):
         drive = view.drive(actions)  # checked here, once
         obs, rewards, terminated, truncated, binfo = self.batch._step(**drive, checked=True,
                                                                       final_metrics=False)
-        dones = np.repeat(terminated | truncated, k)
+        dones = terminated | truncated
+        if k > 1:
+            dones = np.repeat(dones, k)
         infos: list[dict[str, Any]] = [{"TimeLimit.truncated": False}
                                        for _ in range(self.num_envs)]
         if "_final_obs" in binfo:

@@ -728,17 +728,22 @@ def _sweep(rpath, ppath, b, i, j, ox, oy, rad2, t0, h):
     return t_first, min2
 
 
+@njit(cache=True, inline="always")
+def _terms_sum(t):
+    """``t[0] + t[1] + …`` added in that order, for reward terms ``t`` (K ≥ 1): a row's reward
+    whatever the batch size (NumPy's ``sum(axis=-1)`` picks its order by the array's shape, so
+    a world's reward could move by an ulp with B)."""
+    total = t[0]
+    for k in range(1, t.shape[0]):
+        total += t[k]
+    return total
+
+
 @njit(cache=True)
 def sum_rows(terms, out):
-    """``out[r] = terms[r, 0] + terms[r, 1] + …`` added in that order, for (R, K) ``terms``
-    (K ≥ 1): a row's sum whatever the batch size (NumPy's ``sum(axis=-1)`` picks its order by
-    the array's shape, so a world's reward could move by an ulp with B)."""
-    rows = terms.shape[0]
-    for r in range(rows):
-        out[r] = terms[r, 0]
-    for k in range(1, terms.shape[1]):  # term by term over every row: the rows run in parallel
-        for r in range(rows):
-            out[r] += terms[r, k]
+    """``out[r]`` = ``_terms_sum(terms[r])`` for (R, K) ``terms``."""
+    for r in range(terms.shape[0]):
+        out[r] = _terms_sum(terms[r])
 
 
 @njit(cache=True)
@@ -750,8 +755,8 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
                   t_contact, t_rcoll, t_ocoll, robot_contact, obst_contact, range_before,
                   w_robot, w_prey,
                   out_range, out_ronset, out_oonset, out_enclosed, out_contact_time, out_first,
-                  out_rterms, out_pterms):
-    """Fold one step into the metrics (in place), write its events and reward terms.
+                  out_rterms, out_pterms, out_rreward, out_preward):
+    """Fold one step into the metrics (in place), write its events, reward terms and rewards.
 
     Events are found on the swept paths of ``step_physics`` (``rpath`` (B, S+1, N, 2),
     ``ppath`` (B, S+1, 2); every body at constant velocity within each of the S segments: exact
@@ -765,7 +770,8 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
     containment and formation tests' exact switching times (streaks, ``t_enclose`` = start of
     the first containment that held ``hold`` s, ``t_formation`` likewise). Reward terms:
     rewards.ROBOT_TERMS order in ``out_rterms`` (B, N, 7) with weights ``w_robot``,
-    PREY_TERMS in ``out_pterms`` (B, 3) with ``w_prey``.
+    PREY_TERMS in ``out_pterms`` (B, 3) with ``w_prey``; the rewards ``out_rreward`` (B, N) and
+    ``out_preward`` (B,) are each row's terms added in that order (``_terms_sum``).
     """
     n = rpath.shape[2]
     _events_loop(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt, l0, exit_factor, d,
@@ -774,7 +780,8 @@ def update_events(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt,
                  longest_contained, t_enclose, formed_now, formed_since, t_formation,
                  form_radius_err, form_gap_err, t_contact, t_rcoll, t_ocoll, robot_contact,
                  obst_contact, range_before, w_robot, w_prey, out_range, out_ronset, out_oonset,
-                 out_enclosed, out_contact_time, out_first, out_rterms, out_pterms, np.empty(n),
+                 out_enclosed, out_contact_time, out_first, out_rterms, out_pterms, out_rreward,
+                 out_preward, np.empty(n),
                  np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n),
                  np.empty(n), np.empty(4 * n * n + 8), np.empty((2, 4)))
 
@@ -786,8 +793,8 @@ def _events_loop(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt, 
                 longest_contained, t_enclose, formed_now, formed_since, t_formation,
                 form_radius_err, form_gap_err, t_contact, t_rcoll, t_ocoll, robot_contact,
                 obst_contact, range_before, w_robot, w_prey, out_range, out_ronset, out_oonset,
-                out_enclosed, out_contact_time, out_first, out_rterms, out_pterms, ax, ay, dx, dy,
-                beta0, dbeta, bear, low, roots, st):
+                out_enclosed, out_contact_time, out_first, out_rterms, out_pterms, out_rreward,
+                out_preward, ax, ay, dx, dy, beta0, dbeta, bear, low, roots, st):
     """``update_events``'s loop, its scratch given (``ax`` … ``roots``; ``st``: the two tests'
     streaks of the current world, see ``_fold``), borrowed with the arguments."""
     # The caller holds the arguments for the whole call: refcount-free views for the
@@ -920,9 +927,12 @@ def _events_loop(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt, 
             rt[4] = -w_robot[4] * out_ronset[b, i]
             rt[5] = -w_robot[5] * out_oonset[b, i]
             rt[6] = -w_robot[6]
-        out_pterms[b, 0] = w_prey[0]
-        out_pterms[b, 1] = -w_prey[1] if held else 0.0
-        out_pterms[b, 2] = -w_prey[2] if out_first[b] else 0.0
+            out_rreward[b, i] = _terms_sum(rt)
+        pt = out_pterms[b]
+        pt[0] = w_prey[0]
+        pt[1] = -w_prey[1] if held else 0.0
+        pt[2] = -w_prey[2] if out_first[b] else 0.0
+        out_preward[b] = _terms_sum(pt)
 
 
 @njit(cache=True)

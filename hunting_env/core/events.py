@@ -56,6 +56,10 @@ class StepEvents:
     """(B, N, 7) reward terms, rewards.ROBOT_TERMS order."""
     prey_terms: np.ndarray
     """(B, 3) prey reward terms, rewards.PREY_TERMS order."""
+    robot_reward: np.ndarray
+    """(B, N): each robot's reward, its terms added in their order (``rewards.reward_sum``)."""
+    prey_reward: np.ndarray
+    """(B,): the prey's reward, likewise."""
 
     @property
     def contact(self) -> np.ndarray:
@@ -122,7 +126,7 @@ def update_metrics(state: WorldState, metrics: Metrics, paths: StepPaths,
     ev = StepEvents(range_before, np.empty((b, n)), np.empty((b, n), np.int64),
                     np.empty((b, n), np.int64), np.empty(b, bool), np.empty((b, n)),
                     np.empty(b, bool), np.empty((b, n, len(ROBOT_TERMS))),
-                    np.empty((b, len(PREY_TERMS))))
+                    np.empty((b, len(PREY_TERMS))), np.empty((b, n)), np.empty(b))
     mt = metrics
     l0, band_r, gap_lim, eps_r, eps_g = _ring_args(cfg)
     threads.run_update_events(
@@ -139,5 +143,5 @@ def update_metrics(state: WorldState, metrics: Metrics, paths: StepPaths,
         mt.time_to_obstacle_collision, mt.robot_contact, mt.obstacle_contact,
         range_before, weights[0], weights[1],
         ev.range_after, ev.robot_onsets, ev.obstacle_onsets, ev.enclosed, ev.contact_time,
-        ev.first_contact, ev.robot_terms, ev.prey_terms)
+        ev.first_contact, ev.robot_terms, ev.prey_terms, ev.robot_reward, ev.prey_reward)
     return ev

@@ -44,12 +44,20 @@ def prey_weights(cfg: HuntingConfig) -> np.ndarray:
 
 def split_terms(terms: np.ndarray, names: tuple[str, ...]) -> dict[str, np.ndarray]:
     """{name: terms[..., k]} views of a (..., len(names)) array of reward terms."""
-    return {name: terms[..., k] for k, name in enumerate(names)}
+    if terms.ndim < 2:  # one row: 0-d views
+        return {name: terms[..., k] for k, name in enumerate(names)}
+    # iterating the term axis first gives the views in C (names: one per term, by contract)
+    axes = _LAST_FIRST.get(terms.ndim) or (terms.ndim - 1, *range(terms.ndim - 1))
+    return dict(zip(names, terms.transpose(axes), strict=False))
+
+
+_LAST_FIRST = {2: (1, 0), 3: (2, 0, 1)}  # split_terms' axis orders of the usual term arrays
 
 
 def reward_sum(terms: np.ndarray) -> np.ndarray:
     """The rewards (...) of reward terms (..., K): each row's terms added in their order
-    (``ROBOT_TERMS``/``PREY_TERMS``), the same for a world whatever the batch size."""
+    (``ROBOT_TERMS``/``PREY_TERMS``), the same for a world whatever the batch size — the
+    arithmetic of the compiled step's own rewards (``StepEvents.robot_reward``)."""
     rows = np.ascontiguousarray(terms, dtype=np.float64).reshape(-1, terms.shape[-1])
     out = np.empty(rows.shape[0])
     sum_rows(rows, out)

@@ -13,14 +13,19 @@ from typing import Any
 
 import numpy as np
 
-from ._guidance_kernels import obs_controller, unit_disc_rows
+from ._guidance_kernels import (
+    obs_controller,
+    prey_command_rows,
+    unit_disc_norm_rows,
+    unit_disc_rows,
+)
 from ._prey_kernels import prey_headings
 from .config import HuntingConfig
 from .events import StepEvents, update_formation, update_metrics
-from .geometry import angle_of, norm
+from .geometry import angle_of
 from .guidance import guidance_actions
 from .observe import observe_all
-from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, reward_sum, robot_weights, split_terms
+from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
 from .scenarios import draws_per_reset, initial_state
 from .state import GuidanceMemory, Metrics, WorldState
 from .world import StepPaths, step_world_actions
@@ -94,6 +99,21 @@ def clip_unit_disc(a: np.ndarray) -> np.ndarray:
     out = np.empty(a.shape)
     unit_disc_rows(np.ascontiguousarray(a).reshape(-1, 2), out.reshape(-1, 2))
     return out
+
+
+def prey_command(actions: np.ndarray, heading: np.ndarray, prey_speed: float
+                 ) -> tuple[np.ndarray, np.ndarray]:
+    """(heading rad (B,), speed m/s (B,)) the prey is commanded by ``actions`` (B, 2) in its own
+    frame (scaled onto the unit disc): its direction turns the current ``heading`` (B,) rad
+    (an action of length ≤ 1e-9 keeps it), its length is the fraction of ``prey_speed``. The
+    direction is NumPy's ``arctan2`` (``geometry.angle_of``), whose values the C library's
+    differ from by an ulp: learned prey keep their trajectories bit for bit."""
+    b = heading.shape[0]
+    unit, length = np.empty((b, 2)), np.empty(b)
+    unit_disc_norm_rows(np.ascontiguousarray(actions, dtype=np.float64), unit, length)
+    out_heading, out_speed = np.empty(b), np.empty(b)
+    prey_command_rows(heading, length, angle_of(unit), prey_speed, out_heading, out_speed)
+    return out_heading, out_speed
 
 
 def velocity_to_action(cmd_ego: np.ndarray, max_speed: float) -> np.ndarray:
@@ -200,7 +220,7 @@ class HuntingSim:
         k = draws_per_reset(cfg)
         try:
             u = np.empty((len(gens), k))
-            for row, g in zip(u, gens):
+            for row, g in zip(u, gens, strict=True):
                 g.random(out=row)  # the numbers of g.random(k)
             fresh = initial_state(cfg, u)
             ranges = update_formation(fresh, cfg)
@@ -309,10 +329,7 @@ class HuntingSim:
             prey_heading = self._prey_heading(s)
             prey_speed = np.full(b, cfg.prey_speed)
         else:
-            pa = clip_unit_disc(pa)
-            mag = norm(pa)
-            prey_heading = np.where(mag > 1e-9, s.prey_heading + angle_of(pa), s.prey_heading)
-            prey_speed = cfg.prey_speed * mag
+            prey_heading, prey_speed = prey_command(pa, s.prey_heading, cfg.prey_speed)
         if new_memory is None:
             self.memory.mode[...] = -1  # not driven by the controller
         else:
@@ -324,6 +341,6 @@ class HuntingSim:
         truncated = (s.steps >= cfg.max_cycles) & ~terminated
         self.done = self.done | terminated | truncated
         self._refresh_obs()
-        return StepOutput(split_terms(ev.robot_terms, ROBOT_TERMS), reward_sum(ev.robot_terms),
-                          split_terms(ev.prey_terms, PREY_TERMS), reward_sum(ev.prey_terms),
+        return StepOutput(split_terms(ev.robot_terms, ROBOT_TERMS), ev.robot_reward,
+                          split_terms(ev.prey_terms, PREY_TERMS), ev.prey_reward,
                           terminated, truncated, ev)

@@ -109,7 +109,7 @@ def _update_events_chunks(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, p
                           t_contact, t_rcoll, t_ocoll, robot_contact, obst_contact,
                           range_before, w_robot, w_prey, out_range, out_ronset, out_oonset,
                           out_enclosed, out_contact_time, out_first, out_rterms, out_pterms,
-                          n_chunks):
+                          out_rreward, out_preward, n_chunks):
     nb = rp.shape[0]
     for c in prange(n_chunks):
         lo, hi = nb * c // n_chunks, nb * (c + 1) // n_chunks
@@ -125,7 +125,8 @@ def _update_events_chunks(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, p
                       obst_contact[lo:hi], range_before[lo:hi], w_robot, w_prey,
                       out_range[lo:hi], out_ronset[lo:hi], out_oonset[lo:hi],
                       out_enclosed[lo:hi], out_contact_time[lo:hi], out_first[lo:hi],
-                      out_rterms[lo:hi], out_pterms[lo:hi])
+                      out_rterms[lo:hi], out_pterms[lo:hi], out_rreward[lo:hi],
+                      out_preward[lo:hi])
 
 
 @njit(cache=True, parallel=True)
