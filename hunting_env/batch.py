@@ -33,6 +33,9 @@ RENDER_SIZE = 700
 AUTORESET_MODES = (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP, AutoresetMode.DISABLED)
 
 
+_ROWWISE = 4  # last_episode: up to this many new rows are written entry by entry (cheaper)
+
+
 class BatchObs(NamedTuple):
     """Observations of B worlds (float32)."""
 
@@ -207,9 +210,15 @@ class HuntingBatchEnv:
         stale = self._last_episode_stale
         if stale:
             cols, rows = self._last_episode, self.last_episode_rows
-            for i in stale:
-                for k, v in rows[i].items():
-                    cols[k][i] = v
+            if len(stale) <= _ROWWISE:
+                for i in stale:
+                    for k, v in rows[i].items():
+                        cols[k][i] = v
+            else:  # many worlds: one fancy-index write per column
+                idx = sorted(stale)
+                ended = [rows[i] for i in idx]
+                for k, col in cols.items():
+                    col[idx] = [row[k] for row in ended]
             stale.clear()
         return self._last_episode
 

@@ -509,3 +509,34 @@ def test_rendering_envs_keep_bounded_trails() -> None:
         assert len(camera.robot_trail) == len(camera.prey_trail) == TRAIL_LENGTH
         np.testing.assert_array_equal(camera.prey_trail[-1], env.sim.state.prey_pos[0])
         assert env.render().shape == (700, 700, 3)  # the frame draws the last TRAIL_LENGTH
+
+
+@pytest.mark.parametrize("read_every_step", [True, False])
+def test_last_episode_columns_are_the_latest_rows_however_many_worlds_ended(
+        read_every_step: bool) -> None:
+    """``last_episode`` is filled from ``last_episode_rows`` when read (entry by entry for a few
+    new rows, column-wise for many): read after every step or only at the end (every world then
+    ended several times), it holds each world's latest record, with the rows' types."""
+    b = 16
+    env = HuntingBatchEnv(make_config(scenario="random", prey="straight", max_cycles=3), b,
+                          autoreset=True)
+    env.reset(seed=1)
+    rng = np.random.default_rng(0)
+    latest: dict[int, dict] = {}
+    for t in range(8):
+        act = rng.uniform(-1, 1, (b, env.n_robots, 2))
+        if t == 4:  # one world ends alone (the others keep running): the few-rows path
+            env.reset(seed=[9] * b, mask=np.arange(b) != 5)
+        _, _, term, trunc, _ = env.step(act)
+        for i in np.flatnonzero(term | trunc):
+            latest[int(i)] = env.last_episode_rows[i]
+        if read_every_step:
+            cols = env.last_episode
+            for i, row in latest.items():
+                assert {k: v[i].item() for k, v in cols.items()} == row
+    assert len(latest) == b
+    cols = env.last_episode
+    assert cols is env.last_episode  # the same dict (and arrays) every time
+    for i, row in latest.items():
+        assert {k: v[i].item() for k, v in cols.items()} == row
+        assert all(type(v) is type(cols[k][i].item()) for k, v in row.items())
