@@ -180,3 +180,26 @@ def test_a_finite_action_of_any_size_moves_at_full_speed_in_its_direction(action
 def test_short_actions_are_unchanged_by_clipping() -> None:
     a = np.array([[0.3, -0.4], [0.0, 0.0], [1e-300, 0.0], [0.6, 0.8]])
     np.testing.assert_array_equal(clip_unit_disc(a), a)
+
+
+def test_the_learned_preys_command_is_the_numpy_formula_bit_for_bit() -> None:
+    """``sim.prey_command`` (two compiled passes around NumPy's arctan2) gives the bits of the
+    NumPy formula it replaced: the action scaled onto the unit disc, heading + its direction
+    (kept for a ~zero action), speed = prey_speed × its length."""
+    from hunting_env.core.geometry import angle_of, norm
+    from hunting_env.core.sim import prey_command
+
+    rng = np.random.default_rng(7)
+    b = 4096
+    actions = rng.uniform(-1.5, 1.5, (b, 2)) * 10.0 ** rng.integers(-12, 3, (b, 1))
+    actions[:8] = [[0.0, 0.0], [-0.0, 0.0], [1e-10, 0.0], [0.0, -1e-10], [1e300, -1e300],
+                   [1.0, 0.0], [0.6, 0.8], [-1.0, -0.0]]
+    heading = rng.uniform(-np.pi, np.pi, b)
+    unit = clip_unit_disc(actions)
+    length = norm(unit)
+    want_heading = np.where(length > 1e-9, heading + angle_of(unit), heading)
+    want_speed = 0.8 * length
+    got_heading, got_speed = prey_command(actions, heading, 0.8)
+    np.testing.assert_array_equal(got_heading.view(np.uint64), want_heading.view(np.uint64))
+    np.testing.assert_array_equal(got_speed.view(np.uint64), want_speed.view(np.uint64))
+    assert (got_heading == heading)[:4].all() and not (got_heading == heading)[4:8].all()

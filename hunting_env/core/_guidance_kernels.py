@@ -910,25 +910,9 @@ def memory_rows(memory, rows: int) -> list[np.ndarray]:
 
 def new_memory_rows(lead: tuple[int, ...]) -> list[np.ndarray]:
     """Empty output arrays of a GuidanceMemory with leading shape ``lead``, in field order."""
-    return _new_memory(lead)[1]
-
-
-def _new_memory(lead: tuple[int, ...]) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Empty GuidanceMemory fields of leading shape ``lead`` in field order, as (R,) rows for
-    the kernels and as ``lead``-shaped views of the same memory: two allocations (the int8
-    fields and the float64 ones, each a C-contiguous block of rows), not seven."""
-    rows = math.prod(lead)
-    i8, f8 = np.empty((5, rows), np.int8), np.empty((2, rows))
-    flat = _in_field_order(list(i8), list(f8))
-    if not lead:  # 0-d fields: iterating a (5,) block would give scalars, not views
-        return flat, [x.reshape(()) for x in flat]
-    return flat, _in_field_order(list(i8.reshape((5, *lead))), list(f8.reshape((2, *lead))))
-
-
-def _in_field_order(i8: list[np.ndarray], f8: list[np.ndarray]) -> list[np.ndarray]:
-    """The int8 (mode, obstacle_side, avoid_side, avoid_partner, prey_seen) and float64
-    (prey_aspect, prey_turn_rate) fields in GuidanceMemory's order."""
-    return [i8[0], i8[1], i8[2], i8[3], f8[0], f8[1], i8[4]]
+    i8, f8 = np.int8, np.float64
+    return [np.empty(lead, i8), np.empty(lead, i8), np.empty(lead, i8), np.empty(lead, i8),
+            np.empty(lead, f8), np.empty(lead, f8), np.empty(lead, i8)]
 
 
 def view_rows(view, rows: int) -> list[np.ndarray]:
@@ -987,13 +971,14 @@ class ObsController:
         if flat.dtype not in (np.float32, np.float64) or not flat.flags.c_contiguous:
             flat = np.ascontiguousarray(flat, dtype=np.float64)
         act, act64 = np.empty((rows, 2), np.float32), np.empty((rows, 2))
-        out, fields = _new_memory(lead)
+        out = new_memory_rows((rows,))
         res = (_NO_RESIDUAL if residual is None
                else np.ascontiguousarray(residual, dtype=np.float64).reshape(rows, 2))
         threads.run_guidance_obs_rows(
             flat, self.layout, self.k_obs, self.n_others, self.length_scale,
             *self._memory_rows(memory, rows), alpha_rows, self.prm, self.tracking,
             self.avoidance, self.offsets, self.grid, res, residual is not None, act, act64, *out)
+        fields = [o.reshape(lead) for o in out]
         new = GuidanceMemory(*fields)
         self._last = (new, fields[1:], out[1:])  # MEMORY_FIELDS: every field but ``mode``
         return act.reshape(lead + (2,)), act64.reshape(lead + (2,)), new
