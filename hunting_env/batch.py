@@ -199,7 +199,10 @@ class HuntingBatchEnv:
         """(B, N) int8: the ``mode`` codes of the last call (−1 at an episode's start)."""
         self._pending = np.zeros(b, dtype=bool)  # NEXT_STEP: ended, reset at the next step
         self._needs_reset = True
-        self._obs: BatchObs | None = None
+        # The current observations: the simulator's arrays (which it replaces, never writes)
+        # and, once needed, each clipped into its bounds ([robot, prey]; None = not yet).
+        self._obs_src: BatchObs | None = None
+        self._obs_clipped: list[np.ndarray | None] = [None, None]
         self._camera = WorldCamera(self.cfg, RENDER_SIZE, RENDER_SIZE)
 
     @property
@@ -236,25 +239,45 @@ class HuntingBatchEnv:
     @property
     def obs(self) -> BatchObs:
         """The current observations, clipped into their bounds (copies)."""
-        if self._obs is None:
+        if self._obs_src is None:
             raise RuntimeError("no observations before reset(); call reset() first")
-        return BatchObs(self._obs.robot.copy(), self._obs.prey.copy())
+        return BatchObs(self._current(0).copy(), self._current(1).copy())
+
+    def _obs_parts(self, parts: tuple[str, ...]) -> BatchObs:
+        """:attr:`obs` with only ``parts`` ('robot', 'prey') made (copies); None for the others
+        (the views' steps: a prey learner never reads the robots' observations)."""
+        return BatchObs(self._current(0).copy() if "robot" in parts else None,
+                        self._current(1).copy() if "prey" in parts else None)
+
+    def _current(self, part: int) -> np.ndarray:
+        """The current robot (``part`` 0) or prey (1) observations clipped into their bounds,
+        clipped when first needed (this env's own array: hand out copies)."""
+        x = self._obs_clipped[part]
+        if x is None:
+            assert self._obs_src is not None
+            bounds = self.bounds.robot if part == 0 else self.bounds.prey
+            x = self._obs_clipped[part] = bounds.clipped(self._obs_src[part])
+        return x
 
     def _observe(self, rows: np.ndarray | int | None = None, in_place: bool = False) -> None:
-        """Take the simulator's observations, clipped into their bounds: every world's, or
-        only worlds ``rows``' (the others keep theirs). ``in_place``: write the rows into the
-        current arrays (only when no one else has seen them: made earlier in the same call)."""
+        """Take the simulator's observations: every world's, or only worlds ``rows``' (the
+        others keep theirs). ``in_place``: write the rows into the current clipped arrays
+        (only when no one else has seen them: made earlier in the same call)."""
         sim = self.sim
-        if rows is None or self._obs is None:
-            self._obs = BatchObs(self.bounds.robot.clipped(sim.robot_obs),
-                                 self.bounds.prey.clipped(sim.prey_obs))
+        src = BatchObs(sim.robot_obs, sim.prey_obs)
+        if rows is not None and self._obs_src is not None:
+            # The simulator's new arrays hold the other worlds' observations unchanged: a part
+            # not clipped yet will be clipped from them; a clipped one gets the new rows (into
+            # fresh arrays unless in_place: a policy was handed the current ones last step).
+            for part, bounds in enumerate((self.bounds.robot, self.bounds.prey)):
+                x = self._obs_clipped[part]
+                if x is not None:
+                    x = x if in_place else x.copy()
+                    x[rows] = bounds.clipped(src[part][rows])
+                    self._obs_clipped[part] = x
         else:
-            # Else fresh arrays: a policy was handed the current ones at the last step.
-            robot, prey = ((self._obs.robot, self._obs.prey) if in_place
-                           else (self._obs.robot.copy(), self._obs.prey.copy()))
-            robot[rows] = self.bounds.robot.clipped(sim.robot_obs[rows])
-            prey[rows] = self.bounds.prey.clipped(sim.prey_obs[rows])
-            self._obs = BatchObs(robot, prey)
+            self._obs_clipped = [None, None]
+        self._obs_src = src
 
     def episode_metrics(self, b: int = 0) -> dict[str, Any]:
         """World ``b``'s running episode metrics (``Metrics.summary``: NaN = not happened)."""
@@ -336,14 +359,14 @@ class HuntingBatchEnv:
         if prey is None and self.prey_kind == "agent":
             raise ValueError(f"prey='agent': step() needs prey_actions of shape ({b}, 2) in "
                              "[-1, 1]")
-        assert self._obs is not None
+        assert self._obs_src is not None
         commits = []
         if robot is None and self._robot_runner is not None:
-            robot, state = self._robot_runner.propose(self._obs.robot.reshape(b * n, -1))
+            robot, state = self._robot_runner.propose(self._current(0).reshape(b * n, -1))
             robot = robot.reshape(b, n, 2)
             commits.append((self._robot_runner, state))
         if prey is None and self._prey_runner is not None:
-            prey, state = self._prey_runner.propose(self._obs.prey.copy())
+            prey, state = self._prey_runner.propose(self._current(1).copy())
             commits.append((self._prey_runner, state))
         return robot, prey, commits
 
@@ -355,12 +378,13 @@ class HuntingBatchEnv:
 
     def _step(self, robot_actions: np.ndarray | None = None,
               prey_actions: np.ndarray | None = None, checked: bool = False,
-              final_metrics: bool = True
+              final_metrics: bool = True, parts: tuple[str, ...] = ("robot", "prey")
               ) -> tuple[BatchObs, BatchRewards, np.ndarray, np.ndarray, dict[str, Any]]:
         """:meth:`step`; ``checked``: the actions are ``check_actions``' output already (the
         views check their input once, at their public entry, and pass it on checked);
         ``final_metrics=False``: ``final_info`` leaves out ``metrics`` (the views read the
-        episodes' metrics from :attr:`last_episode` and :attr:`last_episode_rows`)."""
+        episodes' metrics from :attr:`last_episode` and :attr:`last_episode_rows`); ``parts``:
+        the observations returned (and in ``final_obs``), the others None (``View.parts``)."""
         if self._needs_reset:
             raise RuntimeError("step() called before reset(); call reset() first")
         sim, b = self.sim, self.num_envs
@@ -390,7 +414,7 @@ class HuntingBatchEnv:
             terminated, truncated = out.terminated, out.truncated
         self.mode = step_mode.copy()
         self._observe()
-        obs = self.obs
+        obs = self._obs_parts(parts)
         robot_terms, prey_terms = out.robot_terms, out.prey_terms
         if self.render_mode is not None:
             self._camera.record(state)
@@ -428,8 +452,8 @@ class HuntingBatchEnv:
         if any_pending or (any_done and self.autoreset_mode is AutoresetMode.SAME_STEP):
             idx = np.flatnonzero(reset)
             sim._reset(None, idx, partial=True)  # distinct np.intp indices: no checks needed
-            self._started(idx, in_place=True)  # self._obs: this call's, only copies handed out
-            obs = self.obs
+            self._started(idx, in_place=True)  # clipped this call, only copies handed out
+            obs = self._obs_parts(parts)
         if any_pending:  # the ignored step of the worlds reset now: nothing happened
             rewards = BatchRewards(np.where(pending[:, None], 0.0, out.robot_reward),
                                    np.where(pending, 0.0, out.prey_reward))

@@ -90,7 +90,7 @@ class _HuntingGymEnv(gym.Env):
         # Checked once, here, before anything changes: the batch and the simulator take it as
         # it is (a refused action leaves the env exactly as it was).
         obs, rewards, terminated, truncated, binfo = self.batch._step(
-            **view.drive_checked(a[None]), checked=True, final_metrics=False)
+            **view.drive_checked(a[None]), checked=True, final_metrics=False, parts=view.parts)
         truncated = time_limit_truncated(terminated, truncated, binfo, self.cfg.max_cycles)
         self._ended = bool(terminated[0] or truncated[0])
         return (view.observe(obs)[0], float(view.reward(rewards)[0]), bool(terminated[0]),

@@ -120,7 +120,7 @@ class _HuntingVectorEnv(VectorEnv):
         view = self._view
         # drive() checks the actions, once: the batch takes them as they are
         obs, rewards, terminated, truncated, binfo = self.batch._step(
-            **view.drive(actions), checked=True, final_metrics=False)
+            **view.drive(actions), checked=True, final_metrics=False, parts=view.parts)
         truncated = time_limit_truncated(terminated, truncated, binfo, self.cfg.max_cycles)
         cols = view.info_columns(binfo)
         everyone = np.ones(self.num_envs, dtype=bool)

@@ -78,7 +78,8 @@ class _HuntingSB3VecEnv(VecEnv):
         actions, self._actions = self._actions, None  # consumed even if rejected below
         drive = view.drive(actions)  # checked here, once
         obs, rewards, terminated, truncated, binfo = self.batch._step(**drive, checked=True,
-                                                                      final_metrics=False)
+                                                                      final_metrics=False,
+                                                                      parts=view.parts)
         dones = terminated | truncated
         if k > 1:
             dones = np.repeat(dones, k)

@@ -28,6 +28,8 @@ class View:
 
     rows_per_env = 1
     name = "env"
+    parts: tuple[str, ...] = ("robot", "prey")
+    """The observations :meth:`observe` reads (``HuntingBatchEnv._step(parts=...)``)."""
 
     def __init__(self, batch: HuntingBatchEnv) -> None:
         self.batch = batch
@@ -113,6 +115,7 @@ class PreyView(View):
     """The prey is the learner: prey observation, prey action (2,), prey reward."""
 
     name = "PreyEscape"
+    parts = ("prey",)
 
     def __init__(self, batch: HuntingBatchEnv) -> None:
         super().__init__(batch)
@@ -141,6 +144,7 @@ class TeamView(View):
     of the robots' rewards."""
 
     name = "Predators"
+    parts = ("robot",)
 
     def __init__(self, batch: HuntingBatchEnv) -> None:
         super().__init__(batch)
@@ -169,6 +173,7 @@ class RobotRowsView(View):
     world b, with its own observation (D,), action (2,) and reward."""
 
     name = "Predators (robot rows)"
+    parts = ("robot",)
 
     def __init__(self, batch: HuntingBatchEnv) -> None:
         super().__init__(batch)

@@ -540,3 +540,45 @@ def test_last_episode_columns_are_the_latest_rows_however_many_worlds_ended(
     for i, row in latest.items():
         assert {k: v[i].item() for k, v in cols.items()} == row
         assert all(type(v) is type(cols[k][i].item()) for k, v in row.items())
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
+def test_a_step_that_returns_only_the_preys_observations_changes_nothing_else(
+        mode: AutoresetMode) -> None:
+    """``_step(parts=('prey',))`` (the prey views') leaves the robots' observations unclipped
+    until something reads them: in lockstep with a batch that returns both, every prey
+    observation, reward, end and final observation is the same, ``obs`` is the same whenever
+    read (also right after worlds were reset in the middle of the batch), and a robot array a
+    caller holds is never written afterwards."""
+    cfg = make_config(scenario="random", n_obstacles=2, max_cycles=7)
+    b = 8
+    both, prey_only = (HuntingBatchEnv(cfg, b, prey="agent", autoreset=mode) for _ in range(2))
+    for env in (both, prey_only):
+        env.reset(seed=4)
+    rng = np.random.default_rng(2)
+    held = prey_only.obs.robot
+    held_copy = held.copy()
+    ends = 0
+    for t in range(30):
+        act = rng.uniform(-1.2, 1.2, (b, 2))
+        if t == 11:  # worlds reset in the middle of the batch, by the caller
+            mask = np.arange(b) % 3 == 0
+            for env in (both, prey_only):
+                env.reset(seed=list(range(b)), mask=mask)
+        o1, r1, te1, tr1, i1 = both._step(prey_actions=act)
+        o2, r2, te2, tr2, i2 = prey_only._step(prey_actions=act, parts=("prey",))
+        assert o2.robot is None
+        np.testing.assert_array_equal(o1.prey, o2.prey)
+        np.testing.assert_array_equal(r1.prey, r2.prey)
+        np.testing.assert_array_equal(te1 | tr1, te2 | tr2)
+        ends += int(np.count_nonzero(te1 | tr1))
+        assert ("final_obs" in i1) == ("final_obs" in i2)
+        if "final_obs" in i1:
+            assert i2["final_obs"].robot is None
+            np.testing.assert_array_equal(i1["final_obs"].prey, i2["final_obs"].prey)
+        if t % 4 == 1:  # read now and then: the robots' part is clipped, then kept up to date
+            np.testing.assert_array_equal(both.obs.robot, prey_only.obs.robot)
+            np.testing.assert_array_equal(both.obs.prey, prey_only.obs.prey)
+    assert ends >= b  # every world ended at least once (max_cycles=7, 30 steps)
+    np.testing.assert_array_equal(both.obs.robot, prey_only.obs.robot)
+    np.testing.assert_array_equal(held, held_copy)  # handed out once: never written
