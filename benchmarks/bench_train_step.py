@@ -1,0 +1,90 @@
+"""The prey-training env step as training runs it: after the policy's forward pass.
+
+``hunting-env train prey`` spends its env time in ``PreySB3VecEnv.step_wait`` (64 worlds, the
+paper's controller for the robots), and between two env steps SB3 runs the policy: the env's
+code and data are cold by then, so a step costs more than in a tight loop of steps. This script
+rebuilds that loop — the training's own env (``hunting_env.train.prey.make_env`` on the default
+``PreyArgs``), an SB3 PPO policy of the training's size (``--net-arch 64 64``, one torch
+thread), its forward pass before every step — and times each ``step_wait`` alone, split by how
+many worlds ended in it (an episode's end adds the record, the world's reset and its infos)::
+
+    python benchmarks/bench_train_step.py --steps 3072 --json benchmarks/results_train_step.json
+    python benchmarks/bench_train_step.py --hot     # the same steps back to back, no policy
+    python benchmarks/bench_train_step.py --smoke   # a fraction of a second: does it still run?
+
+The figure training itself reports is ``timing.json``'s ``env_step_seconds`` (the same
+``step_wait`` time, summed); this one says where in the step it goes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+
+def run(steps: int, warmup: int, hot: bool, seed: int = 0) -> dict:
+    """Per-step ``step_wait`` times (µs) of ``steps`` steps after ``warmup`` untimed ones."""
+    import torch
+    from hunting_env.train.prey import PreyArgs, make_env
+    from stable_baselines3 import PPO
+
+    torch.set_num_threads(1)  # the training's default (--torch-threads 1)
+    args = PreyArgs()
+    env = make_env(args, seed, None)
+    policy = PPO("MlpPolicy", env, n_steps=args.n_steps, batch_size=args.batch_size,
+                 policy_kwargs={"net_arch": list(args.net_arch)}, seed=seed, device="cpu").policy
+    rng = np.random.default_rng(seed)
+    obs = env.reset()
+    times, ended = [], []
+    for k in range(warmup + steps):
+        if hot:
+            actions = rng.uniform(-1.0, 1.0, (env.num_envs, 2)).astype(np.float32)
+        else:
+            with torch.no_grad():
+                actions, _, _ = policy(torch.as_tensor(obs))
+            actions = np.clip(actions.numpy(), -1.0, 1.0)
+        t0 = time.perf_counter()
+        env.step_async(actions)
+        obs, _, dones, _ = env.step_wait()
+        dt = time.perf_counter() - t0
+        if k >= warmup:
+            times.append(dt * 1e6)
+            ended.append(int(np.count_nonzero(dones)))
+    t, e = np.array(times), np.array(ended)
+    out = {"steps": steps, "num_envs": env.num_envs, "hot": hot, "mean_us": float(t.mean()),
+           "median_us": float(np.median(t)), "ended_per_step": float(e.mean()), "by_ended": {}}
+    for n in range(3):
+        sel = t[e == n] if n < 2 else t[e >= n]
+        if sel.size:
+            out["by_ended"][f"{n}+" if n == 2 else str(n)] = {
+                "steps": int(sel.size), "median_us": float(np.median(sel))}
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--steps", type=int, default=3072, help="timed steps (3072: 196,608 "
+                    "samples of 64 worlds, a default `train prey` run)")
+    ap.add_argument("--warmup", type=int, default=200)
+    ap.add_argument("--hot", action="store_true", help="no policy between steps (warm caches)")
+    ap.add_argument("--smoke", action="store_true", help="a few steps, to check it runs")
+    ap.add_argument("--json", default="", help="also write the figures to this file")
+    args = ap.parse_args()
+    steps, warmup = (20, 5) if args.smoke else (args.steps, args.warmup)
+    out = run(steps, warmup, args.hot)
+    where = "back to back" if args.hot else "after the policy's forward pass"
+    print(f"PreySB3VecEnv ({out['num_envs']} worlds) step_wait, {where}: mean "
+          f"{out['mean_us']:.0f} µs, median {out['median_us']:.0f} µs over {steps} steps, "
+          f"{out['ended_per_step']:.2f} ended worlds a step")
+    for n, row in out["by_ended"].items():
+        print(f"  {n} world(s) ended: {row['steps']} steps, median {row['median_us']:.0f} µs")
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(out, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
