@@ -853,23 +853,14 @@ def unit_disc_rows(a, out):
 
 
 @njit(cache=True)
-def unit_disc_norm_rows(a, out, out_norm):
-    """``unit_disc_rows`` of ``a`` (R, 2) into ``out``, and each result's length into
-    ``out_norm`` (R,) (``geometry.norm``'s formula)."""
-    for r in range(a.shape[0]):
-        x, y = unit_disc(a[r, 0], a[r, 1])
-        out[r, 0], out[r, 1] = x, y
-        out_norm[r] = _norm(x, y)
-
-
-@njit(cache=True)
-def prey_command_rows(heading, length, turn, prey_speed, out_heading, out_speed):
-    """The learned prey's command (B,) from its action's ``length`` (on the unit disc) and
-    direction ``turn`` rad (its own frame): heading ``heading + turn`` rad (kept where the
-    action is ~zero: no direction), speed ``prey_speed · length`` m/s."""
+def prey_command_rows(heading, unit, turn, prey_speed, out_heading, out_speed):
+    """The learned prey's command (B,) from its action ``unit`` (B, 2) on the unit disc and
+    that action's direction ``turn`` rad (its own frame): heading ``heading + turn`` rad (kept
+    where the action is ~zero: no direction), speed ``prey_speed`` × the action's length m/s."""
     for r in range(heading.shape[0]):
-        out_heading[r] = heading[r] + turn[r] if length[r] > 1e-9 else heading[r]
-        out_speed[r] = prey_speed * length[r]
+        length = _norm(unit[r, 0], unit[r, 1])
+        out_heading[r] = heading[r] + turn[r] if length > 1e-9 else heading[r]
+        out_speed[r] = prey_speed * length
 
 
 # -- Python side: arrays in the kernels' layout ---------------------------------------------------

@@ -13,12 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ._guidance_kernels import (
-    obs_controller,
-    prey_command_rows,
-    unit_disc_norm_rows,
-    unit_disc_rows,
-)
+from ._guidance_kernels import obs_controller, prey_command_rows, unit_disc_rows
 from ._prey_kernels import prey_headings
 from .config import HuntingConfig
 from .events import StepEvents, update_formation, update_metrics
@@ -104,15 +99,13 @@ def clip_unit_disc(a: np.ndarray) -> np.ndarray:
 def prey_command(actions: np.ndarray, heading: np.ndarray, prey_speed: float
                  ) -> tuple[np.ndarray, np.ndarray]:
     """(heading rad (B,), speed m/s (B,)) the prey is commanded by ``actions`` (B, 2) in its own
-    frame (scaled onto the unit disc): its direction turns the current ``heading`` (B,) rad
-    (an action of length ≤ 1e-9 keeps it), its length is the fraction of ``prey_speed``. The
-    direction is NumPy's ``arctan2`` (``geometry.angle_of``), whose values the C library's
-    differ from by an ulp: learned prey keep their trajectories bit for bit."""
-    b = heading.shape[0]
-    unit, length = np.empty((b, 2)), np.empty(b)
-    unit_disc_norm_rows(np.ascontiguousarray(actions, dtype=np.float64), unit, length)
-    out_heading, out_speed = np.empty(b), np.empty(b)
-    prey_command_rows(heading, length, angle_of(unit), prey_speed, out_heading, out_speed)
+    frame, scaled onto the unit disc (``clip_unit_disc``): their direction turns the current
+    ``heading`` (B,) rad (an action of length ≤ 1e-9 keeps it), their length is the fraction of
+    ``prey_speed``. The direction is NumPy's ``arctan2`` (``geometry.angle_of``), whose values
+    the C library's differ from by an ulp: learned prey keep their trajectories bit for bit."""
+    unit = clip_unit_disc(actions)
+    out_heading, out_speed = np.empty(heading.shape), np.empty(heading.shape)
+    prey_command_rows(heading, unit, angle_of(unit), prey_speed, out_heading, out_speed)
     return out_heading, out_speed
 
 
