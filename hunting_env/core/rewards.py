@@ -44,14 +44,7 @@ def prey_weights(cfg: HuntingConfig) -> np.ndarray:
 
 def split_terms(terms: np.ndarray, names: tuple[str, ...]) -> dict[str, np.ndarray]:
     """{name: terms[..., k]} views of a (..., len(names)) array of reward terms."""
-    if terms.ndim < 2:  # one row: 0-d views
-        return {name: terms[..., k] for k, name in enumerate(names)}
-    # iterating the term axis first gives the views in C (names: one per term, by contract)
-    axes = _LAST_FIRST.get(terms.ndim) or (terms.ndim - 1, *range(terms.ndim - 1))
-    return dict(zip(names, terms.transpose(axes), strict=False))
-
-
-_LAST_FIRST = {2: (1, 0), 3: (2, 0, 1)}  # split_terms' axis orders of the usual term arrays
+    return {name: terms[..., k] for k, name in enumerate(names)}
 
 
 def reward_sum(terms: np.ndarray) -> np.ndarray:
