@@ -91,12 +91,11 @@ class EpisodeInfo:
         self._plan = tuple((k, kind, k + VALID if k in self.flagged else None)
                            for k, kind in self.kinds.items())  # flat()'s loop, precomputed
         # flat()'s fast path, for a summary shaped like the fresh one (every value a Python
-        # bool, int or float, or a list of them of the fresh length): per summary key, its
-        # entries of the plan (a scalar's one, or a list's in order).
-        plan = iter(self._plan)
-        self._shape = tuple((k, isinstance(v, list), tuple(next(plan) for _ in (
-            v if isinstance(v, list) else (v,)))) for k, v in fresh.items()) \
-            if all(_plain(v) for v in fresh.values()) else ()
+        # bool, int or float, or a list of them of the fresh length): (key, list length or
+        # None for a number) in the fresh summary's order, which is the plan's.
+        self._sizes = tuple((k, len(v) if isinstance(v, list) else None)
+                            for k, v in fresh.items()) \
+            if all(_plain(v) for v in fresh.values()) else None
         self._summary_keys = frozenset(fresh)
         self.initial = self.flat(fresh, length=0)
         """The entries before any episode has ended."""
@@ -111,47 +110,45 @@ class EpisodeInfo:
 
     def flat(self, summary: Mapping[str, Any], length: int) -> dict[str, int | float]:
         """The info entries of an episode of ``length`` steps with metrics ``summary``."""
-        out = self._flat_plain(summary)
-        if out is None:
-            out = self._flat_any(summary)
+        values = self._plain_values(summary)
+        out = self._entries(self._values(summary) if values is None else values)
         out[LENGTH_KEY] = int(length)
         return out
 
-    def _flat_plain(self, summary: Mapping[str, Any]) -> dict[str, int | float] | None:
-        """:meth:`_flat_any`'s entries (the same keys, order and values), read straight from a
-        summary shaped like the fresh one; None for any other (the general rules decide)."""
-        if not self._shape or summary.keys() != self._summary_keys:
+    def _plain_values(self, summary: Mapping[str, Any]) -> list[Any] | None:
+        """The flat metric values in the plan's order, read straight from a summary shaped like
+        the fresh one; None for any other (the general rules, :meth:`_values`, decide)."""
+        if self._sizes is None or summary.keys() != self._summary_keys:
             return None
-        out: dict[str, int | float] = {}
-        for key, is_list, entries in self._shape:
-            value = summary[key]
-            if is_list:
-                if type(value) is not list or len(value) != len(entries):
-                    return None
+        values: list[Any] = []
+        for key, size in self._sizes:
+            v = summary[key]
+            if size is None and type(v) in _PLAIN:
+                values.append(v)
+            elif (size is not None and type(v) is list and len(v) == size
+                  and all(type(x) in _PLAIN for x in v)):
+                values.extend(v)
             else:
-                value = (value,)
-            for v, (k, kind, valid_key) in zip(value, entries, strict=False):  # lengths checked
-                if type(v) not in _PLAIN:
-                    return None
-                v = kind(v)
-                real = math.isfinite(v)
-                out[k] = v if real else NOT_HAPPENED
-                if valid_key is not None:
-                    out[valid_key] = int(real)
-        return out
+                return None
+        return values
 
-    def _flat_any(self, summary: Mapping[str, Any]) -> dict[str, int | float]:
-        """The entries (all but the length) by the module's rules, whatever the summary's
-        values are (nested dicts, tuples, NumPy values …)."""
+    def _values(self, summary: Mapping[str, Any]) -> list[Any]:
+        """The flat metric values in the plan's order by the module's rules, whatever the
+        summary's values are (nested dicts, tuples, NumPy values …)."""
         raw: dict[str, Any] = {}
         for k, v in summary.items():
             _flatten(PREFIX + k, v, raw)
         if raw.keys() != self.kinds.keys():
             raise ValueError(f"Metrics.summary() changed its keys: {sorted(raw)} instead of "
                              f"{sorted(self.kinds)}; infos must keep the same keys")
+        return [raw[k] for k in self.kinds]
+
+    def _entries(self, values: list[Any]) -> dict[str, int | float]:
+        """The info entries (all but the length) of flat metric ``values`` in the plan's order:
+        each of its kind, NOT_HAPPENED with a 0 flag where it is not finite."""
         out: dict[str, int | float] = {}
-        for k, kind, valid_key in self._plan:
-            v = kind(raw[k])
+        for (k, kind, valid_key), v in zip(self._plan, values, strict=True):
+            v = kind(v)
             real = math.isfinite(v)
             # not happened, or non-finite though not flagged: never NaN or inf in infos
             out[k] = v if real else NOT_HAPPENED
@@ -161,11 +158,11 @@ class EpisodeInfo:
 
 
 _PLAIN = (bool, int, float)
-"""The value types :meth:`EpisodeInfo._flat_plain` reads directly (exact types)."""
+"""The value types :meth:`EpisodeInfo._plain_values` reads directly (exact types)."""
 
 
 def _plain(value: Any) -> bool:
-    """A summary value of :meth:`EpisodeInfo._flat_plain`'s shape: a plain number or a list of
+    """A summary value of :meth:`EpisodeInfo._plain_values`' shape: a plain number or a list of
     them."""
     return type(value) in _PLAIN or (type(value) is list
                                      and all(type(v) in _PLAIN for v in value))

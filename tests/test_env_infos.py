@@ -116,24 +116,24 @@ def test_the_fast_flattening_equals_the_general_rules(n_robots: int, n_obstacles
     for _ in range(300):
         summary = {k: [value(x) for x in v] if isinstance(v, list) else value(v)
                    for k, v in fresh.items()}
-        fast = info._flat_plain(summary)
-        general = info._flat_any(summary)
-        assert fast is not None
+        plain = info._plain_values(summary)
+        assert plain is not None
+        fast, general = info._entries(plain), info._entries(info._values(summary))
         assert list(fast) == list(general)
         assert all(type(fast[k]) is type(general[k]) and (fast[k] == general[k])
                    for k in general)
         assert info.flat(summary, 7) == {**general, LENGTH_KEY: 7}
     # not the fresh shape: NumPy values, a tuple, a longer list → the general rules
     odd = {**fresh, "min_separation": np.float64(2.5)}
-    assert info._flat_plain(odd) is None
+    assert info._plain_values(odd) is None
     assert info.flat(odd, 1)["last_episode_min_separation"] == 2.5
-    assert info._flat_plain({**fresh, "time_to_l0": tuple(fresh["time_to_l0"])}) is None
+    assert info._plain_values({**fresh, "time_to_l0": tuple(fresh["time_to_l0"])}) is None
     longer = {**fresh, "time_to_l0": [*fresh["time_to_l0"], 1.0]}
-    assert info._flat_plain(longer) is None
+    assert info._plain_values(longer) is None
     with pytest.raises(ValueError, match="changed its keys"):
         info.flat(longer, 1)
     missing = dict(fresh)
     del missing["captured"]
-    assert info._flat_plain(missing) is None
+    assert info._plain_values(missing) is None
     with pytest.raises(ValueError, match="changed its keys"):
         info.flat(missing, 1)
