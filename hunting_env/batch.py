@@ -24,6 +24,7 @@ from .checks import check_actions, check_kwargs, check_mask, check_seed
 from .core.config import HuntingConfig, make_config
 from .core.observe import obs_size, prey_obs_layout, robot_obs_layout
 from .core.sim import HuntingSim
+from .core.state import rows_index
 from .infos import MODE_EXTERNAL, EpisodeInfo
 from .predictors import PolicyRunner, is_predictor, split_prey
 from .trails import WorldCamera
@@ -328,7 +329,7 @@ class HuntingBatchEnv:
                  in_place: bool = False) -> None:
         """Worlds ``rows`` have just been reset: clear their episode bookkeeping
         (``in_place``: see :meth:`_observe`)."""
-        where = int(rows[0]) if rows.size == 1 else rows  # one world: basic indexing (cheaper)
+        where = rows_index(rows)
         self.robot_return[where] = 0.0
         self.prey_return[where] = 0.0
         self.mode[where] = MODE_EXTERNAL

@@ -22,7 +22,7 @@ from .guidance import guidance_actions
 from .observe import observe_all
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
 from .scenarios import draws_per_reset, initial_state
-from .state import GuidanceMemory, Metrics, WorldState
+from .state import GuidanceMemory, Metrics, WorldState, rows_index
 from .world import StepPaths, step_world_actions
 
 OBS_DTYPE = np.float32
@@ -229,10 +229,8 @@ class HuntingSim:
             self.metrics = Metrics.fresh(idx.size, cfg.n_robots, cfg.n_obstacles_total)
         else:
             assert self.state is not None
-            # One world (the usual partial reset) by its int index: NumPy's basic indexing,
-            # a fraction of a fancy index's cost for each of the ~40 arrays written.
-            one = idx.size == 1
-            where = int(idx[0]) if one else idx
+            where = rows_index(idx)  # one world (the usual case): an int, for ~40 arrays
+            one = isinstance(where, int)
             self.state.put(where, fresh)
             self.memory.clear(where)
             self.metrics.clear(where)

@@ -25,6 +25,13 @@ MODE_LABELS: dict[int, str] = {MODE_EXTERNAL: "external", **dict(enumerate(MODE_
 """Label by mode code (legends, infos' ``MODE_CODES``): the one table of mode codes."""
 
 
+def rows_index(idx: np.ndarray) -> np.ndarray | int:
+    """Distinct world indices ``idx`` as the cheapest index of the same rows: a Python int for
+    one world (NumPy's basic indexing costs a half to a third of a fancy index per array
+    written; ``_Arrays.put`` then takes a one-entry sub-batch), else ``idx`` itself."""
+    return int(idx[0]) if idx.size == 1 else idx
+
+
 class _Arrays:
     """Shared helpers for dataclasses whose fields are arrays with a leading batch axis."""
 
