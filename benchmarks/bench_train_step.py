@@ -3,10 +3,11 @@
 ``hunting-env train prey`` spends its env time in ``PreySB3VecEnv.step_wait`` (64 worlds, the
 paper's controller for the robots), and between two env steps SB3 runs the policy: the env's
 code and data are cold by then, so a step costs more than in a tight loop of steps. This script
-rebuilds that loop — the training's own env (``hunting_env.train.prey.make_env`` on the default
-``PreyArgs``), an SB3 PPO policy of the training's size (``--net-arch 64 64``, one torch
-thread), its forward pass before every step — and times each ``step_wait`` alone, split by how
-many worlds ended in it (an episode's end adds the record, the world's reset and its infos)::
+rebuilds that loop — the training's own env and model (``hunting_env.train.prey.make_env`` and
+``hunting_env.train.models.make_model`` on the default ``PreyArgs``: PPO, ``--net-arch 64 64``,
+one torch thread), the policy's forward pass before every step — and times each ``step_wait``
+alone, split by how many worlds ended in it (an episode's end adds the record, the world's
+reset and its infos)::
 
     python benchmarks/bench_train_step.py --steps 3072 --json benchmarks/results_train_step.json
     python benchmarks/bench_train_step.py --hot     # the same steps back to back, no policy
@@ -21,21 +22,23 @@ from __future__ import annotations
 import argparse
 import json
 import time
+from pathlib import Path
 
 import numpy as np
 
 
 def run(steps: int, warmup: int, hot: bool, seed: int = 0) -> dict:
     """Per-step ``step_wait`` times (µs) of ``steps`` steps after ``warmup`` untimed ones."""
-    import torch
-    from hunting_env.train.prey import PreyArgs, make_env
-    from stable_baselines3 import PPO
+    import dataclasses
 
-    torch.set_num_threads(1)  # the training's default (--torch-threads 1)
-    args = PreyArgs()
+    import torch
+    from hunting_env.train.models import make_model
+    from hunting_env.train.prey import PreyArgs, make_env
+
+    # The training's own env and model (its defaults: PPO, --net-arch 64 64, one torch thread)
+    args = dataclasses.replace(PreyArgs(), seed=seed, tensorboard=False)
     env = make_env(args, seed, None)
-    policy = PPO("MlpPolicy", env, n_steps=args.n_steps, batch_size=args.batch_size,
-                 policy_kwargs={"net_arch": list(args.net_arch)}, seed=seed, device="cpu").policy
+    policy = make_model(args, env, Path(".")).policy  # run_dir: only for TensorBoard (off)
     rng = np.random.default_rng(seed)
     obs = env.reset()
     times, ended = [], []
