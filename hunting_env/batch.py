@@ -204,6 +204,7 @@ class HuntingBatchEnv:
         # and, once needed, each clipped into its bounds ([robot, prey]; None = not yet).
         self._obs_src: BatchObs | None = None
         self._obs_clipped: list[np.ndarray | None] = [None, None]
+        self._part_bounds = (self.bounds.robot, self.bounds.prey)  # in BatchObs' order
         self._camera = WorldCamera(self.cfg, RENDER_SIZE, RENDER_SIZE)
 
     @property
@@ -256,8 +257,7 @@ class HuntingBatchEnv:
         x = self._obs_clipped[part]
         if x is None:
             assert self._obs_src is not None
-            bounds = self.bounds.robot if part == 0 else self.bounds.prey
-            x = self._obs_clipped[part] = bounds.clipped(self._obs_src[part])
+            x = self._obs_clipped[part] = self._part_bounds[part].clipped(self._obs_src[part])
         return x
 
     def _observe(self, rows: np.ndarray | int | None = None, in_place: bool = False) -> None:
@@ -270,7 +270,7 @@ class HuntingBatchEnv:
             # The simulator's new arrays hold the other worlds' observations unchanged: a part
             # not clipped yet will be clipped from them; a clipped one gets the new rows (into
             # fresh arrays unless in_place: a policy was handed the current ones last step).
-            for part, bounds in enumerate((self.bounds.robot, self.bounds.prey)):
+            for part, bounds in enumerate(self._part_bounds):
                 x = self._obs_clipped[part]
                 if x is not None:
                     x = x if in_place else x.copy()
