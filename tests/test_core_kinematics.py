@@ -168,3 +168,46 @@ def test_sinusoid_prey_follows_its_law():
     np.testing.assert_allclose(wrap_angle(heading - law), 0.0, atol=1e-9)
     # Distance covered is exactly vp·t (the arc of each step has the full length).
     np.testing.assert_allclose(sim.metrics.prey_path_length[0], cfg.prey_speed * t[-1])
+
+
+def test_compiled_modulo_and_wrap_are_numpys_bit_for_bit() -> None:
+    """The kernels' ``_mod_two_pi`` (fast paths for x in [−2π, 4π)) is ``np.mod(x, 2π)`` as
+    numba compiles it and as NumPy computes it, bit for bit, and ``_wrap`` is
+    ``geometry.wrap_angle``: at the branch edges, their neighbours, ±0, tiny, huge and
+    non-finite values, and 200,000 random angles."""
+    from numba import njit
+
+    from hunting_env.core._kernels import _mod_two_pi, _wrap
+
+    two_pi = 2 * math.pi
+    edges = np.array([k * two_pi for k in (-3, -2, -1, 0, 1, 2, 3)] + [math.pi, -math.pi])
+    near = np.concatenate([np.nextafter(edges, np.inf), np.nextafter(edges, -np.inf)])
+    special = np.array([0.0, -0.0, 5e-324, -5e-324, 1e-17, -1e-17, 1e300, -1e300, np.inf,
+                        -np.inf, np.nan])
+    rng = np.random.default_rng(0)
+    x = np.concatenate([edges, near, special, rng.uniform(-5 * two_pi, 5 * two_pi, 200_000),
+                        rng.uniform(-1e-9, 1e-9, 1000)])
+
+    @njit
+    def numba_mod(v, out):  # numba's own np.mod, the formula the fast paths replace
+        for i in range(v.size):
+            out[i] = np.mod(v[i], two_pi)
+
+    @njit
+    def ours(v, out_mod, out_wrap):
+        for i in range(v.size):
+            out_mod[i], out_wrap[i] = _mod_two_pi(v[i]), _wrap(v[i])
+
+    ref, got, wrapped = np.empty_like(x), np.empty_like(x), np.empty_like(x)
+    numba_mod(x, ref)
+    ours(x, got, wrapped)
+    with np.errstate(invalid="ignore"):
+        np.testing.assert_array_equal(got.view(np.int64)[~np.isnan(ref)],
+                                      ref.view(np.int64)[~np.isnan(ref)])
+        np.testing.assert_array_equal(got.view(np.int64)[~np.isnan(ref)],
+                                      np.mod(x, two_pi).view(np.int64)[~np.isnan(ref)])
+        assert np.array_equal(np.isnan(got), np.isnan(ref))
+        expect = wrap_angle(x)
+    np.testing.assert_array_equal(wrapped.view(np.int64)[~np.isnan(expect)],
+                                  expect.view(np.int64)[~np.isnan(expect)])
+    assert np.array_equal(np.isnan(wrapped), np.isnan(expect))

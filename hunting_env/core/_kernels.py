@@ -45,13 +45,29 @@ def borrowed(typingctx, arr):
 
 
 @njit(cache=True, inline="always")
+def _mod_two_pi(x: float) -> float:
+    """``np.mod(x, 2π)``, bit for bit, without the C library's ``fmod`` call for x in
+    [−2π, 4π) (the common case: a sum or difference of two wrapped angles). There the remainder
+    is x + 2π (x < 0) or x − 2π (x ≥ 2π), and the subtraction is exact (Sterbenz: 2π ≤ x < 4π),
+    as ``fmod`` is; x + 2π is the same rounded sum ``np.mod`` takes (fmod(x, 2π) = x, then + 2π;
+    at x = −2π both give +0)."""
+    if 0.0 <= x < TWO_PI:
+        return x + 0.0  # np.mod adds 0.0 too: −0 → +0
+    if -TWO_PI <= x < 0.0:
+        return x + TWO_PI
+    if TWO_PI <= x < 2.0 * TWO_PI:
+        return x - TWO_PI
+    return np.mod(x, TWO_PI)
+
+
+@njit(cache=True, inline="always")
 def _wrap(a: float) -> float:
     """Wrap to (−π, π] (the same formula as geometry.wrap_angle). An angle already in range
     skips the floating-point modulo (the common case; the modulo would return π − a exactly)."""
     x = PI - a
     if 0.0 <= x < TWO_PI:
         return PI - x
-    return PI - np.mod(x, TWO_PI)
+    return PI - _mod_two_pi(x)
 
 
 @njit(cache=True, inline="always")
@@ -399,7 +415,7 @@ def _gap_pair(bearing, member, i):
     for j in range(bearing.shape[0]):
         if j == i or not member[j]:
             continue
-        diff = np.mod(bearing[j] - bearing[i], TWO_PI)
+        diff = _mod_two_pi(bearing[j] - bearing[i])
         if diff > 0.0:
             if diff < gp:
                 gp = diff
@@ -538,13 +554,24 @@ def _add_roots(a, b, c, out, cnt):
     return cnt
 
 
+@njit(cache=True, inline="always")
+def _angles_table(angles):
+    """(P, 3) rows (φ, cos φ, sin φ) of the angles ``angles`` (rad): ``_switch_roots``' thresholds,
+    their cosines and sines taken once per call, not once per world."""
+    out = np.empty((len(angles), 3))
+    for p, phi in enumerate(angles):
+        out[p, 0], out[p, 1], out[p, 2] = phi, math.cos(phi), math.sin(phi)
+    return out
+
+
 @njit(cache=True)
 def _switch_roots(ax, ay, dx, dy, n, radii, phis, beta0, dbeta, out):
     """All s in (0, 1) where some |a_i(s)| equals one of ``radii`` or the directed angle from
-    some a_i to some a_j equals one of ``phis`` (rad, in (0, 2π)); returns the count written
-    to ``out``. A straight segment that misses the origin sweeps its bearing monotonically, by
-    ``dbeta[i]`` (< π in magnitude), so a directed angle moves by at most |Δβ_i| + |Δβ_j|: pairs
-    that cannot reach φ are skipped without solving."""
+    some a_i to some a_j equals one of the angles of ``phis`` (rows (φ, cos φ, sin φ), φ rad in
+    (0, 2π): ``_angles_table``); returns the count written to ``out``. A straight segment that
+    misses the origin sweeps its bearing monotonically, by ``dbeta[i]`` (< π in magnitude), so
+    a directed angle moves by at most |Δβ_i| + |Δβ_j|: pairs that cannot reach φ are skipped
+    without solving."""
     cnt = 0
     for i in range(n):
         a2 = ax[i] * ax[i] + ay[i] * ay[i]
@@ -552,15 +579,15 @@ def _switch_roots(ax, ay, dx, dy, n, radii, phis, beta0, dbeta, out):
         bq = ax[i] * dx[i] + ay[i] * dy[i]
         for rad in radii:
             cnt = _add_roots(dd, 2.0 * bq, a2 - rad * rad, out, cnt)
-    for phi in phis:
-        cp, sp = math.cos(phi), math.sin(phi)
+    for p in range(phis.shape[0]):
+        phi, cp, sp = phis[p, 0], phis[p, 1], phis[p, 2]
         for i in range(n):
             ux, uy = cp * ax[i] - sp * ay[i], sp * ax[i] + cp * ay[i]  # R(φ) A_i
             wx, wy = cp * dx[i] - sp * dy[i], sp * dx[i] + cp * dy[i]  # R(φ) D_i
             for j in range(n):
                 if j == i:
                     continue
-                delta = np.mod(beta0[j] - beta0[i], TWO_PI)
+                delta = _mod_two_pi(beta0[j] - beta0[i])
                 if abs(_wrap(delta - phi)) > abs(dbeta[i]) + abs(dbeta[j]) + 1e-9:
                     continue
                 c0 = ux * ay[j] - uy * ax[j]
@@ -604,20 +631,20 @@ def _fold(st, w, v, ta, tb, hold):
 @njit(cache=True)
 def _ring_step(b, rpath, ppath, rp, pp, t0, t1, h, l0, band_r, gap_lim, eps_r, eps_g, hold,
                st, form_radius_err, form_gap_err, ax, ay, dx, dy, beta0, dbeta, bear, low,
-               roots):
+               roots, radii_c, phis_c, radii_f, phis_f):
     """The containment (``st[0]``) and formation (``st[1]``) streaks of world b through one step
     whose robots all come within the ring's reach: exact switching times on each segment (see
     ``_switch_roots``), then the resolved end, where the formation errors are taken while the
-    prey is contained. ``ax`` … ``roots`` are scratch arrays."""
+    prey is contained. ``ax`` … ``roots`` are scratch arrays; ``radii_c``, ``phis_c`` (the
+    containment test's [band_r], [gap_lim]) and ``radii_f``, ``phis_f`` (the formation test's
+    [l0 ∓ eps_r], [2π/N ∓ eps_g]) its thresholds, the angles as ``_angles_table`` rows (made
+    once per call by ``_events_loop``)."""
     s_n, n = rpath.shape[1] - 1, rpath.shape[2]
     band2, form_lo2, form_hi2 = band_r * band_r, max(l0 - eps_r, 0.0) ** 2, (l0 + eps_r) ** 2
-    radii_c, phis_c = np.array([band_r]), np.array([gap_lim])
-    radii_f = np.array([l0 - eps_r, l0 + eps_r])
-    phis_f = np.array([TWO_PI / n - eps_g, TWO_PI / n + eps_g])
     for k in range(s_n):
         ta = t0 + k * h
         tb = t1 if k == s_n - 1 else t0 + (k + 1) * h
-        can = np.array([n >= 3, n >= 3])  # (containment, formation) can hold on the segment
+        can_c = can_f = n >= 3  # containment, formation can hold on the segment
         for i in range(n):
             ax[i] = rpath[b, k, i, 0] - ppath[b, k, 0]
             ay[i] = rpath[b, k, i, 1] - ppath[b, k, 1]
@@ -630,9 +657,9 @@ def _ring_step(b, rpath, ppath, rp, pp, t0, t1, h, l0, band_r, gap_lim, eps_r, e
             lo2 = (ax[i] + s_min * dx[i]) ** 2 + (ay[i] + s_min * dy[i]) ** 2
             hi2 = max(ax[i] ** 2 + ay[i] ** 2, (ax[i] + dx[i]) ** 2 + (ay[i] + dy[i]) ** 2)
             low[i] = lo2
-            can[0] = can[0] and lo2 <= band2
-            can[1] = can[1] and lo2 <= form_hi2 and hi2 >= form_lo2
-        if can[0] or can[1]:
+            can_c = can_c and lo2 <= band2
+            can_f = can_f and lo2 <= form_hi2 and hi2 >= form_lo2
+        if can_c or can_f:
             for i in range(n):
                 if low[i] > 1e-24:
                     beta0[i] = math.atan2(ay[i], ax[i])
@@ -641,10 +668,10 @@ def _ring_step(b, rpath, ppath, rp, pp, t0, t1, h, l0, band_r, gap_lim, eps_r, e
                     beta0[i], dbeta[i] = 0.0, 4.0 * PI
         if k == 0:  # the step's start (equal to the last step's end)
             vals = _tests_at(ax, ay, dx, dy, 0.0, n, l0, bear, band_r, gap_lim, eps_r, eps_g)
-            for w in range(2):
-                _fold(st, w, can[w] and vals[w], t0, t0, hold)
+            _fold(st, 0, can_c and vals[0], t0, t0, hold)
+            _fold(st, 1, can_f and vals[1], t0, t0, hold)
         for w in range(2):
-            if not can[w]:
+            if not (can_c if w == 0 else can_f):
                 cnt = -1
             elif w == 0:
                 cnt = _switch_roots(ax, ay, dx, dy, n, radii_c, phis_c, beta0, dbeta, roots)
@@ -816,6 +843,10 @@ def _events_loop(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt, 
     reach2 = reach * reach
     l0_2, rc2, two_d2 = l0 * l0, rc * rc, two_d * two_d
     two_d_in2, two_d_out2 = (two_d - RESOLVE_TOL) ** 2, (two_d + RESOLVE_TOL) ** 2
+    # The tests' thresholds, once per call (``_ring_step`` runs for every world near the ring)
+    radii_c, radii_f = np.array([band_r]), np.array([l0 - eps_r, l0 + eps_r])
+    phis_c, phis_f = _angles_table((gap_lim,)), _angles_table((TWO_PI / n - eps_g,
+                                                                TWO_PI / n + eps_g))
     for b in range(nb):
         t1 = time[b]
         t0 = t1 - dt
@@ -910,7 +941,7 @@ def _events_loop(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, plen, dt, 
         else:
             _ring_step(b, rpath, ppath, rp, pp, t0, t1, h, l0, band_r, gap_lim, eps_r, eps_g,
                        hold, st, form_radius_err, form_gap_err, ax, ay, dx, dy, beta0, dbeta,
-                       bear, low, roots)
+                       bear, low, roots, radii_c, phis_c, radii_f, phis_f)
         held = math.isnan(t_enclose[b]) and not math.isnan(st[0, 3])
         contained_now[b], contained_since[b] = st[0, 0] != 0.0, st[0, 1]
         longest_contained[b], t_enclose[b] = st[0, 2], st[0, 3]
