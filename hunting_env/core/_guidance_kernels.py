@@ -31,6 +31,7 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
+from . import _kernel_cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
 from ._kernels import _wrap, borrowed
 
 PI = math.pi

@@ -18,6 +18,8 @@ from numba import njit, types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from . import _kernel_cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
+
 PI = math.pi
 TWO_PI = 2.0 * math.pi
 

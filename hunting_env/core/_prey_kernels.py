@@ -14,6 +14,7 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
+from . import _kernel_cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
 from ._guidance_kernels import _norm, borrowed, obstacle_deflection_row
 from ._kernels import _gap_pair, _wrap
 

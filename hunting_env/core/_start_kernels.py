@@ -32,6 +32,8 @@ import math
 
 from numba import njit
 
+from . import _kernel_cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
+
 PI = math.pi
 TWO_PI = 2.0 * math.pi
 HALF_PI = math.pi / 2

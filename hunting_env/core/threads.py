@@ -40,6 +40,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from . import _kernel_cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
 from ._guidance_kernels import guidance_obs_rows
 from ._kernels import observe, step_physics, update_events
 from ._prey_kernels import prey_heading_batch

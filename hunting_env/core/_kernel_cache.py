@@ -1,0 +1,117 @@
+"""numba's on-disk cache of the kernels, invalidated when any source a kernel compiles in changes.
+
+numba (``cache=True``) keys a cached function on its own file's modification time and size
+only. A kernel that calls a function of another file (``_guidance_kernels`` inlines
+``_kernels._wrap``; ``threads`` compiles every serial kernel into its wrappers) keeps the old
+machine code when only that other file changes — e.g. after a ``git pull`` into an editable
+install (the README's ``pip install -e``), which rewrites only the files that changed. Its
+results would then silently differ from the sources' (numba's own attempts to track such
+dependencies, numba/numba#8396 and #9563, were not merged).
+
+So each kernel file here gets, instead of numba's stamp, the SHA-256 of its own content and of
+every kernel file it compiles in (``DEPENDS``, checked against the imports by a test): changing
+one of them recompiles exactly the kernels that include it. The locator numba would pick
+(in-tree ``__pycache__``, ``NUMBA_CACHE_DIR``, the user-wide cache…) still decides where the
+cache lives; only the stamp differs. ``NUMBA_CACHE_LOCATOR_CLASSES``, if set, replaces the
+locators, this one included (numba's own rule).
+
+Each kernel module imports this one before its first ``@njit(cache=True)``: numba picks a
+function's locator when it is decorated.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import warnings
+from functools import cache
+
+from numba.core import caching
+
+_HERE = os.path.dirname(os.path.abspath(__file__))
+
+DEPENDS: dict[str, tuple[str, ...]] = {
+    "_kernels.py": (),
+    "_start_kernels.py": (),
+    "_guidance_kernels.py": ("_kernels.py",),
+    "_prey_kernels.py": ("_kernels.py", "_guidance_kernels.py"),
+    "threads.py": ("_kernels.py", "_guidance_kernels.py", "_prey_kernels.py"),
+}
+"""Kernel file → the other files of this folder whose numba functions it compiles in (directly
+or through them)."""
+
+
+@cache
+def sources_stamp(paths: tuple[str, ...]) -> tuple[str, str]:
+    """A picklable stamp of the files ``paths``: their SHA-256, in the given order."""
+    digest = hashlib.sha256()
+    for path in paths:
+        with open(path, "rb") as f:
+            data = f.read()
+        digest.update(f"{os.path.basename(path)}\0{len(data)}\0".encode())
+        digest.update(data)
+    return ("hunting_env kernel sources, sha256", digest.hexdigest())
+
+
+class SourcesLocator:
+    """The locator numba would use for a file of ``folder`` listed in ``depends`` (``inner``),
+    with ``sources_stamp`` of the file and of its dependencies as the source stamp. Subclass it
+    with those two set (``for_folder``); files elsewhere are left to numba's other locators."""
+
+    folder: str = ""
+    depends: dict[str, tuple[str, ...]] = {}
+    _standard: tuple[type, ...] = ()  # numba's locators, in numba's order (set by ``install``)
+
+    def __init__(self, inner, paths: tuple[str, ...]) -> None:
+        self._inner, self._paths = inner, paths
+
+    def __getattr__(self, name: str):  # everything but the stamp: numba's own locator
+        return getattr(self._inner, name)
+
+    def get_source_stamp(self):
+        try:
+            return sources_stamp(self._paths)
+        except OSError:  # sources not readable as files (a zip, a frozen app): numba's stamp
+            return self._inner.get_source_stamp()
+
+    @classmethod
+    def from_function(cls, py_func, py_file: str):
+        path = os.path.abspath(py_file)
+        name = os.path.basename(path)
+        if os.path.dirname(path) != cls.folder or name not in cls.depends:
+            return None  # not one of these files: numba's next locator decides
+        for standard in cls._standard:
+            inner = standard.from_function(py_func, py_file)
+            if inner is not None:
+                paths = (path, *(os.path.join(cls.folder, dep) for dep in cls.depends[name]))
+                return cls(inner, paths)
+        return None
+
+    @classmethod
+    def for_folder(cls, folder: str, depends: dict[str, tuple[str, ...]]) -> type:
+        """A locator class for the files ``depends`` (name → the names of the files of the same
+        folder it compiles in) of ``folder``."""
+        return type(cls.__name__, (cls,), {"folder": os.path.abspath(folder),
+                                           "depends": dict(depends)})
+
+
+def install(locator: type) -> None:
+    """Put ``locator`` (a ``SourcesLocator`` class) first in numba's cache locators (once).
+    numba keeps them on ``CacheImpl`` (``_CacheImpl`` in older releases); a numba with neither
+    gets a warning and its own stamps."""
+    impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl", None)
+    classes = getattr(impl, "_locator_classes", None)
+    if not isinstance(classes, list):
+        warnings.warn("this numba version keeps its cache locators elsewhere: a kernel's disk "
+                      "cache is renewed only when its own file changes (after editing a kernel "
+                      "file, delete hunting_env/core/__pycache__/*.nbi)", RuntimeWarning,
+                      stacklevel=2)
+        return
+    if locator not in classes:
+        locator._standard = tuple(c for c in classes if not issubclass(c, SourcesLocator))
+        classes.insert(0, locator)
+
+
+KernelSourcesLocator = SourcesLocator.for_folder(_HERE, DEPENDS)
+"""The locator of this folder's kernel files."""
+install(KernelSourcesLocator)

@@ -1,0 +1,134 @@
+"""The kernels' disk cache is renewed when any source they compile in changes
+(``hunting_env.core._kernel_cache``), not only when their own file does (numba's rule)."""
+
+from __future__ import annotations
+
+import ast
+import os
+import re
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
+
+import pytest
+from numba.core.registry import CPUDispatcher
+
+from hunting_env.core import (
+    _guidance_kernels,
+    _kernel_cache,
+    _kernels,
+    _prey_kernels,
+    _start_kernels,
+    threads,
+)
+
+MODULES = (_kernels, _start_kernels, _guidance_kernels, _prey_kernels, threads)
+CORE = Path(_kernel_cache.__file__).parent
+
+
+def _kernel_imports(name: str) -> set[str]:
+    """The kernel files whose names ``name`` imports (``from ._x import f``: what its compiled
+    functions can call; a whole-module ``from . import threads`` is for Python code)."""
+    tree = ast.parse((CORE / name).read_text())
+    found = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module:
+            file = node.module + ".py"
+            if file in _kernel_cache.DEPENDS:
+                found.add(file)
+    return found
+
+
+def test_depends_lists_every_kernel_file_a_kernel_file_compiles_in() -> None:
+    """DEPENDS is each kernel file's imports of other kernel files, closed transitively, and
+    every file of this folder that defines a cached numba function is a kernel file."""
+    for name, deps in _kernel_cache.DEPENDS.items():
+        closure, todo = set(), list(_kernel_imports(name))
+        while todo:
+            dep = todo.pop()
+            if dep not in closure:
+                closure.add(dep)
+                todo.extend(_kernel_imports(dep))
+        closure.discard(name)
+        assert set(deps) == closure, f"DEPENDS[{name!r}] = {deps}, its imports need {closure}"
+    cached = {p.name for p in CORE.glob("*.py")
+              if re.search(r"^@njit\(.*cache=True", p.read_text(), re.MULTILINE)}
+    assert cached == set(_kernel_cache.DEPENDS)
+
+
+def test_every_cached_kernel_is_stamped_with_its_sources() -> None:
+    """Every cached dispatcher of the kernel modules uses the kernels' locator, stamped with its
+    own file and its DEPENDS, and caches where numba's own locator would."""
+    seen = 0
+    for module in MODULES:
+        name = Path(module.__file__).name
+        for obj in vars(module).values():
+            if not (isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == module.__name__
+                    and obj._cache.__class__.__name__ == "FunctionCache"):
+                continue
+            locator = obj._cache._impl.locator
+            assert isinstance(locator, _kernel_cache.KernelSourcesLocator), obj
+            expected = (str(CORE / name), *(str(CORE / d) for d in _kernel_cache.DEPENDS[name]))
+            assert locator.get_source_stamp() == _kernel_cache.sources_stamp(expected)
+            inner = locator._inner
+            assert type(inner) in _kernel_cache.KernelSourcesLocator._standard
+            assert locator.get_cache_path() == inner.get_cache_path()
+            seen += 1
+    assert seen > 50  # the kernels themselves, not only a few helpers
+
+
+def test_the_stamp_changes_with_any_of_its_files(tmp_path: Path) -> None:
+    a, b = tmp_path / "a.py", tmp_path / "b.py"
+    a.write_text("x = 1\n")
+    b.write_text("y = 2\n")
+    stamp = _kernel_cache.sources_stamp.__wrapped__
+    before = stamp((str(b), str(a)))
+    a.write_text("x = 3\n")  # same size, same second
+    assert stamp((str(b), str(a))) != before
+    assert stamp((str(b),)) == stamp((str(b),))
+
+
+@pytest.mark.parametrize("renew", [True, False])
+def test_a_cached_caller_picks_up_its_callees_change(tmp_path: Path, renew: bool) -> None:
+    """End to end, in fresh interpreters: ``b.f`` (cached) inlines ``a.g`` from another file;
+    after ``a.py`` changes, ``f`` returns the new value with the kernels' locator installed for
+    the folder. Without it (``renew=False``) numba serves the old machine code — the stale
+    result the locator exists for (checked here so that this test would notice if the setup
+    stopped showing it)."""
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "b.py").write_text(textwrap.dedent("""
+        from numba import njit
+        from .a import g
+
+        @njit(cache=True)
+        def f():
+            return g()
+    """))
+    run = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(tmp_path)!r})
+        if {renew!r}:
+            from hunting_env.core import _kernel_cache as kc
+            kc.install(kc.SourcesLocator.for_folder({str(pkg)!r},
+                                                     {{"a.py": (), "b.py": ("a.py",)}}))
+        from pkg.b import f
+        print(f())
+    """)
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    env.pop("NUMBA_CACHE_LOCATOR_CLASSES", None)
+    results = []
+    for value in (1, 2):
+        (pkg / "a.py").write_text(textwrap.dedent(f"""
+            from numba import njit
+
+            @njit(cache=True, inline="always")
+            def g():
+                return {value}
+        """))
+        out = subprocess.run([sys.executable, "-c", run], env=env, capture_output=True,
+                             text=True, timeout=120, check=True)
+        results.append(out.stdout.strip())
+    assert results == (["1", "2"] if renew else ["1", "1"])
