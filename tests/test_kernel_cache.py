@@ -55,6 +55,12 @@ def test_depends_lists_every_kernel_file_a_kernel_file_compiles_in() -> None:
     cached = {p.name for p in CORE.glob("*.py")
               if re.search(r"^@njit\(.*cache=True", p.read_text(), re.MULTILINE)}
     assert cached == set(_kernel_cache.DEPENDS)
+    # Elsewhere in the package a cached kernel must stand alone (numba's own stamp suffices).
+    for path in CORE.parent.rglob("*.py"):
+        text = path.read_text()
+        if path.parent != CORE and re.search(r"^@njit\(.*cache=True", text, re.MULTILINE):
+            assert not re.search(r"^from \S*(_kernels|_guidance_kernels|_prey_kernels|"
+                                 r"_start_kernels|threads) import", text, re.MULTILINE), path
 
 
 def test_every_cached_kernel_is_stamped_with_its_sources() -> None:

@@ -49,10 +49,12 @@ def borrowed(typingctx, arr):
 @njit(cache=True, inline="always")
 def _mod_two_pi(x: float) -> float:
     """``np.mod(x, 2π)``, bit for bit, without the C library's ``fmod`` call for x in
-    [−2π, 4π) (the common case: a sum or difference of two wrapped angles). There the remainder
-    is x + 2π (x < 0) or x − 2π (x ≥ 2π), and the subtraction is exact (Sterbenz: 2π ≤ x < 4π),
-    as ``fmod`` is; x + 2π is the same rounded sum ``np.mod`` takes (fmod(x, 2π) = x, then + 2π;
-    at x = −2π both give +0)."""
+    [−2π, 4π) (the common case: a difference of two bearings, as in the formation gaps). There
+    the remainder is x + 2π (x < 0) or x − 2π (x ≥ 2π), and the subtraction is exact (Sterbenz:
+    2π ≤ x < 4π), as ``fmod`` is; x + 2π is the same rounded sum ``np.mod`` takes (fmod(x, 2π)
+    = x, then + 2π; at x = −2π both give +0). ``_wrap`` keeps ``np.mod``: its angles are nearly
+    always in range already, and this function inlined at its dozens of sites made the first
+    compilation ≈ 6 s longer."""
     if 0.0 <= x < TWO_PI:
         return x + 0.0  # np.mod adds 0.0 too: −0 → +0
     if -TWO_PI <= x < 0.0:
@@ -69,7 +71,7 @@ def _wrap(a: float) -> float:
     x = PI - a
     if 0.0 <= x < TWO_PI:
         return PI - x
-    return PI - _mod_two_pi(x)
+    return PI - np.mod(x, TWO_PI)
 
 
 @njit(cache=True, inline="always")
