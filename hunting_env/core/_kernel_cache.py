@@ -5,8 +5,8 @@ only. A kernel that calls a function of another file (``_guidance_kernels`` inli
 ``_kernels._wrap``; ``threads`` compiles every serial kernel into its wrappers) keeps the old
 machine code when only that other file changes — e.g. after a ``git pull`` into an editable
 install (the README's ``pip install -e``), which rewrites only the files that changed. Its
-results would then silently differ from the sources' (numba's own attempts to track such
-dependencies, numba/numba#8396 and #9563, were not merged).
+results would then silently differ from the sources' (numba 0.68 still does not track such
+dependencies; numba/numba#8396 and #9563 tried; ``tests/test_kernel_cache.py`` shows it).
 
 So each kernel file here gets, instead of numba's stamp, the SHA-256 of its own content and of
 every kernel file it compiles in (``DEPENDS``, checked against the imports by a test): changing
