@@ -20,6 +20,9 @@ measured): only its episode ends, modes and capture times are compared.
 from __future__ import annotations
 
 import importlib.util
+import os
+import subprocess
+import sys
 from dataclasses import fields
 from pathlib import Path
 
@@ -183,3 +186,41 @@ def test_trajectories_equal_the_numpy_laws(key):
             np.testing.assert_array_equal(g, r, err_msg=name)
         else:
             np.testing.assert_allclose(g, r, rtol=0, atol=1e-9, err_msg=name)
+
+
+_PURE = """
+import sys, numpy as np
+from hunting_env.core.config import make_config
+from hunting_env.core.sim import HuntingSim
+cfg = make_config(**eval(sys.argv[1]))
+sim = HuntingSim(cfg, 3)
+sim.reset(seed=0)
+rows = []
+for _ in range(25):
+    out = sim.step()
+    rows.append(np.concatenate([sim.robot_obs.ravel(), sim.prey_obs.ravel(),
+                                sim.state.robot_pos.ravel(), out.robot_reward.ravel(),
+                                out.prey_reward.ravel()]).astype(np.float64))
+np.save(sys.argv[2], np.array(rows))
+"""
+
+
+@pytest.mark.parametrize("config", [
+    {"scenario": "random", "prey": "apollonius"},
+    {"scenario": "chase", "prey": "jink", "avoidance": "paper"},
+    {"scenario": "paper", "prey": "sinusoid", "tracking": "pure", "capture": "contact"},
+])
+def test_the_kernels_run_as_python_with_the_jit_disabled_bit_for_bit(tmp_path: Path,
+                                                                      config: dict) -> None:
+    """``NUMBA_DISABLE_JIT=1`` (numba's way to debug kernels as Python) runs the simulator, and
+    its results are the compiled kernels' bit for bit (both call the same libm; no fast-math):
+    25 steps of 3 worlds, the paper's controller and a scripted prey."""
+    results = {}
+    for jit in ("0", "1"):
+        env = {**os.environ, "NUMBA_DISABLE_JIT": jit}
+        out = tmp_path / f"jit{jit}.npy"
+        subprocess.run([sys.executable, "-c", _PURE, repr(config), str(out)], env=env,
+                       capture_output=True, text=True, timeout=300, check=True)
+        results[jit] = np.load(out)
+    assert results["0"].shape == results["1"].shape and results["0"].size > 1000
+    np.testing.assert_array_equal(results["1"], results["0"])

@@ -138,3 +138,4 @@ def test_a_cached_caller_picks_up_its_callees_change(tmp_path: Path, renew: bool
                              text=True, timeout=120, check=True)
         results.append(out.stdout.strip())
     assert results == (["1", "2"] if renew else ["1", "1"])
+

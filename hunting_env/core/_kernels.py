@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 from numba import njit, types
 from numba.core import cgutils
@@ -44,6 +45,12 @@ def borrowed(typingctx, arr):
         return dst._getvalue()
 
     return arr(arr), codegen
+
+
+if numba.config.DISABLE_JIT:  # NUMBA_DISABLE_JIT=1 (debugging the kernels as Python)
+    def borrowed(arr):  # noqa: F811  (no reference counts to skip in Python)
+        """``arr`` itself: with the JIT disabled the kernels run as Python."""
+        return arr
 
 
 @njit(cache=True, inline="always")
