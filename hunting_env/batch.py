@@ -243,7 +243,7 @@ class HuntingBatchEnv:
         """The current observations, clipped into their bounds (copies)."""
         if self._obs_src is None:
             raise RuntimeError("no observations before reset(); call reset() first")
-        return BatchObs(self._current(0).copy(), self._current(1).copy())
+        return self._obs_parts(("robot", "prey"))
 
     def _obs_parts(self, parts: tuple[str, ...]) -> BatchObs:
         """:attr:`obs` with only ``parts`` ('robot', 'prey') made (copies); None for the others

@@ -59,8 +59,8 @@ def test_depends_lists_every_kernel_file_a_kernel_file_compiles_in() -> None:
     for path in CORE.parent.rglob("*.py"):
         text = path.read_text()
         if path.parent != CORE and re.search(r"^@njit\(.*cache=True", text, re.MULTILINE):
-            assert not re.search(r"^from \S*(_kernels|_guidance_kernels|_prey_kernels|"
-                                 r"_start_kernels|threads) import", text, re.MULTILINE), path
+            modules = "|".join(name.removesuffix(".py") for name in _kernel_cache.DEPENDS)
+            assert not re.search(rf"^from \S*\b({modules}) import", text, re.MULTILINE), path
 
 
 def test_every_cached_kernel_is_stamped_with_its_sources() -> None:

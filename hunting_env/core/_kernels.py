@@ -670,6 +670,7 @@ def _ring_step(b, rpath, ppath, rp, pp, t0, t1, h, l0, band_r, gap_lim, eps_r, e
             low[i] = lo2
             can_c = can_c and lo2 <= band2
             can_f = can_f and lo2 <= form_hi2 and hi2 >= form_lo2
+        can = (can_c, can_f)
         if can_c or can_f:
             for i in range(n):
                 if low[i] > 1e-24:
@@ -679,10 +680,10 @@ def _ring_step(b, rpath, ppath, rp, pp, t0, t1, h, l0, band_r, gap_lim, eps_r, e
                     beta0[i], dbeta[i] = 0.0, 4.0 * PI
         if k == 0:  # the step's start (equal to the last step's end)
             vals = _tests_at(ax, ay, dx, dy, 0.0, n, l0, bear, band_r, gap_lim, eps_r, eps_g)
-            _fold(st, 0, can_c and vals[0], t0, t0, hold)
-            _fold(st, 1, can_f and vals[1], t0, t0, hold)
+            for w in range(2):
+                _fold(st, w, can[w] and vals[w], t0, t0, hold)
         for w in range(2):
-            if not (can_c if w == 0 else can_f):
+            if not can[w]:
                 cnt = -1
             elif w == 0:
                 cnt = _switch_roots(ax, ay, dx, dy, n, radii_c, phis_c, beta0, dbeta, roots)

@@ -230,13 +230,11 @@ class HuntingSim:
         else:
             assert self.state is not None
             where = rows_index(idx)  # one world (the usual case): an int, for ~40 arrays
-            one = isinstance(where, int)
             self.state.put(where, fresh)
             self.memory.clear(where)
             self.metrics.clear(where)
             robot, prey = observe_all(fresh, cfg, OBS_DTYPE)  # each world is observed alone
-            if one:
-                ranges, robot, prey = ranges[0], robot[0], prey[0]
+            # (a one-world sub-batch fits an int's row too: NumPy drops its leading axis)
             self._range[where] = ranges
             self.done[where] = False
             # New arrays, not writes into the old ones: a caller may hold the last step's.
