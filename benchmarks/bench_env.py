@@ -25,6 +25,13 @@ Needs the anchors (``pip install torch==2.13.0 && pip install -e ".[bench]"``)::
     python benchmarks/bench_env.py --threads 2 --only batch_actions predators_vec prey_escape_vec \
         --json benchmarks/results_env_threads2.json   # ours on 2 threads (set_num_threads)
 
+``--kernels`` also times the compiled kernels inside our batched rows' steps (physics, events,
+observations, the controller, the scripted prey: ``hunting_env.core.threads.run_*``) and prints
+the rate those kernels alone would allow — the ceiling of a row with no Python around its
+kernels::
+
+    python benchmarks/bench_env.py --kernels --only batch_actions predators_vec prey_escape_vec
+
 Without the anchors installed, our side still runs and the anchor side is skipped with a
 message. ``--one NAME`` runs one measurement in this process and prints its rate as JSON.
 """
@@ -61,16 +68,51 @@ PAIRS = (
 ANCHORS = ("mpe2", "mpe2_render", "vmas")
 
 
+class KernelClock:
+    """Adds up the wall time spent in the compiled kernels of a step — physics, events,
+    observations, the paper's controller, the scripted prey: every dispatcher the simulator
+    calls them through (``hunting_env.core.threads.run_*``, looked up at each call; installed
+    after ``set_num_threads``, which rebinds them)."""
+
+    def __init__(self) -> None:
+        from hunting_env.core import threads
+
+        self.seconds = 0.0
+        for name in threads._RUNNERS:  # every run_* the simulator calls
+            setattr(threads, name, self._timed(getattr(threads, name)))
+
+    def _timed(self, kernel: Callable) -> Callable:
+        def run(*args: object) -> None:
+            t0 = time.perf_counter()
+            kernel(*args)
+            self.seconds += time.perf_counter() - t0
+
+        return run
+
+
+_CLOCK: KernelClock | None = None  # --kernels: installed by the measurement's process
+
+
+def _install_clock() -> None:
+    global _CLOCK
+    _CLOCK = KernelClock()
+
+_KERNEL_SECONDS: list[float] = []  # the last _timed's kernel seconds per iteration (--kernels)
+
+
 def _timed(step: Callable[[int], object], seconds: float, check_every: int = 64) -> float:
     """Iterations/s of ``step(k)`` over at least ``seconds`` of wall time (after a warm-up)."""
     for k in range(20):
         step(k)
     n, t0 = 0, time.perf_counter()
+    k0 = _CLOCK.seconds if _CLOCK else 0.0
     while True:
         for _ in range(check_every):
             step(n)
             n += 1
         if time.perf_counter() - t0 >= seconds:
+            if _CLOCK:
+                _KERNEL_SECONDS[:] = [(_CLOCK.seconds - k0) / n]
             return n / (time.perf_counter() - t0)
 
 
@@ -185,13 +227,22 @@ def anchors_missing() -> str | None:
     return None
 
 
-def run_one(name: str, seconds: float, num_envs: int, threads: int = 1) -> dict[str, float]:
-    """One measurement in a fresh process: {rate, load (1-min average at its start)}."""
+def run_one(name: str, seconds: float, num_envs: int, threads: int = 1,
+            kernels: bool = False) -> dict[str, float]:
+    """One measurement in a fresh process: {rate, load (1-min average at its start)}, and with
+    ``kernels`` (our vector rows) ``kernel_rate``: the rate of the step's kernels alone."""
     load = os.getloadavg()[0]
     cmd = [sys.executable, str(Path(__file__).resolve()), "--one", name, "--seconds",
            str(seconds), "--num-envs", str(num_envs), "--threads", str(threads)]
+    if kernels and name in KERNEL_ROWS:
+        cmd.append("--kernels")
     out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-    return {"rate": json.loads(out.strip().splitlines()[-1])["rate"], "load": load}
+    return {**json.loads(out.strip().splitlines()[-1]), "load": load}
+
+
+KERNEL_ROWS = ("batch_actions", "predators_vec", "prey_escape_vec")
+"""Our batched rows, whose kernels ``--kernels`` times (each kernel runs once a step over every
+world; the wrappers add well under 1 µs a step)."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -206,6 +257,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=1,
                     help="our side on this many threads (hunting_env.set_num_threads; the "
                          "anchors keep their own: torch uses every core)")
+    ap.add_argument("--kernels", action="store_true",
+                    help="also time the compiled kernels in our vector rows' steps and print "
+                         "the rate they alone allow (the ceiling with no Python around them)")
     ap.add_argument("--one", choices=sorted(MEASUREMENTS), help=argparse.SUPPRESS)
     ap.add_argument("--json", help="write the results here")
     args = ap.parse_args(argv)
@@ -215,7 +269,12 @@ def main(argv: list[str] | None = None) -> int:
             import hunting_env
 
             hunting_env.set_num_threads(args.threads)
-        print(json.dumps({"rate": MEASUREMENTS[args.one](args.seconds, args.num_envs)}))
+        if args.kernels:
+            _install_clock()
+        out = {"rate": MEASUREMENTS[args.one](args.seconds, args.num_envs)}
+        if _KERNEL_SECONDS:
+            out["kernel_rate"] = args.num_envs / _KERNEL_SECONDS[0]
+        print(json.dumps(out))
         return 0
     if args.smoke:
         args.seconds, args.num_envs, args.repeats = 0.05, 64, 1
@@ -229,7 +288,8 @@ def main(argv: list[str] | None = None) -> int:
             for name in (ours, None if missing else anchor):
                 if name is not None and not (args.smoke and name in runs):
                     runs.setdefault(name, []).append(run_one(name, args.seconds,
-                                                             args.num_envs, args.threads))
+                                                             args.num_envs, args.threads,
+                                                             args.kernels))
     rows = []
     print("\n| what a user runs | hunting_env | anchor | ratio | goal | load |\n"
           "|---|---:|---:|---:|---|---|")
@@ -250,6 +310,17 @@ def main(argv: list[str] | None = None) -> int:
                      "load_1min": loads, "runs": runs[ours], "anchor_runs": runs.get(anchor)})
     print(f"\n{args.repeats} run(s) of {args.seconds:g} s per side, medians; load = 1-minute "
           f"load average on {os.cpu_count()} cores at the start of the runs.")
+    ceilings = [r for r in rows if r["runs"] and "kernel_rate" in r["runs"][0]]
+    if ceilings:
+        print("\nThe same steps' compiled kernels alone (timed inside the runs above, medians): "
+              "the rate with no Python around them")
+        for r in ceilings:
+            k = statistics.median(x["kernel_rate"] for x in r["runs"])
+            r["kernel_rate"] = k
+            share = r["hunting_env"] / k
+            vs = f", {k / r['anchor']:.1f}× the anchor" if r["anchor"] else ""
+            print(f"- {r['measurement']}: {k:,.0f}{vs} (the kernels take {share:.0%} of the "
+                  "step)", flush=True)
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2) + "\n")
     return 0

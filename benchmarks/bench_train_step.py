@@ -11,6 +11,7 @@ reset and its infos)::
 
     python benchmarks/bench_train_step.py --steps 3072 --json benchmarks/results_train_step.json
     python benchmarks/bench_train_step.py --hot     # the same steps back to back, no policy
+    python benchmarks/bench_train_step.py --kernels # also the compiled kernels' share of a step
     python benchmarks/bench_train_step.py --smoke   # a fraction of a second: does it still run?
 
 The figure training itself reports is ``timing.json``'s ``env_step_seconds`` (the same
@@ -27,8 +28,9 @@ from pathlib import Path
 import numpy as np
 
 
-def run(steps: int, warmup: int, hot: bool, seed: int = 0) -> dict:
-    """Per-step ``step_wait`` times (µs) of ``steps`` steps after ``warmup`` untimed ones."""
+def run(steps: int, warmup: int, hot: bool, seed: int = 0, kernels: bool = False) -> dict:
+    """Per-step ``step_wait`` times (µs) of ``steps`` steps after ``warmup`` untimed ones; with
+    ``kernels`` also the time of the compiled kernels in each (``bench_env.KernelClock``)."""
     import dataclasses
 
     import torch
@@ -41,7 +43,12 @@ def run(steps: int, warmup: int, hot: bool, seed: int = 0) -> dict:
     policy = make_model(args, env, Path(".")).policy  # run_dir: only for TensorBoard (off)
     rng = np.random.default_rng(seed)
     obs = env.reset()
-    times, ended = [], []
+    clock = None
+    if kernels:
+        from bench_env import KernelClock  # this script's folder is on sys.path
+
+        clock = KernelClock()
+    times, ended, in_kernels = [], [], []
     for k in range(warmup + steps):
         if hot:
             actions = rng.uniform(-1.0, 1.0, (env.num_envs, 2)).astype(np.float32)
@@ -49,6 +56,7 @@ def run(steps: int, warmup: int, hot: bool, seed: int = 0) -> dict:
             with torch.no_grad():
                 actions, _, _ = policy(torch.as_tensor(obs))
             actions = np.clip(actions.numpy(), -1.0, 1.0)
+        k0 = clock.seconds if clock else 0.0
         t0 = time.perf_counter()
         env.step_async(actions)
         obs, _, dones, _ = env.step_wait()
@@ -56,9 +64,13 @@ def run(steps: int, warmup: int, hot: bool, seed: int = 0) -> dict:
         if k >= warmup:
             times.append(dt * 1e6)
             ended.append(int(np.count_nonzero(dones)))
+            if clock:
+                in_kernels.append((clock.seconds - k0) * 1e6)
     t, e = np.array(times), np.array(ended)
     out = {"steps": steps, "num_envs": env.num_envs, "hot": hot, "mean_us": float(t.mean()),
            "median_us": float(np.median(t)), "ended_per_step": float(e.mean()), "by_ended": {}}
+    if clock:
+        out["kernels_mean_us"] = float(np.mean(in_kernels))
     for n in range(3):
         sel = t[e == n] if n < 2 else t[e >= n]
         if sel.size:
@@ -73,17 +85,22 @@ def main() -> None:
                     "samples of 64 worlds, a default `train prey` run)")
     ap.add_argument("--warmup", type=int, default=200)
     ap.add_argument("--hot", action="store_true", help="no policy between steps (warm caches)")
+    ap.add_argument("--kernels", action="store_true",
+                    help="also time the compiled kernels inside each step")
     ap.add_argument("--smoke", action="store_true", help="a few steps, to check it runs")
     ap.add_argument("--json", default="", help="also write the figures to this file")
     args = ap.parse_args()
     steps, warmup = (20, 5) if args.smoke else (args.steps, args.warmup)
-    out = run(steps, warmup, args.hot)
+    out = run(steps, warmup, args.hot, kernels=args.kernels)
     where = "back to back" if args.hot else "after the policy's forward pass"
     print(f"PreySB3VecEnv ({out['num_envs']} worlds) step_wait, {where}: mean "
           f"{out['mean_us']:.0f} µs, median {out['median_us']:.0f} µs over {steps} steps, "
           f"{out['ended_per_step']:.2f} ended worlds a step")
     for n, row in out["by_ended"].items():
         print(f"  {n} world(s) ended: {row['steps']} steps, median {row['median_us']:.0f} µs")
+    if "kernels_mean_us" in out:
+        print(f"  the compiled kernels: {out['kernels_mean_us']:.0f} µs of a step on average "
+              f"({out['kernels_mean_us'] / out['mean_us']:.0%})")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(out, f, indent=1)
