@@ -108,6 +108,7 @@ from typing import Any
 
 import numpy as np
 
+from hunting_env.core._kernel_cache import compile_seconds
 from hunting_env.core.config import PAPER_ALPHAS, PREY_MODELS, GuidanceParams, HuntingConfig
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
 from hunting_env.core.rollout import Trajectory
@@ -742,7 +743,7 @@ def run_evaluation(plan: Plan, progress: bool | None = None, echo: bool = False
     episode_rows: list[dict[str, Any]] = []
     trajs: dict[tuple[str, str, str], Trajectory] = {}
     env_steps = 0
-    t0 = time.perf_counter()
+    t0, compiling0 = time.perf_counter(), compile_seconds()
     bar = _progress(combos, progress)
     for pred, pr, scen in bar:
         if hasattr(bar, "set_postfix_str"):
@@ -779,7 +780,8 @@ def run_evaluation(plan: Plan, progress: bool | None = None, echo: bool = False
                      "max_cycles": any_cfg.max_cycles, "dt": any_cfg.dt,
                      "confidence": confidence},
         "timing": {"wall_s": wall, "episodes": n_eps, "episodes_per_s": n_eps / wall,
-                   "env_steps": env_steps, "env_steps_per_s": env_steps / wall},
+                   "env_steps": env_steps, "env_steps_per_s": env_steps / wall,
+                   "compile_s": compile_seconds() - compiling0},
         "results": rows,
         "files": {},
     }
@@ -1092,6 +1094,18 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def timing_line(t: Mapping[str, float]) -> str:
+    """The run's timing (``report["timing"]``) as the command prints it; the time numba spent
+    compiling the kernels (a first run: they are cached afterwards) named when it matters."""
+    wall = f"{t['wall_s']:.1f} s"
+    if t.get("compile_s", 0.0) >= 0.1:
+        wall += (f" ({t['compile_s']:.1f} s of it compiling the kernels: a first run, they are "
+                 "cached now)")
+    return (f"{t['episodes']} episodes in {wall}: {t['episodes_per_s']:.1f} episodes/s, "
+            f"{t['env_steps_per_s']:.0f} world-steps/s "
+            f"(with figures: {t.get('total_wall_s', t['wall_s']):.1f} s)")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """``hunting-env evaluate [options]``: check everything, run, print the table, write the
     folder. A refused input (a bad name, a damaged or foreign .zip, an unwritable --out, a
@@ -1113,10 +1127,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     report = run_evaluation(plan, progress=False if args.no_progress else None)
     print(markdown_table(report["results"]))
     print("\n" + table_notes())
-    t = report["timing"]
-    print(f"\n{t['episodes']} episodes in {t['wall_s']:.1f} s: {t['episodes_per_s']:.1f} "
-          f"episodes/s, {t['env_steps_per_s']:.0f} world-steps/s "
-          f"(with figures: {t.get('total_wall_s', t['wall_s']):.1f} s)")
+    print("\n" + timing_line(report["timing"]))
     print(f"results in {args.out}/")
     return 0
 

@@ -4,7 +4,8 @@ Each sub-command lives with the code it runs and is imported only when called (`
 from ``baselines``, ``train`` from ``train``: the one place this package reaches them, lazily).
 A sub-command that needs an optional extra which is not installed (``train`` without
 stable-baselines3, say) stops with one line naming the install command (exit status 2), not a
-traceback.
+traceback. A run that has to compile the kernels (numba's cache is empty: the first run after
+an install or an update) says so on stderr, once, when the compilation starts.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import importlib
 import sys
 
+from .core._kernel_cache import on_next_compile
 from .extras import MissingExtraError, hint
 
 COMMANDS = {
@@ -22,6 +24,13 @@ COMMANDS = {
     "train": ("hunting_env.train.cli",
               "train: prey | predators | selfplay (Stable-Baselines3) | rllib (RLlib)"),
 }
+
+
+def _compiling() -> None:
+    """Said once, when numba starts compiling (it found no cached kernels: a first run)."""
+    print("hunting-env: compiling the kernels with numba: the first run after an install or an "
+          "update, about a minute on 2 cores; they are cached for the next runs",
+          file=sys.stderr, flush=True)
 
 
 def _usage() -> str:
@@ -40,6 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     if name not in COMMANDS:
         print(f"hunting-env: unknown command {name!r}\n\n{_usage()}", file=sys.stderr)
         return 2
+    on_next_compile(_compiling)
     try:
         module = importlib.import_module(COMMANDS[name][0])
         return int(module.main(rest) or 0)

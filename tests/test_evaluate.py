@@ -466,3 +466,19 @@ def test_damaged_or_missing_exported_policy_is_one_line(tmp_path, no_episodes, c
         line = _one_line(err)
         assert rc == 2 and words in line and str(spec) in line
     assert ev.default_labels([(None, "a/pol.npz"), (None, "b/pol.npz")]) == ["a/pol", "b/pol"]
+
+
+def test_the_timing_line_names_the_compilation_of_a_first_run():
+    t = {"wall_s": 50.5, "episodes": 168, "episodes_per_s": 3.3, "env_steps_per_s": 708.0,
+         "compile_s": 48.6, "total_wall_s": 50.6}
+    assert "(48.6 s of it compiling the kernels" in ev.timing_line(t)
+    assert "compiling" not in ev.timing_line({**t, "compile_s": 0.0})
+    assert ev.timing_line({**t, "compile_s": 0.0}).startswith("168 episodes in 50.5 s: 3.3 ")
+
+
+def test_results_json_times_the_run_and_its_compilation(tiny):
+    out, report = tiny
+    timing = json.loads((out / "results.json").read_text())["timing"]
+    assert set(timing) == {"wall_s", "episodes", "episodes_per_s", "env_steps",
+                           "env_steps_per_s", "compile_s", "total_wall_s"}
+    assert 0.0 <= timing["compile_s"] <= timing["wall_s"]

@@ -139,3 +139,64 @@ def test_a_cached_caller_picks_up_its_callees_change(tmp_path: Path, renew: bool
         results.append(out.stdout.strip())
     assert results == (["1", "2"] if renew else ["1", "1"])
 
+
+
+def test_the_compile_clock_counts_compilations_and_announces_the_next_once() -> None:
+    """``compile_seconds`` grows by a compilation's time; an ``on_next_compile`` callback runs
+    once, at the start of the next compilation (a second one does not call it again)."""
+    from numba import njit
+
+    from hunting_env.core import _kernel_cache as kc
+
+    calls: list[float] = []
+    before = kc.compile_seconds()
+    kc.on_next_compile(lambda: calls.append(kc.compile_seconds()))
+    f = njit(lambda x: x + 1)  # no cache: compiled here, for each argument type
+    assert f(1) == 2
+    assert calls == [before]  # called before the compilation was counted
+    assert f(2.5) == 3.5
+    assert len(calls) == 1
+    assert kc.compile_seconds() > before
+
+
+def test_a_function_loaded_from_the_cache_is_no_compilation(tmp_path: Path) -> None:
+    """In fresh interpreters: the first run of a cached function compiles it (the clock counts
+    it, the callback runs); the second loads it from the cache (neither)."""
+    (tmp_path / "mod.py").write_text(textwrap.dedent("""
+        from numba import njit
+
+        @njit(cache=True)
+        def f(x):
+            return 2 * x
+    """))
+    run = textwrap.dedent(f"""
+        import sys
+        sys.path.insert(0, {str(tmp_path)!r})
+        from hunting_env.core import _kernel_cache as kc
+        kc.on_next_compile(lambda: print("compiling"))
+        from mod import f
+        assert f(21) == 42
+        print(kc.compile_seconds() > 0)
+    """)
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    env.pop("NUMBA_CACHE_LOCATOR_CLASSES", None)
+    outs = [subprocess.run([sys.executable, "-c", run], env=env, capture_output=True,
+                           text=True, timeout=120, check=True).stdout.split()
+            for _ in range(2)]
+    assert outs == [["compiling", "True"], ["False"]]
+
+
+def test_the_command_says_when_it_compiles(capsys: pytest.CaptureFixture[str]) -> None:
+    """``hunting-env`` asks to be told of the next compilation (an empty cache: a first run) and
+    says so on stderr, once."""
+    from numba import njit
+
+    from hunting_env import cli
+
+    with pytest.raises(SystemExit):  # a command's --help: registered, nothing compiled
+        cli.main(["sweep", "--help"])
+    capsys.readouterr()
+    f = njit(lambda x: x - 1)
+    assert f(1) == 0 and f(1.5) == 0.5
+    err = capsys.readouterr().err
+    assert err.count("compiling the kernels") == 1

@@ -17,16 +17,24 @@ locators, this one included (numba's own rule).
 
 Each kernel module imports this one before its first ``@njit(cache=True)``: numba picks a
 function's locator when it is decorated.
+
+It also keeps the time this process spent compiling (``compile_seconds``; numba compiles only
+what it finds no cached machine code for) and can announce the first compilation
+(``on_next_compile``): with an empty cache — the first run after an install or an update —
+the kernels take about a minute to compile on 2 cores (README, Performance), which the
+commands say rather than seem to hang.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import time
 import warnings
+from collections.abc import Callable
 from functools import cache
 
-from numba.core import caching
+from numba.core import caching, event
 
 _HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -115,3 +123,43 @@ def install(locator: type) -> None:
 KernelSourcesLocator = SourcesLocator.for_folder(_HERE, DEPENDS)
 """The locator of this folder's kernel files."""
 install(KernelSourcesLocator)
+
+
+class _CompileClock(event.Listener):
+    """numba's compile events (``numba:compile``: sent only for a real compilation, not for a
+    function loaded from the cache): the wall seconds of the outermost ones, and the callbacks
+    waiting for the next one to start."""
+
+    def __init__(self) -> None:
+        self.seconds = 0.0
+        self.waiting: list[Callable[[], object]] = []
+        self._depth, self._t0 = 0, 0.0
+
+    def on_start(self, ev) -> None:
+        if self._depth == 0:
+            self._t0 = time.perf_counter()
+            waiting, self.waiting = self.waiting, []
+            for callback in waiting:
+                callback()
+        self._depth += 1
+
+    def on_end(self, ev) -> None:
+        self._depth -= 1
+        if self._depth == 0:
+            self.seconds += time.perf_counter() - self._t0
+
+
+_CLOCK = _CompileClock()
+event.register("numba:compile", _CLOCK)
+
+
+def compile_seconds() -> float:
+    """Wall seconds this process has spent compiling numba functions (0 while everything came
+    from the disk cache; nested compilations counted once)."""
+    return _CLOCK.seconds
+
+
+def on_next_compile(callback: Callable[[], object]) -> None:
+    """Call ``callback()`` once, when this process next starts compiling a numba function (a
+    cache miss), before the compilation runs."""
+    _CLOCK.waiting.append(callback)
