@@ -78,6 +78,7 @@ class KernelClock:
         from hunting_env.core import threads
 
         self.seconds = 0.0
+        self.per_iteration: float | None = None  # of the last ``_timed`` run (s)
         for name in threads._RUNNERS:  # every run_* the simulator calls
             setattr(threads, name, self._timed(getattr(threads, name)))
 
@@ -93,13 +94,6 @@ class KernelClock:
 _CLOCK: KernelClock | None = None  # --kernels: installed by the measurement's process
 
 
-def _install_clock() -> None:
-    global _CLOCK
-    _CLOCK = KernelClock()
-
-_KERNEL_SECONDS: list[float] = []  # the last _timed's kernel seconds per iteration (--kernels)
-
-
 def _timed(step: Callable[[int], object], seconds: float, check_every: int = 64) -> float:
     """Iterations/s of ``step(k)`` over at least ``seconds`` of wall time (after a warm-up)."""
     for k in range(20):
@@ -112,7 +106,7 @@ def _timed(step: Callable[[int], object], seconds: float, check_every: int = 64)
             n += 1
         if time.perf_counter() - t0 >= seconds:
             if _CLOCK:
-                _KERNEL_SECONDS[:] = [(_CLOCK.seconds - k0) / n]
+                _CLOCK.per_iteration = (_CLOCK.seconds - k0) / n
             return n / (time.perf_counter() - t0)
 
 
@@ -227,6 +221,11 @@ def anchors_missing() -> str | None:
     return None
 
 
+KERNEL_ROWS = ("batch_actions", "predators_vec", "prey_escape_vec")
+"""Our batched rows, whose kernels ``--kernels`` times (each kernel runs once a step over every
+world; the wrappers add well under 1 µs a step)."""
+
+
 def run_one(name: str, seconds: float, num_envs: int, threads: int = 1,
             kernels: bool = False) -> dict[str, float]:
     """One measurement in a fresh process: {rate, load (1-min average at its start)}, and with
@@ -240,12 +239,8 @@ def run_one(name: str, seconds: float, num_envs: int, threads: int = 1,
     return {**json.loads(out.strip().splitlines()[-1]), "load": load}
 
 
-KERNEL_ROWS = ("batch_actions", "predators_vec", "prey_escape_vec")
-"""Our batched rows, whose kernels ``--kernels`` times (each kernel runs once a step over every
-world; the wrappers add well under 1 µs a step)."""
-
-
 def main(argv: list[str] | None = None) -> int:
+    global _CLOCK
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=5.0, help="timing per measurement (s)")
     ap.add_argument("--num-envs", type=int, default=4096)
@@ -270,10 +265,10 @@ def main(argv: list[str] | None = None) -> int:
 
             hunting_env.set_num_threads(args.threads)
         if args.kernels:
-            _install_clock()
+            _CLOCK = KernelClock()
         out = {"rate": MEASUREMENTS[args.one](args.seconds, args.num_envs)}
-        if _KERNEL_SECONDS:
-            out["kernel_rate"] = args.num_envs / _KERNEL_SECONDS[0]
+        if _CLOCK and _CLOCK.per_iteration:
+            out["kernel_rate"] = args.num_envs / _CLOCK.per_iteration
         print(json.dumps(out))
         return 0
     if args.smoke:

@@ -12,6 +12,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from numba import njit
 from numba.core.registry import CPUDispatcher
 
 from hunting_env.core import (
@@ -25,6 +26,14 @@ from hunting_env.core import (
 
 MODULES = (_kernels, _start_kernels, _guidance_kernels, _prey_kernels, threads)
 CORE = Path(_kernel_cache.__file__).parent
+
+
+def _fresh_python(code: str, cache: Path) -> str:
+    """The stdout of ``code`` run in a fresh interpreter whose numba cache is ``cache``."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache)}
+    env.pop("NUMBA_CACHE_LOCATOR_CLASSES", None)
+    return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                          text=True, timeout=120, check=True).stdout
 
 
 def _kernel_imports(name: str) -> set[str]:
@@ -123,8 +132,6 @@ def test_a_cached_caller_picks_up_its_callees_change(tmp_path: Path, renew: bool
         from pkg.b import f
         print(f())
     """)
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    env.pop("NUMBA_CACHE_LOCATOR_CLASSES", None)
     results = []
     for value in (1, 2):
         (pkg / "a.py").write_text(textwrap.dedent(f"""
@@ -134,20 +141,14 @@ def test_a_cached_caller_picks_up_its_callees_change(tmp_path: Path, renew: bool
             def g():
                 return {value}
         """))
-        out = subprocess.run([sys.executable, "-c", run], env=env, capture_output=True,
-                             text=True, timeout=120, check=True)
-        results.append(out.stdout.strip())
+        results.append(_fresh_python(run, tmp_path / "cache").strip())
     assert results == (["1", "2"] if renew else ["1", "1"])
-
 
 
 def test_the_compile_clock_counts_compilations_and_announces_the_next_once() -> None:
     """``compile_seconds`` grows by a compilation's time; an ``on_next_compile`` callback runs
     once, at the start of the next compilation (a second one does not call it again)."""
-    from numba import njit
-
-    from hunting_env.core import _kernel_cache as kc
-
+    kc = _kernel_cache
     calls: list[float] = []
     before = kc.compile_seconds()
     kc.on_next_compile(lambda: calls.append(kc.compile_seconds()))
@@ -178,23 +179,18 @@ def test_a_function_loaded_from_the_cache_is_no_compilation(tmp_path: Path) -> N
         assert f(21) == 42
         print(kc.compile_seconds() > 0)
     """)
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-    env.pop("NUMBA_CACHE_LOCATOR_CLASSES", None)
-    outs = [subprocess.run([sys.executable, "-c", run], env=env, capture_output=True,
-                           text=True, timeout=120, check=True).stdout.split()
-            for _ in range(2)]
+    outs = [_fresh_python(run, tmp_path / "cache").split() for _ in range(2)]
     assert outs == [["compiling", "True"], ["False"]]
 
 
 def test_the_command_says_when_it_compiles(capsys: pytest.CaptureFixture[str]) -> None:
     """``hunting-env`` asks to be told of the next compilation (an empty cache: a first run) and
     says so on stderr, once."""
-    from numba import njit
-
     from hunting_env import cli
 
-    with pytest.raises(SystemExit):  # a command's --help: registered, nothing compiled
-        cli.main(["sweep", "--help"])
+    for _ in range(2):  # asked twice before a compilation: still said once
+        with pytest.raises(SystemExit):  # a command's --help: registered, nothing compiled
+            cli.main(["sweep", "--help"])
     capsys.readouterr()
     f = njit(lambda x: x - 1)
     assert f(1) == 0 and f(1.5) == 0.5

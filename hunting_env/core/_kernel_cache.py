@@ -161,5 +161,6 @@ def compile_seconds() -> float:
 
 def on_next_compile(callback: Callable[[], object]) -> None:
     """Call ``callback()`` once, when this process next starts compiling a numba function (a
-    cache miss), before the compilation runs."""
-    _CLOCK.waiting.append(callback)
+    cache miss), before the compilation runs (asking again before then changes nothing)."""
+    if callback not in _CLOCK.waiting:
+        _CLOCK.waiting.append(callback)
