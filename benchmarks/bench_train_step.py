@@ -12,6 +12,7 @@ reset and its infos)::
     python benchmarks/bench_train_step.py --steps 3072 --json benchmarks/results_train_step.json
     python benchmarks/bench_train_step.py --hot     # the same steps back to back, no policy
     python benchmarks/bench_train_step.py --kernels # also the compiled kernels' share of a step
+    python benchmarks/bench_train_step.py --controller-process  # as train prey --controller-process
     python benchmarks/bench_train_step.py --smoke   # a fraction of a second: does it still run?
 
 The figure training itself reports is ``timing.json``'s ``env_step_seconds`` (the same
@@ -28,9 +29,12 @@ from pathlib import Path
 import numpy as np
 
 
-def run(steps: int, warmup: int, hot: bool, seed: int = 0, kernels: bool = False) -> dict:
+def run(steps: int, warmup: int, hot: bool, seed: int = 0, kernels: bool = False,
+        controller_process: bool = False) -> dict:
     """Per-step ``step_wait`` times (µs) of ``steps`` steps after ``warmup`` untimed ones; with
-    ``kernels`` also the time of the compiled kernels in each (``bench_env.KernelClock``)."""
+    ``kernels`` also the time of the compiled kernels in each (``bench_env.KernelClock``); with
+    ``controller_process`` the robots' controller runs in a second process (``train prey
+    --controller-process``; the timing starts once it takes jobs)."""
     import dataclasses
 
     import torch
@@ -38,8 +42,12 @@ def run(steps: int, warmup: int, hot: bool, seed: int = 0, kernels: bool = False
     from hunting_env.train.prey import PreyArgs, make_env
 
     # The training's own env and model (its defaults: PPO, --net-arch 64 64, one torch thread)
-    args = dataclasses.replace(PreyArgs(), seed=seed, tensorboard=False)
+    args = dataclasses.replace(PreyArgs(), seed=seed, tensorboard=False,
+                               controller_process=controller_process)
     env = make_env(args, seed, None)
+    worker = env.batch.sim.controller_worker
+    while worker is not None and not (worker.ready or worker.failed):
+        time.sleep(0.05)  # a spawned interpreter loading the kernel
     policy = make_model(args, env, Path(".")).policy  # run_dir: only for TensorBoard (off)
     rng = np.random.default_rng(seed)
     obs = env.reset()
@@ -66,8 +74,12 @@ def run(steps: int, warmup: int, hot: bool, seed: int = 0, kernels: bool = False
             ended.append(int(np.count_nonzero(dones)))
             if clock:
                 in_kernels.append((clock.seconds - k0) * 1e6)
+    if worker is not None:
+        assert not worker.failed, "the controller process failed"
+    env.close()
     t, e = np.array(times), np.array(ended)
-    out = {"steps": steps, "num_envs": env.num_envs, "hot": hot, "mean_us": float(t.mean()),
+    out = {"steps": steps, "num_envs": env.num_envs, "hot": hot,
+           "controller_process": controller_process, "mean_us": float(t.mean()),
            "median_us": float(np.median(t)), "ended_per_step": float(e.mean()), "by_ended": {}}
     if clock:
         out["kernels_mean_us"] = float(np.mean(in_kernels))
@@ -87,12 +99,17 @@ def main() -> None:
     ap.add_argument("--hot", action="store_true", help="no policy between steps (warm caches)")
     ap.add_argument("--kernels", action="store_true",
                     help="also time the compiled kernels inside each step")
+    ap.add_argument("--controller-process", action="store_true",
+                    help="the robots' controller in a second process (train prey's flag)")
     ap.add_argument("--smoke", action="store_true", help="a few steps, to check it runs")
     ap.add_argument("--json", default="", help="also write the figures to this file")
     args = ap.parse_args()
     steps, warmup = (20, 5) if args.smoke else (args.steps, args.warmup)
-    out = run(steps, warmup, args.hot, kernels=args.kernels)
+    out = run(steps, warmup, args.hot, kernels=args.kernels,
+              controller_process=args.controller_process)
     where = "back to back" if args.hot else "after the policy's forward pass"
+    if args.controller_process:
+        where += ", the controller in a second process"
     print(f"PreySB3VecEnv ({out['num_envs']} worlds) step_wait, {where}: mean "
           f"{out['mean_us']:.0f} µs, median {out['median_us']:.0f} µs over {steps} steps, "
           f"{out['ended_per_step']:.2f} ended worlds a step")

@@ -25,6 +25,7 @@ from .core.config import HuntingConfig, make_config
 from .core.observe import obs_size, prey_obs_layout, robot_obs_layout
 from .core.sim import HuntingSim
 from .core.state import rows_index
+from .core.worker import ControllerWorker
 from .infos import MODE_EXTERNAL, EpisodeInfo
 from .predictors import PolicyRunner, is_predictor, split_prey
 from .trails import WorldCamera
@@ -122,6 +123,11 @@ class HuntingBatchEnv:
             call, ignoring that call's actions for them (rewards 0, flags False); ``DISABLED``
             (False) leaves them ended until ``reset(mask=…)`` (stepping them raises).
         render_mode: None or ``'rgb_array'`` (:meth:`render` draws world 0).
+        controller_process: True = the paper's controller for the next step runs in a second
+            process while the caller works between two steps (a prey learner's policy:
+            :mod:`hunting_env.core.worker`; the same results, bit for bit); only with the
+            paper's controller driving the robots (``robot_policy=None``). :meth:`close` stops
+            it. Default False.
         **overrides: configuration fields, as in :func:`~hunting_env.core.config.make_config`.
 
     ``step`` returns ``(obs, rewards, terminated, truncated, infos)``: :class:`BatchObs`,
@@ -150,9 +156,11 @@ class HuntingBatchEnv:
 
     def __init__(self, config: HuntingConfig | None = None, num_envs: int = 1, *,
                  prey: Any = None, robot_policy: Any = None, autoreset: Any = True,
-                 render_mode: str | None = None, **overrides: Any) -> None:
+                 render_mode: str | None = None, controller_process: bool = False,
+                 **overrides: Any) -> None:
         check_kwargs("HuntingBatchEnv", overrides,
-                     ("config", "num_envs", "prey", "robot_policy", "autoreset", "render_mode"))
+                     ("config", "num_envs", "prey", "robot_policy", "autoreset", "render_mode",
+                      "controller_process"))
         kind, prey_obj = ("scripted", None) if prey is None else split_prey(prey)
         if kind == "scripted" and prey_obj is not None:
             overrides["prey"] = prey_obj
@@ -163,6 +171,13 @@ class HuntingBatchEnv:
         if robot_policy is not None and not is_predictor(robot_policy):
             raise ValueError(f"robot_policy={robot_policy!r} is invalid: allowed None (the "
                              "paper's controller) or an object with SB3's predict()")
+        if not isinstance(controller_process, (bool, np.bool_)):
+            raise TypeError(f"controller_process={controller_process!r} is invalid: allowed "
+                            f"True or False (got {type(controller_process).__name__})")
+        if controller_process and robot_policy is not None:
+            raise ValueError("controller_process=True is invalid with a robot_policy: allowed "
+                             "only when the paper's controller drives the robots "
+                             "(robot_policy=None)")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r} is invalid: allowed None or "
                              "'rgb_array'")
@@ -206,6 +221,8 @@ class HuntingBatchEnv:
         self._obs_clipped: list[np.ndarray | None] = [None, None]
         self._part_bounds = (self.bounds.robot, self.bounds.prey)  # in BatchObs' order
         self._camera = WorldCamera(self.cfg, RENDER_SIZE, RENDER_SIZE)
+        if controller_process:  # last: nothing after it can fail and leave the process behind
+            self.sim.controller_worker = ControllerWorker(self.cfg, b, self.robot_obs_size)
 
     @property
     def last_episode(self) -> dict[str, np.ndarray]:
@@ -317,6 +334,7 @@ class HuntingBatchEnv:
             sim.reset(index=rows)
             self._started(rows)
         self._needs_reset = False
+        sim.prefetch_controller()
         return self.obs, {}
 
     def _check_mask(self, mask: Any) -> np.ndarray:
@@ -455,6 +473,7 @@ class HuntingBatchEnv:
             sim._reset(None, idx, partial=True)  # distinct np.intp indices: no checks needed
             self._started(idx, in_place=True)  # clipped this call, only copies handed out
             obs = self._obs_parts(parts)
+        sim.prefetch_controller()  # the next step's, while the caller works (controller_process)
         if any_pending:  # the ignored step of the worlds reset now: nothing happened
             rewards = BatchRewards(np.where(pending[:, None], 0.0, out.robot_reward),
                                    np.where(pending, 0.0, out.prey_reward))
@@ -481,5 +500,8 @@ class HuntingBatchEnv:
         return self._camera.frame(self.sim.state, self.mode[0])
 
     def close(self) -> None:
-        """Release the renderer (and its window, if it opened one)."""
+        """Release the renderer (and its window, if it opened one) and stop the controller
+        process (``controller_process``)."""
         self._camera.close()
+        if self.sim.controller_worker is not None:
+            self.sim.controller_worker.close()

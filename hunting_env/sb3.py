@@ -199,6 +199,10 @@ class PreySB3VecEnv(_HuntingSB3VecEnv):
         robot_policy: None (the paper's controller) or a predictor over robot rows.
         seed: seed of the first ``reset()``.
         render_mode: None or ``'rgb_array'``.
+        controller_process: True = the paper's controller for the next step runs in a second
+            process while SB3's policy picks the prey's actions (the same results;
+            ``HuntingBatchEnv``'s argument, :mod:`hunting_env.core.worker`). ``close()``
+            stops it.
         **overrides: configuration fields (``make_config``); not ``prey``.
     """
 
@@ -206,9 +210,11 @@ class PreySB3VecEnv(_HuntingSB3VecEnv):
 
     def __init__(self, num_envs: int = 1, config: HuntingConfig | None = None, *,
                  robot_policy: Any = None, seed: int | None = None,
-                 render_mode: str | None = None, **overrides: Any) -> None:
+                 render_mode: str | None = None, controller_process: bool = False,
+                 **overrides: Any) -> None:
         prey_escape_overrides(overrides)
         super().__init__(num_envs, config, seed, render_mode,
-                         {"prey": "agent", "robot_policy": robot_policy}, overrides,
-                         (*_OWN, "robot_policy"))
+                         {"prey": "agent", "robot_policy": robot_policy,
+                          "controller_process": controller_process}, overrides,
+                         (*_OWN, "robot_policy", "controller_process"))
 

@@ -69,6 +69,8 @@ class PreyArgs(TrainArgs):
     """Robot policy (.zip from `train predators`) to escape; empty = the paper's controller."""
     scenario: str = "random"
     """Training scenario: 'random' (seeded placements, 2 obstacles), 'chase' or 'paper'."""
+    controller_process: bool = False
+    """Robots' controller in a 2nd process, on another core (same results; not with --predators)."""
 
     @classmethod
     def allowed_algos(cls) -> tuple[str, ...]:
@@ -81,6 +83,9 @@ class PreyArgs(TrainArgs):
             check(self.predators.endswith(".zip") and Path(self.predators).is_file(),
                   "predators", "empty (the paper's controller) or an existing SB3 .zip",
                   self.predators)
+        check(not (self.controller_process and self.predators), "controller_process",
+              "False with --predators (the worker runs the paper's controller)",
+              self.controller_process)
         super().validate()
         if self.eval_paper and self.scenario != "paper":
             check(self.hunting_config().n_robots == 4, "eval_paper",
@@ -113,7 +118,8 @@ def make_env(args: PreyArgs, seed: int, robot_policy: Any) -> Any:
     from hunting_env.vector import PreySB3VecEnv
 
     return PreySB3VecEnv(config=robots_config(args.hunting_config(), robot_policy),
-                         num_envs=args.num_envs, seed=seed, robot_policy=robot_policy)
+                         num_envs=args.num_envs, seed=seed, robot_policy=robot_policy,
+                         controller_process=args.controller_process)
 
 
 def train(args: PreyArgs, extra: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -134,7 +140,10 @@ def train(args: PreyArgs, extra: dict[str, Any] | None = None) -> dict[str, Any]
         return out
 
     env = make_env(args, args.env_seed(), robots)
-    return {"mode": "prey", **fit(args, env, run_dir, evaluate, prey_score, "prey")}
+    try:
+        return {"mode": "prey", **fit(args, env, run_dir, evaluate, prey_score, "prey")}
+    finally:
+        env.close()  # stops the controller process (--controller-process)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -9,7 +9,7 @@ the same guidance function reproduces the built-in robots exactly.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -24,6 +24,9 @@ from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split
 from .scenarios import draws_per_reset, initial_state
 from .state import GuidanceMemory, Metrics, WorldState, rows_index
 from .world import StepPaths, step_world_actions
+
+if TYPE_CHECKING:
+    from .worker import ControllerWorker
 
 OBS_DTYPE = np.float32
 
@@ -134,6 +137,10 @@ class HuntingSim:
             raise ValueError(f"batch_size={batch_size!r} is invalid: allowed an integer >= 1")
         self.cfg = cfg
         self.batch_size = int(batch_size)
+        self._version = 0  # counts the changes of what the controller reads (see prefetch)
+        self.controller_worker: ControllerWorker | None = None
+        """A second process computing the next step's controller (``prefetch_controller``);
+        None = every step computes its own."""
         self.alpha = np.broadcast_to(np.asarray(cfg.alphas, dtype=float),
                                      (self.batch_size, cfg.n_robots))
         # The compiled controller and prey with their parameters prepared once (the step
@@ -163,6 +170,7 @@ class HuntingSim:
         self._alpha = np.broadcast_to(np.asarray(value, dtype=float),
                                       (self.batch_size, self.cfg.n_robots))
         self._alpha_rows = np.ascontiguousarray(self._alpha).reshape(-1)  # the kernel's rows
+        self._version += 1
 
     # -- reset ---------------------------------------------------------------------------------
     def _check_index(self, index: Any) -> np.ndarray:
@@ -204,6 +212,7 @@ class HuntingSim:
         """:meth:`reset` of the checked ``seed`` and distinct indices ``idx`` (np.intp, every
         world when not ``partial``); a partial reset needs a state."""
         cfg = self.cfg
+        self._version += 1
         if seed is None:
             gens = [self.rngs[b] for b in idx.tolist()]
             saved = [g.bit_generator.state for g in gens]
@@ -268,6 +277,15 @@ class HuntingSim:
             return guidance_actions(obs, memory, self.alpha, self.cfg, residual)
         return self._guide(obs, memory, self._alpha_rows, residual)
 
+    def prefetch_controller(self) -> None:
+        """Start the paper's controller for the next step on :attr:`controller_worker` (if
+        any; from the current observations, memory and ``alpha``). The next :meth:`step`
+        without robot actions takes its answer — the same bits as its own computation —
+        unless the simulator changed in between (a reset, a step, new ``alpha``)."""
+        worker = self.controller_worker
+        if worker is not None and self.state is not None:
+            worker.submit(self.robot_obs, self.memory, self._alpha_rows, self._version)
+
     def residual_actions(self, residual: np.ndarray, obs: np.ndarray | None = None,
                          memory: GuidanceMemory | None = None
                          ) -> tuple[np.ndarray, GuidanceMemory]:
@@ -308,8 +326,10 @@ class HuntingSim:
         cfg, s = self.cfg, self.state
         assert s is not None
         b = self.batch_size
+        worker = self.controller_worker
         if given is None:
-            _, acts, new_memory = self._controller(None, None)
+            got = None if worker is None else worker.take(self._version)
+            _, acts, new_memory = self._controller(None, None) if got is None else got
         elif cfg.robot_action == "residual":
             _, acts, new_memory = self._controller(None, None, given)
         else:
@@ -319,6 +339,7 @@ class HuntingSim:
             prey_speed = np.full(b, cfg.prey_speed)
         else:
             prey_heading, prey_speed = prey_command(pa, s.prey_heading, cfg.prey_speed)
+        self._version += 1
         if new_memory is None:
             self.memory.mode[...] = -1  # not driven by the controller
         else:

@@ -1,0 +1,227 @@
+"""The paper's controller for the next step, computed in a second process (opt-in).
+
+A scripted robot's action depends only on the state its step starts from, never on what the
+learner (the prey) does in that step. So the robots' controller of step t + 1 can run as soon as
+step t has ended, while the learner's policy is still choosing its action for t + 1.
+``ControllerWorker`` runs it on another core:
+
+- after every step and reset, the batch (``HuntingBatchEnv(controller_process=True)``) hands the
+  robots' observations, their controller memory and their deviation angles to a worker
+  process, through shared memory (:meth:`ControllerWorker.submit`);
+- the next step takes the worker's actions and new memory (:meth:`ControllerWorker.take`)
+  instead of computing them. It is the same compiled kernel on a bit-for-bit copy of the same
+  inputs, so the results are the same bits; anything that changed the simulator in between
+  (a reset, new ``alpha``) makes the step compute its own.
+
+Timing, not results, is what the worker changes, and only where the caller does other work
+between two steps (training: the policy's forward pass and the rollout bookkeeping). A
+wake-up costs tens of µs on a virtual machine, so the worker busy-waits for its next job for
+up to ``SPIN_SECONDS`` after each one (a core at 100 % while a rollout is being collected),
+and sleeps when none comes (PPO's update phase, evaluations). On Linux it is pinned to the
+last CPU the parent may use: unpinned, it saved env time but no wall time (README,
+Performance).
+
+If the worker dies or stops answering, the step warns once and computes the actions itself
+from then on (the same results).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import time
+import warnings
+import weakref
+from multiprocessing import shared_memory
+from typing import Any
+
+import numpy as np
+
+from .state import GuidanceMemory
+
+SPIN_SECONDS = 0.02
+"""How long the worker busy-waits for its next job before it sleeps (s)."""
+ANSWER_SECONDS = 10.0
+"""How long a step waits for the worker's answer before it computes the actions itself (s)."""
+_FIELDS = tuple((name, dtype) for name, (_, dtype) in GuidanceMemory.FRESH.items())
+_STOP = 0  # index of the stop flag in the shared "flags" array
+
+
+def _layout(b: int, n: int, d: int) -> tuple[list[tuple[str, tuple[int, ...], Any, int]], int]:
+    """The named arrays in the shared block: (name, shape, dtype, byte offset), and its size."""
+    spec: list[tuple[str, tuple[int, ...], Any]] = [
+        ("flags", (1,), np.int64), ("obs", (b, n, d), np.float32), ("alpha", (b * n,), np.float64)]
+    spec += [("in_" + name, (b, n), dtype) for name, dtype in _FIELDS]
+    spec += [("act", (b, n, 2), np.float32), ("act64", (b, n, 2), np.float64)]
+    spec += [("out_" + name, (b, n), dtype) for name, dtype in _FIELDS]
+    layout, offset = [], 0
+    for name, shape, dtype in spec:
+        layout.append((name, shape, dtype, offset))
+        offset += -(-int(np.prod(shape)) * np.dtype(dtype).itemsize // 64) * 64  # cache lines
+    return layout, offset
+
+
+def _arrays(buf: Any, layout: list) -> dict[str, np.ndarray]:
+    return {name: np.ndarray(shape, dtype, buf, offset) for name, shape, dtype, offset in layout}
+
+
+def _serve(shm_name: str, layout: list, cfg: Any, go: Any, done: Any, ready: Any) -> None:
+    """The worker process: answer every job (``go``) with the controller's outputs (``done``)
+    until the stop flag is set or the parent is gone."""
+    allowed = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else set()
+    if len(allowed) > 1:
+        os.sched_setaffinity(0, {max(allowed)})
+    from ._guidance_kernels import obs_controller
+
+    shm = shared_memory.SharedMemory(name=shm_name)  # registered once: the parent's tracker
+    try:
+        v = _arrays(shm.buf, layout)
+        guide = obs_controller(cfg)
+        memory = GuidanceMemory(**{name: v["in_" + name] for name, _ in _FIELDS})
+        guide(v["obs"], memory, v["alpha"], None)  # compiled or loaded before the first job
+        ready.set()
+        parent = multiprocessing.parent_process()
+        while True:
+            until = time.perf_counter() + SPIN_SECONDS
+            got = go.acquire(False)
+            while not got and time.perf_counter() < until:
+                for _ in range(1000):  # sem_trywait: no system call while nothing is posted
+                    if go.acquire(False):
+                        got = True
+                        break
+            while not got:  # asleep until the next job
+                got = go.acquire(timeout=0.5)
+                if not got and parent is not None and not parent.is_alive():
+                    return
+            if v["flags"][_STOP]:
+                return
+            act, act64, new = guide(v["obs"], memory, v["alpha"], None)
+            v["act"][...], v["act64"][...] = act, act64
+            for name, _ in _FIELDS:
+                v["out_" + name][...] = getattr(new, name)
+            done.release()
+    finally:
+        v = memory = None  # the views into the block go before it closes
+        shm.close()
+
+
+def _shut(owner: int, proc: Any, shm: Any, views: dict[str, np.ndarray], go: Any) -> None:
+    """Stop the worker and free the shared block (``ControllerWorker.close``, or at exit); only
+    in the process that started it (not in a fork of it)."""
+    if os.getpid() != owner:
+        return
+    if proc.is_alive():
+        views["flags"][_STOP] = 1
+        go.release()
+        proc.join(2.0)
+        if proc.is_alive():
+            proc.kill()
+            proc.join()
+    views.clear()  # the arrays into the block go before it closes
+    shm.close()
+    shm.unlink()
+
+
+class ControllerWorker:
+    """A second process running the paper's controller of ``cfg`` for B = ``batch_size``
+    worlds of robot observations of size ``obs_size`` (see the module docstring).
+
+    :meth:`submit` starts a job on the current inputs, tagged with a ``key``; :meth:`take`
+    returns its (actions float32, actions float64, new memory) if the key still matches —
+    else None, and the caller computes them. Not thread-safe: one caller."""
+
+    def __init__(self, cfg: Any, batch_size: int, obs_size: int) -> None:
+        ctx = multiprocessing.get_context("spawn")  # no fork of a process holding threads
+        layout, size = _layout(batch_size, cfg.n_robots, obs_size)
+        self._shm = shared_memory.SharedMemory(create=True, size=size)
+        self._v = _arrays(self._shm.buf, layout)
+        self._v["flags"][:] = 0
+        self._go, self._done, self._ready = ctx.Semaphore(0), ctx.Semaphore(0), ctx.Event()
+        self._proc = ctx.Process(target=_serve, name="hunting_env controller",
+                                 args=(self._shm.name, layout, cfg, self._go, self._done,
+                                       self._ready), daemon=True)
+        self._proc.start()
+        self._key: Any = None  # the job in flight (None: none)
+        self._is_ready = False
+        self.failed = False
+        """True once the worker died or stopped answering (the steps compute their own)."""
+        self._finalizer = weakref.finalize(self, _shut, os.getpid(), self._proc, self._shm,
+                                           self._v, self._go)
+
+    @property
+    def ready(self) -> bool:
+        """The worker has loaded its kernel and takes jobs (before that, steps compute their
+        own actions)."""
+        if self._is_ready or self.failed:
+            return self._is_ready and not self.failed
+        if self._ready.is_set():
+            self._is_ready = True  # (the event's check takes a lock: once is enough)
+            return True
+        if not self._proc.is_alive():  # it never got ready: say why once, then carry on
+            self._give_up(f"exited with code {self._proc.exitcode} before it was ready (a "
+                          "script that starts one needs an `if __name__ == \"__main__\":` "
+                          "guard: the process imports the script's module)")
+        return False
+
+    def submit(self, obs: np.ndarray, memory: GuidanceMemory, alpha_rows: np.ndarray,
+               key: Any) -> None:
+        """Start the job on robot observations ``obs`` (B, N, D) float32, ``memory`` and
+        ``alpha_rows`` (B·N,) rad, tagged ``key`` (a job still in flight is waited for and
+        dropped). Nothing happens before the worker is :attr:`ready`."""
+        if self._key is not None:
+            self._answer()
+        if not self.ready:
+            return
+        v = self._v
+        v["obs"][...] = obs
+        v["alpha"][...] = alpha_rows
+        for name, _ in _FIELDS:
+            v["in_" + name][...] = getattr(memory, name)
+        self._key = key
+        self._go.release()
+
+    def take(self, key: Any) -> tuple[np.ndarray, np.ndarray, GuidanceMemory] | None:
+        """The answer of the job tagged ``key``: (actions (B, N, 2) float32, the same in
+        float64, new memory), fresh arrays; None if no such job is in flight or it failed."""
+        if self._key is None:
+            return None
+        matches = self._key == key
+        if not self._answer() or not matches:
+            return None
+        v = self._v
+        new = GuidanceMemory(**{name: v["out_" + name].copy() for name, _ in _FIELDS})
+        return v["act"].copy(), v["act64"].copy(), new
+
+    def _answer(self) -> bool:
+        """Wait for the job in flight; False (and the worker given up) if it does not answer."""
+        self._key = None
+        done = self._done
+        if done.acquire(False):
+            return True
+        deadline = time.perf_counter() + ANSWER_SECONDS
+        while time.perf_counter() < deadline:
+            for _ in range(1000):
+                if done.acquire(False):
+                    return True
+            if not self._proc.is_alive():
+                break
+        self._give_up("died" if not self._proc.is_alive() else
+                      f"did not answer within {ANSWER_SECONDS:g} s")
+        return False
+
+    def _give_up(self, what: str) -> None:
+        warnings.warn(f"hunting_env: the controller process {what}; the steps compute the "
+                      "robots' actions themselves from now on (the same results)",
+                      RuntimeWarning, stacklevel=4)
+        self.close()
+
+    @property
+    def pid(self) -> int | None:
+        """The worker's process id."""
+        return self._proc.pid
+
+    def close(self) -> None:
+        """Stop the worker and free its shared memory (idempotent)."""
+        self._key = None
+        self.failed = True
+        self._finalizer()

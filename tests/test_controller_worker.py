@@ -1,0 +1,185 @@
+"""The robots' controller in a second process (``controller_process=True``,
+``hunting_env.core.worker``): its answers are the steps' own, bit for bit; anything that changes
+the simulator between two steps makes the step compute its own; a dead worker costs a warning,
+never a result; ``close()`` frees the process and its shared memory."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import signal
+import time
+from multiprocessing import shared_memory
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from hunting_env.batch import HuntingBatchEnv  # noqa: E402
+from hunting_env.core.sim import HuntingSim  # noqa: E402
+from hunting_env.sb3 import PreySB3VecEnv  # noqa: E402
+
+B = 12
+
+
+def _ready(sim: HuntingSim) -> object:
+    """The simulator's worker, once it takes jobs (a spawned interpreter loading the kernel)."""
+    worker = sim.controller_worker
+    deadline = time.monotonic() + 120.0
+    while not worker.ready:
+        assert not worker.failed, "the controller process failed to start"
+        assert time.monotonic() < deadline, "the controller process never got ready"
+        time.sleep(0.05)
+    return worker
+
+
+def _count_local(sim: HuntingSim) -> list[int]:
+    """Count the steps that run the controller in this process (not the worker's answer)."""
+    calls = [0]
+    own = sim._controller
+
+    def counted(*args, **kwargs):
+        calls[0] += 1
+        return own(*args, **kwargs)
+
+    sim._controller = counted
+    return calls
+
+
+def _step_both(envs, actions):
+    outs = []
+    for env in envs:
+        env.step_async(actions)
+        outs.append(env.step_wait())
+    return outs
+
+
+def _assert_same(outs) -> None:
+    (obs0, rew0, done0, info0), (obs1, rew1, done1, info1) = outs
+    assert np.array_equal(obs0, obs1) and obs0.dtype == obs1.dtype
+    assert np.array_equal(rew0, rew1) and np.array_equal(done0, done1)
+    for a, b in zip(info0, info1, strict=True):
+        assert a.keys() == b.keys()
+        for key in a:
+            if key == "terminal_observation":
+                assert np.array_equal(a[key], b[key])
+            elif key == "episode":
+                assert a[key]["r"] == b[key]["r"] and a[key]["l"] == b[key]["l"]
+            else:
+                assert a[key] == b[key], key
+
+
+def _assert_same_sim(envs) -> None:
+    s0, s1 = (env.batch.sim for env in envs)
+    for name in ("mode", "obstacle_side", "avoid_side", "avoid_partner", "prey_aspect",
+                 "prey_turn_rate", "prey_seen"):
+        assert np.array_equal(getattr(s0.memory, name), getattr(s1.memory, name)), name
+    assert np.array_equal(s0.state.robot_pos, s1.state.robot_pos)
+
+
+@contextlib.contextmanager
+def _pair(seed: int):
+    """(a reference env and one with the controller process, both reset; its worker, ready)."""
+    envs = [PreySB3VecEnv(num_envs=B, seed=seed, controller_process=flag) for flag in (False, True)]
+    try:
+        worker = _ready(envs[1].batch.sim)
+        for env in envs:
+            env.reset()
+        yield envs, worker
+    finally:
+        for env in envs:
+            env.close()
+
+
+def test_worker_answers_every_step_with_the_steps_own_results():
+    with _pair(5) as (envs, worker):
+        local = _count_local(envs[1].batch.sim)
+        rng = np.random.default_rng(0)
+        ended = 0
+        for k in range(250):
+            outs = _step_both(envs, rng.uniform(-1, 1, (B, 2)).astype(np.float32))
+            _assert_same(outs)
+            ended += int(outs[0][2].sum())
+            if k == 100:  # anything that changes the simulator between two steps
+                for env in envs:
+                    env.batch.sim.alpha = np.full((B, 4), 0.3)
+            if k == 180:
+                for env in envs:
+                    env.batch.reset(mask=np.arange(B) % 3 == 0)
+        _assert_same_sim(envs)
+        assert ended > 0  # episode ends and their same-step resets were among the steps
+        # every step took the worker's answer but the one after the new alpha (its job was
+        # started on the old one; a reset starts a new job)
+        assert local[0] == 1
+        assert not worker.failed
+
+
+def test_a_stale_answer_is_not_used():
+    """A job started before the simulator changed is dropped: the step computes its own."""
+    env = HuntingBatchEnv(num_envs=4, prey="agent", controller_process=True)
+    ref = HuntingBatchEnv(num_envs=4, prey="agent")
+    try:
+        _ready(env.sim)
+        for e in (env, ref):
+            e.reset(seed=1)
+        local = _count_local(env.sim)
+        prey = np.zeros((4, 2))
+        env.step(prey_actions=prey), ref.step(prey_actions=prey)
+        assert local[0] == 0
+        env.sim.alpha = ref.sim.alpha = np.full((4, 4), -0.2)  # after the job was submitted
+        a, b = env.step(prey_actions=prey), ref.step(prey_actions=prey)
+        assert local[0] == 1  # the stale answer was dropped
+        assert np.array_equal(a[0].prey, b[0].prey) and np.array_equal(env.mode, ref.mode)
+        assert np.array_equal(env.sim.memory.prey_turn_rate, ref.sim.memory.prey_turn_rate)
+    finally:
+        env.close()
+
+
+@pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="kills the worker with SIGKILL")
+def test_a_dead_worker_warns_once_and_the_steps_go_on_with_the_same_results():
+    with _pair(9) as (envs, worker):
+        rng = np.random.default_rng(1)
+        for _ in range(5):
+            _assert_same(_step_both(envs, rng.uniform(-1, 1, (B, 2)).astype(np.float32)))
+        os.kill(worker.pid, signal.SIGKILL)
+        worker._proc.join(10)
+        with pytest.warns(RuntimeWarning, match="controller process died"):
+            # the first step may take the answer the worker gave before it died; the next
+            # one's job finds it gone
+            for _ in range(2):
+                _assert_same(_step_both(envs, rng.uniform(-1, 1, (B, 2)).astype(np.float32)))
+        assert worker.failed and not worker.ready
+        local = _count_local(envs[1].batch.sim)
+        for _ in range(5):  # no further warning: it is given up once
+            _assert_same(_step_both(envs, rng.uniform(-1, 1, (B, 2)).astype(np.float32)))
+        assert local[0] == 5
+        _assert_same_sim(envs)
+
+
+def test_close_stops_the_process_and_frees_its_shared_memory():
+    env = PreySB3VecEnv(num_envs=2, seed=0, controller_process=True)
+    worker = _ready(env.batch.sim)
+    name = worker._shm.name
+    proc = worker._proc
+    env.close()
+    assert not proc.is_alive() and proc.exitcode == 0  # it stopped when asked (not killed)
+    with pytest.raises(FileNotFoundError):
+        shared_memory.SharedMemory(name=name)
+    env.close()  # twice: nothing left to do
+
+
+def test_controller_process_is_checked():
+    with pytest.raises(TypeError, match=r"controller_process='yes' is invalid: allowed True or "
+                                        r"False \(got str\)"):
+        HuntingBatchEnv(num_envs=2, controller_process="yes")
+    with pytest.raises(ValueError, match="controller_process=True is invalid with a "
+                                         "robot_policy"):
+        HuntingBatchEnv(num_envs=2, robot_policy=_Zero(), controller_process=True)
+    sim = HuntingSim(HuntingBatchEnv(num_envs=1).cfg)
+    assert sim.controller_worker is None  # off by default: nothing is started
+
+
+class _Zero:
+    def predict(self, obs, deterministic=True):
+        return np.zeros((len(obs), 2), np.float32), None
