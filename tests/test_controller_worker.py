@@ -10,6 +10,7 @@ import os
 import signal
 import time
 from multiprocessing import shared_memory
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -178,6 +179,19 @@ def test_controller_process_is_checked():
         HuntingBatchEnv(num_envs=2, robot_policy=_Zero(), controller_process=True)
     sim = HuntingSim(HuntingBatchEnv(num_envs=1).cfg)
     assert sim.controller_worker is None  # off by default: nothing is started
+
+
+def test_train_prey_flag_is_checked_and_may_change_on_resume():
+    from hunting_env.train.args import check_resume
+    from hunting_env.train.prey import PreyArgs
+
+    zip_path = Path(__file__).resolve().parents[1] / "baselines" / "policies" / "predators_ppo.zip"
+    with pytest.raises(ValueError, match=r"--controller-process=True is invalid: allowed False "
+                                         r"with --predators"):
+        PreyArgs(controller_process=True, predators=str(zip_path))
+    check_resume(PreyArgs(), PreyArgs(controller_process=True))  # timing only: allowed
+    with pytest.raises(ValueError, match="--seed=1 is invalid"):
+        check_resume(PreyArgs(), PreyArgs(seed=1))  # (what a resume still refuses)
 
 
 class _Zero:

@@ -29,13 +29,14 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from hunting_env.core.config import SCENARIOS, HuntingConfig
 
 from .args import (
     ALGOS,
     CONTROLLER_ONLY_FIELDS,
+    RESUME_MAY_CHANGE,
     ROBOT_REWARD_FIELDS,
     TrainArgs,
     check,
@@ -71,6 +72,9 @@ class PreyArgs(TrainArgs):
     """Training scenario: 'random' (seeded placements, 2 obstacles), 'chase' or 'paper'."""
     controller_process: bool = False
     """Robots' controller in a 2nd process, on another core (same results; not with --predators)."""
+
+    resume_may_change: ClassVar[frozenset[str]] = RESUME_MAY_CHANGE | {"controller_process"}
+    """A resumed run may also switch the controller process (timing only: the same results)."""
 
     @classmethod
     def allowed_algos(cls) -> tuple[str, ...]:
