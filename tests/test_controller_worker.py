@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from gymnasium.vector import AutoresetMode
 
 pytest.importorskip("stable_baselines3")
 
@@ -135,6 +136,37 @@ def test_a_stale_answer_is_not_used():
         assert np.array_equal(env.sim.memory.prey_turn_rate, ref.sim.memory.prey_turn_rate)
     finally:
         env.close()
+
+
+@pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.DISABLED])
+def test_other_autoreset_modes_step_the_same(mode):
+    """Next-step autoreset (ended worlds reset inside the next call) and none (reset(mask=…)
+    between calls) with the worker equal the reference."""
+    envs = [HuntingBatchEnv(num_envs=6, prey="agent", autoreset=mode, controller_process=flag)
+            for flag in (False, True)]
+    try:
+        _ready(envs[1].sim)
+        for env in envs:
+            env.reset(seed=4)
+        local = _count_local(envs[1].sim)
+        rng = np.random.default_rng(2)
+        ended = 0
+        for _ in range(200):
+            prey = rng.uniform(-1, 1, (6, 2))
+            outs = [env.step(prey_actions=prey) for env in envs]
+            (o0, r0, te0, tr0, _), (o1, r1, te1, tr1, _) = outs
+            assert np.array_equal(o0.prey, o1.prey) and np.array_equal(r0.prey, r1.prey)
+            assert np.array_equal(te0, te1) and np.array_equal(tr0, tr1)
+            done = te0 | tr0
+            ended += int(done.sum())
+            if mode is AutoresetMode.DISABLED and done.any():
+                for env in envs:
+                    env.reset(mask=done)
+        assert ended > 0
+        assert np.array_equal(envs[0].sim.memory.prey_aspect, envs[1].sim.memory.prey_aspect)
+        assert local[0] == 0  # every step took the worker's answer
+    finally:
+        envs[1].close()
 
 
 @pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="kills the worker with SIGKILL")
