@@ -46,8 +46,8 @@ def run(steps: int, warmup: int, hot: bool, seed: int = 0, kernels: bool = False
                                controller_process=controller_process)
     env = make_env(args, seed, None)
     worker = env.batch.sim.controller_worker
-    while worker is not None and not (worker.ready or worker.failed):
-        time.sleep(0.05)  # a spawned interpreter loading the kernel
+    if worker is not None:
+        assert worker.wait_ready(120.0), "the controller process failed to start"
     policy = make_model(args, env, Path(".")).policy  # run_dir: only for TensorBoard (off)
     rng = np.random.default_rng(seed)
     obs = env.reset()

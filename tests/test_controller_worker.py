@@ -8,13 +8,14 @@ from __future__ import annotations
 import contextlib
 import os
 import signal
-import time
 from multiprocessing import shared_memory
 from pathlib import Path
 
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import data_equivalence
 from gymnasium.vector import AutoresetMode
+from test_env_refusals import assert_same_sim  # the whole simulator, bit for bit
 
 pytest.importorskip("stable_baselines3")
 
@@ -28,11 +29,7 @@ B = 12
 def _ready(sim: HuntingSim) -> object:
     """The simulator's worker, once it takes jobs (a spawned interpreter loading the kernel)."""
     worker = sim.controller_worker
-    deadline = time.monotonic() + 120.0
-    while not worker.ready:
-        assert not worker.failed, "the controller process failed to start"
-        assert time.monotonic() < deadline, "the controller process never got ready"
-        time.sleep(0.05)
+    assert worker.wait_ready(120.0), "the controller process failed to start"
     return worker
 
 
@@ -58,26 +55,18 @@ def _step_both(envs, actions):
 
 
 def _assert_same(outs) -> None:
-    (obs0, rew0, done0, info0), (obs1, rew1, done1, info1) = outs
-    assert np.array_equal(obs0, obs1) and obs0.dtype == obs1.dtype
-    assert np.array_equal(rew0, rew1) and np.array_equal(done0, done1)
-    for a, b in zip(info0, info1, strict=True):
-        assert a.keys() == b.keys()
-        for key in a:
-            if key == "terminal_observation":
-                assert np.array_equal(a[key], b[key])
-            elif key == "episode":
-                assert a[key]["r"] == b[key]["r"] and a[key]["l"] == b[key]["l"]
-            else:
-                assert a[key] == b[key], key
+    """Two SB3 steps' (obs, rewards, dones, infos) equal, exactly: all but Monitor's wall-clock
+    ``episode["t"]``."""
+    def timeless(out):
+        obs, rewards, dones, infos = out
+        return obs, rewards, dones, [{k: {**v, "t": 0} if k == "episode" else v
+                                      for k, v in info.items()} for info in infos]
+
+    assert data_equivalence(timeless(outs[0]), timeless(outs[1]), exact=True)
 
 
 def _assert_same_sim(envs) -> None:
-    s0, s1 = (env.batch.sim for env in envs)
-    for name in ("mode", "obstacle_side", "avoid_side", "avoid_partner", "prey_aspect",
-                 "prey_turn_rate", "prey_seen"):
-        assert np.array_equal(getattr(s0.memory, name), getattr(s1.memory, name)), name
-    assert np.array_equal(s0.state.robot_pos, s1.state.robot_pos)
+    assert_same_sim(*(env.batch.sim for env in envs))
 
 
 @contextlib.contextmanager
@@ -133,7 +122,7 @@ def test_a_stale_answer_is_not_used():
         a, b = env.step(prey_actions=prey), ref.step(prey_actions=prey)
         assert local[0] == 1  # the stale answer was dropped
         assert np.array_equal(a[0].prey, b[0].prey) and np.array_equal(env.mode, ref.mode)
-        assert np.array_equal(env.sim.memory.prey_turn_rate, ref.sim.memory.prey_turn_rate)
+        assert_same_sim(env.sim, ref.sim)
     finally:
         env.close()
 
@@ -163,7 +152,7 @@ def test_other_autoreset_modes_step_the_same(mode):
                 for env in envs:
                     env.reset(mask=done)
         assert ended > 0
-        assert np.array_equal(envs[0].sim.memory.prey_aspect, envs[1].sim.memory.prey_aspect)
+        assert_same_sim(envs[0].sim, envs[1].sim)
         assert local[0] == 0  # every step took the worker's answer
     finally:
         envs[1].close()

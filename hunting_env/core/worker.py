@@ -65,6 +65,23 @@ def _arrays(buf: Any, layout: list) -> dict[str, np.ndarray]:
     return {name: np.ndarray(shape, dtype, buf, offset) for name, shape, dtype, offset in layout}
 
 
+def _memory(v: dict[str, np.ndarray], side: str) -> GuidanceMemory:
+    """The controller memory block ``side`` ('in_' or 'out_') of the shared arrays ``v``."""
+    return GuidanceMemory(**{name: v[side + name] for name, _ in _FIELDS})
+
+
+def _spin(sem: Any, seconds: float) -> bool:
+    """Acquire ``sem`` without sleeping (``sem_trywait``: no system call while nothing is
+    posted, and a memory barrier) for up to ``seconds``; False if it was not posted by then."""
+    until = time.perf_counter() + seconds
+    while True:
+        for _ in range(1000):
+            if sem.acquire(False):
+                return True
+        if time.perf_counter() >= until:
+            return False
+
+
 def _serve(shm_name: str, layout: list, cfg: Any, go: Any, done: Any, ready: Any) -> None:
     """The worker process: answer every job (``go``) with the controller's outputs (``done``)
     until the stop flag is set or the parent is gone."""
@@ -77,18 +94,12 @@ def _serve(shm_name: str, layout: list, cfg: Any, go: Any, done: Any, ready: Any
     try:
         v = _arrays(shm.buf, layout)
         guide = obs_controller(cfg)
-        memory = GuidanceMemory(**{name: v["in_" + name] for name, _ in _FIELDS})
+        memory, answer = _memory(v, "in_"), _memory(v, "out_")
         guide(v["obs"], memory, v["alpha"], None)  # compiled or loaded before the first job
         ready.set()
         parent = multiprocessing.parent_process()
         while True:
-            until = time.perf_counter() + SPIN_SECONDS
-            got = go.acquire(False)
-            while not got and time.perf_counter() < until:
-                for _ in range(1000):  # sem_trywait: no system call while nothing is posted
-                    if go.acquire(False):
-                        got = True
-                        break
+            got = _spin(go, SPIN_SECONDS)
             while not got:  # asleep until the next job
                 got = go.acquire(timeout=0.5)
                 if not got and parent is not None and not parent.is_alive():
@@ -97,11 +108,10 @@ def _serve(shm_name: str, layout: list, cfg: Any, go: Any, done: Any, ready: Any
                 return
             act, act64, new = guide(v["obs"], memory, v["alpha"], None)
             v["act"][...], v["act64"][...] = act, act64
-            for name, _ in _FIELDS:
-                v["out_" + name][...] = getattr(new, name)
+            answer.put(slice(None), new)
             done.release()
     finally:
-        v = memory = None  # the views into the block go before it closes
+        v = memory = answer = None  # the views into the block go before it closes
         shm.close()
 
 
@@ -144,7 +154,8 @@ class ControllerWorker:
         self._key: Any = None  # the job in flight (None: none)
         self._is_ready = False
         self.failed = False
-        """True once the worker died or stopped answering (the steps compute their own)."""
+        """True once the worker died, stopped answering or was closed (the steps compute
+        their own)."""
         self._finalizer = weakref.finalize(self, _shut, os.getpid(), self._proc, self._shm,
                                            self._v, self._go)
 
@@ -172,11 +183,9 @@ class ControllerWorker:
             self._answer()
         if not self.ready:
             return
-        v = self._v
-        v["obs"][...] = obs
-        v["alpha"][...] = alpha_rows
-        for name, _ in _FIELDS:
-            v["in_" + name][...] = getattr(memory, name)
+        self._v["obs"][...] = obs
+        self._v["alpha"][...] = alpha_rows
+        _memory(self._v, "in_").put(slice(None), memory)  # (no lasting views: see _shut)
         self._key = key
         self._go.release()
 
@@ -188,32 +197,34 @@ class ControllerWorker:
         matches = self._key == key
         if not self._answer() or not matches:
             return None
-        v = self._v
-        new = GuidanceMemory(**{name: v["out_" + name].copy() for name, _ in _FIELDS})
-        return v["act"].copy(), v["act64"].copy(), new
+        return self._v["act"].copy(), self._v["act64"].copy(), _memory(self._v, "out_").copy()
 
     def _answer(self) -> bool:
         """Wait for the job in flight; False (and the worker given up) if it does not answer."""
         self._key = None
-        done = self._done
-        if done.acquire(False):
-            return True
         deadline = time.perf_counter() + ANSWER_SECONDS
-        while time.perf_counter() < deadline:
-            for _ in range(1000):
-                if done.acquire(False):
-                    return True
-            if not self._proc.is_alive():
-                break
-        self._give_up("died" if not self._proc.is_alive() else
-                      f"did not answer within {ANSWER_SECONDS:g} s")
-        return False
+        while not _spin(self._done, 0.05):
+            if not self._proc.is_alive() or time.perf_counter() >= deadline:
+                self._give_up("died" if not self._proc.is_alive() else
+                              f"did not answer within {ANSWER_SECONDS:g} s")
+                return False
+        return True
 
     def _give_up(self, what: str) -> None:
         warnings.warn(f"hunting_env: the controller process {what}; the steps compute the "
                       "robots' actions themselves from now on (the same results)",
                       RuntimeWarning, stacklevel=4)
         self.close()
+
+    def wait_ready(self, timeout: float) -> bool:
+        """Wait up to ``timeout`` s for the worker to be :attr:`ready` (a spawned interpreter
+        loading the kernel: ≈ 1.3 s); False if it is not by then or it failed."""
+        deadline = time.monotonic() + timeout
+        while not self.ready:
+            if self.failed or time.monotonic() >= deadline:
+                return False
+            time.sleep(0.02)
+        return True
 
     @property
     def pid(self) -> int | None:
