@@ -10,7 +10,8 @@
 
 from __future__ import annotations
 
-from gymnasium.envs.registration import register, registry
+from gymnasium.envs.registration import register as _gym_register
+from gymnasium.envs.registration import registry as _gym_registry
 
 from .core.config import GuidanceParams, HuntingConfig, make_config
 
@@ -25,8 +26,8 @@ _IDS = {
     "hunting_env/Predators-v2": ("PredatorsEnv", "PredatorsVectorEnv"),
 }
 for _id, (_env, _vec) in _IDS.items():
-    if _id not in registry:
-        register(
+    if _id not in _gym_registry:  # (not ``registry``: that name is hunting_env.registry)
+        _gym_register(
             id=_id,
             entry_point=f"hunting_env.gym_envs:{_env}",
             vector_entry_point=f"hunting_env.gym_vector:{_vec}",

@@ -208,9 +208,11 @@ class HuntingEnv(ParallelEnv):
       the seed; ``scenario='paper'`` is Table 1, ``'chase'`` a tail chase).
     - ``render_mode``: ``None``, ``"rgb_array"`` (``render()`` returns an (H, W, 3) uint8 frame
       from a fixed camera chosen at reset) or ``"human"`` (a window, updated every step).
-    - ``prey``: ``None`` (the config's scripted model), a model name (``straight``,
-      ``sinusoid``, ``turn``, ``apollonius``, ``repulsive``, ``gap``), ``"agent"``, or an object
-      with SB3's ``predict()`` called on the prey's observation (batch of one) every step.
+    - ``prey``: ``None`` (the config's scripted model), a model name (a built-in:
+      ``straight``, ``sinusoid``, ``turn``, ``apollonius``, ``repulsive``, ``gap``, ``jink``,
+      ``breakout``; or one registered with ``hunting_env.registry.register_prey``, see
+      ``docs/extending.md``), ``"agent"``, or an object with SB3's ``predict()`` called on the
+      prey's observation (batch of one) every step.
     - ``**overrides``: any ``HuntingConfig`` field (``n_robots``, ``robot_speed``,
       ``prey_speed``, ``scenario``, ``n_obstacles``, ``obstacles``, ``robot_radius``,
       ``formation_radius``, ``dt``, ``max_cycles``, ``capture``, reward weights, …) or

@@ -7,85 +7,31 @@ objects all fit it.
 
 from __future__ import annotations
 
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
-import numpy as np
+from . import registry
+from .core.predictors import PolicyRunner, Predictor, is_predictor
 
-from .checks import check_actions
-from .core.config import PREY_MODELS
-
-
-@runtime_checkable
-class Predictor(Protocol):
-    def predict(self, observation: Any, state: Any = None, episode_start: Any = None,
-                deterministic: bool = True) -> tuple[np.ndarray, Any]: ...
-
-
-def is_predictor(obj: Any) -> bool:
-    return callable(getattr(obj, "predict", None))
+__all__ = ["PolicyRunner", "Predictor", "is_predictor", "split_prey"]
 
 
 def split_prey(prey: Any) -> tuple[str, Any]:
     """Classify the ``prey`` argument of the envs.
 
-    Returns ``("scripted", name)``, ``("agent", None)`` or ``("policy", predictor)``; anything
-    else raises ``ValueError`` naming what is allowed.
+    Returns ``("scripted", name)`` for a name in ``hunting_env.registry.prey`` (a built-in or
+    a registered model: the simulator runs either from the configuration), ``("agent", None)``
+    or ``("policy", predictor)``; anything else raises ``ValueError`` naming what is allowed
+    (the names registered at that moment).
     """
     if isinstance(prey, str):
         if prey == "agent":
             return "agent", None
-        if prey in PREY_MODELS:
+        if prey in registry.prey:
             return "scripted", prey
     elif is_predictor(prey):
         return "policy", prey
     raise ValueError(
-        f"prey={prey!r} is invalid: allowed one of {PREY_MODELS}, 'agent' (a learned opponent "
-        "inside the env), or an object with SB3's predict()"
+        f"prey={prey!r} is invalid: allowed one of {registry.prey.names()} (registered prey "
+        "models), 'agent' (a learned opponent inside the env), or an object with SB3's "
+        "predict()"
     )
-
-
-class PolicyRunner:
-    """Calls a predictor on a batch of observations, keeping its recurrent/controller state and
-    passing ``episode_start`` the way SB3's ``evaluate_policy`` does.
-
-    Its output must be actions of shape (n_rows, 2) (or anything NumPy turns into exactly that:
-    never reshaped, so a transposed (2, n_rows) output is refused), numeric and finite; anything
-    else raises ``ValueError`` naming ``name`` and the policy's type, and leaves the runner's
-    state as it was (so a refused step can be retried).
-    """
-
-    def __init__(self, policy: Any, n_rows: int, deterministic: bool = True,
-                 name: str = "policy") -> None:
-        self.policy, self.n_rows, self.deterministic = policy, n_rows, deterministic
-        self.name = f"{name} ({type(policy).__name__})"
-        self.state: Any = None
-        self.episode_start = np.ones(n_rows, dtype=bool)
-
-    def reset(self, rows: np.ndarray | None = None) -> None:
-        if rows is None:
-            self.episode_start[:] = True
-            self.state = None
-        else:
-            self.episode_start[rows] = True
-
-    def propose(self, obs: np.ndarray) -> tuple[np.ndarray, Any]:
-        """The policy's checked actions (n_rows, 2) float64 on ``obs`` and its new recurrent
-        state, without committing it (:meth:`commit`)."""
-        out = self.policy.predict(obs, state=self.state, episode_start=self.episode_start.copy(),
-                                  deterministic=self.deterministic)
-        if not (isinstance(out, tuple) and len(out) == 2):
-            raise ValueError(f"{self.name}: predict() must return (actions, state) as SB3's "
-                             f"does; got {type(out).__name__}")
-        action, state = out
-        return check_actions(action, (self.n_rows, 2), f"{self.name} output"), state
-
-    def commit(self, state: Any) -> None:
-        """Accept a proposal: keep the policy's new state; the episodes have started."""
-        self.state = state
-        self.episode_start = np.zeros(self.n_rows, dtype=bool)
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        """Checked actions (n_rows, 2) float64, committed at once."""
-        action, state = self.propose(obs)
-        self.commit(state)
-        return action

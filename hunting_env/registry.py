@@ -159,21 +159,32 @@ class Registry:
 
 
 scenarios = Registry("scenario")
-"""Scenario families (start samplers). Protocol: ``hunting_env.core.scenarios``."""
+"""Scenario families (start samplers): objects with the ``hunting_env.core.scenarios.Scenario``
+protocol (``draws``, ``sample``, ``check``, ``default_obstacles``, ``params``)."""
 prey = Registry("prey")
-"""Scripted prey models. Protocol: ``hunting_env.core.prey``."""
+"""Scripted prey models. A user entry is a factory ``factory(cfg) -> predictor`` (SB3's
+``predict()`` over the prey's observation rows (B, Dp) → actions (B, 2)), run by
+``hunting_env.core.sim.HuntingSim`` when ``cfg.prey`` names it; ``params=`` (meta) declares its
+``prey_params``. The built-ins are compiled (meta ``compiled``: their ``PREY_CODES`` key)."""
 controllers = Registry("controller")
 """Scripted robot controllers (the names ``hunting-env evaluate`` takes). Protocol:
 ``baselines.controllers``."""
 
 
 def register_scenario(name: str, target: Any, *, description: str = "", **meta: Any) -> Entry:
-    """Register a scenario family under ``name`` (see ``scenarios``)."""
+    """Register a scenario family under ``name`` (see ``scenarios``): ``target`` is an object
+    with the ``hunting_env.core.scenarios.Scenario`` protocol (or its ``"module:attr"``)."""
     return scenarios.register(name, target, description=description, **meta)
 
 
 def register_prey(name: str, target: Any, *, description: str = "", **meta: Any) -> Entry:
-    """Register a scripted prey model under ``name`` (see ``prey``)."""
+    """Register a scripted prey model under ``name`` (see ``prey``): ``target`` is a factory
+    ``factory(cfg) -> predictor`` (or its ``"module:attr"``); ``params={name: Param}`` declares
+    what ``HuntingConfig.prey_params`` may hold. The name ``'agent'`` is taken (the envs' learned
+    prey)."""
+    if name == "agent":
+        raise ValueError("prey name 'agent' is reserved (prey='agent' is the learned prey): "
+                         "pick another name")
     return prey.register(name, target, description=description, **meta)
 
 
@@ -181,3 +192,28 @@ def register_controller(name: str, target: Any, *, description: str = "",
                         **meta: Any) -> Entry:
     """Register a scripted robot controller under ``name`` (see ``controllers``)."""
     return controllers.register(name, target, description=description, **meta)
+
+
+# -- the built-ins, registered the way a user registers (lazy strings: nothing is imported) --
+_BUILTIN_PREY = {
+    "straight": "runs straight on at its initial heading",
+    "sinusoid": "θp = θ0 + A sin(Ωt) (sinusoid_amplitude, sinusoid_frequency)",
+    "turn": "θp = θ0 + ωt (turn_rate)",
+    "apollonius": "heads where it gets farthest before any robot can reach it",
+    "repulsive": "runs along the sum of the robots' inverse-square repulsions",
+    "gap": "runs for the bisector of the widest gap between the robots' bearings",
+    "jink": "the gap prey swinging ±30° about the bisector at its turn limit",
+    "breakout": "breaks through the ring's widest gap between the robots still on their way",
+}
+for _name, _text in _BUILTIN_PREY.items():
+    prey.register(_name, "hunting_env.core.prey:prey_heading_command", description=_text,
+                  builtin=True, compiled=_name)
+for _name, _target, _text in (
+        ("random", "hunting_env.core.scenarios.ring:RANDOM",
+         "robots 10–18 m from the prey on all sides, drawn from the seed"),
+        ("chase", "hunting_env.core.scenarios.ring:CHASE",
+         "robots 6–12 m behind the prey, within 45° of its tail, drawn from the seed"),
+        ("paper", "hunting_env.core.scenarios.paper:PAPER",
+         "Table 1: the same start for every seed")):
+    scenarios.register(_name, _target, description=_text, builtin=True)
+del _name, _target, _text

@@ -137,7 +137,7 @@ def _predicted_prey_path(cfg: HuntingConfig, state: WorldState, b: int) -> np.nd
     pts[0] = s.prey_pos[0]
     max_turn = cfg.prey_turn_rate * _PATH_STEP  # rad per step
     for k in range(steps):
-        turn = wrap_angle(prey_heading_command(s, cfg) - s.prey_heading)
+        turn = wrap_angle(prey_heading_command(s, cfg) - s.prey_heading) if cfg.builtin_prey else 0.0  # noqa: E501 (a registered prey: a straight-line guess)
         s.prey_heading = wrap_angle(s.prey_heading + np.clip(turn, -max_turn, max_turn))
         s.prey_pos = s.prey_pos + speed * _PATH_STEP * unit(s.prey_heading)
         s.time = s.time + _PATH_STEP

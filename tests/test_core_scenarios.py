@@ -215,7 +215,7 @@ def test_fixed_obstacles_that_block_most_of_a_window_use_the_exact_search(monkey
     cfg = make_config(**PLACEABLE["fixed-ring"])
     calls = []
     search = scenarios._search_windows
-    monkeypatch.setattr(scenarios, "_search_windows",
+    monkeypatch.setattr(scenarios.ring, "_search_windows",
                         lambda *a: calls.append(len(a[1])) or search(*a))
     s = _starts(cfg, 200, seed=1)
     assert sum(calls) > 100  # robots placed by the search (of 1600)
@@ -246,7 +246,7 @@ def test_infeasible_placement_raises_at_construction(overrides, pattern):
 def test_a_start_the_search_cannot_place_raises_at_reset(monkeypatch):
     """The reset-time guard behind check_start: a ValueError naming the fields, not an
     overlap."""
-    monkeypatch.setattr(scenarios, "_every_window_has_room", lambda *a: True)
+    monkeypatch.setattr(scenarios.ring, "_every_window_has_room", lambda *a: True)
     cfg = make_config(obstacles=_ring(24, 5.0, 14.0))  # check_start bypassed
     with pytest.raises(ValueError, match=r"^obstacles=.*leave a robot no start position"):
         HuntingSim(cfg, 2).reset(seed=0)
@@ -500,7 +500,7 @@ def test_the_bit_for_bit_check_exercises_every_branch(monkeypatch):
     candidates, the exact search, absent and present obstacle slots."""
     calls = []
     search = scenarios._search_windows
-    monkeypatch.setattr(scenarios, "_search_windows",
+    monkeypatch.setattr(scenarios.ring, "_search_windows",
                         lambda *a: calls.append(len(a[1])) or search(*a))
     cfg = make_config(**PLACEABLE["fixed-ring"])
     scenarios.initial_state(cfg, _edge_uniforms(cfg, 300, seed=5))

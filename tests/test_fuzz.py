@@ -41,6 +41,7 @@ from hunting_env.core.config import (
     Instance,
     Integer,
     NoneOr,
+    Params,
     Real,
     Record,
     Rule,
@@ -130,6 +131,9 @@ def _invalid(rule: Rule) -> st.SearchStrategy[tuple[Any, type]]:
         if rule.min_len > 0:
             cases.append(st.just(((), ValueError)))
         return st.one_of(*cases)
+    if isinstance(rule, Params):  # not a mapping, a name not a string, an undeclared name
+        return st.sampled_from([("abc", TypeError), (1.0, TypeError), ({1: 2.0}, TypeError),
+                                ({"undeclared": 1.0}, ValueError)])
     raise AssertionError(f"no invalid-value strategy for {type(rule).__name__}")
 
 
@@ -179,6 +183,8 @@ def _valid(rule: Rule) -> st.SearchStrategy[Any]:
     if isinstance(rule, Instance) and rule.cls is GuidanceParams:
         return st.fixed_dictionaries({k: _valid(r) for k, r in GUIDANCE_RULES.items()}
                                      ).map(lambda kw: GuidanceParams(**kw))
+    if isinstance(rule, Params):  # the built-in scenarios and prey declare no parameters
+        return st.just(())
     raise AssertionError(f"no valid-value strategy for {type(rule).__name__}")
 
 

@@ -8,7 +8,7 @@ the same guidance function reproduces the built-in robots exactly.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -16,11 +16,13 @@ import numpy as np
 
 from ._guidance_kernels import obs_controller, prey_command_rows, unit_disc_rows
 from ._prey_kernels import prey_headings
+from .checks import check_action_array, check_seed, check_seeds  # noqa: F401 (also here)
 from .config import HuntingConfig
 from .events import StepEvents, update_formation, update_metrics
 from .geometry import angle_of
 from .guidance import guidance_actions
 from .observe import observe_all
+from .predictors import registered_prey
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
 from .scenarios import draws_per_reset, initial_state
 from .starts import StartOptions
@@ -47,107 +49,6 @@ class StepOutput:
     truncated: np.ndarray
     """(B,) bool: max_cycles reached without termination."""
     events: StepEvents
-
-
-def check_seed(seed: Any, name: str = "seed", offset: int = 0) -> int | None:
-    """A seed: None (fresh entropy) or an integer (int or NumPy integer) with
-    seed + ``offset`` >= 0 (world b of a batch draws from seed + b) → int or None.
-
-    A bool, a float (even 1.0: it would be silently truncated elsewhere) or any other type
-    raises ``TypeError``; a negative seed ``ValueError`` — both naming ``name``.
-    """
-    allowed = f"None or an integer >= {-offset}"
-    if seed is None:
-        return None
-    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
-        raise TypeError(f"{name}={seed!r} is invalid: allowed {allowed} "
-                        f"(got {type(seed).__name__})")
-    if int(seed) + offset < 0:
-        raise ValueError(f"{name}={seed!r} is invalid: allowed {allowed}")
-    return int(seed)
-
-
-def check_seeds(seed: Any, count: int, per: str = "world") -> int | list[int | None] | None:
-    """A seed for ``count`` worlds: None, an integer >= 0 (``check_seed``) or a sequence of
-    ``count`` seeds, each None (continue that world's generator) or an integer >= 0 — every
-    entry checked before any is used (what ``HuntingSim._reset`` takes; ``per``: what each
-    one is for, in messages)."""
-    if isinstance(seed, (str, bytes)) or not isinstance(seed, (Sequence, np.ndarray)) \
-            or (isinstance(seed, np.ndarray) and seed.ndim == 0):
-        return check_seed(seed)  # None, an int, or refused with its message
-    seeds = [check_seed(x, f"seed[{j}]") for j, x in enumerate(seed)]
-    if len(seeds) != count:
-        raise ValueError(f"seed has {len(seeds)} entries; expected one per {per} ({count}) "
-                         "or a single int")
-    return seeds
-
-
-def _plain_actions(actions: Any, who: str) -> Any:
-    """``actions`` with what NumPy would silently misread made plain: a masked array with masked
-    entries is refused (``np.asarray`` reads the data under the mask), one with none becomes its
-    data; a torch tensor (``requires_grad``, on any device, bfloat16 included) becomes a NumPy
-    copy of its values (the simulator is NumPy: no gradient can flow through a step, so the
-    graph is dropped, as ``.detach().cpu().numpy()`` would); lists and tuples holding them
-    (a PettingZoo dict's agents stacked) are walked. Anything else is returned as it is."""
-    if isinstance(actions, np.ma.MaskedArray):
-        mask = np.ma.getmaskarray(actions)
-        if mask.any():
-            at = [i[0] if len(i) == 1 else tuple(i) for i in np.argwhere(mask).tolist()]
-            where = (f"index {at[:8]}" + (" …" if len(at) > 8 else "")) if mask.ndim \
-                else "the value"
-            raise ValueError(f"{who}: actions are a masked array with {int(mask.sum())} masked "
-                             f"entr{'y' if mask.sum() == 1 else 'ies'} (at {where}); the mask "
-                             "would be ignored: pass a plain array (e.g. a.filled(0.0))")
-        return np.ma.getdata(actions)
-    if isinstance(actions, np.ndarray):
-        return actions
-    if isinstance(actions, (list, tuple)):  # rebuilt only if an entry changes
-        plain = actions
-        for j, x in enumerate(actions):
-            t = type(x)
-            if t is np.ndarray or t is float or t is int:  # plain: no call (the common case)
-                continue
-            if t is list and len(x) == 2 and type(x[0]) is float and type(x[1]) is float:
-                continue  # one (x, y) action of a nested list
-            y = _plain_actions(x, who)
-            if y is not x:
-                if plain is actions:
-                    plain = list(actions)
-                plain[j] = y
-        return plain
-    import sys  # torch only if the caller has imported it (the simulator never does)
-
-    torch = sys.modules.get("torch")
-    if torch is not None and isinstance(actions, torch.Tensor):
-        if actions.dtype == torch.bfloat16:  # NumPy has no bfloat16
-            actions = actions.float()
-        return actions.numpy(force=True)  # detached, on the CPU: a copy of the values
-    return actions
-
-
-def check_action_array(actions: Any, shape: tuple[int, ...], who: str) -> np.ndarray:
-    """Validate an action array: numeric, the right shape, finite. Returns a float64 copy.
-
-    Anything else raises ``ValueError`` starting with ``who`` (ragged nesting and non-numeric
-    entries included), so no conversion error from NumPy reaches the caller. A masked array
-    with masked entries is refused (its mask would be ignored); a torch tensor is read by
-    value, also one with ``requires_grad`` or on a GPU (:func:`_plain_actions`).
-    """
-    if type(actions) is not np.ndarray:  # lists, masked arrays, tensors
-        actions = _plain_actions(actions, who)
-    try:
-        a = np.asarray(actions)
-    except (ValueError, TypeError) as exc:  # ragged nesting, objects NumPy cannot stack
-        raise ValueError(f"{who}: actions must be a numeric array of shape {shape}; got a "
-                         f"ragged or non-numeric value ({exc})") from None
-    if a.shape != shape:
-        raise ValueError(f"{who}: action shape {a.shape} is wrong; expected {shape}")
-    if a.dtype.kind not in "biuf":
-        raise ValueError(f"{who}: actions must be numeric, got dtype {a.dtype}")
-    a = a.astype(np.float64)
-    if np.count_nonzero(np.isfinite(a)) != a.size:  # all finite (without a ufunc reduction)
-        raise ValueError(f"{who}: actions contain NaN or inf; finite values in [-1, 1] expected")
-    return a
 
 
 def clip_unit_disc(a: np.ndarray) -> np.ndarray:
@@ -210,7 +111,10 @@ class HuntingSim:
         # The compiled controller and prey with their parameters prepared once (the step
         # path does no per-call configuration look-up).
         self._guide = obs_controller(cfg)
-        self._prey_heading = prey_headings(cfg)
+        # A built-in prey is compiled; a registered one is a predictor over the prey's
+        # observation rows, run here (so every view runs it) by a PolicyRunner.
+        self._prey_heading = prey_headings(cfg) if cfg.builtin_prey else None
+        self._prey_runner = None if cfg.builtin_prey else registered_prey(cfg, self.batch_size)
         self.rngs: list[np.random.Generator] = [np.random.default_rng() for _ in
                                                 range(self.batch_size)]
         self.state: WorldState | None = None
@@ -315,6 +219,8 @@ class HuntingSim:
         self._version += 1
         for b, g in zip(idx.tolist(), gens, strict=True):
             self.rngs[b] = g
+        if self._prey_runner is not None:  # its episodes start (its state is dropped on a full one)
+            self._prey_runner.reset(idx if partial else None)
         if not partial:
             self.state, self._range = fresh, ranges
             self.memory = GuidanceMemory.zeros((idx.size, cfg.n_robots))
@@ -389,7 +295,8 @@ class HuntingSim:
         controller's command instead (:meth:`residual_actions`). None = the paper's
         controller. ``prey_actions`` (B, 2): the
         prey's desired velocity in its own frame as a fraction of prey_speed; None = the
-        configured scripted model.
+        configured model ``cfg.prey`` (a built-in runs compiled; a registered one is its
+        predictor run on :attr:`prey_obs` through ``core.predictors.PolicyRunner``).
         """
         if self.state is None:
             raise RuntimeError("step() called before reset()")
@@ -417,12 +324,18 @@ class HuntingSim:
             _, acts, new_memory = self._controller(None, None, given)
         else:
             acts, new_memory = clip_unit_disc(given), None
+        prey_state: Any = None
+        run_prey = pa is None and self._prey_runner is not None
+        if run_prey:  # a registered prey model: its checked actions, like an external prey's
+            pa, prey_state = self._prey_runner.propose(self.prey_obs.copy())
         if pa is None:
             prey_heading = self._prey_heading(s)
             prey_speed = np.full(b, cfg.prey_speed)
         else:
             prey_heading, prey_speed = prey_command(pa, s.prey_heading, cfg.prey_speed)
         self._version += 1
+        if run_prey:
+            self._prey_runner.commit(prey_state)
         if new_memory is None:
             self.memory.mode[...] = -1  # not driven by the controller
         else:

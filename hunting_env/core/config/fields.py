@@ -1,337 +1,77 @@
-"""Configuration: one frozen dataclass for the world and one for the paper's controller.
+"""Configuration fields: one frozen dataclass for the world and one for the paper's controller.
 
 Every field carries its unit and its allowed range (in its docstring, and as a rule in
-``CONFIG_RULES`` / ``GUIDANCE_RULES``). A wrong type raises ``TypeError``, a bad value
-``ValueError``, both at construction, naming the field and what is allowed; derived quantities
-are properties, not stored fields.
+``CONFIG_RULES`` / ``GUIDANCE_RULES``, built from ``rules``). A wrong type raises
+``TypeError``, a bad value ``ValueError``, both at construction, naming the field and what is
+allowed; derived quantities are properties, not stored fields.
+
+The prey model and the scenario are names in ``hunting_env.registry`` (``Registered`` rules):
+what a scenario requires of the other fields (``Scenario.check``) and its default obstacle
+count are asked of the registered object when a configuration is built, so this module imports
+no scenario code — configuration and scenarios point one way (scenarios → config).
 """
 
 from __future__ import annotations
 
 import math
-import numbers
 import warnings
 from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
-import numpy as np
+from ... import registry
+from .._stack import user_stacklevel
+from .controller import (
+    _LENGTH,
+    DEG,
+    GuidanceParams,
+)
+from .rules import (
+    MAX_COORD,
+    MAX_CYCLES,
+    MAX_FIXED_OBSTACLES,
+    MAX_LENGTH,
+    MAX_OBSTACLES,
+    MAX_RATE,
+    MAX_ROBOTS,
+    MAX_SPEED,
+    MAX_WEIGHT,
+    Choice,
+    Instance,
+    Integer,
+    NoneOr,
+    Params,
+    ParamValues,
+    Real,
+    Record,
+    Registered,
+    Rule,
+    SequenceOf,
+    _apply_rules,
+    _check,
+    check_params,
+)
 
-from ._stack import user_stacklevel
-
-PREY_MODELS = ("straight", "sinusoid", "turn", "apollonius", "repulsive", "gap", "jink",
-               "breakout")
-"""Scripted prey models by name (``hunting_env.core.prey``): the paper's kinds (spec §6) and
-the hard 'jink' and 'breakout'."""
+PREY_MODELS = registry.prey.builtin_names()
+"""The built-in scripted prey models by name (``hunting_env.core.prey``, registered in
+``hunting_env.registry.prey`` with ``builtin=True``): the paper's kinds (spec §6) and the hard
+'jink' and 'breakout'. ``HuntingConfig.prey`` also takes any name registered later."""
 SCRIPTED_PREY = PREY_MODELS
-SCENARIOS = ("random", "chase", "paper")
-"""Scenario families (``hunting_env.core.scenarios``): 'random' (the default) and 'chase' draw
-the start from the seed; 'paper' is Table 1."""
-TRACKING_LAWS = ("deviated", "pure", "collision_course")
-AVOIDANCE_RULES = ("robust", "paper", "none")
+SCENARIOS = registry.scenarios.builtin_names()
+"""The built-in scenario families (``hunting_env.core.scenarios``, registered in
+``hunting_env.registry.scenarios``): 'random' (the default) and 'chase' draw the start from
+the seed; 'paper' is Table 1. ``HuntingConfig.scenario`` also takes any name registered
+later."""
 CAPTURE_MODES = ("enclosure", "contact")
 ROBOT_ACTIONS = ("direct", "residual")
 """What a robot action means: 'direct' (the desired velocity) or 'residual' (added to the
 paper controller's command before its last safety layer; ``HuntingConfig.robot_action``)."""
 
-DEG = math.pi / 180.0
 HOLD_MARGIN = 1e-6
 """s added to 2 R_b / vp in ``HuntingConfig.hold_time_required``: makes its bound strict."""
-PAPER_ALPHAS = (15 * DEG, -15 * DEG, 15 * DEG, -15 * DEG)
-"""Table 1 deviation angles α0i (rad) for robots R1..R4."""
-
-
-# -- validation rules -------------------------------------------------------------------------
-# One rule object per kind of check (a bounded real, a bounded integer, a name from a list, a
-# sequence, a fixed-size record, an optional value, an instance of a class). Every field of both
-# dataclasses has one rule in CONFIG_RULES / GUIDANCE_RULES; __post_init__ applies them in field
-# order, stores the normalised value (Python int/float/str, tuples of floats: NumPy scalars and
-# lists are accepted as their Python values) and then checks the relations between fields.
-# Wrong types raise TypeError, bad values ValueError, both starting with "field=value" and
-# saying what is allowed. The rules are data: tests/test_fuzz.py derives invalid values from
-# them, so a new field with a rule is fuzzed without editing the test.
-
-MAX_ROBOTS = 16
-"""Most robots (and most deviation angles) a configuration may have (count)."""
-MAX_OBSTACLES = 16
-"""Most random obstacles, and most obstacles in an observation (count)."""
-MAX_FIXED_OBSTACLES = 64
-"""Most fixed obstacles (count)."""
-MAX_COORD = 1e6
-"""Largest |coordinate| of a fixed obstacle or an arena wall (m)."""
-MAX_LENGTH = 1e3
-"""Largest radius, range or distance parameter (m)."""
-MAX_SPEED = 1e3
-"""Largest robot or prey speed (m/s)."""
-MAX_RATE = 1e3
-"""Largest gain, frequency or turn rate (1/s, rad/s), besides the gains' inf."""
-MAX_WEIGHT = 1e6
-"""Largest reward weight: sums of terms stay finite."""
-MAX_CYCLES = 10**9
-"""Longest episode (steps): every step count and time stays exact."""
-
-
-def _short(value: Any) -> str:
-    """repr(value), shortened for long sequences (messages stay one readable line)."""
-    text = repr(value)
-    return text if len(text) <= 120 else text[:100] + " ... " + text[-15:]
-
-
-def _check(cond: bool, name: str, allowed: str, value: Any) -> None:
-    """Raise ``ValueError("name=value is invalid: allowed …")`` unless ``cond``."""
-    if not cond:
-        raise ValueError(f"{name}={_short(value)} is invalid: allowed {allowed}")
-
-
-def _wrong_type(name: str, allowed: str, value: Any) -> TypeError:
-    return TypeError(f"{name}={_short(value)} is invalid: allowed {allowed} "
-                     f"(got {type(value).__name__})")
-
-
-def _number(name: str, value: Any, kind: type, allowed: str) -> Any:
-    """The number in ``value`` (a 0-d array unwrapped) if it is a ``kind`` (``numbers.Real``
-    or ``numbers.Integral``; NumPy scalars are), else TypeError. A bool is not a number here:
-    ``max_cycles=True`` is a mistake, not 1."""
-    v = value[()] if isinstance(value, np.ndarray) and value.ndim == 0 else value
-    if isinstance(v, (bool, np.bool_)) or not isinstance(v, kind):
-        raise _wrong_type(name, allowed, value)
-    return v
-
-
-def _fmt(x: float) -> str:
-    """A bound for messages: multiples of π as such, other numbers in %g."""
-    if math.isinf(x):
-        return "inf" if x > 0 else "-inf"
-    for k in (1, 2, 3, 4, 6, 12, 180):
-        m = x * k / math.pi
-        if x != 0 and abs(m - round(m)) < 1e-9 and abs(round(m)) < 1000:
-            num = {1: "π", -1: "-π"}.get(round(m), f"{round(m)}π")
-            return num if k == 1 else f"{num}/{k}"
-    return f"{x:g}"
-
-
-class Rule:
-    """How one field is checked and normalised."""
-
-    def allowed(self) -> str:
-        """What the rule allows, in words (used in every message)."""
-        raise NotImplementedError
-
-    def __call__(self, name: str, value: Any) -> Any:
-        """The normalised value; raise TypeError/ValueError naming ``name`` if it is refused."""
-        raise NotImplementedError
-
-
-@dataclass(frozen=True)
-class Real(Rule):
-    """A real number (int, float or NumPy scalar; not bool) in an interval → float."""
-
-    lo: float
-    hi: float
-    unit: str = ""
-    lo_open: bool = False
-    hi_open: bool = False
-    inf: bool = False
-    """+inf is allowed besides the interval (the gains' 'set directly')."""
-
-    def allowed(self) -> str:
-        text = (f"a real number in {'(' if self.lo_open else '['}{_fmt(self.lo)}, "
-                f"{_fmt(self.hi)}{')' if self.hi_open else ']'}")
-        text += f" {self.unit}" if self.unit else ""
-        return text + (" or inf" if self.inf else "")
-
-    def __call__(self, name: str, value: Any) -> float:
-        v = _number(name, value, numbers.Real, self.allowed())
-        try:
-            x = float(v)
-        except OverflowError:  # an int beyond float range is outside every interval
-            _check(False, name, self.allowed(), value)
-        inside = ((self.lo < x if self.lo_open else self.lo <= x)
-                  and (x < self.hi if self.hi_open else x <= self.hi))
-        _check(inside or (self.inf and x == math.inf), name, self.allowed(), value)
-        return x
-
-
-@dataclass(frozen=True)
-class Integer(Rule):
-    """An integer (int or NumPy integer; not bool, not float) in [lo, hi] → int."""
-
-    lo: int
-    hi: int
-    unit: str = ""
-
-    def allowed(self) -> str:
-        return f"an integer in [{self.lo}, {self.hi}]" + (f" {self.unit}" if self.unit else "")
-
-    def __call__(self, name: str, value: Any) -> int:
-        v = _number(name, value, numbers.Integral, self.allowed())
-        _check(self.lo <= v <= self.hi, name, self.allowed(), value)
-        return int(v)
-
-
-@dataclass(frozen=True)
-class Choice(Rule):
-    """One of a few names → str."""
-
-    options: tuple[str, ...]
-
-    def allowed(self) -> str:
-        return f"one of {self.options}"
-
-    def __call__(self, name: str, value: Any) -> str:
-        if not isinstance(value, str):
-            raise _wrong_type(name, self.allowed(), value)
-        _check(value in self.options, name, self.allowed(), value)
-        return str(value)
-
-
-@dataclass(frozen=True)
-class Instance(Rule):
-    """An instance of ``cls``, kept as is."""
-
-    cls: type
-
-    def allowed(self) -> str:
-        return f"a {self.cls.__name__} instance"
-
-    def __call__(self, name: str, value: Any) -> Any:
-        if not isinstance(value, self.cls):
-            raise _wrong_type(name, self.allowed(), value)
-        return value
-
-
-def _items(name: str, allowed: str, value: Any) -> list[Any]:
-    """The entries of an ordered sequence (tuple, list, NumPy array); TypeError otherwise."""
-    if isinstance(value, np.ndarray) and value.ndim >= 1:
-        return list(value)
-    if isinstance(value, (tuple, list)):
-        return list(value)
-    raise _wrong_type(name, allowed, value)
-
-
-@dataclass(frozen=True)
-class Record(Rule):
-    """A fixed number of entries, each with its own rule → tuple."""
-
-    items: tuple[Rule, ...]
-    what: str
-    """The entries in words, e.g. '(x m, y m, radius m)'."""
-
-    def allowed(self) -> str:
-        return f"{len(self.items)} real numbers {self.what}"
-
-    def __call__(self, name: str, value: Any) -> tuple[Any, ...]:
-        entries = _items(name, self.allowed(), value)
-        _check(len(entries) == len(self.items), name, self.allowed(), value)
-        return tuple(rule(f"{name}[{i}]", x) for i, (rule, x)
-                     in enumerate(zip(self.items, entries, strict=True)))
-
-
-@dataclass(frozen=True)
-class SequenceOf(Rule):
-    """min_len to max_len entries, each checked by ``item`` → tuple."""
-
-    item: Rule
-    min_len: int
-    max_len: int
-    what: str
-
-    def allowed(self) -> str:
-        return f"a sequence of {self.min_len} to {self.max_len} {self.what}"
-
-    def __call__(self, name: str, value: Any) -> tuple[Any, ...]:
-        entries = _items(name, self.allowed(), value)
-        _check(self.min_len <= len(entries) <= self.max_len, name, self.allowed(), value)
-        return tuple(self.item(f"{name}[{i}]", x) for i, x in enumerate(entries))
-
-
-@dataclass(frozen=True)
-class NoneOr(Rule):
-    """None, or a value the inner rule accepts."""
-
-    rule: Rule
-
-    def allowed(self) -> str:
-        return f"None or {self.rule.allowed()}"
-
-    def __call__(self, name: str, value: Any) -> Any:
-        return None if value is None else self.rule(name, value)
-
-
-def _apply_rules(obj: Any, rules: dict[str, Rule]) -> None:
-    """Check every field of the frozen dataclass ``obj`` that has a rule, and store the
-    normalised value."""
-    for f in fields(obj):
-        rule = rules.get(f.name)
-        if rule is not None:
-            object.__setattr__(obj, f.name, rule(f.name, getattr(obj, f.name)))
-
-
-def _finite_pos(name: str, value: float, allow_zero: bool = False) -> None:
-    """A finite number > 0 (>= 0 with ``allow_zero``). Prefer a rule in CONFIG_RULES."""
-    Real(0.0, math.inf, lo_open=not allow_zero, hi_open=True)(name, value)
-
-
-@dataclass(frozen=True)
-class GuidanceParams:
-    """Parameters of the paper's controller (spec §2–§5). Angles in rad, lengths in m.
-
-    Every field is checked at construction (``GUIDANCE_RULES``): a wrong type raises
-    ``TypeError``, a value outside the range in its docstring ``ValueError``, both naming the
-    field. NumPy scalars and lists are accepted and stored as Python floats and tuples.
-    """
-
-    tracking: str = "deviated"
-    """Tracking law: 'deviated' (θ = β + α, eq 5), 'pure' (α = 0, sec 5.1) or
-    'collision_course' (α_cc = asin(vp sin ψ / vi), recomputed every step)."""
-    alphas: tuple[float, ...] = PAPER_ALPHAS
-    """Deviation angle α0i per robot (rad), cycled over robots: 1 to 16 angles, each
-    |α| < π/2. Default: Table 1."""
-    avoidance: str = "robust"
-    """Robot–robot avoidance rule: 'robust' (default, spec §4 variant), 'paper' (as written)
-    or 'none'."""
-    margin: float = 0.2
-    """Safety margin δ added to inflated radii (m), in [0, 1000]."""
-    obstacle_range: float = 3.0
-    """D_obs: obstacle mode activates within this distance of the inflated surface (m), in
-    (0, 1000]."""
-    avoid_range: float = 4.0
-    """D_ca: robot pairs closer than this are checked for a collision course (m), in
-    (0, 1000]."""
-    velocity_range: float = 2.5
-    """D_v: the velocity command (eq 12) is used when the pair is closer than this (m), in
-    (0, 1000]."""
-    formation_gain_radial: float = 1.5
-    """k_r of the circle-formation law (1/s), in (0, 1000]."""
-    formation_gain_angular: float = 1.0
-    """k_φ of the circle-formation law (1/s), in (0, 1000]."""
-    robust_step: float = 5 * DEG
-    """Angular resolution of the robust variant's search over heading rotations (rad), in
-    [π/180, π/6] (1°–30°): the search tries 2⌈π/step⌉ + 1 headings, so a finer step would
-    cost memory and time without changing the behaviour measurably."""
-
-    def __post_init__(self) -> None:
-        _apply_rules(self, GUIDANCE_RULES)
-
-
-_LENGTH = Real(0.0, MAX_LENGTH, "m", lo_open=True)
-_GAIN = Real(0.0, MAX_RATE, "1/s", lo_open=True)
 _COORD = Real(-MAX_COORD, MAX_COORD, "m")
 _WEIGHT = Real(0.0, MAX_WEIGHT)
 
-GUIDANCE_RULES: dict[str, Rule] = {
-    "tracking": Choice(TRACKING_LAWS),
-    "alphas": SequenceOf(Real(-math.pi / 2, math.pi / 2, "rad", lo_open=True, hi_open=True),
-                         1, MAX_ROBOTS, "angles (rad) with |α| < π/2"),
-    "avoidance": Choice(AVOIDANCE_RULES),
-    "margin": Real(0.0, MAX_LENGTH, "m"),
-    "obstacle_range": _LENGTH,
-    "avoid_range": _LENGTH,
-    "velocity_range": _LENGTH,
-    "formation_gain_radial": _GAIN,
-    "formation_gain_angular": _GAIN,
-    "robust_step": Real(DEG, 30 * DEG, "rad"),
-}
-"""The allowed values of every GuidanceParams field."""
+
 
 
 @dataclass(frozen=True)
@@ -382,7 +122,14 @@ class HuntingConfig:
     """k2 of eq 13, θ̇ = −k2 wrap(θ − θ_des) (1/s), in [0.001, 1e6] or inf = the heading is set
     directly (the paper's holonomic robots in tracking mode)."""
     prey: str = "straight"
-    """Scripted prey model: one of PREY_MODELS."""
+    """Scripted prey model: a name in ``hunting_env.registry.prey`` — a built-in (PREY_MODELS,
+    compiled) or one a user registered (``register_prey``: a predictor over the prey's
+    observation rows, run by the simulator in every view)."""
+    prey_params: ParamValues = ()
+    """Parameters of a registered prey model (a dict name → value, stored as sorted (name,
+    value) pairs), checked against what ``register_prey(..., params=...)`` declares; every
+    declared parameter is filled in (defaults included). The built-ins take none (their
+    parameters are the fields below)."""
     prey_heading: float | None = None
     """The prey's initial heading θp0 (rad) in the 'paper' scenario, in [−1000, 1000] (wrapped
     to (−π, π]); None = 0 (+x, filled in: Table 1 does not give it). 'random' and 'chase'
@@ -399,11 +146,17 @@ class HuntingConfig:
     apollonius_headings: int = 48
     """Candidate headings the Apollonius prey evaluates (count), 4–720."""
     scenario: str = "random"
-    """Where an episode starts (``hunting_env.core.scenarios`` documents the geometry):
-    'random' (default: robots 10–18 m from the prey on all sides, heading and bearings drawn
-    from the seed), 'chase' (robots 6–12 m behind the prey, within 45° of its tail, drawn) or
-    'paper' (Table 1, N = 4; the same episode for every seed). Placement never overlaps bodies;
-    a configuration it cannot place raises ``ValueError`` when the config is built."""
+    """Where an episode starts: a name in ``hunting_env.registry.scenarios``
+    (``register_scenario`` adds families; ``hunting_env.core.scenarios`` documents the
+    built-ins' geometry): 'random' (default: robots 10–18 m from the prey on all sides,
+    heading and bearings drawn from the seed), 'chase' (robots 6–12 m behind the prey, within
+    45° of its tail, drawn) or 'paper' (Table 1, N = 4; the same episode for every seed).
+    Placement never overlaps bodies; a configuration it cannot place raises ``ValueError`` when
+    the config is built."""
+    scenario_params: ParamValues = ()
+    """Parameters of the scenario family (a dict name → value, stored as sorted (name, value)
+    pairs), checked against its ``Scenario.params``; every declared parameter is filled in
+    (defaults included). The built-ins take none."""
     n_obstacles: int | None = None
     """Random obstacles placed between the prey and the robots (count, 0–16); None = the
     scenario's default: 2 ('random'), 0 ('chase'). 'paper' has none (n_obstacles > 0 raises)."""
@@ -535,39 +288,41 @@ class HuntingConfig:
                 UserWarning, stacklevel=user_stacklevel())
 
     def _check_scenario(self) -> None:
-        """The scenario and placement settings together."""
-        if self.scenario == "paper":
-            _check(self.n_robots == 4, "n_robots", "4 with scenario='paper' (Table 1)",
-                   self.n_robots)
+        """The registered prey's and scenario's parameters, the arena, then what the scenario
+        requires (``Scenario.check``: settings it would ignore, a start it cannot place)."""
+        prey = registry.prey.entry(self.prey)
+        object.__setattr__(self, "prey_params", check_params(
+            "prey_params", self.prey_params, _declared(prey), f"prey {self.prey!r}"))
+        scenario = registry.scenarios.get(self.scenario)
+        object.__setattr__(self, "scenario_params", check_params(
+            "scenario_params", self.scenario_params, _declared(registry.scenarios.entry(
+                self.scenario), scenario), f"scenario {self.scenario!r}"))
         if self.arena is not None:
             x0, y0, x1, y1 = self.arena
             side = 4 * self.formation_radius
             _check(x1 - x0 > side and y1 - y0 > side, "arena",
                    f"None or (x_min, y_min, x_max, y_max) m with each side > 4·l0 = {side:g} m",
                    self.arena)
-        self._check_scenario_settings()
-
-    def _check_scenario_settings(self) -> None:
-        """Settings the scenario would ignore raise; so does a start it cannot place."""
-        if self.scenario == "paper" and self.n_obstacles:
-            raise ValueError(f"n_obstacles={self.n_obstacles!r} is ignored by scenario='paper' "
-                             "(Table 1 has no random obstacles): allowed None or 0, or "
-                             "scenario='random'/'chase'; fixed obstacles go in obstacles=")
-        if self.scenario != "paper" and self.prey_heading is not None:
-            raise ValueError(f"prey_heading={self.prey_heading!r} is ignored by scenario="
-                             f"{self.scenario!r}, which draws the prey's heading from the seed: "
-                             "allowed None, or scenario='paper'")
-        from .scenarios import check_start  # scenarios imports this module
-
-        check_start(self)
+        scenario.check(self)
 
     # -- derived -----------------------------------------------------------------------------
     @property
     def n_random_obstacles(self) -> int:
         """Random obstacles per episode: ``n_obstacles`` or the scenario's default (count)."""
-        from .scenarios import n_random_obstacles
+        if self.n_obstacles is not None:
+            return self.n_obstacles
+        return int(registry.scenarios.get(self.scenario).default_obstacles)
 
-        return n_random_obstacles(self)
+    @property
+    def builtin_prey(self) -> bool:
+        """Whether ``prey`` is a built-in (compiled) model; False for a registered predictor."""
+        return registry.prey.entry(self.prey).builtin
+
+    @property
+    def params(self) -> dict[str, dict[str, Any]]:
+        """The registered prey's and scenario's parameters as dicts:
+        ``{"prey": {...}, "scenario": {...}}`` (what a factory or ``Scenario.sample`` reads)."""
+        return {"prey": dict(self.prey_params), "scenario": dict(self.scenario_params)}
 
     @property
     def n_obstacles_total(self) -> int:
@@ -640,14 +395,16 @@ CONFIG_RULES: dict[str, Rule] = {
     "substeps": Integer(1, 1000),
     "speed_gain": Real(1e-3, 1e6, "1/s", inf=True),
     "heading_gain": Real(1e-3, 1e6, "1/s", inf=True),
-    "prey": Choice(PREY_MODELS),
+    "prey": Registered(registry.prey),
+    "prey_params": Params("the prey model"),
     "prey_heading": NoneOr(Real(-MAX_RATE, MAX_RATE, "rad")),
     "prey_turn_rate": Real(0.0, MAX_RATE, "rad/s", lo_open=True),
     "sinusoid_amplitude": Real(0.0, math.pi, "rad"),
     "sinusoid_frequency": Real(0.0, MAX_RATE, "rad/s", lo_open=True),
     "turn_rate": Real(-MAX_RATE, MAX_RATE, "rad/s"),
     "apollonius_headings": Integer(4, 720),
-    "scenario": Choice(SCENARIOS),
+    "scenario": Registered(registry.scenarios),
+    "scenario_params": Params("the scenario"),
     "n_obstacles": NoneOr(Integer(0, MAX_OBSTACLES)),
     "obstacles": SequenceOf(Record((_COORD, _COORD, _LENGTH), "(x m, y m, radius m)"), 0,
                             MAX_FIXED_OBSTACLES, "obstacles (x m, y m, radius m)"),
@@ -674,6 +431,16 @@ CONFIG_RULES: dict[str, Rule] = {
 }
 """The allowed values of every HuntingConfig field (relations between fields are checked in
 ``HuntingConfig._check_relations`` / ``_check_scenario``)."""
+
+def _declared(entry: registry.Entry, obj: Any = None) -> dict[str, Any]:
+    """The parameters a registered prey or scenario declares: its ``params=`` meta, else the
+    ``params`` attribute of its object (``obj``, or the entry's, loaded)."""
+    if "params" in entry.meta:
+        return dict(entry.meta["params"])
+    if obj is None and not entry.builtin:
+        obj = entry.load()
+    return dict(getattr(obj, "params", None) or {})
+
 
 _CONFIG_FIELDS = {f.name for f in fields(HuntingConfig)}
 _GUIDANCE_FIELDS = {f.name for f in fields(GuidanceParams)}

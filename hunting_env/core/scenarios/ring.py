@@ -1,6 +1,6 @@
-"""Initial states: the paper's Table 1 scenario and two seeded scenario families.
+"""The seeded ring families 'random' and 'chase' (the 'paper' scenario is ``paper``).
 
-``scenario`` (a ``HuntingConfig`` field) picks one of:
+``scenario`` (a ``HuntingConfig`` field) names a registered family; these two are:
 
 - ``'random'`` (the default): the prey starts at the arena's centre (the origin without an
   arena) with a heading drawn uniformly from (−π, π]; robot i starts RING = 10–18 m from it, at
@@ -12,10 +12,6 @@
   ``θp + π − 45° + (i + ½)·90°/N`` plus a jitter. A tail chase: with a straight prey the
   robots close at vi − vp only (1 m/s with the defaults, 0.3 m/s with ``prey_speed=2.7``).
   Random obstacles only when ``n_obstacles`` asks for them (default 0).
-- ``'paper'``: Table 1 — prey at (12, 12) m with heading ``prey_heading`` (default 0 = +x),
-  robots R1..R4 at (0, 0), (0, 24), (12, 0), (12, 24) m. Nothing is drawn: every seed gives the
-  same episode.
-
 Placement never overlaps. Every robot has its own window of bearings around the prey, ranges
 ``[r_min, r_max]`` (``start_region``): neighbouring windows are at least
 ``2·asin((2d + c)/(2·r_min))`` apart (c = START_CLEARANCE), so two robots always start
@@ -26,13 +22,13 @@ exact search of its window's clear stretches. In an arena the outer range shrink
 shorter side and keeps every robot c inside the walls. Random obstacles keep clear of the
 robots, the prey, each other and the fixed obstacles, and stay inside the arena; one that finds
 no place in OBSTACLE_TRIES tries is absent from that episode (radius 0). Whether a
-configuration can be placed is decided when the ``HuntingConfig`` is built (``check_start``):
+configuration can be placed is decided when the ``HuntingConfig`` is built (``RingScenario.check``):
 a ``ValueError`` names the fields when it cannot (too many or too large robots for the range
 or the arena, a fixed obstacle on the prey's start or leaving some window no room, an arena
-that does not contain the Table 1 bodies or a fixed obstacle).
+that does not contain a fixed obstacle).
 
 Random scenarios are drawn from each environment's own ``np.random.Generator``: a fixed number
-of uniforms per reset (``draws_per_reset``), each world's start a function of its own uniforms
+of uniforms per reset (``RingScenario.draws``), each world's start a function of its own uniforms
 only, so a batch of B resets equals B single resets with the same generators. The placement is
 compiled (``_start_kernels``) around NumPy's atan2, bit for bit the former NumPy code's starts.
 """
@@ -45,15 +41,12 @@ from functools import lru_cache
 
 import numpy as np
 
-from . import _start_kernels as sk
-from .config import HuntingConfig
-from .geometry import TWO_PI, angle_of, norm, unit, wrap_angle
-from .starts import FAR, StartOptions
-from .state import WorldState
-
-PAPER_PREY = (12.0, 12.0)
-PAPER_ROBOTS = ((0.0, 0.0), (0.0, 24.0), (12.0, 0.0), (12.0, 24.0))
-"""Table 1 initial positions (m) of the prey and of R1..R4."""
+from ... import registry
+from .. import _start_kernels as sk
+from ..config import HuntingConfig
+from ..geometry import TWO_PI, angle_of, norm, unit, wrap_angle
+from ..starts import StartOptions
+from .base import _FAR, START_CLEARANCE, Placement, Scenario, _clear_of, _fixed_obstacles
 
 RING = (10.0, 18.0)
 """m: robots start this far from the prey in a 'random' scenario. In an arena the outer bound
@@ -64,11 +57,6 @@ CHASE_RANGE = (6.0, 12.0)
 RING)."""
 CHASE_HALF_ANGLE = math.pi / 4
 """rad: in a 'chase' scenario every robot's bearing from the prey is within this of θp + π."""
-DEFAULT_OBSTACLES = {"random": 2, "chase": 0, "paper": 0}
-"""Random obstacles of each scenario when ``n_obstacles`` is None (count)."""
-START_CLEARANCE = 0.1
-"""m: random placement keeps at least this gap between the surfaces of any two bodies (robots,
-prey, obstacles) and between a robot and a wall."""
 JITTER = 0.35
 """Largest bearing jitter of a robot around its slot's centre, as a fraction of the slot (less
 when the robots would otherwise overlap)."""
@@ -77,7 +65,6 @@ PLACEMENT_TRIES = 8
 _SEARCH_RINGS = 16  # ranges (circles around the prey) the exact search of a window tries
 OBSTACLE_RADIUS = (0.5, 1.5)  # m
 OBSTACLE_TRIES = 24
-_FAR = FAR  # m: an obstacle slot no candidate fitted is parked here with radius 0 (absent)
 
 
 @dataclass(frozen=True)
@@ -105,18 +92,9 @@ class StartRegion:
         return self.jitter_frac * self.slot
 
 
-def n_random_obstacles(cfg: HuntingConfig) -> int:
-    """Random obstacles per episode: ``n_obstacles``, or the scenario's default when None."""
-    return DEFAULT_OBSTACLES[cfg.scenario] if cfg.n_obstacles is None else cfg.n_obstacles
-
-
-def draws_per_reset(cfg: HuntingConfig) -> int:
-    """Uniform numbers one reset consumes from an environment's generator."""
-    if cfg.scenario == "paper":
-        return 0
-    n = cfg.n_robots
-    further = n * (PLACEMENT_TRIES - 1) * 2 if cfg.obstacles else 0
-    return 2 + 2 * n + n_random_obstacles(cfg) * OBSTACLE_TRIES * 4 + further
+def _is_chase(cfg: HuntingConfig) -> bool:
+    """Whether ``cfg``'s scenario is a chase ring (robots behind the prey)."""
+    return bool(getattr(registry.scenarios.get(cfg.scenario), "chase", False))
 
 
 def _centre(cfg: HuntingConfig) -> tuple[float, float]:
@@ -130,7 +108,8 @@ def start_region(cfg: HuntingConfig) -> StartRegion:
     """The robots' start region of a 'random' or 'chase' config; ``ValueError`` naming the
     fields when the robots cannot be placed without overlapping."""
     d, c, n = cfg.robot_radius, START_CLEARANCE, cfg.n_robots
-    lo, hi = RING if cfg.scenario == "random" else CHASE_RANGE
+    chase = _is_chase(cfg)
+    lo, hi = CHASE_RANGE if chase else RING
     where = f"scenario={cfg.scenario!r}"
     if cfg.arena is not None:
         x0, y0, x1, y1 = cfg.arena
@@ -146,7 +125,7 @@ def start_region(cfg: HuntingConfig) -> StartRegion:
             f"the prey) and {hi:g} m (clear of the walls) from its centre; allowed a larger arena "
             "or smaller radii")
     lo = max(lo, near)
-    span = TWO_PI if cfg.scenario == "random" else 2 * CHASE_HALF_ANGLE
+    span = 2 * CHASE_HALF_ANGLE if chase else TWO_PI
     slot = span / n
     if n == 1:
         return StartRegion(_centre(cfg), lo, hi, slot, JITTER)
@@ -163,28 +142,13 @@ def start_region(cfg: HuntingConfig) -> StartRegion:
     need = chord_angle(lo)
     if need > slot:
         room = (f"in the {math.degrees(span):g}° sector behind the prey"
-                if cfg.scenario == "chase" else "around the prey")
+                if chase else "around the prey")
         raise ValueError(
             f"n_robots={n} robots with robot_radius={d!r} do not fit {room} at {lo:g}–{hi:g} m "
             f"from it ({where}): neighbours need {math.degrees(need):.1f}° of bearing, "
             f"{math.degrees(slot):.1f}° each is available; allowed fewer or smaller robots"
             + (" or a larger arena" if cfg.arena is not None else ""))
     return StartRegion(_centre(cfg), lo, hi, slot, min(JITTER, (1 - need / slot) / 2))
-
-
-def _fixed_obstacles(cfg: HuntingConfig) -> np.ndarray:
-    return np.array(cfg.obstacles, dtype=float).reshape(-1, 3)
-
-
-def _clear_of(pos: np.ndarray, fixed: np.ndarray, radius: float) -> np.ndarray:
-    """(…) bool: discs of ``radius`` at ``pos`` (…, 2) are START_CLEARANCE clear of ``fixed``
-    (the start kernels' rule, ``_start_kernels.clear_of_fixed``)."""
-    pos = np.asarray(pos, dtype=np.float64)
-    flat = np.ascontiguousarray(pos.reshape(-1, 2))
-    out = np.empty(flat.shape[0], dtype=bool)
-    sk.clear_of_fixed(flat, np.ascontiguousarray(fixed, dtype=np.float64).reshape(-1, 3),
-                      float(radius), START_CLEARANCE, out)
-    return out.reshape(pos.shape[:-1])
 
 
 def _uncovered(arcs: list[tuple[float, float]]) -> list[tuple[float, float]]:
@@ -272,72 +236,6 @@ def _blocked_message(cfg: HuntingConfig, region: StartRegion) -> str:
             "room in every direction")
 
 
-def _inside(pos: np.ndarray, radius: np.ndarray, arena: tuple[float, ...]) -> np.ndarray:
-    """(P,) bool: discs of ``radius`` (P,) at ``pos`` (P, 2) lie inside ``arena`` (the start
-    kernels' rule, ``_start_kernels.inside_arena``)."""
-    out = np.empty(len(pos), dtype=bool)
-    sk.inside_arena(np.ascontiguousarray(pos, dtype=np.float64),
-                    np.ascontiguousarray(radius, dtype=np.float64),
-                    np.asarray(arena, dtype=np.float64), out)
-    return out
-
-
-def _body_gaps(pos: np.ndarray, radius: np.ndarray) -> np.ndarray:
-    """(P, P) m: surface gaps between the discs ``radius`` (P,) at ``pos`` (P, 2), +inf on the
-    diagonal. The overlap rule of every start: a gap < 0 overlaps, touching (0) is allowed."""
-    gap = norm(pos[:, None] - pos[None]) - radius[:, None] - radius[None]
-    np.fill_diagonal(gap, np.inf)
-    return gap
-
-
-def _obstacle_gaps(pos: np.ndarray, radius: np.ndarray, obstacles: np.ndarray) -> np.ndarray:
-    """(P, K) m: surface gaps of the discs ``radius`` (P,) at ``pos`` (P, 2) to ``obstacles``
-    (K, 3) (x, y, radius), by the rule of ``_body_gaps`` (< 0 overlaps)."""
-    return norm(pos[:, None] - obstacles[:, :2]) - obstacles[:, 2] - radius[:, None]
-
-
-def check_start(cfg: HuntingConfig) -> None:
-    """Raise ``ValueError`` (naming the fields) if ``cfg``'s start cannot be placed: bodies
-    overlapping or outside the arena (touching is allowed), or a random placement impossible.
-
-    Called by ``HuntingConfig.__post_init__`` after the field checks."""
-    fixed = _fixed_obstacles(cfg)
-    if cfg.arena is not None and len(fixed):
-        out = ~_inside(fixed[:, :2], fixed[:, 2], cfg.arena)
-        if out.any():
-            raise ValueError(
-                f"arena={cfg.arena!r} does not contain obstacles "
-                f"{[cfg.obstacles[i] for i in np.flatnonzero(out)]!r}: allowed an arena that "
-                "contains every fixed obstacle (x ± radius, y ± radius)")
-    if cfg.scenario == "paper":
-        pos = np.array((PAPER_PREY,) + PAPER_ROBOTS)
-        radius = np.array([cfg.prey_radius] + [cfg.robot_radius] * len(PAPER_ROBOTS))
-        if cfg.arena is not None and not _inside(pos, radius, cfg.arena).all():
-            box = (*(pos - radius[:, None]).min(axis=0), *(pos + radius[:, None]).max(axis=0))
-            raise ValueError(
-                f"arena={cfg.arena!r} does not contain the Table 1 start (prey at {PAPER_PREY}, "
-                f"robots at {PAPER_ROBOTS} m, radii {cfg.prey_radius!r} and "
-                f"{cfg.robot_radius!r}): allowed an arena containing "
-                f"({', '.join(f'{float(v):g}' for v in box)})")
-        if (_body_gaps(pos, radius) < 0).any():
-            raise ValueError(f"robot_radius={cfg.robot_radius!r} / prey_radius="
-                             f"{cfg.prey_radius!r} make the Table 1 bodies overlap at the start")
-        if len(fixed) and (_obstacle_gaps(pos, radius, fixed) < 0).any():
-            raise ValueError(f"obstacles={cfg.obstacles!r} overlap a body of the Table 1 start "
-                             f"(prey at {PAPER_PREY}, robots at {PAPER_ROBOTS} m): allowed "
-                             "fixed obstacles clear of them")
-        return
-    region = start_region(cfg)
-    if len(fixed):
-        if not _clear_of(np.asarray(region.centre), fixed, cfg.prey_radius):
-            raise ValueError(
-                f"obstacles={cfg.obstacles!r} overlap the prey's start at {region.centre} "
-                f"(scenario={cfg.scenario!r} starts the prey at the arena's centre, or the "
-                f"origin): allowed obstacles at least {START_CLEARANCE:g} m clear of it")
-        if not _every_window_has_room(region, cfg.obstacles, cfg.robot_radius):
-            raise ValueError(_blocked_message(cfg, region))
-
-
 @lru_cache(maxsize=64)  # configs are frozen and hashable; the arrays are only read
 def _start_params(cfg: HuntingConfig) -> tuple:
     """What the start kernels take from a 'random' or 'chase' config: (region, parameters
@@ -355,162 +253,10 @@ def _start_params(cfg: HuntingConfig) -> tuple:
     prm[sk.SP_PREY_CLEAR] = max(3.0, cfg.prey_radius + 1.0)
     prm[sk.SP_FAR] = _FAR
     arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
-    m, n = n_random_obstacles(cfg), cfg.n_robots
+    m, n = cfg.n_random_obstacles, cfg.n_robots
     tries = PLACEMENT_TRIES if cfg.obstacles else 1
     return (region, prm, _fixed_obstacles(cfg), arena, cfg.arena is not None,
-            cfg.scenario == "chase", tries, 2 + 2 * n + m * OBSTACLE_TRIES * 4, m)
-
-
-def initial_state(cfg: HuntingConfig, uniforms: np.ndarray,
-                  start: StartOptions | None = None) -> WorldState:
-    """B initial worlds from ``uniforms`` (B, draws_per_reset(cfg)) in [0, 1).
-
-    ``start``: given fields of these B worlds (``starts.StartOptions``), which replace the
-    drawn ones; what depends on the bodies (robot headings not given: the line of sight; random
-    obstacles not given: placed against the final prey and robots) follows the final ones, and
-    the result is checked (``check_given_start``: ``ValueError`` naming the entry)."""
-    b, n = uniforms.shape[0], cfg.n_robots
-    if start is not None and not any(start.any(k) for k in start.given):
-        start = None
-    if cfg.scenario == "paper":
-        robot_pos = np.broadcast_to(np.array(PAPER_ROBOTS), (b, n, 2)).copy()
-        prey_pos = np.broadcast_to(np.array(PAPER_PREY), (b, 2)).copy()
-        prey_heading = np.full(b, float(wrap_angle(cfg.paper_heading)))
-        fixed = _fixed_obstacles(cfg)
-        obstacle_pos = np.broadcast_to(fixed[:, :2], (b, len(fixed), 2)).copy()
-        obstacle_radius = np.broadcast_to(fixed[:, 2], (b, len(fixed))).copy()
-        if start is not None:
-            start.put("robot_pos", robot_pos)
-            start.put("prey_pos", prey_pos)
-            start.put("prey_heading", prey_heading)
-        los = angle_of(prey_pos[:, None, :] - robot_pos)
-    else:
-        prey_pos, prey_heading, robot_pos, los, obstacle_pos, obstacle_radius = _random(
-            cfg, uniforms, start)
-    state = WorldState(
-        robot_pos=robot_pos,
-        robot_heading=los,
-        robot_speed=np.full((b, n), float(cfg.robot_speed)),
-        prey_pos=prey_pos,
-        prey_heading=prey_heading,
-        prey_speed=np.full(b, float(cfg.prey_speed)),
-        prey_heading0=prey_heading.copy(),
-        obstacle_pos=obstacle_pos,
-        obstacle_radius=obstacle_radius,
-        in_formation=np.zeros((b, n), dtype=bool),
-        time=np.zeros(b),
-        steps=np.zeros(b, dtype=np.int64),
-    )
-    if start is not None:
-        start.put("robot_heading", state.robot_heading)
-        start.put("robot_speed", state.robot_speed)
-        start.put("prey_speed", state.prey_speed)
-        g = start.given["obstacles"]
-        if g.any():
-            state.obstacle_pos[g] = start.values["obstacles"][g, :, :2]
-            state.obstacle_radius[g] = start.values["obstacles"][g, :, 2]
-        check_given_start(state, start, cfg)
-    return state
-
-
-def _describe(kind: str, i: int, given: bool, cfg: HuntingConfig, path: str) -> str:
-    """How body ``kind`` i is named in a refusal: by its entry when given, else as drawn."""
-    name = {"robot": f"robot {i}", "prey": "the prey", "obstacle": f"obstacle {i}"}[kind]
-    if given:
-        return name
-    if kind == "obstacle":
-        m = n_random_obstacles(cfg)
-        origin = "a fixed obstacle of the config" if i >= m else "drawn by the scenario"
-        return f"{name} ({origin}; give {path.format(key=repr('obstacles'))} to replace them)"
-    key = "robot_pos" if kind == "robot" else "prey_pos"
-    return f"{name} (drawn by the scenario; give {path.format(key=repr(key))} too)"
-
-
-def check_given_start(state: WorldState, start: StartOptions, cfg: HuntingConfig) -> None:
-    """Raise ``ValueError`` naming the entry if a world with given fields has a body outside the
-    arena, two bodies overlapping, or a body overlapping an obstacle (``_body_gaps`` and
-    ``_inside``: the rules of ``check_start``; touching is allowed, obstacles may overlap each
-    other). The entry named is the given one (of two given ones, the later)."""
-    d, dp = cfg.robot_radius, cfg.prey_radius
-    n = cfg.n_robots
-    for b in range(state.batch_size):
-        if not start.given_rows(b):
-            continue
-        tmpl = start.paths[b]
-        g_rob, g_prey = bool(start.given["robot_pos"][b]), bool(start.given["prey_pos"][b])
-        g_obs = bool(start.given["obstacles"][b])
-
-        def entry(key: str, item: int | None = None, _t: str = tmpl) -> str:
-            return _t.format(key=repr(key)) + ("" if item is None else f"[{item}]")
-
-        pos = np.concatenate((state.robot_pos[b], state.prey_pos[b][None]))
-        radius = np.array([d] * n + [dp])
-        obs = np.concatenate((state.obstacle_pos[b], state.obstacle_radius[b][:, None]), axis=1)
-        real = np.flatnonzero(obs[:, 2] > 0)
-        if cfg.arena is not None:
-            arena = cfg.arena
-            out = ~_inside(pos, radius, arena)
-            for p in np.flatnonzero(out):
-                if (p < n and g_rob) or (p == n and g_prey):
-                    who, e = (f"robot {p}", entry("robot_pos", int(p))) if p < n else \
-                        ("the prey", entry("prey_pos"))
-                    r = float(radius[p])
-                    raise ValueError(
-                        f"{e}: {who} at {_xy(pos[p])} m (radius {r!r} m) is outside "
-                        f"arena={arena!r}: allowed x in [{arena[0] + r:g}, {arena[2] - r:g}], "
-                        f"y in [{arena[1] + r:g}, {arena[3] - r:g}] m")
-            if g_obs and real.size:
-                out = ~_inside(obs[real, :2], obs[real, 2], arena)
-                if out.any():
-                    k = int(real[np.flatnonzero(out)[0]])
-                    raise ValueError(
-                        f"{entry('obstacles', k)}: obstacle {k} {_xy(obs[k])} m is not inside "
-                        f"arena={arena!r}: allowed obstacles with x ± radius and y ± radius "
-                        "inside it")
-        gap = _body_gaps(pos, radius)
-        given_body = np.array([g_rob] * n + [g_prey])
-        for i, j in zip(*np.nonzero(np.triu(gap < 0)), strict=True):
-            i, j = int(i), int(j)  # i < j; j == n is the prey
-            if not (given_body[i] or given_body[j]):
-                continue
-            if j == n and not g_prey:  # a given robot overlaps the drawn prey
-                e, who, other = entry("robot_pos", i), f"robot {i}", \
-                    _describe("prey", 0, False, cfg, tmpl)
-            elif j == n and not g_rob:
-                e, who, other = entry("prey_pos"), "the prey", \
-                    _describe("robot", i, False, cfg, tmpl)
-            elif j == n:
-                e, who, other = entry("robot_pos", i), f"robot {i}", "the prey"
-            else:
-                e, who, other = entry("robot_pos", j), f"robot {j}", f"robot {i}"
-            centre = float(np.hypot(*(pos[j] - pos[i])))
-            raise ValueError(
-                f"{e}: {who} overlaps {other} (centres {centre:.6g} m apart, radii "
-                f"{float(radius[i])!r} + {float(radius[j])!r} m): allowed bodies that at most "
-                "touch")
-        if real.size:
-            ogap = _obstacle_gaps(pos, radius, obs[real])
-            for p, q in zip(*np.nonzero(ogap < 0), strict=True):
-                p, k = int(p), int(real[q])
-                body_given = bool(given_body[p])
-                if not (body_given or g_obs):
-                    continue
-                kind = "robot" if p < n else "prey"
-                if body_given:
-                    e = entry("robot_pos", p) if p < n else entry("prey_pos")
-                    who = f"robot {p}" if p < n else "the prey"
-                    other = _describe("obstacle", k, g_obs, cfg, tmpl)
-                else:
-                    e, who = entry("obstacles", k), f"obstacle {k}"
-                    other = _describe(kind, p, False, cfg, tmpl)
-                raise ValueError(
-                    f"{e}: {who} overlaps {other} (body at {_xy(pos[p])} m, radius "
-                    f"{float(radius[p])!r} m; obstacle {_xy(obs[k])} m): allowed bodies "
-                    "outside every obstacle (touching allowed)")
-
-
-def _xy(v: np.ndarray) -> str:
-    return "(" + ", ".join(f"{float(x):.6g}" for x in v) + ")"
+            _is_chase(cfg), tries, 2 + 2 * n + m * OBSTACLE_TRIES * 4, m)
 
 
 def _random(cfg: HuntingConfig, u: np.ndarray, start: StartOptions | None = None
@@ -557,3 +303,51 @@ def _random(cfg: HuntingConfig, u: np.ndarray, start: StartOptions | None = None
                            prey_pos, angle[-1], obstacle_pos, obstacle_radius)
     los = angle[0].copy()  # the robots' headings: an array of their own, not a view
     return prey_pos, prey_heading, robot_pos, los, obstacle_pos, obstacle_radius
+
+
+class RingScenario(Scenario):
+    """A seeded ring family: robots in bearing windows around the prey ('random': all around,
+    RING; 'chase': behind it, CHASE_RANGE), random obstacles between them (module
+    docstring)."""
+
+    random_obstacles = True
+    heading_note = "which draws the prey's heading from the seed"
+
+    def __init__(self, chase: bool, default_obstacles: int) -> None:
+        self.chase = chase
+        self.default_obstacles = default_obstacles
+
+    def draws(self, cfg: HuntingConfig) -> int:
+        """2 + 2N + (random obstacles) × OBSTACLE_TRIES × 4, plus N (PLACEMENT_TRIES − 1) × 2
+        further robot candidates with fixed obstacles — v0's layout, so v0's seeds keep v0's
+        starts."""
+        n = cfg.n_robots
+        further = n * (PLACEMENT_TRIES - 1) * 2 if cfg.obstacles else 0
+        return 2 + 2 * n + cfg.n_random_obstacles * OBSTACLE_TRIES * 4 + further
+
+    def check(self, cfg: HuntingConfig) -> None:
+        """The robots fit their windows (``start_region``), the fixed obstacles are clear of
+        the prey's start and leave every window room."""
+        super().check(cfg)
+        fixed = _fixed_obstacles(cfg)
+        region = start_region(cfg)
+        if len(fixed):
+            if not _clear_of(np.asarray(region.centre), fixed, cfg.prey_radius):
+                raise ValueError(
+                    f"obstacles={cfg.obstacles!r} overlap the prey's start at {region.centre} "
+                    f"(scenario={cfg.scenario!r} starts the prey at the arena's centre, or the "
+                    f"origin): allowed obstacles at least {START_CLEARANCE:g} m clear of it")
+            if not _every_window_has_room(region, cfg.obstacles, cfg.robot_radius):
+                raise ValueError(_blocked_message(cfg, region))
+
+    def sample(self, cfg: HuntingConfig, uniforms: np.ndarray,
+               start: StartOptions | None = None) -> Placement:
+        prey_pos, prey_heading, robot_pos, los, obstacle_pos, obstacle_radius = _random(
+            cfg, uniforms, start)
+        return Placement(prey_pos, prey_heading, robot_pos, los, obstacle_pos, obstacle_radius)
+
+
+RANDOM = RingScenario(chase=False, default_obstacles=2)
+"""The registered 'random' scenario (the default)."""
+CHASE = RingScenario(chase=True, default_obstacles=0)
+"""The registered 'chase' scenario."""

@@ -1,0 +1,75 @@
+"""The paper's controller parameters (spec §2–§5): ``GuidanceParams`` and its rules."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .rules import MAX_LENGTH, MAX_RATE, MAX_ROBOTS, Choice, Real, Rule, SequenceOf, _apply_rules
+
+TRACKING_LAWS = ("deviated", "pure", "collision_course")
+AVOIDANCE_RULES = ("robust", "paper", "none")
+DEG = math.pi / 180.0
+PAPER_ALPHAS = (15 * DEG, -15 * DEG, 15 * DEG, -15 * DEG)
+"""Table 1 deviation angles α0i (rad) for robots R1..R4."""
+
+
+@dataclass(frozen=True)
+class GuidanceParams:
+    """Parameters of the paper's controller (spec §2–§5). Angles in rad, lengths in m.
+
+    Every field is checked at construction (``GUIDANCE_RULES``): a wrong type raises
+    ``TypeError``, a value outside the range in its docstring ``ValueError``, both naming the
+    field. NumPy scalars and lists are accepted and stored as Python floats and tuples.
+    """
+
+    tracking: str = "deviated"
+    """Tracking law: 'deviated' (θ = β + α, eq 5), 'pure' (α = 0, sec 5.1) or
+    'collision_course' (α_cc = asin(vp sin ψ / vi), recomputed every step)."""
+    alphas: tuple[float, ...] = PAPER_ALPHAS
+    """Deviation angle α0i per robot (rad), cycled over robots: 1 to 16 angles, each
+    |α| < π/2. Default: Table 1."""
+    avoidance: str = "robust"
+    """Robot–robot avoidance rule: 'robust' (default, spec §4 variant), 'paper' (as written)
+    or 'none'."""
+    margin: float = 0.2
+    """Safety margin δ added to inflated radii (m), in [0, 1000]."""
+    obstacle_range: float = 3.0
+    """D_obs: obstacle mode activates within this distance of the inflated surface (m), in
+    (0, 1000]."""
+    avoid_range: float = 4.0
+    """D_ca: robot pairs closer than this are checked for a collision course (m), in
+    (0, 1000]."""
+    velocity_range: float = 2.5
+    """D_v: the velocity command (eq 12) is used when the pair is closer than this (m), in
+    (0, 1000]."""
+    formation_gain_radial: float = 1.5
+    """k_r of the circle-formation law (1/s), in (0, 1000]."""
+    formation_gain_angular: float = 1.0
+    """k_φ of the circle-formation law (1/s), in (0, 1000]."""
+    robust_step: float = 5 * DEG
+    """Angular resolution of the robust variant's search over heading rotations (rad), in
+    [π/180, π/6] (1°–30°): the search tries 2⌈π/step⌉ + 1 headings, so a finer step would
+    cost memory and time without changing the behaviour measurably."""
+
+    def __post_init__(self) -> None:
+        _apply_rules(self, GUIDANCE_RULES)
+
+
+_LENGTH = Real(0.0, MAX_LENGTH, "m", lo_open=True)
+_GAIN = Real(0.0, MAX_RATE, "1/s", lo_open=True)
+
+GUIDANCE_RULES: dict[str, Rule] = {
+    "tracking": Choice(TRACKING_LAWS),
+    "alphas": SequenceOf(Real(-math.pi / 2, math.pi / 2, "rad", lo_open=True, hi_open=True),
+                         1, MAX_ROBOTS, "angles (rad) with |α| < π/2"),
+    "avoidance": Choice(AVOIDANCE_RULES),
+    "margin": Real(0.0, MAX_LENGTH, "m"),
+    "obstacle_range": _LENGTH,
+    "avoid_range": _LENGTH,
+    "velocity_range": _LENGTH,
+    "formation_gain_radial": _GAIN,
+    "formation_gain_angular": _GAIN,
+    "robust_step": Real(DEG, 30 * DEG, "rad"),
+}
+"""The allowed values of every GuidanceParams field."""
