@@ -22,6 +22,7 @@ from .batch import HuntingBatchEnv
 from .checks import check_actions, check_kwargs, check_seed
 from .core.config import HuntingConfig, make_config
 from .core.starts import StartOptions
+from .predictors import prey_overrides
 from .views import (
     PreyView,
     TeamView,
@@ -45,7 +46,8 @@ class _HuntingGymEnv(gym.Env):
                  max_episode_steps: int | None, batch_kwargs: dict[str, Any],
                  overrides: dict[str, Any], own: tuple[str, ...]) -> None:
         check_kwargs(type(self).__name__, overrides, own)
-        cfg = limit_config(make_config(config, **overrides), max_episode_steps)
+        cfg = limit_config(make_config(config, **prey_overrides(batch_kwargs.get("prey")),
+                                      **overrides), max_episode_steps)
         self.batch = HuntingBatchEnv(cfg, 1, autoreset=False, render_mode=render_mode,
                                      **batch_kwargs)
         """The batch-of-one env underneath (simulator, metrics, controller memory)."""

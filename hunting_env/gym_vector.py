@@ -35,6 +35,7 @@ from .batch import HuntingBatchEnv, autoreset_mode
 from .checks import check_kwargs, check_mask
 from .core.config import HuntingConfig, make_config
 from .core.starts import check_options_type
+from .predictors import prey_overrides
 from .views import (
     PreyView,
     TeamView,
@@ -73,7 +74,8 @@ class _HuntingVectorEnv(VectorEnv):
                  overrides: dict[str, Any], own: tuple[str, ...]) -> None:
         check_kwargs(type(self).__name__, overrides, own)
         mode = autoreset_mode(autoreset)
-        cfg = limit_config(make_config(config, **overrides), max_episode_steps)
+        cfg = limit_config(make_config(config, **prey_overrides(batch_kwargs.get("prey")),
+                                      **overrides), max_episode_steps)
         self.batch = HuntingBatchEnv(cfg, num_envs, render_mode=render_mode, autoreset=mode,
                                      **batch_kwargs)
         """The batched multi-agent env underneath (robots, prey, metrics, simulator)."""

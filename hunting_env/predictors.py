@@ -12,7 +12,7 @@ from typing import Any
 from . import registry
 from .core.predictors import PolicyRunner, Predictor, is_predictor
 
-__all__ = ["PolicyRunner", "Predictor", "is_predictor", "split_prey"]
+__all__ = ["PolicyRunner", "Predictor", "is_predictor", "prey_overrides", "split_prey"]
 
 
 def split_prey(prey: Any) -> tuple[str, Any]:
@@ -35,3 +35,10 @@ def split_prey(prey: Any) -> tuple[str, Any]:
         "models), 'agent' (a learned opponent inside the env), or an object with SB3's "
         "predict()"
     )
+
+
+def prey_overrides(prey: Any) -> dict[str, Any]:
+    """``{"prey": prey}`` when ``prey`` is a registered model name, else ``{}``: what a view that
+    builds its configuration before its ``HuntingBatchEnv`` adds to the overrides, so that the
+    configuration is checked with the prey it will run (its ``prey_params`` included)."""
+    return {"prey": prey} if isinstance(prey, str) and prey in registry.prey else {}

@@ -246,3 +246,34 @@ def test_core_imports_nothing_from_the_rl_or_gui_stack():
 def test_import_probe_detects_a_forbidden_import():
     """Control: the same probe on the real package sees gymnasium, so it can fail."""
     assert "gymnasium" in _probe(full=True)["new"]
+
+
+def _imports(path: Path) -> set[str]:
+    """The modules ``path`` imports (absolute names; relative ones resolved inside the
+    package), read from its syntax tree."""
+    import ast
+
+    parts = path.relative_to(Path(__file__).resolve().parents[1]).with_suffix("").parts
+    package = parts[:-1]  # a module's package, or the package of an __init__
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = list(package[:len(package) - node.level + 1]) if node.level else []
+            mod = ".".join(base + ([node.module] if node.module else []))
+            out |= {mod} | {f"{mod}.{a.name}" for a in node.names}
+    return out
+
+
+def test_configuration_and_scenarios_import_one_way():
+    """config → registry (a leaf); scenarios → config; never config → scenarios (the scenario
+    a config names is found through the registry at run time)."""
+    root = Path(__file__).resolve().parents[1] / "hunting_env"
+    for path in sorted((root / "core" / "config").glob("*.py")):
+        bad = sorted(m for m in _imports(path) if "scenarios" in m)
+        assert not bad, f"{path.name} imports {bad}"
+    stdlib = {"__future__", "importlib", "re", "collections.abc", "dataclasses", "typing"}
+    assert {m.split(".")[0] for m in _imports(root / "registry.py")} <= \
+        {m.split(".")[0] for m in stdlib}, "hunting_env.registry must stay a leaf"
+    assert any("config" in m for m in _imports(root / "core" / "scenarios" / "base.py"))

@@ -239,3 +239,34 @@ def test_check_scenario_finds_a_world_that_reads_other_rows():
     registry.register_scenario("test-coupled", _Coupled())
     with pytest.raises(AssertionError, match=r"world 0's prey_heading in a batch of 6 differs"):
         check_scenario(make_config(scenario="test-coupled"))
+
+
+def test_the_gymnasium_and_sb3_predators_views_run_a_registered_prey(example):
+    from hunting_env.batch import HuntingBatchEnv
+    from hunting_env.gym_envs import PredatorsEnv
+    from hunting_env.gym_vector import PredatorsVectorEnv
+    from hunting_env.sb3 import PredatorsSB3VecEnv
+
+    kw = {k: v for k, v in example.EXAMPLE.items() if k != "prey"}
+    gym_env = PredatorsEnv(prey="zigzag", **kw)
+    batch = HuntingBatchEnv(num_envs=1, autoreset=False, **example.EXAMPLE)
+    gym_env.reset(seed=21)
+    batch.reset(seed=21)
+    n = batch.cfg.n_robots
+    for _ in range(30):  # the robots stand still; the prey zigzags away
+        gym_env.step(np.zeros(n * 2, dtype=np.float32).reshape(gym_env.action_space.shape))
+        batch.step(np.zeros((1, n, 2)))
+        np.testing.assert_array_equal(gym_env.batch.sim.state.prey_pos, batch.sim.state.prey_pos)
+    gvec = PredatorsVectorEnv(num_envs=2, prey="zigzag", **kw)  # checked with its prey_params
+    assert gvec.cfg.params["prey"]["period"] == 1.5 and gvec.cfg.prey == "zigzag"
+    gvec.close()
+    vec = PredatorsSB3VecEnv(num_envs=2, prey="zigzag", seed=0, **kw)
+    assert vec.batch.cfg.prey == "zigzag"
+    vec.reset()
+    headings = []
+    for _ in range(30):
+        vec.step(np.zeros((vec.num_envs,) + vec.action_space.shape, dtype=np.float32))
+        headings.append(vec.batch.sim.state.prey_heading.copy())
+    assert example.swings(np.array(headings)[:, 0]) >= 2
+    vec.close()
+    gym_env.close()
