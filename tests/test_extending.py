@@ -270,3 +270,24 @@ def test_the_gymnasium_and_sb3_predators_views_run_a_registered_prey(example):
     assert example.swings(np.array(headings)[:, 0]) >= 2
     vec.close()
     gym_env.close()
+
+
+def test_the_controller_process_runs_beside_a_registered_prey(example):
+    """The robots' controller in a second process (``controller_process=True``) needs no
+    registry look-up there; the episode equals the one-process run."""
+    from hunting_env.batch import HuntingBatchEnv
+
+    one = HuntingBatchEnv(num_envs=2, autoreset=False, **example.EXAMPLE)
+    two = HuntingBatchEnv(num_envs=2, autoreset=False, controller_process=True,
+                          **example.EXAMPLE)
+    try:
+        one.reset(seed=8)
+        two.reset(seed=8)
+        for _ in range(15):
+            one.step()
+            two.step()
+        np.testing.assert_array_equal(one.sim.state.robot_pos, two.sim.state.robot_pos)
+        np.testing.assert_array_equal(one.sim.state.prey_pos, two.sim.state.prey_pos)
+    finally:
+        two.close()
+        one.close()
