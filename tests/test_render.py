@@ -358,22 +358,49 @@ def test_renderer_imports_only_numpy_and_the_core():
 
     import hunting_env.render as render_module
 
-    tree = ast.parse(Path(render_module.__file__).read_text())
-    top = set()
-    for node in tree.body:  # module level: what importing the renderer pulls in
-        if isinstance(node, ast.Import):
-            top |= {a.name for a in node.names}
-        elif isinstance(node, ast.ImportFrom):
-            top.add("." * node.level + (node.module or ""))
-    assert all(m in {"__future__", "math", "os", "collections.abc", "pathlib", "numpy",
-                     "._font", ".extras"} or m.startswith(".core.") for m in top), top
+    package = Path(render_module.__file__).parent
+    files = sorted(package.glob("*.py"))
+    assert {f.stem for f in files} >= {"__init__", "camera", "raster", "renderer", "text",
+                                        "legend", "style", "video", "window", "trails"}
+    for path in files:
+        top = set()
+        for node in ast.parse(path.read_text()).body:  # module level: what importing pulls in
+            if isinstance(node, ast.Import):
+                top |= {a.name for a in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                top.add("." * node.level + (node.module or ""))
+        siblings = {"." + f.stem for f in files}
+        allowed = {"__future__", "math", "os", "collections.abc", "pathlib", "numpy", "functools",
+                   "dataclasses", "typing", "importlib", "collections", "..extras"} | siblings
+        assert all(m in allowed or m.startswith("..core.") for m in top), (path, top)
     code = ("import sys, hunting_env.render\n"
+            "from hunting_env.render import *\n"
             "bad = [m for m in ('pettingzoo', 'pygame', 'imageio', 'hunting_env.env', "
             "'hunting_env.hunting_v2', 'hunting_env.gym_envs', 'hunting_env.vector') "
             "if m in sys.modules]\n"
             "print(bad)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.stdout.strip() == "[]", (out.stdout, out.stderr)
+
+
+def test_package_names_resolve_to_their_modules():
+    """Every public name of the package is where its table says (loaded on first access), and
+    importing the envs' trails does not load the rasteriser."""
+    import hunting_env.render as render_module
+    from hunting_env.render import camera, renderer, style, video
+
+    homes = {"camera": camera, "renderer": renderer, "style": style, "video": video}
+    assert set(render_module.__all__) == set(render_module._HOMES) | {
+        "MODE_EXTERNAL", "MODE_LABELS", "MODE_NAMES"}
+    for name, home in render_module._HOMES.items():
+        assert getattr(render_module, name) is getattr(homes[home], name), name
+    assert set(render_module.__all__) <= set(dir(render_module))
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        render_module.nope  # noqa: B018
+    code = ("import sys, hunting_env.render.trails, hunting_env.trails\n"
+            "print([m for m in sys.modules if m.startswith('hunting_env.render.')])\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip() == "['hunting_env.render.trails']", (out.stdout, out.stderr)
 
 
 # -- text, title, anti-aliasing, off-camera markers -----------------------------------------------
@@ -455,8 +482,9 @@ def test_prey_outside_the_camera_is_marked_on_the_edge():
 
 
 def test_glyph_atlas_covers_the_labels():
-    from hunting_env import _font
+    from hunting_env.render import text as _font
 
+    assert _font.ATLAS_PATH.is_file() and _font.ATLAS_PATH.parent.name == "render"
     face = _font.font(16)
     for text in ("t 12.3 s", "deviated × straight × paper", "l0 circle", "α = 15°"):
         m = face.mask(text)
@@ -469,7 +497,7 @@ def test_glyph_atlas_covers_the_labels():
 @pytest.mark.parametrize("u,v,radius", [(100.3, 80.7, 23.4), (5.2, 190.9, 60.0),
                                         (100.0, 100.0, 0.4), (-40.0, 50.5, 70.2)])
 def test_ring_coverage_matches_brute_force(u, v, radius):
-    from hunting_env.render import _ring_coverage
+    from hunting_env.render.raster import _ring_coverage
 
     shape, width = (200, 160), 1.5
     ii, jj = np.mgrid[:shape[0], :shape[1]]
@@ -487,7 +515,7 @@ def test_ring_coverage_matches_brute_force(u, v, radius):
 
 
 def test_huge_ring_costs_no_more_than_the_frame():
-    from hunting_env.render import _ring_coverage
+    from hunting_env.render.raster import _ring_coverage
 
     idx, alpha = _ring_coverage((700, 700), 350.0, 1e6 + 300.0, 1e6, 1.5)  # zoomed far in
     assert 0 < idx.size <= 3 * 700 and (alpha > 0).all()

@@ -1,12 +1,12 @@
-"""Anti-aliased text for the renderer, from a glyph atlas of DejaVu Sans shipped with the package.
+"""Anti-aliased text in frames: DejaVu Sans from a glyph atlas shipped with the package.
 
-The atlas (``_font_dejavu.npz``, ~50 KB) holds every glyph of :data:`CHARS` at each size of
-:data:`SIZES`, rasterised once with FreeType (Pillow's ``ImageFont``) from the DejaVu Sans file
-that matplotlib ships, so drawing text needs nothing but NumPy and costs one small alpha mask
-per label (cached by the renderer). DejaVu fonts are free to redistribute (Bitstream Vera
-licence). Rebuild it (after changing :data:`CHARS` or :data:`SIZES`) with::
+The atlas (``_font_dejavu.npz`` beside this file, ~50 KB) holds every glyph of :data:`CHARS` at
+each size of :data:`SIZES`, rasterised once with FreeType (Pillow's ``ImageFont``) from the
+DejaVu Sans file that matplotlib ships, so drawing text needs nothing but NumPy and costs one
+small alpha mask per label (cached by :class:`Labels`). DejaVu fonts are free to redistribute
+(Bitstream Vera licence). Rebuild it (after changing :data:`CHARS` or :data:`SIZES`) with::
 
-    python -m hunting_env._font        # needs matplotlib and Pillow
+    python -m hunting_env.render.text        # needs matplotlib and Pillow
 """
 
 from __future__ import annotations
@@ -17,6 +17,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from .raster import _blend
+from .style import TEXT_COLOUR, Colour
 
 ATLAS_PATH = Path(__file__).with_name("_font_dejavu.npz")
 SIZES = (9, 10, 11, 12, 13, 14, 16, 18, 20, 24, 28, 32)
@@ -117,6 +120,39 @@ def _font(size: int) -> Font:
     glyphs = {ch: (strip[:, x:x + w], int(left), float(adv))
               for ch, (x, w, left), adv in zip(chars, meta, advance, strict=True)}
     return Font(size, strip.shape[0], glyphs)
+
+
+class Labels:
+    """Text drawn into frames in one :class:`Font`: each label's pixel mask is laid out once
+    and cached (bounded) by its text, since the legend and most labels recur every frame."""
+
+    def __init__(self, face: Font) -> None:
+        self.font = face
+        self._cache: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, int]] = {}
+
+    def pixels(self, text: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+        """Rows, columns and coverage of ``text``'s pixels from its top-left corner, and its
+        width (px) (:meth:`Font.pixels`, cached)."""
+        got = self._cache.get(text)
+        if got is None:
+            if len(self._cache) > 4096:
+                self._cache.clear()
+            got = self._cache[text] = self.font.pixels(text)
+        return got
+
+    def width(self, text: str) -> int:
+        """Width (px) of ``text``."""
+        return self.pixels(text)[3]
+
+    def draw(self, frame: np.ndarray, text: str, row: int, col: int,
+             colour: Colour = TEXT_COLOUR) -> None:
+        """Blend ``text`` into ``frame`` with its top-left corner at pixel (row, col); the parts
+        outside the frame are cut."""
+        h, w = frame.shape[:2]
+        ii, jj, alpha, _ = self.pixels(text)
+        ii, jj = ii + row, jj + col
+        ok = (ii >= 0) & (ii < h) & (jj >= 0) & (jj < w)
+        _blend(frame, ii[ok] * w + jj[ok], alpha[ok], colour)
 
 
 def build_atlas(path: Path = ATLAS_PATH) -> None:
