@@ -20,8 +20,10 @@ from .extras import MissingExtraError, hint
 COMMANDS = {
     "evaluate": ("hunting_env.baselines.evaluate",
                  "evaluate policies × prey × scenarios (the main job)"),
-    "figures": ("hunting_env.figures", "reproduce the paper's Fig. 5 and Fig. 6 and its events"),
-    "sweep": ("hunting_env.sweep", "seeded sweep of random scenarios, paper vs robust rule"),
+    "figures": ("hunting_env.analysis.figures",
+                "reproduce the paper's Fig. 5 and Fig. 6 and its events"),
+    "sweep": ("hunting_env.analysis.sweep",
+              "seeded sweep of random scenarios, paper vs robust rule"),
     "train": ("hunting_env.train.cli",
               "train: prey | predators | selfplay (Stable-Baselines3) | rllib (RLlib)"),
     "warm": ("hunting_env.core.warm", "compile the numba kernels into the disk cache now"),

@@ -46,9 +46,9 @@ def test_an_unrelated_import_error_is_not_disguised(monkeypatch):
     def broken(argv):
         raise ModuleNotFoundError("No module named 'hunting_env.nope'", name="hunting_env.nope")
 
-    import hunting_env.figures
+    import hunting_env.analysis.figures  # where COMMANDS["figures"] points
 
-    monkeypatch.setattr(hunting_env.figures, "main", broken)
+    monkeypatch.setattr(hunting_env.analysis.figures, "main", broken)
     with pytest.raises(ModuleNotFoundError, match="hunting_env.nope"):
         main(["figures"])
 

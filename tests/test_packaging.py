@@ -21,6 +21,17 @@ def test_only_hunting_env_is_installed_at_top_level() -> None:
                                   "hunting_env.train": "train"}
 
 
+def test_every_subpackage_is_listed() -> None:
+    """setuptools installs only the packages listed: a new subpackage left out of the list
+    would import from a checkout and be missing from every installed copy."""
+    packages = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"][
+        "packages"]
+    found = {".".join(p.parent.relative_to(ROOT).parts)
+             for p in (ROOT / "hunting_env").rglob("__init__.py")
+             if "__pycache__" not in p.parts}
+    assert found <= set(packages), sorted(found - set(packages))
+
+
 def test_no_code_imports_the_old_top_level_names() -> None:
     old = re.compile(r"^\s*(from|import)\s+(baselines|train)\b", re.M)
     offenders = [str(p.relative_to(ROOT)) for p in ROOT.rglob("*.py")
@@ -99,4 +110,5 @@ def test_a_built_wheel_holds_the_policies_and_the_one_version(tmp_path: Path) ->
     for full in ("predators_ppo", "predators_residual", "prey_ppo"):
         assert f"hunting_env/baselines/policies/{full}.zip" in names
     assert "hunting_env/policies.py" in names and "hunting_env/safe_load.py" in names
+    assert "hunting_env/render/_font_dejavu.npz" in names  # the renderer's glyph atlas
 
