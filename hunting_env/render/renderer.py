@@ -77,8 +77,9 @@ class Renderer:
         width: frame width (px).
         height: frame height (px).
         bounds: the fixed camera (x_min, y_min, x_max, y_max) in m, usually
-            :func:`camera_bounds` at reset. When its aspect differs from the frame's, the world
-            keeps a uniform scale (discs stay round) and the rest is letterboxed.
+            :func:`~hunting_env.render.camera.camera_bounds` at reset. When its aspect differs
+            from the frame's, the world keeps a uniform scale (discs stay round) and the rest is
+            letterboxed.
         arena: walls (x_min, y_min, x_max, y_max) m to draw as a dark outline (``cfg.arena``).
         legend: draw the legend (modes, prey, l0 circle, grid step) in the top-right corner.
         show_time: write the snapshot's time (s) in the top-left corner.
@@ -86,8 +87,7 @@ class Renderer:
             below it), cut with '…' if too long; None = no strip.
 
     Text is DejaVu Sans from a glyph atlas (:mod:`hunting_env.render.text`), sized to the
-    frame.
-    ``render`` needs only NumPy (no display); ``show`` puts frames in a pygame window.
+    frame. ``render`` needs only NumPy (no display); ``show`` puts frames in a pygame window.
     """
 
     def __init__(self, width: int = 700, height: int = 700,
@@ -407,7 +407,8 @@ class Renderer:
 
         Needs a display (``DISPLAY`` or ``WAYLAND_DISPLAY``, or ``SDL_VIDEODRIVER`` set, e.g.
         ``dummy`` for headless tests) and pygame (``pip install pygame-ce``); otherwise raises
-        ``RuntimeError``: use ``render_mode="rgb_array"`` and :func:`save_video` instead.
+        ``RuntimeError``: use ``render_mode="rgb_array"`` and
+        :func:`~hunting_env.render.video.save_video` instead.
         Closing the window closes it; the next call opens a new one
         (:class:`~hunting_env.render.window.Window`).
         """

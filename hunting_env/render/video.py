@@ -33,9 +33,10 @@ def render_trajectory(traj: Trajectory, width: int = 700, height: int = 700, eve
     exactly ``instants``, indices into the trajectory).
 
     One fixed camera for the whole run: the square around everything the robots and the prey
-    did (with :func:`camera_bounds`'s margin and obstacles), or the arena. ``trail``: instants
-    of trail behind each robot and the prey (None = since the start). Extra keyword arguments
-    go to :class:`Renderer` (e.g. ``title``).
+    did (with :func:`~hunting_env.render.camera.camera_bounds`'s margin and obstacles), or the
+    arena. ``trail``: instants of trail behind each robot and the prey (None = since the
+    start). Extra keyword arguments go to :class:`~hunting_env.render.renderer.Renderer` (e.g.
+    ``title``).
     """
     if not isinstance(traj, Trajectory):
         raise TypeError(f"traj must be a Trajectory, got {type(traj).__name__}")
