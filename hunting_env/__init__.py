@@ -10,7 +10,8 @@
 
 from __future__ import annotations
 
-from gymnasium.envs.registration import register, registry
+from gymnasium.envs.registration import register
+from gymnasium.envs.registration import registry as _gym_registry  # hunting_env.registry: ours
 
 from .core.config import GuidanceParams, HuntingConfig, make_config
 
@@ -25,7 +26,7 @@ _IDS = {
     "hunting_env/Predators-v2": ("PredatorsEnv", "PredatorsVectorEnv"),
 }
 for _id, (_env, _vec) in _IDS.items():
-    if _id not in registry:
+    if _id not in _gym_registry:
         register(
             id=_id,
             entry_point=f"hunting_env.gym_envs:{_env}",
