@@ -44,16 +44,51 @@ calling the core's ``prey_heading_command`` (one implementation of each model). 
 docstring for what the observation does not carry and how the policy makes up for it.
 
 ``RandomPolicy(seed)``: uniform actions in [−1, 1]² (what ``action_space.sample()`` draws).
+
+Registered controllers (``hunting_env.registry.controllers``)
+---------------------------------------------------------------
+The names ``hunting-env evaluate --predators`` and ``evaluate(predators=[...])`` take. Importing
+this module (``hunting_env.baselines`` does) registers the built-ins: the presets ``deviated``,
+``deviated-paper``, ``deviated-none``, ``pure``, ``pure-paper``, ``collision_course``,
+``collision_course-paper`` and the seeded ``random``. An entry is one of:
+
+- **a factory** ``cfg -> predictor``: called with each combination's ``HuntingConfig``, it
+  returns an object with SB3's ``predict()`` over robot observation rows (robot-major,
+  ``row = env * N + i``), run through ``hunting_env.predictors.PolicyRunner``. Its meta:
+  ``deterministic`` (default True: same observations ⇒ same actions, so the paper scenario,
+  which has no randomness, runs one episode; False for a controller that draws random numbers),
+  ``seeded`` (default False; True: called ``factory(cfg, seed)`` with the evaluation's seed,
+  as ``random`` is) and ``robot_action`` (default ``'direct'``: what its actions mean,
+  ``HuntingConfig.robot_action``).
+- **a preset** (:func:`register_preset`; its meta names ``tracking``): the paper's controller
+  with other ``GuidanceParams``, run on the compiled controller (``HuntingConfig.controller``);
+  its target, :func:`preset_policy`, is the same controller from observations.
+
+A user's controller, registered in an importable module (not ``__main__``)::
+
+    # mypkg/ctl.py
+    from hunting_env import registry
+
+    def make_slow(cfg):                       # cfg -> an object with predict()
+        return SlowPursuit(cfg)
+
+    registry.register_controller("slow", "mypkg.ctl:make_slow", description="half speed")
+
+    $ hunting-env evaluate --import mypkg.ctl --predators slow deviated --prey straight
+
+A name registered twice raises ``ValueError``; an unknown one lists every registered name.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, fields, replace
+from functools import partial
 from typing import Any
 
 import numpy as np
 
+from hunting_env import registry
 from hunting_env.core.config import (
     PAPER_ALPHAS,
     PREY_MODELS,
@@ -85,6 +120,10 @@ __all__ = [
     "PurePursuit",
     "RandomPolicy",
     "ScriptedPrey",
+    "preset_params",
+    "preset_policy",
+    "random_controller",
+    "register_preset",
 ]
 
 
@@ -426,3 +465,71 @@ class ScriptedPrey:
         start = _as_bool_rows(episode_start, lead).reshape(rows)
         return PreyMemory(np.where(start, 0.0, state.heading), np.where(start, 0.0, state.time))
 
+
+
+# -- the registered controllers: the names ``hunting-env evaluate --predators`` takes ---------
+def preset_params(**meta: Any) -> GuidanceParams:
+    """The compiled controller's parameters of a preset entry: ``GuidanceParams`` with Table 1's
+    α and every ``GuidanceParams`` field named in ``meta`` (``tracking``, ``avoidance``,
+    ``margin``, ...); other keys (``deterministic``, ...) are ignored. Checked as the config
+    checks them (``ValueError`` / ``TypeError`` naming the field)."""
+    names = {f.name for f in fields(GuidanceParams)}
+    return GuidanceParams(**{"alphas": PAPER_ALPHAS,
+                             **{k: v for k, v in meta.items() if k in names}})
+
+
+def preset_policy(cfg: HuntingConfig | None = None, **params: Any) -> GuidancePolicy:
+    """A preset as a policy over robot observations (the ``cfg -> predictor`` factory of a
+    preset entry): ``GuidancePolicy`` with the config's controller replaced by
+    :func:`preset_params` — bit for bit what the compiled controller runs."""
+    base = cfg if cfg is not None else HuntingConfig()
+    p = preset_params(**params)
+    return GuidancePolicy(base.replace(controller=p), tracking=p.tracking)
+
+
+def random_controller(cfg: HuntingConfig | None = None, seed: int | None = None) -> RandomPolicy:
+    """The ``random`` controller (a ``seeded`` entry: ``factory(cfg, seed)``): uniform actions."""
+    return RandomPolicy(seed)
+
+
+def register_preset(name: str, *, description: str = "", builtin: bool = False,
+                    **params: Any) -> Any:
+    """Register the paper's controller with other parameters under ``name``
+    (``registry.controllers``): ``params`` are ``GuidanceParams`` fields (``tracking`` at
+    least; α defaults to Table 1), checked now. ``hunting-env evaluate`` runs a preset on the
+    compiled controller (``HuntingConfig.controller``), not through ``predict()``."""
+    if "tracking" not in params:
+        raise TypeError(f"register_preset({name!r}): tracking= is required: allowed "
+                        "'deviated', 'pure' or 'collision_course'")
+    preset_params(**params)  # refuse a bad value now, not at the first episode
+    return registry.controllers.register(name, partial(preset_policy, **params),
+                                         description=description, builtin=builtin, **params)
+
+
+_PRESETS = (
+    ("deviated", "deviated", "robust", "deviated pursuit α=±15° (Table 1), robust avoidance"),
+    ("deviated-paper", "deviated", "paper", "deviated pursuit α=±15°, the paper's avoidance rule"),
+    ("deviated-none", "deviated", "none", "deviated pursuit α=±15°, no robot–robot avoidance"),
+    ("pure", "pure", "robust", "pure pursuit (α=0), robust avoidance"),
+    ("pure-paper", "pure", "paper", "pure pursuit (α=0), the paper's avoidance rule"),
+    ("collision_course", "collision_course", "robust",
+     "collision-course deviation α_cc, robust avoidance"),
+    ("collision_course-paper", "collision_course", "paper",
+     "collision-course deviation α_cc, the paper's avoidance rule"),
+)
+
+
+def _register_builtins() -> None:
+    """Register the built-in controllers (once per process: a second import of this module,
+    e.g. as top-level ``baselines.controllers`` from the source tree, finds them there)."""
+    if "deviated" in registry.controllers and registry.controllers.entry("deviated").builtin:
+        return
+    for name, tracking, avoidance, description in _PRESETS:
+        register_preset(name, description=description, builtin=True, tracking=tracking,
+                        avoidance=avoidance)
+    registry.controllers.register("random", random_controller, builtin=True,
+                                  description="uniformly random actions", seeded=True,
+                                  deterministic=False)
+
+
+_register_builtins()

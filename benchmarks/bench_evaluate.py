@@ -33,7 +33,9 @@ root = Path.cwd()
 # editable finders, import hunting_env from this root, and find its baselines/ and train/ here
 sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in type(f).__module__.lower()
                     and "editable" not in getattr(f, "__name__", "").lower()]
-if (root / "baselines" / "evaluate.py").exists() and "hunting_env.baselines" in (
+evaluate_code = [root / "baselines" / "evaluate.py",  # a package since issue 27:
+                 root / "baselines" / "evaluate" / "__init__.py"]
+if any(p.exists() for p in evaluate_code) and "hunting_env.baselines" in (
         root / "pyproject.toml").read_text():
     import hunting_env
     hunting_env.__path__.append(str(root))

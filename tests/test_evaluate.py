@@ -7,15 +7,25 @@ import json
 import math
 import os
 import sys
+import tempfile
+import textwrap
 from pathlib import Path
 
 import numpy as np
 import pytest
 from hunting_env.baselines import evaluate as ev
-from hunting_env.baselines.controllers import DeviatedPursuit
+from hunting_env.baselines.controllers import (
+    DeviatedPursuit,
+    RandomPolicy,
+    register_preset,
+)
 
+from hunting_env import policies, registry
 from hunting_env.core import make_config
 from hunting_env.core.rollout import run_scripted
+
+SHIPPED_ZIP = policies.path("predators_ppo")
+"""The shipped predator policy (an SB3 .zip for N = 4 robots)."""
 
 
 # -- confidence intervals -------------------------------------------------------------------------
@@ -170,7 +180,8 @@ def test_evaluate_values_are_plausible(tiny):
 
 
 def test_bad_names_raise_listing_allowed(tmp_path):
-    with pytest.raises(ValueError, match="allowed one of .*deviated-paper"):
+    with pytest.raises(ValueError, match=r"controller='deviatd' is invalid: allowed 'deviated', "
+                                         r"'deviated-paper', .*'random'"):
         ev.evaluate(predators=["deviatd"], out=None)
     with pytest.raises(ValueError, match="allowed one of .*apollonius"):
         ev.evaluate(prey=["wolf"], out=None)
@@ -231,7 +242,7 @@ def no_episodes(monkeypatch):
     def boom(*args, **kwargs):
         raise AssertionError("an episode ran before the input was refused")
 
-    monkeypatch.setattr(ev, "run_batch", boom)
+    monkeypatch.setattr(ev.run, "run_batch", boom)  # the core's batch runner, as run.py calls it
 
 
 def _cli(argv, capsys) -> tuple[int, str]:
@@ -254,8 +265,7 @@ def _one_line(err: str) -> str:
 
 @pytest.fixture
 def bad_files(tmp_path):
-    shipped = Path(ev.__file__).parent / "policies" / "predators_ppo.zip"
-    data = shipped.read_bytes()
+    data = SHIPPED_ZIP.read_bytes()
     (tmp_path / "truncated.zip").write_bytes(data[: len(data) // 2])
     (tmp_path / "tail_cut.zip").write_bytes(data[: len(data) - 100])
     (tmp_path / "noise.zip").write_bytes(bytes(range(256)) * 4)
@@ -328,7 +338,7 @@ def test_unusable_out_is_refused_before_any_episode(bad_files, no_episodes, caps
     def read_only(*a, **k):  # a read-only folder (chmod does not stop root, so simulate it)
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(ev.tempfile, "TemporaryFile", read_only)
+    monkeypatch.setattr(tempfile, "TemporaryFile", read_only)
     rc, err = _cli([*args, "--out", str(bad_files / "ro")], capsys)
     line = _one_line(err)
     assert rc == 2 and "cannot be written (Permission denied)" in line
@@ -508,7 +518,7 @@ def test_fixed_n_policies_skip_the_cells_of_another_n_before_running(tmp_path, c
     pytest.importorskip("stable_baselines3")
     from hunting_env.mlp_policy import MLPPolicy
 
-    zip_path = Path(ev.__file__).parent / "policies" / "predators_ppo.zip"
+    zip_path = SHIPPED_ZIP
     d = ev.load_sb3(zip_path).observation_space.shape[0]
     MLPPolicy([np.zeros((d, 2))], [np.zeros(2)], ["linear"], "robot", output="mean").save(
         tmp_path / "n4.npz")
@@ -528,7 +538,7 @@ def test_fixed_n_policies_skip_the_cells_of_another_n_before_running(tmp_path, c
 
 def test_a_policy_that_fits_no_scenario_is_refused(tmp_path, no_episodes, capsys):
     pytest.importorskip("stable_baselines3")
-    zip_path = Path(ev.__file__).parent / "policies" / "predators_ppo.zip"
+    zip_path = SHIPPED_ZIP
     rc, err = _cli(["--predators", str(zip_path), "--scenarios", "random-n3-fast",
                     "--out", str(tmp_path / "o")], capsys)
     line = _one_line(err)
@@ -541,8 +551,7 @@ def test_torch_threads_are_capped_like_training(tmp_path, capsys, flag, expect):
     before = torch.get_num_threads()
     torch.set_num_threads(3)
     try:
-        rc, err = _cli(["--predators", str(Path(ev.__file__).parent / "policies" /
-                                           "predators_ppo.zip"), "--prey", "straight",
+        rc, err = _cli(["--predators", str(SHIPPED_ZIP), "--prey", "straight",
                         "--scenarios", "paper", "--max-cycles", "5", "--no-plots", "--no-gif",
                         "--out", str(tmp_path / "o"), *flag], capsys)
         assert rc == 0, err
@@ -562,3 +571,130 @@ def test_the_timing_line_names_no_figures_it_did_not_draw():
     assert "with" not in ev.timing_line(t) and "figures" not in ev.timing_line(t)  # out=None
     line = ev.timing_line({**t, "total_wall_s": 2.5})  # --no-plots writes the files all the same
     assert line.endswith("(with writing the output files: 2.5 s)") and "figures" not in line
+
+
+# -- controllers by name: the registry -----------------------------------------------------------
+def _register_once(name: str, target, **kw) -> None:
+    """Register ``name`` unless this process already did (names are forever)."""
+    if name not in registry.controllers:
+        registry.register_controller(name, target, **kw)
+
+
+def _metrics(rows, predator):
+    """The rows of ``predator`` without its label, by (prey, scenario)."""
+    return {(r["prey"], r["scenario"]): {k: v for k, v in r.items() if k != "predator"}
+            for r in rows if r["predator"] == predator}
+
+
+def test_the_builtin_controllers_are_registered_presets():
+    assert registry.controllers.builtin_names() == (
+        "deviated", "deviated-paper", "deviated-none", "pure", "pure-paper", "collision_course",
+        "collision_course-paper", "random")
+    assert set(registry.controllers.builtin_names()) <= set(ev.PREDATORS)
+    assert ev.PREDATORS["pure-paper"] == "pure pursuit (α=0), the paper's avoidance rule"
+    side = ev.resolve_predator("collision_course-paper", make_config())
+    assert side.controller is not None and side.make_controller is None  # the compiled path
+    assert (side.controller.tracking, side.controller.avoidance) == ("collision_course", "paper")
+
+
+def test_a_registered_factory_runs_by_name_on_each_scenarios_config():
+    """A user's ``cfg -> predictor`` factory, named in ``evaluate``: built on each scenario's
+    config (N = 3 on random-n3-fast) and run through PolicyRunner, it gives exactly the
+    records of the compiled controller it reproduces."""
+    seen = []
+
+    def make(cfg):
+        seen.append(cfg.n_robots)
+        return DeviatedPursuit(cfg)
+
+    _register_once("test-deviated-factory", make, description="DeviatedPursuit(cfg)")
+    assert ev.PREDATORS["test-deviated-factory"] == "DeviatedPursuit(cfg)"  # a live view
+    rows = ev.evaluate(predators=["deviated", "test-deviated-factory"], prey=["breakout"],
+                       scenarios=["paper", "random", "random-n3-fast"], episodes=3,
+                       max_cycles=150, out=None, progress=False)["results"]
+    np.testing.assert_equal(_metrics(rows, "test-deviated-factory"), _metrics(rows, "deviated"))
+    assert {r["episodes"] for r in rows if r["scenario"] == "paper"} == {1}  # deterministic
+    assert 3 in seen and 4 in seen
+
+
+def test_a_seeded_nondeterministic_factory_gets_the_evaluation_seed():
+    """``seeded=True``: called ``factory(cfg, seed)``; ``deterministic=False``: every episode
+    runs on the paper scenario too — as the built-in ``random`` does."""
+    _register_once("test-random", lambda cfg, seed: RandomPolicy(seed), seeded=True,
+                   deterministic=False)
+    rows = ev.evaluate(predators=["random", "test-random"], prey=["straight"],
+                       scenarios=["paper"], episodes=3, seed=7, max_cycles=40, out=None,
+                       progress=False)["results"]
+    np.testing.assert_equal(_metrics(rows, "test-random"), _metrics(rows, "random"))
+    assert rows[1]["episodes"] == 3 and not rows[1]["deterministic"]
+
+
+def test_a_registered_preset_runs_on_the_compiled_controller():
+    if "test-pure" not in registry.controllers:
+        register_preset("test-pure", tracking="pure", avoidance="robust")
+    side = ev.resolve_predator("test-pure", make_config())
+    assert side.controller == ev.resolve_predator("pure", make_config()).controller
+    with pytest.raises(ValueError, match="tracking"):
+        register_preset("test-bad-preset", tracking="sideways")
+    assert "test-bad-preset" not in registry.controllers  # refused before it was registered
+
+
+def test_registered_names_are_refused_twice_and_unknown_ones_listed():
+    with pytest.raises(ValueError, match="'deviated' is already registered"):
+        registry.register_controller("deviated", lambda cfg: DeviatedPursuit(cfg))
+    _register_once("test-listed", lambda cfg: DeviatedPursuit(cfg))
+    with pytest.raises(ValueError, match="'test-listed' is already registered"):
+        registry.register_controller("test-listed", lambda cfg: DeviatedPursuit(cfg))
+    with pytest.raises(ValueError, match=r"controller='nope' is invalid: allowed 'deviated', .*"
+                                         r"'random', .*'test-listed'.*or a shipped policy"):
+        ev.evaluate(predators=["nope"], out=None)
+
+
+def test_a_factory_that_returns_no_predictor_is_refused_before_any_episode(no_episodes):
+    _register_once("test-not-a-policy", lambda cfg: object())
+    with pytest.raises(TypeError, match="'test-not-a-policy'.*not an object with predict"):
+        ev.evaluate(predators=["test-not-a-policy"], prey=["straight"], scenarios=["paper"],
+                    out=None)
+
+
+def test_cli_imports_the_module_that_registers_a_controller(tmp_path, monkeypatch, capsys):
+    """``--import MODULE``: a module in the current folder registers a controller, which
+    ``--predators`` then names; a module that is not there is one line and status 2."""
+    (tmp_path / "my_hunting_ctl.py").write_text(textwrap.dedent('''
+        from hunting_env import registry
+        from hunting_env.baselines.controllers import PurePursuit
+
+        registry.register_controller("test-cli-pure", "my_hunting_ctl:make",
+                                     description="pure pursuit from observations")
+
+        def make(cfg):
+            return PurePursuit(cfg)
+    '''))
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "path", [p for p in sys.path if p not in ("", os.getcwd())])
+    monkeypatch.delitem(sys.modules, "my_hunting_ctl", raising=False)
+    if "test-cli-pure" in registry.controllers:  # a second run in this process
+        pytest.skip("test-cli-pure is registered already (names are forever)")
+    from hunting_env.cli import main
+
+    assert main(["evaluate", "--import", "my_hunting_ctl", "--predators", "test-cli-pure",
+                 "pure", "--prey", "turn", "--scenarios", "paper", "--out", str(tmp_path / "o"),
+                 "--no-gif", "--no-plots", "--no-progress"]) == 0
+    rows = json.loads((tmp_path / "o" / "results.json").read_text())["results"]
+    assert [r["predator"] for r in rows] == ["test-cli-pure", "pure"]
+    np.testing.assert_equal(_metrics(rows, "test-cli-pure"), _metrics(rows, "pure"))
+    capsys.readouterr()
+    rc, err = _cli(["--import", "no_such_hunting_module", "--out", str(tmp_path / "o")], capsys)
+    line = _one_line(err)
+    assert rc == 2 and "--import no_such_hunting_module" in line and "ModuleNotFoundError" in line
+
+
+def test_from_hunting_env_import_registry_is_the_extension_point():
+    """In a fresh process (nothing imported yet), ``from hunting_env import registry`` is
+    hunting_env's registry, not Gymnasium's (which hunting_env imports to register its ids)."""
+    import subprocess
+
+    code = ("from hunting_env import registry; import gymnasium as gym; "
+            "assert registry.__name__ == 'hunting_env.registry', registry; "
+            "assert 'hunting_env/Predators-v2' in gym.registry")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
