@@ -19,6 +19,8 @@ from hunting_env.baselines.controllers import (
     PurePursuit,
     RandomPolicy,
     ScriptedPrey,
+    preset_params,
+    register_preset,
 )
 
 from hunting_env.core import HuntingSim, make_config
@@ -394,3 +396,26 @@ def test_default_evaluation_runs_its_cells_and_skips_cells_a_policy_cannot_see()
     # Given prey (or scenarios), every combination runs.
     rows = evaluate(predators=["deviated"], prey=["breakout"], **quiet)["results"]
     assert {r["scenario"] for r in rows} == set(DEFAULT_CELLS)
+
+
+# -- the registered controllers ------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["deviated-paper", "pure", "collision_course-paper"])
+def test_a_registered_presets_factory_is_its_compiled_controller(name):
+    """A preset's registry entry (``hunting_env.registry.controllers``) is a ``cfg -> policy``
+    factory over observations; driving the world with it reproduces the compiled controller
+    its meta names (the one ``hunting-env evaluate`` runs), bit for bit."""
+    from hunting_env import registry
+
+    entry = registry.controllers.entry(name)
+    assert entry.builtin and {"tracking", "avoidance"} <= set(entry.meta)
+    pol = entry.load()(_random())
+    cfg = _random().replace(controller=preset_params(**entry.meta))
+    assert pol.params == cfg.controller
+    for ref, sim, _, _ in _run_both(cfg, pol, 6, seed=3):
+        np.testing.assert_array_equal(sim.state.robot_pos, ref.state.robot_pos)
+    assert ref.done.all()
+
+
+def test_register_preset_needs_a_tracking_law():
+    with pytest.raises(TypeError, match="tracking= is required"):
+        register_preset("no-tracking", avoidance="robust")
