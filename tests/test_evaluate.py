@@ -698,3 +698,10 @@ def test_from_hunting_env_import_registry_is_the_extension_point():
             "assert registry.__name__ == 'hunting_env.registry', registry; "
             "assert 'hunting_env/Predators-v2' in gym.registry")
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
+
+
+def test_a_lazy_controller_whose_module_is_missing_is_one_line(tmp_path, no_episodes, capsys):
+    _register_once("test-missing-module", "no_such_hunting_pkg.ctl:make")
+    rc, err = _cli(["--predators", "test-missing-module", "--out", str(tmp_path / "o")], capsys)
+    line = _one_line(err)
+    assert rc == 2 and "'no_such_hunting_pkg.ctl:make', which cannot be imported" in line

@@ -22,7 +22,7 @@ from hunting_env import policies as shipped
 from hunting_env import registry
 from hunting_env.core.config import PREY_MODELS, ROBOT_ACTIONS, GuidanceParams, HuntingConfig
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
-from hunting_env.extras import require
+from hunting_env.extras import MissingExtraError, require
 from hunting_env.predictors import is_predictor
 
 from ..controllers import RandomPolicy, preset_params
@@ -229,7 +229,14 @@ def _registered_side(name: str, label: str | None, cfg: HuntingConfig) -> Side:
     meta = entry.meta
     if "tracking" in meta:
         return Side(label or name, controller=preset_params(**meta))
-    factory = entry.load()
+    target = entry.target
+    try:
+        factory = entry.load()
+    except MissingExtraError:
+        raise
+    except ImportError as exc:  # a lazy "module:attr" whose module is missing or broken
+        raise ValueError(f"controller {name!r} is registered as {target!r}, which cannot be "
+                         f"imported: {type(exc).__name__}: {exc}") from None
     if not callable(factory):
         raise TypeError(f"controller {name!r} is registered as {factory!r}: allowed a factory "
                         "cfg -> an object with predict()")
