@@ -291,3 +291,28 @@ def test_the_controller_process_runs_beside_a_registered_prey(example):
     finally:
         two.close()
         one.close()
+
+
+def test_evaluate_runs_a_registered_prey_by_name(example, tmp_path):
+    """``hunting-env evaluate --import MODULE --prey NAME``: the registered prey is a prey name
+    like the built-ins, and runs the very episodes the core rollout runs."""
+    from hunting_env.baselines.evaluate import evaluate
+    from hunting_env.baselines.evaluate.cli import main
+
+    from hunting_env.core.rollout import run_episodes
+
+    report = evaluate(predators=["deviated"], prey=["zigzag"], scenarios=["random-free"],
+                      episodes=3, out=None, gif=False, plots=False, progress=False)
+    (row,) = report["results"]
+    assert row["prey"] == "zigzag"
+    cfg = make_config(scenario="random", n_obstacles=0, prey="zigzag")
+    ref = run_episodes(cfg, 3, seed=0)
+    assert row["episode_time_mean"] == pytest.approx(
+        np.mean([r["steps"] for r in ref.records]) * cfg.dt)
+    rc = main(["--import", "custom_prey_and_scenario", "--predators", "deviated", "--prey",
+               "zigzag", "--scenarios", "random-free", "--episodes", "2", "--no-plots",
+               "--no-gif", "--out", str(tmp_path / "ev")])
+    assert rc == 0 and (tmp_path / "ev" / "results.json").is_file()
+    with pytest.raises(ValueError, match="'zigzag'"):  # the refusal lists the registered ones
+        evaluate(predators=["deviated"], prey=["zigzga"], scenarios=["random-free"],
+                 episodes=1, out=None, gif=False, plots=False, progress=False)

@@ -285,14 +285,16 @@ def _refusal(table: registry.Registry, name: Any) -> str:
 
 def resolve_prey(spec: Any, cfg: HuntingConfig, label: str | None = None,
                  trust: bool = False, configs: Sequence[HuntingConfig] | None = None) -> Side:
-    """A prey by name, ``.zip`` path or predictor object (clear error otherwise);
+    """A prey by name (a built-in model or one registered in ``hunting_env.registry.prey``),
+    ``.zip`` path or predictor object (clear error otherwise);
     ``trust``: load a ``.zip`` with its pickles (:func:`load_sb3`); ``configs``: a policy's
     observations may fit any of these (default: ``cfg``)."""
-    if isinstance(spec, str) and spec in PREY_MODELS:
+    if isinstance(spec, str) and spec in registry.prey:  # built-in or registered by name
         return Side(label or spec, prey_model=spec)
     side = _resolve_policy(spec, label, _obs_sizes("prey", configs or [cfg]), "prey", trust)
     if side is None:
-        raise ValueError(f"prey {spec!r} is invalid: allowed one of {sorted(PREY)}, a shipped "
+        names = sorted(set(PREY) | set(registry.prey))
+        raise ValueError(f"prey {spec!r} is invalid: allowed one of {names}, a shipped "
                          f"policy {SHIPPED_PREY}, the path of an SB3 .zip or an exported .npz "
                          "(optionally LABEL=PATH), or an object with predict()")
     return side
