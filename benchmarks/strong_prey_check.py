@@ -1,0 +1,141 @@
+"""Does the strong prey beat every built-in prey against every scripted controller?
+
+Runs ``baselines.strong_prey.InterceptionPrey`` and every built-in scripted prey model against
+every scripted controller (``baselines.evaluate._CONTROLLERS``) on paired seeds (every prey of
+a cell meets the same worlds: episode b is seeded ``seed + b``), on the scenarios ``random``
+(vp = 2 m/s, vp/vi ≈ 0.67), ``random-fast``, ``chase-fast`` and ``random-n3-fast``
+(vp/vi = 0.9), and prints per cell the enclosure rate and the mean survival time (s; an episode
+never enclosed counts as its full length, max_cycles · dt) of the strong prey and of the
+strongest built-in prey of that cell (lowest enclosure rate, then longest survival), with the
+paired difference of survival (strong − best built-in) and its 95 % bootstrap interval, and
+whether the strong prey beats every built-in prey there (enclosure rate ≤ every built-in's and
+survival ≥ every built-in's, at least one strictly).
+
+    python benchmarks/strong_prey_check.py              # 100 seeds 7000–7099, ~5 min, 2 cores
+    python benchmarks/strong_prey_check.py --smoke      # 20 seeds, 2 controllers
+    python benchmarks/strong_prey_check.py --episodes 300 --json out/strong_prey.json
+
+Held-out seeds: 7000 on (the project's held-out range); nothing in the strong prey was chosen
+by looking at these runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+from baselines.evaluate import _CONTROLLERS, run_episodes, scenario_config  # noqa: E402
+from baselines.strong_prey import make_strong_prey  # noqa: E402
+from hunting_env.core.config import PAPER_ALPHAS, PREY_MODELS, GuidanceParams  # noqa: E402
+
+SCENARIOS = ("random", "random-fast", "chase-fast", "random-n3-fast")
+STRONG = "interception"
+
+
+def survival(records: list[dict], episode_s: float) -> np.ndarray:
+    """Per episode, the time to enclosure (s), or the episode length when never enclosed."""
+    t = np.array([r["time_to_enclose"] if r["enclosed"] else np.nan for r in records], float)
+    return np.where(np.isfinite(t), t, episode_s)
+
+
+def paired_interval(diff: np.ndarray, resamples: int = 2000, seed: int = 0
+                    ) -> tuple[float, float]:
+    """95 % percentile-bootstrap interval of the mean of paired differences ``diff``."""
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, diff.size, size=(resamples, diff.size))
+    means = diff[idx].mean(axis=1)
+    return float(np.quantile(means, 0.025)), float(np.quantile(means, 0.975))
+
+
+def run_cell(scenario: str, controller: str, prey: list[str], episodes: int, seed: int
+             ) -> dict[str, dict]:
+    tracking, avoidance, _ = _CONTROLLERS[controller]
+    cfg = scenario_config(scenario).replace(
+        controller=GuidanceParams(tracking=tracking, avoidance=avoidance, alphas=PAPER_ALPHAS))
+    episode_s = cfg.max_cycles * cfg.dt
+    out = {}
+    for name in prey:
+        if name == STRONG:
+            batch = run_episodes(cfg, episodes, seed, prey_policy=make_strong_prey(cfg))
+        else:
+            batch = run_episodes(cfg.replace(prey=name), episodes, seed)
+        enclosed = np.array([r["enclosed"] for r in batch.records], bool)
+        out[name] = {"enclosed": enclosed, "survival": survival(batch.records, episode_s)}
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=7000)
+    p.add_argument("--scenarios", nargs="+", default=list(SCENARIOS))
+    p.add_argument("--controllers", nargs="+", default=list(_CONTROLLERS))
+    p.add_argument("--prey", nargs="+", default=list(PREY_MODELS),
+                   help="built-in prey to compare with")
+    p.add_argument("--smoke", action="store_true",
+                   help="20 seeds, controllers deviated and collision_course")
+    p.add_argument("--json", type=Path, default=None, help="write the table as JSON here")
+    a = p.parse_args(argv)
+    if a.smoke:
+        a.episodes, a.controllers = 20, ["deviated", "collision_course"]
+    t0 = time.perf_counter()
+    rows = []
+    print(f"seeds {a.seed}–{a.seed + a.episodes - 1}; survival in s (never enclosed = episode "
+          "length); diff = paired survival difference strong − best built-in [95 % bootstrap]")
+    print("| scenario | controller | strong enc | strong surv | best built-in | its enc | "
+          "its surv | diff surv [CI] | beats all |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for scen in a.scenarios:
+        for ctrl in a.controllers:
+            res = run_cell(scen, ctrl, [STRONG, *a.prey], a.episodes, a.seed)
+            s = res[STRONG]
+            builtin = {k: v for k, v in res.items() if k != STRONG}
+            best = min(builtin, key=lambda k: (builtin[k]["enclosed"].mean(),
+                                               -builtin[k]["survival"].mean()))
+            b = builtin[best]
+            diff = s["survival"] - b["survival"]
+            lo, hi = paired_interval(diff)
+            beats = all(
+                s["enclosed"].mean() <= v["enclosed"].mean()
+                and s["survival"].mean() >= v["survival"].mean()
+                and (s["enclosed"].mean() < v["enclosed"].mean()
+                     or s["survival"].mean() > v["survival"].mean())
+                for v in builtin.values())
+            tie = all(s["enclosed"].mean() == v["enclosed"].mean()
+                      and s["survival"].mean() == v["survival"].mean() for v in builtin.values())
+            verdict = "yes" if beats else ("tie" if tie else "NO")
+            row = {"scenario": scen, "controller": ctrl,
+                   "strong_enclosure": float(s["enclosed"].mean()),
+                   "strong_survival": float(s["survival"].mean()),
+                   "best_builtin": best, "builtin_enclosure": float(b["enclosed"].mean()),
+                   "builtin_survival": float(b["survival"].mean()),
+                   "diff_survival": float(diff.mean()), "diff_ci": [lo, hi],
+                   "verdict": verdict,
+                   "all": {k: [float(v["enclosed"].mean()), float(v["survival"].mean())]
+                           for k, v in res.items()}}
+            rows.append(row)
+            print(f"| {scen} | {ctrl} | {row['strong_enclosure']:.2f} | "
+                  f"{row['strong_survival']:.1f} | {best} | {row['builtin_enclosure']:.2f} | "
+                  f"{row['builtin_survival']:.1f} | {diff.mean():+.1f} [{lo:+.1f}, {hi:+.1f}] | "
+                  f"{verdict} |", flush=True)
+    wall = time.perf_counter() - t0
+    print(f"\n{sum(r['verdict'] == 'yes' for r in rows)}/{len(rows)} cells beaten, "
+          f"{sum(r['verdict'] == 'tie' for r in rows)} tied; {wall:.0f} s")
+    if a.json is not None:
+        a.json.parent.mkdir(parents=True, exist_ok=True)
+        a.json.write_text(json.dumps({"episodes": a.episodes, "seed": a.seed, "wall_s": wall,
+                                      "rows": rows}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
