@@ -47,6 +47,21 @@ def survival(records: list[dict], episode_s: float) -> np.ndarray:
     return np.where(np.isfinite(t), t, episode_s)
 
 
+def compare(strong: dict, builtin: dict[str, dict], best: str) -> str:
+    """'yes': no built-in prey has a lower enclosure rate or a longer mean survival than the
+    strong prey, and the strongest built-in is strictly worse on one of them; 'tie': no
+    built-in is better and the strongest equals it on both; else 'NO (…)' naming the built-in
+    prey that do better and on what."""
+    enc, surv = strong["enclosed"].mean(), strong["survival"].mean()
+    better = [f"{k}: {'enc' if v['enclosed'].mean() < enc else 'surv'}"
+              for k, v in builtin.items()
+              if v["enclosed"].mean() < enc or v["survival"].mean() > surv]
+    if better:
+        return "NO (" + ", ".join(better) + ")"
+    b = builtin[best]
+    return "tie" if b["enclosed"].mean() == enc and b["survival"].mean() == surv else "yes"
+
+
 def paired_interval(diff: np.ndarray, resamples: int = 2000, seed: int = 0
                     ) -> tuple[float, float]:
     """95 % percentile-bootstrap interval of the mean of paired differences ``diff``."""
@@ -104,15 +119,7 @@ def main(argv: list[str] | None = None) -> int:
             b = builtin[best]
             diff = s["survival"] - b["survival"]
             lo, hi = paired_interval(diff)
-            beats = all(
-                s["enclosed"].mean() <= v["enclosed"].mean()
-                and s["survival"].mean() >= v["survival"].mean()
-                and (s["enclosed"].mean() < v["enclosed"].mean()
-                     or s["survival"].mean() > v["survival"].mean())
-                for v in builtin.values())
-            tie = all(s["enclosed"].mean() == v["enclosed"].mean()
-                      and s["survival"].mean() == v["survival"].mean() for v in builtin.values())
-            verdict = "yes" if beats else ("tie" if tie else "NO")
+            verdict = compare(s, builtin, best)
             row = {"scenario": scen, "controller": ctrl,
                    "strong_enclosure": float(s["enclosed"].mean()),
                    "strong_survival": float(s["survival"].mean()),
