@@ -38,6 +38,8 @@ __all__ = ["InterceptionMemory", "InterceptionPrey", "make_strong_prey", "ring_n
 
 ACTION_DTYPE = np.float32
 _TINY = 1e-9
+_CHUNK = 64
+"""Rows planned together (speed only: every row is planned on its own)."""
 
 
 @dataclass
@@ -184,7 +186,7 @@ class InterceptionPrey:
     # -- the plan ------------------------------------------------------------------------------
     def arrival_times(self, obs: np.ndarray, wall_heading: np.ndarray | None = None
                       ) -> np.ndarray:
-        """t_k(u_c) (R, M, N) s: when robot k can first be at contact with the prey on
+        """t_k(u_c) (N, R, M) s: when robot k can first be at contact with the prey on
         candidate path c (inf: never), for observations ``obs`` (R, Dp) float64 (see the class
         docstring); ``wall_heading`` (R,) rad: the prey's world heading (NaN: unknown), used to
         cut runs at the arena walls (None: no walls)."""
@@ -192,14 +194,21 @@ class InterceptionPrey:
         robots, obst, radius, walls = self._decode(obs)
         vi, vp = cfg.robot_speed, cfg.prey_speed
         lam, r_c = vi / vp, cfg.robot_radius + cfg.prey_radius
-        q, u, length = self.arena_cut(walls, wall_heading, obst, radius)
-        tau = self.turn_time[None, :, None]
-        d = robots[:, None, :, :] - q[:, :, None, :]  # robots from each arc end (R, M, N, 2)
-        a = d[..., 0] * u[..., 0][..., None] + d[..., 1] * u[..., 1][..., None]
-        dist = np.hypot(d[..., 0], d[..., 1])
+        length = self.arena_cut(walls, wall_heading, obst, radius)  # (R, M)
+        # per-candidate constants (M,), robots (N, R, 1): every product is (N, R, M), the
+        # candidates last (long contiguous inner loops), the robots first (cheap reductions)
+        qx, qy = self.arc_end[:, 0], self.arc_end[:, 1]
+        ux, uy = self.direction[:, 0], self.direction[:, 1]
+        tau = self.turn_time
         c0 = r_c + vi * tau
+        # C-ordered (N, R, 1) inputs, or NumPy keeps the transposed layout in every result
+        rx = np.ascontiguousarray(robots[..., 0].T)[..., None]
+        ry = np.ascontiguousarray(robots[..., 1].T)[..., None]
+        dx, dy = rx - qx, ry - qy  # robots from each arc end
+        a = dx * ux + dy * uy
+        dist2 = dx * dx + dy * dy
+        const = dist2 - c0 * c0  # > 0: robot not yet at the arc end when the prey is
         lin = a + lam * c0
-        const = dist * dist - c0 * c0  # > 0: robot not yet at the arc end when the prey is
         with np.errstate(divide="ignore", invalid="ignore"):
             if lam > 1.0:
                 quad = lam * lam - 1.0
@@ -211,60 +220,65 @@ class InterceptionPrey:
                 disc = lin * lin - quad * const
                 s = np.where((disc >= 0) & (lin > 0),
                              (lin - np.sqrt(np.maximum(disc, 0.0))) / quad, np.inf)
-        run = length[..., None]
         t = tau + s / vp
-        # the prey stuck at the cut: the robot gets there when it reaches the cut point
-        run_finite = np.where(np.isfinite(run), run, 0.0)
-        cut = q[:, :, None, :] + run_finite[..., None] * u[:, :, None, :]
-        t_cut = (np.hypot(*np.moveaxis(robots[:, None] - cut, -1, 0)) - r_c) / vi
-        t = np.where(s > run, np.maximum(t_cut, tau + run / vp), t)
+        if np.isfinite(length).any():
+            # the prey stuck at the cut: the robot gets there when it reaches the cut point
+            run = np.where(np.isfinite(length), length, 0.0)
+            t_cut = (np.hypot(rx - (qx + run * ux), ry - (qy + run * uy)) - r_c) / vi
+            t = np.where(s > length, np.maximum(t_cut, tau + run / vp), t)
         # caught during the turn: the robot reaches the arc's end first
-        t_arc = np.maximum(dist - r_c, 0.0) / vi
+        t_arc = np.maximum(np.sqrt(dist2) - r_c, 0.0) / vi
         return np.where(const <= 0.0, np.minimum(t_arc, tau), t)
 
     def scores(self, obs: np.ndarray, wall_heading: np.ndarray | None = None) -> np.ndarray:
         """(R, M) s: per candidate heading, when the m-th robot (m = ``needed``) can be there —
         the value the prey maximises."""
         t = self.arrival_times(obs, wall_heading)
-        return np.partition(t, self.needed - 1, axis=-1)[..., self.needed - 1]
+        if self.needed == t.shape[0]:
+            return t.max(axis=0)
+        return np.partition(t, self.needed - 1, axis=0)[self.needed - 1]
 
     def arena_cut(self, walls: np.ndarray, wall_heading: np.ndarray | None, obst: np.ndarray,
-                  radius: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(arc ends (R, M, 2), directions (R, M, 2), straight lengths (R, M) m cut by the
-        obstacles and, where the world heading is known, the arena walls)."""
+                  radius: np.ndarray) -> np.ndarray:
+        """(R, M) m: each candidate's straight part (from its arc end Q_c along u_c) cut where
+        the prey's disc meets an obstacle (inflated radii ``radius``, 0: absent) or, where the
+        world heading ``wall_heading`` (R,) rad is known, an arena wall (inf: never)."""
         rows, m = walls.shape[0], self.headings
-        q = np.broadcast_to(self.arc_end, (rows, m, 2))
-        u = np.broadcast_to(self.direction, (rows, m, 2))
+        qx, qy = self.arc_end[:, 0], self.arc_end[:, 1]
+        ux, uy = self.direction[:, 0], self.direction[:, 1]
         length = np.full((rows, m), np.inf)
-        # obstacles: first hit of the ray q + s u with each inflated circle
-        w = obst[:, None, :, :] - q[:, :, None, :]  # (R, M, K, 2)
-        proj = w[..., 0] * u[..., 0][..., None] + w[..., 1] * u[..., 1][..., None]
-        dist2 = (w ** 2).sum(-1)
-        disc = proj * proj - dist2 + radius[:, None, :] ** 2
-        inside = (dist2 < radius[:, None, :] ** 2) & (radius[:, None, :] > 0)
-        hit = (disc > 0) & (proj > 0) & (radius[:, None, :] > 0)
-        s_hit = np.where(hit, np.maximum(proj - np.sqrt(np.maximum(disc, 0.0)), 0.0), np.inf)
-        s_hit = np.where(inside & (proj > 0), 0.0, s_hit)
-        length = np.minimum(length, s_hit.min(axis=-1) if s_hit.shape[-1] else np.inf)
+        if obst.shape[1]:  # first hit of the ray Q + s u with each inflated circle (K, R, M)
+            wx = np.ascontiguousarray(obst[..., 0].T)[..., None] - qx
+            wy = np.ascontiguousarray(obst[..., 1].T)[..., None] - qy
+            proj = wx * ux + wy * uy
+            dist2 = wx * wx + wy * wy
+            r2 = np.ascontiguousarray((radius * radius).T)[..., None]
+            disc = proj * proj - dist2 + r2
+            real = np.ascontiguousarray((radius > 0).T)[..., None] & (proj > 0)
+            s_hit = np.where(real & (disc > 0),
+                             np.maximum(proj - np.sqrt(np.maximum(disc, 0.0)), 0.0), np.inf)
+            s_hit = np.where(real & (dist2 < r2), 0.0, s_hit)  # already touching: blocked
+            length = s_hit.min(axis=0)
         if wall_heading is not None and self.config.arena is not None:
             known = np.isfinite(wall_heading)
             h = np.where(known, wall_heading, 0.0)
             c, s = np.cos(h)[:, None], np.sin(h)[:, None]
-            # world-frame arc end and direction
-            qx = walls[:, 0:1] + c * q[..., 0] - s * q[..., 1]  # x − x_min of the arc end
-            qy = walls[:, 2:3] + s * q[..., 0] + c * q[..., 1]
-            wx, wy = c * u[..., 0] - s * u[..., 1], s * u[..., 0] + c * u[..., 1]
+            q, u = self.arc_end[None], self.direction[None]
+            # the arc end's wall offsets and the direction, in world axes (R, M)
+            qx_w = walls[:, 0:1] + c * q[..., 0] - s * q[..., 1]  # x − x_min of the arc end
+            qy_w = walls[:, 2:3] + s * q[..., 0] + c * q[..., 1]
+            wx_w, wy_w = c * u[..., 0] - s * u[..., 1], s * u[..., 0] + c * u[..., 1]
             span_x = (walls[:, 0] + walls[:, 1])[:, None]
             span_y = (walls[:, 2] + walls[:, 3])[:, None]
             r = self.config.prey_radius
             with np.errstate(divide="ignore", invalid="ignore"):
-                tx = np.where(wx > _TINY, (span_x - r - qx) / wx,
-                              np.where(wx < -_TINY, (r - qx) / wx, np.inf))
-                ty = np.where(wy > _TINY, (span_y - r - qy) / wy,
-                              np.where(wy < -_TINY, (r - qy) / wy, np.inf))
+                tx = np.where(wx_w > _TINY, (span_x - r - qx_w) / wx_w,
+                              np.where(wx_w < -_TINY, (r - qx_w) / wx_w, np.inf))
+                ty = np.where(wy_w > _TINY, (span_y - r - qy_w) / wy_w,
+                              np.where(wy_w < -_TINY, (r - qy_w) / wy_w, np.inf))
             cut = np.maximum(np.minimum(tx, ty), 0.0)
             length = np.where(known[:, None], np.minimum(length, cut), length)
-        return q, u, length
+        return length
 
     # -- the predictor -------------------------------------------------------------------------
     def predict(self, observation: Any, state: InterceptionMemory | None = None,
@@ -283,8 +297,11 @@ class InterceptionPrey:
         memory = self._memory(state, rows, lead, episode_start)
         walls = flat[:, self.layout["walls"]] * self.config.obs_length_scale
         heading = self._world_heading(walls, memory)
-        score = self.scores(flat, heading)
-        best = np.argmax(score, axis=1)  # ties: the lowest offset index, 0 = keep going
+        best = np.empty(rows, dtype=np.int64)
+        for lo in range(0, rows, _CHUNK):  # rows in chunks: the (N, rows, M) scratch stays in cache
+            part = slice(lo, lo + _CHUNK)
+            score = self.scores(flat[part], None if heading is None else heading[part])
+            best[part] = np.argmax(score, axis=1)  # ties: the lowest offset, 0 = keep going
         delta = self.offsets[best]
         action = np.stack((np.cos(delta), np.sin(delta)), axis=-1).astype(ACTION_DTYPE)
         max_turn = self.config.prey_turn_rate * self.config.dt
