@@ -8,15 +8,17 @@ SB3-style predictor over the prey's own observation (``hunting_env.core.observe.
     batch = run_episodes(cfg, 300, 7000, prey_policy=prey)
 
 It uses nothing but the observation (robots' egocentric positions, obstacles, wall distances)
-and the configuration's constants (speeds, radii, turn-rate limit, the capture rule's band and
-hold time). Everything is vectorised in NumPy over the rows. The action is a unit vector in the
-prey's frame — the direction to turn toward at full speed — decoded by the world exactly as
-every prey action is (``hunting_env.core.sim.prey_command``: direction = turn, length = speed
-fraction; the world turns at most ``prey_turn_rate · dt`` per step).
+and the configuration's constants (speeds, radii, turn-rate limit, the formation radius l0 the
+capture rule's ring size comes from). Everything is vectorised in NumPy over the rows. The
+action is a unit vector in the prey's frame — the direction to turn toward at full speed —
+decoded by the world exactly as every prey action is (``hunting_env.core.sim.prey_command``:
+direction = turn, length = speed fraction; the world turns at most ``prey_turn_rate · dt`` per
+step).
 
-See :class:`InterceptionPrey` for the idea and its sources, ``docs`` in
-``/work/wt/_notes/sprey.md`` and ``benchmarks/strong_prey_check.py`` for the measurement
-against every built-in prey and scripted controller.
+See :class:`InterceptionPrey` for the idea and its sources, and
+``benchmarks/strong_prey_check.py`` for the measurement against every built-in prey and
+scripted controller (paired seeds): at vp/vi = 0.9 it is enclosed by the deviated-pursuit
+controllers in about 21 % of random episodes where every built-in prey is enclosed in all.
 """
 
 from __future__ import annotations
