@@ -88,6 +88,15 @@ def run_cell(scenario: str, controller: str, prey: list[str], episodes: int, see
     return out
 
 
+def table_row(row: dict) -> str:
+    """One markdown row of the printed table (enclosure rates to 3 decimals: 1 in 300 shows)."""
+    lo, hi = row["diff_ci"]
+    return (f"| {row['scenario']} | {row['controller']} | {row['strong_enclosure']:.3f} | "
+            f"{row['strong_survival']:.1f} | {row['best_builtin']} | "
+            f"{row['builtin_enclosure']:.3f} | {row['builtin_survival']:.1f} | "
+            f"{row['diff_survival']:+.1f} [{lo:+.1f}, {hi:+.1f}] | {row['verdict']} |")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--episodes", type=int, default=100)
@@ -130,10 +139,7 @@ def main(argv: list[str] | None = None) -> int:
                    "all": {k: [float(v["enclosed"].mean()), float(v["survival"].mean())]
                            for k, v in res.items()}}
             rows.append(row)
-            print(f"| {scen} | {ctrl} | {row['strong_enclosure']:.2f} | "
-                  f"{row['strong_survival']:.1f} | {best} | {row['builtin_enclosure']:.2f} | "
-                  f"{row['builtin_survival']:.1f} | {diff.mean():+.1f} [{lo:+.1f}, {hi:+.1f}] | "
-                  f"{verdict} |", flush=True)
+            print(table_row(row), flush=True)
     wall = time.perf_counter() - t0
     print(f"\n{sum(r['verdict'] == 'yes' for r in rows)}/{len(rows)} cells beaten, "
           f"{sum(r['verdict'] == 'tie' for r in rows)} tied; {wall:.0f} s")
