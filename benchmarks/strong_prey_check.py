@@ -1,8 +1,9 @@
 """Does the strong prey beat every built-in prey against every scripted controller?
 
-Runs ``baselines.strong_prey.InterceptionPrey`` and every built-in scripted prey model against
-every scripted controller (``baselines.evaluate._CONTROLLERS``) on paired seeds (every prey of
-a cell meets the same worlds: episode b is seeded ``seed + b``), on the scenarios ``random``
+Runs ``hunting_env.baselines.strong_prey.InterceptionPrey`` and every built-in scripted prey
+model against every scripted controller (``hunting_env.baselines.evaluate._CONTROLLERS``) on
+paired seeds (every prey of a cell meets the same worlds: episode b is seeded ``seed + b``), on
+the scenarios ``random``
 (vp = 2 m/s, vp/vi ≈ 0.67), ``random-fast``, ``chase-fast`` and ``random-n3-fast``
 (vp/vi = 0.9), and prints per cell the enclosure rate and the mean survival time (s; an episode
 never enclosed counts as its full length, max_cycles · dt) of the strong prey and of the
@@ -23,19 +24,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from hunting_env.baselines.evaluate import _CONTROLLERS, run_episodes, scenario_config
+from hunting_env.baselines.strong_prey import make_strong_prey
 
-ROOT = Path(__file__).resolve().parents[1]
-if str(ROOT) not in sys.path:
-    sys.path.insert(0, str(ROOT))
-
-from baselines.evaluate import _CONTROLLERS, run_episodes, scenario_config  # noqa: E402
-from baselines.strong_prey import make_strong_prey  # noqa: E402
-from hunting_env.core.config import PAPER_ALPHAS, PREY_MODELS, GuidanceParams  # noqa: E402
+from hunting_env.core.config import PAPER_ALPHAS, PREY_MODELS, GuidanceParams
 
 SCENARIOS = ("random", "random-fast", "chase-fast", "random-n3-fast")
 STRONG = "interception"

@@ -9,15 +9,15 @@ import math
 
 import numpy as np
 import pytest
-from test_capture_v2 import place, ring  # the one start-placing helper
-
-from baselines.evaluate import run_episodes, scenario_config
-from baselines.strong_prey import (
+from hunting_env.baselines.evaluate import run_episodes, scenario_config
+from hunting_env.baselines.strong_prey import (
     InterceptionMemory,
     InterceptionPrey,
     make_strong_prey,
     ring_needs,
 )
+from test_capture_v2 import place, ring  # the one start-placing helper
+
 from hunting_env.core.config import PREY_MODELS, HuntingConfig
 from hunting_env.core.events import enclosure_condition
 from hunting_env.core.observe import observe_prey
