@@ -124,9 +124,16 @@ class InterceptionPrey:
     over the last step (the chord of the arc the world moved it along) plus half the turn it
     made; on an episode's first step, or in a row where it did not move, walls are ignored.
 
+    **Known weak cells** (``benchmarks/strong_prey_check.py``, seeds 7000–7299): in ``chase-fast``
+    against pure pursuit and collision course it survives 1.2–1.9 s less than the ``straight``
+    prey (the team starts behind, so running straight on is already close to the best run,
+    and the turn that puts the last robot astern costs more against pursuers aiming at the
+    prey than the worst case says); at vp = 2 the ``repulsive`` prey escapes 2/300 episodes by
+    being pushed into orbiting an obstacle, the strong prey none (it survives 3–4 s longer).
+
     Args:
         config: the env's ``HuntingConfig`` (observation layout, speeds, radii, turn rate,
-            capture band).
+            formation radius l0).
         headings: number of candidate headings (evenly spaced; default the capture rule's
             ``enclose_escape_headings``, 72: 5° apart).
         needed: m, the robots the ring needs (default: from the capture rule, above).
