@@ -72,7 +72,9 @@ class Entry:
     """The object, or a ``"module:attr"`` string not imported yet."""
     description: str = ""
     builtin: bool = False
-    """Registered by hunting_env itself."""
+    """Part of the core's fixed vocabulary: a compiled prey model, a built-in scenario family,
+    a built-in controller. Entries hunting_env ships outside the core (the strong prey
+    ``interception``) register as a user would, with ``builtin=False`` and ``shipped=True``."""
     meta: dict[str, Any] = field(default_factory=dict)
     """Anything the owning registry's protocol records beside the object."""
     _resolved: bool = False
@@ -217,3 +219,7 @@ for _name, _target, _text in (
          "Table 1: the same start for every seed")):
     scenarios.register(_name, _target, description=_text, builtin=True)
 del _name, _target, _text
+# Shipped outside the core, registered exactly as a user's prey: a predictor factory.
+prey.register("interception", "hunting_env.baselines.strong_prey:make_strong_prey",
+              description="k-capture over Apollonius time-to-reach: runs where the m-th robot "
+                          "needs longest (baselines.strong_prey)", shipped=True)

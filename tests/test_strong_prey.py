@@ -238,3 +238,17 @@ def test_beats_the_strongest_built_in_prey_at_vp_0_9():
     strong = np.mean([r["enclosed"] for r in batch.records])
     best = min(enclosed.values())
     assert strong <= best - 0.4, (strong, enclosed)
+
+
+def test_registered_as_interception_and_runs_by_name_in_the_core():
+    """``prey='interception'`` (hunting_env.registry) is the very predictor the factory makes,
+    run by the simulator itself: the same episodes as passing it as ``prey_policy``."""
+    from hunting_env import registry
+
+    entry = registry.prey.entry("interception")
+    assert not entry.builtin and entry.meta["shipped"]
+    cfg = scenario_config("random-fast").replace(max_cycles=150)
+    by_name = run_episodes(cfg.replace(prey="interception"), 4, seed=7000)
+    by_object = run_episodes(cfg, 4, seed=7000, prey_policy=make_strong_prey(cfg))
+    np.testing.assert_array_equal(by_name.trajectory.prey_pos, by_object.trajectory.prey_pos)
+    assert [r["steps"] for r in by_name.records] == [r["steps"] for r in by_object.records]
