@@ -144,7 +144,7 @@ def test_bad_user_settings_are_refused_naming_the_field(example, overrides, matc
 
 def test_unknown_names_list_the_registered_ones(example):
     with pytest.raises(ValueError, match=r"^prey='zigzagg' is invalid: allowed a registered prey "
-                                         r"name, one of \(.*'breakout', 'zigzag'"):
+                                         r"name, one of \(.*'breakout', 'interception', 'zigzag'"):
         make_config(prey="zigzagg")
     with pytest.raises(ValueError, match=r"^scenario='ambushh' is invalid: .*'ambush'"):
         make_config(scenario="ambushh")
