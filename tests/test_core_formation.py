@@ -13,10 +13,12 @@ import math
 import numpy as np
 import pytest
 
-from hunting_env.core import _guidance_kernels, guidance
+from hunting_env.core import guidance
 from hunting_env.core.config import make_config
 from hunting_env.core.geometry import angle_of, norm, unit, wrap_angle
 from hunting_env.core.guidance import estimate_prey_turn_rate, guidance_step
+from hunting_env.core.kernels import guidance as guidance_laws
+from hunting_env.core.kernels import guidance_avoid, guidance_params
 from hunting_env.core.observe import local_view
 from hunting_env.core.sim import HuntingSim
 from hunting_env.core.state import GuidanceMemory
@@ -202,7 +204,7 @@ def test_boxed_in_search_without_other_robots():
     contact is taken over obstacles alone (used to reduce over an empty robot axis)."""
     cfg = make_config(scenario="random", n_robots=1, capture="contact", n_obstacles=0,
                       max_cycles=10)
-    t = np.array([_guidance_kernels._min_time_to_contact(
+    t = np.array([guidance_avoid._min_time_to_contact(
         c, 1.0, np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, bool), np.array([[2.0, 0.0]]),
         np.array([1.0]), np.ones(1, bool), cfg.robot_radius) for c in (0.0, math.pi / 2, math.pi)])
     assert t[0] == pytest.approx(2.0 - 1.0 - cfg.robot_radius)  # straight at it
@@ -345,21 +347,21 @@ def test_joining_robots_are_counted_in_the_gaps():
     """The formation law's gaps are to the nearest ring members, and a robot within R_join of
     the prey is one even before it enters formation mode (a robot farther out is not)."""
     cfg = make_config(scenario="random", n_robots=3)
-    reach = _guidance_kernels.join_reach(cfg)
+    reach = guidance_params.join_reach(cfg)
     assert reach == pytest.approx(cfg.formation_radius + 2 * (2 * cfg.robot_radius
                                                               + cfg.controller.margin))
     prey = np.array([-2.0, 0.0])  # this robot is at (2, 0) from the prey: bearing 0
     others = np.array([[0.0, 2.0], [0.0, -2.0]]) + prey  # bearings ±90°, in formation
-    gp, gm = _guidance_kernels._member_gaps(prey[0], prey[1], others,
+    gp, gm = guidance_laws._member_gaps(prey[0], prey[1], others,
                                             np.array([True, True]), reach)
     assert (gp, gm) == pytest.approx((math.pi / 2, math.pi / 2))
     # A joining robot (not in formation) at bearing +45°, inside R_join: it closes the ccw gap.
     joiner = (reach - 0.1) * unit(math.pi / 4)[None] + prey
-    gp, gm = _guidance_kernels._member_gaps(prey[0], prey[1], np.vstack((others, joiner)),
+    gp, gm = guidance_laws._member_gaps(prey[0], prey[1], np.vstack((others, joiner)),
                                             np.array([True, True, False]), reach)
     assert (gp, gm) == pytest.approx((math.pi / 4, math.pi / 2))
     outside = (reach + 0.1) * unit(math.pi / 4)[None] + prey
-    gp, _ = _guidance_kernels._member_gaps(prey[0], prey[1], np.vstack((others, outside)),
+    gp, _ = guidance_laws._member_gaps(prey[0], prey[1], np.vstack((others, outside)),
                                            np.array([True, True, False]), reach)
     assert gp == pytest.approx(math.pi / 2)
 
@@ -369,18 +371,18 @@ def test_formation_correction_gets_the_authority_left_in_its_direction():
     (k_r·0.5 = 0.75 m/s; v1 capped every correction at vi − vp = 0.3 m/s); a robot behind the
     prey closing along the prey's velocity is held to |u| = vi exactly."""
     cfg = make_config(scenario="random", n_robots=4, prey_speed=2.7)
-    prm = _guidance_kernels.guidance_params(cfg)[0]
+    prm = guidance_params.guidance_params(cfg)[0]
     l0, vi = cfg.formation_radius, cfg.robot_speed
     # Beside: robot at (0, l0 + 0.5) from the prey, prey moving +x at 2.7 m/s.
-    ux, uy = _guidance_kernels._formation_velocity(0.0, -(l0 + 0.5), 2.7, 0.0, 1.0, 1.0, 0.0,
+    ux, uy = guidance_laws._formation_velocity(0.0, -(l0 + 0.5), 2.7, 0.0, 1.0, 1.0, 0.0,
                                                    l0, prm)
     assert (ux, uy) == pytest.approx((2.7, -0.75))
     # Behind: robot at (−(l0 + 0.5), 0): the correction (+0.75, 0) along v_p is cut to 0.3.
-    ux, uy = _guidance_kernels._formation_velocity(l0 + 0.5, 0.0, 2.7, 0.0, 1.0, 1.0, 0.0,
+    ux, uy = guidance_laws._formation_velocity(l0 + 0.5, 0.0, 2.7, 0.0, 1.0, 1.0, 0.0,
                                                    l0, prm)
     assert (ux, uy) == pytest.approx((vi, 0.0))
     # Ahead, closing against the prey's velocity: up to vi + vp of correction is usable.
-    ux, uy = _guidance_kernels._formation_velocity(-(l0 + 2.0), 0.0, 2.7, 0.0, 1.0, 1.0, 0.0,
+    ux, uy = guidance_laws._formation_velocity(-(l0 + 2.0), 0.0, 2.7, 0.0, 1.0, 1.0, 0.0,
                                                    l0, prm)
     assert (ux, uy) == pytest.approx((2.7 - 3.0, 0.0))
 
@@ -392,7 +394,7 @@ def test_separation_filter_keeps_every_pair_apart_whatever_each_commands(seed):
     in the step (random pairs 0.62–1.4 m apart, random commands up to vi)."""
     rng = np.random.default_rng(seed)
     cfg = make_config(scenario="random", n_robots=2, capture="contact")
-    prm, _, _, _, grid = _guidance_kernels.guidance_params(cfg)
+    prm, _, _, _, grid = guidance_params.guidance_params(cfg)
     d, vi, dt = cfg.robot_radius, cfg.robot_speed, cfg.dt
     e, lim = np.zeros((1, 2)), np.zeros(1)
     no_obs = np.zeros((0, 2)), np.zeros(0)
@@ -401,9 +403,9 @@ def test_separation_filter_keeps_every_pair_apart_whatever_each_commands(seed):
         p = rng.uniform(-1, 1, 2)
         p *= rng.uniform(2 * d + 0.021, 1.4) / np.linalg.norm(p)  # robot j relative to i
         ci, cj = (unit(rng.uniform(-np.pi, np.pi)) * rng.uniform(0, vi) for _ in range(2))
-        ui = _guidance_kernels._separation_filter(ci[0], ci[1], p[None], *no_obs, prm, grid, e,
+        ui = guidance_avoid._separation_filter(ci[0], ci[1], p[None], *no_obs, prm, grid, e,
                                                   lim)
-        uj = _guidance_kernels._separation_filter(cj[0], cj[1], -p[None], *no_obs, prm, grid,
+        uj = guidance_avoid._separation_filter(cj[0], cj[1], -p[None], *no_obs, prm, grid,
                                                   e, lim)
         rel_v = np.subtract(uj, ui)
         t = np.clip(-(p @ rel_v) / max(rel_v @ rel_v, 1e-12), 0.0, dt)  # closest in the step

@@ -180,7 +180,7 @@ def test_compiled_modulo_and_wrap_are_numpys_bit_for_bit() -> None:
     non-finite values, and 200,000 random angles."""
     from numba import njit
 
-    from hunting_env.core._kernels import _mod_two_pi, _wrap
+    from hunting_env.core.kernels.util import _mod_two_pi, _wrap
 
     two_pi = 2 * math.pi
     edges = np.array([k * two_pi for k in (-3, -2, -1, 0, 1, 2, 3)] + [math.pi, -math.pi])

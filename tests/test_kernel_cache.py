@@ -1,9 +1,10 @@
 """The kernels' disk cache is renewed when any source they compile in changes
-(``hunting_env.core._kernel_cache``), not only when their own file does (numba's rule)."""
+(``hunting_env.core.kernels._cache``), not only when their own file does (numba's rule)."""
 
 from __future__ import annotations
 
 import ast
+import importlib
 import os
 import re
 import subprocess
@@ -15,17 +16,11 @@ import pytest
 from numba import njit
 from numba.core.registry import CPUDispatcher
 
-from hunting_env.core import (
-    _guidance_kernels,
-    _kernel_cache,
-    _kernels,
-    _prey_kernels,
-    _start_kernels,
-    threads,
-)
+from hunting_env.core.kernels import _cache as _kernel_cache
 
-MODULES = (_kernels, _start_kernels, _guidance_kernels, _prey_kernels, threads)
-CORE = Path(_kernel_cache.__file__).parent
+CORE = Path(_kernel_cache.ROOT)
+MODULES = tuple(importlib.import_module("hunting_env.core." + name.removesuffix(".py")
+                                        .replace("/", ".")) for name in _kernel_cache.DEPENDS)
 
 
 def _fresh_python(code: str, cache: Path) -> str:
@@ -37,16 +32,24 @@ def _fresh_python(code: str, cache: Path) -> str:
 
 
 def _kernel_imports(name: str) -> set[str]:
-    """The kernel files whose names ``name`` imports (``from ._x import f``: what its compiled
-    functions can call; a whole-module ``from . import threads`` is for Python code)."""
-    tree = ast.parse((CORE / name).read_text())
+    """The kernel files (``DEPENDS`` names: paths relative to ``hunting_env/core``) whose names
+    ``name`` imports (``from .x import f``: what its compiled functions can call and the
+    constants they freeze)."""
+    path = CORE / name
     found = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.ImportFrom) and node.level == 1 and node.module:
-            file = node.module + ".py"
-            if file in _kernel_cache.DEPENDS:
-                found.add(file)
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.ImportFrom) and node.level >= 1 and node.module:
+            folder = path.parent
+            for _ in range(node.level - 1):
+                folder = folder.parent
+            file = (folder / (node.module.replace(".", "/") + ".py")).relative_to(CORE)
+            if file.as_posix() in _kernel_cache.DEPENDS:
+                found.add(file.as_posix())
     return found
+
+
+def _cached_njit(path: Path) -> bool:
+    return re.search(r"^@njit\(.*cache=True", path.read_text(), re.MULTILINE) is not None
 
 
 def test_depends_lists_every_kernel_file_a_kernel_file_compiles_in() -> None:
@@ -61,15 +64,18 @@ def test_depends_lists_every_kernel_file_a_kernel_file_compiles_in() -> None:
                 todo.extend(_kernel_imports(dep))
         closure.discard(name)
         assert set(deps) == closure, f"DEPENDS[{name!r}] = {deps}, its imports need {closure}"
-    cached = {p.name for p in CORE.glob("*.py")
-              if re.search(r"^@njit\(.*cache=True", p.read_text(), re.MULTILINE)}
-    assert cached == set(_kernel_cache.DEPENDS)
+    # The kernel sources: every file of the core that defines a cached numba function, and
+    # every module of kernels/ (its constants are compiled in too) but the cache's own.
+    cached = {p.relative_to(CORE).as_posix() for p in CORE.rglob("*.py") if _cached_njit(p)}
+    kernels = {p.relative_to(CORE).as_posix() for p in (CORE / "kernels").glob("*.py")
+               if p.name not in ("__init__.py", "_cache.py")}
+    assert "kernels/physics.py" in cached and "kernels/guidance_params.py" not in cached
+    assert set(_kernel_cache.DEPENDS) == cached | kernels
     # Elsewhere in the package a cached kernel must stand alone (numba's own stamp suffices).
     for path in CORE.parent.rglob("*.py"):
         text = path.read_text()
-        if path.parent != CORE and re.search(r"^@njit\(.*cache=True", text, re.MULTILINE):
-            modules = "|".join(name.removesuffix(".py") for name in _kernel_cache.DEPENDS)
-            assert not re.search(rf"^from \S*\b({modules}) import", text, re.MULTILINE), path
+        if not path.is_relative_to(CORE) and _cached_njit(path):
+            assert not re.search(r"^from \S*\b(kernels|_start_kernels)\b", text, re.MULTILINE), path
 
 
 def test_every_cached_kernel_is_stamped_with_its_sources() -> None:
@@ -77,7 +83,7 @@ def test_every_cached_kernel_is_stamped_with_its_sources() -> None:
     own file and its DEPENDS, and caches where numba's own locator would."""
     seen = 0
     for module in MODULES:
-        name = Path(module.__file__).name
+        name = Path(module.__file__).relative_to(CORE).as_posix()
         for obj in vars(module).values():
             if not (isinstance(obj, CPUDispatcher) and obj.py_func.__module__ == module.__name__
                     and obj._cache.__class__.__name__ == "FunctionCache"):
@@ -126,7 +132,7 @@ def test_a_cached_caller_picks_up_its_callees_change(tmp_path: Path, renew: bool
         import sys
         sys.path.insert(0, {str(tmp_path)!r})
         if {renew!r}:
-            from hunting_env.core import _kernel_cache as kc
+            from hunting_env.core.kernels import _cache as kc
             kc.install(kc.SourcesLocator.for_folder({str(pkg)!r},
                                                      {{"a.py": (), "b.py": ("a.py",)}}))
         from pkg.b import f
@@ -173,7 +179,7 @@ def test_a_function_loaded_from_the_cache_is_no_compilation(tmp_path: Path) -> N
     run = textwrap.dedent(f"""
         import sys
         sys.path.insert(0, {str(tmp_path)!r})
-        from hunting_env.core import _kernel_cache as kc
+        from hunting_env.core.kernels import _cache as kc
         kc.on_next_compile(lambda: print("compiling"))
         from mod import f
         assert f(21) == 42
@@ -190,7 +196,8 @@ def test_the_library_says_once_when_it_compiles_its_kernels(tmp_path: Path) -> N
     run = textwrap.dedent("""
         import numpy as np
         from numba import njit
-        from hunting_env.core._kernels import latch_formation, sum_rows
+        from hunting_env.core.kernels.events import sum_rows
+        from hunting_env.core.kernels.ring import latch_formation
         njit(lambda x: x + 1)(1)  # not ours: no notice
         import sys; print("user function compiled", file=sys.stderr, flush=True)
         rp, pp = np.zeros((1, 3, 2)), np.ones((1, 2))
@@ -214,7 +221,7 @@ def test_the_cache_state_names_an_empty_or_a_found_cache(tmp_path: Path) -> None
     run = textwrap.dedent("""
         import os
         from hunting_env.core._kernel_cache import cache_state
-        from hunting_env.core._kernels import step_physics
+        from hunting_env.core.kernels.physics import step_physics
         print(cache_state())
         index = step_physics._cache._cache_file._index_path
         os.makedirs(os.path.dirname(index), exist_ok=True)
@@ -233,4 +240,18 @@ def test_warm_compiles_nothing_once_the_kernels_are_cached() -> None:
 
     warm_cache()
     assert warm_cache() == 0.0
-    assert _kernel_cache.cache_state().startswith("numba kernel cache: found")
+    from hunting_env.core._kernel_cache import cache_state
+
+    assert cache_state().startswith("numba kernel cache: found")
+
+
+def test_the_old_module_path_gives_the_same_cache_functions() -> None:
+    """``hunting_env.core._kernel_cache`` (the path the CLI, the evaluation and the tests'
+    header import) gives the kernels' cache module's own objects, not copies with a clock of
+    their own."""
+    from hunting_env.core import _kernel_cache as old
+
+    for name in old.__all__:
+        if name == "cache_state":  # its own: it reads a kernel's cache index
+            continue
+        assert getattr(old, name) is getattr(_kernel_cache, name), name

@@ -1,6 +1,6 @@
 """No body passes through an obstacle or a wall (issue 22): every body's motion within a step is
 swept against the obstacles (inflated by its radius) and the walls (shrunk by it); at its first
-contact it stops at the surface and slides along it (``_kernels.step_physics``).
+contact it stops at the surface and slides along it (``kernels.physics.step_physics``).
 
 Measured on v1 (ends projected, paths not swept): at dt = 0.5 a prey driven at an obstacle of
 radius 0.05 m ended on its far side and nothing was recorded; a robot passed through too. Here:
@@ -16,9 +16,9 @@ import numpy as np
 import pytest
 from test_core_safety import _world as _safety_world  # the one world builder
 
-from hunting_env.core._kernels import RESOLVE_TOL
 from hunting_env.core.config import make_config
 from hunting_env.core.events import update_formation, update_metrics
+from hunting_env.core.kernels.util import RESOLVE_TOL
 from hunting_env.core.state import Metrics, WorldState
 from hunting_env.core.world import step_world
 

@@ -8,7 +8,7 @@ contact onsets (a pass that touches and leaves within one step counts), the star
 containment and of a formation run. Distances to a threshold are quadratics in time, and so
 are the angular gaps crossing a threshold (two robots' directions from the prey at angle φ:
 cross(R(φ) a_i, a_j) = 0); the tests are evaluated once between consecutive closed-form roots,
-which gives their exact switching times (``_kernels.update_events``).
+which gives their exact switching times (``kernels/events.update_events``).
 
 **Capture by enclosure** (``capture="enclosure"``, v2: *trapped and held*). With vi, vp the
 robots' and the prey's top speeds, λ = vi / vp, r_c = robot_radius + prey_radius and the band
@@ -48,14 +48,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import threads
-from ._kernels import (
-    exact_obstacle_onset,
-    latch_formation,
-    ring_batch,
-    surface_contacts,
-    trap_batch,
-)
 from .config import HuntingConfig
+from .kernels.contacts import exact_obstacle_onset, surface_contacts
+from .kernels.ring import latch_formation, ring_batch
+from .kernels.trap import trap_batch
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights
 from .state import Metrics, WorldState
 from .world import StepPaths
@@ -198,7 +194,7 @@ def _surface_contacts(state: WorldState, mt: Metrics, paths: StepPaths, cfg: Hun
     times) into ``mt`` before the event pass: prey–obstacle and prey–wall onsets and their
     first times. Returns (the exact time of this step's first robot–obstacle onset, s after
     the step's start, inf if none; ``time_to_obstacle_collision`` before the step), both (B,),
-    for ``_kernels.exact_obstacle_onset`` after the event pass."""
+    for ``kernels.contacts.exact_obstacle_onset`` after the event pass."""
     b = state.batch_size
     first, before = np.empty(b), np.empty(b)
     arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)

@@ -76,7 +76,7 @@ def angular_gaps(bearing: np.ndarray, member: np.ndarray) -> tuple[np.ndarray, n
     angle from point i to the nearest other member strictly counter-clockwise (clockwise); 2π
     where there is none. A coincident member (zero angle) is not a neighbour.
     """
-    from ._kernels import gaps_batch
+    from .kernels.ring import gaps_batch
 
     shape = np.shape(bearing)
     n = shape[-1] if shape else 1

@@ -23,7 +23,7 @@ egocentric frame and the updated controller memory. The four navigation modes (s
   turning prey every step, a steady ring offset of ≈ vp·ω·dt/(2k_r): 0.09 m at 2 m/s and
   90°/s;
 - the ring takes every robot in (v2): a robot within R_join = l0 + 2(2d + δ) of the prey
-  (``_guidance_kernels.join_reach``) is a ring member even before it enters formation mode —
+  (``kernels.guidance_params.join_reach``) is a ring member even before it enters formation mode —
   it runs the formation law (mode 'joining', aiming at 0.8·l0 so that it crosses l0 and
   latches) and never yields, and every member's gaps g⁺, g⁻ are to the nearest members,
   joining robots included, so the ring opens a slot for each robot coming in (v1's gaps
@@ -39,40 +39,166 @@ The command is built in two stages: ``paper_command`` (the laws above) and ``saf
 Nothing here reads global state: the same function drives the built-in scripted robots and the
 ``baselines`` policies over observations.
 
-The laws are compiled (``_guidance_kernels``: one robot's view per row, the formulas in the
+The laws are compiled (``kernels/guidance*.py``: one robot's view per row, the formulas in the
 order of the NumPy implementation they replaced, proven equal — bit for bit with the same C
 library — by tests/test_compiled_equivalence.py). ``guidance_actions`` is the fused path the
-simulator runs: float32 observations in, actions out, in one compiled call.
+simulator runs: float32 observations in, actions out, in one compiled call
+(``ObsController``, through ``threads``: the chunked kernel when threads are on).
+
+This module is the kernels' Python side: it lays views, memories and observations out as the
+kernels' row arrays (``rows_of``, ``VIEW_FIELDS``, ``MEMORY_FIELDS``) and calls them. The
+kernels never call back here (``tests/test_layout.py``).
 """
 
 from __future__ import annotations
 
 import math
+import operator
+from functools import lru_cache
 
 import numpy as np
 
-from . import _guidance_kernels as _k
+from . import threads
 from .config import HuntingConfig
-from .observe import LocalView
+from .kernels.guidance_params import guidance_params
+from .kernels.guidance_rows import (
+    closing_rows,
+    guidance_view_rows,
+    separation_view_rows,
+    turn_rate_rows,
+)
+from .observe import LocalView, robot_obs_layout
 from .state import GuidanceMemory
+
+# -- arrays in the kernels' layout ---------------------------------------------------------------
+VIEW_FIELDS = (("speed", 0, np.float64), ("in_formation", 0, np.bool_),
+               ("prey_rel", 1, np.float64), ("prey_vel", 1, np.float64),
+               ("obstacle_rel", 2, np.float64), ("obstacle_radius", 1, np.float64),
+               ("other_rel", 2, np.float64), ("other_vel", 2, np.float64),
+               ("other_in_formation", 1, np.bool_), ("other_lower", 1, np.bool_),
+               ("gaps", 1, np.float64))
+"""LocalView fields in the kernels' order: (name, trailing axes, dtype)."""
+MEMORY_FIELDS = (("obstacle_side", np.int8), ("avoid_side", np.int8),
+                 ("avoid_partner", np.int8), ("prey_aspect", np.float64),
+                 ("prey_turn_rate", np.float64), ("prey_seen", np.int8))
+"""The GuidanceMemory fields the kernels read, in their order (``mode`` is only written)."""
+_memory_fields = operator.attrgetter(*(name for name, _ in MEMORY_FIELDS))
+
+
+def rows_of(x, rows: int, tail: int, dtype) -> np.ndarray:
+    """``x`` as a C-contiguous (rows, *trailing ``tail`` axes) array of ``dtype`` (no copy when
+    it already is one)."""
+    x = np.asarray(x)
+    shape = (rows,) + x.shape[x.ndim - tail:] if tail else (rows,)
+    return np.ascontiguousarray(x.reshape(shape), dtype=dtype)
+
+
+def memory_rows(memory, rows: int) -> list[np.ndarray]:
+    """The memory arrays the kernels read (MEMORY_FIELDS), flattened to ``rows``."""
+    out = []
+    for name, dt in MEMORY_FIELDS:
+        x = getattr(memory, name)
+        # The simulator's own memory is already in the kernels' layout: a reshape suffices.
+        if type(x) is np.ndarray and x.dtype == dt and x.flags.c_contiguous and x.size == rows:
+            out.append(x.reshape(rows))
+        else:
+            out.append(rows_of(x, rows, 0, dt))
+    return out
+
+
+def new_memory_rows(lead: tuple[int, ...]) -> list[np.ndarray]:
+    """Empty output arrays of a GuidanceMemory with leading shape ``lead``, in field order."""
+    i8, f8 = np.int8, np.float64
+    return [np.empty(lead, i8), np.empty(lead, i8), np.empty(lead, i8), np.empty(lead, i8),
+            np.empty(lead, f8), np.empty(lead, f8), np.empty(lead, i8)]
+
+
+def view_rows(view, rows: int) -> list[np.ndarray]:
+    """The LocalView fields (VIEW_FIELDS) flattened to ``rows``."""
+    return [rows_of(getattr(view, name), rows, tail, dt) for name, tail, dt in VIEW_FIELDS]
+
+
+@lru_cache(maxsize=64)
+def obs_layout_offsets(cfg) -> np.ndarray:
+    """Start offsets (int64) of the robot observation fields the kernels decode, in the order
+    ``guidance_obs_rows`` reads them (from ``observe.robot_obs_layout``: no magic numbers)."""
+    lay = robot_obs_layout(cfg.n_robots, cfg.obs_obstacles)
+    names = ("self_speed", "self_in_formation", "prey_pos", "prey_vel", "formation_gaps",
+             "obstacles", "others")
+    return np.array([lay[k].start for k in names], dtype=np.int64)
+
+
+_NO_RESIDUAL = np.zeros((1, 2))
+
+
+class ObsController:
+    """The fused controller (``guidance_obs_rows``) of one configuration, with everything that
+    depends only on the configuration prepared once: what ``guidance.guidance_actions`` runs,
+    and what the simulator keeps (no per-step parameter look-up)."""
+
+    def __init__(self, cfg) -> None:
+        self.prm, self.tracking, self.avoidance, self.offsets, self.grid = guidance_params(cfg)
+        self.layout = obs_layout_offsets(cfg)
+        self.k_obs, self.n_others = cfg.obs_obstacles, cfg.n_robots - 1
+        self.length_scale = cfg.obs_length_scale
+        self._last: tuple = ()  # (the last new memory, its fields, its kernel rows)
+
+    def _memory_rows(self, memory, rows: int) -> list[np.ndarray]:
+        """``memory_rows(memory, rows)``; for the memory this controller returned last (what
+        the simulator passes back every step, fields unchanged) its kernel rows as they are."""
+        last = self._last
+        if (last and memory is last[0] and last[2][0].shape[0] == rows
+                and all(map(operator.is_, _memory_fields(memory), last[1]))):
+            return last[2]
+        return memory_rows(memory, rows)
+
+    def __call__(self, obs: np.ndarray, memory, alpha_rows: np.ndarray,
+                 residual: np.ndarray | None = None):
+        """(actions float32 (..., 2), actions float64 on the unit disc (..., 2), new
+        GuidanceMemory (...)) for observations ``obs`` (..., D) and ``alpha_rows`` (R,) rad
+        float64, C-contiguous (R = the rows of the leading shape); ``residual`` (..., 2): see
+        ``guidance_obs_rows``."""
+        lead = obs.shape[:-1]
+        rows = alpha_rows.shape[0]
+        flat = obs.reshape(rows, obs.shape[-1])
+        if flat.dtype not in (np.float32, np.float64) or not flat.flags.c_contiguous:
+            flat = np.ascontiguousarray(flat, dtype=np.float64)
+        act, act64 = np.empty((rows, 2), np.float32), np.empty((rows, 2))
+        out = new_memory_rows((rows,))
+        res = (_NO_RESIDUAL if residual is None
+               else np.ascontiguousarray(residual, dtype=np.float64).reshape(rows, 2))
+        threads.run_guidance_obs_rows(
+            flat, self.layout, self.k_obs, self.n_others, self.length_scale,
+            *self._memory_rows(memory, rows), alpha_rows, self.prm, self.tracking,
+            self.avoidance, self.offsets, self.grid, res, residual is not None, act, act64, *out)
+        fields = [o.reshape(lead) for o in out]
+        new = GuidanceMemory(*fields)
+        self._last = (new, fields[1:], out[1:])  # MEMORY_FIELDS: every field but ``mode``
+        return act.reshape(lead + (2,)), act64.reshape(lead + (2,)), new
+
+
+@lru_cache(maxsize=64)
+def obs_controller(cfg) -> ObsController:
+    """The ``ObsController`` of ``cfg`` (cached: configurations are frozen)."""
+    return ObsController(cfg)
 
 
 def _alpha_rows(alpha: np.ndarray, lead: tuple[int, ...], rows: int) -> np.ndarray:
-    return _k.rows_of(np.broadcast_to(np.asarray(alpha, dtype=np.float64), lead), rows, 0,
-                      np.float64)
+    return rows_of(np.broadcast_to(np.asarray(alpha, dtype=np.float64), lead), rows, 0,
+                   np.float64)
 
 
 def _run(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray, cfg: HuntingConfig,
          apply_filter: bool) -> tuple[np.ndarray, GuidanceMemory]:
     lead = np.shape(view.speed)
     rows = math.prod(lead)
-    prm, tracking, avoidance, offsets, grid = _k.guidance_params(cfg)
+    prm, tracking, avoidance, offsets, grid = guidance_params(cfg)
     cmd = np.empty(lead + (2,))
-    out = _k.new_memory_rows(lead)
-    _k.guidance_view_rows(*_k.view_rows(view, rows), *_k.memory_rows(memory, rows),
-                          _alpha_rows(alpha, lead, rows), prm, tracking, avoidance, offsets,
-                          grid, apply_filter, cmd.reshape(rows, 2),
-                          *(o.reshape(rows) for o in out))
+    out = new_memory_rows(lead)
+    guidance_view_rows(*view_rows(view, rows), *memory_rows(memory, rows),
+                       _alpha_rows(alpha, lead, rows), prm, tracking, avoidance, offsets,
+                       grid, apply_filter, cmd.reshape(rows, 2),
+                       *(o.reshape(rows) for o in out))
     return cmd, GuidanceMemory(*out)
 
 
@@ -109,13 +235,13 @@ def safety_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> np.nd
         return cmd
     lead = np.shape(view.speed)
     rows = math.prod(lead)
-    prm, _, _, _, grid = _k.guidance_params(cfg)
+    prm, _, _, _, grid = guidance_params(cfg)
     out = np.empty(lead + (2,))
-    _k.separation_view_rows(_k.rows_of(view.other_rel, rows, 2, np.float64),
-                            _k.rows_of(view.obstacle_rel, rows, 2, np.float64),
-                            _k.rows_of(view.obstacle_radius, rows, 1, np.float64),
-                            _k.rows_of(cmd, rows, 1, np.float64), prm, grid,
-                            out.reshape(rows, 2))
+    separation_view_rows(rows_of(view.other_rel, rows, 2, np.float64),
+                         rows_of(view.obstacle_rel, rows, 2, np.float64),
+                         rows_of(view.obstacle_radius, rows, 1, np.float64),
+                         rows_of(cmd, rows, 1, np.float64), prm, grid,
+                         out.reshape(rows, 2))
     return out
 
 
@@ -133,8 +259,8 @@ def guidance_actions(obs: np.ndarray, memory: GuidanceMemory, alpha: np.ndarray,
     the controller's own action, bit for bit."""
     obs = np.asarray(obs)
     lead = obs.shape[:-1]
-    return _k.obs_controller(cfg)(obs, memory, _alpha_rows(alpha, lead, math.prod(lead)),
-                                  residual)
+    return obs_controller(cfg)(obs, memory, _alpha_rows(alpha, lead, math.prod(lead)),
+                               residual)
 
 
 def estimate_prey_turn_rate(view: LocalView, memory: GuidanceMemory, cfg: HuntingConfig
@@ -162,15 +288,15 @@ def estimate_prey_turn_rate(view: LocalView, memory: GuidanceMemory, cfg: Huntin
     """
     lead = np.shape(view.speed)
     rows = math.prod(lead)
-    prm = _k.guidance_params(cfg)[0]
+    prm = guidance_params(cfg)[0]
     rate, aspect, seen = np.empty(lead), np.empty(lead), np.empty(lead, np.int8)
-    f = _k.rows_of
-    _k.turn_rate_rows(f(view.speed, rows, 0, np.float64), f(view.prey_rel, rows, 1, np.float64),
-                      f(view.prey_vel, rows, 1, np.float64),
-                      f(memory.prey_aspect, rows, 0, np.float64),
-                      f(memory.prey_turn_rate, rows, 0, np.float64),
-                      f(memory.prey_seen, rows, 0, np.int8), prm, rate.reshape(rows),
-                      aspect.reshape(rows), seen.reshape(rows))
+    f = rows_of
+    turn_rate_rows(f(view.speed, rows, 0, np.float64), f(view.prey_rel, rows, 1, np.float64),
+                   f(view.prey_vel, rows, 1, np.float64),
+                   f(memory.prey_aspect, rows, 0, np.float64),
+                   f(memory.prey_turn_rate, rows, 0, np.float64),
+                   f(memory.prey_seen, rows, 0, np.int8), prm, rate.reshape(rows),
+                   aspect.reshape(rows), seen.reshape(rows))
     return rate, aspect, seen
 
 
@@ -178,13 +304,13 @@ def _closing(view: LocalView, cfg: HuntingConfig, ring_only: bool) -> np.ndarray
     lead = np.shape(view.speed)
     rows = math.prod(lead)
     out = np.empty(lead, np.bool_)
-    f = _k.rows_of
-    _k.closing_rows(f(view.in_formation, rows, 0, np.bool_),
-                    f(view.prey_rel, rows, 1, np.float64),
-                    f(view.other_rel, rows, 2, np.float64),
-                    f(view.other_in_formation, rows, 1, np.bool_),
-                    f(view.other_lower, rows, 1, np.bool_), _k.guidance_params(cfg)[0],
-                    ring_only, out.reshape(rows))
+    f = rows_of
+    closing_rows(f(view.in_formation, rows, 0, np.bool_),
+                 f(view.prey_rel, rows, 1, np.float64),
+                 f(view.other_rel, rows, 2, np.float64),
+                 f(view.other_in_formation, rows, 1, np.bool_),
+                 f(view.other_lower, rows, 1, np.bool_), guidance_params(cfg)[0],
+                 ring_only, out.reshape(rows))
     return out
 
 
@@ -211,5 +337,5 @@ def closing_robots(view: LocalView, cfg: HuntingConfig) -> np.ndarray:
 
 def _flatten(view: LocalView, rows: int) -> LocalView:
     """``view`` with its leading axes flattened to ``rows``."""
-    return LocalView(**{name: _k.rows_of(getattr(view, name), rows, tail, dt)
-                        for name, tail, dt in _k.VIEW_FIELDS})
+    return LocalView(**{name: rows_of(getattr(view, name), rows, tail, dt)
+                        for name, tail, dt in VIEW_FIELDS})

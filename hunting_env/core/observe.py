@@ -2,8 +2,8 @@
 
 The view is egocentric: x along the robot's own heading, y to its left. The observation is the
 view normalised (lengths / obs_length_scale, speeds / robot_speed) and flattened (built by the
-compiled ``_kernels.observe``); ``decode_obs`` gives the view back, so the scripted controller
-and a policy over observations see exactly the same thing.
+compiled ``kernels.observe.observe``, through ``threads``); ``decode_obs`` gives the view back,
+so the scripted controller and a policy over observations see exactly the same thing.
 """
 
 from __future__ import annotations

@@ -9,28 +9,65 @@ rule the robots use. No model draws random numbers: each is a function of the wo
 (positions, velocities, formation flags, time), so a prey rebuilt from its observation
 (``baselines.controllers.ScriptedPrey``) follows it too.
 
-The models are compiled (``_prey_kernels``, one world per iteration), proven equal — bit for bit
-with the same C library — to the NumPy implementation they replaced by
-tests/test_compiled_equivalence.py. The functions below other than ``prey_heading_command`` give
-one model's heading before the obstacle deflection (not wrapped), for any configuration.
+The models are compiled (``kernels/prey.py``, one world per iteration), proven equal — bit for
+bit with the same C library — to the NumPy implementation they replaced by
+tests/test_compiled_equivalence.py; ``PreyHeadings`` runs them (through ``threads``: chunked
+when threads are on). The kernels never call back here (``tests/test_layout.py``). The
+functions below other than ``prey_heading_command`` give one model's heading before the
+obstacle deflection (not wrapped), for any configuration.
 """
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
-from ._prey_kernels import (
-    BREAKOUT_LEAD,
-    JINK_AMPLITUDE,
-    PREY_MARGIN,
-    prey_heading_state,
-)
+from . import threads
 from .config import HuntingConfig
+from .kernels.prey import BREAKOUT_LEAD, JINK_AMPLITUDE, PREY_CODES, PREY_MARGIN, prey_params
 from .state import WorldState
 
 __all__ = ["BREAKOUT_LEAD", "JINK_AMPLITUDE", "PREY_MARGIN", "apollonius_heading",
            "breakout_heading", "gap_heading", "jink_heading", "prey_heading_command",
            "repulsive_heading"]
+
+
+class PreyHeadings:
+    """The compiled scripted prey of one configuration, its parameters prepared once (what
+    ``prey.prey_heading_command`` runs, and what the simulator keeps)."""
+
+    def __init__(self, cfg) -> None:
+        self.prm, self.code, self.arena, self.has_arena, self.n_cand = prey_params(cfg)
+
+    def __call__(self, state, model: str | None = None, raw: bool = False) -> np.ndarray:
+        """Desired prey heading (B,) rad of ``model`` (a PREY_CODES name; None = the
+        configuration's), ``raw`` = before the obstacle deflection and not wrapped."""
+        code = self.code if model is None else PREY_CODES[model]
+        out = np.empty(state.prey_pos.shape[0])
+        f = np.ascontiguousarray
+        threads.run_prey_heading_batch(
+            f(state.prey_pos, dtype=float), f(state.prey_heading, dtype=float),
+            f(state.prey_speed, dtype=float), f(state.prey_heading0, dtype=float),
+            f(state.time, dtype=float), f(state.robot_pos, dtype=float),
+            f(state.robot_heading, dtype=float), f(state.robot_speed, dtype=float),
+            f(state.in_formation, dtype=np.bool_), f(state.obstacle_pos, dtype=float),
+            f(state.obstacle_radius, dtype=float), self.prm, code, self.arena, self.has_arena,
+            self.n_cand, raw, out)
+        return out
+
+
+@lru_cache(maxsize=64)
+def prey_headings(cfg) -> PreyHeadings:
+    """The ``PreyHeadings`` of ``cfg`` (cached: configurations are frozen)."""
+    return PreyHeadings(cfg)
+
+
+def prey_heading_state(state, cfg, model: str | None = None, raw: bool = False) -> np.ndarray:
+    """``prey_heading_command`` on a WorldState: desired prey heading (B,) rad, of ``model``
+    (a PREY_CODES name; None = ``cfg.prey``), ``raw`` = before the obstacle deflection and not
+    wrapped."""
+    return prey_headings(cfg)(state, model, raw)
 
 
 def prey_heading_command(state: WorldState, cfg: HuntingConfig) -> np.ndarray:

@@ -16,15 +16,15 @@ Robot terms (each reported separately in infos):
 
 The prey receives ``survive`` +w_time per step, ``enclosed`` −w_enclose on the step it becomes
 enclosed and ``captured`` −w_capture on the first contact. The terms are computed in the
-compiled event pass (``_kernels.update_events``); this module names and weighs them.
+compiled event pass (``kernels.events.update_events``); this module names and weighs them.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ._kernels import sum_rows
 from .config import HuntingConfig
+from .kernels.events import sum_rows
 
 ROBOT_TERMS = ("progress", "formation", "enclose", "capture", "collision", "obstacle", "time")
 PREY_TERMS = ("survive", "enclosed", "captured")

@@ -14,13 +14,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._guidance_kernels import obs_controller, prey_command_rows, unit_disc_rows
-from ._prey_kernels import prey_headings
 from .config import HuntingConfig
 from .events import StepEvents, update_formation, update_metrics
 from .geometry import angle_of
-from .guidance import guidance_actions
+from .guidance import guidance_actions, obs_controller
+from .kernels.guidance_rows import prey_command_rows, unit_disc_rows
 from .observe import observe_all
+from .prey import prey_headings
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
 from .scenarios import draws_per_reset, initial_state
 from .starts import StartOptions

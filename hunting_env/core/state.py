@@ -20,7 +20,7 @@ MODE_FORMATION = 3
 MODE_JOINING = 4
 MODE_NAMES = ("tracking", "obstacle", "avoidance", "formation", "joining")
 """Controller modes by code: the paper's four navigation modes (sec 4), and 'joining' — a
-robot within reach of the ring (``_guidance_kernels.join_reach``) that is not yet in formation
+robot within reach of the ring (``kernels.guidance_params.join_reach``) that is not yet in formation
 mode, running the formation law on its way in."""
 MODE_EXTERNAL = -1
 """Mode code of a robot driven by external actions (a learned or user policy)."""

@@ -92,7 +92,7 @@ def _serve(shm_name: str, layout: list, cfg: Any, go: Any, done: Any, ready: Any
     allowed = os.sched_getaffinity(0) if hasattr(os, "sched_getaffinity") else set()
     if len(allowed) > 1:
         os.sched_setaffinity(0, {max(allowed)})
-    from ._guidance_kernels import obs_controller
+    from .guidance import obs_controller
 
     shm = shared_memory.SharedMemory(name=shm_name)  # registered once: the parent's tracker
     try:

@@ -11,7 +11,7 @@ time within the step, and when the prey touched each obstacle and wall. Contacts
 resolved at the step's end: no body ends inside an obstacle or outside the arena, and no robot
 inside another (a jam that does not settle sends robots back to their step-start positions;
 robots do not stop at the prey: touching it is the capture contact). The loops
-themselves are compiled (``_kernels.step_physics``).
+themselves are compiled (``kernels.physics.step_physics``, through ``threads``).
 """
 
 from __future__ import annotations
@@ -73,10 +73,10 @@ def step_world_actions(state: WorldState, robot_actions: np.ndarray, prey_headin
     the step (an exact arc), at ``prey_speed_cmd`` (B,) m/s capped at prey_speed. Every body's
     motion is swept against the obstacles and walls: at its first contact it stops at the
     surface and slides along it (no body passes through an obstacle, however thin, or a wall;
-    see ``_kernels.step_physics``). Then contacts are resolved: overlapping robots are pushed
+    see ``kernels.physics.step_physics``). Then contacts are resolved: overlapping robots are pushed
     apart equally, and every body is moved to the nearest point of free space (outside every
     obstacle, inside the arena) — exactly, also where obstacles overlap or touch a wall; see
-    ``_kernels._resolve_world``.
+    ``kernels.contacts._resolve_world``.
 
     ``paths``: a ``StepPaths.empty(B, N, substeps)`` to write the paths into (every entry is
     overwritten; the simulator reuses one, it keeps no step's paths); None = new arrays.

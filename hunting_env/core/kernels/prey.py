@@ -3,7 +3,9 @@
 Why compiled: the Apollonius search evaluates 48 headings × N discs × (walls, obstacles) per
 world; as NumPy that was (B, 48, N) temporaries and a dozen passes over them each step — it
 alone held a B = 4096 ``Predators`` batch below VMAS's speed (benchmarks/). Here each world runs
-the same scalar formulas, in the same arithmetic order, in one loop.
+the same scalar formulas, in the same arithmetic order, in one loop. ``prey_params`` packs a
+configuration's parameters (``PP_*`` indices, the model's ``PREY_CODES`` code);
+``core/prey.py`` (``PreyHeadings``) runs ``prey_heading_batch`` through ``threads``.
 """
 
 from __future__ import annotations
@@ -14,12 +16,10 @@ from functools import lru_cache
 import numpy as np
 from numba import njit
 
-from . import _kernel_cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
-from ._guidance_kernels import _norm, borrowed, obstacle_deflection_row
-from ._kernels import _gap_pair, _wrap
-
-TWO_PI = 2.0 * math.pi
-INF = math.inf
+from . import _cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
+from .guidance_avoid import obstacle_deflection_row
+from .ring import _gap_pair
+from .util import INF, TWO_PI, _norm, _wrap, borrowed
 
 PREY_MARGIN = 0.2  # m added to obstacle radius + prey radius when the prey steers around them
 JINK_AMPLITUDE = math.pi / 6
@@ -246,44 +246,3 @@ def _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model,
             h, _, _, _ = obstacle_deflection_row(h, rel, infl, considered,
                                                  prm[PP_OBSTACLE_RANGE], 0, False, 0.0, 0.0)
         out[b] = _wrap(h)
-
-
-class PreyHeadings:
-    """The compiled scripted prey of one configuration, its parameters prepared once (what
-    ``prey.prey_heading_command`` runs, and what the simulator keeps)."""
-
-    def __init__(self, cfg) -> None:
-        self.prm, self.code, self.arena, self.has_arena, self.n_cand = prey_params(cfg)
-
-    def __call__(self, state, model: str | None = None, raw: bool = False) -> np.ndarray:
-        """Desired prey heading (B,) rad of ``model`` (a PREY_CODES name; None = the
-        configuration's), ``raw`` = before the obstacle deflection and not wrapped."""
-        code = self.code if model is None else PREY_CODES[model]
-        out = np.empty(state.prey_pos.shape[0])
-        f = np.ascontiguousarray
-        threads.run_prey_heading_batch(
-            f(state.prey_pos, dtype=float), f(state.prey_heading, dtype=float),
-            f(state.prey_speed, dtype=float), f(state.prey_heading0, dtype=float),
-            f(state.time, dtype=float), f(state.robot_pos, dtype=float),
-            f(state.robot_heading, dtype=float), f(state.robot_speed, dtype=float),
-            f(state.in_formation, dtype=np.bool_), f(state.obstacle_pos, dtype=float),
-            f(state.obstacle_radius, dtype=float), self.prm, code, self.arena, self.has_arena,
-            self.n_cand, raw, out)
-        return out
-
-
-@lru_cache(maxsize=64)
-def prey_headings(cfg) -> PreyHeadings:
-    """The ``PreyHeadings`` of ``cfg`` (cached: configurations are frozen)."""
-    return PreyHeadings(cfg)
-
-
-def prey_heading_state(state, cfg, model: str | None = None, raw: bool = False) -> np.ndarray:
-    """``prey_heading_command`` on a WorldState: desired prey heading (B,) rad, of ``model``
-    (a PREY_CODES name; None = ``cfg.prey``), ``raw`` = before the obstacle deflection and not
-    wrapped."""
-    return prey_headings(cfg)(state, model, raw)
-
-
-# Last: threads.py imports this module's kernels (its wrappers run them on chunks of worlds).
-from . import threads  # noqa: E402

@@ -1,0 +1,256 @@
+"""Compiled paper controller (core/guidance.py's laws): the entry points, one robot's view per row.
+
+Why compiled: the NumPy controller was hundreds of small array operations per step (call
+overhead at B = 1) and candidate grids of (rows × headings × robots) at B = 4096 (the robust
+search); it held a 4-robot world to ≈ 1,800 steps/s alone and a B = 4096 batch to the speed of
+VMAS (benchmarks/). Here every row runs the same scalar code, in the same arithmetic order as
+the laws' definitions (spec §2–§5), inside one compiled loop.
+
+One row function (``guidance._paper_row``: everything up to the last safety layer) and the
+separation filter (``guidance_avoid._separation_filter``, callable on its own) serve every
+entry point:
+
+- ``guidance_view_rows``: rows of a decoded ``LocalView`` (float64, SI units), the public
+  ``guidance_step`` / ``paper_command`` (``apply_filter``);
+- ``separation_view_rows``: the filter alone (``guidance.safety_filter``);
+- ``guidance_obs_rows``: rows of float32 robot observations, decoded in place from
+  ``robot_obs_layout`` offsets and written straight to the simulator's actions (fused: no
+  ``LocalView``, no temporary arrays) — ``guidance.ObsController``, through ``threads``;
+- ``turn_rate_rows``, ``closing_rows``: the turn-rate estimate and the closing test alone;
+- ``unit_disc_rows``, ``prey_command_rows``: the simulator's action maths.
+
+Parameters: ``guidance_params.py``. The row layout of views and memories (the Python side):
+``core/guidance.py``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numpy as np
+from numba import njit
+
+from . import _cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
+from .guidance import _closing, _estimate_turn_rate, _paper_row, _ring_closed
+from .guidance_avoid import _separation_filter
+from .guidance_params import AVOID_ROBUST, PRM_VI
+from .util import _norm, borrowed
+
+# -- drivers --------------------------------------------------------------------------------------
+Scratch = namedtuple("Scratch",
+                     "infl considered near relevant rad tcpa dist threat hold e lim bear")
+
+
+@njit(cache=True)
+def _scratch(nj, nk):
+    return Scratch(np.zeros(nk), np.zeros(nk, np.bool_), np.zeros(nk, np.bool_),
+                   np.zeros(nj, np.bool_), np.zeros(nj), np.zeros(nj), np.zeros(nj),
+                   np.zeros(nj, np.bool_), np.zeros(nj, np.bool_), np.zeros((nj + nk, 2)),
+                   np.zeros(nj + nk), np.zeros(nj + 1))
+
+
+@njit(cache=True, inline="always")
+def _borrowed_scratch(s):
+    """``s`` with every array ``borrowed`` (same validity rule)."""
+    return Scratch(borrowed(s.infl), borrowed(s.considered), borrowed(s.near),
+                   borrowed(s.relevant), borrowed(s.rad), borrowed(s.tcpa), borrowed(s.dist),
+                   borrowed(s.threat), borrowed(s.hold), borrowed(s.e), borrowed(s.lim),
+                   borrowed(s.bear))
+
+
+@njit(cache=True)
+def guidance_view_rows(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
+                       other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect,
+                       m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
+                       apply_filter, out_cmd, out_mode, out_oside, out_aside, out_partner,
+                       out_aspect, out_rate, out_seen):
+    """The controller over R rows of a decoded view (LocalView fields flattened to rows:
+    (R,), (R, 2), (R, K, 2), (R, J, 2), ...); memory in ``m_*`` (R,), results in ``out_*``.
+    ``apply_filter``: pass the command through the last safety layer (the robust rule's
+    separation filter); False gives the paper command alone. ``gaps`` (the view's observed
+    formation gaps) is not read: the formation law takes the gaps to the ring's members,
+    joining robots included, from ``other_rel`` (``_member_gaps``)."""
+    _view_rows_loop(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
+                    other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect, m_rate,
+                    m_seen, alpha, prm, tracking, avoidance, offsets, grid, apply_filter,
+                    out_cmd, out_mode, out_oside, out_aside, out_partner, out_aspect, out_rate,
+                    out_seen, _scratch(other_rel.shape[1], orel.shape[1]))
+
+
+@njit(cache=True)
+def _view_rows_loop(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
+                    other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect, m_rate,
+                    m_seen, alpha, prm, tracking, avoidance, offsets, grid, apply_filter,
+                    out_cmd, out_mode, out_oside, out_aside, out_partner, out_aspect, out_rate,
+                    out_seen, s):
+    """``guidance_view_rows``'s loop, scratch ``s`` given: its arguments (alive for the call)
+    are ``borrowed`` for the row functions."""
+    s = _borrowed_scratch(s)
+    orel, orad, other_rel, other_vel = (borrowed(orel), borrowed(orad), borrowed(other_rel),
+                                        borrowed(other_vel))
+    other_inf, other_lower = borrowed(other_inf), borrowed(other_lower)
+    prm, offsets, grid = borrowed(prm), borrowed(offsets), borrowed(grid)
+    for r in range(speed.shape[0]):
+        cx, cy, mode, os_, as_, pt, asp, rate, seen = _paper_row(
+            speed[r], in_form[r], prey_rel[r, 0], prey_rel[r, 1], prey_vel[r, 0], prey_vel[r, 1],
+            orel[r], orad[r], other_rel[r], other_vel[r], other_inf[r], other_lower[r],
+            alpha[r], m_oside[r], m_aside[r], m_partner[r],
+            m_aspect[r], m_rate[r], m_seen[r], prm, tracking, avoidance, offsets, s)
+        if apply_filter and avoidance == AVOID_ROBUST:
+            cx, cy = _separation_filter(cx, cy, other_rel[r], orel[r], orad[r], prm, grid, s.e,
+                                        s.lim)
+        out_cmd[r, 0], out_cmd[r, 1] = cx, cy
+        out_mode[r], out_oside[r], out_aside[r], out_partner[r] = mode, os_, as_, pt
+        out_aspect[r], out_rate[r], out_seen[r] = asp, rate, seen
+
+
+@njit(cache=True)
+def separation_view_rows(other_rel, orel, orad, cmd, prm, grid, out_cmd):
+    """The robust rule's separation filter alone over R rows: commands ``cmd`` (R, 2) m/s of
+    the views (other robots ``other_rel`` (R, J, 2), obstacles ``orel``/``orad``) into
+    ``out_cmd`` (R, 2)."""
+    s = _scratch(other_rel.shape[1], orel.shape[1])
+    _separation_rows_loop(other_rel, orel, orad, cmd, prm, grid, out_cmd, s.e, s.lim)
+
+
+@njit(cache=True)
+def _separation_rows_loop(other_rel, orel, orad, cmd, prm, grid, out_cmd, e, lim):
+    """``separation_view_rows``'s loop, scratch ``e``, ``lim`` given (``borrowed`` inside)."""
+    other_rel, orel, orad = borrowed(other_rel), borrowed(orel), borrowed(orad)
+    prm, grid, e, lim = borrowed(prm), borrowed(grid), borrowed(e), borrowed(lim)
+    for r in range(cmd.shape[0]):
+        out_cmd[r, 0], out_cmd[r, 1] = _separation_filter(cmd[r, 0], cmd[r, 1], other_rel[r],
+                                                          orel[r], orad[r], prm, grid, e, lim)
+
+
+@njit(cache=True)
+def turn_rate_rows(speed, prey_rel, prey_vel, m_aspect, m_rate, m_seen, prm, out_rate,
+                   out_aspect, out_seen):
+    """The prey turn-rate estimate alone over R rows (``_estimate_turn_rate``)."""
+    for r in range(speed.shape[0]):
+        out_rate[r], out_aspect[r], out_seen[r] = _estimate_turn_rate(
+            speed[r], prey_rel[r, 0], prey_rel[r, 1], prey_vel[r, 0], prey_vel[r, 1],
+            m_aspect[r], m_rate[r], m_seen[r], prm, math.atan2(prey_rel[r, 1], prey_rel[r, 0]))
+
+
+@njit(cache=True)
+def closing_rows(in_form, prey_rel, other_rel, other_inf, other_lower, prm, ring_only,
+                 out):
+    """Over R rows: the ring holds the prey (``ring_only``) or this robot is in contact
+    capture's closing phase (``_closing``), into ``out`` (R,) bool."""
+    bear = np.zeros(other_rel.shape[1] + 1)
+    for r in range(in_form.shape[0]):
+        if ring_only:
+            out[r] = _ring_closed(in_form[r], prey_rel[r, 0], prey_rel[r, 1], other_rel[r],
+                                  other_inf[r], bear)
+        else:
+            out[r] = _closing(in_form[r], prey_rel[r, 0], prey_rel[r, 1], other_rel[r],
+                              other_inf[r], other_lower[r], prm, bear)
+
+
+@njit(cache=True)
+def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
+                      m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
+                      residual, has_residual, out_act, out_act64, out_mode, out_oside,
+                      out_aside, out_partner, out_aspect, out_rate, out_seen):
+    """The controller over R rows of robot observations ``obs`` (R, D) (float32 or float64),
+    decoded as ``observe.decode_obs`` does (``layout``: the start offsets of self_speed,
+    self_in_formation, prey_pos, prey_vel, formation_gaps, obstacles, others), written as
+    actions: ``out_act`` (R, 2) float32 = ``sim.velocity_to_action`` of the command, and
+    ``out_act64`` (R, 2) = that action in float64 after ``sim.clip_unit_disc`` (what the
+    simulator steps with). With ``has_residual``, ``residual`` (R, 2) (fractions of vi,
+    scaled back onto the unit disc) is added to the paper command before the safety filter,
+    the sum capped at vi (``robot_action='residual'``); a zero residual changes nothing."""
+    _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
+                   m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
+                   residual, has_residual, out_act, out_act64, out_mode, out_oside, out_aside,
+                   out_partner, out_aspect, out_rate, out_seen, _scratch(n_others, k_obs),
+                   np.zeros((k_obs, 2)), np.zeros(k_obs), np.zeros((n_others, 2)),
+                   np.zeros((n_others, 2)), np.zeros(n_others, np.bool_),
+                   np.zeros(n_others, np.bool_))
+
+
+@njit(cache=True)
+def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
+                   m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
+                   residual, has_residual, out_act, out_act64, out_mode, out_oside, out_aside,
+                   out_partner, out_aspect, out_rate, out_seen, s, orel, orad, rel, vel, oinf,
+                   olow):
+    """``guidance_obs_rows``'s loop, scratch ``s`` and the decoded row's arrays (``orel`` …
+    ``olow``) given: its arguments (alive for the call) are ``borrowed`` for the row
+    functions."""
+    big_l, vi = length_scale, prm[PRM_VI]
+    # layout[4] (formation_gaps) is not read: the law takes the members' gaps (_member_gaps).
+    o_sp, o_form, o_prey, o_pvel, o_obs, o_oth = (layout[0], layout[1], layout[2], layout[3],
+                                                  layout[5], layout[6])
+    s, obs = _borrowed_scratch(s), borrowed(obs)
+    orel, orad, rel, vel = borrowed(orel), borrowed(orad), borrowed(rel), borrowed(vel)
+    oinf, olow = borrowed(oinf), borrowed(olow)
+    prm, offsets, grid = borrowed(prm), borrowed(offsets), borrowed(grid)
+    for r in range(obs.shape[0]):
+        o = obs[r]
+        for k in range(k_obs):
+            b = o_obs + 4 * k
+            orel[k, 0], orel[k, 1] = np.float64(o[b]) * big_l, np.float64(o[b + 1]) * big_l
+            orad[k] = np.float64(o[b + 2]) * big_l if o[b + 3] > 0.5 else 0.0
+        for j in range(n_others):
+            b = o_oth + 6 * j
+            rel[j, 0], rel[j, 1] = np.float64(o[b]) * big_l, np.float64(o[b + 1]) * big_l
+            vel[j, 0], vel[j, 1] = np.float64(o[b + 2]) * vi, np.float64(o[b + 3]) * vi
+            oinf[j], olow[j] = o[b + 4] > 0.5, o[b + 5] > 0.5
+        pvx, pvy = np.float64(o[o_pvel]) * vi, np.float64(o[o_pvel + 1]) * vi
+        cx, cy, mode, os_, as_, pt, asp, rate, seen = _paper_row(
+            np.float64(o[o_sp]) * vi, o[o_form] > 0.5, np.float64(o[o_prey]) * big_l,
+            np.float64(o[o_prey + 1]) * big_l, pvx, pvy, orel, orad, rel, vel, oinf, olow,
+            alpha[r], m_oside[r], m_aside[r], m_partner[r], m_aspect[r], m_rate[r], m_seen[r],
+            prm, tracking, avoidance, offsets, s)
+        if has_residual:
+            rx, ry = unit_disc(residual[r, 0], residual[r, 1])
+            rx, ry = rx * vi, ry * vi
+            if rx != 0 or ry != 0:  # untouched rows keep the controller's bits exactly
+                sx, sy = unit_disc((cx + rx) / vi, (cy + ry) / vi)
+                cx, cy = sx * vi, sy * vi
+        if avoidance == AVOID_ROBUST:
+            cx, cy = _separation_filter(cx, cy, rel, orel, orad, prm, grid, s.e, s.lim)
+        # sim.velocity_to_action (the command / vi on the unit disc, as float32), then
+        # sim.clip_unit_disc of that action in float64.
+        ux, uy = unit_disc(cx / vi, cy / vi)
+        ax, ay = np.float32(ux), np.float32(uy)
+        out_act[r, 0], out_act[r, 1] = ax, ay
+        out_act64[r, 0], out_act64[r, 1] = unit_disc(np.float64(ax), np.float64(ay))
+        out_mode[r], out_oside[r], out_aside[r], out_partner[r] = mode, os_, as_, pt
+        out_aspect[r], out_rate[r], out_seen[r] = asp, rate, seen
+
+
+@njit(cache=True, inline="always")
+def unit_disc(x, y):
+    """(x, y) scaled back onto the unit disc if longer than 1 (``sim.clip_unit_disc``): any
+    finite vector keeps its direction, also one whose length overflows (scaled by its largest
+    component first: a unit vector at full speed, not a zero one)."""
+    n = _norm(x, y)
+    if math.isinf(n):
+        big = max(abs(x), abs(y))  # the largest entry becomes ±1
+        bx, by = x / big, y / big
+        nb = _norm(bx, by)
+        return bx / nb, by / nb
+    f = min(1.0, 1.0 / max(n, 1e-12))
+    return x * f, y * f
+
+
+@njit(cache=True)
+def unit_disc_rows(a, out):
+    """``unit_disc`` of every row of ``a`` (R, 2) into ``out`` (R, 2)."""
+    for r in range(a.shape[0]):
+        out[r, 0], out[r, 1] = unit_disc(a[r, 0], a[r, 1])
+
+
+@njit(cache=True)
+def prey_command_rows(heading, unit, turn, prey_speed, out_heading, out_speed):
+    """The learned prey's command (B,) from its action ``unit`` (B, 2) on the unit disc and
+    that action's direction ``turn`` rad (its own frame): heading ``heading + turn`` rad (kept
+    where the action is ~zero: no direction), speed ``prey_speed`` × the action's length m/s."""
+    for r in range(heading.shape[0]):
+        length = _norm(unit[r, 0], unit[r, 1])
+        out_heading[r] = heading[r] + turn[r] if length > 1e-9 else heading[r]
+        out_speed[r] = prey_speed * length
