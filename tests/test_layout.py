@@ -1,0 +1,198 @@
+"""The package's layout rules, read from the sources (no import runs): imports point one way, the
+compiled kernels import only kernels, and no file of the core does several jobs' worth of lines.
+
+The import graph is built from every ``import`` statement of every module under ``hunting_env/``
+— at the top of a module, inside functions (a deferred import still closes a circle, it only
+hides it until the call) and under ``if TYPE_CHECKING:`` — with relative imports resolved. An
+edge goes to the module named (``from .a import b``: to ``a.b`` when ``b`` is a module, else to
+``a``); a package's ``__init__`` is not counted as imported by its submodules' imports (Python
+runs it first, but it is the package's front door, not a dependency of the module).
+"""
+
+from __future__ import annotations
+
+import ast
+import sys
+from functools import cache
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parent.parent / "hunting_env"
+CORE = "hunting_env.core"
+KERNELS = "hunting_env.core.kernels"
+
+MAX_LINES = 500
+"""A file of ``hunting_env/core/`` longer than this does several jobs: split it by job."""
+LONG_FILES_ALLOWED = {
+    # Being split on the `extend` branch (issue 27: config rules / parameters, scenario
+    # families); remove these entries when it lands.
+    "config.py",
+    "scenarios.py",
+}
+"""Files of ``hunting_env/core/`` (paths relative to it) allowed above MAX_LINES, each with why."""
+
+KNOWN_CYCLES = [
+    # config ↔ scenarios (deferred imports in config.py) ↔ starts: the `extend` branch (issue 27)
+    # breaks it; remove this entry when it lands.
+    ["hunting_env.core.config", "hunting_env.core.scenarios", "hunting_env.core.starts"],
+]
+"""Import circles still allowed, each with who removes it (sorted module names)."""
+
+KERNEL_EXTERNAL = {"numba", "numpy", "math"}
+"""Third-party (and not-stdlib-listed) top-level packages a kernel module may import."""
+
+
+@cache
+def _modules() -> dict[str, Path]:
+    """Dotted module name → its file, for every module under ``hunting_env/``."""
+    found = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        parts = list(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts.pop()
+        found[".".join(parts)] = path
+    return found
+
+
+def _resolve(module: str, path: Path, level: int, name: str | None) -> str:
+    """The absolute dotted name of ``from <level dots><name> import …`` in ``module``."""
+    if level == 0:
+        return name or ""
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    for _ in range(level - 1):
+        package = package.rpartition(".")[0]
+    return f"{package}.{name}" if name else package
+
+
+@cache
+def _imports(module: str) -> frozenset[str]:
+    """Every module ``module`` imports (absolute dotted names, ours and others')."""
+    path = _modules()[module]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(), str(path))):
+        if isinstance(node, ast.Import):
+            out.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = _resolve(module, path, node.level, node.module)
+            for alias in node.names:
+                sub = f"{base}.{alias.name}"
+                out.add(sub if sub in _modules() else base)
+    return frozenset(out)
+
+
+def _graph() -> dict[str, set[str]]:
+    """Our modules → the modules of ours they import (self-imports dropped)."""
+    ours = _modules()
+    return {m: {d for d in _imports(m) if d in ours and d != m} for m in ours}
+
+
+def _cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The strongly connected components of more than one module (each a circle of imports),
+    sorted (Tarjan's algorithm)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(found)
+
+
+def test_the_graph_sees_relative_and_deferred_imports() -> None:
+    """The reader resolves ``from . import x``, ``from .a import f`` and imports inside
+    functions (the kinds that made the kernels' old circle), so an empty answer means none."""
+    assert f"{CORE}.threads" in _imports(f"{CORE}.world")  # from . import threads
+    assert f"{KERNELS}.physics" in _imports(f"{CORE}.threads")  # from .kernels.physics import …
+    assert f"{CORE}.guidance" in _imports(f"{CORE}.worker")  # inside a function
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_the_package_imports_in_no_circle() -> None:
+    """No circle of imports among the modules of ``hunting_env`` (the core included: Python
+    modules → ``threads``, the dispatcher → ``kernels``), but the KNOWN_CYCLES, each still
+    there (an entry that is gone must go too)."""
+    cycles = _cycles(_graph())
+    for c in cycles:
+        print("import circle:", " ↔ ".join(c))
+    new = [c for c in cycles if c not in KNOWN_CYCLES]
+    assert new == [], f"import circles: {new}"
+    gone = [c for c in KNOWN_CYCLES if c not in cycles]
+    assert gone == [], f"no longer circles, remove from KNOWN_CYCLES: {gone}"
+
+
+def test_the_kernels_dispatcher_and_python_side_import_one_way() -> None:
+    """The kernels' old circle stays broken: ``threads`` imports kernels and no Python-side
+    module of the core; no kernel imports ``threads``, ``guidance``, ``prey`` or ``observe``."""
+    graph = _graph()
+    assert {d for d in graph[f"{CORE}.threads"] if d.startswith(CORE + ".")} <= {
+        m for m in _modules() if m.startswith(KERNELS + ".")}
+    python_side = {f"{CORE}.{name}" for name in ("threads", "guidance", "prey", "observe",
+                                                 "events", "world", "sim", "state")}
+    for module, deps in graph.items():
+        if module.startswith(KERNELS + "."):
+            assert not deps & python_side, (module, deps & python_side)
+
+
+def test_kernels_import_only_kernels_numba_numpy_and_the_standard_library() -> None:
+    """A kernel module (``hunting_env/core/kernels/``, pure ``@njit`` code) never imports the
+    dispatcher that runs it (``threads``) nor any Python-side module: only other kernels,
+    numba, numpy, math and the standard library."""
+    kernel_modules = [m for m in _modules() if m.startswith(KERNELS + ".")]
+    assert len(kernel_modules) >= 10
+    for module in kernel_modules:
+        for dep in _imports(module):
+            top = dep.partition(".")[0]
+            if top == "hunting_env":
+                assert dep == KERNELS or dep.startswith(KERNELS + "."), f"{module} imports {dep}"
+            else:
+                allowed = top in KERNEL_EXTERNAL or top in sys.stdlib_module_names
+                assert allowed or top == "__future__", f"{module} imports {dep}"
+
+
+def test_no_core_file_is_longer_than_the_limit_but_the_listed_ones() -> None:
+    """Every file of ``hunting_env/core/`` has at most MAX_LINES lines, except those listed in
+    LONG_FILES_ALLOWED (each entry says why); an entry whose file is short again goes."""
+    core = PACKAGE / "core"
+    lengths = {p.relative_to(core).as_posix(): len(p.read_text().splitlines())
+               for p in core.rglob("*.py")}
+    too_long = {name: n for name, n in lengths.items()
+                if n > MAX_LINES and name not in LONG_FILES_ALLOWED}
+    assert too_long == {}, f"split these by job (limit {MAX_LINES} lines): {too_long}"
+    stale = {name for name in LONG_FILES_ALLOWED if lengths.get(name, 0) <= MAX_LINES}
+    assert stale == set(), f"no longer long, remove from LONG_FILES_ALLOWED: {stale}"
+
+
+def test_every_subpackage_is_in_the_wheel() -> None:
+    """Every folder of ``hunting_env/`` with an ``__init__.py`` is listed in pyproject.toml's
+    ``packages`` (setuptools installs only those: an unlisted subpackage works in the checkout
+    and is missing from the wheel)."""
+    import tomllib
+
+    listed = set(tomllib.loads((PACKAGE.parent / "pyproject.toml").read_text())
+                 ["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(PACKAGE.parent).parts)
+             for p in PACKAGE.rglob("__init__.py")}
+    assert found - listed == set(), f"add to pyproject.toml packages: {sorted(found - listed)}"
