@@ -2,8 +2,9 @@
 
 ``borrowed`` (a reference-count-free view, an LLVM intrinsic), ``_mod_two_pi`` and ``_wrap``
 (``np.mod`` and ``geometry.wrap_angle``, bit for bit), ``_norm`` and ``_clip``, and the
-tolerances more than one kernel file reads (``RESOLVE_TOL``, ``TIME_TOL``). Inlined where they
-are called (``inline="always"``): moving them here changed no instruction of the callers.
+tolerances more than one kernel file reads (``RESOLVE_TOL``, ``TIME_TOL``). The functions are
+inlined where they are called (``inline="always"``), so the file they live in changes no
+result (seeded rollouts hashed before and after the split of the kernel files: identical).
 """
 
 from __future__ import annotations
