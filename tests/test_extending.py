@@ -45,7 +45,7 @@ def example():
 def test_the_builtins_are_registry_entries():
     assert registry.prey.builtin_names() == PREY_MODELS
     assert registry.scenarios.builtin_names() == SCENARIOS == ("random", "chase", "paper")
-    from hunting_env.core._prey_kernels import PREY_CODES
+    from hunting_env.core.kernels.prey import PREY_CODES
 
     for name in PREY_MODELS:
         entry = registry.prey.entry(name)
