@@ -1,0 +1,269 @@
+"""Strong scripted predators for the hard cases: a prey as fast as the robots, or faster.
+
+The paper's controller brings robots in by deviated pursuit and forms its l0 ring only once a
+robot is within l0 of the prey. Against a prey at vp/vi ≥ 0.9 that is a tail chase closing at
+vi − vp, and the l0 ring it forms is not a trap for N = 3 (an escape through a 120° gap of a
+2 m ring reaches the fence before a guard can reach the prey's path, ``docs/capture.md``
+rule 4). The strategy here changes both.
+
+``SlotEncirclement`` — interception slots on a guarded ring
+-------------------------------------------------------------
+1. **Slots** (interception-point assignment spread by angular slots). Every robot reads, from
+   its own row, the bearings of all robots as seen from the prey; its slot bearing is the
+   midpoint of its two cyclic neighbours' bearings (the consensus that spreads N robots to
+   2π/N around the prey, cyclic order kept — arrival order picks the slots), clipped to
+   ``max_swing`` of its own bearing so the path to it never crosses the prey.
+2. **Interception**. The slot point p_p + ρ*·ê(φ*) moves with the prey; the robot heads for
+   the point where it meets it: |d + v_p T| = vi T (d from the robot to the slot point), the
+   collision-course construction applied to the slot instead of the prey (Isaacs,
+   *Differential Games*, 1965: the interception point of a constant-velocity target). Near
+   the slot (when the proportional correction fits in vi) it docks with u = v_p + K·d.
+3. **Guarded radius** (Apollonius encirclement). The ring radius ρ* is chosen so that a ring of
+   N robots at ρ* is a trap for a prey of top speed vp: the prey's straight run through the
+   middle of a gap (half-angle θ = π/N) leaves the ring at s = ρ* cos θ, where a guard at
+   ρ* sin θ from that point, with head start r_c (contact distance), reaches it first iff
+   ρ* (sin θ − λ cos θ) ≤ r_c, λ = vi/vp — neighbouring Apollonius circles overlap across the
+   gap, the encirclement condition of slower pursuers around a faster evader (Jin & Qu,
+   "Pursuit-evasion games with multi-pursuer vs. one fast evader", WCICA 2010; Chen, Zha,
+   Peng, Hu, "Multi-player pursuit–evasion games with one superior evader", Automatica 71,
+   2016; Ramana & Kothari, "Pursuit-evasion games of high speed evader", J. Intell. Robot.
+   Syst. 85, 2017). ρ* = clip(``radius_safety`` × that bound, r_c + ``prey_clearance`` + 0.4
+   m, l0): 2 m for N = 4 at any vp ≤ 3.3 m/s, ≈ 1.4 m for N = 3 at 2.7 m/s.
+
+Safety: the desired velocity is held off the prey (its closing speed toward the prey may use
+at most the gap beyond r_c + ``prey_clearance`` in one step), then goes through the robust
+rule's two layers, the project's own: the cone search (``hunting_env.core.steering
+.robust_clear``, the search the robust rule runs, with the paper's priority rule: a robot
+farther from the prey than another, or behind a ring member, yields to it; ring members
+yield only to obstacles) and the separation filter (``hunting_env.core.guidance
+.safety_filter``), which rules out robot–robot and robot–obstacle contacts within a step.
+
+Decentralized as the paper's: each row is one robot's own observation (``decode_obs``); the
+only memory is the avoidance side each row keeps (``StrongMemory``). Rows are observation rows
+of any leading shape — unlike the paper's controller no per-robot parameter, so a row needs no
+robot index. SB3-style ``predict`` (see ``baselines.controllers``): actions (…, 2) float32 on
+the unit disc (egocentric velocity / robot_speed).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from hunting_env.core.config import HuntingConfig, make_config
+from hunting_env.core.geometry import TWO_PI, angle_of, norm, unit
+from hunting_env.core.guidance import safety_filter
+from hunting_env.core.observe import decode_obs, obs_size, robot_obs_layout
+from hunting_env.core.sim import velocity_to_action
+from hunting_env.core.steering import robust_clear
+
+__all__ = ["SlotEncirclement", "StrongMemory", "guarded_radius", "make_strong_predator"]
+
+
+def guarded_radius(n_robots: int, robot_speed: float, prey_speed: float,
+                   contact: float) -> float:
+    """The largest radius (m) of a uniform ring of ``n_robots`` that intercepts a prey of top
+    speed ``prey_speed`` running straight through the middle of a gap (the Apollonius
+    condition above; ``contact`` = robot + prey radius, m); ``inf`` when every radius does."""
+    theta = math.pi / n_robots
+    lam = robot_speed / prey_speed if prey_speed > 0 else math.inf
+    excess = math.sin(theta) - lam * math.cos(theta)
+    return contact / excess if excess > 0 else math.inf
+
+
+@dataclass
+class StrongMemory:
+    """What a ``SlotEncirclement`` row keeps between steps."""
+
+    side: np.ndarray
+    """(…) int8: the robust cone search's side (+1 / −1 / 0 = not avoiding)."""
+
+    @classmethod
+    def zeros(cls, lead: tuple[int, ...]) -> StrongMemory:
+        return cls(np.zeros(lead, np.int8))
+
+
+def _check_positive(name: str, value: Any, upper: float | None = None) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise TypeError(f"{name}={value!r} is invalid: allowed a real number")
+    v = float(value)
+    if not (math.isfinite(v) and v > 0 and (upper is None or v <= upper)):
+        allowed = "> 0" if upper is None else f"in (0, {upper}]"
+        raise ValueError(f"{name}={value!r} is invalid: allowed a finite number {allowed}")
+    return v
+
+
+class SlotEncirclement:
+    """Interception slots on a guarded ring (module docstring), a decentralized predictor.
+
+    Args:
+        config: the env's ``HuntingConfig`` (observation layout, speeds, radii, dt). Its
+            controller's avoidance is set to ``'robust'`` (this policy's safety layer).
+        gain: K (s⁻¹), the docking gain toward the slot point.
+        max_swing: rad in (0, π/2]: the slot bearing stays this close to the robot's own
+            bearing from the prey (so its path goes around the prey, not through it).
+        radius_safety: in (0, 1]: ρ* is this fraction of the guarded radius (the bound holds
+            for the gap's bisector only; other headings and a moving ring need a margin).
+        prey_clearance: m: robots keep at least this beyond contact distance from the prey.
+    """
+
+    def __init__(self, config: HuntingConfig | None = None, *, gain: float = 1.5,
+                 max_swing: float = math.radians(60.0), radius_safety: float = 0.75,
+                 prey_clearance: float = 0.15) -> None:
+        base = config if config is not None else HuntingConfig()
+        if not isinstance(base, HuntingConfig):
+            raise TypeError(f"config must be a HuntingConfig or None, got {type(base).__name__}")
+        self.gain = _check_positive("gain", gain)
+        self.max_swing = _check_positive("max_swing", max_swing, math.pi / 2)
+        self.radius_safety = _check_positive("radius_safety", radius_safety, 1.0)
+        self.prey_clearance = _check_positive("prey_clearance", prey_clearance)
+        self.config: HuntingConfig = make_config(
+            base, controller=replace(base.controller, avoidance="robust"))
+        cfg = self.config
+        self.obs_size = obs_size(robot_obs_layout(cfg.n_robots, cfg.obs_obstacles))
+        self.contact = cfg.robot_radius + cfg.prey_radius
+        floor = self.contact + self.prey_clearance + 0.4
+        bound = guarded_radius(max(cfg.n_robots, 3), cfg.robot_speed, cfg.prey_speed,
+                               self.contact)
+        self.ring_radius = float(min(cfg.formation_radius,
+                                     max(floor, self.radius_safety * bound)))
+        """ρ* (m): the ring the slots lie on."""
+        self.member_range = self.ring_radius + 2 * (2 * cfg.robot_radius + cfg.controller.margin)
+        """m: a robot this close to the prey is a ring member (yields only to obstacles)."""
+
+    def initial_state(self, lead: tuple[int, ...]) -> StrongMemory:
+        """Fresh memory for observations with leading shape ``lead``."""
+        return StrongMemory.zeros(lead)
+
+    def predict(self, observation: Any, state: StrongMemory | None = None,
+                episode_start: Any = None, deterministic: bool = True
+                ) -> tuple[np.ndarray, StrongMemory]:
+        """Actions (…, 2) float32 on the unit disc (egocentric velocity / robot_speed) for robot
+        observations (…, D), and the memory to pass back as ``state``. ``deterministic`` is
+        ignored (the policy is deterministic)."""
+        obs = np.asarray(observation)
+        if obs.ndim == 0 or obs.shape[-1] != self.obs_size:
+            raise ValueError(f"{type(self).__name__}: observation shape {obs.shape} is wrong; "
+                             f"expected (..., {self.obs_size}) for this configuration "
+                             f"(n_robots={self.config.n_robots}, "
+                             f"obs_obstacles={self.config.obs_obstacles})")
+        if not np.issubdtype(obs.dtype, np.floating) and not np.issubdtype(obs.dtype,
+                                                                           np.integer):
+            raise TypeError(f"observation dtype {obs.dtype} is invalid: allowed real numbers")
+        if not np.all(np.isfinite(obs)):
+            raise ValueError("observation holds NaN or inf: allowed finite values only")
+        lead = obs.shape[:-1]
+        side = self._memory(state, lead, episode_start).reshape(-1)
+        flat = obs.reshape(-1, self.obs_size)
+        cmd, new_side = self._command(flat, side)
+        action = velocity_to_action(cmd, self.config.robot_speed).reshape(lead + (2,))
+        return action, StrongMemory(new_side.reshape(lead))
+
+    # -- the strategy -------------------------------------------------------------------------
+    def desired_velocity(self, view: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(desired velocity (R, 2) m/s egocentric before the safety layers, ring member (R,)
+        bool) of rows ``view`` (a ``LocalView`` with leading shape (R,))."""
+        cfg = self.config
+        vi, dt = cfg.robot_speed, cfg.dt
+        r = view.prey_rel  # robot → prey
+        dist = norm(r)
+        vp = view.prey_vel
+        sp = norm(vp)
+        # Bearings around the prey: own and the others' (from this robot's row only).
+        phi = angle_of(-r)
+        if cfg.n_robots > 1:
+            q_other = view.other_rel - r[:, None, :]
+            ccw = np.mod(angle_of(q_other) - phi[:, None], TWO_PI)
+            g_plus, g_minus = ccw.min(axis=1), (TWO_PI - ccw).min(axis=1)
+            swing = np.clip(0.5 * (g_plus - g_minus), -self.max_swing, self.max_swing)
+        else:
+            swing = np.zeros_like(phi)
+        slot = phi + swing
+        d = r + self.ring_radius * unit(slot)  # robot → slot point
+        dock = vp + self.gain * d
+        u = dock.copy()
+        fast = norm(dock) > vi
+        if np.any(fast):
+            u[fast] = self._intercept(d[fast], vp[fast], sp[fast], vi)
+        # Off the prey: close on it by at most the gap beyond r_c + clearance per step.
+        e = r / np.maximum(dist, 1e-9)[:, None]
+        closing = np.einsum("ij,ij->i", u - vp, e)
+        limit = np.maximum(dist - self.contact - self.prey_clearance, 0.0) / dt
+        over = np.maximum(closing - limit, 0.0)
+        u = u - over[:, None] * e
+        speed = norm(u)
+        u = u * np.minimum(1.0, vi / np.maximum(speed, 1e-12))[:, None]
+        return u, dist <= self.member_range
+
+    @staticmethod
+    def _intercept(d: np.ndarray, vp: np.ndarray, sp: np.ndarray, vi: float) -> np.ndarray:
+        """Velocity (speed vi) meeting a point at ``d`` moving at ``vp``: d/T + vp with the
+        smallest T > 0 solving |d + vp T| = vi T; where none exists (a faster point moving
+        away), vi along d/τ + vp with τ = |d|/vi (lead by the time to cover d)."""
+        a = vi * vi - sp * sp
+        b = np.einsum("ij,ij->i", d, vp)
+        c = np.einsum("ij,ij->i", d, d)
+        disc = b * b + a * c
+        out = np.empty_like(d)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            t = np.where(a > 1e-9, (b + np.sqrt(np.maximum(disc, 0.0))) / np.maximum(a, 1e-9),
+                         np.where((b < 0) & (disc >= 0) & (a < -1e-9),
+                                  (b + np.sqrt(np.maximum(disc, 0.0))) / np.minimum(a, -1e-9),
+                                  np.nan))
+        ok = np.isfinite(t) & (t > 1e-9)
+        out[ok] = d[ok] / t[ok, None] + vp[ok]
+        tau = np.sqrt(c[~ok]) / vi
+        lead = d[~ok] / np.maximum(tau, 1e-9)[:, None] + vp[~ok]
+        out[~ok] = vi * lead / np.maximum(norm(lead), 1e-12)[:, None]
+        return out
+
+    def _command(self, obs: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity commands (R, 2) m/s after both safety layers, and the new sides (R,)."""
+        cfg = self.config
+        view = decode_obs(obs, cfg)
+        u, member = self.desired_velocity(view)
+        r = view.prey_rel
+        dist = norm(r)
+        # The paper's priority rule: yield to a ring member, or to a robot nearer the prey
+        # (ties: the robot of lower index yields... as in the controller, the lower acts).
+        other_dist = norm(r[:, None, :] - view.other_rel)
+        other_member = other_dist <= self.member_range
+        tie = np.abs(dist[:, None] - other_dist) <= 1e-5 * np.maximum(dist[:, None], 1.0)
+        acts = other_member | ((dist[:, None] > other_dist) & ~tie) | (tie & ~view.other_lower)
+        relevant = acts & (norm(view.other_rel) < cfg.controller.avoid_range) & ~member[:, None]
+        speed = norm(u)
+        heading, speed2, new_side, _ = robust_clear(view, angle_of(u), speed, relevant, side,
+                                                    cfg)
+        moving = speed > 1e-9
+        cmd = np.where(moving[:, None], speed2[:, None] * np.stack(
+            (np.cos(heading), np.sin(heading)), axis=-1), u)
+        new_side = np.where(moving, new_side, 0).astype(np.int8)
+        return safety_filter(view, cmd, cfg), new_side
+
+    def _memory(self, state: StrongMemory | None, lead: tuple[int, ...],
+                episode_start: Any) -> np.ndarray:
+        if state is None:
+            return np.zeros(lead, np.int8)
+        if not isinstance(state, StrongMemory):
+            raise TypeError(f"state must be the StrongMemory a previous predict() returned, or "
+                            f"None; got {type(state).__name__}")
+        if state.side.shape != lead:
+            raise ValueError(f"state is for observations of leading shape {state.side.shape}, "
+                             f"got {lead}; pass state=None to start fresh")
+        if episode_start is None:
+            return state.side
+        start = np.asarray(episode_start, dtype=bool)
+        if start.shape != lead and start.size != 1:
+            raise ValueError(f"episode_start has shape {start.shape}; expected {lead} (one "
+                             "flag per observation row) or a scalar")
+        return np.where(np.broadcast_to(start.reshape(start.shape if start.shape == lead
+                                                      else ()), lead), 0, state.side
+                        ).astype(np.int8)
+
+
+def make_strong_predator(cfg: HuntingConfig | None = None) -> SlotEncirclement:
+    """The strong scripted predator for ``cfg`` (``SlotEncirclement`` with its defaults)."""
+    return SlotEncirclement(cfg)
