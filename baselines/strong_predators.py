@@ -47,6 +47,7 @@ the unit disc (egocentric velocity / robot_speed).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, replace
 from typing import Any
@@ -236,12 +237,22 @@ class SlotEncirclement:
         relevant = acts & (norm(view.other_rel) < cfg.controller.avoid_range) & ~member[:, None]
         speed = norm(u)
         heading, speed2, new_side, _ = robust_clear(view, angle_of(u), speed, relevant, side,
-                                                    cfg)
+                                                    cfg, prey_cone=self.contact
+                                                    + self.prey_clearance)
         moving = speed > 1e-9
         cmd = np.where(moving[:, None], speed2[:, None] * np.stack(
             (np.cos(heading), np.sin(heading)), axis=-1), u)
         new_side = np.where(moving, new_side, 0).astype(np.int8)
-        return safety_filter(view, cmd, cfg), new_side
+        # The separation filter, with the prey as one more obstacle where it will be at the
+        # step's end (moving as now): no robot–prey contact within the step either.
+        guarded = dataclasses.replace(
+            view,
+            obstacle_rel=np.concatenate((view.obstacle_rel, (r + view.prey_vel * cfg.dt)[:, None]),
+                                        axis=1),
+            obstacle_radius=np.concatenate(
+                (view.obstacle_radius, np.full((len(r), 1), cfg.prey_radius
+                                               + self.prey_clearance)), axis=1))
+        return safety_filter(guarded, cmd, cfg), new_side
 
     def _memory(self, state: StrongMemory | None, lead: tuple[int, ...],
                 episode_start: Any) -> np.ndarray:

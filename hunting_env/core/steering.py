@@ -28,37 +28,37 @@ __all__ = ["robust_clear"]
 
 
 @njit  # not cached: see the module docstring
-def _clear_rows(heading, speed, other_rel, other_vel, other_in_formation, relevant, side,
-                orel, orad, prm, offsets, out_heading, out_speed, out_side, out_active):
-    """``_clear_heading`` over R rows; the cone radius of robot j is 2d + δ, widened to
-    2d + 2δ (hand-back hysteresis) while this robot is already avoiding (``side`` ≠ 0) and j
-    is not in formation — as ``_robust_avoidance`` sets it."""
-    nj, nk = other_rel.shape[1], orel.shape[1]
-    d, margin = prm[_k.PRM_D], prm[_k.PRM_MARGIN]
-    rad = np.empty(nj)
+def _clear_rows(heading, speed, rel, vel, relevant, rad, side, orel, orad, prm, offsets,
+                out_heading, out_speed, out_side, out_active):
+    """``_clear_heading`` over R rows (movers ``rel``/``vel`` (R, J, 2) with cone radii
+    ``rad`` (R, J), obstacles ``orel``/``orad``)."""
+    nk = orel.shape[1]
     infl = np.empty(nk)
     near = np.zeros(nk, np.bool_)
     for r in range(heading.shape[0]):
-        for j in range(nj):
-            rad[j] = 2 * d + (2 * margin if (side[r] != 0 and not other_in_formation[r, j])
-                              else margin)
-        h, active, s, sp = _k._clear_heading(heading[r], speed[r], other_rel[r], other_vel[r],
-                                             relevant[r], side[r], rad, orel[r], orad[r], prm,
-                                             offsets, infl, near)
+        h, active, s, sp = _k._clear_heading(heading[r], speed[r], rel[r], vel[r], relevant[r],
+                                             side[r], rad[r], orel[r], orad[r], prm, offsets,
+                                             infl, near)
         out_heading[r], out_speed[r], out_side[r], out_active[r] = h, sp, s, active
 
 
 def robust_clear(view: LocalView, heading: np.ndarray, speed: np.ndarray,
-                 relevant: np.ndarray, side: np.ndarray, cfg: HuntingConfig
+                 relevant: np.ndarray, side: np.ndarray, cfg: HuntingConfig,
+                 prey_cone: float | None = None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The robust rule's cone search on desired headings (rad, egocentric) and speeds (m/s).
 
     ``view``: the robots' views, leading shape (R,) (one row per robot); ``relevant`` (R, N−1)
     bool: the other robots this robot must avoid (the paper's controller passes the ones its
     priority rule makes it yield to); ``side`` (R,) int: the side kept from the last step
-    (+1, −1, 0 = none). Obstacles within ``obstacle_range`` are always avoided. Returns
-    (heading rad, speed m/s — raised to vi where every heading is blocked at ``speed`` —,
-    side int8, active bool), each (R,). The result still has to pass
+    (+1, −1, 0 = none). A robot j's cone has radius 2d + δ, widened to 2d + 2δ (hand-back
+    hysteresis) while this robot is already avoiding and j is not in formation — as the
+    paper's controller sets it. Obstacles within ``obstacle_range`` are always avoided.
+    ``prey_cone`` (m): also keep the velocity relative to the prey out of the cone of this
+    radius around it (None: the prey is not avoided, as in the paper's controller).
+
+    Returns (heading rad, speed m/s — raised to vi where every heading is blocked at
+    ``speed`` —, side int8, active bool), each (R,). The result still has to pass
     ``guidance.safety_filter`` (the second layer) to rule contacts out within a step.
     """
     heading = np.ascontiguousarray(heading, dtype=np.float64)
@@ -67,17 +67,25 @@ def robust_clear(view: LocalView, heading: np.ndarray, speed: np.ndarray,
     rows = heading.shape[0]
     n_others = cfg.n_robots - 1
     speed = np.ascontiguousarray(np.broadcast_to(speed, (rows,)), dtype=np.float64)
-    relevant = np.ascontiguousarray(np.broadcast_to(relevant, (rows, n_others)), dtype=np.bool_)
+    relevant = np.broadcast_to(np.asarray(relevant, dtype=np.bool_), (rows, n_others))
     side = np.ascontiguousarray(np.broadcast_to(side, (rows,)), dtype=np.int64)
     prm, _, _, offsets, _ = _k.guidance_params(cfg)
     f = _k.rows_of
+    rel = f(view.other_rel, rows, 2, np.float64)
+    vel = f(view.other_vel, rows, 2, np.float64)
+    widen = (side != 0)[:, None] & ~f(view.other_in_formation, rows, 1, np.bool_)
+    margin = cfg.controller.margin
+    rad = 2 * cfg.robot_radius + np.where(widen, 2 * margin, margin)
+    if prey_cone is not None:
+        rel = np.concatenate((rel, f(view.prey_rel, rows, 1, np.float64)[:, None]), axis=1)
+        vel = np.concatenate((vel, f(view.prey_vel, rows, 1, np.float64)[:, None]), axis=1)
+        relevant = np.concatenate((relevant, np.ones((rows, 1), np.bool_)), axis=1)
+        rad = np.concatenate((rad, np.full((rows, 1), float(prey_cone))), axis=1)
     out_h, out_sp = np.empty(rows), np.empty(rows)
     out_side, out_active = np.empty(rows, np.int64), np.empty(rows, np.bool_)
-    _clear_rows(heading, speed, f(view.other_rel, rows, 2, np.float64),
-                f(view.other_vel, rows, 2, np.float64),
-                f(view.other_in_formation, rows, 1, np.bool_), relevant, side,
+    _clear_rows(heading, speed, np.ascontiguousarray(rel), np.ascontiguousarray(vel),
+                np.ascontiguousarray(relevant), np.ascontiguousarray(rad), side,
                 f(view.obstacle_rel, rows, 2, np.float64),
                 f(view.obstacle_radius, rows, 1, np.float64), prm, offsets,
                 out_h, out_sp, out_side, out_active)
     return out_h, out_sp, out_side.astype(np.int8), out_active
-
