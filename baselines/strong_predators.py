@@ -189,11 +189,13 @@ class SlotEncirclement:
         fast = norm(dock) > vi
         if np.any(fast):
             u[fast] = self._intercept(d[fast], vp[fast], sp[fast], vi)
-        # Off the prey: close on it by at most the gap beyond r_c + clearance per step.
+        # Off the prey: close on it by at most the gap beyond r_c + clearance per step, both
+        # if it moves as observed and if it does not move (a prey held by an obstacle or a
+        # wall still shows the velocity it commands).
         e = r / np.maximum(dist, 1e-9)[:, None]
-        closing = np.einsum("ij,ij->i", u - vp, e)
+        closing = np.einsum("ij,ij->i", u, e)
         limit = np.maximum(dist - self.contact - self.prey_clearance, 0.0) / dt
-        over = np.maximum(closing - limit, 0.0)
+        over = np.maximum(closing - limit - np.minimum(np.einsum("ij,ij->i", vp, e), 0.0), 0.0)
         u = u - over[:, None] * e
         speed = norm(u)
         u = u * np.minimum(1.0, vi / np.maximum(speed, 1e-12))[:, None]
@@ -243,14 +245,14 @@ class SlotEncirclement:
         cmd = np.where(moving[:, None], speed2[:, None] * np.stack(
             (np.cos(heading), np.sin(heading)), axis=-1), u)
         new_side = np.where(moving, new_side, 0).astype(np.int8)
-        # The separation filter, with the prey as one more obstacle where it will be at the
-        # step's end (moving as now): no robot–prey contact within the step either.
+        # The separation filter, with the prey as two more obstacles, where it is and where it
+        # will be at the step's end moving as observed: no robot–prey contact within the step
+        # whether it moves or is held.
+        prey_now_next = np.stack((r, r + view.prey_vel * cfg.dt), axis=1)
         guarded = dataclasses.replace(
-            view,
-            obstacle_rel=np.concatenate((view.obstacle_rel, (r + view.prey_vel * cfg.dt)[:, None]),
-                                        axis=1),
+            view, obstacle_rel=np.concatenate((view.obstacle_rel, prey_now_next), axis=1),
             obstacle_radius=np.concatenate(
-                (view.obstacle_radius, np.full((len(r), 1), cfg.prey_radius
+                (view.obstacle_radius, np.full((len(r), 2), cfg.prey_radius
                                                + self.prey_clearance)), axis=1))
         return safety_filter(guarded, cmd, cfg), new_side
 
