@@ -113,7 +113,11 @@ class SlotEncirclement:
 
     def __init__(self, config: HuntingConfig | None = None, *, gain: float = 1.5,
                  max_swing: float = math.radians(60.0), radius_safety: float = 0.75,
-                 prey_clearance: float = 0.15) -> None:
+                 prey_clearance: float = 0.15, guards: str = "three") -> None:
+        if guards not in ("three", "all"):
+            raise ValueError(f"guards={guards!r} is invalid: allowed 'three' (a ring any three "
+                             "robots can close) or 'all' (a ring of all N)")
+        self.guards = guards
         base = config if config is not None else HuntingConfig()
         if not isinstance(base, HuntingConfig):
             raise TypeError(f"config must be a HuntingConfig or None, got {type(base).__name__}")
@@ -127,13 +131,16 @@ class SlotEncirclement:
         self.obs_size = obs_size(robot_obs_layout(cfg.n_robots, cfg.obs_obstacles))
         self.contact = cfg.robot_radius + cfg.prey_radius
         floor = self.contact + self.prey_clearance + 0.4
-        bound = guarded_radius(max(cfg.n_robots, 3), cfg.robot_speed, cfg.prey_speed,
-                               self.contact)
+        bound = guarded_radius(3 if guards == "three" else max(cfg.n_robots, 3),
+                               cfg.robot_speed, cfg.prey_speed, self.contact)
         self.ring_radius = float(min(cfg.formation_radius,
                                      max(floor, self.radius_safety * bound)))
         """ρ* (m): the ring the slots lie on."""
         self.member_range = self.ring_radius + 2 * (2 * cfg.robot_radius + cfg.controller.margin)
         """m: a robot this close to the prey is a ring member (yields only to obstacles)."""
+        self.slot_range = (cfg.enclose_band * cfg.formation_radius if guards == "three"
+                           else math.inf)
+        """m: the robots within this range of the prey share the slots (``guards``)."""
 
     def initial_state(self, lead: tuple[int, ...]) -> StrongMemory:
         """Fresh memory for observations with leading shape ``lead``."""
@@ -175,13 +182,23 @@ class SlotEncirclement:
         sp = norm(vp)
         # Bearings around the prey: own and the others' (from this robot's row only).
         phi = angle_of(-r)
+        swing = np.zeros_like(phi)
         if cfg.n_robots > 1:
+            # The slot set of a robot within the capture band of the prey, once at least three
+            # robots are there: the robots there (the guards the capture rule counts), since
+            # three can close the ring; robots farther away are not waited for. Otherwise
+            # (fewer guards, or this robot still farther) it spreads among all robots, so the
+            # guards leave the widest gap toward the robots still coming in.
             q_other = view.other_rel - r[:, None, :]
+            near = norm(q_other) <= self.slot_range
+            guards = near.sum(axis=1) + 1
+            counted = near | ((dist > self.slot_range) | (guards < 3))[:, None]
             ccw = np.mod(angle_of(q_other) - phi[:, None], TWO_PI)
-            g_plus, g_minus = ccw.min(axis=1), (TWO_PI - ccw).min(axis=1)
-            swing = np.clip(0.5 * (g_plus - g_minus), -self.max_swing, self.max_swing)
-        else:
-            swing = np.zeros_like(phi)
+            g_plus = np.where(counted, ccw, np.inf).min(axis=1)
+            g_minus = np.where(counted, TWO_PI - ccw, np.inf).min(axis=1)
+            some = np.isfinite(g_plus)
+            swing[some] = np.clip(0.5 * (g_plus[some] - g_minus[some]), -self.max_swing,
+                                  self.max_swing)
         slot = phi + swing
         d = r + self.ring_radius * unit(slot)  # robot → slot point
         dock = vp + self.gain * d
