@@ -13,11 +13,19 @@ rule 4). The strategy here changes both.
    midpoint of its two cyclic neighbours' bearings (the consensus that spreads N robots to
    2π/N around the prey, cyclic order kept — arrival order picks the slots), clipped to
    ``max_swing`` of its own bearing so the path to it never crosses the prey.
+   Any three guards can close the ring under the capture rule (v2), so once three robots are
+   within the capture band R_b of the prey they share the slots among themselves (the
+   default ``guards='three'``) and do not wait for a robot still in a tail chase; until then
+   every robot spreads among all, so the first guards leave the widest gap toward the robots
+   still coming in (a gap-seeking prey then turns back toward them).
 2. **Interception**. The slot point p_p + ρ*·ê(φ*) moves with the prey; the robot heads for
-   the point where it meets it: |d + v_p T| = vi T (d from the robot to the slot point), the
+   the point where it meets it: |d + v̄_p T| = vi T (d from the robot to the slot point), the
    collision-course construction applied to the slot instead of the prey (Isaacs,
-   *Differential Games*, 1965: the interception point of a constant-velocity target). Near
-   the slot (when the proportional correction fits in vi) it docks with u = v_p + K·d.
+   *Differential Games*, 1965: the interception point of a constant-velocity target), with
+   v̄_p the prey's velocity low-passed over ``velocity_filter`` s (kept in the line-of-sight
+   frame, which does not depend on the robot's own heading), so a jinking prey does not send
+   the robot to and fro. Near the slot (when the proportional correction fits in vi) it
+   docks with u = v_p + K·d on the velocity seen now.
 3. **Guarded radius** (Apollonius encirclement). The ring radius ρ* is chosen so that a ring of
    N robots at ρ* is a trap for a prey of top speed vp: the prey's straight run through the
    middle of a gap (half-angle θ = π/N) leaves the ring at s = ρ* cos θ, where a guard at
@@ -28,21 +36,28 @@ rule 4). The strategy here changes both.
    Peng, Hu, "Multi-player pursuit–evasion games with one superior evader", Automatica 71,
    2016; Ramana & Kothari, "Pursuit-evasion games of high speed evader", J. Intell. Robot.
    Syst. 85, 2017). ρ* = clip(``radius_safety`` × that bound, r_c + ``prey_clearance`` + 0.4
-   m, l0): 2 m for N = 4 at any vp ≤ 3.3 m/s, ≈ 1.4 m for N = 3 at 2.7 m/s.
+   m, l0), with N = 3 under ``guards='three'``: 2 m (l0) at vp = 2 m/s, ≈ 1.45 m at 2.7 m/s,
+   1.15 m (the floor) at 3.3 m/s.
 
 Safety: the desired velocity is held off the prey (its closing speed toward the prey may use
-at most the gap beyond r_c + ``prey_clearance`` in one step), then goes through the robust
-rule's two layers, the project's own: the cone search (``hunting_env.core.steering
-.robust_clear``, the search the robust rule runs, with the paper's priority rule: a robot
-farther from the prey than another, or behind a ring member, yields to it; ring members
-yield only to obstacles) and the separation filter (``hunting_env.core.guidance
-.safety_filter``), which rules out robot–robot and robot–obstacle contacts within a step.
+at most the gap beyond r_c + ``prey_clearance`` in one step, whether the prey moves as seen or
+is held still by an obstacle), then goes through the robust rule's two layers, the project's
+own: the cone search (``hunting_env.core.steering.robust_clear``, the search the robust rule
+runs, with the paper's priority rule — a robot farther from the prey than another, or behind a
+ring member, yields to it; ring members yield only to obstacles — and the prey as one more
+moving body, cone radius r_c + ``prey_clearance``) and the separation filter
+(``hunting_env.core.guidance.safety_filter``, the prey added as an obstacle where it is and
+where it will be after the step), which rules out robot–robot, robot–obstacle and robot–prey
+contacts within a step. Robots do not observe arena walls, so a robot the prey drives into a
+corner cannot get out of its way (see the arena cells of ``benchmarks/strong_predators_check.py``).
 
 Decentralized as the paper's: each row is one robot's own observation (``decode_obs``); the
-only memory is the avoidance side each row keeps (``StrongMemory``). Rows are observation rows
-of any leading shape — unlike the paper's controller no per-robot parameter, so a row needs no
-robot index. SB3-style ``predict`` (see ``baselines.controllers``): actions (…, 2) float32 on
-the unit disc (egocentric velocity / robot_speed).
+only memory is what each row keeps of its own past views (``StrongMemory``: the avoidance side
+and the filtered prey velocity; pass it back as ``state``, ``episode_start`` resets rows).
+Rows are observation rows of any leading shape — unlike the paper's controller it has no
+per-robot parameter, so a row needs no robot index. SB3-style ``predict`` (see
+``baselines.controllers``): actions (…, 2) float32 on the unit disc (egocentric velocity /
+robot_speed).
 """
 
 from __future__ import annotations
@@ -55,7 +70,7 @@ from typing import Any
 import numpy as np
 
 from hunting_env.core.config import HuntingConfig, make_config
-from hunting_env.core.geometry import TWO_PI, angle_of, norm, unit
+from hunting_env.core.geometry import TWO_PI, angle_of, norm, rotate, unit
 from hunting_env.core.guidance import safety_filter
 from hunting_env.core.observe import decode_obs, obs_size, robot_obs_layout
 from hunting_env.core.sim import velocity_to_action
@@ -81,10 +96,15 @@ class StrongMemory:
 
     side: np.ndarray
     """(…) int8: the robust cone search's side (+1 / −1 / 0 = not avoiding)."""
+    prey_vel_los: np.ndarray
+    """(…, 2) m/s: the prey's velocity low-passed (``velocity_filter``), in the frame of the
+    line of sight (x toward the prey: the frame does not depend on the robot's heading)."""
+    seen: np.ndarray
+    """(…) bool: ``prey_vel_los`` holds a past view."""
 
     @classmethod
     def zeros(cls, lead: tuple[int, ...]) -> StrongMemory:
-        return cls(np.zeros(lead, np.int8))
+        return cls(np.zeros(lead, np.int8), np.zeros(lead + (2,)), np.zeros(lead, bool))
 
 
 def _check_positive(name: str, value: Any, upper: float | None = None) -> float:
@@ -109,11 +129,20 @@ class SlotEncirclement:
         radius_safety: in (0, 1]: ρ* is this fraction of the guarded radius (the bound holds
             for the gap's bisector only; other headings and a moving ring need a margin).
         prey_clearance: m: robots keep at least this beyond contact distance from the prey.
+        guards: ``'three'`` (default): the ring radius is the guarded radius of three robots,
+            and the robots within the capture band share the slots once three are there —
+            any three guards can close the ring (capture rule v2), so the team does not wait
+            for a robot still in a tail chase; ``'all'``: a ring of all N robots.
+        velocity_filter: s, the time constant of the low-pass filter on the prey's velocity
+            the interception leads by (0: the velocity seen now). A jinking prey swings its
+            velocity ±45° every 2/3 s; leading by the swing sends the robot to and fro.
+            Docking and the safety layers use the velocity seen now.
     """
 
     def __init__(self, config: HuntingConfig | None = None, *, gain: float = 1.5,
                  max_swing: float = math.radians(60.0), radius_safety: float = 0.75,
-                 prey_clearance: float = 0.15, guards: str = "three") -> None:
+                 prey_clearance: float = 0.15, guards: str = "three",
+                 velocity_filter: float = 0.5) -> None:
         if guards not in ("three", "all"):
             raise ValueError(f"guards={guards!r} is invalid: allowed 'three' (a ring any three "
                              "robots can close) or 'all' (a ring of all N)")
@@ -125,6 +154,8 @@ class SlotEncirclement:
         self.max_swing = _check_positive("max_swing", max_swing, math.pi / 2)
         self.radius_safety = _check_positive("radius_safety", radius_safety, 1.0)
         self.prey_clearance = _check_positive("prey_clearance", prey_clearance)
+        self.velocity_filter = (0.0 if velocity_filter == 0
+                                else _check_positive("velocity_filter", velocity_filter))
         self.config: HuntingConfig = make_config(
             base, controller=replace(base.controller, avoidance="robust"))
         cfg = self.config
@@ -164,22 +195,28 @@ class SlotEncirclement:
         if not np.all(np.isfinite(obs)):
             raise ValueError("observation holds NaN or inf: allowed finite values only")
         lead = obs.shape[:-1]
-        side = self._memory(state, lead, episode_start).reshape(-1)
-        flat = obs.reshape(-1, self.obs_size)
-        cmd, new_side = self._command(flat, side)
+        memory = self._memory(state, lead, episode_start)
+        rows = int(np.prod(lead, dtype=np.int64))
+        flat = obs.reshape(rows, self.obs_size)
+        cmd, new = self._command(flat, StrongMemory(memory.side.reshape(rows),
+                                                    memory.prey_vel_los.reshape(rows, 2),
+                                                    memory.seen.reshape(rows)))
         action = velocity_to_action(cmd, self.config.robot_speed).reshape(lead + (2,))
-        return action, StrongMemory(new_side.reshape(lead))
+        return action, StrongMemory(new.side.reshape(lead), new.prey_vel_los.reshape(lead + (2,)),
+                                    new.seen.reshape(lead))
 
     # -- the strategy -------------------------------------------------------------------------
-    def desired_velocity(self, view: Any) -> tuple[np.ndarray, np.ndarray]:
+    def desired_velocity(self, view: Any, prey_vel_far: np.ndarray | None = None
+                         ) -> tuple[np.ndarray, np.ndarray]:
         """(desired velocity (R, 2) m/s egocentric before the safety layers, ring member (R,)
-        bool) of rows ``view`` (a ``LocalView`` with leading shape (R,))."""
+        bool) of rows ``view`` (a ``LocalView`` with leading shape (R,)); ``prey_vel_far``
+        (R, 2) m/s: the prey velocity the interception (far from the slot) leads by (None:
+        the observed one)."""
         cfg = self.config
         vi, dt = cfg.robot_speed, cfg.dt
         r = view.prey_rel  # robot → prey
         dist = norm(r)
         vp = view.prey_vel
-        sp = norm(vp)
         # Bearings around the prey: own and the others' (from this robot's row only).
         phi = angle_of(-r)
         swing = np.zeros_like(phi)
@@ -205,7 +242,8 @@ class SlotEncirclement:
         u = dock.copy()
         fast = norm(dock) > vi
         if np.any(fast):
-            u[fast] = self._intercept(d[fast], vp[fast], sp[fast], vi)
+            lead_v = vp if prey_vel_far is None else prey_vel_far
+            u[fast] = self._intercept(d[fast], lead_v[fast], norm(lead_v[fast]), vi)
         # Off the prey: close on it by at most the gap beyond r_c + clearance per step, both
         # if it moves as observed and if it does not move (a prey held by an obstacle or a
         # wall still shows the velocity it commands).
@@ -240,11 +278,21 @@ class SlotEncirclement:
         out[~ok] = vi * lead / np.maximum(norm(lead), 1e-12)[:, None]
         return out
 
-    def _command(self, obs: np.ndarray, side: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Velocity commands (R, 2) m/s after both safety layers, and the new sides (R,)."""
+    def _command(self, obs: np.ndarray, memory: StrongMemory
+                 ) -> tuple[np.ndarray, StrongMemory]:
+        """Velocity commands (R, 2) m/s after both safety layers, and the new memory (R,)."""
         cfg = self.config
         view = decode_obs(obs, cfg)
-        u, member = self.desired_velocity(view)
+        side = memory.side
+        beta = angle_of(view.prey_rel)
+        v_los = rotate(view.prey_vel, -beta)
+        if self.velocity_filter > 0:
+            a = min(1.0, cfg.dt / self.velocity_filter)
+            v_los = np.where(memory.seen[:, None],
+                             memory.prey_vel_los + a * (v_los - memory.prey_vel_los), v_los)
+            u, member = self.desired_velocity(view, rotate(v_los, beta))
+        else:
+            u, member = self.desired_velocity(view)
         r = view.prey_rel
         dist = norm(r)
         # The paper's priority rule: yield to a ring member, or to a robot nearer the prey
@@ -271,12 +319,14 @@ class SlotEncirclement:
             obstacle_radius=np.concatenate(
                 (view.obstacle_radius, np.full((len(r), 2), cfg.prey_radius
                                                + self.prey_clearance)), axis=1))
-        return safety_filter(guarded, cmd, cfg), new_side
+        return safety_filter(guarded, cmd, cfg), StrongMemory(new_side, v_los,
+                                                              np.ones(len(r), bool))
 
     def _memory(self, state: StrongMemory | None, lead: tuple[int, ...],
-                episode_start: Any) -> np.ndarray:
+                episode_start: Any) -> StrongMemory:
+        fresh = StrongMemory.zeros(lead)
         if state is None:
-            return np.zeros(lead, np.int8)
+            return fresh
         if not isinstance(state, StrongMemory):
             raise TypeError(f"state must be the StrongMemory a previous predict() returned, or "
                             f"None; got {type(state).__name__}")
@@ -284,14 +334,15 @@ class SlotEncirclement:
             raise ValueError(f"state is for observations of leading shape {state.side.shape}, "
                              f"got {lead}; pass state=None to start fresh")
         if episode_start is None:
-            return state.side
+            return state
         start = np.asarray(episode_start, dtype=bool)
         if start.shape != lead and start.size != 1:
             raise ValueError(f"episode_start has shape {start.shape}; expected {lead} (one "
                              "flag per observation row) or a scalar")
-        return np.where(np.broadcast_to(start.reshape(start.shape if start.shape == lead
-                                                      else ()), lead), 0, state.side
-                        ).astype(np.int8)
+        start = np.broadcast_to(start.reshape(start.shape if start.shape == lead else ()), lead)
+        return StrongMemory(np.where(start, fresh.side, state.side).astype(np.int8),
+                            np.where(start[..., None], 0.0, state.prey_vel_los),
+                            np.where(start, False, state.seen))
 
 
 def make_strong_predator(cfg: HuntingConfig | None = None) -> SlotEncirclement:

@@ -89,6 +89,10 @@ def test_bad_input_is_refused(cfg, obs):
         SlotEncirclement(cfg, max_swing=2.0)
     with pytest.raises(ValueError, match="radius_safety"):
         SlotEncirclement(cfg, radius_safety=0.0)
+    with pytest.raises(ValueError, match="guards"):
+        SlotEncirclement(cfg, guards="two")
+    with pytest.raises(ValueError, match="velocity_filter"):
+        SlotEncirclement(cfg, velocity_filter=-0.5)
     with pytest.raises(TypeError, match="HuntingConfig"):
         SlotEncirclement({"n_robots": 4})
 
@@ -96,10 +100,12 @@ def test_bad_input_is_refused(cfg, obs):
 def test_episode_start_resets_the_memory(cfg, obs):
     pol = SlotEncirclement(cfg)
     lead = obs.shape[:-1]
-    kept = StrongMemory(np.ones(lead, np.int8))
+    kept = StrongMemory(np.ones(lead, np.int8), np.ones(lead + (2,)), np.ones(lead, bool))
     fresh_a, _ = pol.predict(obs)
     reset_a, _ = pol.predict(obs, state=kept, episode_start=True)
     np.testing.assert_array_equal(fresh_a, reset_a)
+    kept_a, _ = pol.predict(obs, state=kept, episode_start=False)
+    assert not np.array_equal(fresh_a, kept_a)  # the memory is read where not reset
 
 
 def test_a_robot_acts_on_its_own_row_only(cfg, obs):
