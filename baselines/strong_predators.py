@@ -23,9 +23,9 @@ rule 4). The strategy here changes both.
    collision-course construction applied to the slot instead of the prey (Isaacs,
    *Differential Games*, 1965: the interception point of a constant-velocity target), with
    v̄_p the prey's velocity low-passed over ``velocity_filter`` s (kept in the line-of-sight
-   frame, which does not depend on the robot's own heading), so a jinking prey does not send
-   the robot to and fro. Near the slot (when the proportional correction fits in vi) it
-   docks with u = v_p + K·d on the velocity seen now.
+   frame, which does not depend on the robot's own heading; only beyond the capture band), so
+   a jinking prey does not send the robot to and fro. Near the slot (when the proportional
+   correction fits in vi) it docks with u = v_p + K·d on the velocity seen now.
 3. **Guarded radius** (Apollonius encirclement). The ring radius ρ* is chosen so that a ring of
    N robots at ρ* is a trap for a prey of top speed vp: the prey's straight run through the
    middle of a gap (half-angle θ = π/N) leaves the ring at s = ρ* cos θ, where a guard at
@@ -136,7 +136,8 @@ class SlotEncirclement:
         velocity_filter: s, the time constant of the low-pass filter on the prey's velocity
             the interception leads by (0: the velocity seen now). A jinking prey swings its
             velocity ±45° every 2/3 s; leading by the swing sends the robot to and fro.
-            Docking and the safety layers use the velocity seen now.
+            Only beyond the capture band (near the prey the line of sight turns fast as the
+            robot moves round it); docking and the safety layers use the velocity seen now.
     """
 
     def __init__(self, config: HuntingConfig | None = None, *, gain: float = 1.5,
@@ -290,7 +291,11 @@ class SlotEncirclement:
             a = min(1.0, cfg.dt / self.velocity_filter)
             v_los = np.where(memory.seen[:, None],
                              memory.prey_vel_los + a * (v_los - memory.prey_vel_los), v_los)
-            u, member = self.desired_velocity(view, rotate(v_los, beta))
+            # Only far from the prey (beyond the capture band): near it the line of sight
+            # turns fast as the robot moves round, and the ring must follow the prey as it is.
+            far = (norm(view.prey_rel) > cfg.enclose_band * cfg.formation_radius)[:, None]
+            u, member = self.desired_velocity(view, np.where(far, rotate(v_los, beta),
+                                                             view.prey_vel))
         else:
             u, member = self.desired_velocity(view)
         r = view.prey_rel
