@@ -56,8 +56,8 @@ only memory is what each row keeps of its own past views (``StrongMemory``: the 
 and the filtered prey velocity; pass it back as ``state``, ``episode_start`` resets rows).
 Rows are observation rows of any leading shape — unlike the paper's controller it has no
 per-robot parameter, so a row needs no robot index. SB3-style ``predict`` (see
-``baselines.controllers``): actions (…, 2) float32 on the unit disc (egocentric velocity /
-robot_speed).
+``hunting_env.baselines.controllers``): actions (…, 2) float32 on the unit disc (egocentric
+velocity / robot_speed).
 """
 
 from __future__ import annotations

@@ -9,7 +9,7 @@ Cells: vp/vi = 0.9 (``random-fast``, ``chase-fast``, ``random-n3-fast``), vp > v
 arena, where walls can close a gap) and the nominal speed (``random``, ``chase``), each against
 the hard built-in prey (breakout, gap, jink, straight). Predators: the paper's controller
 (``deviated``, robust rule — the reference), ``collision_course`` (robust rule) and ``strong``
-(``baselines.strong_predators.SlotEncirclement``). Every predator runs the same seeds
+(``hunting_env.baselines.strong_predators.SlotEncirclement``). Every predator runs the same seeds
 (``--seed`` …, default 7000: held out from the project's tuning seeds), so differences are
 paired: per cell the table gives each entry's enclosure rate (Wilson 95 %), its mean time to
 enclose over the episodes it enclosed, its mean *survival* (time to enclose, a never-enclosed
@@ -30,18 +30,16 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-
-from baselines.controllers import CollisionCourse, DeviatedPursuit  # noqa: E402
-from baselines.evaluate import (  # noqa: E402
+from hunting_env.baselines.controllers import CollisionCourse, DeviatedPursuit
+from hunting_env.baselines.evaluate import (
     bootstrap_mean_interval,
     run_episodes,
     scenario_config,
     summarize,
 )
-from baselines.strong_predators import SlotEncirclement  # noqa: E402
-from hunting_env.core.config import HuntingConfig  # noqa: E402
+from hunting_env.baselines.strong_predators import SlotEncirclement
+
+from hunting_env.core.config import HuntingConfig
 
 PREY = ("breakout", "gap", "jink", "straight")
 FASTER_PREY = 3.3  # m/s, robots 3 m/s

@@ -1,4 +1,4 @@
-"""The strong scripted predator (baselines.strong_predators) and its safety hook
+"""The strong scripted predator (hunting_env.baselines.strong_predators) and its safety hook
 (hunting_env.core.steering): shapes, determinism, refusals, decentralization, the guarded ring
 radius against the capture rule, and one paired check against the paper's controller."""
 
@@ -9,16 +9,16 @@ import warnings
 
 import numpy as np
 import pytest
-from test_capture_v2 import free, place, ring  # the capture tests' world builder
-
-from baselines.controllers import DeviatedPursuit
-from baselines.evaluate import run_episodes, scenario_config
-from baselines.strong_predators import (
+from hunting_env.baselines.controllers import DeviatedPursuit
+from hunting_env.baselines.evaluate import run_episodes, scenario_config
+from hunting_env.baselines.strong_predators import (
     SlotEncirclement,
     StrongMemory,
     guarded_radius,
     make_strong_predator,
 )
+from test_capture_v2 import free, place, ring  # the capture tests' world builder
+
 from hunting_env.core.events import enclosure_condition
 from hunting_env.core.observe import decode_obs
 from hunting_env.core.sim import HuntingSim
