@@ -45,7 +45,10 @@ is held still by an obstacle), then goes through the robust rule's two layers, t
 own: the cone search (``hunting_env.core.steering.robust_clear``, the search the robust rule
 runs, with the paper's priority rule — a robot farther from the prey than another, or behind a
 ring member, yields to it; ring members yield only to obstacles — and the prey as one more
-moving body, cone radius r_c + ``prey_clearance``) and the separation filter
+moving body, cone radius r_c + ``prey_clearance``, for every robot coming in and for a ring
+member the prey threatens or that is near an obstacle: see ``PREY_THREAT_HORIZON``; a member
+docking onto its slot moves straight at the prey's centre and the cone would hold it off its
+slot) and the separation filter
 (``hunting_env.core.guidance.safety_filter``, the prey added as an obstacle where it is and
 where it will be after the step), which rules out robot–robot, robot–obstacle and robot–prey
 contacts within a step. Robots do not observe arena walls, so a robot the prey drives into a
@@ -75,6 +78,14 @@ from hunting_env.core.guidance import safety_filter
 from hunting_env.core.observe import decode_obs, obs_size, robot_obs_layout
 from hunting_env.core.sim import velocity_to_action
 from hunting_env.core.steering import robust_clear
+
+PREY_THREAT_HORIZON = 1.0
+"""s: a ring member steers out of the prey's cone only if contact would come sooner than this
+(and the prey closes faster than the member's docking explains, by PREY_THREAT_SLACK)."""
+PREY_THREAT_SLACK = 0.1
+"""m/s: see PREY_THREAT_HORIZON."""
+PREY_THREAT_OBSTACLE = 1.0
+"""m: a ring member this close to an obstacle's surface always keeps out of the prey's cone."""
 
 __all__ = ["SlotEncirclement", "StrongMemory", "guarded_radius", "make_strong_predator"]
 
@@ -308,9 +319,25 @@ class SlotEncirclement:
         acts = other_member | ((dist[:, None] > other_dist) & ~tie) | (tie & ~view.other_lower)
         relevant = acts & (norm(view.other_rel) < cfg.controller.avoid_range) & ~member[:, None]
         speed = norm(u)
+        # The prey's cone: for every robot still coming in; for a ring member only while the
+        # prey threatens it — it closes faster than the member's own docking explains
+        # (K·(ρ − ρ*), plus PREY_THREAT_SLACK) and would touch it within PREY_THREAT_HORIZON.
+        # A member docking onto its slot moves straight at the prey's centre, slowly, with its
+        # approach already bounded above; the cone would hold it off its slot for good.
+        e = r / np.maximum(dist, 1e-9)[:, None]
+        closing = np.einsum("ij,ij->i", u - view.prey_vel, e)
+        gap = dist - self.contact - self.prey_clearance
+        docking = self.gain * np.maximum(dist - self.ring_radius, 0.0) + PREY_THREAT_SLACK
+        threat = (closing > docking) & (gap < closing * PREY_THREAT_HORIZON)
+        # ... and near an obstacle (clearance below PREY_THREAT_OBSTACLE), where the prey could
+        # pin it against the obstacle.
+        clear = np.where(view.obstacle_radius > 0,
+                         norm(view.obstacle_rel) - view.obstacle_radius - cfg.robot_radius,
+                         np.inf).min(axis=1, initial=np.inf)
+        threat |= clear < PREY_THREAT_OBSTACLE
+        cone = np.where(~member | threat, self.contact + self.prey_clearance, np.nan)
         heading, speed2, new_side, _ = robust_clear(view, angle_of(u), speed, relevant, side,
-                                                    cfg, prey_cone=self.contact
-                                                    + self.prey_clearance)
+                                                    cfg, prey_cone=cone)
         moving = speed > 1e-9
         cmd = np.where(moving[:, None], speed2[:, None] * np.stack(
             (np.cos(heading), np.sin(heading)), axis=-1), u)

@@ -44,7 +44,7 @@ def _clear_rows(heading, speed, rel, vel, relevant, rad, side, orel, orad, prm, 
 
 def robust_clear(view: LocalView, heading: np.ndarray, speed: np.ndarray,
                  relevant: np.ndarray, side: np.ndarray, cfg: HuntingConfig,
-                 prey_cone: float | None = None
+                 prey_cone: float | np.ndarray | None = None
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The robust rule's cone search on desired headings (rad, egocentric) and speeds (m/s).
 
@@ -54,8 +54,9 @@ def robust_clear(view: LocalView, heading: np.ndarray, speed: np.ndarray,
     (+1, −1, 0 = none). A robot j's cone has radius 2d + δ, widened to 2d + 2δ (hand-back
     hysteresis) while this robot is already avoiding and j is not in formation — as the
     paper's controller sets it. Obstacles within ``obstacle_range`` are always avoided.
-    ``prey_cone`` (m): also keep the velocity relative to the prey out of the cone of this
-    radius around it (None: the prey is not avoided, as in the paper's controller).
+    ``prey_cone`` (m, a number or (R,) per row; NaN in a row: not there): also keep the
+    velocity relative to the prey out of the cone of this radius around it (None: the prey is
+    not avoided, as in the paper's controller).
 
     Returns (heading rad, speed m/s — raised to vi where every heading is blocked at
     ``speed`` —, side int8, active bool), each (R,). The result still has to pass
@@ -79,8 +80,9 @@ def robust_clear(view: LocalView, heading: np.ndarray, speed: np.ndarray,
     if prey_cone is not None:
         rel = np.concatenate((rel, f(view.prey_rel, rows, 1, np.float64)[:, None]), axis=1)
         vel = np.concatenate((vel, f(view.prey_vel, rows, 1, np.float64)[:, None]), axis=1)
-        relevant = np.concatenate((relevant, np.ones((rows, 1), np.bool_)), axis=1)
-        rad = np.concatenate((rad, np.full((rows, 1), float(prey_cone))), axis=1)
+        cone = np.broadcast_to(np.asarray(prey_cone, dtype=np.float64), (rows,))
+        relevant = np.concatenate((relevant, np.isfinite(cone)[:, None]), axis=1)
+        rad = np.concatenate((rad, np.where(np.isfinite(cone), cone, 0.0)[:, None]), axis=1)
     out_h, out_sp = np.empty(rows), np.empty(rows)
     out_side, out_active = np.empty(rows, np.int64), np.empty(rows, np.bool_)
     _clear_rows(heading, speed, np.ascontiguousarray(rel), np.ascontiguousarray(vel),
