@@ -1,7 +1,7 @@
 """The strong scripted predator against the paper's controller in the hard cells (run by hand).
 
-    python benchmarks/strong_predators_check.py            # 200 paired seeds per cell, ~4 min
-    python benchmarks/strong_predators_check.py --smoke    # 20 seeds, 3 cells, ~20 s
+    python benchmarks/strong_predators_check.py            # 200 paired seeds per cell, 2-4 min
+    python benchmarks/strong_predators_check.py --smoke    # 20 seeds, 3 cells, ~15 s
     python benchmarks/strong_predators_check.py --episodes 300 --arena --json out.json
 
 Cells: vp/vi = 0.9 (``random-fast``, ``chase-fast``, ``random-n3-fast``), vp > vi

@@ -153,6 +153,20 @@ def test_robust_clear_turns_off_a_robot_ahead_and_leaves_a_clear_heading():
     h, sp, side, active = robust_clear(view, np.array([math.pi]), np.array([3.0]), relevant,
                                        np.zeros(1, np.int8), sim.cfg)
     assert not active[0] and h[0] == math.pi and sp[0] == 3.0
+    # The prey as a moving body (per-row cone radius; NaN: not avoided): heading straight at it
+    # is turned off where its cone is asked for and left where it is not.
+    at_prey = np.array([math.atan2(*view.prey_rel[0, ::-1])])
+    none = np.zeros((1, 2), bool)
+    h, _, _, active = robust_clear(view, at_prey, np.array([3.0]), none, np.zeros(1, np.int8),
+                                   sim.cfg, prey_cone=np.array([0.75]))
+    assert active[0] and abs(h[0] - at_prey[0]) > math.asin(0.75 / norm_of(view.prey_rel[0]))
+    h, _, _, active = robust_clear(view, at_prey, np.array([3.0]), none, np.zeros(1, np.int8),
+                                   sim.cfg, prey_cone=np.array([np.nan]))
+    assert not active[0] and h[0] == at_prey[0]
+
+
+def norm_of(v: np.ndarray) -> float:
+    return float(np.hypot(*v))
 
 
 def test_it_encloses_three_robot_fast_breakout_where_the_paper_controller_cannot():
