@@ -530,6 +530,12 @@ def _register_builtins() -> None:
     registry.controllers.register("random", random_controller, builtin=True,
                                   description="uniformly random actions", seeded=True,
                                   deterministic=False)
+    # The strong scripted predator (a predict() policy over each robot's own row; lazy: the
+    # module imports this one).
+    registry.controllers.register(
+        "encircle", "hunting_env.baselines.strong_predators:make_strong_predator", builtin=True,
+        description="SlotEncirclement: interception slots on an Apollonius-guarded ring, "
+                    "robust avoidance with the prey in it (baselines.strong_predators)")
 
 
 _register_builtins()

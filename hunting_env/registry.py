@@ -72,9 +72,10 @@ class Entry:
     """The object, or a ``"module:attr"`` string not imported yet."""
     description: str = ""
     builtin: bool = False
-    """Part of the core's fixed vocabulary: a compiled prey model, a built-in scenario family,
-    a built-in controller. Entries hunting_env ships outside the core (the strong prey
-    ``interception``) register as a user would, with ``builtin=False`` and ``shipped=True``."""
+    """Registered by hunting_env itself as part of a fixed vocabulary: for prey, a model
+    compiled in the core (``HuntingConfig.builtin_prey``: the strong prey ``interception``, a
+    predictor, registers as a user's would, ``builtin=False`` with ``shipped=True``); for
+    scenarios, the core's families; for controllers, those of ``baselines.controllers``."""
     meta: dict[str, Any] = field(default_factory=dict)
     """Anything the owning registry's protocol records beside the object."""
     _resolved: bool = False

@@ -184,3 +184,20 @@ def test_it_encloses_three_robot_fast_breakout_where_the_paper_controller_cannot
     assert sum(r["robot_collisions"] for r in ours) == 0
     assert sum(r["obstacle_collisions"] for r in ours) == 0
     assert not any(r["captured"] for r in ours)  # no robot–prey contact
+
+
+def test_registered_as_encircle_and_runs_by_name():
+    """``--predators encircle`` (hunting_env.registry.controllers) runs the very predictor the
+    factory makes: the same episodes as passing it as ``robot_policy``."""
+    from hunting_env import registry
+    from hunting_env.baselines.evaluate import evaluate, run_episodes, scenario_config
+
+    assert registry.controllers.entry("encircle").builtin
+    cfg = scenario_config("random-n3-fast").replace(prey="breakout")
+    ref = run_episodes(cfg, 4, seed=7000, robot_policy=make_strong_predator(cfg))
+    report = evaluate(predators=["encircle"], prey=["breakout"], scenarios=["random-n3-fast"],
+                      episodes=4, seed=7000, out=None, gif=False, plots=False, progress=False)
+    (row,) = report["results"]
+    assert row["enclosure_rate"] == np.mean([r["enclosed"] for r in ref.records])
+    assert row["episode_time_mean"] == pytest.approx(
+        np.mean([r["steps"] for r in ref.records]) * cfg.dt)

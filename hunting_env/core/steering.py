@@ -2,44 +2,29 @@
 controllers other than the paper's, e.g. ``baselines.strong_predators``).
 
 The robust robot–robot rule (spec §4 variant) has two layers, both compiled in
-``_guidance_kernels``: the cone search ``_clear_heading`` (the smallest rotation of a desired
-heading whose velocity clears every relevant robot's collision cone, radius 2d + δ, and every
-nearby obstacle's, R_o + d + δ) and the separation filter (``guidance.safety_filter``: no
+``kernels/guidance_avoid.py``: the cone search ``_clear_heading`` (the smallest rotation of a
+desired heading whose velocity clears every relevant robot's collision cone, radius 2d + δ, and
+every nearby obstacle's, R_o + d + δ) and the separation filter (``guidance.safety_filter``: no
 contact possible within one step). The paper's controller calls both on the heading its laws
 chose; :func:`robust_clear` runs the first on any heading and speed, so another strategy gets
 exactly the same avoidance (no second copy of it), and then calls ``guidance.safety_filter``
 itself.
 
-The row loop is compiled without numba's disk cache (about 2 s on first use per process): a
-cached kernel in this folder must be listed in ``_kernel_cache.DEPENDS`` (its stamp must cover
-the ``_guidance_kernels`` code it compiles in), and that file belongs to the core.
+The row loop is ``kernels.guidance_avoid.clear_heading_rows`` (compiled and cached with the
+other avoidance kernels).
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
-from . import _guidance_kernels as _k
 from .config import HuntingConfig
+from .guidance import rows_of
+from .kernels.guidance_avoid import clear_heading_rows
+from .kernels.guidance_params import guidance_params
 from .observe import LocalView
 
 __all__ = ["robust_clear"]
-
-
-@njit  # not cached: see the module docstring
-def _clear_rows(heading, speed, rel, vel, relevant, rad, side, orel, orad, prm, offsets,
-                out_heading, out_speed, out_side, out_active):
-    """``_clear_heading`` over R rows (movers ``rel``/``vel`` (R, J, 2) with cone radii
-    ``rad`` (R, J), obstacles ``orel``/``orad``)."""
-    nk = orel.shape[1]
-    infl = np.empty(nk)
-    near = np.zeros(nk, np.bool_)
-    for r in range(heading.shape[0]):
-        h, active, s, sp = _k._clear_heading(heading[r], speed[r], rel[r], vel[r], relevant[r],
-                                             side[r], rad[r], orel[r], orad[r], prm, offsets,
-                                             infl, near)
-        out_heading[r], out_speed[r], out_side[r], out_active[r] = h, sp, s, active
 
 
 def robust_clear(view: LocalView, heading: np.ndarray, speed: np.ndarray,
@@ -70,8 +55,8 @@ def robust_clear(view: LocalView, heading: np.ndarray, speed: np.ndarray,
     speed = np.ascontiguousarray(np.broadcast_to(speed, (rows,)), dtype=np.float64)
     relevant = np.broadcast_to(np.asarray(relevant, dtype=np.bool_), (rows, n_others))
     side = np.ascontiguousarray(np.broadcast_to(side, (rows,)), dtype=np.int64)
-    prm, _, _, offsets, _ = _k.guidance_params(cfg)
-    f = _k.rows_of
+    prm, _, _, offsets, _ = guidance_params(cfg)
+    f = rows_of
     rel = f(view.other_rel, rows, 2, np.float64)
     vel = f(view.other_vel, rows, 2, np.float64)
     widen = (side != 0)[:, None] & ~f(view.other_in_formation, rows, 1, np.bool_)
@@ -85,7 +70,7 @@ def robust_clear(view: LocalView, heading: np.ndarray, speed: np.ndarray,
         rad = np.concatenate((rad, np.where(np.isfinite(cone), cone, 0.0)[:, None]), axis=1)
     out_h, out_sp = np.empty(rows), np.empty(rows)
     out_side, out_active = np.empty(rows, np.int64), np.empty(rows, np.bool_)
-    _clear_rows(heading, speed, np.ascontiguousarray(rel), np.ascontiguousarray(vel),
+    clear_heading_rows(heading, speed, np.ascontiguousarray(rel), np.ascontiguousarray(vel),
                 np.ascontiguousarray(relevant), np.ascontiguousarray(rad), side,
                 f(view.obstacle_rel, rows, 2, np.float64),
                 f(view.obstacle_radius, rows, 1, np.float64), prm, offsets,

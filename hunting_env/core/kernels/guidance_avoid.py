@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from . import _cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
@@ -439,3 +440,19 @@ def _worst_slack(vx, vy, e, lim):
     for q in range(lim.shape[0]):
         w = min(w, lim[q] - (vx * e[q, 0] + vy * e[q, 1]))
     return w
+
+
+@njit(cache=True)
+def clear_heading_rows(heading, speed, rel, vel, relevant, rad, side, orel, orad, prm, offsets,
+                       out_heading, out_speed, out_side, out_active):
+    """``_clear_heading`` over R rows: another strategy's desired headings through the robust
+    rule's cone search (``core.steering.robust_clear``). Movers ``rel``/``vel`` (R, J, 2) with
+    cone radii ``rad`` (R, J), obstacles ``orel``/``orad``."""
+    nk = orel.shape[1]
+    infl = np.empty(nk)
+    near = np.zeros(nk, np.bool_)
+    for r in range(heading.shape[0]):
+        h, active, s, sp = _clear_heading(heading[r], speed[r], rel[r], vel[r], relevant[r],
+                                          side[r], rad[r], orel[r], orad[r], prm, offsets,
+                                          infl, near)
+        out_heading[r], out_speed[r], out_side[r], out_active[r] = h, sp, s, active
