@@ -189,8 +189,9 @@ def test_it_encloses_three_robot_fast_breakout_where_the_paper_controller_cannot
 def test_registered_as_encircle_and_runs_by_name():
     """``--predators encircle`` (hunting_env.registry.controllers) runs the very predictor the
     factory makes: the same episodes as passing it as ``robot_policy``."""
-    from hunting_env import registry
     from hunting_env.baselines.evaluate import evaluate, run_episodes, scenario_config
+
+    from hunting_env import registry
 
     assert registry.controllers.entry("encircle").builtin
     cfg = scenario_config("random-n3-fast").replace(prey="breakout")
