@@ -589,7 +589,7 @@ def _metrics(rows, predator):
 def test_the_builtin_controllers_are_registered_presets():
     assert registry.controllers.builtin_names() == (
         "deviated", "deviated-paper", "deviated-none", "pure", "pure-paper", "collision_course",
-        "collision_course-paper", "random")
+        "collision_course-paper", "random", "encircle")
     assert set(registry.controllers.builtin_names()) <= set(ev.PREDATORS)
     assert ev.PREDATORS["pure-paper"] == "pure pursuit (α=0), the paper's avoidance rule"
     side = ev.resolve_predator("collision_course-paper", make_config())
