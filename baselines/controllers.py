@@ -5,8 +5,8 @@ Every class here has Stable-Baselines3's ``predict()``::
     action, state = policy.predict(observation, state=None, episode_start=None,
                                    deterministic=True)
 
-so SB3's ``evaluate_policy``, ``hunting_env.predictors.PolicyRunner`` and any loop that drives a
-trained model drive them unchanged.
+so SB3's ``evaluate_policy``, ``hunting_env.envs.predictors.PolicyRunner`` and any loop that
+drives a trained model drive them unchanged.
 
 Predators (decentralized: each row is one robot's own observation, nothing else)
 ---------------------------------------------------------------------------------
@@ -54,7 +54,7 @@ this module (``hunting_env.baselines`` does) registers the built-ins: the preset
 
 - **a factory** ``cfg -> predictor``: called with each combination's ``HuntingConfig``, it
   returns an object with SB3's ``predict()`` over robot observation rows (robot-major,
-  ``row = env * N + i``), run through ``hunting_env.predictors.PolicyRunner``. Its meta:
+  ``row = env * N + i``), run through ``hunting_env.envs.predictors.PolicyRunner``. Its meta:
   ``deterministic`` (default True: same observations ⇒ same actions, so the paper scenario,
   which has no randomness, runs one episode; False for a controller that draws random numbers),
   ``seeded`` (default False; True: called ``factory(cfg, seed)`` with the evaluation's seed,

@@ -136,7 +136,7 @@ def render(seconds: float, num_envs: int) -> float:
 
 
 def batch_actions(seconds: float, num_envs: int) -> float:
-    from hunting_env.vector import HuntingBatchEnv
+    from hunting_env.envs.batch import HuntingBatchEnv
 
     env = HuntingBatchEnv(num_envs=num_envs, prey="agent", max_cycles=10**9, **WORK)
     env.reset(seed=0)

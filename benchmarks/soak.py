@@ -35,7 +35,7 @@ import numpy as np
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
-from hunting_env.vector import HuntingBatchEnv  # noqa: E402
+from hunting_env.envs.batch import HuntingBatchEnv  # noqa: E402
 
 WORK = dict(scenario="random", n_robots=4, n_obstacles=2, prey="straight")
 """The soaked world: the README's given-actions benchmark setting, default max_cycles (600)."""

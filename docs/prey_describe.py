@@ -19,7 +19,7 @@ import numpy as np
 
 from hunting_env.core.config import HuntingConfig
 from hunting_env.core.sim import HuntingSim
-from hunting_env.predictors import PolicyRunner
+from hunting_env.envs.predictors import PolicyRunner
 
 
 def run(cfg: HuntingConfig, episodes: int, seed: int, prey: Any) -> dict[str, Any]:

@@ -158,7 +158,7 @@ def pettingzoo_episode(seed: int = 0) -> dict[str, Any]:
 
 def batch_episode(seed: int = 0) -> dict[str, Any]:
     """The same episode in ``HuntingBatchEnv`` (the paper's controller inside the env)."""
-    from hunting_env.batch import HuntingBatchEnv
+    from hunting_env.envs.batch import HuntingBatchEnv
 
     env = HuntingBatchEnv(num_envs=1, autoreset=False, **EXAMPLE)
     env.reset(seed=seed)

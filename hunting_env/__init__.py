@@ -6,6 +6,13 @@
 - ``hunting_env.core``: the batched simulator (NumPy + numba) and the paper's controller.
 - ``hunting_env.set_num_threads(n)``: opt-in, the compiled kernels over chunks of worlds on n
   threads (same results bit for bit; pays for large batches).
+
+The package by job: ``core/`` (the simulator), ``envs/`` (the views a user imports: PettingZoo,
+batch, Gymnasium, vector, SB3), ``render/``, ``analysis/`` (figures, sweep, plots),
+``policies/`` (shipped policies, the ``.npz`` format, safe loading); ``registry``, ``cli``,
+``extras`` and ``outfiles`` at the top. The modules that moved there in 2.0 keep their old
+import paths (``hunting_env.batch`` is ``hunting_env.envs.batch``, the same module object):
+``hunting_env._aliases``.
 """
 
 from __future__ import annotations
@@ -13,7 +20,10 @@ from __future__ import annotations
 from gymnasium.envs.registration import register as _gym_register
 from gymnasium.envs.registration import registry as _gym_registry
 
+from . import _aliases
 from .core.config import GuidanceParams, HuntingConfig, make_config
+
+_aliases.install()  # before anything can import an old path
 
 __version__ = "2.0.0"
 """The package version, written only here (pyproject.toml reads it: ``dynamic = ["version"]``);
@@ -29,8 +39,8 @@ for _id, (_env, _vec) in _IDS.items():
     if _id not in _gym_registry:  # (not ``registry``: that name is hunting_env.registry)
         _gym_register(
             id=_id,
-            entry_point=f"hunting_env.gym_envs:{_env}",
-            vector_entry_point=f"hunting_env.gym_vector:{_vec}",
+            entry_point=f"hunting_env.envs.gym:{_env}",
+            vector_entry_point=f"hunting_env.envs.gym_vector:{_vec}",
             max_episode_steps=DEFAULT_MAX_EPISODE_STEPS,
         )
 

@@ -24,9 +24,9 @@ from pettingzoo import AECEnv
 from pettingzoo.utils.conversions import parallel_to_aec_wrapper
 from pettingzoo.utils.wrappers import OrderEnforcingWrapper
 
-from .checks import check_actions
 from .core.config import HuntingConfig
-from .env import HuntingEnv
+from .envs.checks import check_actions
+from .envs.pettingzoo import HuntingEnv
 
 parallel_env = HuntingEnv
 """``parallel_env(config=None, *, render_mode=None, prey=None, **overrides)``: the ParallelEnv."""

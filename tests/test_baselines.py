@@ -246,7 +246,7 @@ def test_sb3_evaluate_policy_with_predators_adapter():
     """SB3's own evaluate_policy runs the policy over the shared-parameter adapter (rows =
     robots, autoreset, episode_start) and sees the built-in controller's episode lengths."""
     evaluation = pytest.importorskip("stable_baselines3.common.evaluation")
-    from hunting_env.vector import PredatorsSB3VecEnv
+    from hunting_env.envs.sb3 import PredatorsSB3VecEnv
 
     cfg = make_config(scenario="random", prey="straight", max_cycles=300)
     venv = PredatorsSB3VecEnv(num_envs=2, config=cfg, prey="straight", seed=7)
@@ -269,7 +269,7 @@ def test_sb3_evaluate_policy_with_predators_adapter():
 
 def test_sb3_evaluate_policy_with_prey_adapter():
     evaluation = pytest.importorskip("stable_baselines3.common.evaluation")
-    from hunting_env.vector import PreySB3VecEnv
+    from hunting_env.envs.sb3 import PreySB3VecEnv
 
     cfg = make_config(scenario="paper", prey="straight", max_cycles=300)
     venv = PreySB3VecEnv(num_envs=2, config=cfg, seed=0)

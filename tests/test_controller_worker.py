@@ -19,9 +19,9 @@ from test_env_refusals import assert_same_sim  # the whole simulator, bit for bi
 
 pytest.importorskip("stable_baselines3")
 
-from hunting_env.batch import HuntingBatchEnv  # noqa: E402
 from hunting_env.core.sim import HuntingSim  # noqa: E402
-from hunting_env.sb3 import PreySB3VecEnv  # noqa: E402
+from hunting_env.envs.batch import HuntingBatchEnv  # noqa: E402
+from hunting_env.envs.sb3 import PreySB3VecEnv  # noqa: E402
 
 B = 12
 

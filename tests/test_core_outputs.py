@@ -11,7 +11,7 @@ import sys
 import numpy as np
 import pytest
 
-from hunting_env import figures, plots, sweep
+from hunting_env.analysis import figures, plots, sweep
 from hunting_env.core.config import make_config
 from hunting_env.core.rollout import run_scripted
 
@@ -147,7 +147,7 @@ def test_bad_sweep_arguments_are_rejected():
 
 def test_plots_without_matplotlib_fail_clearly():
     code = ("import sys; sys.modules['matplotlib'] = None\n"
-            "from hunting_env import plots\n"  # importing the module itself must work
+            "from hunting_env.analysis import plots\n"  # importing the module itself must work
             "from hunting_env.core import make_config\n"
             "from hunting_env.core.rollout import run_scripted\n"
             "try:\n"

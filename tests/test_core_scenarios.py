@@ -92,7 +92,7 @@ def test_v0_seeds_keep_v0_random_starts():
 
 
 def test_the_paper_scenario_is_one_keyword_away_and_figures_use_it():
-    from hunting_env import figures
+    from hunting_env.analysis import figures
 
     s = _starts(make_config(scenario="paper"), 3, seed=5)
     np.testing.assert_array_equal(s.robot_pos, np.broadcast_to(scenarios.PAPER_ROBOTS, (3, 4, 2)))

@@ -14,7 +14,7 @@ import hunting_env  # noqa: F401  (registers the ids)
 from hunting_env import hunting_v2
 from hunting_env.core.config import make_config
 from hunting_env.core.state import Metrics
-from hunting_env.infos import LENGTH_KEY, NOT_HAPPENED, EpisodeInfo, check_flat
+from hunting_env.envs.infos import LENGTH_KEY, NOT_HAPPENED, EpisodeInfo, check_flat
 
 
 def test_summary_rules() -> None:

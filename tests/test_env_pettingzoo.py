@@ -16,7 +16,6 @@ from gymnasium.spaces import Box
 from pettingzoo.test import api_test, max_cycles_test, parallel_api_test
 
 from hunting_env import hunting_v2
-from hunting_env.bounds import OBS_POSITION_LIMIT
 from hunting_env.core.config import make_config
 from hunting_env.core.guidance import guidance_step
 from hunting_env.core.observe import decode_obs, obs_size, prey_obs_layout, robot_obs_layout
@@ -24,8 +23,9 @@ from hunting_env.core.rewards import PREY_TERMS, ROBOT_TERMS
 from hunting_env.core.rollout import run_scripted
 from hunting_env.core.sim import velocity_to_action
 from hunting_env.core.state import GuidanceMemory
-from hunting_env.env import HuntingEnv
-from hunting_env.infos import MODE_EXTERNAL, NOT_HAPPENED, EpisodeInfo, check_flat
+from hunting_env.envs.bounds import OBS_POSITION_LIMIT
+from hunting_env.envs.infos import MODE_EXTERNAL, NOT_HAPPENED, EpisodeInfo, check_flat
+from hunting_env.envs.pettingzoo import HuntingEnv
 
 # The observation bounds are finite, so PettingZoo's checkers have nothing to say about them;
 # any warning but these means the env broke a convention.
@@ -206,7 +206,7 @@ def test_far_positions_are_clipped_keeping_their_bearing() -> None:
 def test_compiled_clip_gives_the_values_of_the_numpy_clip() -> None:
     """``clipped`` (one compiled pass) is ``clip`` of a copy, bit for bit: values beyond the
     bounds, signed zeros at a zero bound, far pairs, inf and NaN (the slow path)."""
-    from hunting_env.bounds import ObservationBounds
+    from hunting_env.envs.bounds import ObservationBounds
 
     b = ObservationBounds(hunting_v2.parallel_env().config).robot
     rng = np.random.default_rng(0)

@@ -10,11 +10,11 @@ import pytest
 from gymnasium.utils.env_checker import data_equivalence
 
 from hunting_env import hunting_v2
-from hunting_env.batch import HuntingBatchEnv
 from hunting_env.core.sim import HuntingSim
-from hunting_env.gym_envs import PredatorsEnv, PreyEscapeEnv
-from hunting_env.gym_vector import PredatorsVectorEnv, PreyEscapeVectorEnv
-from hunting_env.predictors import PolicyRunner
+from hunting_env.envs.batch import HuntingBatchEnv
+from hunting_env.envs.gym import PredatorsEnv, PreyEscapeEnv
+from hunting_env.envs.gym_vector import PredatorsVectorEnv, PreyEscapeVectorEnv
+from hunting_env.envs.predictors import PolicyRunner
 
 BAD_ACTIONS = {  # an action of one agent (2,), and the message naming what is wrong
     "nan": (np.array([np.nan, 0.0]), "NaN or inf"),
@@ -284,7 +284,7 @@ def test_policy_runner_never_reshapes_and_names_the_policy() -> None:
 # -- SB3 adapters -------------------------------------------------------------------------------
 def test_sb3_refused_step_leaves_the_env_as_it_was() -> None:
     pytest.importorskip("stable_baselines3")
-    from hunting_env.sb3 import PredatorsSB3VecEnv
+    from hunting_env.envs.sb3 import PredatorsSB3VecEnv
 
     env = PredatorsSB3VecEnv(2, seed=0, max_cycles=3, scenario="random")
     twin = PredatorsSB3VecEnv(2, seed=0, max_cycles=3, scenario="random")

@@ -516,7 +516,7 @@ def test_fixed_n_policies_skip_the_cells_of_another_n_before_running(tmp_path, c
     """A policy for N = 4 robots (a .zip and an .npz) on every default scenario: the N = 3 cell
     is skipped with one note line each, before the first episode, and the run finishes."""
     pytest.importorskip("stable_baselines3")
-    from hunting_env.mlp_policy import MLPPolicy
+    from hunting_env.policies.mlp import MLPPolicy
 
     zip_path = SHIPPED_ZIP
     d = ev.load_sb3(zip_path).observation_space.shape[0]

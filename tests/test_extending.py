@@ -76,7 +76,7 @@ def test_a_registered_prey_and_scenario_run_alike_in_three_views(example):
 def test_a_registered_prey_is_the_external_predictor_path(example):
     """prey='zigzag' (the simulator runs it) equals passing the same predictor as prey=obj
     (the env runs it): one implementation, PolicyRunner."""
-    from hunting_env.batch import HuntingBatchEnv
+    from hunting_env.envs.batch import HuntingBatchEnv
 
     kw = {k: v for k, v in example.EXAMPLE.items() if k not in ("prey", "prey_params")}
     cfg = make_config(**example.EXAMPLE)
@@ -242,10 +242,10 @@ def test_check_scenario_finds_a_world_that_reads_other_rows():
 
 
 def test_the_gymnasium_and_sb3_predators_views_run_a_registered_prey(example):
-    from hunting_env.batch import HuntingBatchEnv
-    from hunting_env.gym_envs import PredatorsEnv
-    from hunting_env.gym_vector import PredatorsVectorEnv
-    from hunting_env.sb3 import PredatorsSB3VecEnv
+    from hunting_env.envs.batch import HuntingBatchEnv
+    from hunting_env.envs.gym import PredatorsEnv
+    from hunting_env.envs.gym_vector import PredatorsVectorEnv
+    from hunting_env.envs.sb3 import PredatorsSB3VecEnv
 
     kw = {k: v for k, v in example.EXAMPLE.items() if k != "prey"}
     gym_env = PredatorsEnv(prey="zigzag", **kw)
@@ -275,7 +275,7 @@ def test_the_gymnasium_and_sb3_predators_views_run_a_registered_prey(example):
 def test_the_controller_process_runs_beside_a_registered_prey(example):
     """The robots' controller in a second process (``controller_process=True``) needs no
     registry look-up there; the episode equals the one-process run."""
-    from hunting_env.batch import HuntingBatchEnv
+    from hunting_env.envs.batch import HuntingBatchEnv
 
     one = HuntingBatchEnv(num_envs=2, autoreset=False, **example.EXAMPLE)
     two = HuntingBatchEnv(num_envs=2, autoreset=False, controller_process=True,

@@ -48,8 +48,8 @@ from hunting_env.core.config import (
     SequenceOf,
     make_config,
 )
-from hunting_env.gym_envs import PreyEscapeEnv
-from hunting_env.vector import PredatorsVectorEnv
+from hunting_env.envs.gym import PreyEscapeEnv
+from hunting_env.envs.gym_vector import PredatorsVectorEnv
 
 CLASSES = {HuntingConfig: CONFIG_RULES, GuidanceParams: GUIDANCE_RULES}
 FIELDS = [(cls, f.name) for cls in CLASSES for f in fields(cls)]

@@ -13,8 +13,8 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 import hunting_env
 from hunting_env.core import make_config
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
-from hunting_env.gym_envs import PredatorsEnv, PreyEscapeEnv
-from hunting_env.infos import MODE_CODES, MODE_EXTERNAL, check_flat
+from hunting_env.envs.gym import PredatorsEnv, PreyEscapeEnv
+from hunting_env.envs.infos import MODE_CODES, MODE_EXTERNAL, check_flat
 
 IDS = ("hunting_env/PreyEscape-v2", "hunting_env/Predators-v2")
 

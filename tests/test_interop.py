@@ -17,7 +17,7 @@ from pettingzoo.test import api_test, parallel_api_test, parallel_seed_test, see
 
 import hunting_env  # noqa: F401  (registers the ids)
 from hunting_env import hunting_v2
-from hunting_env.infos import check_flat
+from hunting_env.envs.infos import check_flat
 
 IDS = ("hunting_env/PreyEscape-v2", "hunting_env/Predators-v2")
 SHORT = 12  # steps per episode: every rollout below crosses several episode ends

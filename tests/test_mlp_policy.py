@@ -1,4 +1,4 @@
-"""Exported NumPy policies (hunting_env.mlp_policy): the file format, predict(), and the
+"""Exported NumPy policies (hunting_env.policies.mlp): the file format, predict(), and the
 evaluation harness resolving an exported .npz like any policy."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from hunting_env.baselines.evaluate import evaluate
 
 from hunting_env.core.config import HuntingConfig
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
-from hunting_env.mlp_policy import FORMAT, MLPPolicy
+from hunting_env.policies.mlp import FORMAT, MLPPolicy
 
 CFG = HuntingConfig()
 ROBOT_D = obs_size(robot_obs_layout(CFG.n_robots, CFG.obs_obstacles))

@@ -58,7 +58,7 @@ def test_evaluate_writes_through_no_planted_link(tmp_path: Path) -> None:
 def test_exported_policy_and_run_records_write_through_no_planted_link(tmp_path: Path) -> None:
     from hunting_env.train.runs import write_json
 
-    from hunting_env.mlp_policy import MLPPolicy
+    from hunting_env.policies.mlp import MLPPolicy
 
     victim = _plant(tmp_path / "run", ["p.npz", "args.json"], tmp_path)
     MLPPolicy([np.ones((3, 2))], [np.zeros(2)], ["linear"], "robot", output="mean").save(

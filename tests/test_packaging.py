@@ -82,8 +82,9 @@ def test_shipped_policies_by_name_in_the_clis(tmp_path: Path) -> None:
 
 
 def test_a_built_wheel_holds_the_policies_and_the_one_version(tmp_path: Path) -> None:
-    """What pip installs: the shipped policies and hunting_env/policies.py are in the wheel, and
-    its version is hunting_env.__version__, which is CHANGELOG.md's latest."""
+    """What pip installs: the shipped policies, hunting_env/policies/ and the views' package
+    hunting_env/envs/ (with hunting_env/_aliases.py, the old import paths' hook) are in the
+    wheel, and its version is hunting_env.__version__, which is CHANGELOG.md's latest."""
     import shutil
     import subprocess
     import sys
@@ -109,6 +110,8 @@ def test_a_built_wheel_holds_the_policies_and_the_one_version(tmp_path: Path) ->
     names = zipfile.ZipFile(wheel).namelist()
     for full in ("predators_ppo", "predators_residual", "prey_ppo"):
         assert f"hunting_env/baselines/policies/{full}.zip" in names
-    assert "hunting_env/policies.py" in names and "hunting_env/safe_load.py" in names
+    for module in ("policies/__init__", "policies/safe_load", "policies/mlp", "envs/batch",
+                   "envs/pettingzoo", "envs/sb3", "_aliases"):
+        assert f"hunting_env/{module}.py" in names, module
     assert "hunting_env/render/_font_dejavu.npz" in names  # the renderer's glyph atlas
 

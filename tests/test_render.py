@@ -375,8 +375,8 @@ def test_renderer_imports_only_numpy_and_the_core():
         assert all(m in allowed or m.startswith("..core.") for m in top), (path, top)
     code = ("import sys, hunting_env.render\n"
             "from hunting_env.render import *\n"
-            "bad = [m for m in ('pettingzoo', 'pygame', 'imageio', 'hunting_env.env', "
-            "'hunting_env.hunting_v2', 'hunting_env.gym_envs', 'hunting_env.vector') "
+            "bad = [m for m in ('pettingzoo', 'pygame', 'imageio', 'hunting_env.envs.pettingzoo', "
+            "'hunting_env.hunting_v2', 'hunting_env.envs.gym', 'hunting_env.envs.vector') "
             "if m in sys.modules]\n"
             "print(bad)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)

@@ -17,7 +17,7 @@ from hunting_env.train import cli
 from hunting_env.train import rllib as tr
 from hunting_env.train.common import build_parser
 
-from hunting_env.mlp_policy import MLPPolicy
+from hunting_env.policies.mlp import MLPPolicy
 
 HAS_RAY = importlib.util.find_spec("ray") is not None
 # Small but real: 50-step episodes end several times per 500-step batch, so resets, episode

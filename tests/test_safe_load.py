@@ -14,7 +14,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from hunting_env import safe_load  # noqa: E402
+from hunting_env.policies import safe_load  # noqa: E402
 
 POLICIES = Path(__file__).resolve().parents[1] / "baselines" / "policies"
 SHIPPED = sorted(POLICIES.glob("*.zip"))
@@ -184,7 +184,7 @@ def test_other_algorithms_load_safely_like_sb3(tmp_path: Path, algo: str) -> Non
 
 
 def test_a_residual_policy_on_a_direct_predators_env_is_refused() -> None:
-    from hunting_env.sb3 import PredatorsSB3VecEnv
+    from hunting_env.envs.sb3 import PredatorsSB3VecEnv
 
     path = POLICIES / "predators_residual.zip"
     with pytest.raises(ValueError, match=r"predators_residual.zip.*robot_action='residual'.*"

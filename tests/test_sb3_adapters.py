@@ -16,9 +16,9 @@ from stable_baselines3.common.evaluation import evaluate_policy  # noqa: E402
 from stable_baselines3.common.monitor import Monitor  # noqa: E402
 from stable_baselines3.common.vec_env import VecEnv, VecMonitor  # noqa: E402
 
-from hunting_env.batch import HuntingBatchEnv  # noqa: E402
 from hunting_env.core.observe import robot_obs_layout  # noqa: E402
-from hunting_env.sb3 import PredatorsSB3VecEnv, PreySB3VecEnv  # noqa: E402
+from hunting_env.envs.batch import HuntingBatchEnv  # noqa: E402
+from hunting_env.envs.sb3 import PredatorsSB3VecEnv, PreySB3VecEnv  # noqa: E402
 
 # Chasing robots catch a straight-running prey by contact at different steps; 35 truncates.
 CHASE = dict(scenario="random", capture="contact", max_cycles=35)
@@ -228,11 +228,11 @@ def test_bad_input() -> None:
 
 
 def test_the_old_vector_module_still_exports_the_adapters() -> None:
-    import hunting_env.sb3
-    import hunting_env.vector
+    import hunting_env.envs.sb3
+    import hunting_env.envs.vector  # the 1.0 compat module (its old path: hunting_env.vector)
 
-    assert hunting_env.vector.PredatorsSB3VecEnv is hunting_env.sb3.PredatorsSB3VecEnv
-    assert hunting_env.vector.PreySB3VecEnv is hunting_env.sb3.PreySB3VecEnv
-    assert hunting_env.vector.HuntingBatchEnv is HuntingBatchEnv
+    assert hunting_env.envs.vector.PredatorsSB3VecEnv is hunting_env.envs.sb3.PredatorsSB3VecEnv
+    assert hunting_env.envs.vector.PreySB3VecEnv is hunting_env.envs.sb3.PreySB3VecEnv
+    assert hunting_env.envs.vector.HuntingBatchEnv is HuntingBatchEnv
     with pytest.raises(AttributeError, match="no attribute 'Nope'"):
-        hunting_env.vector.Nope  # noqa: B018
+        hunting_env.envs.vector.Nope  # noqa: B018

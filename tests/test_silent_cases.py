@@ -23,9 +23,9 @@ import pytest
 from test_outfiles import _plant  # symlinks planted in an output folder
 
 from hunting_env import hunting_v2
-from hunting_env.batch import HuntingBatchEnv
 from hunting_env.core import worker
 from hunting_env.core.config import HuntingConfig
+from hunting_env.envs.batch import HuntingBatchEnv
 
 
 def _masked(values, mask) -> np.ma.MaskedArray:
@@ -101,7 +101,7 @@ def test_sb3_indices_outside_the_rows_raise_index_error_as_sb3_does() -> None:
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from hunting_env.sb3 import PreySB3VecEnv
+    from hunting_env.envs.sb3 import PreySB3VecEnv
 
     venv = PreySB3VecEnv(num_envs=3, max_cycles=9)
     dummy = DummyVecEnv([lambda: Monitor(_TinyEnv())] * 3)
@@ -209,7 +209,7 @@ def test_a_worker_killed_by_sigbus_says_so() -> None:
 # -- symlink-safe figures and sweep -------------------------------------------------------------
 def test_figures_and_sweep_write_through_no_planted_link(tmp_path: Path) -> None:
     pytest.importorskip("matplotlib")
-    from hunting_env import figures, sweep
+    from hunting_env.analysis import figures, sweep
 
     out = tmp_path / "fig"
     names = ["events.md", "fig5_paths.png", "fig6_headings.png"]

@@ -19,15 +19,15 @@ from gymnasium.utils.env_checker import data_equivalence
 from test_env_refusals import assert_same_sim
 
 from hunting_env import hunting_v2
-from hunting_env.batch import HuntingBatchEnv
 from hunting_env.core.config import make_config
 from hunting_env.core.geometry import rotate, unit, wrap_angle
 from hunting_env.core.observe import decode_obs
 from hunting_env.core.sim import HuntingSim
 from hunting_env.core.starts import START_KEYS, StartOptions
-from hunting_env.gym_envs import PredatorsEnv, PreyEscapeEnv
-from hunting_env.gym_vector import PredatorsVectorEnv, PreyEscapeVectorEnv
-from hunting_env.sb3 import PredatorsSB3VecEnv, PreySB3VecEnv
+from hunting_env.envs.batch import HuntingBatchEnv
+from hunting_env.envs.gym import PredatorsEnv, PreyEscapeEnv
+from hunting_env.envs.gym_vector import PredatorsVectorEnv, PreyEscapeVectorEnv
+from hunting_env.envs.sb3 import PredatorsSB3VecEnv, PreySB3VecEnv
 
 ROBOTS = np.array([[-6.0, 0.5], [5.0, 4.0], [1.0, -7.0], [8.0, -2.0]])
 START = {"robot_pos": ROBOTS, "robot_heading": [0.1, -2.0, 3.0, 1.5],

@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from hunting_env import sweep
+from hunting_env.analysis import sweep
 from hunting_env.core.config import PREY_MODELS
 from hunting_env.core.geometry import unit
 

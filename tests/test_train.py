@@ -569,7 +569,7 @@ def test_shipped_residual_predators_beat_the_paper_without_contact() -> None:
 
 def test_formation_shaping_penalty_is_zero_at_enclosure_and_largest_outside() -> None:
     from hunting_env.core.sim import HuntingSim
-    from hunting_env.vector import PredatorsSB3VecEnv
+    from hunting_env.envs.sb3 import PredatorsSB3VecEnv
 
     cfg = HuntingConfig(scenario="random", prey="straight")
     shaping = predators.FormationShaping(PredatorsSB3VecEnv(1, cfg, prey="straight"), cfg, 0.1)
@@ -622,7 +622,7 @@ def test_init_from_a_policy_of_the_other_robot_action_is_refused() -> None:
 
 
 def test_mixed_prey_env_is_its_parts_side_by_side(tmp_path: Path) -> None:
-    from hunting_env.vector import PredatorsSB3VecEnv
+    from hunting_env.envs.sb3 import PredatorsSB3VecEnv
 
     args = predators.PredatorArgs(**{**_kwargs(tmp_path), "num_envs": 3, "prey": "apollonius",
                                      "mix_prey": ("straight",), "robot_action": "residual"})

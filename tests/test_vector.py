@@ -10,11 +10,11 @@ from gymnasium.utils.env_checker import data_equivalence
 from gymnasium.vector import AutoresetMode
 
 import hunting_env  # noqa: F401  (registers the ids)
-from hunting_env.batch import BatchObs, HuntingBatchEnv, stack_infos
 from hunting_env.core import HuntingSim, make_config
 from hunting_env.core.observe import robot_obs_layout
-from hunting_env.gym_vector import PredatorsVectorEnv, PreyEscapeVectorEnv
-from hunting_env.views import time_limit_truncated
+from hunting_env.envs.batch import BatchObs, HuntingBatchEnv, stack_infos
+from hunting_env.envs.gym_vector import PredatorsVectorEnv, PreyEscapeVectorEnv
+from hunting_env.envs.views import time_limit_truncated
 
 # Chasing robots catch a straight-running prey by contact after ~20–35 steps, at different
 # steps in different random scenarios; a 35-step limit truncates the slower ones.
@@ -483,7 +483,7 @@ def test_importing_the_vector_module_does_not_import_torch() -> None:
     import subprocess
     import sys
 
-    code = ("import sys, gymnasium as gym, hunting_env.vector, hunting_env.gym_vector; "
+    code = ("import sys, gymnasium as gym, hunting_env.envs.vector, hunting_env.envs.gym_vector; "
             "gym.make_vec('hunting_env/PreyEscape-v2', num_envs=2, "
             "vectorization_mode='vector_entry_point').reset(seed=0); "
             "bad = {'torch', 'stable_baselines3'} & set(sys.modules); assert not bad, bad")
@@ -496,8 +496,8 @@ def test_rendering_envs_keep_bounded_trails() -> None:
     however long the episode and whether or not render() is ever called."""
     pytest.importorskip("hunting_env.render")
     from hunting_env import hunting_v2
-    from hunting_env.gym_envs import PredatorsEnv
-    from hunting_env.trails import TRAIL_LENGTH
+    from hunting_env.envs.gym import PredatorsEnv
+    from hunting_env.render.trails import TRAIL_LENGTH
 
     steps = 3 * TRAIL_LENGTH  # the robots stand still: nothing ends the episodes
     batch = HuntingBatchEnv(num_envs=2, render_mode="rgb_array", max_cycles=10 * steps)

@@ -143,7 +143,7 @@ class TrainArgs:
     """Start a new run from this model's weights (.zip, same --net-arch); steps count from 0."""
     trust_pickle: bool = False
     # default: .zip models (--resume, opponents) load without unpickling anything, and one that
-    # needs a pickle is refused (hunting_env.safe_load)
+    # needs a pickle is refused (hunting_env.policies.safe_load)
     """Load .zip models with their pickles, as SB3 does: code in them runs (trusted files only)."""
     overwrite: bool = False
     """Allow writing into an existing run folder that was not resumed."""

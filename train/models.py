@@ -26,8 +26,8 @@ def set_torch_threads(n: int) -> None:
 
 def load_policy(path: str, device: str = "cpu", trust: bool = False) -> Any:
     """A saved SB3 model (the algorithm chosen by its policy class) as a predictor, loaded
-    without running code from the file (``hunting_env.safe_load``) unless ``trust``."""
-    from hunting_env import safe_load
+    without running code from the file (``hunting_env.policies.safe_load``) unless ``trust``."""
+    from hunting_env.policies import safe_load
 
     return safe_load.load_sb3(path, device=device, trust=trust)
 
@@ -43,7 +43,7 @@ def make_model(args: TrainArgs, env: Any, run_dir: Path) -> Any:
     cls = {"ppo": PPO, "sac": SAC}[args.algo]
     if args.resume:
         _, checkpoint = resolve_resume(args.resume)
-        from hunting_env import safe_load
+        from hunting_env.policies import safe_load
 
         # without unpickling (unless --trust-pickle): the rollout state (last observations,
         # episode buffers) is not restored, so the resumed segment starts from env.reset()

@@ -45,7 +45,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from hunting_env.core.config import PREY_MODELS, ROBOT_ACTIONS, SCENARIOS, HuntingConfig
 from hunting_env.core.observe import robot_obs_layout
-from hunting_env.sb3 import vec_rows
+from hunting_env.envs.sb3 import vec_rows
 
 from .args import (
     CONTROLLER_ONLY_FIELDS,
@@ -197,7 +197,7 @@ class FormationShaping(VecEnvWrapper):
 
 
 class MixedPreyVecEnv(VecEnv):
-    """Several :class:`~hunting_env.sb3.PredatorsSB3VecEnv` (one per prey model) as one SB3
+    """Several :class:`~hunting_env.envs.sb3.PredatorsSB3VecEnv` (one per prey model) as one SB3
     ``VecEnv``: their rows one after the other (part 0's rows first), the actions split the
     same way. ``seed(s)`` seeds part j's worlds from ``s`` plus the worlds of the parts before
     it, so no two worlds share a seed. Attributes and methods act on every part."""
@@ -240,7 +240,7 @@ class MixedPreyVecEnv(VecEnv):
 
     def _local(self, indices: Any) -> list[tuple[Any, int]]:
         """(part, row within the part) of each requested row, the rows checked and read as
-        SB3's VecEnvs read them (``hunting_env.sb3.vec_rows``: negative rows count from the
+        SB3's VecEnvs read them (``hunting_env.envs.sb3.vec_rows``: negative rows count from the
         end, a row out of range raises ``IndexError``)."""
         out = []
         for row in vec_rows(self, indices):
@@ -272,7 +272,7 @@ def make_env(args: PredatorArgs, seed: int, prey_policy: Any) -> Any:
     """The training VecEnv: one ``PredatorsSB3VecEnv`` of ``--num-envs`` worlds against the
     prey, or with ``--mix-prey`` a :class:`MixedPreyVecEnv` splitting them between the prey
     (``prey_policy``, when given, is ``--prey``'s)."""
-    from hunting_env.sb3 import PredatorsSB3VecEnv
+    from hunting_env.envs.sb3 import PredatorsSB3VecEnv
 
     cfg = args.hunting_config()
     if not args.mix_prey:

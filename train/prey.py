@@ -124,7 +124,7 @@ class PreyArgs(TrainArgs):
 
 
 def make_env(args: PreyArgs, seed: int, robot_policy: Any) -> Any:
-    from hunting_env.vector import PreySB3VecEnv
+    from hunting_env.envs.sb3 import PreySB3VecEnv
 
     return PreySB3VecEnv(config=robots_config(args.hunting_config(), robot_policy),
                          num_envs=args.num_envs, seed=seed, robot_policy=robot_policy,

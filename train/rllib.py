@@ -77,8 +77,8 @@ from typing import Any
 import numpy as np
 
 from hunting_env.core.config import HuntingConfig
-from hunting_env.env import PREY_AGENT
-from hunting_env.mlp_policy import MLPPolicy
+from hunting_env.envs.pettingzoo import PREY_AGENT
+from hunting_env.policies.mlp import MLPPolicy
 
 from .args import check_resume, parse_train_args, recorded_args
 from .common import (

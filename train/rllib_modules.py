@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from hunting_env.mlp_policy import MLPPolicy
+from hunting_env.policies.mlp import MLPPolicy
 
 from .rllib_args import CHECKPOINT, RLlibArgs, module_checkpoint
 

@@ -29,10 +29,10 @@ from typing import Any
 import numpy as np
 from gymnasium.spaces import Box, Dict
 
-from hunting_env.batch import HuntingBatchEnv
-from hunting_env.bounds import ObservationBounds
 from hunting_env.core.config import HuntingConfig
-from hunting_env.env import PREY_AGENT, robot_agent
+from hunting_env.envs.batch import HuntingBatchEnv
+from hunting_env.envs.bounds import ObservationBounds
+from hunting_env.envs.pettingzoo import PREY_AGENT, robot_agent
 
 try:  # importable without Ray (the class bodies need Ray's bases: only built with it)
     from ray.rllib.env.multi_agent_env import MultiAgentEnv

@@ -22,7 +22,7 @@ avoidance), ``pure`` / ``pure-paper`` (pure pursuit α = 0), ``collision_course`
 ``collision_course-paper`` (α_cc = asin(vp sin ψ / vi)), ``random`` (uniform actions), the
 path of a Stable-Baselines3 ``.zip`` (PPO/A2C, SAC, TD3) trained on robot observations with
 shared parameters (one row per robot, ``row = env * N + i``), or an exported policy ``.npz``
-(``hunting_env.mlp_policy``, e.g. from ``hunting-env train rllib``), or a shipped policy by name
+(``hunting_env.policies.mlp``, e.g. from ``hunting-env train rllib``), or a shipped policy by name
 (``ppo``, ``residual``: ``hunting_env.policies``), or a controller a user registers by name
 (``hunting_env.registry.register_controller(name, factory)``, ``factory(cfg)`` returning an
 object with ``predict()``; from the command line ``--import MODULE`` imports the module that
@@ -31,7 +31,7 @@ too, presets that run as the core's built-in controller (``HuntingConfig.control
 ``baselines.controllers`` reproduces bit for bit from observations.
 
 Policy files run no code: a ``.zip`` is loaded without unpickling anything
-(``hunting_env.safe_load``; one that needs a pickle is refused unless ``--trust-pickle`` /
+(``hunting_env.policies.safe_load``; one that needs a pickle is refused unless ``--trust-pickle`` /
 ``trust_pickle=True``), an ``.npz`` holds numbers and a JSON string only.
 
 Prey (``PREY``): the scripted models ``straight``, ``sinusoid``, ``turn``, ``apollonius``,

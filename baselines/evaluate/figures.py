@@ -149,7 +149,7 @@ def trajectory_sample(trajs: Mapping[tuple[str, str, str], Trajectory]
 
 
 def plot_trajectories(trajs: Mapping[tuple[str, str, str], Trajectory], title: str = "") -> Any:
-    """Paths of prey and robots (``hunting_env.plots.plot_paths``): one panel per recorded
+    """Paths of prey and robots (``hunting_env.analysis.plots.plot_paths``): one panel per recorded
     episode ``{(predator, prey, scenario): trajectory}``, rows = scenario × prey, columns =
     predators, one legend for all (prey path and start, robots R1…RN and their starts, the l0
     circle at the end, obstacles)."""
@@ -157,7 +157,7 @@ def plot_trajectories(trajs: Mapping[tuple[str, str, str], Trajectory], title: s
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    from hunting_env.plots import plot_paths
+    from hunting_env.analysis.plots import plot_paths
 
     preds = list(dict.fromkeys(k[0] for k in trajs))
     lines = list(dict.fromkeys((k[2], k[1]) for k in trajs))
@@ -197,7 +197,7 @@ def write_figures(rows: Sequence[Mapping[str, Any]],
     """Write comparison.png (:func:`plot_comparison`) and trajectories.png
     (:func:`plot_trajectories` of :func:`trajectory_sample`) into ``out``; their paths by kind.
     ``seed``: the evaluation's, named in the title (episode 0 is seeded with it)."""
-    from hunting_env import plots as hplots
+    from hunting_env.analysis import plots as hplots
 
     files: dict[str, str] = {}
     fig = plot_comparison(rows, confidence=confidence)

@@ -24,7 +24,7 @@ from hunting_env.core.config import HuntingConfig
 from hunting_env.core.rollout import Trajectory
 from hunting_env.core.rollout import run_episodes as run_batch
 from hunting_env.core.sim import check_seed
-from hunting_env.predictors import PolicyRunner
+from hunting_env.envs.predictors import PolicyRunner
 
 from .figures import check_figure_extras
 from .report import check_out, markdown_table, write_json, write_report
@@ -292,11 +292,11 @@ def evaluate(predators: Any = DEFAULT_PREDATORS, prey: Any = None,
     writes nothing; ``progress``: a tqdm bar if tqdm is installed (None = only on a terminal);
     ``echo``: print the table; ``trust_pickle``: load ``.zip`` policies with their pickles (code
     from the file runs: only for files you trust; by default a ``.zip`` is loaded without
-    unpickling anything, ``hunting_env.safe_load``); ``torch_threads``: cap torch's intra-op
-    threads for the SB3 policies (:func:`cap_torch_threads`; None leaves them). Every input is
-    checked before the first episode (:func:`prepare_evaluation`). Returns the content of
-    ``results.json`` (``settings``, ``timing``, ``results``, ``files``; NaN where the file has
-    null).
+    unpickling anything, ``hunting_env.policies.safe_load``); ``torch_threads``: cap torch's
+    intra-op threads for the SB3 policies (:func:`cap_torch_threads`; None leaves them). Every
+    input is checked before the first episode (:func:`prepare_evaluation`). Returns the content
+    of ``results.json`` (``settings``, ``timing``, ``results``, ``files``; NaN where the file
+    has null).
     """
     plan = prepare_evaluation(predators, prey, scenarios, episodes, seed, out, max_cycles, gif,
                               plots, config, confidence, trust_pickle)

@@ -22,8 +22,8 @@ from hunting_env import policies as shipped
 from hunting_env import registry
 from hunting_env.core.config import PREY_MODELS, ROBOT_ACTIONS, GuidanceParams, HuntingConfig
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
+from hunting_env.envs.predictors import is_predictor
 from hunting_env.extras import MissingExtraError, require
-from hunting_env.predictors import is_predictor
 
 from ..controllers import RandomPolicy, preset_params
 
@@ -118,9 +118,9 @@ def _special_kind(path: Path) -> str:
 
 
 def load_exported(path: str | Path) -> Any:
-    """An exported NumPy policy (``hunting_env.mlp_policy.MLPPolicy``); a missing, damaged or
+    """An exported NumPy policy (``hunting_env.policies.mlp.MLPPolicy``); a missing, damaged or
     foreign ``.npz`` raises ``ValueError`` naming the file."""
-    from hunting_env.mlp_policy import MLPPolicy
+    from hunting_env.policies.mlp import MLPPolicy
 
     path = _policy_file(path)
     try:
@@ -134,13 +134,14 @@ def load_exported(path: str | Path) -> Any:
 
 def load_sb3(path: str | Path, trust: bool = False) -> Any:
     """Load a Stable-Baselines3 model from a ``.zip`` without running code from it
-    (``hunting_env.safe_load``: the JSON read as JSON, SB3's own policy classes, Box spaces and
-    schedules rebuilt, the tensors loaded with ``weights_only``), choosing the algorithm by its
-    policy class (:data:`SB3_ALGORITHMS`). ``trust=True`` loads it the SB3 way (its pickles run).
+    (``hunting_env.policies.safe_load``: the JSON read as JSON, SB3's own policy classes, Box
+    spaces and schedules rebuilt, the tensors loaded with ``weights_only``), choosing the
+    algorithm by its policy class (:data:`SB3_ALGORITHMS`). ``trust=True`` loads it the SB3 way
+    (its pickles run).
     A missing file, a file that is not an SB3 model (truncated, another zip), a model of another
     algorithm (DQN, ...) or one that needs a pickle raises ``ValueError`` naming the file;
     without stable-baselines3, a ``MissingExtraError`` naming the install command."""
-    from hunting_env import safe_load
+    from hunting_env.policies import safe_load
 
     path = _policy_file(path)
     require("stable_baselines3", f"loading the policy {str(path)!r}")
@@ -177,8 +178,9 @@ def _looks_like_path(spec: Any) -> bool:
 def _resolve_policy(spec: Any, label: str | None, obs_dim: int | Sequence[int], who: str,
                     trust: bool = False) -> Side | None:
     """The kinds of side a predator and a prey share: ``random``, an SB3 ``.zip`` (loaded
-    safely unless ``trust``: :func:`load_sb3`) or an exported ``.npz`` (``hunting_env.mlp_policy``;
-    its observation size checked against ``obs_dim``) or a predictor object; None otherwise."""
+    safely unless ``trust``: :func:`load_sb3`) or an exported ``.npz``
+    (``hunting_env.policies.mlp``; its observation size checked against ``obs_dim``) or a
+    predictor object; None otherwise."""
     if spec == "random":
         return Side(label or spec, make_policy=RandomPolicy, deterministic=False)
     if isinstance(spec, str) and not _looks_like_path(spec) and shipped.name(spec, who):

@@ -9,5 +9,6 @@
   :mod:`~hunting_env.analysis.sweep_report`.
 
 Nothing is imported here: each tool loads what it needs when it is imported. The old paths
-``hunting_env.figures``, ``hunting_env.plots`` and ``hunting_env.sweep`` re-export them.
+``hunting_env.figures``, ``hunting_env.plots`` and ``hunting_env.sweep`` are these modules
+(``hunting_env._aliases``).
 """

@@ -27,8 +27,8 @@ import numpy as np
 from gymnasium.spaces import Box
 from numba import njit
 
-from .core.config import HuntingConfig
-from .core.observe import obs_size, prey_obs_layout, robot_obs_layout
+from ..core.config import HuntingConfig
+from ..core.observe import obs_size, prey_obs_layout, robot_obs_layout
 
 OBS_POSITION_LIMIT = 100.0
 """Relative positions, ranges, radii and wall distances are clipped to this (units of

@@ -5,7 +5,7 @@
     from hunting_env import policies
     policies.list()                    # ['predators_ppo', 'predators_residual', 'prey_ppo']
     policies.path("residual")          # …/hunting_env/baselines/policies/predators_residual.zip
-    model = policies.load("prey_ppo")  # loaded without unpickling (hunting_env.safe_load)
+    model = policies.load("prey_ppo")  # loaded without unpickling (hunting_env.policies.safe_load)
 
 and on the command line, wherever a policy file goes: ``hunting-env evaluate --predators
 residual --prey ppo``, ``hunting-env train prey --predators residual``.
@@ -76,8 +76,8 @@ def path(spec: str, side: str | None = None) -> Path:
 
 
 def load(spec: str, side: str | None = None, device: str = "cpu") -> Any:
-    """A shipped policy as an SB3 model, loaded without unpickling (``hunting_env.safe_load``;
-    needs the ``[train]`` extra)."""
+    """A shipped policy as an SB3 model, loaded without unpickling
+    (``hunting_env.policies.safe_load``; needs the ``[train]`` extra)."""
     from . import safe_load
 
     return safe_load.load_sb3(path(spec, side), device=device)

@@ -15,15 +15,15 @@ import numpy as np
 from gymnasium.spaces import Box
 from pettingzoo import ParallelEnv
 
+from ..core.config import HuntingConfig, make_config
+from ..core.rewards import PREY_TERMS, ROBOT_TERMS
+from ..core.sim import HuntingSim
+from ..core.starts import StartOptions
+from ..render.trails import TRAIL_LENGTH, WorldCamera
 from .bounds import ObservationBounds
 from .checks import check_actions, check_kwargs, check_seed
-from .core.config import HuntingConfig, make_config
-from .core.rewards import PREY_TERMS, ROBOT_TERMS
-from .core.sim import HuntingSim
-from .core.starts import StartOptions
 from .infos import MODE_EXTERNAL, EpisodeInfo
 from .predictors import PolicyRunner, split_prey
-from .trails import TRAIL_LENGTH, WorldCamera
 
 PREY_AGENT = "prey"
 """The prey's agent name when ``prey="agent"``."""
@@ -86,7 +86,7 @@ class HuntingEnv(ParallelEnv):
     ``Box(float32)`` per agent, egocentric (x ahead, y left). L = ``obs_length_scale`` (10 m by
     default), V = ``robot_speed``, K = ``obs_obstacles``, N = ``n_robots``. Slices are named in
     ``hunting_env.core.observe.robot_obs_layout(N, K)`` / ``prey_obs_layout(N, K)``; use those
-    names, not offsets. Every bound is finite (``hunting_env.bounds``): where physics bounds a
+    names, not offsets. Every bound is finite (``hunting_env.envs.bounds``): where physics bounds a
     value the box says so; relative positions, ranges, radii and wall distances, unbounded on
     the open plane, are clipped to ±P with P = ``OBS_POSITION_LIMIT`` = 100 (in units of L: 1 km
     by default, beyond any default episode), an (x, y) pair by scaling so its bearing is kept.
@@ -177,11 +177,11 @@ class HuntingEnv(ParallelEnv):
 
     Flat and numeric (Python ``int``/``float``, never NaN or inf), with the same keys from
     ``reset()`` on, and no key another library reserves (``episode``,
-    ``terminal_observation``, ``final_info``, …) — see ``hunting_env.infos``:
+    ``terminal_observation``, ``final_info``, …) — see ``hunting_env.envs.infos``:
 
     - every robot: ``mode`` (int code: −1 driven by actions — always the case here — or no step
       yet; 0 tracking, 1 obstacle, 2 avoidance, 3 formation, 4 joining the ring:
-      ``hunting_env.infos.MODE_CODES``),
+      ``hunting_env.envs.infos.MODE_CODES``),
       ``in_formation`` (0/1) and ``reward_<term>`` for each reward term of this step (0 at
       reset);
     - the prey (``prey="agent"``): ``reward_<term>``;
@@ -481,7 +481,7 @@ class HuntingEnv(ParallelEnv):
         return robot[None], prey
 
     def _mode_codes(self) -> np.ndarray:
-        """(N,) mode codes of the last step (``hunting_env.infos.MODE_CODES``): −1 = driven by
+        """(N,) mode codes of the last step (``hunting_env.envs.infos.MODE_CODES``): −1 = driven by
         actions (always the case here), or no step yet."""
         if self._steps == 0:  # the core's memory holds its zero (tracking) default
             return np.full(self.config.n_robots, MODE_EXTERNAL, dtype=np.int8)

@@ -329,7 +329,7 @@ def load_sb3(path: str | Path, env: Any = None, device: str = "cpu", trust: bool
     (:func:`check_robot_action`). Raises
     :class:`UnsafeModelError` (a pickle is needed), ``ValueError`` (not an SB3 model of a
     supported kind, a robot_action mismatch, naming the file)."""
-    from .extras import require
+    from ..extras import require
 
     path = Path(path)
     sb3 = require("stable_baselines3", f"loading the policy {str(path)!r}")
@@ -356,7 +356,7 @@ class _Saved:
 
 def _predators_env(env: Any) -> Any:
     """The ``PredatorsSB3VecEnv`` under ``env`` (through VecEnv wrappers), or None."""
-    from .sb3 import PredatorsSB3VecEnv
+    from ..envs.sb3 import PredatorsSB3VecEnv
 
     seen = 0
     while env is not None and seen < 32:

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from gymnasium.spaces import Box
 
-from . import outfiles
+from .. import outfiles
 
 FORMAT = "hunting_env.mlp_policy"
 VERSION = 1

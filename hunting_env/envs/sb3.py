@@ -1,14 +1,15 @@
-"""Native Stable-Baselines3 ``VecEnv`` adapters over a :class:`~hunting_env.batch.HuntingBatchEnv`
-(this module imports SB3, hence torch: import it only to train with SB3)::
+"""Native Stable-Baselines3 ``VecEnv`` adapters over a
+:class:`~hunting_env.envs.batch.HuntingBatchEnv` (this module imports SB3, hence torch: import
+it only to train with SB3)::
 
-    from hunting_env.sb3 import PredatorsSB3VecEnv
+    from hunting_env.envs.sb3 import PredatorsSB3VecEnv  # or its old path, hunting_env.sb3
     venv = PredatorsSB3VecEnv(num_envs=64, prey="apollonius", seed=0)
     PPO("MlpPolicy", venv, seed=0).learn(100_000)
 
 They follow SB3's own ``VecEnv`` contract (not Gymnasium's): same-step autoreset, per-row info
 dicts with ``"TimeLimit.truncated"``, and on done rows ``"terminal_observation"`` and Monitor's
 ``"episode" = {"r", "l", "t"}`` — keys SB3 reserves for exactly this — plus the flat
-``last_episode_*`` metrics of :mod:`hunting_env.infos`.
+``last_episode_*`` metrics of :mod:`hunting_env.envs.infos`.
 """
 
 from __future__ import annotations
@@ -21,10 +22,10 @@ from gymnasium import logger
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import VecEnv
 
+from ..core.config import HuntingConfig
+from ..core.starts import StartOptions
 from .batch import HuntingBatchEnv
 from .checks import check_kwargs, check_seed
-from .core.config import HuntingConfig
-from .core.starts import StartOptions
 from .views import PreyView, RobotRowsView, View, predators_prey, prey_escape_overrides
 
 _OWN = ("num_envs", "config", "seed", "render_mode")
@@ -225,7 +226,7 @@ class PredatorsSB3VecEnv(_HuntingSB3VecEnv):
     ``infos[row]["terminal_observation"]`` is the row's last observation (the returned one
     is already the next episode's first), ``infos[row]["episode"] = {"r", "l", "t"}``
     (Monitor's: return, length in steps, wall time s since creation) and the flat
-    ``last_episode_*`` metrics of the episode (:mod:`hunting_env.infos`). ``seed(s)`` (SB3
+    ``last_episode_*`` metrics of the episode (:mod:`hunting_env.envs.infos`). ``seed(s)`` (SB3
     calls it for ``PPO(..., seed=s)``) seeds the next ``reset()``: world b gets s + b.
     ``set_options(...)`` (SB3's: one dict for every row, or one per row; the rows of a world
     must agree) gives the next ``reset()`` a start (``hunting_env.core.starts``: robot and

@@ -5,8 +5,8 @@
 - ``hunting_env/Predators-v2`` (:class:`PredatorsEnv`): the learner is the whole robot team; the
   prey is a scripted model (default ``'apollonius'``).
 
-Each is a batch of one :class:`~hunting_env.batch.HuntingBatchEnv` seen through the same view
-(:mod:`hunting_env.views`) as its vector entry point (:mod:`hunting_env.gym_vector`), so
+Each is a batch of one :class:`~hunting_env.envs.batch.HuntingBatchEnv` seen through the same view
+(:mod:`hunting_env.envs.views`) as its vector entry point (:mod:`hunting_env.envs.gym_vector`), so
 ``gym.make`` and ``gym.make_vec`` run the same code: env b of a vector env seeded s equals a
 single env seeded s + b, step for step.
 """
@@ -18,10 +18,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ..core.config import HuntingConfig, make_config
+from ..core.starts import StartOptions
 from .batch import HuntingBatchEnv
 from .checks import check_actions, check_kwargs, check_seed
-from .core.config import HuntingConfig, make_config
-from .core.starts import StartOptions
 from .predictors import prey_overrides
 from .views import (
     PreyView,
@@ -125,8 +125,8 @@ class PreyEscapeEnv(_HuntingGymEnv):
     lengths divided by ``obs_length_scale`` (10 m), velocities by ``robot_speed``; K =
     ``obs_obstacles``. Every bound is finite: speeds and flags [0, 1], robot velocities
     [−1, 1], positions, radii and wall distances ±100 (clipped there, bearings kept; see
-    ``hunting_env.bounds`` and the PettingZoo env's table). With the defaults (N = 4, K = 2) the
-    shape is (33,):
+    ``hunting_env.envs.bounds`` and the PettingZoo env's table). With the defaults (N = 4,
+    K = 2) the shape is (33,):
 
     | Index          | Observation                                                     |
     |----------------|-----------------------------------------------------------------|
@@ -192,12 +192,12 @@ class PreyEscapeEnv(_HuntingGymEnv):
     ## Infos
     Flat, with the same keys from ``reset()`` on, every value a NumPy scalar (``np.int64`` or
     ``np.float64``, never NaN or inf; what the vector envs stack and TorchRL's info reader
-    expects), no reserved key (``episode``, ``final_info``, …; see ``hunting_env.infos``):
+    expects), no reserved key (``episode``, ``final_info``, …; see ``hunting_env.envs.infos``):
 
     - ``reward_<term>``: this step's reward terms (0 at reset);
     - ``mode_<i>``: robot i's controller mode code (−1 driven by actions or no step yet,
       0 tracking, 1 obstacle, 2 avoidance, 3 formation, 4 joining:
-      ``hunting_env.infos.MODE_CODES``);
+      ``hunting_env.envs.infos.MODE_CODES``);
     - ``last_episode_<metric>``: the latest ended episode's metrics (enclosed, time to enclose,
       captured, time to contact, min separation, obstacle clearance, collisions, path lengths,
       ``time_to_l0_<i>`` per robot, …; bools 0/1; a metric that may not happen has a
@@ -265,7 +265,7 @@ class PredatorsEnv(_HuntingGymEnv):
     radius l0 (``formation_radius``) around a prey that flees with a scripted strategy (default
     ``'apollonius'``: it heads where it gets farthest before any robot can reach it). For one
     shared policy per robot (decentralised, like the paper's controller) train on
-    ``hunting_env.sb3.PredatorsSB3VecEnv`` or the PettingZoo env instead.
+    ``hunting_env.envs.sb3.PredatorsSB3VecEnv`` or the PettingZoo env instead.
 
     ## Action Space
     ``Box(-1, 1, (2N,), float32)``: robot i's desired velocity at ``[2i, 2i + 2)``, in its own
@@ -278,7 +278,7 @@ class PredatorsEnv(_HuntingGymEnv):
     divided by ``obs_length_scale`` (10 m), speeds by ``robot_speed``; K = ``obs_obstacles``.
     Every bound is finite (speeds, flags, gaps [0, 1]; velocities [−1, 1] and the prey's
     ±``prey_speed``/``robot_speed``; positions, ranges and radii ±100, clipped there keeping
-    bearings: ``hunting_env.bounds``). With the defaults (N = 4, K = 2), D = 35 and the shape
+    bearings: ``hunting_env.envs.bounds``). With the defaults (N = 4, K = 2), D = 35 and the shape
     is (140,). Robot i's view at ``[i·D, (i + 1)·D)``:
 
     | Offset      | Observation                                                          |

@@ -1,4 +1,4 @@
-"""Gymnasium ``VectorEnv`` views of a :class:`~hunting_env.batch.HuntingBatchEnv`: the vector
+"""Gymnasium ``VectorEnv`` views of a :class:`~hunting_env.envs.batch.HuntingBatchEnv`: the vector
 entry points of ``hunting_env/PreyEscape-v2`` and ``hunting_env/Predators-v2``::
 
     envs = gym.make_vec("hunting_env/Predators-v2", num_envs=1024,
@@ -31,10 +31,10 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from ..core.config import HuntingConfig, make_config
+from ..core.starts import check_options_type
 from .batch import HuntingBatchEnv, autoreset_mode
 from .checks import check_kwargs, check_mask
-from .core.config import HuntingConfig, make_config
-from .core.starts import check_options_type
 from .predictors import prey_overrides
 from .views import (
     PreyView,
@@ -163,7 +163,7 @@ class _HuntingVectorEnv(VectorEnv):
 class PreyEscapeVectorEnv(_HuntingVectorEnv):
     """``hunting_env/PreyEscape-v2`` as a batched ``VectorEnv``: B prey learners, one per world,
     against the paper's controller (or ``robot_policy``). See
-    :class:`hunting_env.gym_envs.PreyEscapeEnv` for the spaces, rewards, infos and episode end;
+    :class:`hunting_env.envs.gym.PreyEscapeEnv` for the spaces, rewards, infos and episode end;
     here every array has a leading (B,) axis and each info key has its mask ``_key``.
 
     Args:
@@ -195,7 +195,7 @@ class PreyEscapeVectorEnv(_HuntingVectorEnv):
 class PredatorsVectorEnv(_HuntingVectorEnv):
     """``hunting_env/Predators-v2`` as a batched ``VectorEnv``: B team learners (all robots of a
     world as one agent) against a scripted prey (default ``'apollonius'``) or ``prey=`` a
-    predictor. See :class:`hunting_env.gym_envs.PredatorsEnv` for the spaces, rewards, infos
+    predictor. See :class:`hunting_env.envs.gym.PredatorsEnv` for the spaces, rewards, infos
     and episode end; here every array has a leading (B,) axis and each info key has its mask
     ``_key``.
 

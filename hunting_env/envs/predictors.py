@@ -9,8 +9,8 @@ from __future__ import annotations
 
 from typing import Any
 
-from . import registry
-from .core.predictors import PolicyRunner, Predictor, is_predictor
+from .. import registry
+from ..core.predictors import PolicyRunner, Predictor, is_predictor
 
 __all__ = ["PolicyRunner", "Predictor", "is_predictor", "prey_overrides", "split_prey"]
 

@@ -1,4 +1,4 @@
-"""How one learner sees a :class:`~hunting_env.batch.HuntingBatchEnv`: its spaces, observation
+"""How one learner sees a :class:`~hunting_env.envs.batch.HuntingBatchEnv`: its spaces, observation
 rows, how its actions drive the batch, its reward and its flat infos.
 
 The Gymnasium single envs (a batch of one), the Gymnasium vector envs and the SB3 adapters all
@@ -12,10 +12,10 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
+from ..core.config import HuntingConfig
+from ..core.rewards import PREY_TERMS, ROBOT_TERMS
 from .batch import BatchObs, BatchRewards, HuntingBatchEnv
 from .checks import check_actions
-from .core.config import HuntingConfig
-from .core.rewards import PREY_TERMS, ROBOT_TERMS
 from .predictors import split_prey
 
 

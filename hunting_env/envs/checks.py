@@ -9,9 +9,9 @@ from typing import Any
 
 import numpy as np
 
-from .core.config import GuidanceParams, HuntingConfig
-from .core.sim import check_action_array
-from .core.sim import check_seed as _core_check_seed
+from ..core.config import GuidanceParams, HuntingConfig
+from ..core.sim import check_action_array
+from ..core.sim import check_seed as _core_check_seed
 
 CONFIG_KEYS = tuple(sorted({f.name for f in fields(HuntingConfig)}
                            | {f.name for f in fields(GuidanceParams)}))

@@ -1,10 +1,11 @@
 """Compatibility re-exports: this module was split (1.0) into one module per client.
 
-- :mod:`hunting_env.batch`: ``HuntingBatchEnv``, ``BatchObs``, ``BatchRewards``, ``stack_infos``;
-- :mod:`hunting_env.gym_vector`: ``PreyEscapeVectorEnv``, ``PredatorsVectorEnv`` (Gymnasium);
-- :mod:`hunting_env.sb3`: ``PredatorsSB3VecEnv``, ``PreySB3VecEnv`` (Stable-Baselines3; imported
-  on first use here, so importing this module never imports torch);
-- :mod:`hunting_env.views`: how each learner sees the batch (shared by the three above).
+- :mod:`hunting_env.envs.batch`: ``HuntingBatchEnv``, ``BatchObs``, ``BatchRewards``,
+  ``stack_infos``;
+- :mod:`hunting_env.envs.gym_vector`: ``PreyEscapeVectorEnv``, ``PredatorsVectorEnv`` (Gymnasium);
+- :mod:`hunting_env.envs.sb3`: ``PredatorsSB3VecEnv``, ``PreySB3VecEnv`` (Stable-Baselines3;
+  imported on first use here, so importing this module never imports torch);
+- :mod:`hunting_env.envs.views`: how each learner sees the batch (shared by the three above).
 
 New code should import from those modules; names imported from here keep working.
 """

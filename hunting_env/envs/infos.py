@@ -32,8 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from .core.config import HuntingConfig
-from .core.state import MODE_EXTERNAL, MODE_LABELS, Metrics
+from ..core.config import HuntingConfig
+from ..core.state import MODE_EXTERNAL, MODE_LABELS, Metrics
 
 PREFIX = "last_episode_"
 """Prefix of the episode-metric info keys."""

@@ -2,9 +2,9 @@
 
 All B worlds step together in one process over one :class:`~hunting_env.core.sim.HuntingSim`
 (no subprocesses, no copies of the dynamics). The single-learner views over it — the
-Gymnasium envs (:mod:`hunting_env.gym_envs`), the Gymnasium vector envs
-(:mod:`hunting_env.gym_vector`) and the SB3 ``VecEnv`` adapters (:mod:`hunting_env.sb3`) — live
-in their own modules.
+Gymnasium envs (:mod:`hunting_env.envs.gym`), the Gymnasium vector envs
+(:mod:`hunting_env.envs.gym_vector`) and the SB3 ``VecEnv`` adapters
+(:mod:`hunting_env.envs.sb3`) — live in their own modules.
 
 Seeding: world b of a batch reset with seed s draws from ``np.random.default_rng(s + b)`` and so
 behaves exactly like a single env reset with seed s + b.
@@ -19,17 +19,17 @@ import numpy as np
 from gymnasium import logger
 from gymnasium.vector import AutoresetMode
 
+from ..core.config import HuntingConfig, make_config
+from ..core.observe import obs_size, prey_obs_layout, robot_obs_layout
+from ..core.sim import HuntingSim, check_seeds
+from ..core.starts import StartOptions
+from ..core.state import rows_index
+from ..core.worker import ControllerWorker
+from ..render.trails import WorldCamera
 from .bounds import ObservationBounds
 from .checks import check_actions, check_kwargs, check_mask
-from .core.config import HuntingConfig, make_config
-from .core.observe import obs_size, prey_obs_layout, robot_obs_layout
-from .core.sim import HuntingSim, check_seeds
-from .core.starts import StartOptions
-from .core.state import rows_index
-from .core.worker import ControllerWorker
 from .infos import MODE_EXTERNAL, EpisodeInfo
 from .predictors import PolicyRunner, is_predictor, split_prey
-from .trails import WorldCamera
 
 RENDER_SIZE = 700
 """Frame width and height (px) of the envs' ``rgb_array`` rendering."""
@@ -136,7 +136,7 @@ class HuntingBatchEnv:
 
     - ``robot_terms`` {term: (B, N)} and ``prey_terms`` {term: (B,)}: this step's reward terms;
     - ``mode`` (B, N) int8: each robot's controller mode this step (−1 = driven by actions;
-      codes in ``hunting_env.infos.MODE_CODES``);
+      codes in ``hunting_env.envs.infos.MODE_CODES``);
     - ``elapsed_steps`` (B,) int: steps of the episode this step belongs to (its length for a
       world that ended; 0 for a world reset by ``NEXT_STEP``);
     - ``autoreset`` (B,) bool: worlds reset within this call (their ``obs`` is a first one;
@@ -149,8 +149,8 @@ class HuntingBatchEnv:
       vector layout (:func:`stack_infos`).
 
     :attr:`last_episode` holds every world's latest ended episode as flat numeric arrays (the
-    views' ``last_episode_*`` infos, :mod:`hunting_env.infos`). Observations are clipped into
-    their finite bounds (:mod:`hunting_env.bounds`). Returned arrays are fresh copies:
+    views' ``last_episode_*`` infos, :mod:`hunting_env.envs.infos`). Observations are clipped into
+    their finite bounds (:mod:`hunting_env.envs.bounds`). Returned arrays are fresh copies:
     modifying them never changes the simulation. A refused call (bad actions, seeds or start
     options, a bad policy output) raises before anything changes, so it can be retried.
 
