@@ -3,7 +3,9 @@
 ``HuntingSim`` owns B worlds, their controller memory, metrics and generators. Robots are driven
 either by actions (normalised egocentric velocity commands) or by the paper's controller, which
 acts on the very float32 observations an external policy would receive — so a policy that calls
-the same guidance function reproduces the built-in robots exactly.
+the same guidance function reproduces the built-in robots exactly. The configuration's realism
+options (``core.realism``: sensing range, observation noise, control delay) act here, on those
+observations and on the commands the world steps with, whoever chose them.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from .kernels.guidance_rows import prey_command_rows, unit_disc_rows
 from .observe import observe_all
 from .predictors import registered_prey
 from .prey import prey_headings
+from .realism import Realism, realism_on
 from .rewards import PREY_TERMS, ROBOT_TERMS, prey_weights, robot_weights, split_terms
 from .scenarios import draws_per_reset, initial_state
 from .starts import StartOptions
@@ -127,6 +130,17 @@ class HuntingSim:
         self._range = np.zeros((self.batch_size, cfg.n_robots))  # robot–prey ranges (m) now
         # The swept paths of a step, rewritten by every step (only update_metrics reads them).
         self._paths = StepPaths.empty(self.batch_size, cfg.n_robots, cfg.substeps)
+        self.realism = Realism(cfg, self.batch_size) if realism_on(cfg) else None
+        """The sensing and actuation model (``core.realism``); None when every option is off
+        (then nothing of it runs: the original path, bit for bit)."""
+
+    @property
+    def prey_visible(self) -> np.ndarray:
+        """(B, N) bool: robot i of world b sees the prey in its current observation (all True
+        without a ``sensing_range``; see ``core.realism``)."""
+        if self.realism is None or self.cfg.sensing_range is None:
+            return np.ones((self.batch_size, self.cfg.n_robots), dtype=bool)
+        return self.realism.prey_visible.copy()
 
     @property
     def alpha(self) -> np.ndarray:
@@ -221,6 +235,8 @@ class HuntingSim:
             self.rngs[b] = g
         if self._prey_runner is not None:  # its episodes start (its state is dropped on a full one)
             self._prey_runner.reset(idx if partial else None)
+        if self.realism is not None:  # noise generators, prey tracks, command FIFOs
+            self.realism.reset(idx, fresh, gens)
         if not partial:
             self.state, self._range = fresh, ranges
             self.memory = GuidanceMemory.zeros((idx.size, cfg.n_robots))
@@ -231,7 +247,7 @@ class HuntingSim:
             self.state.put(where, fresh)
             self.memory.clear(where)
             self.metrics.clear(where)
-            robot, prey = observe_all(fresh, cfg, OBS_DTYPE)  # each world is observed alone
+            robot, prey = self._observe(fresh, idx)  # each world is observed alone
             # (a one-world sub-batch fits an int's row too: NumPy drops its leading axis)
             self._range[where] = ranges
             self.done[where] = False
@@ -244,7 +260,20 @@ class HuntingSim:
 
     def _refresh_obs(self) -> None:
         assert self.state is not None
-        self.robot_obs, self.prey_obs = observe_all(self.state, self.cfg, OBS_DTYPE)
+        self.robot_obs, self.prey_obs = self._observe(self.state, None)
+
+    def _observe(self, state: WorldState, idx: np.ndarray | None
+                 ) -> tuple[np.ndarray, np.ndarray]:
+        """(robot, prey) float32 observations of ``state``, the worlds ``idx`` (None = all):
+        with a sensing range or noise (``core.realism``) the robots' are degraded in float64,
+        then rounded once (as the kernel rounds its own float32 output)."""
+        realism = self.realism
+        if realism is None or not realism.senses:
+            return observe_all(state, self.cfg, OBS_DTYPE)
+        robot, prey = observe_all(state, self.cfg)
+        idx = np.arange(self.batch_size) if idx is None else idx
+        return (realism.observe(robot, state, idx).astype(OBS_DTYPE),
+                prey.astype(OBS_DTYPE))
 
     # -- control -------------------------------------------------------------------------------
     def scripted_actions(self, obs: np.ndarray | None = None,
@@ -340,6 +369,8 @@ class HuntingSim:
             self.memory.mode[...] = -1  # not driven by the controller
         else:
             self.memory = new_memory
+        if self.realism is not None and self.realism.delay_steps:
+            acts = self.realism.delay(acts, s.robot_heading)  # decided k steps ago
         contacts = step_world_actions(s, acts, prey_heading, prey_speed, cfg, self._paths)
         ev = update_metrics(s, self.metrics, contacts, self._range, cfg, self._weights)
         self._range = ev.range_after

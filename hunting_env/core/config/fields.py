@@ -28,6 +28,7 @@ from .controller import (
 from .rules import (
     MAX_COORD,
     MAX_CYCLES,
+    MAX_DELAY_STEPS,
     MAX_FIXED_OBSTACLES,
     MAX_LENGTH,
     MAX_OBSTACLES,
@@ -215,6 +216,18 @@ class HuntingConfig:
     obs_length_scale: float = 10.0
     """Lengths in observations are divided by this (m), in [0.001, 1e6]: float32 observations
     stay finite and keep their resolution."""
+    # -- robotics realism (``hunting_env.core.realism``): every option off by default.
+    sensing_range: float | None = None
+    """R (m), in (0, 1000] or None = unlimited: a robot observes only the bodies whose nearest
+    point lies within R of its centre; an unseen prey is observed as its last sighting moved on
+    at its last seen velocity, unseen robots and obstacles as absent slots."""
+    obs_noise_std: float = 0.0
+    """σ of the zero-mean Gaussian noise on every position (m) and velocity (m/s) component a
+    robot observes of the prey, the other robots and the obstacles, in [0, 1000]; 0 = exact.
+    Seeded with the world (same seed, same noise); own speed and flags stay exact."""
+    control_delay_steps: int = 0
+    """k: a robot's command (scripted or external) takes effect k control steps later, 0–1000;
+    the first k steps after a reset hold each robot's start velocity."""
     controller: GuidanceParams = field(default_factory=GuidanceParams)
     """The paper's controller (scripted robots): a GuidanceParams."""
     reward_progress: float = 1.0
@@ -420,6 +433,9 @@ CONFIG_RULES: dict[str, Rule] = {
     "max_cycles": Integer(1, MAX_CYCLES),
     "obs_obstacles": Integer(0, MAX_OBSTACLES),
     "obs_length_scale": Real(1e-3, 1e6, "m"),
+    "sensing_range": NoneOr(Real(0.0, MAX_LENGTH, "m", lo_open=True)),
+    "obs_noise_std": Real(0.0, MAX_LENGTH, "m (positions) and m/s (velocities)"),
+    "control_delay_steps": Integer(0, MAX_DELAY_STEPS, "steps"),
     "controller": Instance(GuidanceParams),
     "reward_progress": _WEIGHT,
     "reward_formation": _WEIGHT,

@@ -50,6 +50,8 @@ MAX_WEIGHT = 1e6
 """Largest reward weight: sums of terms stay finite."""
 MAX_CYCLES = 10**9
 """Longest episode (steps): every step count and time stays exact."""
+MAX_DELAY_STEPS = 1000
+"""Longest control delay (steps): ``control_delay_steps`` holds this many commands per robot."""
 
 
 def _short(value: Any) -> str:
