@@ -25,6 +25,7 @@ nav:
   - Seeded sweep tables: sweep.md
   - Baselines: baselines.md
   - Extending: extending.md
+  - Robotics realism: realism.md
   - Training (SB3): training.md
   - Training (RLlib): rllib.md
   - Performance: performance.md

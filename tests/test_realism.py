@@ -356,3 +356,21 @@ def test_the_paper_controller_does_worse_under_a_strong_degradation(degraded) ->
     n0, t0 = _survival(make_config(prey="jink"))
     n1, t1 = _survival(make_config(prey="jink", **degraded))
     assert n1 < n0 and t1 > t0
+
+
+def test_a_world_reset_alone_runs_as_a_single_world_with_its_seed() -> None:
+    """A partial reset (the batch views' autoreset) gives world b fresh tracks, noise and FIFO:
+    it then runs exactly as a one-world simulator seeded seed + b."""
+    cfg = make_config(sensing_range=6.0, obs_noise_std=0.2, control_delay_steps=2, prey="jink")
+    batch, single = HuntingSim(cfg, 3), HuntingSim(cfg, 1)
+    batch.reset(seed=0)
+    for _ in range(7):
+        batch.step()
+    batch.reset(seed=10, index=[1])
+    single.reset(seed=11)
+    for _ in range(30):
+        np.testing.assert_array_equal(batch.robot_obs[1], single.robot_obs[0])
+        np.testing.assert_array_equal(batch.state.robot_pos[1], single.state.robot_pos[0])
+        np.testing.assert_array_equal(batch.prey_visible[1], single.prey_visible[0])
+        batch.step()
+        single.step()
