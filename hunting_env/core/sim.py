@@ -326,6 +326,8 @@ class HuntingSim:
         prey's desired velocity in its own frame as a fraction of prey_speed; None = the
         configured model ``cfg.prey`` (a built-in runs compiled; a registered one is its
         predictor run on :attr:`prey_obs` through ``core.predictors.PolicyRunner``).
+        With ``control_delay_steps`` = k the robots' commands, given or scripted, take effect k
+        steps later (``core.realism``).
         """
         if self.state is None:
             raise RuntimeError("step() called before reset()")
