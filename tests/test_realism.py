@@ -15,11 +15,11 @@ import math
 import numpy as np
 import pytest
 
-from hunting_env.bounds import OBS_POSITION_LIMIT, ObservationBounds
 from hunting_env.core.config import make_config
 from hunting_env.core.observe import observe_all, robot_obs_layout
 from hunting_env.core.realism import ABSENT_RANGE
 from hunting_env.core.sim import HuntingSim
+from hunting_env.envs.bounds import OBS_POSITION_LIMIT, ObservationBounds
 
 # -- validation ---------------------------------------------------------------------------------
 BAD = [

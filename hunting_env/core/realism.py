@@ -37,7 +37,7 @@ and both the scripted robots and a learner's robots get the same degradation.
     own speed and every flag stay exact: a robot knows its own state). Fresh every step and
     independent per observer. The prey range is the length of the noisy position; a noisy
     velocity component is clipped to its body's top speed (±prey_speed, ±robot_speed: the box
-    of ``hunting_env.bounds``, which the views would clip to anyway), here in the core so the
+    of ``hunting_env.envs.bounds``, which the views would clip to anyway), here in the core so the
     built-in controller and a policy read the same numbers. Positions are not clipped (the
     views clip only beyond 100 L, as without noise), so their noise is exactly Gaussian; a
     velocity component near its bound has a censored one. Visibility is decided on the true
@@ -72,7 +72,7 @@ from .state import WorldState
 
 ABSENT_RANGE = 100.0
 """Where an unseen robot's slot puts it: this many obs_length_scale straight behind the
-observer (``hunting_env.bounds.OBS_POSITION_LIMIT``: the farthest an observation can say)."""
+observer (``hunting_env.envs.bounds.OBS_POSITION_LIMIT``: the farthest an observation can say)."""
 
 
 def realism_on(cfg: HuntingConfig) -> bool:
@@ -89,7 +89,7 @@ def _cap(v: np.ndarray, top: float) -> np.ndarray:
 
 
 def _clip(v: np.ndarray, top: float) -> np.ndarray:
-    """Velocity components ``v`` clipped to [−top, top] (``hunting_env.bounds``' box)."""
+    """Velocity components ``v`` clipped to [−top, top] (``hunting_env.envs.bounds``' box)."""
     return np.clip(v, -top, top)
 
 
