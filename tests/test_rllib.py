@@ -1,7 +1,8 @@
 """``hunting-env train rllib``: arguments (everywhere), and where Ray RLlib is installed (the
 ``[rllib]`` venv, see .ci/run) a short multi-agent PPO run with one env runner that
 checkpoints, resumes, exports and is evaluated by the harness; a learned prey trained
-against frozen robots loaded from that run."""
+against frozen robots loaded from that run; the robots' centralised critic (``--critic
+central``) on both runners."""
 
 from __future__ import annotations
 
@@ -35,7 +36,7 @@ def test_the_train_command_lists_rllib_and_its_options_document_themselves() -> 
     text = build_parser(tr.RLlibArgs, "hunting-env train rllib", "").format_help()
     for flag in ("--name", "--runs-dir", "--seed", "--total-timesteps", "--num-env-runners",
                  "--resume", "--config", "--address", "--prey", "--train", "--init-robot",
-                 "--benchmark-steps"):
+                 "--benchmark-steps", "--critic"):
         assert flag in text, flag
 
 
@@ -56,6 +57,7 @@ def test_the_train_command_lists_rllib_and_its_options_document_themselves() -> 
     ({"runner_resources": ("node2=0",)}, "--runner-resources"),
     ({"runner_resources": ("CPU=1",)}, "--runner-resources"),
     ({"runner_timeout_s": 0.0}, "--runner-timeout-s"),
+    ({"critic": "mappo"}, "--critic"),
 ])
 def test_bad_arguments_name_the_option(kwargs: dict[str, Any], flag: str) -> None:
     with pytest.raises(ValueError, match=flag):
@@ -71,7 +73,8 @@ def test_a_module_from_another_run_must_fit(tmp_path: Path) -> None:
     assert tr.RLlibArgs(init_robot=str(run)).init_robot == str(run)  # it fits
     for kwargs, what in (({"net_arch": (16,)}, "net_arch"),
                          ({"config": ("n_robots=3",)}, "n_robots"),
-                         ({"activation": "relu"}, "activation")):
+                         ({"activation": "relu"}, "activation"),
+                         ({"critic": "central"}, "critic")):  # a central critic's inputs
         with pytest.raises(ValueError, match=f"--init-robot.*{what}"):
             tr.RLlibArgs(init_robot=str(run), **kwargs)
     with pytest.raises(ValueError, match="--init-prey.*no 'prey' module"):
@@ -167,7 +170,7 @@ def test_resume_keeps_the_runs_arguments_and_every_segments_record(robots_run: P
 def test_resume_refuses_a_change_it_cannot_honour(robots_run: Path) -> None:
     before = (robots_run / "args.json").read_text()
     for flag, value in (("--learning-rate", "3e-4"), ("--train-batch-size", "4000"),
-                        ("--seed", "1"), ("--net-arch", "64")):
+                        ("--seed", "1"), ("--net-arch", "64"), ("--critic", "central")):
         with pytest.raises(ValueError, match=f"{flag}=.*as in the resumed run"):
             tr.parse_resumed(["--resume", str(robots_run), flag, value])
     # options of where and how long it samples may change
@@ -252,12 +255,16 @@ def test_learned_prey_against_frozen_robots_from_a_run(robots_run: Path, tmp_pat
 
 
 # -- the batched env runners (train.rllib_vector) ----------------------------------------------
-@pytest.mark.parametrize("prey", [None, "agent"])
-def test_batched_vector_env_steps_like_the_pettingzoo_path(prey: str | None) -> None:
+@pytest.mark.parametrize(("prey", "critic"), [(None, "local"), ("agent", "local"),
+                                             ("agent", "central")])
+def test_batched_vector_env_steps_like_the_pettingzoo_path(prey: str | None, critic: str
+                                                          ) -> None:
     """HuntingVectorMultiAgentEnv (one HuntingBatchEnv of B worlds) in lockstep with RLlib's
     stock vector env over B PettingZoo envs (what --vector-env pettingzoo runs), the same
     seed and actions: the same observations, rewards, terminateds and truncateds every step,
-    through several episode ends and the next-step autoresets that follow them."""
+    through several episode ends and the next-step autoresets that follow them; with the
+    central critic the robots' rows (own observation, then the global state) built from the
+    batch env's arrays equal the PettingZoo env's observation followed by its state()."""
     pytest.importorskip("ray.rllib")
     from hunting_env.train.rllib_vector import HuntingVectorMultiAgentEnv
     from ray.rllib.env.vector.sync_vector_multi_agent_env import SyncVectorMultiAgentEnv
@@ -265,8 +272,9 @@ def test_batched_vector_env_steps_like_the_pettingzoo_path(prey: str | None) -> 
     args = tr.RLlibArgs(prey="agent" if prey else "apollonius",
                         config=("max_cycles=15", "capture='contact'"))
     cfg, b = args.hunting_config(), 3
-    ref = SyncVectorMultiAgentEnv([lambda: tr.make_env({"config": cfg, "prey": prey})] * b)
-    vec = HuntingVectorMultiAgentEnv(cfg, b, prey=prey)
+    ref = SyncVectorMultiAgentEnv(
+        [lambda: tr.make_env({"config": cfg, "prey": prey, "critic": critic})] * b)
+    vec = HuntingVectorMultiAgentEnv(cfg, b, prey=prey, critic=critic)
     assert vec.single_observation_spaces == ref.single_observation_spaces
     assert vec.single_action_spaces == ref.single_action_spaces
     obs_ref, _ = ref.reset(seed=7)
@@ -315,17 +323,22 @@ def test_batched_runner_falls_back_to_rllibs_loop_for_whole_episodes(ray_session
         algo.stop()
 
 
-def test_batched_runner_episodes_replay_on_the_pettingzoo_env(ray_session: Any) -> None:
+@pytest.mark.parametrize("critic", ["local", "central"])
+def test_batched_runner_episodes_replay_on_the_pettingzoo_env(ray_session: Any, critic: str
+                                                              ) -> None:
     """The fast runner's episode pieces (every agent, two sample calls, several episodes per
     world) replayed through hunting_v2.parallel_env worlds with the runner's seeds and the
     actions it took (clipped, as the env got them): the same observations, rewards and episode
-    ends; a piece cut by the end of a call continues in the next call's piece."""
+    ends; a piece cut by the end of a call continues in the next call's piece. With the
+    central critic a robot's observation is the env's followed by its state() (the final
+    state at an episode's end)."""
     from hunting_env.train.rllib_vector import AgentPiece
 
     from hunting_env import hunting_v2
 
     args = tr.RLlibArgs(prey="agent", num_envs_per_env_runner=3, train_batch_size=60,
-                        minibatch_size=60, config=("max_cycles=15", "capture='contact'"))
+                        minibatch_size=60, critic=critic,
+                        config=("max_cycles=15", "capture='contact'"))
     algo = tr.build_config(args).build_algo()
     try:
         runner = algo.env_runner
@@ -336,6 +349,13 @@ def test_batched_runner_episodes_replay_on_the_pettingzoo_env(ray_session: Any) 
     assert all(isinstance(p, AgentPiece) for p in pieces)
     assert sum(p.env_steps() for p in pieces) == 3 * 60  # one world's pieces count its steps
     assert {p.module_id for p in pieces if p.agent_id == "prey"} == {"prey"}
+
+    def seen(env: Any, obs: dict[str, np.ndarray], agent: str) -> np.ndarray:
+        """What the runner should have recorded of ``agent``."""
+        if critic == "local" or agent == "prey":
+            return obs[agent]
+        return np.concatenate([obs[agent], env.state()])
+
     ends = 0
     for w in range(3):
         env = hunting_v2.parallel_env(args.hunting_config(), prey="agent")
@@ -352,12 +372,13 @@ def test_batched_runner_episodes_replay_on_the_pettingzoo_env(ray_session: Any) 
             first = group["robot_0"]
             assert first.t_started == t_in_episode
             for agent, p in group.items():
-                np.testing.assert_array_equal(p.get_observations(0), obs[agent])
+                np.testing.assert_array_equal(p.get_observations(0), seen(env, obs, agent))
             for t in range(len(first)):
                 actions = {a: np.clip(p.get_actions(t), -1, 1) for a, p in group.items()}
                 obs, rewards, term, trunc, _ = env.step(actions)
                 for agent, p in group.items():
-                    np.testing.assert_array_equal(p.get_observations(t + 1), obs[agent])
+                    np.testing.assert_array_equal(p.get_observations(t + 1),
+                                                  seen(env, obs, agent))
                     assert p.get_rewards(t) == rewards[agent]
                 done = term["robot_0"] or trunc["robot_0"]
                 assert done == (t == len(first) - 1 and first.is_done)
@@ -368,6 +389,147 @@ def test_batched_runner_episodes_replay_on_the_pettingzoo_env(ray_session: Any) 
                 obs, _ = env.reset()
                 t_in_episode = 0
     assert ends >= 9  # 60 steps of at most 15-step episodes in each of 3 worlds
+
+
+# -- the robots' centralised critic (--critic central) -----------------------------------------
+def test_the_central_input_is_the_robots_observation_then_the_global_state() -> None:
+    """``central_observations`` on the batch env's arrays gives, per robot, the PettingZoo env's
+    observation of that robot followed by its ``state()`` (same seeds, mid-episode), in
+    ``robot_observation_space(cfg, "central")``: (N + 1)·D + Dp features; ``"local"`` is the
+    env's own space."""
+    from hunting_env.train.rllib_modules import central_observations, robot_observation_space
+
+    from hunting_env import hunting_v2
+    from hunting_env.batch import HuntingBatchEnv
+
+    cfg = tr.RLlibArgs(config=("n_robots=3",)).hunting_config()
+    batch = HuntingBatchEnv(cfg, 2)
+    batch.reset(seed=5)
+    envs = [hunting_v2.parallel_env(cfg) for _ in range(2)]
+    pz = [env.reset(seed=5 + b)[0] for b, env in enumerate(envs)]
+    actions = np.random.default_rng(1).uniform(-1, 1, (6, 2, 3, 2)).astype(np.float32)
+    for step in actions:
+        obs, *_ = batch.step(step)
+        pz = [env.step({f"robot_{i}": step[b, i] for i in range(3)})[0]
+              for b, env in enumerate(envs)]
+    rows = central_observations(obs.robot, obs.prey)
+    space = robot_observation_space(cfg, "central")
+    d, state_dim = envs[0].observation_space("robot_0").shape[0], envs[0].state_space.shape[0]
+    assert rows.shape == (2, 3, d + state_dim) == (2, 3, 4 * d + obs.prey.shape[-1])
+    assert space.shape == (d + state_dim,) and rows.dtype == np.float32
+    for b, env in enumerate(envs):
+        for i in range(3):
+            want = np.concatenate([pz[b][f"robot_{i}"], env.state()])
+            np.testing.assert_array_equal(rows[b, i], want)
+            assert space.contains(rows[b, i])
+    assert robot_observation_space(cfg, "local") == envs[0].observation_space("robot_0")
+    with pytest.raises(ValueError, match="critic"):
+        robot_observation_space(cfg, "global")
+
+
+def _robot_module(args: Any) -> Any:
+    """The robot module of a run with ``args`` built on its own (fresh weights)."""
+    from gymnasium.spaces import Box
+    from ray.rllib.algorithms.ppo.torch.default_ppo_torch_rl_module import (
+        DefaultPPOTorchRLModule,
+    )
+
+    spec = tr.module_spec(args, "robot")
+    spec.module_class = spec.module_class or DefaultPPOTorchRLModule  # RLlib's default
+    spec.observation_space = tr.robot_observation_space(args.hunting_config(), args.critic)
+    spec.action_space = Box(-1.0, 1.0, (2,), np.float32)
+    spec.model_config = {**tr.model_config(args), **(spec.model_config or {})}
+    return spec.build()
+
+
+def _in_features(encoder: Any) -> int:
+    from torch import nn
+
+    return next(m for m in encoder.modules() if isinstance(m, nn.Linear)).in_features
+
+
+def test_the_central_value_reads_another_robots_observation_and_the_actor_does_not() -> None:
+    """Robot 0's input with robot 1's observation in the global state swapped for robot 1's
+    observation in another world (robot 0's own observation unchanged): the central module's
+    value changes, its action distribution does not (decentralized execution); the local
+    module (RLlib's default, as before) reads robot 0's own observation alone."""
+    pytest.importorskip("ray.rllib")
+    import torch
+
+    central = tr.RLlibArgs(critic="central", net_arch=(16,))
+    local = tr.RLlibArgs(net_arch=(16,))
+    assert tr.module_spec(local, "robot").module_class is None  # RLlib's default module
+    cfg = central.hunting_config()
+    d = tr.robot_observation_space(cfg, "local").shape[0]
+    envs = [tr.make_env({"config": cfg, "prey": None, "critic": "central"}) for _ in range(2)]
+    x, other = (env.reset(seed=s)[0] for env, s in zip(envs, (3, 4), strict=True))
+    y = x["robot_0"].copy()
+    y[2 * d:3 * d] = other["robot_1"][:d]  # the state's robot-1 block: robot 1 elsewhere
+    assert not np.array_equal(y, x["robot_0"]) and np.array_equal(y[:d], x["robot_0"][:d])
+    rows = torch.as_tensor(np.stack([x["robot_0"], y]))
+
+    module = _robot_module(central)
+    width = d + envs[0].par_env.state_space.shape[0]
+    assert module.observation_space.shape == (width,)
+    assert _in_features(module.encoder.critic_encoder) == width
+    assert _in_features(module.encoder.actor_encoder) == d
+    with torch.no_grad():
+        values = module.compute_values({"obs": rows}).numpy()
+        dist = module.forward_inference({"obs": rows})["action_dist_inputs"].numpy()
+    assert values.shape == (2,) and abs(values[0] - values[1]) > 1e-6
+    np.testing.assert_array_equal(dist[0], dist[1])
+
+    module = _robot_module(local)
+    assert module.observation_space.shape == (d,)
+    assert _in_features(module.encoder.critic_encoder) == d
+    with torch.no_grad():
+        values = module.compute_values({"obs": rows[:, :d]}).numpy()
+    assert values[0] == values[1]
+
+
+@pytest.fixture(scope="module")
+def central_run(ray_session: Any, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """--critic central: 1000 env steps on the batched runner (sampling in this process),
+    then 500 more resumed on the PettingZoo runner (--vector-env may change on resume)."""
+    runs = tmp_path_factory.mktemp("central")
+    assert tr.main(["--runs-dir", str(runs), *TINY, "--name", "central", "--critic", "central",
+                    "--total-timesteps", "1000", "--eval-freq", "0"]) == 0
+    run = runs / "central"
+    assert tr.main(["--resume", str(run), "--vector-env", "pettingzoo",
+                    "--total-timesteps", "500"]) == 0
+    return run
+
+
+def test_central_critic_trains_on_both_runners_and_exports_a_local_actor(central_run: Path,
+                                                                        tmp_path: Path) -> None:
+    from hunting_env.baselines import evaluate
+    from ray.rllib.core.rl_module.rl_module import RLModule
+
+    run = central_run
+    rec = json.loads((run / "args.json").read_text())
+    assert rec["args"]["critic"] == "central" and rec["args"]["vector_env"] == "pettingzoo"
+    assert [s["args"]["vector_env"] for s in rec["previous_segments"]] == ["batched"]
+    timing = json.loads((run / "timing.json").read_text())
+    assert timing["timesteps"] == 1500 and timing["critic"] == "central"
+    # the trained critic reads the central input, the actor the robot's own observation
+    module = RLModule.from_checkpoint(tr.module_checkpoint(run, "robot"))
+    assert type(module).__name__ == "CentralCriticPPOTorchRLModule"
+    cfg = tr.RLlibArgs(config=("max_cycles=50",)).hunting_config()
+    d = tr.robot_observation_space(cfg, "local").shape[0]
+    width = tr.robot_observation_space(cfg, "central").shape[0]
+    assert _in_features(module.encoder.critic_encoder) == width
+    assert _in_features(module.encoder.actor_encoder) == d
+    policy = MLPPolicy.load(run / "best_robot.npz")
+    assert policy.obs_dim == d and policy.side == "robot"
+    out = tmp_path / "eval"
+    assert evaluate.main(["--predators", str(run / "best_robot.npz"), "--prey", "straight",
+                          "--scenarios", "random", "--episodes", "2", "--max-cycles", "50",
+                          "--out", str(out), "--no-gif", "--no-plots", "--no-progress"]) == 0
+    rows = json.loads((out / "results.json").read_text())["results"]
+    assert [(r["predator"], r["episodes"]) for r in rows] == [("best_robot", 2)]
+    # the critic is part of the run: a resume may not change it
+    with pytest.raises(ValueError, match="--critic=.*as in the resumed run"):
+        tr.parse_resumed(["--resume", str(run), "--critic", "local"])
 
 
 # -- a two-node Ray cluster on this machine ---------------------------------------------------

@@ -6,6 +6,7 @@ Ray pins gymnasium exactly).
 
     hunting-env train rllib                                    # robots vs the scripted prey
     hunting-env train rllib --prey agent                       # robots and prey both learn
+    hunting-env train rllib --critic central                   # MAPPO-style centralised critic
     hunting-env train rllib --prey agent --train prey --init-robot runs/rllib_seed0
     hunting-env train rllib --resume runs/rllib_seed0 --total-timesteps 200000
     hunting-env train rllib --address auto --num-env-runners 32    # on a Ray cluster
@@ -27,6 +28,12 @@ each robot's own view, like the paper's decentralized controller); with ``--prey
 prey maps to the module ``prey``. ``--train`` chooses which modules learn (the others stay
 frozen: at their initial weights, or those of ``--init-robot`` / ``--init-prey RUN_DIR``, an
 earlier run's checkpoint). Rewards are the env's (``hunting_env.core.rewards``), unshaped.
+
+``--critic central`` gives the robots a centralised critic (MAPPO-style, centralised training
+with decentralized execution): RLlib's observation of each robot is then its own observation
+followed by the world's global state (``HuntingEnv.state()``), the actor reads only the own
+part and exports as with the default ``--critic local``, the value function reads it all
+(``train.rllib_modules.CentralCriticPPOTorchRLModule``; the prey's module is unchanged).
 
 Steps: ``--total-timesteps`` and every ``*_freq`` count env steps (one world step, which gives
 one sample per agent: N robots, and the prey when it is an agent). One PPO iteration samples
@@ -91,6 +98,7 @@ from .common import (
 from .rllib_args import (  # noqa: F401  (re-exported: train.rllib is their public home too)
     ACTIVATIONS,
     CHECKPOINT,
+    CRITICS,
     ENV_NAME,
     PREY,
     ROBOT,
@@ -100,9 +108,13 @@ from .rllib_args import (  # noqa: F401  (re-exported: train.rllib is their publ
     module_checkpoint,
 )
 from .rllib_modules import (  # noqa: F401
+    LOCAL_OBS_DIM,
+    CentralCriticPPOTorchRLModule,
+    central_observations,
     export_modules,
     load_module,
     module_policy,
+    robot_observation_space,
     save_checkpoint,
     set_trained,
 )
@@ -112,13 +124,21 @@ from .rllib_modules import (  # noqa: F401
 def make_env(env_config: dict[str, Any]) -> Any:
     """The env creator every EnvRunner calls: the PettingZoo parallel env (``config``: a
     ``HuntingConfig``; ``prey``: None for the config's scripted model, or ``"agent"``) behind
-    RLlib's ``ParallelPettingZooEnv``."""
+    RLlib's ``ParallelPettingZooEnv``; with ``critic`` ``"central"`` the robots' observations
+    are followed by the env's ``state()`` (``train.rllib_vector.CentralStatePettingZooEnv``)."""
     from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
 
     from hunting_env import hunting_v2
 
-    return ParallelPettingZooEnv(hunting_v2.parallel_env(env_config["config"],
-                                                         prey=env_config.get("prey")))
+    env = hunting_v2.parallel_env(env_config["config"], prey=env_config.get("prey"))
+    critic = env_config.get("critic", "local")
+    if critic == "central":
+        from .rllib_vector import CentralStatePettingZooEnv
+
+        return CentralStatePettingZooEnv(env)
+    if critic != "local":
+        raise ValueError(f"env_config critic={critic!r} is invalid: allowed one of {CRITICS}")
+    return ParallelPettingZooEnv(env)
 
 
 def module_for(agent_id: str, episode: Any = None, **kwargs: Any) -> str:
@@ -126,16 +146,37 @@ def module_for(agent_id: str, episode: Any = None, **kwargs: Any) -> str:
     return PREY if agent_id == PREY_AGENT else ROBOT
 
 
+def model_config(args: RLlibArgs) -> dict[str, Any]:
+    """Every module's ``model_config``: ``--net-arch`` and ``--activation`` for the actor's
+    and the critic's MLPs, which share no layers."""
+    return {"fcnet_hiddens": list(args.net_arch), "fcnet_activation": args.activation,
+            "vf_share_layers": False}
+
+
+def module_spec(args: RLlibArgs, module: str) -> Any:
+    """The ``RLModuleSpec`` of ``module``: RLlib's default PPO module, or for the robots with
+    ``--critic central`` :class:`~train.rllib_modules.CentralCriticPPOTorchRLModule` (its
+    actor reads the first D features: a robot's own observation). The network's sizes come
+    from the config's :func:`model_config`, merged in by RLlib."""
+    from ray.rllib.core.rl_module.rl_module import RLModuleSpec
+
+    if module != ROBOT or args.critic == "local":
+        return RLModuleSpec()
+    own = robot_observation_space(args.hunting_config(), "local").shape[0]
+    return RLModuleSpec(module_class=CentralCriticPPOTorchRLModule,
+                        model_config={LOCAL_OBS_DIM: own})
+
+
 def build_config(args: RLlibArgs) -> Any:
     """The ``PPOConfig`` of a run (current API stack: RLModule, Learner, EnvRunner)."""
     from ray.rllib.algorithms.ppo import PPOConfig
     from ray.rllib.core.rl_module.multi_rl_module import MultiRLModuleSpec
-    from ray.rllib.core.rl_module.rl_module import RLModuleSpec
     from ray.tune.registry import register_env
 
     register_env(ENV_NAME, make_env)
     modules = args.modules()
-    env_config = {"config": args.hunting_config(), "prey": "agent" if PREY in modules else None}
+    env_config = {"config": args.hunting_config(), "prey": "agent" if PREY in modules else None,
+                  "critic": args.critic}
     runner: dict[str, Any] = {}
     if args.vector_env == "batched":
         from .rllib_vector import HuntingBatchedEnvRunner
@@ -151,10 +192,8 @@ def build_config(args: RLlibArgs) -> Any:
         .multi_agent(policies=set(modules), policy_mapping_fn=module_for,
                      policies_to_train=list(args.trained()))
         .rl_module(rl_module_spec=MultiRLModuleSpec(
-                       rl_module_specs={m: RLModuleSpec() for m in modules}),
-                   model_config={"fcnet_hiddens": list(args.net_arch),
-                                 "fcnet_activation": args.activation,
-                                 "vf_share_layers": False})
+                       rl_module_specs={m: module_spec(args, m) for m in modules}),
+                   model_config=model_config(args))
         # RLlib refuses a minibatch larger than the batch: clamp, so small runs stay valid
         .training(train_batch_size_per_learner=args.train_batch_size,
                   minibatch_size=min(args.minibatch_size, args.train_batch_size),
@@ -422,7 +461,7 @@ def _loop(algo: Any, args: RLlibArgs, cfg: HuntingConfig, run_dir: Path, evals: 
               "steps_per_second": seg / max(wall, 1e-9), "eval_seconds": eval_seconds,
               "checkpoint_seconds": ckpt_seconds, "num_env_runners": args.num_env_runners,
               "num_envs_per_env_runner": args.num_envs_per_env_runner,
-              "vector_env": args.vector_env, "stopped": stopped}
+              "vector_env": args.vector_env, "critic": args.critic, "stopped": stopped}
     return {"timing": timing, "evaluation": evals.history[-1] if evals.history else None}
 
 

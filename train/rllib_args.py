@@ -30,6 +30,10 @@ CHECKPOINT = "checkpoint"
 ACTIVATIONS = ("tanh", "relu", "elu", "silu")
 VECTOR_ENVS = ("batched", "pettingzoo")
 """How an EnvRunner steps its worlds (``--vector-env``)."""
+CRITICS = ("local", "central")
+"""What the robots' value function reads (``--critic``): ``local``, each robot's own
+observation (independent PPO with parameter sharing); ``central``, the robot's own observation
+followed by the world's global state (MAPPO-style CTDE, ``train.rllib_modules``)."""
 
 
 def _require_ray() -> None:
@@ -126,6 +130,11 @@ class RLlibArgs:
     """Hidden layer sizes of each module's policy and value networks (separate)."""
     activation: str = "tanh"
     """Hidden-layer activation: tanh, relu, elu or silu."""
+    critic: str = "local"
+    """The robots' value function (training only; the actor always acts on the robot's own
+    observation and exports as before): 'local' reads the robot's own observation; 'central'
+    (MAPPO-style) reads it followed by the world's global state, HuntingEnv.state() (every
+    robot's observation in index order, then the prey's): (N+1)·D + Dp inputs."""
     eval_freq: int = 100_000
     """Evaluate every this many env steps (0 = only at the end)."""
     eval_episodes: int = 32
@@ -191,6 +200,7 @@ class RLlibArgs:
                self.activation)
         _check(self.vector_env in VECTOR_ENVS, "vector_env", f"one of {VECTOR_ENVS}",
                self.vector_env)
+        _check(self.critic in CRITICS, "critic", f"one of {CRITICS}", self.critic)
         self.runner_resources = tuple(self.runner_resources)
         self.custom_resources()  # a bad item fails now, naming the option
         self.train = tuple(self.train)
@@ -243,7 +253,8 @@ class RLlibArgs:
         return out
 
     def _check_same_modules(self, name: str, path: str) -> None:
-        """A module loaded from another run must have the same network and observation size."""
+        """A module loaded from another run must have the same network and observation size
+        (and, for the robots, the same critic: a central one has more inputs)."""
         record = json.loads((Path(path) / "args.json").read_text())
         cfg, other_cfg = self.hunting_config(), record.get("config", {})
         other_args = record.get("args", {})
@@ -251,6 +262,8 @@ class RLlibArgs:
                   "obs_obstacles": (cfg.obs_obstacles, other_cfg.get("obs_obstacles")),
                   "net_arch": (list(self.net_arch), other_args.get("net_arch")),
                   "activation": (self.activation, other_args.get("activation"))}
+        if name == "init_robot":  # runs recorded before --critic had the local one
+            wanted["critic"] = (self.critic, other_args.get("critic", "local"))
         for key, (mine, theirs) in wanted.items():
             _check(mine == theirs, name, f"a run with {key}={mine} like this one (it has "
                    f"{theirs})", path)

@@ -1,6 +1,25 @@
-"""An RLlib run's modules on disk: the algorithm checkpoint (written atomically), one module's
-weights loaded from an earlier run, which modules learn, and the export of a PPO module's actor
-to a NumPy ``MLPPolicy`` (``hunting_env.mlp_policy``) checked against RLlib's own forward pass.
+"""An RLlib run's modules: the robots' centralised critic (``--critic central``), the algorithm
+checkpoint (written atomically), one module's weights loaded from an earlier run, which modules
+learn, and the export of a PPO module's actor to a NumPy ``MLPPolicy``
+(``hunting_env.mlp_policy``) checked against RLlib's own forward pass.
+
+**The centralised critic** (CTDE, MAPPO-style: Yu et al. 2022, "agent-specific global state").
+With ``--critic central`` RLlib sees each robot's observation as one flat vector of
+``(N + 1)·D + Dp`` features (D: a robot's observation, Dp: the prey's, N robots):
+
+    [ the robot's own observation (D) | HuntingEnv.state(): robot_0 … robot_{N-1} (N·D), prey (Dp) ]
+
+(:func:`central_observations`, :func:`robot_observation_space`; the PettingZoo path appends
+``state()`` itself, the batched runner builds the same rows from its arrays: a lockstep test).
+:class:`CentralCriticPPOTorchRLModule` is RLlib's default PPO torch module whose actor encoder
+reads only the first D features (the robot's own observation: decentralized execution, the
+NumPy export is the same network as with a local critic) and whose critic encoder reads all of
+them: the global state says where every robot and the prey are, the leading own observation
+which robot's return it predicts (each robot has its own reward). Everything else is RLlib's
+PPO: the value function goes through ``ValueFunctionAPI.compute_values`` in GAE and in the
+loss, so the bootstrap value at a cut episode reads the global state as well. The flat layout
+(rather than a Dict space or infos) keeps both runners, RLlib's episodes, its learner
+connectors and the checkpoint unchanged: the central part is an ordinary observation column.
 """
 
 from __future__ import annotations
@@ -11,10 +30,98 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from gymnasium.spaces import Box
 
+from hunting_env.bounds import ObservationBounds
+from hunting_env.core.config import HuntingConfig
 from hunting_env.mlp_policy import MLPPolicy
 
-from .rllib_args import CHECKPOINT, RLlibArgs, module_checkpoint
+from .rllib_args import CHECKPOINT, CRITICS, RLlibArgs, module_checkpoint
+
+try:  # importable without Ray (the module class needs Ray's bases: only built with it)
+    from ray.rllib.algorithms.ppo.torch.default_ppo_torch_rl_module import (
+        DefaultPPOTorchRLModule,
+    )
+    from torch import nn
+except ImportError:  # pragma: no cover - the [rllib] venv has Ray and torch
+    DefaultPPOTorchRLModule = object  # type: ignore[misc,assignment]
+    nn = None  # type: ignore[assignment]
+
+LOCAL_OBS_DIM = "local_obs_dim"
+"""The model-config key of :class:`CentralCriticPPOTorchRLModule`: D, the leading features of
+its input that the actor reads."""
+
+
+# -- the centralised critic ------------------------------------------------------------------
+def central_observations(robot: np.ndarray, prey: np.ndarray) -> np.ndarray:
+    """What RLlib sees of each robot with ``--critic central``: every robot's own observation
+    followed by its world's global state (``HuntingEnv.state()``: the robots' observations in
+    index order, then the prey's).
+
+    Args:
+        robot: (..., N, D) the robots' observations (clipped into their bounds, float32).
+        prey: (..., Dp) the prey's observation of the same worlds.
+
+    Returns:
+        (..., N, (N + 1)·D + Dp) float32, a new array.
+    """
+    lead, (n, d) = robot.shape[:-2], robot.shape[-2:]
+    state = np.concatenate([robot.reshape(*lead, n * d), prey], axis=-1)
+    wide = np.broadcast_to(state[..., None, :], (*lead, n, state.shape[-1]))
+    return np.concatenate([robot, wide], axis=-1, dtype=np.float32)
+
+
+def robot_observation_space(config: HuntingConfig, critic: str) -> Box:
+    """A robot's observation space as RLlib sees it: the env's (``critic='local'``), or the
+    bounds of :func:`central_observations`'s rows (``'central'``: the own observation's, then
+    ``HuntingEnv.state_space``'s)."""
+    if critic not in CRITICS:
+        raise ValueError(f"critic={critic!r} is invalid: allowed one of {CRITICS}")
+    bounds = ObservationBounds(config)
+    own = bounds.robot.box()
+    if critic == "local":
+        return own
+    prey, n = bounds.prey.box(), config.n_robots
+    return Box(np.concatenate([own.low, np.tile(own.low, n), prey.low]),
+               np.concatenate([own.high, np.tile(own.high, n), prey.high]), dtype=np.float32)
+
+
+class OwnObservation(nn.Module if nn is not None else object):  # type: ignore[misc]
+    """An encoder fed only the first ``dim`` features of the observation column (the robot's
+    own observation): the central module's actor encoder."""
+
+    def __init__(self, encoder: Any, dim: int) -> None:
+        super().__init__()
+        self.encoder, self.dim = encoder, int(dim)
+
+    def forward(self, inputs: dict[str, Any], **kwargs: Any) -> Any:
+        from ray.rllib.core.columns import Columns
+
+        return self.encoder({**inputs, Columns.OBS: inputs[Columns.OBS][..., :self.dim]},
+                            **kwargs)
+
+
+class CentralCriticPPOTorchRLModule(DefaultPPOTorchRLModule):  # type: ignore[misc,valid-type]
+    """RLlib's default PPO torch module (separate actor and critic MLPs, a Gaussian head) whose
+    actor reads only the robot's own observation (the first ``model_config["local_obs_dim"]``
+    features of its input) and whose critic reads the whole input, the own observation and the
+    global state (see the module docstring). Forward passes, ``compute_values`` and the
+    inference-only copy on the env runners (actor only) are RLlib's own."""
+
+    def setup(self) -> None:
+        from ray.rllib.algorithms.ppo.ppo_catalog import PPOCatalog
+
+        super().setup()  # on the whole input: the critic encoder, pi and vf heads
+        dim = int(self.model_config[LOCAL_OBS_DIM])
+        space = self.observation_space
+        if not isinstance(space, Box) or len(space.shape) != 1 or not 0 < dim < space.shape[0]:
+            raise ValueError(f"{LOCAL_OBS_DIM}={dim} is invalid for the observation space "
+                             f"{space}: allowed a flat Box longer than the actor's part")
+        own = Box(space.low[:dim], space.high[:dim], dtype=space.dtype)
+        catalog = PPOCatalog(own, self.action_space, self.model_config)
+        # the actor's encoder (the same MLP as a local module's), on the own observation only
+        self.encoder.actor_encoder = OwnObservation(
+            catalog._encoder_config.build(framework="torch"), dim)
 
 
 def set_trained(algo: Any, modules: Sequence[str]) -> None:
@@ -61,6 +168,9 @@ def module_policy(module: Any, side: str, source: dict[str, Any] | None = None,
     order); the NumPy network is then checked against the module's own ``forward_inference``
     on random observations, so a module that is not a plain MLP (layer norm, a free log std,
     a recurrent encoder) fails here with ``ValueError`` rather than exporting wrong actions.
+    A module whose input is wider than its actor's (:class:`CentralCriticPPOTorchRLModule`)
+    gets random inputs of its own width and the NumPy actor their leading part: the check
+    also fails if its actions depended on the central part.
     """
     import torch
     from torch import nn
@@ -88,11 +198,14 @@ def module_policy(module: Any, side: str, source: dict[str, Any] | None = None,
     act_dim = int(np.prod(module.action_space.shape))
     output = "mean_log_std" if weights[-1].shape[1] == 2 * act_dim else "mean"
     policy = MLPPolicy(weights, biases, acts, side, act_dim, output, source)
-    obs = np.random.default_rng(0).standard_normal((check_batch, policy.obs_dim))
+    width = policy.obs_dim
+    if getattr(module, "observation_space", None) is not None:
+        width = int(np.prod(module.observation_space.shape))
+    obs = np.random.default_rng(0).standard_normal((check_batch, width))
     with torch.no_grad():
         ref = module.forward_inference({"obs": torch.as_tensor(obs, dtype=torch.float32)})
     ref_out = ref["action_dist_inputs"].cpu().numpy()
-    got = policy.forward(obs.astype(np.float32))
+    got = policy.forward(obs[:, :policy.obs_dim].astype(np.float32))
     if got.shape != ref_out.shape or not np.allclose(got, ref_out, rtol=1e-4, atol=1e-5):
         raise ValueError(f"cannot export the {side} module: its NumPy copy disagrees with "
                          "RLlib's forward pass (not a plain MLP actor)")

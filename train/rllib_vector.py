@@ -18,6 +18,11 @@ and the stock vector env's ``next_step`` autoreset: after a world's last step, t
 episode (continuing the world's generator), rewards 0 and flags False. Only the infos differ:
 empty dicts (PPO reads none; the PettingZoo path's per-agent diagnostics cost a dict per agent
 per step; evaluation reads episodes through the harness, not RLlib's infos).
+
+With ``critic="central"`` (``--critic central``) each robot's observation is followed by its
+world's global state (``train.rllib_modules.central_observations``, the layout of
+``HuntingEnv.state()``): what the centralised critic reads; the PettingZoo path gets the same
+rows from :class:`CentralStatePettingZooEnv`. The prey's observation is unchanged.
 """
 
 from __future__ import annotations
@@ -34,14 +39,48 @@ from hunting_env.bounds import ObservationBounds
 from hunting_env.core.config import HuntingConfig
 from hunting_env.env import PREY_AGENT, robot_agent
 
+from .rllib_modules import central_observations, robot_observation_space
+
 try:  # importable without Ray (the class bodies need Ray's bases: only built with it)
     from ray.rllib.env.multi_agent_env import MultiAgentEnv
     from ray.rllib.env.multi_agent_env_runner import MultiAgentEnvRunner
     from ray.rllib.env.single_agent_episode import SingleAgentEpisode
     from ray.rllib.env.vector.vector_multi_agent_env import VectorMultiAgentEnv
+    from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
 except ImportError:  # pragma: no cover - the [rllib] venv has Ray
     MultiAgentEnv = MultiAgentEnvRunner = VectorMultiAgentEnv = object  # type: ignore[misc,assignment]
-    SingleAgentEpisode = object  # type: ignore[misc,assignment]
+    SingleAgentEpisode = ParallelPettingZooEnv = object  # type: ignore[misc,assignment]
+
+
+class CentralStatePettingZooEnv(ParallelPettingZooEnv):  # type: ignore[misc,valid-type]
+    """RLlib's ``ParallelPettingZooEnv`` over a ``hunting_v2.parallel_env`` whose robots'
+    observations are followed by the env's ``state()`` (``--critic central`` with
+    ``--vector-env pettingzoo``; the batched runner builds the same rows from its arrays).
+    The prey's observation, rewards, flags and infos are the env's."""
+
+    def __init__(self, env: Any) -> None:
+        super().__init__(env)
+        self.robots = [a for a in env.possible_agents if a != PREY_AGENT]
+        central = robot_observation_space(env.unwrapped.config, "central")
+        self.observation_spaces = {a: central if a in self.robots else env.observation_space(a)
+                                   for a in env.possible_agents}
+        self.observation_space = Dict({a: self.observation_spaces[a] for a in self._agent_ids})
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        obs, infos = super().reset(seed=seed, options=options)
+        return self._central(obs), infos
+
+    def step(self, action_dict: dict[str, Any]) -> tuple:
+        obs, *rest = super().step(action_dict)
+        return (self._central(obs), *rest)
+
+    def _central(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        state = self.par_env.state()  # after an episode's last step: its final state
+        for agent in self.robots:
+            if agent in obs:
+                obs[agent] = np.concatenate([obs[agent], state])
+        return obs
 
 
 class AgentPiece(SingleAgentEpisode):  # type: ignore[misc,valid-type]
@@ -66,15 +105,17 @@ class AgentPiece(SingleAgentEpisode):  # type: ignore[misc,valid-type]
 class WorldSpaces(MultiAgentEnv):  # type: ignore[misc,valid-type]
     """The agents and spaces of one world, as RLlib's runner reads them off each sub-env
     (``env.envs[i].unwrapped``: ``possible_agents``, ``get_observation_space``, …); it does
-    not step (the batch env does). The same spaces as ``hunting_v2.parallel_env``."""
+    not step (the batch env does). The same spaces as ``hunting_v2.parallel_env`` (the
+    robots' widened by the global state with ``critic="central"``)."""
 
-    def __init__(self, config: HuntingConfig, prey_agent: bool) -> None:
+    def __init__(self, config: HuntingConfig, prey_agent: bool, critic: str = "local") -> None:
         super().__init__()
         bounds = ObservationBounds(config)
         robots = [robot_agent(i) for i in range(config.n_robots)]
         self.possible_agents = robots + ([PREY_AGENT] if prey_agent else [])
         self.agents = list(self.possible_agents)
-        self.observation_spaces = {a: bounds.robot.box() for a in robots}
+        robot_space = robot_observation_space(config, critic)
+        self.observation_spaces = {a: robot_space for a in robots}
         if prey_agent:
             self.observation_spaces[PREY_AGENT] = bounds.prey.box()
         self.action_spaces = {a: Box(-1.0, 1.0, (2,), dtype=np.float32)
@@ -95,11 +136,14 @@ class HuntingVectorMultiAgentEnv(VectorMultiAgentEnv):  # type: ignore[misc,vali
         config: the world (a ``HuntingConfig``).
         num_envs: B, the worlds stepped together.
         prey: None (the config's scripted prey) or ``"agent"`` (the prey is an agent).
+        critic: ``"local"`` (the robots' observations as the env gives them) or
+            ``"central"`` (each followed by the world's global state: the module docstring).
     """
 
     metadata: dict[str, Any] = {"autoreset_mode": "next_step"}
 
-    def __init__(self, config: HuntingConfig, num_envs: int, prey: str | None = None) -> None:
+    def __init__(self, config: HuntingConfig, num_envs: int, prey: str | None = None,
+                 critic: str = "local") -> None:
         super().__init__()
         if prey not in (None, "agent"):
             raise ValueError(f"prey={prey!r} is invalid: allowed None (the config's scripted "
@@ -107,7 +151,8 @@ class HuntingVectorMultiAgentEnv(VectorMultiAgentEnv):  # type: ignore[misc,vali
         self.batch = HuntingBatchEnv(config, num_envs, prey=prey, autoreset="NextStep")
         self.num_envs = self.batch.num_envs
         self.prey_agent = prey == "agent"
-        view = WorldSpaces(self.batch.cfg, self.prey_agent)
+        view = WorldSpaces(self.batch.cfg, self.prey_agent, critic)  # checks critic
+        self.central = critic == "central"
         self.envs = [view] * self.num_envs  # what the runner reads spaces from, per world
         self.robots = [robot_agent(i) for i in range(self.batch.n_robots)]
         self.single_observation_spaces = view.observation_spaces
@@ -165,7 +210,8 @@ class HuntingVectorMultiAgentEnv(VectorMultiAgentEnv):  # type: ignore[misc,vali
     def _observations(self, obs: Any) -> list[dict[str, np.ndarray]]:
         """Per-world observation dicts (rows of the batch env's fresh arrays)."""
         robots = self.robots
-        out = [dict(zip(robots, world, strict=True)) for world in obs.robot]
+        robot = central_observations(obs.robot, obs.prey) if self.central else obs.robot
+        out = [dict(zip(robots, world, strict=True)) for world in robot]
         if self.prey_agent:
             for d, p in zip(out, obs.prey, strict=True):
                 d[PREY_AGENT] = p
@@ -181,7 +227,8 @@ class HuntingVectorMultiAgentEnv(VectorMultiAgentEnv):  # type: ignore[misc,vali
 class HuntingEnvRunner(MultiAgentEnvRunner):  # type: ignore[misc,valid-type]
     """RLlib's ``MultiAgentEnvRunner`` stepping a :class:`HuntingVectorMultiAgentEnv` of
     ``num_envs_per_env_runner`` worlds (``env_config``: ``config`` a ``HuntingConfig``,
-    ``prey`` None or ``"agent"``, as the PettingZoo env creator takes) instead of RLlib's
+    ``prey`` None or ``"agent"``, ``critic`` ``"local"`` or ``"central"``, as the PettingZoo
+    env creator takes) instead of RLlib's
     ``make_vec`` over single envs; the rest is RLlib's runner."""
 
     def make_env(self) -> None:
@@ -198,7 +245,8 @@ class HuntingEnvRunner(MultiAgentEnvRunner):  # type: ignore[misc,valid-type]
                                  remote=self.config.remote_worker_envs)
         self.env = HuntingVectorMultiAgentEnv(env_ctx["config"],
                                               self.config.num_envs_per_env_runner,
-                                              prey=env_ctx.get("prey"))
+                                              prey=env_ctx.get("prey"),
+                                              critic=env_ctx.get("critic", "local"))
         self.num_envs = self.env.num_envs
         self._needs_initial_reset = True
         make_callback("on_environment_created", callbacks_objects=self._callbacks,
@@ -319,7 +367,12 @@ class HuntingBatchedEnvRunner(HuntingEnvRunner):
         robot_module, prey_module = mapping(env.robots[0]), mapping(PREY_AGENT) if prey else None
         a = len(agents)
         obs0 = state["obs"]
-        d_r, d_p = obs0.robot.shape[-1], obs0.prey.shape[-1]
+        central = env.central
+
+        def robot_rows(o: Any) -> np.ndarray:  # what RLlib sees of each robot (B, N, D')
+            return central_observations(o.robot, o.prey) if central else o.robot
+
+        d_r, d_p = robot_rows(obs0).shape[-1], obs0.prey.shape[-1]
         # [t] = acted on at step t; next_[t] = after step t (the final one if it ended)
         r_obs = np.empty((steps, b, n, d_r), np.float32)
         r_next = np.empty_like(r_obs)
@@ -333,8 +386,8 @@ class HuntingBatchedEnvRunner(HuntingEnvRunner):
         trunc = np.empty((steps, b), bool)
         obs = obs0
         for t in range(steps):
-            r_obs[t] = obs.robot
-            ra, rl, ri = self._act(robot_module, obs.robot.reshape(b * n, d_r), explore)
+            r_obs[t] = robot_rows(obs)
+            ra, rl, ri = self._act(robot_module, r_obs[t].reshape(b * n, d_r), explore)
             if dist_in is None:
                 dist_in = np.empty((steps, b, a, ri.shape[-1]), np.float32)
             act[t, :, :n], logp[t, :, :n], dist_in[t, :, :n] = (
@@ -352,7 +405,7 @@ class HuntingBatchedEnvRunner(HuntingEnvRunner):
                 rew[t, :, n] = rewards.prey
             term[t], trunc[t] = te, tr
             final = info.get("final_obs")
-            r_next[t] = obs.robot if final is None else final.robot
+            r_next[t] = robot_rows(obs if final is None else final)
             if prey:
                 p_next[t] = obs.prey if final is None else final.prey
         state["obs"] = obs
