@@ -16,6 +16,7 @@ in the machine's load hits both alike; the figure is the median over ``--repeats
     python benchmarks/bench_rllib.py --worlds 8 64 256 --repeats 3 \
         --json benchmarks/results_rllib.json
     python benchmarks/bench_rllib.py --smoke     # a few seconds per process: does it still run?
+    python benchmarks/bench_rllib.py --worlds 64 --critic central   # robots' central critic
 
 Needs the ``[rllib]`` venv (``.venv-rllib``). Steps per run: ``--steps-per-world`` × W (at
 least a few episodes' worth of env steps per world would be ~200; 32 keeps a run short).
@@ -39,11 +40,12 @@ from pathlib import Path
 VECTOR_ENVS = ("pettingzoo", "batched")
 
 
-def one_run(vector_env: str, worlds: int, steps: int, batch: int) -> dict:
+def one_run(vector_env: str, worlds: int, steps: int, batch: int, critic: str = "local"
+            ) -> dict:
     """One benchmark process: ``hunting-env train rllib --benchmark-steps`` as JSON."""
     cmd = [sys.executable, "-m", "hunting_env.train.rllib", "--benchmark-steps", str(steps),
            "--num-env-runners", "0", "--num-envs-per-env-runner", str(worlds),
-           "--vector-env", vector_env, "--train-batch-size", str(batch),
+           "--vector-env", vector_env, "--critic", critic, "--train-batch-size", str(batch),
            "--minibatch-size", str(min(batch, 1024)), "--num-epochs", "1", "--num-cpus", "1"]
     t = time.perf_counter()
     out = subprocess.run(cmd, check=True, capture_output=True, text=True,
@@ -65,6 +67,8 @@ def main(argv: list[str] | None = None) -> int:
                         "--train-batch-size = this × worlds) and of the timed part "
                         "(--benchmark-steps = this × worlds)")
     p.add_argument("--json", type=Path, default=None, help="write the results here")
+    p.add_argument("--critic", choices=("local", "central"), default="local",
+                   help="the robots' critic of every run (--critic)")
     p.add_argument("--smoke", action="store_true", help="one short run of each, 8 worlds")
     a = p.parse_args(argv)
     if a.smoke:
@@ -76,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
         steps = batch = a.steps_per_world * worlds
         for rep in range(a.repeats):
             for vector_env in VECTOR_ENVS:  # alternated within each repeat
-                r = one_run(vector_env, worlds, steps, batch)
+                r = one_run(vector_env, worlds, steps, batch, a.critic)
                 runs.setdefault(f"{vector_env}_{worlds}", []).append(r)
                 print(f"{vector_env:10s} worlds={worlds:4d} run {rep + 1}: "
                       f"{r['env_steps_per_second']:9.0f} env-steps/s "
@@ -98,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
               f", batched {row['batched']['median_env_steps_per_second']:.0f} env-steps/s "
               f"(median of {a.repeats}): {row['speedup']:.1f}x", flush=True)
     if a.json:
-        a.json.write_text(json.dumps({"summary": summary, "runs": runs,
+        a.json.write_text(json.dumps({"summary": summary, "runs": runs, "critic": a.critic,
                                       "cpus": os.cpu_count()}, indent=2) + "\n")
     return 0
 
