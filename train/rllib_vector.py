@@ -228,8 +228,8 @@ class HuntingEnvRunner(MultiAgentEnvRunner):  # type: ignore[misc,valid-type]
     """RLlib's ``MultiAgentEnvRunner`` stepping a :class:`HuntingVectorMultiAgentEnv` of
     ``num_envs_per_env_runner`` worlds (``env_config``: ``config`` a ``HuntingConfig``,
     ``prey`` None or ``"agent"``, ``critic`` ``"local"`` or ``"central"``, as the PettingZoo
-    env creator takes) instead of RLlib's
-    ``make_vec`` over single envs; the rest is RLlib's runner."""
+    env creator takes) instead of RLlib's ``make_vec`` over single envs; the rest is RLlib's
+    runner."""
 
     def make_env(self) -> None:
         from ray.rllib.callbacks.utils import make_callback
