@@ -487,6 +487,40 @@ def test_the_central_value_reads_another_robots_observation_and_the_actor_does_n
     assert values[0] == values[1]
 
 
+def test_central_actor_weights_reach_a_remote_runner(ray_session: Any) -> None:
+    """With the central critic a remote env runner acts with the learner's actor: after two
+    iterations and a weight sync its actor encoder and policy head equal the learner's (the
+    runners' copy of the critic is RLlib's business: not synced, as with a local critic)."""
+
+    def robot_weights(runner: Any) -> dict[str, np.ndarray]:  # run inside the runner (a
+        # nested function: Ray ships it by value, the test module is not importable there)
+        return {k: v.detach().cpu().numpy()
+                for k, v in runner.module["robot"].state_dict().items()}
+
+    args = tr.RLlibArgs(critic="central", num_env_runners=1, num_envs_per_env_runner=2,
+                        train_batch_size=200, minibatch_size=100, num_epochs=1, net_arch=(16,),
+                        config=("max_cycles=50",))
+    algo = tr.build_config(args).build_algo()
+    try:
+        (before,) = algo.env_runner_group.foreach_env_runner(robot_weights,
+                                                             local_env_runner=False)
+        algo.train()
+        algo.train()
+        algo.env_runner_group.sync_weights(from_worker_or_learner_group=algo.learner_group,
+                                           inference_only=True)
+        learner = {k: v.detach().cpu().numpy() for k, v in
+                   algo.learner_group._learner.module["robot"].state_dict().items()}
+        (remote,) = algo.env_runner_group.foreach_env_runner(robot_weights,
+                                                             local_env_runner=False)
+    finally:
+        algo.stop()
+    actor = [k for k in remote if k.startswith(("encoder.actor_encoder.", "pi."))]
+    assert len(actor) >= 4 and any(k.endswith("weight") for k in actor)
+    for k in actor:
+        np.testing.assert_array_equal(remote[k], learner[k], err_msg=k)
+    assert not np.array_equal(remote["pi.net.mlp.0.weight"], before["pi.net.mlp.0.weight"])
+
+
 @pytest.fixture(scope="module")
 def central_run(ray_session: Any, tmp_path_factory: pytest.TempPathFactory) -> Path:
     """--critic central: 1000 env steps on the batched runner (sampling in this process),
