@@ -44,9 +44,9 @@ LONG_FILES_ALLOWED = {
     # The robots' controllers as predict() policies (428 lines) plus their registration with
     # hunting_env.registry beside the classes it registers.
     "baselines/controllers.py": "the controllers and their registration",
-    # Merging now; its sampling benchmark moves out once the MAPPO-critic branch (which edits
-    # this file) has landed.
-    "train/rllib.py": "split pending the mappo merge",
+    # RLlib's vector env over HuntingBatchEnv and the EnvRunner that steps it: one contract
+    # with RLlib's EnvRunner (episode pieces, spaces, the batched fast path and its fallback).
+    "train/rllib_vector.py": "the batched EnvRunner and its vector env, one RLlib contract",
 }
 """Source files (paths from the project root) allowed above MAX_LINES, each with why."""
 
