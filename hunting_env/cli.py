@@ -1,4 +1,4 @@
-"""The ``hunting-env`` command: ``figures``, ``sweep``, ``evaluate``, ``train``.
+"""The ``hunting-env`` command: ``benchmark``, ``figures``, ``sweep``, ``evaluate``, ``train``.
 
 Each sub-command lives with the code it runs and is imported only when called (``evaluate``
 from ``baselines``, ``train`` from ``train``: the one place this package reaches them, lazily).
@@ -18,6 +18,8 @@ import sys
 from .extras import MissingExtraError, hint
 
 COMMANDS = {
+    "benchmark": ("hunting_env.baselines.benchmark.cli",
+                  "the tiered benchmark: fixed cells and seeds, easy to expert, leaderboard"),
     "evaluate": ("hunting_env.baselines.evaluate",
                  "evaluate policies × prey × scenarios (the main job)"),
     "figures": ("hunting_env.figures", "reproduce the paper's Fig. 5 and Fig. 6 and its events"),
