@@ -254,3 +254,16 @@ def test_the_cli_refuses_in_one_line(tmp_path: Path, capsys) -> None:
 
     assert top.main(["benchmark", "--list"]) == 0
     assert suites.suite_digest() in capsys.readouterr().out
+
+
+def test_worker_processes_give_the_same_results() -> None:
+    kw = {"predators": ["deviated", "pure"], "prey": ["gap", "random"], "episodes": 2,
+          "max_cycles": 25}
+    one = run_benchmark("easy", jobs=1, **kw)
+    two = run_benchmark("easy", jobs=2, **kw)
+    assert len(one["episodes"]) > 0
+    for part in ("episodes", "predators", "prey", "leaderboard", "headroom"):
+        np.testing.assert_equal(one[part], two[part])  # NaN equals NaN here
+    assert two["timing"]["jobs"] == 2
+    with pytest.raises(ValueError, match="jobs=0 is invalid"):
+        run_benchmark("easy", jobs=0, **kw)

@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 
@@ -75,6 +76,9 @@ def build_parser() -> argparse.ArgumentParser:
                         f"{suites.REFERENCE['prey']})")
     p.add_argument("--out", default=DEFAULT_OUT, metavar="DIR",
                    help="output folder, created if missing (default: %(default)s)")
+    p.add_argument("--jobs", type=int, default=0, metavar="N",
+                   help="worker processes, each running whole combinations (the same results "
+                        "for any N); 0 = one per core (default: %(default)s)")
     p.add_argument("--no-progress", action="store_true", help="no per-tier progress lines")
     p.add_argument("--torch-threads", type=int, default=1, metavar="N",
                    help="torch threads of SB3 policies; 0 = torch's default (default: 1)")
@@ -103,6 +107,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.list:
         print(list_text())
         return 0
+    if args.jobs < 0:
+        parser.error(f"--jobs={args.jobs} is invalid: allowed an integer >= 0 (0 = one per core)")
     if args.torch_threads < 0:
         parser.error(f"--torch-threads={args.torch_threads} is invalid: allowed an integer >= 0")
     try:
@@ -114,7 +120,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"{parser.prog}: error: {exc}", file=sys.stderr)
         return 2
     cap_torch_threads(args.torch_threads)
-    report = run_plan(plan, progress=not args.no_progress)
+    jobs = args.jobs or os.cpu_count() or 1
+    report = run_plan(plan, progress=not args.no_progress, jobs=jobs)
     for note in report["notes"]:
         print(f"{parser.prog}: note: {note}", file=sys.stderr)
     if plan.out is not None:

@@ -39,7 +39,6 @@ from hunting_env.core.config import HuntingConfig
 from hunting_env.predictors import is_predictor
 
 from . import suites
-from .paired import Paired, align, paired_difference
 from .suites import Cell, Entry, EntryUnavailable, Skips, Tier
 
 QUICK_EPISODES = 4
@@ -240,16 +239,36 @@ def _opponents(side: str, names: Sequence[str]) -> list[Contender]:
     return [_contender(side, suites.entry(side, n)) for n in names]
 
 
-def run_plan(plan: Plan, progress: bool = True,
-             log: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Run a :class:`Plan`; returns the report (``report.build_report``'s content, without the
-    files: :func:`run_benchmark` writes them)."""
-    from . import report as rep
+@dataclass
+class _Task:
+    """One combination to run: resolved, checked, independent of every other."""
 
-    log = log or (lambda line: print(line, file=sys.stderr, flush=True))
-    combos: dict[tuple[str, str, str, str], Combo] = {}
-    t0, cpu0, compiling0 = time.perf_counter(), time.process_time(), compile_seconds()
-    env_steps = 0
+    key: tuple[str, str, str, str]
+    tier: Tier
+    cell: Cell
+    cfg: HuntingConfig
+    predator: Side
+    prey: Side
+    seeds: range
+
+
+_TASKS: list[_Task] = []
+"""The tasks of a ``jobs > 1`` run, set before the worker processes fork (they inherit them,
+predictors and loaded policies included: nothing is pickled on the way in)."""
+
+
+def _run_task(index: int, confidence: float) -> Combo:
+    t = _TASKS[index]
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=_FAST_PREY_WARNING, category=UserWarning)
+        warnings.filterwarnings("ignore", message=_HOLD_WARNING, category=UserWarning)
+        return _run_combo(t.tier, t.cell, t.cfg, t.predator, t.prey, t.seeds, confidence)
+
+
+def plan_tasks(plan: Plan) -> list[_Task]:
+    """Every combination the plan runs, each once (a suite predator against a suite prey serves
+    both tables), resolved and checked; what cannot run goes to ``plan.notes``."""
+    tasks: dict[tuple[str, str, str, str], _Task] = {}
     suite_cache: dict[tuple[str, str], Contender] = {}
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=_FAST_PREY_WARNING, category=UserWarning)
@@ -259,7 +278,6 @@ def run_plan(plan: Plan, progress: bool = True,
             cfgs = {c.name: c.config(plan.max_cycles) for c in tier.cells
                     if not c.missing_fields()}
             configs = list(cfgs.values())
-            t_tier = time.perf_counter()
             for cell in tier.cells:
                 if cell.missing_fields():
                     plan.notes.add(f"skipped cell {tier.name}/{cell.name}: this HuntingConfig "
@@ -282,7 +300,8 @@ def run_plan(plan: Plan, progress: bool = True,
                                strict=True)]
                     pairs += [(p, q) for p in opp for q in plan.prey]
                 for p, q in pairs:
-                    if (tier.name, cell.name, p.label, q.label) in combos:
+                    k = (tier.name, cell.name, p.label, q.label)
+                    if k in tasks:
                         continue
                     sides = []
                     for c in (p, q):
@@ -295,27 +314,68 @@ def run_plan(plan: Plan, progress: bool = True,
                     fits, notes = plan_cells([sides[0]], [sides[1]], [key], {key: cfg}, None)
                     for note in notes:
                         plan.notes.add(note)
-                    if not fits:
-                        continue
-                    combo = _run_combo(tier, cell, cfg, sides[0], sides[1], seeds,
-                                       plan.confidence)
-                    combos[(tier.name, cell.name, p.label, q.label)] = combo
-                    env_steps += sum(r["steps"] for r in combo.records)
-            if progress:
-                log(f"hunting-env benchmark: tier {tier.name}: "
-                    f"{sum(1 for k in combos if k[0] == tier.name)} combinations in "
-                    f"{time.perf_counter() - t_tier:.1f} s")
+                    if fits:
+                        tasks[k] = _Task(k, tier, cell, cfg, sides[0], sides[1], seeds)
+    return list(tasks.values())
+
+
+def run_plan(plan: Plan, progress: bool = True, log: Callable[[str], None] | None = None,
+             jobs: int = 1) -> dict[str, Any]:
+    """Run a :class:`Plan`; returns the report (``report.build_report``'s content, without the
+    files: :func:`run_benchmark` writes them). ``jobs`` > 1 runs the combinations in that many
+    forked worker processes (the results are the same: every combination is its own seeded
+    batch); ``progress`` logs a line per tier."""
+    import multiprocessing
+    import resource
+
+    from . import report as rep
+
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ValueError(f"jobs={jobs!r} is invalid: allowed an integer >= 1")
+    log = log or (lambda line: print(line, file=sys.stderr, flush=True))
+    t0, cpu0, compiling0 = time.perf_counter(), time.process_time(), compile_seconds()
+    child0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    tasks = plan_tasks(plan)
+    last = {t.tier.name: i for i, t in enumerate(tasks)}
+    combos: dict[tuple[str, str, str, str], Combo] = {}
+    t_tier = time.perf_counter()
+
+    def done(i: int, combo: Combo) -> None:
+        nonlocal t_tier
+        combos[tasks[i].key] = combo
+        name = tasks[i].tier.name
+        if progress and last[name] == i:
+            log(f"hunting-env benchmark: tier {name}: "
+                f"{sum(1 for k in combos if k[0] == name)} combinations in "
+                f"{time.perf_counter() - t_tier:.1f} s")
+            t_tier = time.perf_counter()
+
+    global _TASKS
+    _TASKS = tasks
+    try:
+        if jobs == 1 or len(tasks) < 2:
+            for i in range(len(tasks)):
+                done(i, _run_task(i, plan.confidence))
+        else:
+            ctx = multiprocessing.get_context("fork")
+            with ctx.Pool(min(jobs, len(tasks))) as pool:
+                results = pool.imap(_run_one, [(i, plan.confidence) for i in range(len(tasks))])
+                for i, combo in enumerate(results):
+                    done(i, combo)
+    finally:
+        _TASKS = []
     wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
+    child = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu += (child.ru_utime - child0.ru_utime) + (child.ru_stime - child0.ru_stime)
     n_eps = sum(len(c.records) for c in combos.values())
     timing = {"wall_s": wall, "cpu_s": cpu, "compile_s": compile_seconds() - compiling0,
-              "episodes": n_eps, "combinations": len(combos), "env_steps": env_steps}
+              "episodes": n_eps, "combinations": len(combos), "jobs": jobs,
+              "episode_steps": sum(r["steps"] for c in combos.values() for r in c.records)}
     return rep.build_report(plan, combos, timing)
 
 
-def paired(entry: Combo, reference: Combo, key: str, better: str) -> Paired:
-    """``entry − reference`` on ``key`` (a per-episode record field) over their common seeds."""
-    a, b = align(entry.per_seed(key), reference.per_seed(key))
-    return paired_difference(a, b, better)
+def _run_one(args: tuple[int, float]) -> Combo:
+    return _run_task(*args)
 
 
 def run_benchmark(tier: str = "all", predators: Any = None, prey: Any = None,
@@ -323,7 +383,8 @@ def run_benchmark(tier: str = "all", predators: Any = None, prey: Any = None,
                   max_cycles: int | None = None, reference_predator: str | None = None,
                   reference_prey: str | None = None, out: str | Path | None = None,
                   confidence: float = CONFIDENCE, trust_pickle: bool = False,
-                  torch_threads: int | None = 1, progress: bool = False) -> dict[str, Any]:
+                  torch_threads: int | None = 1, progress: bool = False, jobs: int = 1
+                  ) -> dict[str, Any]:
     """Run the benchmark: ``tier`` ('easy', 'medium', 'hard', 'expert' or 'all').
 
     ``predators`` / ``prey``: lists of registered names (``suites.PREDATOR_ENTRIES`` /
@@ -335,8 +396,9 @@ def run_benchmark(tier: str = "all", predators: Any = None, prey: Any = None,
     ``episodes``: per combination (default: each tier's; at most 1000 on a tier's seeds, 300
     with ``held_out``: the seeds 7000–7299); ``quick``: 4 episodes of 150 steps (a smoke run);
     ``max_cycles``: another episode length (the results then differ from the published
-    ones); ``out``: a folder for ``benchmark.json``, the CSV tables, every episode's record and
-    the markdown (None writes nothing). Every input is checked before the first episode.
+    ones); ``jobs``: worker processes (one per core: the same results, sooner); ``out``: a
+    folder for ``benchmark.json``, the CSV tables, every episode's record and the markdown
+    (None writes nothing). Every input is checked before the first episode.
 
     Returns the report: ``settings``, ``timing``, ``predators`` and ``prey`` (the table rows,
     each with its paired comparison against the reference), ``leaderboard``, ``headroom``,
@@ -348,7 +410,7 @@ def run_benchmark(tier: str = "all", predators: Any = None, prey: Any = None,
                              reference_predator, reference_prey, out, confidence, trust_pickle)
     if torch_threads is not None:
         cap_torch_threads(torch_threads)
-    report = run_plan(plan, progress)
+    report = run_plan(plan, progress, jobs=jobs)
     if plan.out is not None:
         report["files"] = rep.write_outputs(report, plan.out)
     return report
