@@ -182,7 +182,10 @@ def leaderboard(report: Mapping[str, Any], plan: Any) -> dict[str, list[dict[str
             tier_arg = "all" if len(plan.tiers) > 1 else plan.tiers[0].name
             command = None if c.command is None else \
                 f"hunting-env benchmark --tier {tier_arg} {flag} {c.command}{held}"
-            board.append({side: c.label, "kind": c.kind, "tiers": tiers, "command": command})
+            kind = c.kind
+            if c.entry.optional and all(v is None for v in tiers.values()):
+                kind += " (not installed)"
+            board.append({side: c.label, "kind": kind, "tiers": tiers, "command": command})
         out[side] = board
     return out
 
