@@ -244,6 +244,10 @@ def test_the_cli_writes_its_files(tmp_path: Path, capsys) -> None:
     assert "| tier | strongest scripted prey |" in board
     printed = capsys.readouterr().out
     assert "| pure | scripted |" in printed and "results in" in printed
+    # the leaderboard re-rendered from the JSON is the one the run wrote
+    assert cli.main(["--render", str(out / "benchmark.json")]) == 0
+    assert report.leaderboard_markdown(data) in capsys.readouterr().out
+    assert report.leaderboard_markdown(data) in board
 
 
 def test_the_cli_refuses_in_one_line(tmp_path: Path, capsys) -> None:

@@ -84,6 +84,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="torch threads of SB3 policies; 0 = torch's default (default: 1)")
     p.add_argument("--trust-pickle", action="store_true",
                    help="load .zip policies with their pickles (only for files you trust)")
+    p.add_argument("--render", default=None, metavar="JSON",
+                   help="print the leaderboard and headroom of an earlier run's benchmark.json "
+                        "(as markdown, for the README and docs) and exit")
     p.add_argument("--list", action="store_true", help="print the tiers (cells, suites, seeds) "
                    "and the entries, and exit")
     return p
@@ -97,6 +100,19 @@ def list_text() -> str:
     return "\n".join(lines)
 
 
+def render(path: str) -> str:
+    """The leaderboard, headroom and timing of a ``benchmark.json`` as markdown."""
+    import json
+    from pathlib import Path
+
+    data = json.loads(Path(path).read_text(encoding="utf-8"))
+    s = data["settings"]
+    head = (f"Suite digest `{s['suite_digest']}`, seeds "
+            + "; ".join(f"{t} {r}" for t, r in s["seeds"].items())
+            + (" (held out)" if s["held_out"] else "") + "; " + rep.timing_line(data) + ".")
+    return "\n".join([head, "", rep.leaderboard_markdown(data), rep.headroom_markdown(data)])
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Check everything, run, print the leaderboard and the headroom, write the folder. A
     refused input prints one line and returns 2 before any episode runs."""
@@ -106,6 +122,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if args.list:
         print(list_text())
+        return 0
+    if args.render is not None:
+        try:
+            print(render(args.render))
+        except (OSError, ValueError, KeyError) as exc:
+            print(f"{parser.prog}: error: --render {args.render!r}: {exc!r}", file=sys.stderr)
+            return 2
         return 0
     if args.jobs < 0:
         parser.error(f"--jobs={args.jobs} is invalid: allowed an integer >= 0 (0 = one per core)")

@@ -341,7 +341,8 @@ def tables_markdown(report: Mapping[str, Any]) -> str:
 def timing_line(report: Mapping[str, Any]) -> str:
     t = report["timing"]
     line = (f"{t['episodes']} episodes ({t['combinations']} combinations) in {t['wall_s']:.1f} s "
-            f"wall, {t['cpu_s']:.1f} s CPU ({t.get('jobs', 1)} processes)")
+            f"wall, {t['cpu_s']:.1f} s CPU ({t.get('jobs', 1)} "
+            f"process{'es' if t.get('jobs', 1) > 1 else ''})")
     if t.get("compile_s", 0.0) >= 0.1:
         line += f" ({t['compile_s']:.1f} s of it compiling the kernels: a first run)"
     return line
