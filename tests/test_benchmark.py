@@ -275,13 +275,15 @@ def test_worker_processes_give_the_same_results() -> None:
 
 def test_headroom_finds_the_strongest_prey_and_the_separations() -> None:
     """Made-up combinations: prey Y is the strongest (its best predator, B, encloses it 3/10
-    pooled over two cells); A and B are separated on cell c1 × X (disjoint intervals)."""
+    pooled over two cells; C, 5/5 in only one of them, is not compared); A and B are separated
+    on cell c1 × X, A and C on c2 × Y (disjoint intervals)."""
     from types import SimpleNamespace
 
     from hunting_env.baselines.benchmark.run import Combo
 
     def combo(cell: str, p: str, q: str, hits: int, lo: float, hi: float) -> Combo:
-        records = [{"enclosed": i < hits} for i in range(5)]
+        records = [{"cell": cell, "predator": p, "prey": q, "enclosed": i < hits}
+                   for i in range(5)]
         summary = {"enclosure_rate": hits / 5, "enclosure_rate_ci_low": lo,
                    "enclosure_rate_ci_high": hi, "survival_mean": 10.0,
                    "survival_mean_ci_low": 5.0, "survival_mean_ci_high": 15.0}
@@ -291,13 +293,16 @@ def test_headroom_finds_the_strongest_prey_and_the_separations() -> None:
         ("c1", "A", "X", 5, 0.6, 1.0), ("c1", "B", "X", 0, 0.0, 0.4),
         ("c1", "A", "Y", 1, 0.0, 0.6), ("c1", "B", "Y", 2, 0.1, 0.8),
         ("c2", "A", "Y", 0, 0.0, 0.4), ("c2", "B", "Y", 1, 0.0, 0.6),
-        ("c2", "L", "Y", 5, 0.6, 1.0))}  # L is learned: not counted
+        ("c2", "L", "Y", 5, 0.6, 1.0),  # L is learned: not counted
+        ("c2", "C", "Y", 5, 0.6, 1.0))}  # C meets Y in one of its two cells: not compared
     kinds = {("predator", "A"): "scripted", ("predator", "B"): "scripted",
-             ("predator", "L"): "learned", ("prey", "X"): "scripted", ("prey", "Y"): "scripted"}
+             ("predator", "L"): "learned", ("predator", "C"): "scripted",
+             ("prey", "X"): "scripted", ("prey", "Y"): "scripted"}
     plan = SimpleNamespace(tiers=[SimpleNamespace(name="t")], confidence=0.95)
     h = report.headroom(combos, kinds, plan)["t"]
     st = h["strongest"]
     assert (st["prey"], st["best_predator"], st["episodes"]) == ("Y", "B", 10)
     assert st["enclosure_rate"] == 0.3 and st["ci_low"] < 0.3 < st["ci_high"]
-    assert [(x["cell"], x["prey"], x["measure"]) for x in h["separated"]] == [
-        ("c1", "X", "enclosure")]
+    assert st["cells"] == ["c1", "c2"]
+    assert sorted((x["cell"], x["prey"], x["a"], x["b"]) for x in h["separated"]) == [
+        ("c1", "X", "A", "B"), ("c2", "Y", "A", "C")]

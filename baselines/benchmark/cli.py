@@ -107,6 +107,15 @@ def render(path: str) -> str:
 
     data = json.loads(Path(path).read_text(encoding="utf-8"))
     s = data["settings"]
+    # the strongest prey again from the episodes (this version's rule, also for older files)
+    kinds = {(side, e.name): e.kind for side in suites.SIDES for e in suites.ENTRIES[side].values()}
+    for side, board in data["leaderboard"].items():
+        kinds.update({(side, e[side]): e["kind"] for e in board})
+    for tier, h in data["headroom"].items():
+        h["strongest"] = rep.strongest_prey(
+            [r for r in data["episodes"] if r["tier"] == tier
+             and kinds.get(("predator", r["predator"])) == "scripted"
+             and kinds.get(("prey", r["prey"])) == "scripted"], s["confidence"])
     head = (f"Suite digest `{s['suite_digest']}`, seeds "
             + "; ".join(f"{t} {r}" for t, r in s["seeds"].items())
             + (" (held out)" if s["held_out"] else "") + "; " + rep.timing_line(data) + ".")

@@ -182,40 +182,55 @@ def leaderboard(report: Mapping[str, Any], plan: Any) -> dict[str, list[dict[str
             tier_arg = "all" if len(plan.tiers) > 1 else plan.tiers[0].name
             command = None if c.command is None else \
                 f"hunting-env benchmark --tier {tier_arg} {flag} {c.command}{held}"
-            kind = c.kind
-            if c.entry.optional and all(v is None for v in tiers.values()):
-                kind += " (not installed)"
-            board.append({side: c.label, "kind": kind, "tiers": tiers, "command": command})
+            board.append({side: c.label, "kind": c.kind, "tiers": tiers, "command": command})
         out[side] = board
     return out
 
 
+def strongest_prey(records: Sequence[Mapping[str, Any]], confidence: float
+                   ) -> dict[str, Any] | None:
+    """The strongest prey of one tier's episode records (scripted against scripted): for each
+    prey, the best predator among those that meet it in every cell where it runs (a predator
+    of a suite met in fewer cells is not compared on a different set of worlds), by its
+    enclosure rate pooled over those cells; the strongest prey is the one whose best predator
+    encloses it least. Returns prey, best_predator, enclosure_rate with a Wilson interval and
+    the episodes, or None without records."""
+    hits: dict[tuple[str, str], list[int]] = {}
+    cells: dict[tuple[str, str], set[str]] = {}
+    prey_cells: dict[str, set[str]] = {}
+    for r in records:
+        k = (r["predator"], r["prey"])
+        h = hits.setdefault(k, [0, 0])
+        h[0] += bool(r["enclosed"])
+        h[1] += 1
+        cells.setdefault(k, set()).add(r["cell"])
+        prey_cells.setdefault(r["prey"], set()).add(r["cell"])
+    best: dict[str, tuple[str, int, int]] = {}
+    for (p, q), (k, n) in hits.items():
+        if cells[(p, q)] != prey_cells[q]:
+            continue
+        if q not in best or k / n > best[q][1] / best[q][2]:
+            best[q] = (p, k, n)
+    if not best:
+        return None
+    q = min(best, key=lambda x: best[x][1] / best[x][2])
+    p, k, n = best[q]
+    lo, hi = wilson_interval(k, n, confidence)
+    return {"prey": q, "best_predator": p, "enclosure_rate": k / n, "ci_low": lo,
+            "ci_high": hi, "episodes": n, "cells": sorted(prey_cells[q])}
+
+
 def headroom(combos: Mapping[tuple[str, str, str, str], Any], kinds: Mapping[tuple[str, str], str],
              plan: Any) -> dict[str, Any]:
-    """Per tier: the strongest scripted prey (lowest best-scripted-predator enclosure, pooled
-    over the tier's episodes where they meet, Wilson interval) and the cells where two scripted
-    predators are separated (disjoint enclosure-rate or survival intervals)."""
+    """Per tier: the strongest scripted prey (:func:`strongest_prey`) and the cells where two
+    scripted predators are separated (disjoint enclosure-rate or survival intervals)."""
     out: dict[str, Any] = {}
     for tier in plan.tiers:
         mine = {k: c for k, c in combos.items() if k[0] == tier.name
                 and kinds.get(("predator", k[2])) == "scripted"
                 and kinds.get(("prey", k[3])) == "scripted"}
-        pooled: dict[tuple[str, str], list[int]] = {}
-        for (_, _, p, q), c in mine.items():
-            hits = pooled.setdefault((p, q), [0, 0])
-            hits[0] += sum(r["enclosed"] for r in c.records)
-            hits[1] += len(c.records)
-        best: dict[str, tuple[str, int, int]] = {}
-        for (p, q), (k, n) in pooled.items():
-            if q not in best or k / n > best[q][1] / best[q][2]:
-                best[q] = (p, k, n)
-        strongest = None
-        if best:
-            q = min(best, key=lambda x: best[x][1] / best[x][2])
-            p, k, n = best[q]
-            lo, hi = wilson_interval(k, n, plan.confidence)
-            strongest = {"prey": q, "best_predator": p, "enclosure_rate": k / n,
-                         "ci_low": lo, "ci_high": hi, "episodes": n}
+        strongest = strongest_prey([r for c in mine.values() for r in c.records],
+                                   plan.confidence)
         separated = []
         by_cell: dict[tuple[str, str], list[Any]] = {}
         for (_, cell, _, q), c in mine.items():
@@ -285,7 +300,9 @@ def leaderboard_markdown(report: Mapping[str, Any]) -> str:
                              f"{v['rate']:.2f} · {v['survival']:.1f} s · "
                              f"+{v['better']}/−{v['worse']} of {v['combinations']}")
             cmd = "(Python object)" if e["command"] is None else f"`{e['command']}`"
-            parts.append(f"| {e[side]} | {e['kind']} | " + " | ".join(cells) + f" | {cmd} |")
+            kind = e["kind"] + (" (did not run: see the notes)"
+                                if all(v is None for v in e["tiers"].values()) else "")
+            parts.append(f"| {e[side]} | {kind} | " + " | ".join(cells) + f" | {cmd} |")
         parts.append("")
     return "\n".join(parts).rstrip() + "\n"
 
