@@ -216,6 +216,9 @@ def test_bad_names_are_refused_naming_what_is_allowed() -> None:
         run_benchmark("easy", predators=[f"deviated={ROOT / 'no.zip'}"])
     with pytest.raises(ValueError, match=r"held-out seeds 7000-7299"):
         run_benchmark("easy", predators=["pure"], episodes=301, held_out=True)
+    with pytest.raises(ValueError, match=r"confidence=1.5 is invalid: allowed a number in "
+                                         r"\(0, 1\)"):
+        run_benchmark("easy", confidence=1.5)
     with pytest.raises(TypeError, match="held_out=1 is invalid"):
         run_benchmark("easy", held_out=1)
 

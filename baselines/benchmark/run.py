@@ -32,6 +32,7 @@ from hunting_env.baselines.evaluate import (
     run_episodes,
     split_label,
     summarize,
+    wilson_interval,
 )
 
 from hunting_env.core._kernel_cache import compile_seconds
@@ -207,6 +208,7 @@ def prepare_benchmark(tier: str = "all", predators: Any = None, prey: Any = None
     counts against the seed ranges, references, the output folder. Arguments as for
     :func:`run_benchmark`."""
     chosen = suites.tiers(tier)
+    wilson_interval(0, 1, confidence)  # raises for a confidence outside (0, 1), naming it
     for flag, value in (("held_out", held_out), ("quick", quick), ("trust_pickle", trust_pickle)):
         if not isinstance(value, bool):
             raise TypeError(f"{flag}={value!r} is invalid: allowed True or False")
