@@ -271,7 +271,13 @@ def test_worker_processes_give_the_same_results() -> None:
     assert len(one["episodes"]) > 0
     for part in ("episodes", "predators", "prey", "leaderboard", "headroom"):
         np.testing.assert_equal(one[part], two[part])  # NaN equals NaN here
-    assert two["timing"]["jobs"] == 2
+    import sys
+
+    if "torch" in sys.modules:  # loaded by an earlier test: forked workers could hang on it
+        assert two["timing"]["jobs"] == 1 and any("ran in one process" in n
+                                                  for n in two["notes"])
+    else:
+        assert two["timing"]["jobs"] == 2
     with pytest.raises(ValueError, match="jobs=0 is invalid"):
         run_benchmark("easy", jobs=0, **kw)
 

@@ -10,6 +10,7 @@ combination both tables need (a suite predator against a suite prey) runs once.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import sys
 import time
@@ -198,6 +199,14 @@ class Plan:
     quick: bool
     notes: Skips = field(default_factory=Skips)
 
+    def copy_for_workers(self) -> Plan:
+        """This plan with fresh contenders (nothing resolved yet) and its own notes: what a
+        forked worker resolves on its own."""
+        fresh = [Contender(c.label, c.side, c.kind, c.entry, c.command)
+                 for c in (*self.predators, *self.prey)]
+        n = len(self.predators)
+        return dataclasses.replace(self, predators=fresh[:n], prey=fresh[n:], notes=Skips())
+
 
 def prepare_benchmark(tier: str = "all", predators: Any = None, prey: Any = None,
                       episodes: int | None = None, held_out: bool = False, quick: bool = False,
@@ -255,11 +264,16 @@ class _Task:
 
 
 _TASKS: list[_Task] = []
-"""The tasks of a ``jobs > 1`` run, set before the worker processes fork (they inherit them,
-predictors and loaded policies included: nothing is pickled on the way in)."""
+"""The tasks this process runs (a worker plans its own: see :func:`run_plan`)."""
+_PLAN: Plan | None = None
+"""The plan of a ``jobs > 1`` run, set before the workers fork; each worker resolves its own
+tasks from it (a copy of the parent's, nothing pickled) on its first task."""
 
 
 def _run_task(index: int, confidence: float) -> Combo:
+    global _TASKS
+    if not _TASKS and _PLAN is not None:  # a worker's first task: resolve the plan here
+        _TASKS = plan_tasks(_PLAN)
     t = _TASKS[index]
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=_FAST_PREY_WARNING, category=UserWarning)
@@ -337,6 +351,19 @@ def run_plan(plan: Plan, progress: bool = True, log: Callable[[str], None] | Non
     log = log or (lambda line: print(line, file=sys.stderr, flush=True))
     t0, cpu0, compiling0 = time.perf_counter(), time.process_time(), compile_seconds()
     child0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    global _TASKS, _PLAN
+    pool = None
+    if jobs > 1 and "torch" in sys.modules:
+        # torch used before a fork can hang the children: this process already loaded it
+        plan.notes.add(f"jobs={jobs}: ran in one process (torch was loaded before the workers "
+                       "could fork; a fresh process, as the command is, runs them in parallel)")
+        jobs = 1
+    if jobs > 1:
+        # fork the workers first, before any policy (torch) loads here: each resolves the plan
+        # itself on its first task (the same tasks in the same order: plan_tasks is
+        # deterministic)
+        _PLAN = plan.copy_for_workers()
+        pool = multiprocessing.get_context("fork").Pool(jobs)
     tasks = plan_tasks(plan)
     last = {t.tier.name: i for i, t in enumerate(tasks)}
     combos: dict[tuple[str, str, str, str], Combo] = {}
@@ -352,20 +379,18 @@ def run_plan(plan: Plan, progress: bool = True, log: Callable[[str], None] | Non
                 f"{time.perf_counter() - t_tier:.1f} s")
             t_tier = time.perf_counter()
 
-    global _TASKS
-    _TASKS = tasks
     try:
-        if jobs == 1 or len(tasks) < 2:
+        if pool is None:
+            _TASKS = tasks
             for i in range(len(tasks)):
                 done(i, _run_task(i, plan.confidence))
         else:
-            ctx = multiprocessing.get_context("fork")
-            with ctx.Pool(min(jobs, len(tasks))) as pool:
+            with pool:
                 results = pool.imap(_run_one, [(i, plan.confidence) for i in range(len(tasks))])
                 for i, combo in enumerate(results):
                     done(i, combo)
     finally:
-        _TASKS = []
+        _TASKS, _PLAN = [], None
     wall, cpu = time.perf_counter() - t0, time.process_time() - cpu0
     child = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu += (child.ru_utime - child0.ru_utime) + (child.ru_stime - child0.ru_stime)
