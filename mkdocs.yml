@@ -24,6 +24,7 @@ nav:
   - The paper, reproduced: paper.md
   - Seeded sweep tables: sweep.md
   - Baselines: baselines.md
+  - Benchmark: benchmark.md
   - Extending: extending.md
   - Robotics realism: realism.md
   - Training (SB3): training.md
