@@ -316,3 +316,27 @@ def test_headroom_finds_the_strongest_prey_and_the_separations() -> None:
     assert st["cells"] == ["c1", "c2"]
     assert sorted((x["cell"], x["prey"], x["a"], x["b"]) for x in h["separated"]) == [
         ("c1", "X", "A", "B"), ("c2", "Y", "A", "C")]
+
+
+def test_a_registered_controller_runs_its_own_predictor() -> None:
+    """``encircle`` (a registered controller factory) runs SlotEncirclement, not the config's
+    compiled controller: its episodes are those of ``robot_policy=make_strong_predator(cfg)``
+    on the same seeds (and differ from ``deviated``'s)."""
+    from hunting_env.baselines.evaluate import run_episodes
+    from hunting_env.baselines.strong_predators import make_strong_predator
+
+    out = run_benchmark("medium", predators=["encircle", "deviated"], prey=None, episodes=3,
+                        max_cycles=250)
+    cell = suites.TIERS["medium"].cell("random-fast")
+    cfg = cell.config(max_cycles=250).replace(prey="breakout")
+    ref = run_episodes(cfg, 3, suites.TIERS["medium"].seed_base,
+                       robot_policy=make_strong_predator(cfg))
+    rows = {r["predator"]: r for r in out["predators"]
+            if r["cell"] == "random-fast" and r["prey"] == "breakout"}
+    assert rows["encircle"]["enclosure_rate"] == np.mean([r["enclosed"] for r in ref.records])
+    assert rows["encircle"]["survival_mean"] == pytest.approx(
+        np.mean([survival_time(r, cfg) for r in ref.records]))
+    summary = {(r["predator"], r["cell"], r["prey"]): (r["enclosure_rate"], r["survival_mean"])
+               for r in out["predators"]}
+    assert any(v != summary[("deviated", c, q)] for (p, c, q), v in summary.items()
+               if p == "encircle")

@@ -35,6 +35,7 @@ from hunting_env.baselines.evaluate import (
     summarize,
     wilson_interval,
 )
+from hunting_env.baselines.evaluate.run import side_robot_policy
 from hunting_env.predictors import is_predictor
 
 from hunting_env.core._kernel_cache import compile_seconds
@@ -163,7 +164,7 @@ def _run_combo(tier: Tier, cell: Cell, cfg: HuntingConfig, pred: Side, prey: Sid
     n = 1 if exact else len(seeds)
     batch = run_episodes(
         cfg, n, seeds.start,
-        robot_policy=None if pred.make_policy is None else pred.make_policy(seeds.start),
+        robot_policy=side_robot_policy(pred, cfg, seeds.start),
         prey_policy=None if prey.make_policy is None else prey.make_policy(seeds.start + 1))
     records = []
     for r in batch.records:

@@ -322,9 +322,10 @@ def cap_torch_threads(n: int) -> None:
         torch.set_num_threads(int(n))
 
 
-def _robot_policy(pred: Side, cfg: HuntingConfig, seed: int) -> Any:
+def side_robot_policy(pred: Side, cfg: HuntingConfig, seed: int) -> Any:
     """The predictor of a predator side on the combination's ``cfg`` (None: the compiled
-    controller ``cfg.controller``)."""
+    controller ``cfg.controller``): a policy file's, or a registered controller's factory
+    built on ``cfg`` (``hunting-env benchmark`` runs its sides through this too)."""
     if pred.make_policy is not None:
         return pred.make_policy(seed)
     if pred.make_controller is not None:
@@ -360,7 +361,7 @@ def run_evaluation(plan: Plan, progress: bool | None = None, echo: bool = False
             cfg = cfg.replace(prey=pr.prey_model)
         exact = cfg.scenario == "paper" and pred.deterministic and pr.deterministic
         e = 1 if exact else int(episodes)
-        batch = run_episodes(cfg, e, seed, robot_policy=_robot_policy(pred, cfg, seed),
+        batch = run_episodes(cfg, e, seed, robot_policy=side_robot_policy(pred, cfg, seed),
                              prey_policy=None if pr.make_policy is None else
                              pr.make_policy(seed + 1))
         env_steps += batch.env_steps
