@@ -36,10 +36,10 @@ from hunting_env.baselines.evaluate import (
     wilson_interval,
 )
 from hunting_env.baselines.evaluate.run import side_robot_policy
-from hunting_env.predictors import is_predictor
 
 from hunting_env.core._kernel_cache import compile_seconds
 from hunting_env.core.config import HuntingConfig
+from hunting_env.envs.predictors import is_predictor
 
 from . import suites
 from .suites import Cell, Entry, EntryUnavailable, Skips, Tier
