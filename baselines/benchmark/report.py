@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 from hunting_env.baselines.evaluate import wilson_interval
+from hunting_env.baselines.evaluate.report import json_safe
 
 from hunting_env import outfiles
 
@@ -383,19 +384,6 @@ def report_markdown(report: Mapping[str, Any]) -> str:
 
 
 # -- files -------------------------------------------------------------------------------------
-def _clean(x: Any) -> Any:
-    """JSON-safe: NaN / ±inf → None, NumPy scalars → Python, tuples → lists."""
-    if isinstance(x, dict):
-        return {str(k): _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, np.generic):
-        x = x.item()
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    return x
-
-
 def _write_csv(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
     keys: list[str] = []
     for r in rows:
@@ -404,7 +392,7 @@ def _write_csv(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
         w = csv.DictWriter(f, fieldnames=keys)
         w.writeheader()
         for r in rows:
-            w.writerow({k: ("" if v is None else v) for k, v in _clean(dict(r)).items()})
+            w.writerow({k: ("" if v is None else v) for k, v in json_safe(dict(r)).items()})
 
 
 def write_outputs(report: dict[str, Any], out: Path) -> dict[str, str]:
@@ -423,5 +411,5 @@ def write_outputs(report: dict[str, Any], out: Path) -> dict[str, str]:
                         + headroom_markdown(report))
     outfiles.write_text(out / "report.md", report_markdown(report))
     outfiles.write_text(out / "benchmark.json",
-                        json.dumps(_clean(report), indent=1, allow_nan=False) + "\n")
+                        json.dumps(json_safe(report), indent=1, allow_nan=False) + "\n")
     return files

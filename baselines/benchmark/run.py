@@ -35,7 +35,7 @@ from hunting_env.baselines.evaluate import (
     summarize,
     wilson_interval,
 )
-from hunting_env.baselines.evaluate.run import side_robot_policy
+from hunting_env.baselines.evaluate.run import combo_config, side_robot_policy
 
 from hunting_env.core._kernel_cache import compile_seconds
 from hunting_env.core.config import HuntingConfig
@@ -154,13 +154,7 @@ def _run_combo(tier: Tier, cell: Cell, cfg: HuntingConfig, pred: Side, prey: Sid
                seeds: range, confidence: float) -> Combo:
     """One combination as one batch (the config assembled as ``hunting-env evaluate`` does:
     the predator's controller and action mode, the prey's model)."""
-    if pred.controller is not None:
-        cfg = cfg.replace(controller=pred.controller)
-    if pred.robot_action != cfg.robot_action:
-        cfg = cfg.replace(robot_action=pred.robot_action)
-    if prey.prey_model is not None:
-        cfg = cfg.replace(prey=prey.prey_model)
-    exact = cfg.scenario == "paper" and pred.deterministic and prey.deterministic
+    cfg, exact = combo_config(cfg, pred, prey)
     n = 1 if exact else len(seeds)
     batch = run_episodes(
         cfg, n, seeds.start,

@@ -51,12 +51,13 @@ def check_out(out: str | Path) -> Path:
 
 
 # -- files --------------------------------------------------------------------------------------
-def _clean(x: Any) -> Any:
-    """JSON-safe: NaN / ±inf → None, NumPy scalars → Python."""
+def json_safe(x: Any) -> Any:
+    """JSON-safe: NaN / ±inf → None, NumPy scalars → Python, tuples → lists, keys → str
+    (``evaluate``'s and ``benchmark``'s files)."""
     if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
+        return {str(k): json_safe(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
+        return [json_safe(v) for v in x]
     if isinstance(x, np.generic):
         x = x.item()
     if isinstance(x, float) and not math.isfinite(x):
@@ -66,7 +67,7 @@ def _clean(x: Any) -> Any:
 
 def write_json(report: Mapping[str, Any], path: Path) -> None:
     """``report`` as indented JSON (NaN → null), written atomically (``outfiles``)."""
-    outfiles.write_text(path, json.dumps(_clean(report), indent=2, allow_nan=False) + "\n")
+    outfiles.write_text(path, json.dumps(json_safe(report), indent=2, allow_nan=False) + "\n")
 
 
 def write_csv(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
@@ -76,7 +77,7 @@ def write_csv(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
         w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
         w.writeheader()
         for r in rows:
-            w.writerow({k: ("" if v is None else v) for k, v in _clean(dict(r)).items()})
+            w.writerow({k: ("" if v is None else v) for k, v in json_safe(dict(r)).items()})
 
 
 def write_report(report: Mapping[str, Any], episode_rows: Sequence[Mapping[str, Any]],

@@ -322,6 +322,20 @@ def cap_torch_threads(n: int) -> None:
         torch.set_num_threads(int(n))
 
 
+def combo_config(cfg: HuntingConfig, pred: Side, prey: Side) -> tuple[HuntingConfig, bool]:
+    """The config one predator × prey combination runs on (the predator's compiled controller
+    and action mode, the prey's model over ``cfg``) and whether it is exact (deterministic
+    sides on the paper scenario: one episode stands for every seed). ``hunting-env benchmark``
+    assembles its combinations through this too."""
+    if pred.controller is not None:
+        cfg = cfg.replace(controller=pred.controller)
+    if pred.robot_action != cfg.robot_action:
+        cfg = cfg.replace(robot_action=pred.robot_action)
+    if prey.prey_model is not None:
+        cfg = cfg.replace(prey=prey.prey_model)
+    return cfg, cfg.scenario == "paper" and pred.deterministic and prey.deterministic
+
+
 def side_robot_policy(pred: Side, cfg: HuntingConfig, seed: int) -> Any:
     """The predictor of a predator side on the combination's ``cfg`` (None: the compiled
     controller ``cfg.controller``): a policy file's, or a registered controller's factory
@@ -352,14 +366,7 @@ def run_evaluation(plan: Plan, progress: bool | None = None, echo: bool = False
     for pred, pr, scen in bar:
         if hasattr(bar, "set_postfix_str"):
             bar.set_postfix_str(f"{pred.label} × {pr.label} × {scen}", refresh=False)
-        cfg = cfgs[scen]
-        if pred.controller is not None:
-            cfg = cfg.replace(controller=pred.controller)
-        if pred.robot_action != cfg.robot_action:
-            cfg = cfg.replace(robot_action=pred.robot_action)
-        if pr.prey_model is not None:
-            cfg = cfg.replace(prey=pr.prey_model)
-        exact = cfg.scenario == "paper" and pred.deterministic and pr.deterministic
+        cfg, exact = combo_config(cfgs[scen], pred, pr)
         e = 1 if exact else int(episodes)
         batch = run_episodes(cfg, e, seed, robot_policy=side_robot_policy(pred, cfg, seed),
                              prey_policy=None if pr.make_policy is None else
