@@ -11,28 +11,17 @@ from typing import Any
 
 from hunting_env.envs.pettingzoo import PREY_AGENT
 
-from .rllib_args import (  # noqa: F401  (re-exported: train.rllib is their public home too)
-    ACTIVATIONS,
-    CHECKPOINT,
+from .rllib_args import (
     CRITICS,
     ENV_NAME,
     PREY,
     ROBOT,
-    VECTOR_ENVS,
     RLlibArgs,
-    _require_ray,
-    module_checkpoint,
 )
-from .rllib_modules import (  # noqa: F401
+from .rllib_modules import (
     LOCAL_OBS_DIM,
     CentralCriticPPOTorchRLModule,
-    central_observations,
-    export_modules,
-    load_module,
-    module_policy,
     robot_observation_space,
-    save_checkpoint,
-    set_trained,
 )
 
 
