@@ -164,20 +164,10 @@ class PreyEscapeEnv(_HuntingGymEnv):
     before anything changes.
 
     ## Episode End
-    - Termination, ``capture='enclosure'`` (default): the prey is enclosed once it
-      has been *trapped* without a break for ``hold_time_required`` = max(``enclose_hold_time``,
-      2·R_b / vp) s (3 s with the defaults; 2·R_b / (vp − vi) for a prey faster than the
-      robots), R_b = ``enclose_band``·l0, with the same founding robots in the band. Trapped =
-      the guards (robots within R_b of the prey; any three or more, the rest ignored) with the
-      arena walls and obstacles leave no angular gap ≥ π − ``enclose_gap_margin`` around it,
-      and every straight escape is interceptable by a guard before it leaves the ring (the
-      Apollonius dominance condition, valid for any vp/vi). No motionless ring holds a straight
-      prey, and no ring holds a straight prey that outruns it (docs: *The capture rule*;
-      ``hunting_env.core.events``). The episode ends on the step in which the hold completes;
-      ``time_to_enclose`` is the hold's start.
-    - Termination, ``capture='contact'``: the step in which a robot first touches the prey
-      (centres ≤ ``robot_radius + prey_radius``), also when it touches and leaves within the
-      step.
+    - Termination: the prey *enclosed* (``capture='enclosure'``, the default: trapped and held
+      for ``hold_time_required``) or first touched (``capture='contact'``), exactly as in the
+      PettingZoo env (``hunting_env.envs.pettingzoo.HuntingEnv``, section *Episode End*, where
+      the rule is written out; docs: *The capture rule*).
     - Truncation: after ``min(max_cycles, max_episode_steps)`` steps (600 by default). The core
       counts ``max_cycles``; ``gym.make``'s ``TimeLimit`` (the registry's 600, or
       ``max_episode_steps=``) counts the same steps, so only the smaller one can end an episode
