@@ -6,7 +6,7 @@ comparison, by a scripted model, and prints per-step statistics over every step 
 episode (speed, turn rate, clearance to obstacle surfaces, range to the nearest robot) and
 where the prey is when the containment that ends the episode starts; ``--json`` writes them::
 
-    python docs/prey_describe.py baselines/policies/prey_ppo.zip --compare straight
+    python docs/prey_describe.py baselines/policies/prey_ppo.npz --compare straight
 """
 
 from __future__ import annotations
@@ -130,7 +130,7 @@ def plot(cfg: HuntingConfig, policy: Any, other: str, seed: int, path: str) -> N
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("policy", help="prey policy .zip")
+    p.add_argument("policy", help="prey policy (.npz or SB3 .zip)")
     p.add_argument("--compare", nargs="*", default=["straight"], help="scripted prey")
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
@@ -138,16 +138,16 @@ def main() -> None:
     p.add_argument("--paths", default="", help="write a PNG: paths of episodes 0-2, policy vs "
                    "the first --compare prey, and the policy's heading over the first 6 s")
     a = p.parse_args()
-    from stable_baselines3 import PPO
+    from hunting_env.policies.safe_load import load_sb3  # no code from the file runs
 
     cfg = HuntingConfig(scenario="random")
-    out = {a.policy: stats(cfg, run(cfg, a.episodes, a.seed, PPO.load(a.policy, device="cpu")))}
+    out = {a.policy: stats(cfg, run(cfg, a.episodes, a.seed, load_sb3(a.policy)))}
     for name in a.compare:
         c = cfg.replace(prey=name)
         out[name] = stats(c, run(c, a.episodes, a.seed, None))
     print(json.dumps(out, indent=1))
     if a.paths:
-        plot(cfg, PPO.load(a.policy, device="cpu"), a.compare[0] if a.compare else "straight",
+        plot(cfg, load_sb3(a.policy), a.compare[0] if a.compare else "straight",
              a.seed, a.paths)
     if a.json:
         with open(a.json, "w") as f:

@@ -206,7 +206,8 @@ def test_train_prey_flag_is_checked_and_may_change_on_resume():
     from hunting_env.train.args import check_resume
     from hunting_env.train.prey import PreyArgs
 
-    zip_path = Path(__file__).resolve().parents[1] / "baselines" / "policies" / "predators_ppo.zip"
+    zip_path = (Path(__file__).resolve().parents[1] / "baselines" / "policies"
+                / "predators_residual.npz")
     with pytest.raises(ValueError, match=r"--controller-process=True is invalid: allowed False "
                                          r"with --predators"):
         PreyArgs(controller_process=True, predators=str(zip_path))

@@ -24,8 +24,8 @@ from hunting_env import policies, registry
 from hunting_env.core import make_config
 from hunting_env.core.rollout import run_scripted
 
-SHIPPED_ZIP = policies.path("predators_ppo")
-"""The shipped predator policy (an SB3 .zip for N = 4 robots)."""
+SHIPPED_ROBOT = policies.path("predators_residual")
+"""The shipped predator policy (an SB3 PPO model in the code-free .npz format, N = 4 robots)."""
 
 
 # -- confidence intervals -------------------------------------------------------------------------
@@ -264,8 +264,9 @@ def _one_line(err: str) -> str:
 
 
 @pytest.fixture
-def bad_files(tmp_path):
-    data = SHIPPED_ZIP.read_bytes()
+def bad_files(tmp_path, request):
+    pytest.importorskip("stable_baselines3")
+    data = request.getfixturevalue("robot_ppo_files")["zip"].read_bytes()  # an SB3 .zip
     (tmp_path / "truncated.zip").write_bytes(data[: len(data) // 2])
     (tmp_path / "tail_cut.zip").write_bytes(data[: len(data) - 100])
     (tmp_path / "noise.zip").write_bytes(bytes(range(256)) * 4)
@@ -513,12 +514,12 @@ def test_results_json_times_the_run_and_its_compilation(tiny):
 
 # -- cells a policy cannot run: found before the first episode, skipped with a note ------------
 def test_fixed_n_policies_skip_the_cells_of_another_n_before_running(tmp_path, capsys):
-    """A policy for N = 4 robots (a .zip and an .npz) on every default scenario: the N = 3 cell
+    """A policy for N = 4 robots (SB3's and NumPy's .npz) on every default scenario: the N = 3 cell
     is skipped with one note line each, before the first episode, and the run finishes."""
     pytest.importorskip("stable_baselines3")
     from hunting_env.policies.mlp import MLPPolicy
 
-    zip_path = SHIPPED_ZIP
+    zip_path = SHIPPED_ROBOT
     d = ev.load_sb3(zip_path).observation_space.shape[0]
     MLPPolicy([np.zeros((d, 2))], [np.zeros(2)], ["linear"], "robot", output="mean").save(
         tmp_path / "n4.npz")
@@ -531,18 +532,19 @@ def test_fixed_n_policies_skip_the_cells_of_another_n_before_running(tmp_path, c
                                    and "N = 3" in n for n in notes), err
     report = json.loads((tmp_path / "o" / "results.json").read_text())
     ran = {(r["predator"], r["scenario"]) for r in report["results"]}
-    assert ("predators_ppo", "random-n3-fast") not in ran and ("n4", "random-n3-fast") not in ran
-    assert ("predators_ppo", "random") in ran and ("n4", "paper") in ran
+    assert ("predators_residual", "random-n3-fast") not in ran
+    assert ("n4", "random-n3-fast") not in ran
+    assert ("predators_residual", "random") in ran and ("n4", "paper") in ran
     assert len(report["settings"]["skipped"]) == 2
 
 
 def test_a_policy_that_fits_no_scenario_is_refused(tmp_path, no_episodes, capsys):
     pytest.importorskip("stable_baselines3")
-    zip_path = SHIPPED_ZIP
+    zip_path = SHIPPED_ROBOT
     rc, err = _cli(["--predators", str(zip_path), "--scenarios", "random-n3-fast",
                     "--out", str(tmp_path / "o")], capsys)
     line = _one_line(err)
-    assert rc == 2 and "predators_ppo" in line and "observations of shape" in line
+    assert rc == 2 and "predators_residual" in line and "observations of shape" in line
 
 
 @pytest.mark.parametrize("flag, expect", [([], 1), (["--torch-threads", "2"], 2)])
@@ -551,7 +553,7 @@ def test_torch_threads_are_capped_like_training(tmp_path, capsys, flag, expect):
     before = torch.get_num_threads()
     torch.set_num_threads(3)
     try:
-        rc, err = _cli(["--predators", str(SHIPPED_ZIP), "--prey", "straight",
+        rc, err = _cli(["--predators", str(SHIPPED_ROBOT), "--prey", "straight",
                         "--scenarios", "paper", "--max-cycles", "5", "--no-plots", "--no-gif",
                         "--out", str(tmp_path / "o"), *flag], capsys)
         assert rc == 0, err

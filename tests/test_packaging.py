@@ -43,21 +43,24 @@ def test_no_code_imports_the_old_top_level_names() -> None:
 def test_the_shipped_policies_are_package_data() -> None:
     import hunting_env.baselines as baselines
 
-    shipped = sorted(p.name for p in (Path(baselines.__file__).parent / "policies").glob("*.zip"))
-    assert shipped == ["predators_ppo.zip", "predators_residual.zip", "prey_ppo.zip"]
+    folder = Path(baselines.__file__).parent / "policies"
+    shipped = sorted(p.name for p in folder.iterdir() if p.is_file())
+    assert shipped == ["predators_residual.npz", "prey_ppo.npz"]  # code-free files only
 
 
 # -- the shipped policies by name (hunting_env.policies) ------------------------------------------
 def test_shipped_policies_by_name() -> None:
     from hunting_env import policies
 
-    assert policies.list() == ["predators_ppo", "predators_residual", "prey_ppo"]
+    assert policies.list() == ["predators_residual", "prey_ppo"]
     assert policies.list("prey") == ["prey_ppo"]
     assert policies.path("residual", "robot") == policies.path("predators_residual")
-    assert policies.path("ppo", "prey").name == "prey_ppo.zip"
-    assert policies.path("ppo", "robot").name == "predators_ppo.zip"
+    assert policies.path("ppo", "prey").name == "prey_ppo.npz"
+    with pytest.raises(ValueError, match="shipped robot policy 'ppo'"):
+        policies.path("ppo", "robot")  # no longer shipped (it touches obstacles)
     assert policies.path("residual", "robot").is_file()
-    with pytest.raises(ValueError, match=r"'wolf' is invalid: allowed one of \['predators_ppo'"):
+    with pytest.raises(ValueError,
+                       match=r"'wolf' is invalid: allowed one of \['predators_residual'"):
         policies.path("wolf")
     with pytest.raises(ValueError, match="shipped prey policy 'residual'"):
         policies.path("residual", "prey")  # a predator, not a prey
@@ -70,14 +73,15 @@ def test_shipped_policies_by_name_in_the_clis(tmp_path: Path) -> None:
 
     from hunting_env import policies
 
-    report = ev.evaluate(predators=["residual", "ppo"], prey=["ppo"], scenarios=["paper"],
+    report = ev.evaluate(predators=["residual", "deviated"], prey=["ppo"], scenarios=["paper"],
                          episodes=1, max_cycles=5, out=None)
     assert [(r["predator"], r["prey"]) for r in report["results"]] == [("residual", "ppo"),
-                                                                     ("ppo", "ppo")]
+                                                                     ("deviated", "ppo")]
     assert prey.PreyArgs(predators="residual").predators == str(policies.path("residual",
                                                                                "robot"))
     assert predators.PredatorArgs(prey="ppo").prey == str(policies.path("prey_ppo"))
-    assert predators.PredatorArgs(init="ppo").init == str(policies.path("predators_ppo"))
+    assert predators.PredatorArgs(init="residual", robot_action="residual").init == str(
+        policies.path("predators_residual"))
     assert selfplay.SelfPlayArgs(prey_start="ppo").prey_start == str(policies.path("prey_ppo"))
 
 
@@ -108,8 +112,11 @@ def test_a_built_wheel_holds_the_policies_and_the_one_version(tmp_path: Path) ->
     (wheel,) = (tmp_path / "dist").glob("hunting_env-*.whl")
     assert wheel.name.startswith(f"hunting_env-{hunting_env.__version__}-")
     names = zipfile.ZipFile(wheel).namelist()
-    for full in ("predators_ppo", "predators_residual", "prey_ppo"):
-        assert f"hunting_env/baselines/policies/{full}.zip" in names
+    for full in ("predators_residual", "prey_ppo"):
+        assert f"hunting_env/baselines/policies/{full}.npz" in names
+    assert not [n for n in names if n.endswith(".zip")]  # no file that can carry code
+    for module in ("policies/sb3_npz", "policies/allowlist", "policies/convert"):
+        assert f"hunting_env/{module}.py" in names
     for module in ("policies/__init__", "policies/safe_load", "policies/mlp", "envs/batch",
                    "envs/pettingzoo", "envs/sb3", "_aliases"):
         assert f"hunting_env/{module}.py" in names, module

@@ -1,4 +1,9 @@
-"""Safe loading of SB3 .zip policies: a crafted file runs no code; shipped ones load as SB3's."""
+"""Safe loading of SB3 .zip policies: a crafted file runs no code; real ones load as SB3's.
+
+The shipped policies are code-free ``.npz`` files now (tests/test_safe_format.py); the ``.zip``
+files here are SB3's own ``model.save``: a freshly trained tiny direct-action policy
+(``robot_ppo_files``, tests/conftest.py) and the shipped residual policy saved as a ``.zip``
+(a 4.5 M-step model with a linear learning-rate schedule)."""
 
 from __future__ import annotations
 
@@ -16,8 +21,17 @@ pytest.importorskip("stable_baselines3")
 
 from hunting_env.policies import safe_load  # noqa: E402
 
-POLICIES = Path(__file__).resolve().parents[1] / "baselines" / "policies"
-SHIPPED = sorted(POLICIES.glob("*.zip"))
+ZIPS: dict[str, Path] = {}
+"""'direct' (the fresh tiny policy) and 'residual' (the shipped one) as SB3 .zip files."""
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _zips(robot_ppo_files: dict, tmp_path_factory: pytest.TempPathFactory) -> None:
+    from hunting_env import policies
+
+    folder = tmp_path_factory.mktemp("zips")
+    policies.load("predators_residual").save(folder / "predators_residual.zip")
+    ZIPS.update(direct=robot_ppo_files["zip"], residual=folder / "predators_residual.zip")
 
 
 class _Payload:
@@ -35,8 +49,8 @@ def _pickled(obj) -> str:
 
 
 def _crafted(tmp_path: Path, name: str, edit) -> Path:
-    """A copy of the shipped predators_ppo.zip whose JSON ``data`` went through ``edit``."""
-    src = POLICIES / "predators_ppo.zip"
+    """A copy of the direct robot policy's .zip whose JSON ``data`` went through ``edit``."""
+    src = ZIPS["direct"]
     out = tmp_path / name
     with zipfile.ZipFile(src) as zin, zipfile.ZipFile(out, "w") as zout:
         for info in zin.infolist():
@@ -54,10 +68,11 @@ def _obs(model, n: int = 64) -> np.ndarray:
     return rng.normal(size=(n, *model.observation_space.shape)).astype(np.float32)
 
 
-@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
-def test_shipped_policies_load_safely_and_act_as_sb3_load(path: Path) -> None:
+@pytest.mark.parametrize("name", ["direct", "residual"])
+def test_real_policies_load_safely_and_act_as_sb3_load(name: str) -> None:
     from stable_baselines3 import PPO
 
+    path = ZIPS[name]
     safe, unsafe = safe_load.load_sb3(path), PPO.load(path, device="cpu")
     obs = _obs(safe)
     np.testing.assert_array_equal(safe.predict(obs, deterministic=True)[0],
@@ -81,7 +96,7 @@ def test_a_payload_in_the_policy_class_never_runs(tmp_path: Path) -> None:
     evil = _crafted(tmp_path, "evil.zip", edit)
     model = safe_load.load_sb3(evil)
     assert not target.exists()
-    shipped = safe_load.load_sb3(POLICIES / "predators_ppo.zip")
+    shipped = safe_load.load_sb3(ZIPS["direct"])
     obs = _obs(model)
     np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0],
                                   shipped.predict(obs, deterministic=True)[0])
@@ -130,7 +145,7 @@ def test_a_pickled_schedule_is_never_run(tmp_path: Path) -> None:
         ":type:": "<class 'function'>", ":serialized:": _pickled(_Payload(target))}))
     model = safe_load.load_sb3(evil)
     assert not target.exists()
-    shipped = safe_load.load_sb3(POLICIES / "predators_ppo.zip")
+    shipped = safe_load.load_sb3(ZIPS["direct"])
     obs = _obs(model)
     np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0],
                                   shipped.predict(obs, deterministic=True)[0])
@@ -186,7 +201,7 @@ def test_other_algorithms_load_safely_like_sb3(tmp_path: Path, algo: str) -> Non
 def test_a_residual_policy_on_a_direct_predators_env_is_refused() -> None:
     from hunting_env.envs.sb3 import PredatorsSB3VecEnv
 
-    path = POLICIES / "predators_residual.zip"
+    path = ZIPS["residual"]
     with pytest.raises(ValueError, match=r"predators_residual.zip.*robot_action='residual'.*"
                                          r"robot_action='direct'"):
         safe_load.load_sb3(path, env=PredatorsSB3VecEnv(2))
@@ -195,7 +210,7 @@ def test_a_residual_policy_on_a_direct_predators_env_is_refused() -> None:
 
 
 def test_robot_action_mismatch_names_both() -> None:
-    model = safe_load.load_sb3(POLICIES / "predators_residual.zip")
+    model = safe_load.load_sb3(ZIPS["residual"])
     with pytest.raises(ValueError, match=r"robot_action='residual'.*robot_action='direct'"):
         safe_load.check_robot_action(model, "direct", "predators_residual.zip")
     safe_load.check_robot_action(model, "residual", "predators_residual.zip")

@@ -28,6 +28,7 @@ from stable_baselines3 import PPO, SAC  # noqa: E402
 
 from hunting_env.core.config import HuntingConfig  # noqa: E402
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout  # noqa: E402
+from hunting_env.policies import safe_load  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 POLICIES = ROOT / "baselines" / "policies"
@@ -146,9 +147,10 @@ def test_bad_arguments_raise_clear_errors(cls: type, kwargs: dict, names: list[s
     (predators.PredatorArgs, {}, "avoidance", "policy being trained"),
     (selfplay.SelfPlayArgs, {}, "prey", "--prey"),
 ])
-def test_ignored_config_keys_are_errors(cls: type, kwargs: dict, key: str, why: str) -> None:
-    if kwargs.get("predators") == "PREDATORS":
-        kwargs = {"predators": str(_shipped("predators_ppo.zip"))}
+def test_ignored_config_keys_are_errors(cls: type, kwargs: dict, key: str, why: str,
+                                        request: pytest.FixtureRequest) -> None:
+    if kwargs.get("predators") == "PREDATORS":  # a direct robot policy (conftest.py)
+        kwargs = {"predators": str(request.getfixturevalue("robot_ppo_files")["npz"])}
     with pytest.raises(ValueError, match=f"--config {key}=.*{re.escape(why)}"):
         cls(**kwargs, config=(f"{key}=1",))
 
@@ -505,7 +507,7 @@ def test_shipped_prey_outlasts_every_scripted_prey() -> None:
 
     from hunting_env.core.config import PREY_MODELS
 
-    path = _shipped("prey_ppo.zip")
+    path = _shipped("prey_ppo.npz")
     scripted = list(PREY_MODELS)  # the v1 hard prey (jink, breakout) included
     report = evaluate(predators=["deviated"], prey=[*scripted, str(path)], scenarios=["random"],
                       episodes=16, seed=0, out=None, gif=False, plots=False, progress=False)
@@ -524,7 +526,7 @@ def test_shipped_prey_survives_under_the_v1_capture_test() -> None:
     from hunting_env.baselines.evaluate import run_episodes
 
     cfg = HuntingConfig(scenario="random")
-    model = PPO.load(_shipped("prey_ppo.zip"), device="cpu")
+    model = safe_load.load_sb3(_shipped("prey_ppo.npz"))
     records = run_episodes(cfg, 16, 0, prey_policy=model).records
     for r in records:
         if r["longest_contained"] >= cfg.enclose_hold_time:
@@ -533,28 +535,14 @@ def test_shipped_prey_survives_under_the_v1_capture_test() -> None:
             assert not r["enclosed"], r["seed"]
 
 
-def test_shipped_predators_load_and_run() -> None:
-    from hunting_env.baselines.evaluate import evaluate
-
-    path = _shipped("predators_ppo.zip")
-    model = PPO.load(path, device="cpu")
-    action, _ = model.predict(np.zeros((8, ROBOT_D), dtype=np.float32), deterministic=True)
-    assert action.shape == (8, 2)
-    report = evaluate(predators=[str(path)], prey=["apollonius"], scenarios=["random"],
-                      episodes=4, seed=0, out=None, gif=False, plots=False, progress=False)
-    row = report["results"][0]
-    assert row["episodes"] == 4 and 0.0 <= row["enclosure_rate"] <= 1.0
-    assert row["path_length_mean"] > 1.0  # the robots move
-
-
 def test_shipped_residual_predators_beat_the_paper_without_contact() -> None:
     """The shipped residual policy (README: 100 episodes per prey) on 16 random episodes: it
     runs in residual mode, encloses every one like the paper's controller, sooner on the same
     seeds, with no robot–robot or robot–obstacle contact."""
     from hunting_env.baselines.evaluate import evaluate
 
-    path = _shipped("predators_residual.zip")
-    assert PPO.load(path, device="cpu").robot_action == "residual"
+    path = _shipped("predators_residual.npz")
+    assert safe_load.load_sb3(path).robot_action == "residual"
     report = evaluate(predators=["deviated", str(path)], prey=["apollonius", "straight"],
                       scenarios=["random"], episodes=16, seed=0, out=None, gif=False,
                       plots=False, progress=False)
@@ -607,17 +595,19 @@ def test_residual_predators_say_so_in_the_model(tmp_path: Path) -> None:
         selfplay.SelfPlayArgs(robots_start=str(run / "last.zip"))
 
 
-def test_init_from_a_policy_of_the_other_robot_action_is_refused() -> None:
+def test_init_from_a_policy_of_the_other_robot_action_is_refused(robot_ppo_files: dict
+                                                                 ) -> None:
     """A residual policy's weights under direct actions (or the reverse) are refused up front,
-    naming both (read from the .zip's JSON)."""
+    naming both (read from the file's JSON: a .zip's data, an .npz's meta)."""
     shipped = Path(predators.__file__).parent.parent / "baselines" / "policies"
     with pytest.raises(ValueError, match=r"--init=.*--robot-action direct.*--robot-action "
                                          r"residual"):
-        predators.PredatorArgs(init=str(shipped / "predators_residual.zip"))
-    with pytest.raises(ValueError, match=r"--init=.*--robot-action residual.*--robot-action "
-                                         r"direct"):
-        predators.PredatorArgs(init=str(shipped / "predators_ppo.zip"), robot_action="residual")
-    predators.PredatorArgs(init=str(shipped / "predators_residual.zip"),
+        predators.PredatorArgs(init=str(shipped / "predators_residual.npz"))
+    for direct in (robot_ppo_files["npz"], robot_ppo_files["zip"]):
+        with pytest.raises(ValueError, match=r"--init=.*--robot-action residual.*--robot-"
+                                             r"action direct"):
+            predators.PredatorArgs(init=str(direct), robot_action="residual")
+    predators.PredatorArgs(init=str(shipped / "predators_residual.npz"),
                            robot_action="residual")  # the same: accepted
 
 

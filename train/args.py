@@ -81,6 +81,25 @@ def shipped(spec: str, side: str) -> str:
     return str(policies.path(full)) if full else spec
 
 
+POLICY_SUFFIXES = (".zip", ".npz")
+"""Suffixes of the SB3 model files the trainers take: a ``.zip`` (loaded without unpickling
+unless ``--trust-pickle``) or an ``.npz`` of the code-free format
+(``hunting_env.policies.sb3_npz``, the shipped policies')."""
+
+
+def is_policy_file(spec: str) -> bool:
+    """Whether ``spec`` is an existing SB3 model file (:data:`POLICY_SUFFIXES`)."""
+    return spec.endswith(POLICY_SUFFIXES) and Path(spec).is_file()
+
+
+def saved_robot_action(path: str) -> str:
+    """The ``robot_action`` a robot policy file was trained with (``direct`` when it says
+    none), read from its JSON without loading it (``safe_load.saved_attributes``)."""
+    from hunting_env.policies.safe_load import saved_attributes
+
+    return str(saved_attributes(path).get("robot_action", "direct"))
+
+
 def ignored_by_prey_model(prey: str) -> dict[str, str]:
     """{field: why} for the prey-model fields that the scripted prey ``prey`` does not read
     (all of them when ``prey`` is a learned policy)."""
@@ -140,10 +159,12 @@ class TrainArgs:
     resume: str = ""
     """Continue this run folder (or its last.zip / best.zip) up to --total-timesteps."""
     init: str = ""
-    """Start a new run from this model's weights (.zip, same --net-arch); steps count from 0."""
+    # an .npz is the code-free format (hunting_env.policies.sb3_npz): weights, spaces and
+    # settings, no optimizer state (a run started from one starts Adam afresh), no pickle
+    """Start a new run from this model's weights (.zip or .npz, same --net-arch); steps from 0."""
     trust_pickle: bool = False
     # default: .zip models (--resume, opponents) load without unpickling anything, and one that
-    # needs a pickle is refused (hunting_env.policies.safe_load)
+    # needs a pickle is refused (hunting_env.policies.safe_load); an .npz holds no pickle
     """Load .zip models with their pickles, as SB3 does: code in them runs (trusted files only)."""
     overwrite: bool = False
     """Allow writing into an existing run folder that was not resumed."""
@@ -158,7 +179,9 @@ class TrainArgs:
     verbose: Literal[0, 1, 2] = 0
     """SB3 verbosity."""
     export: str = ""
-    """Also copy the chosen model (best.zip if evaluated, else last.zip) to this path."""
+    # PATH.npz: the code-free format (hunting_env.policies.sb3_npz, what the shipped policies
+    # are); PATH.zip: a copy of SB3's file (with the optimizer state; it holds pickles)
+    """Also write the chosen model (best.zip if evaluated, else last.zip): PATH.npz or PATH.zip."""
     config: tuple[str, ...] = ()
     """HuntingConfig overrides key=value, e.g. --config n_obstacles=3 prey_speed=2.5."""
 
@@ -200,9 +223,12 @@ class TrainArgs:
               "an integer >= 0", self.torch_threads)
         if self.init and not self.resume:  # a resumed run has its model (and keeps its record)
             self.init = shipped(self.init, self.learner_side) if self.learner_side else self.init
-            check(self.init.endswith(".zip") and Path(self.init).is_file(), "init",
-                  "an existing SB3 model .zip", self.init)
+            check(is_policy_file(self.init), "init", "an existing SB3 model (.zip, or a "
+                  "code-free .npz: hunting_env.policies.sb3_npz)", self.init)
             self._check_init_robot_action()
+        check(not self.export or self.export.endswith(POLICY_SUFFIXES), "export",
+              "empty, a PATH.npz (the code-free format) or a PATH.zip (SB3's, with the "
+              "optimizer state)", self.export)
         if self.resume:
             self.validate_resume()
         check(not self.name or ("/" not in self.name and self.name not in (".", "..")), "name",
@@ -213,13 +239,21 @@ class TrainArgs:
     def _check_init_robot_action(self) -> None:
         """The ``--init`` model's saved ``robot_action`` must be this run's: a residual policy's
         weights under direct actions (or the reverse) start from actions that meant something
-        else (read from the model's JSON, nothing unpickled)."""
+        else (read from the model's JSON, nothing unpickled); an ``.npz`` says its side and
+        algorithm too, which must be this run's."""
+        if self.init.endswith(".npz"):
+            from hunting_env.policies import sb3_npz
+
+            meta = sb3_npz.read_meta(self.init)
+            if self.learner_side:
+                check(meta["side"] == self.learner_side, "init", f"a {self.learner_side} "
+                      f"policy (that one reads {meta['side']} observations)", self.init)
+            check(meta["algorithm"].lower() == self.algo, "init", f"a {self.algo.upper()} "
+                  f"model, as --algo (that one is {meta['algorithm']})", self.init)
         want = self.model_attributes().get("robot_action")
         if want is None:
             return
-        from .runs import checkpoint_data
-
-        saved = checkpoint_data(self.init).get("robot_action", "direct")
+        saved = saved_robot_action(self.init)
         check(saved == want, "init", f"a model trained with --robot-action {want}, this run's "
               f"(that one was trained with --robot-action {saved}: pass --robot-action {saved})",
               self.init)
@@ -431,7 +465,9 @@ def check_resume(recorded: TrainArgs, args: TrainArgs) -> None:
               f"only {options}; start a new run for other changes)", now)
 
 
-__all__ = ["ALGOS", "CONTROLLER_ONLY_FIELDS", "DEVICES", "LR_SCHEDULES", "PREY_MODELS",
-           "PREY_MODEL_FIELDS", "RESUME_MAY_CHANGE", "ROBOT_REWARD_FIELDS", "TrainArgs",
-           "check", "check_resume", "help_text", "ignored_by_prey_model", "merge_repeated",
-           "parse_args", "parse_overrides", "parse_train_args", "recorded_args"]
+__all__ = ["ALGOS", "CONTROLLER_ONLY_FIELDS", "DEVICES", "LR_SCHEDULES", "POLICY_SUFFIXES",
+           "PREY_MODELS", "PREY_MODEL_FIELDS", "RESUME_MAY_CHANGE", "ROBOT_REWARD_FIELDS",
+           "TrainArgs",
+           "check", "check_resume", "help_text", "ignored_by_prey_model", "is_policy_file",
+           "merge_repeated", "parse_args", "parse_overrides", "parse_train_args",
+           "recorded_args", "saved_robot_action"]

@@ -26,7 +26,8 @@ def set_torch_threads(n: int) -> None:
 
 def load_policy(path: str, device: str = "cpu", trust: bool = False) -> Any:
     """A saved SB3 model (the algorithm chosen by its policy class) as a predictor, loaded
-    without running code from the file (``hunting_env.policies.safe_load``) unless ``trust``."""
+    without running code from the file (``hunting_env.policies.safe_load``) unless ``trust``;
+    a ``.npz`` of the code-free format (``hunting_env.policies.sb3_npz``) holds none."""
     from hunting_env.policies import safe_load
 
     return safe_load.load_sb3(path, device=device, trust=trust)
@@ -80,12 +81,32 @@ def make_model(args: TrainArgs, env: Any, run_dir: Path) -> Any:
         setattr(model, key, value)
     if args.init:
         try:
-            model.set_parameters(args.init, exact_match=True, device=args.device)
+            if args.init.endswith(".npz"):  # the weights only: the optimizer starts fresh
+                from hunting_env.policies import sb3_npz
+
+                sb3_npz.load_weights(model, args.init)
+            else:
+                model.set_parameters(args.init, exact_match=True, device=args.device)
         except (RuntimeError, KeyError, ValueError) as exc:
             raise ValueError(f"--init={args.init!r} is invalid: its weights do not fit this "
                              f"{args.algo} model (--net-arch {' '.join(map(str, args.net_arch))}"
                              f", the same observations and actions): {exc}") from None
     return model
+
+
+def export(run_dir: Path, path: str, side: str, device: str = "cpu") -> Path:
+    """Write the run's chosen model (``best.zip`` when it was evaluated, else ``last.zip``) to
+    ``path``: an ``.npz`` in the code-free format (``hunting_env.policies.sb3_npz``: weights,
+    spaces and settings, no optimizer state, no pickle), a ``.zip`` as a copy."""
+    chosen = run_dir / (BEST if (run_dir / BEST).exists() else LAST)
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    if not path.endswith(".npz"):
+        return outfiles.copy_file(chosen, path)
+    from hunting_env.policies import safe_load, sb3_npz
+
+    model = safe_load.load_sb3(chosen, device=device)  # the file this run just wrote
+    return sb3_npz.export_sb3(model, path, side or "robot",
+                              {"run": run_dir.name, "checkpoint": chosen.name})
 
 
 def planned_end(model: Any, target: int) -> int:
@@ -103,8 +124,9 @@ def planned_end(model: Any, target: int) -> int:
 def learn(model: Any, args: TrainArgs, run_dir: Path, callbacks: list[Any], tb_name: str,
           interrupt: Interrupt) -> dict[str, Any]:
     """Train ``model`` until its step count reaches ``args.total_timesteps`` (or Ctrl-C), save
-    ``last.zip`` (and the export, if the run finished) and ``timing.json``; returns the timing
-    figures (steps/s, the env's share of the wall time, ``interrupted``)."""
+    ``last.zip`` (and the ``--export``, if the run finished: :func:`export`) and
+    ``timing.json``; returns the timing figures (steps/s, the env's share of the wall time,
+    ``interrupted``)."""
     start = model.num_timesteps
     end = planned_end(model, args.total_timesteps)
     callbacks = [*callbacks, interrupt]
@@ -130,9 +152,7 @@ def learn(model: Any, args: TrainArgs, run_dir: Path, callbacks: list[Any], tb_n
             timing["env_step_seconds"] = env.seconds - env_before
             timing["env_share"] = timing["env_step_seconds"] / max(wall, 1e-9)
         if args.export and not interrupt.requested:
-            chosen = run_dir / (BEST if (run_dir / BEST).exists() else LAST)
-            Path(args.export).parent.mkdir(parents=True, exist_ok=True)
-            outfiles.copy_file(chosen, args.export)
+            export(run_dir, args.export, type(args).learner_side, args.device)
         write_json(run_dir / TIMING, timing)
     return timing
 
@@ -153,4 +173,5 @@ def fit(args: TrainArgs, env: Any, run_dir: Path, evaluate: Callable[[Any], dict
             "best": best[-1] if best else None}
 
 
-__all__ = ["fit", "learn", "load_policy", "make_model", "planned_end", "set_torch_threads"]
+__all__ = ["export", "fit", "learn", "load_policy", "make_model", "planned_end",
+           "set_torch_threads"]

@@ -23,10 +23,10 @@ less the episodes with a robot–robot or robot–obstacle contact, then the sho
 (episodes never enclosed count at max_cycles·dt).
 
 ``--robot-action residual`` trains a correction added to the paper controller's command, before
-its safety filter (``HuntingConfig.robot_action``). The shipped ``predators_residual.zip``, faster
-than the paper's controller with no contact, came from the env's reward reweighted for speed in
-training only (``--config reward_formation=0 reward_time=0.1 reward_capture=0``; the README's
-training section has the command and the runs).
+its safety filter (``HuntingConfig.robot_action``). The shipped ``predators_residual`` (an
+``.npz``), faster than the paper's controller with no contact, came from the env's reward
+reweighted for speed in training only (``--config reward_formation=0 reward_time=0.1
+reward_capture=0``; the README's training section has the command and the runs).
 
 ``--total-timesteps`` is the run's target total: ``--resume`` trains on from the checkpoint's
 step count up to it (by default, to the target the run was started with).
@@ -37,7 +37,6 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any, ClassVar, Literal
 
 import numpy as np
@@ -52,6 +51,7 @@ from .args import (
     TrainArgs,
     check,
     ignored_by_prey_model,
+    is_policy_file,
     parse_train_args,
     shipped,
 )
@@ -79,7 +79,7 @@ class PredatorArgs(TrainArgs):
     eval_freq: int = 1_000_000
     """Evaluate every this many timesteps (0 = only at the end)."""
     prey: str = "apollonius"
-    """Prey: straight, sinusoid, turn, apollonius, repulsive, gap, or a prey policy .zip."""
+    """Prey: straight, sinusoid, turn, apollonius, repulsive, gap, or a prey policy .zip/.npz."""
     scenario: str = "random"
     """Training scenario: 'random' (seeded placements, 2 obstacles), 'chase' or 'paper'."""
     mix_prey: tuple[str, ...] = ()
@@ -96,10 +96,9 @@ class PredatorArgs(TrainArgs):
         check(self.scenario in SCENARIOS, "scenario", f"one of {SCENARIOS}", self.scenario)
         if self.prey not in PREY_MODELS:
             self.prey = shipped(self.prey, "prey")
-        check(self.prey in PREY_MODELS or (self.prey.endswith(".zip")
-                                           and Path(self.prey).is_file()),
+        check(self.prey in PREY_MODELS or is_policy_file(self.prey),
               "prey", f"one of {PREY_MODELS}, a shipped prey policy (ppo) or an existing prey "
-              "policy .zip", self.prey)
+              "policy (.zip or code-free .npz)", self.prey)
         self.mix_prey = tuple(self.mix_prey)
         check(all(name in PREY_MODELS for name in self.mix_prey), "mix_prey",
               f"scripted prey models among {PREY_MODELS}", self.mix_prey)

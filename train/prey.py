@@ -4,16 +4,17 @@
 
     hunting-env train prey                          # default: 6 M steps, ≈ 10 min on 2 cores
     hunting-env train prey --algo sac --total-timesteps 100000
-    hunting-env train prey --predators runs/predators_ppo_seed0/best.zip
+    hunting-env train prey --predators runs/predators_ppo_seed0/best.zip   # or: residual
     hunting-env train prey --resume runs/prey_ppo_seed0 --total-timesteps 8000000
 
 The learner is the prey of ``PreySB3VecEnv`` (one row per world, ``num_envs`` worlds batched in
 one process); the robots are the core's built-in paper controller, or any policy with SB3's
-``predict()`` over robot observations (``--predators PATH.zip``: a parameter-shared PPO from
-``train predators``). The prey's reward (``hunting_env.core.rewards``): +reward_time per step
-survived, −reward_enclose when the enclosure holds (which ends the episode), −reward_capture on
-the first robot contact; max_cycles steps truncate. Every step survived pays and the enclosure
-penalty is discounted by how late it comes, so surviving longer is what pays.
+``predict()`` over robot observations (``--predators PATH.zip`` / ``PATH.npz``: a
+parameter-shared PPO from ``train predators``). The prey's reward (``hunting_env.core.rewards``):
++reward_time per step survived, −reward_enclose when the enclosure holds (which ends the
+episode), −reward_capture on the first robot contact; max_cycles steps truncate. Every step
+survived pays and the enclosure penalty is discounted by how late it comes, so surviving longer
+is what pays.
 
 The periodic evaluation (the harness's ``run_episodes``: ``eval_episodes`` random scenarios, plus
 the paper's Table 1 scenario) keeps ``best.zip`` by the longest survival — the mean time to
@@ -28,7 +29,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any, ClassVar, Literal
 
 from hunting_env.core.config import SCENARIOS, HuntingConfig
@@ -41,12 +41,14 @@ from .args import (
     TrainArgs,
     check,
     ignored_by_prey_model,
+    is_policy_file,
     parse_train_args,
+    saved_robot_action,
     shipped,
 )
 from .evaluation import evaluate_matchup, prey_score, robots_config
 from .models import fit, load_policy
-from .runs import checkpoint_data, prepare_run_dir
+from .runs import prepare_run_dir
 
 
 @dataclasses.dataclass
@@ -68,7 +70,7 @@ class PreyArgs(TrainArgs):
     eval_paper: bool = True
     """Also evaluate in Table 1; best.zip then survives longest in the worse of the two."""
     predators: str = ""
-    """Robot policy (.zip from `train predators`) to escape; empty = the paper's controller."""
+    """Robot policy (.zip/.npz from `train predators`, or residual); empty = the paper's."""
     scenario: str = "random"
     """Training scenario: 'random' (seeded placements, 2 obstacles), 'chase' or 'paper'."""
     controller_process: bool = False
@@ -87,9 +89,9 @@ class PreyArgs(TrainArgs):
         check(self.scenario in SCENARIOS, "scenario", f"one of {SCENARIOS}", self.scenario)
         if self.predators:
             self.predators = shipped(self.predators, "robot")
-            check(self.predators.endswith(".zip") and Path(self.predators).is_file(),
+            check(is_policy_file(self.predators),
                   "predators", "empty (the paper's controller), a shipped robot policy "
-                  "(ppo, residual) or an existing SB3 .zip",
+                  "(residual) or an existing SB3 model (.zip or code-free .npz)",
                   self.predators)
         check(not (self.controller_process and self.predators), "controller_process",
               "False with --predators (the worker runs the paper's controller)",
@@ -109,7 +111,7 @@ class PreyArgs(TrainArgs):
         out.update(ignored_by_prey_model("learned"))
         out.update({k: "it weighs a robot reward term; the prey's reward uses reward_time, "
                     "reward_enclose and reward_capture" for k in ROBOT_REWARD_FIELDS})
-        if self.predators and checkpoint_data(self.predators).get("robot_action") != "residual":
+        if self.predators and saved_robot_action(self.predators) != "residual":
             out.update({k: "the robots are the --predators policy, not the paper's controller"
                         for k in CONTROLLER_ONLY_FIELDS})
         return out

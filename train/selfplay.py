@@ -6,8 +6,7 @@ references.
 
     hunting-env train selfplay --rounds 3 --total-timesteps 100000
     hunting-env train selfplay --rounds 4 --total-timesteps 300000 \\
-        --robots-start baselines/policies/predators_ppo.zip \\
-        --prey-start baselines/policies/prey_ppo.zip
+        --robots-start runs/predators_ppo_seed0/best.zip --prey-start ppo
     hunting-env train selfplay --no-pool ...   # the old alternation: the other side's latest
 
 Round k trains the robots for ``total_timesteps`` against the **prey pool** — the scripted
@@ -57,7 +56,9 @@ from .args import (
     TrainArgs,
     check,
     ignored_by_prey_model,
+    is_policy_file,
     parse_train_args,
+    saved_robot_action,
     shipped,
 )
 from .crossplay import (  # noqa: F401  (re-exported)
@@ -74,7 +75,7 @@ from .crossplay import (  # noqa: F401  (re-exported)
     update_matrix,
 )
 from .models import load_policy
-from .runs import ARGS, BEST, LAST, TIMING, checkpoint_data, prepare_run_dir, write_json
+from .runs import ARGS, BEST, LAST, TIMING, prepare_run_dir, write_json
 
 MATCHUPS = ("learned_vs_learned", "robots_vs_scripted", "paper_vs_prey")
 SIDES = ("predators", "prey")
@@ -123,7 +124,8 @@ class OpponentPool:
 
 
 def _is_zip(spec: str) -> bool:
-    return spec.endswith(".zip") and Path(spec).is_file()
+    """An existing SB3 model file (``.zip`` or code-free ``.npz``: ``args.is_policy_file``)."""
+    return is_policy_file(spec)
 
 
 def prey_member(spec: str, cfg: HuntingConfig, device: str = "cpu", trust: bool = False) -> Any:
@@ -225,9 +227,9 @@ class SelfPlayArgs(TrainArgs):
     scenario: str = "random"
     """Scenario: 'random' (seeded placements, 2 obstacles), 'chase' or 'paper'."""
     robots_start: str = ""
-    """Robot policy .zip to start from (e.g. baselines/policies/predators_ppo.zip); empty = new."""
+    """Direct robot policy (.zip / .npz) to start from (e.g. a runs/…/best.zip); empty = new."""
     prey_start: str = ""
-    """Prey policy .zip to start from (in the robots' pool from round 0); empty = new."""
+    """Prey policy (.zip/.npz, or ppo) to start from (in the robots' pool from round 0)."""
     plot: bool = True
     """Save selfplay.png (needs matplotlib)."""
 
@@ -246,9 +248,10 @@ class SelfPlayArgs(TrainArgs):
         self.prey_start = shipped(self.prey_start, "prey")
         for name in ("robots_start", "prey_start"):
             v = getattr(self, name)
-            check(not v or _is_zip(v), name, "empty or an existing SB3 .zip", v)
+            check(not v or _is_zip(v), name, "empty or an existing SB3 model (.zip or "
+                  "code-free .npz)", v)
         if self.robots_start:  # the rounds train direct robots (and pools mix direct ones)
-            check(checkpoint_data(self.robots_start).get("robot_action", "direct") == "direct",
+            check(saved_robot_action(self.robots_start) == "direct",
                   "robots_start", "a direct robot policy, not a residual one",
                   self.robots_start)
         check(not self.export, "export", "empty for selfplay (each round has its own folder)",

@@ -237,7 +237,6 @@ PREDATOR_ENTRIES: dict[str, Entry] = {e.name: e for e in (
     _builtin("predator", "pure", "scripted", "pure pursuit α = 0, robust avoidance"),
     _builtin("predator", "collision_course", "scripted", "collision-course deviation α_cc, "
              "robust avoidance"),
-    _builtin("predator", "ppo", "learned", "shipped PPO predators (N = 4)"),
     _builtin("predator", "residual", "learned", "shipped residual PPO over the paper's "
              "controller (N = 4)"),
     _builtin("predator", "encircle", "scripted", "the strong scripted predator: interception "

@@ -24,6 +24,8 @@ from hunting_env.core.config import PREY_MODELS, ROBOT_ACTIONS, GuidanceParams, 
 from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
 from hunting_env.envs.predictors import is_predictor
 from hunting_env.extras import MissingExtraError, require
+from hunting_env.policies import sb3_npz
+from hunting_env.policies.sb3_npz import is_sb3_npz
 
 from ..controllers import RandomPolicy, preset_params
 
@@ -136,8 +138,9 @@ def load_sb3(path: str | Path, trust: bool = False) -> Any:
     """Load a Stable-Baselines3 model from a ``.zip`` without running code from it
     (``hunting_env.policies.safe_load``: the JSON read as JSON, SB3's own policy classes, Box
     spaces and schedules rebuilt, the tensors loaded with ``weights_only``), choosing the
-    algorithm by its policy class (:data:`SB3_ALGORITHMS`). ``trust=True`` loads it the SB3 way
-    (its pickles run).
+    algorithm by its policy class (:data:`SB3_ALGORITHMS`), or from an ``.npz`` of the code-free
+    format (``hunting_env.policies.sb3_npz``: nothing in it can run). ``trust=True`` loads a
+    ``.zip`` the SB3 way (its pickles run).
     A missing file, a file that is not an SB3 model (truncated, another zip), a model of another
     algorithm (DQN, ...) or one that needs a pickle raises ``ValueError`` naming the file;
     without stable-baselines3, a ``MissingExtraError`` naming the install command."""
@@ -178,13 +181,23 @@ def _looks_like_path(spec: Any) -> bool:
 def _resolve_policy(spec: Any, label: str | None, obs_dim: int | Sequence[int], who: str,
                     trust: bool = False) -> Side | None:
     """The kinds of side a predator and a prey share: ``random``, an SB3 ``.zip`` (loaded
-    safely unless ``trust``: :func:`load_sb3`) or an exported ``.npz``
-    (``hunting_env.policies.mlp``; its observation size checked against ``obs_dim``) or a
-    predictor object; None otherwise."""
+    safely unless ``trust``: :func:`load_sb3`), an ``.npz`` — an SB3 model in the code-free
+    format (``hunting_env.policies.sb3_npz``, the shipped policies') or a NumPy export
+    (``hunting_env.policies.mlp``), told apart by its ``meta`` ``format``; its side and
+    observation size checked against ``who`` and ``obs_dim`` — or a predictor object; None
+    otherwise."""
     if spec == "random":
         return Side(label or spec, make_policy=RandomPolicy, deterministic=False)
     if isinstance(spec, str) and not _looks_like_path(spec) and shipped.name(spec, who):
         label, spec = label or spec, shipped.path(spec, who)  # a shipped policy by name
+    if isinstance(spec, (str, Path)) and str(spec).endswith(".npz") and is_sb3_npz(spec):
+        model = load_sb3(spec)  # an SB3 model in the code-free format: it says its side
+        side = sb3_npz.read_meta(spec)["side"]
+        if side != who:
+            raise ValueError(f"{who} policy {str(spec)!r} was exported for the {side} side")
+        _check_spaces(model, obs_dim, who, str(spec))
+        return Side(label or Path(spec).stem, make_policy=lambda _seed: model,
+                    robot_action=_robot_action(model, who, str(spec)))
     if isinstance(spec, (str, Path)) and str(spec).endswith(".npz"):
         mlp = load_exported(spec)
         if mlp.side != who:

@@ -3,17 +3,22 @@
 ::
 
     from hunting_env import policies
-    policies.list()                    # ['predators_ppo', 'predators_residual', 'prey_ppo']
-    policies.path("residual")          # …/hunting_env/baselines/policies/predators_residual.zip
-    model = policies.load("prey_ppo")  # loaded without unpickling (hunting_env.policies.safe_load)
+    policies.list()                    # ['predators_residual', 'prey_ppo']
+    policies.path("residual", "robot")  # …/hunting_env/baselines/policies/predators_residual.npz
+    model = policies.load("prey_ppo")  # an SB3 PPO model; the file holds no code
 
 and on the command line, wherever a policy file goes: ``hunting-env evaluate --predators
 residual --prey ppo``, ``hunting-env train prey --predators residual``.
 
-Each policy has its full name (the file's stem) and a short name for its side: ``ppo`` and
-``residual`` as predators, ``ppo`` as prey. The files are Stable-Baselines3 PPO ``.zip``
-models (package data of ``hunting_env.baselines``); :func:`load` reads them without running
-code from them.
+Each policy has its full name (the file's stem) and a short name for its side: ``residual``
+as predators, ``ppo`` as prey. The files are Stable-Baselines3 PPO models in the code-free
+``.npz`` format of :mod:`hunting_env.policies.sb3_npz` (numeric arrays and one JSON string,
+read with ``np.load(allow_pickle=False)``; package data of ``hunting_env.baselines``): loading
+one cannot run code, whoever made the file.
+
+The from-scratch PPO predators (``predators_ppo``) are no longer shipped: they touch an
+obstacle in 73–82 % of episodes (``docs/training.md``); ``predators_residual`` corrects the
+paper's controller under its safety filter instead.
 """
 
 from __future__ import annotations
@@ -24,8 +29,6 @@ from pathlib import Path
 from typing import Any
 
 SHIPPED: dict[str, dict[str, str]] = {
-    "predators_ppo": {"side": "robot", "short": "ppo", "robot_action": "direct",
-                      "about": "PPO predators, shared parameters, direct velocity commands"},
     "predators_residual": {"side": "robot", "short": "residual", "robot_action": "residual",
                            "about": "PPO predators whose actions correct the paper's "
                                     "controller (robot_action='residual')"},
@@ -68,7 +71,7 @@ def path(spec: str, side: str | None = None) -> Path:
         which = f" {side}" if side else ""
         raise ValueError(f"shipped{which} policy {spec!r} is invalid: allowed one of "
                          f"{list(side)}" + (f" or {shorts}" if side else ""))
-    file = _folder() / f"{full}.zip"
+    file = _folder() / f"{full}.npz"
     if not file.is_file():
         raise FileNotFoundError(f"the shipped policy {full!r} is missing from this installation "
                                 f"({file}): reinstall hunting-env")
@@ -76,8 +79,8 @@ def path(spec: str, side: str | None = None) -> Path:
 
 
 def load(spec: str, side: str | None = None, device: str = "cpu") -> Any:
-    """A shipped policy as an SB3 model, loaded without unpickling
-    (``hunting_env.policies.safe_load``; needs the ``[train]`` extra)."""
+    """A shipped policy as an SB3 model (``hunting_env.policies.sb3_npz``: no code in the
+    file; needs the ``[train]`` extra)."""
     from . import safe_load
 
     return safe_load.load_sb3(path(spec, side), device=device)

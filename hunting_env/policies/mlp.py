@@ -51,20 +51,29 @@ ACTIVATIONS = {
 }
 
 
-def _real(value: Any, name: str) -> np.ndarray:
-    """``value`` as float32, refusing what a cast would silently change or cannot read: complex
-    numbers (the imaginary part would be dropped), strings, objects, booleans."""
+def real_array(value: Any, name: str, exact: str | None = None) -> np.ndarray:
+    """``value`` as an array of real numbers, refusing what a cast would silently change or
+    cannot read: complex numbers (the imaginary part would be dropped), strings, objects,
+    booleans; ``exact`` (a dtype name, e.g. ``"float32"``): only that dtype, so that weights
+    load bit for bit. ``ValueError`` naming ``name`` otherwise. The one dtype check of both
+    ``.npz`` policy formats (this module's and ``hunting_env.policies.sb3_npz``)."""
     arr = np.asarray(value)
-    if arr.dtype.kind not in "fiu":
+    if arr.dtype.kind not in "fiu" or (exact is not None and arr.dtype != np.dtype(exact)):
         kind = _KINDS.get(arr.dtype.kind, "not real numbers")
-        raise ValueError(f"{name} has dtype {arr.dtype} ({kind}): allowed an array of real "
-                         "numbers (float32)")
-    return arr.astype(np.float32)
+        allowed = f"{exact} numbers" if exact else "an array of real numbers (float32)"
+        raise ValueError(f"{name} has dtype {arr.dtype} ({kind}): allowed {allowed}")
+    return arr
+
+
+def _real(value: Any, name: str) -> np.ndarray:
+    """``value`` as float32 (:func:`real_array`'s checks first)."""
+    return real_array(value, name).astype(np.float32)
 
 
 _KINDS = {"c": "complex: the imaginary part would be dropped", "U": "strings", "S": "bytes",
           "O": "Python objects", "b": "booleans", "V": "raw records", "M": "dates",
-          "m": "time spans"}
+          "m": "time spans", "f": "floating point of another precision", "i": "integers",
+          "u": "unsigned integers"}
 
 
 class MLPPolicy:
@@ -173,7 +182,7 @@ class MLPPolicy:
             if "meta" not in data:
                 raise ValueError(f"{where} is not an exported policy: no 'meta' entry "
                                  f"(format {FORMAT!r})")
-            meta = _read_meta(_entry(data, "meta", where), where)
+            meta = npz_meta(npz_entry(data, "meta", where), where)
             if meta.get("format") != FORMAT or meta.get("version") != VERSION:
                 raise ValueError(f"{where} has format {meta.get('format')!r} version "
                                  f"{meta.get('version')!r}: allowed {FORMAT!r} version {VERSION}")
@@ -187,8 +196,8 @@ class MLPPolicy:
             missing = [k for i in range(n) for k in (f"W{i}", f"b{i}") if k not in data]
             if missing:
                 raise ValueError(f"{where} lacks the arrays {missing}")
-            ws = [_entry(data, f"W{i}", where) for i in range(n)]
-            bs = [_entry(data, f"b{i}", where) for i in range(n)]
+            ws = [npz_entry(data, f"W{i}", where) for i in range(n)]
+            bs = [npz_entry(data, f"b{i}", where) for i in range(n)]
         try:
             policy = cls(ws, bs, meta["activations"], meta["side"], meta["act_dim"],
                          meta["output"], meta.get("source"), seed)
@@ -204,7 +213,7 @@ META_KEYS = ("side", "obs_dim", "act_dim", "activations", "output")
 """The keys of ``meta`` besides ``format`` and ``version`` (``source`` is optional)."""
 
 
-def _entry(data: Any, key: str, where: str) -> np.ndarray:
+def npz_entry(data: Any, key: str, where: str) -> np.ndarray:
     """Entry ``key`` of an open ``.npz``; an object array (pickled Python objects, which
     ``allow_pickle=False`` will not load) raises ``ValueError`` naming the file and the entry."""
     try:
@@ -214,7 +223,7 @@ def _entry(data: Any, key: str, where: str) -> np.ndarray:
                          "never loaded): allowed numeric arrays and a string 'meta'") from None
 
 
-def _read_meta(raw: np.ndarray, where: str) -> dict[str, Any]:
+def npz_meta(raw: np.ndarray, where: str) -> dict[str, Any]:
     """The JSON object in the 0-d string array ``meta``; ``ValueError`` naming the file else."""
     if raw.dtype.kind != "U" or raw.ndim != 0:
         raise ValueError(f"{where}: entry 'meta' has dtype {raw.dtype} and shape {raw.shape}: "

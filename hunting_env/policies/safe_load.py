@@ -55,6 +55,8 @@ from typing import Any
 
 import numpy as np
 
+from .allowlist import FEATURES_EXTRACTORS, UnsafeModelError, import_name
+
 TRUST_HINT = ("only if you trust the file, load it with trust=True (--trust-pickle on the "
               "command line): its pickles can run any code")
 
@@ -86,21 +88,17 @@ DATA_GLOBALS: frozenset[tuple[str, str]] = frozenset(
     [("torch.optim." + m, c) for m, c in (("adam", "Adam"), ("adamw", "AdamW"),
                                           ("rmsprop", "RMSprop"), ("sgd", "SGD"))]
     + [("torch.nn.modules.activation", c) for c in ("Tanh", "ReLU", "ELU", "LeakyReLU", "SiLU",
-                                                     "GELU", "Sigmoid", "Softplus", "Mish")]
-    + [("stable_baselines3.common.torch_layers", "FlattenExtractor")])
+                                                     "GELU", "Sigmoid", "Softplus", "Mish")])
 """Classes a plain-data pickle may name (by reference, imported from this installation):
-the optimizers, activation functions and feature extractor an SB3 ``policy_kwargs`` holds (A2C
-saves ``optimizer_class=RMSprop``, a custom ``activation_fn`` pickles ``policy_kwargs``)."""
+the optimizers and activation functions an SB3 ``policy_kwargs`` holds (A2C saves
+``optimizer_class=RMSprop``, a custom ``activation_fn`` pickles ``policy_kwargs``), and the
+features extractors of :data:`FEATURES_EXTRACTORS`."""
 
 SCHEDULE_KEYS = ("learning_rate", "lr_schedule", "clip_range", "clip_range_vf")
 DROPPED_KEYS = ("_last_obs", "_last_episode_starts", "_last_original_obs", "ep_info_buffer",
                 "ep_success_buffer")
 CLASS_KEYS = ("policy_class", "rollout_buffer_class", "replay_buffer_class")
 SPACE_KEYS = ("observation_space", "action_space")
-
-
-class UnsafeModelError(ValueError):
-    """A model file that a safe load refuses: loading it needs a pickle (code from the file)."""
 
 
 def _refuse(path: Path, key: str, what: str) -> UnsafeModelError:
@@ -164,7 +162,7 @@ class _DataUnpickler(pickle.Unpickler):
     """Loads only globals of :data:`DATA_GLOBALS` (the opcodes were checked beforehand)."""
 
     def find_class(self, module: str, name: str) -> Any:
-        if (module, name) not in DATA_GLOBALS:
+        if (module, name) not in DATA_GLOBALS and f"{module}:{name}" not in FEATURES_EXTRACTORS:
             raise pickle.UnpicklingError(f"it names {module}.{name}")
         return _import(module, name)
 
@@ -321,7 +319,10 @@ def load_sb3(path: str | Path, env: Any = None, device: str = "cpu", trust: bool
              algorithm: str | None = None, train_freq: Any = None, training: bool = False,
              **kwargs: Any) -> Any:
     """An SB3 model from a ``.zip``, loaded without unpickling anything (the module docstring);
-    ``trust=True``: SB3's own ``load`` (runs the file's pickles). ``algorithm``: the SB3 class
+    ``trust=True``: SB3's own ``load`` (runs the file's pickles). An ``.npz`` of the code-free
+    format (``hunting_env.policies.sb3_npz``) loads through :func:`sb3_npz.load` (``trust``,
+    ``train_freq`` and ``training`` do not apply: it holds no pickle, its settings rebuild
+    exactly). ``algorithm``: the SB3 class
     name (default: chosen by the policy class, :data:`KNOWN_CLASSES`); ``env``, ``device`` and
     ``kwargs`` go to SB3's ``load``; ``training``: the model will learn on (``--resume``), so
     its schedules must rebuild exactly (:func:`safe_objects`); a ``PredatorsSB3VecEnv``
@@ -333,6 +334,18 @@ def load_sb3(path: str | Path, env: Any = None, device: str = "cpu", trust: bool
 
     path = Path(path)
     sb3 = require("stable_baselines3", f"loading the policy {str(path)!r}")
+    if path.suffix == ".npz":  # the code-free format: nothing to trust or distrust
+        from . import sb3_npz
+
+        meta = sb3_npz.read_meta(path)
+        if algorithm is not None and algorithm != meta["algorithm"]:
+            raise ValueError(f"{str(path)!r} is a {meta['algorithm']} model: allowed a "
+                             f"{algorithm} model here")
+        predators_env = _predators_env(env)
+        if predators_env is not None:
+            check_robot_action(_Saved(meta["robot_action"]), predators_env.cfg.robot_action,
+                               str(path))
+        return sb3_npz.load(path, env=env, device=device, **kwargs)
     data = read_data(path)
     cls = getattr(sb3, algorithm or algorithm_name(data, path))
     predators_env = _predators_env(env)
@@ -347,6 +360,17 @@ def load_sb3(path: str | Path, env: Any = None, device: str = "cpu", trust: bool
     except Exception as exc:  # a damaged file fails anywhere in zipfile, json or torch
         raise ValueError(f"{str(path)!r} could not be loaded as {cls.__name__}: "
                          f"{type(exc).__name__}: {exc}") from None
+
+
+def saved_attributes(path: str | Path) -> dict[str, Any]:
+    """What a policy file says about itself, without loading it: a ``.zip``'s JSON ``data``
+    (:func:`read_data`), an ``.npz``'s ``meta`` (``hunting_env.policies.sb3_npz``) — for its
+    ``robot_action`` (``direct`` when absent) and step count."""
+    if Path(path).suffix == ".npz":
+        from . import sb3_npz
+
+        return sb3_npz.read_meta(path)
+    return read_data(path)
 
 
 class _Saved:
@@ -366,5 +390,6 @@ def _predators_env(env: Any) -> Any:
     return None
 
 
-__all__ = ["KNOWN_CLASSES", "TRUST_HINT", "UnsafeModelError", "algorithm_name",
-           "check_robot_action", "class_name", "load_sb3", "read_data", "safe_objects"]
+__all__ = ["FEATURES_EXTRACTORS", "KNOWN_CLASSES", "TRUST_HINT", "UnsafeModelError",
+           "algorithm_name", "check_robot_action", "class_name", "import_name", "load_sb3",
+           "read_data", "safe_objects", "saved_attributes"]
