@@ -21,9 +21,11 @@ Predators (``PREDATORS``): ``deviated`` (deviated pursuit, Table 1 α = ±15°, 
 avoidance), ``pure`` / ``pure-paper`` (pure pursuit α = 0), ``collision_course`` /
 ``collision_course-paper`` (α_cc = asin(vp sin ψ / vi)), ``random`` (uniform actions), the
 path of a Stable-Baselines3 ``.zip`` (PPO/A2C, SAC, TD3) trained on robot observations with
-shared parameters (one row per robot, ``row = env * N + i``), or an exported policy ``.npz``
-(``hunting_env.policies.mlp``, e.g. from ``hunting-env train rllib``), or a shipped policy by name
-(``ppo``, ``residual``: ``hunting_env.policies``), or a controller a user registers by name
+shared parameters (one row per robot, ``row = env * N + i``), or an ``.npz`` — an SB3 model in
+the code-free format (``hunting_env.policies.sb3_npz``, e.g. from ``train --export PATH.npz``)
+or a NumPy export (``hunting_env.policies.mlp``, e.g. from ``hunting-env train rllib``), told
+apart by the ``format`` in its ``meta`` —, or a shipped policy by name (``residual``:
+``hunting_env.policies``), or a controller a user registers by name
 (``hunting_env.registry.register_controller(name, factory)``, ``factory(cfg)`` returning an
 object with ``predict()``; from the command line ``--import MODULE`` imports the module that
 registers it; see ``baselines.controllers``). The named built-ins are registered controllers
@@ -32,7 +34,7 @@ too, presets that run as the core's built-in controller (``HuntingConfig.control
 
 Policy files run no code: a ``.zip`` is loaded without unpickling anything
 (``hunting_env.policies.safe_load``; one that needs a pickle is refused unless ``--trust-pickle`` /
-``trust_pickle=True``), an ``.npz`` holds numbers and a JSON string only.
+``trust_pickle=True``), an ``.npz`` holds numbers and a JSON string only (either kind).
 
 Prey (``PREY``): the scripted models ``straight``, ``sinusoid``, ``turn``, ``apollonius``,
 ``repulsive``, ``gap``, ``jink``, ``breakout`` (the core's, ``HuntingConfig.prey``), ``random``,

@@ -2,7 +2,8 @@
 
 A *spec* is what a caller writes: a registered controller's name (``deviated``, or a user's:
 ``hunting_env.registry.controllers``), a scripted prey model, ``random``, a shipped policy by
-name (``ppo``, ``residual``), the path of an SB3 ``.zip`` or an exported ``.npz``, or an object
+name (``residual``, ``ppo``), the path of an SB3 ``.zip`` or of an ``.npz`` (an SB3 model in the
+code-free format, or a NumPy export), or an object
 with ``predict()``, each optionally ``LABEL=SPEC``. This module turns each into a :class:`Side`
 — loading files safely (``.zip`` without unpickling unless trusted; ``.npz`` holds numbers
 only) and checking their spaces — and gives each a label, all before any episode runs.
@@ -61,7 +62,7 @@ PREDATORS: Mapping[str, str] = _Descriptions(registry.controllers)
 paths, exported ``.npz`` paths and shipped policies."""
 PREY: dict[str, str] = {**{m: f"scripted prey model '{m}'" for m in PREY_MODELS},
                         "random": "uniformly random actions"}
-"""Prey policies by name (plus SB3 ``.zip`` paths)."""
+"""Prey policies by name (plus ``.zip`` / ``.npz`` paths)."""
 SHIPPED_PREDATORS = [shipped.SHIPPED[n]["short"] for n in shipped.list("robot")]
 """Short names of the shipped predator policies (``hunting_env.policies``; their full names
 work too)."""
@@ -91,7 +92,8 @@ class Side:
 
 
 SB3_ALGORITHMS = ("PPO", "A2C", "SAC", "TD3", "DDPG")
-"""Algorithms whose ``.zip`` loads here (continuous ``Box(-1, 1, (2,))`` actions)."""
+"""Algorithms whose ``.zip`` loads here (continuous ``Box(-1, 1, (2,))`` actions; an ``.npz`` of
+the code-free format holds PPO or SAC)."""
 
 
 def _policy_file(path: str | Path) -> Path:
