@@ -401,7 +401,10 @@ def load(path: str | Path, env: Any = None, device: str = "cpu", **kwargs: Any) 
     hyper = _hyperparameters(meta, where)
     if env is not None:
         env = cls._wrap_env(env, 0)
-        check_for_correct_spaces(env, obs_space, act_space)
+        try:
+            check_for_correct_spaces(env, obs_space, act_space)
+        except ValueError as exc:
+            raise ValueError(f"{where} does not fit the env: {exc}") from None
     model = cls(policy=policy_cls, env=env, device=device, _init_setup_model=False)
     model.__dict__.update(hyper)
     model.__dict__.update(observation_space=obs_space, action_space=act_space,
@@ -412,7 +415,7 @@ def load(path: str | Path, env: Any = None, device: str = "cpu", **kwargs: Any) 
     model.__dict__.update(kwargs)
     try:
         model._setup_model()
-    except (TypeError, ValueError, AssertionError, RuntimeError) as exc:
+    except Exception as exc:  # JSON arguments SB3 or torch cannot build from, whatever fails
         raise refuse(where, "meta", f"does not build a {cls.__name__} model: "
                       f"{type(exc).__name__}: {exc}") from None
     _load_state(model.policy, params, where)
