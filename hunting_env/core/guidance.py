@@ -60,7 +60,12 @@ import numpy as np
 
 from . import threads
 from .config import HuntingConfig
-from .kernels.guidance_params import guidance_params
+from .kernels.guidance_params import (
+    ACTION_RESIDUAL,
+    ACTION_SCRIPTED,
+    ACTION_SHIELDED,
+    guidance_params,
+)
 from .kernels.guidance_rows import (
     closing_rows,
     guidance_view_rows,
@@ -128,7 +133,7 @@ def obs_layout_offsets(cfg) -> np.ndarray:
     return np.array([lay[k].start for k in names], dtype=np.int64)
 
 
-_NO_RESIDUAL = np.zeros((1, 2))
+_NO_LEARNER = np.zeros((1, 2))
 
 
 class ObsController:
@@ -153,11 +158,18 @@ class ObsController:
         return memory_rows(memory, rows)
 
     def __call__(self, obs: np.ndarray, memory, alpha_rows: np.ndarray,
-                 residual: np.ndarray | None = None):
+                 residual: np.ndarray | None = None, command: np.ndarray | None = None):
         """(actions float32 (..., 2), actions float64 on the unit disc (..., 2), new
         GuidanceMemory (...)) for observations ``obs`` (..., D) and ``alpha_rows`` (R,) rad
-        float64, C-contiguous (R = the rows of the leading shape); ``residual`` (..., 2): see
-        ``guidance_obs_rows``."""
+        float64, C-contiguous (R = the rows of the leading shape); a learner's action (..., 2),
+        at most one of: ``residual`` (``robot_action='residual'``) or ``command``
+        (``robot_action='shielded'``): see ``guidance_obs_rows``."""
+        if residual is not None and command is not None:
+            raise ValueError("give a residual or a command (robot_action='residual' or "
+                             "'shielded'), not both")
+        learner = residual if command is None else command
+        action_mode = (ACTION_SCRIPTED if learner is None
+                       else ACTION_RESIDUAL if command is None else ACTION_SHIELDED)
         lead = obs.shape[:-1]
         rows = alpha_rows.shape[0]
         flat = obs.reshape(rows, obs.shape[-1])
@@ -165,12 +177,12 @@ class ObsController:
             flat = np.ascontiguousarray(flat, dtype=np.float64)
         act, act64 = np.empty((rows, 2), np.float32), np.empty((rows, 2))
         out = new_memory_rows((rows,))
-        res = (_NO_RESIDUAL if residual is None
-               else np.ascontiguousarray(residual, dtype=np.float64).reshape(rows, 2))
+        res = (_NO_LEARNER if learner is None
+               else np.ascontiguousarray(learner, dtype=np.float64).reshape(rows, 2))
         threads.run_guidance_obs_rows(
             flat, self.layout, self.k_obs, self.n_others, self.length_scale,
             *self._memory_rows(memory, rows), alpha_rows, self.prm, self.tracking,
-            self.avoidance, self.offsets, self.grid, res, residual is not None, act, act64, *out)
+            self.avoidance, self.offsets, self.grid, res, action_mode, act, act64, *out)
         fields = [o.reshape(lead) for o in out]
         new = GuidanceMemory(*fields)
         self._last = (new, fields[1:], out[1:])  # MEMORY_FIELDS: every field but ``mode``
@@ -246,7 +258,8 @@ def safety_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> np.nd
 
 
 def guidance_actions(obs: np.ndarray, memory: GuidanceMemory, alpha: np.ndarray,
-                     cfg: HuntingConfig, residual: np.ndarray | None = None
+                     cfg: HuntingConfig, residual: np.ndarray | None = None,
+                     command: np.ndarray | None = None
                      ) -> tuple[np.ndarray, np.ndarray, GuidanceMemory]:
     """``guidance_step`` on robot observations ``obs`` (..., D) (float32 or float64, the layout
     of ``observe.robot_obs_layout``), fused with ``decode_obs`` and ``sim.velocity_to_action``:
@@ -256,11 +269,19 @@ def guidance_actions(obs: np.ndarray, memory: GuidanceMemory, alpha: np.ndarray,
     ``residual`` (..., 2), fractions of robot_speed (``robot_action='residual'``): added to
     :func:`paper_command` before :func:`safety_filter` — scaled back onto the unit disc,
     × robot_speed, the sum capped at robot_speed; a robot whose residual is exactly zero gets
-    the controller's own action, bit for bit."""
+    the controller's own action, bit for bit.
+
+    ``command`` (..., 2), fractions of robot_speed (``robot_action='shielded'``; not with
+    ``residual``): replaces :func:`paper_command` — scaled back onto the unit disc,
+    × robot_speed — and goes through the robust rule's separation filter whatever
+    ``cfg.controller.avoidance`` is (:func:`safety_filter` under the robust rule); an action
+    the filter passes is returned as it was given (on the unit disc, as float32). The paper
+    controller is not run: the memory comes back unchanged with ``mode`` −1 (not driven by
+    the controller)."""
     obs = np.asarray(obs)
     lead = obs.shape[:-1]
     return obs_controller(cfg)(obs, memory, _alpha_rows(alpha, lead, math.prod(lead)),
-                               residual)
+                               residual, command)
 
 
 def estimate_prey_turn_rate(view: LocalView, memory: GuidanceMemory, cfg: HuntingConfig

@@ -284,16 +284,17 @@ class HuntingSim:
         return act, new_mem
 
     def _controller(self, obs: np.ndarray | None, memory: GuidanceMemory | None,
-                    residual: np.ndarray | None = None
+                    residual: np.ndarray | None = None, command: np.ndarray | None = None
                     ) -> tuple[np.ndarray, np.ndarray, GuidanceMemory]:
         """(actions float32, the same on the unit disc float64, new memory) of the paper's
-        controller (plus ``residual``, see ``guidance_actions``): decode → paper command →
-        residual → safety filter → velocity_to_action fused in one compiled call."""
+        controller (plus ``residual``, or a learner's ``command`` in its place: see
+        ``guidance_actions``): decode → paper command → residual → safety filter →
+        velocity_to_action fused in one compiled call."""
         obs = self.robot_obs if obs is None else np.asarray(obs)
         memory = self.memory if memory is None else memory
         if obs.shape[:-1] != self.alpha.shape:  # not this simulator's batch: broadcast alpha
-            return guidance_actions(obs, memory, self.alpha, self.cfg, residual)
-        return self._guide(obs, memory, self._alpha_rows, residual)
+            return guidance_actions(obs, memory, self.alpha, self.cfg, residual, command)
+        return self._guide(obs, memory, self._alpha_rows, residual, command)
 
     def prefetch_controller(self) -> None:
         """Start the paper's controller for the next step on :attr:`controller_worker` (if
@@ -314,6 +315,17 @@ class HuntingSim:
         act, _, new_mem = self._controller(obs, memory, residual)
         return act, new_mem
 
+    def shielded_actions(self, command: np.ndarray, obs: np.ndarray | None = None
+                         ) -> np.ndarray:
+        """Actions (B, N, 2) float32 of ``robot_action='shielded'``: each robot's ``command``
+        (B, N, 2) (a direct action: fractions of robot_speed, egocentric, scaled back onto the
+        unit disc) through the robust rule's separation filter, read from ``obs`` (None = the
+        current :attr:`robot_obs`), whatever avoidance rule ``cfg.controller`` names. A command
+        the filter passes comes back as given (as float32); one that could bring a robot into
+        contact within the step is the nearest that cannot."""
+        act, _, _ = self._controller(obs, None, command=command)
+        return act
+
     def step(self, robot_actions: np.ndarray | None = None,
              prey_actions: np.ndarray | None = None) -> StepOutput:
         """Advance every world one control step.
@@ -321,8 +333,9 @@ class HuntingSim:
         ``robot_actions`` (B, N, 2) in [−1, 1]: each robot's desired velocity in its egocentric
         frame as a fraction of robot_speed (x ahead, y left); vectors longer than 1 are scaled
         back onto the unit disc. With ``robot_action='residual'`` they are added to the paper
-        controller's command instead (:meth:`residual_actions`). None = the paper's
-        controller. ``prey_actions`` (B, 2): the
+        controller's command instead (:meth:`residual_actions`); with ``'shielded'`` they pass
+        through the robust rule's separation filter first (:meth:`shielded_actions`). None =
+        the paper's controller. ``prey_actions`` (B, 2): the
         prey's desired velocity in its own frame as a fraction of prey_speed; None = the
         configured model ``cfg.prey`` (a built-in runs compiled; a registered one is its
         predictor run on :attr:`prey_obs` through ``core.predictors.PolicyRunner``).
@@ -353,6 +366,9 @@ class HuntingSim:
             _, acts, new_memory = self._controller(None, None) if got is None else got
         elif cfg.robot_action == "residual":
             _, acts, new_memory = self._controller(None, None, given)
+        elif cfg.robot_action == "shielded":  # the controller does not drive: memory as direct
+            _, acts, _ = self._controller(None, None, command=given)
+            new_memory = None
         else:
             acts, new_memory = clip_unit_disc(given), None
         prey_state: Any = None

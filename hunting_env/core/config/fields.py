@@ -63,9 +63,10 @@ SCENARIOS = registry.scenarios.builtin_names()
 the seed; 'paper' is Table 1. ``HuntingConfig.scenario`` also takes any name registered
 later."""
 CAPTURE_MODES = ("enclosure", "contact")
-ROBOT_ACTIONS = ("direct", "residual")
-"""What a robot action means: 'direct' (the desired velocity) or 'residual' (added to the
-paper controller's command before its last safety layer; ``HuntingConfig.robot_action``)."""
+ROBOT_ACTIONS = ("direct", "residual", "shielded")
+"""What a robot action means: 'direct' (the desired velocity), 'residual' (added to the
+paper controller's command before its last safety layer) or 'shielded' (the desired velocity
+through that safety layer; ``HuntingConfig.robot_action``)."""
 
 HOLD_MARGIN = 1e-6
 """s added to 2 R_b / vp in ``HuntingConfig.hold_time_required``: makes its bound strict."""
@@ -179,7 +180,13 @@ class HuntingConfig:
     egocentric); 'residual' = a velocity (same units) added to the paper controller's command
     (``controller``) before its last safety layer — the robust rule's separation filter, none
     under the other rules — so a zero action drives the robots exactly as the built-in
-    controller does. Robots without actions run the controller either way."""
+    controller does; 'shielded' = the desired velocity as in 'direct', in place of the paper
+    command, through the robust rule's separation filter (the controller's last safety layer)
+    under every ``controller.avoidance`` rule: a command that obeys passes unchanged, one that
+    could bring the robot into contact with another robot or an observed obstacle within the
+    step becomes the nearest that cannot (safe-RL shielding; the paper controller itself does
+    not run, its memory is not advanced). Robots without actions run the controller either
+    way."""
     # -- enclosure: the capture test (contained, and held) and the formation test (a metric).
     enclose_band: float = 1.5
     """R_b = enclose_band × l0 (dimensionless, in [1, 100]): the robots within R_b of the prey

@@ -26,6 +26,11 @@ AVOID_ROBUST, AVOID_PAPER, AVOID_NONE = 0, 1, 2
 TRACKING_CODES = {"deviated": TRACK_DEVIATED, "pure": TRACK_PURE,
                   "collision_course": TRACK_COLLISION_COURSE}
 AVOIDANCE_CODES = {"robust": AVOID_ROBUST, "paper": AVOID_PAPER, "none": AVOID_NONE}
+# What the fused controller (``guidance_rows.guidance_obs_rows``) does with a learner's action:
+# none given (the controller's own command), added to the paper command before the separation
+# filter (robot_action='residual'), or in place of the paper command, then the separation
+# filter under every avoidance rule (robot_action='shielded').
+ACTION_SCRIPTED, ACTION_RESIDUAL, ACTION_SHIELDED = 0, 1, 2
 
 MOVING_SPEED = 1e-6  # m/s: a slower prey has no heading to estimate a turn from
 TURN_ITERATIONS = 3  # fixed-point iterations of the turn-rate estimate (contraction ≈ vp·dt/2r)

@@ -34,7 +34,7 @@ from numba import njit
 from . import _cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
 from .guidance import _closing, _estimate_turn_rate, _paper_row, _ring_closed
 from .guidance_avoid import _separation_filter
-from .guidance_params import AVOID_ROBUST, PRM_VI
+from .guidance_params import ACTION_RESIDUAL, ACTION_SHIELDED, AVOID_ROBUST, PRM_VI
 from .util import _norm, borrowed
 
 # -- drivers --------------------------------------------------------------------------------------
@@ -152,19 +152,30 @@ def closing_rows(in_form, prey_rel, other_rel, other_inf, other_lower, prm, ring
 @njit(cache=True)
 def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
                       m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
-                      residual, has_residual, out_act, out_act64, out_mode, out_oside,
+                      learner, action_mode, out_act, out_act64, out_mode, out_oside,
                       out_aside, out_partner, out_aspect, out_rate, out_seen):
     """The controller over R rows of robot observations ``obs`` (R, D) (float32 or float64),
     decoded as ``observe.decode_obs`` does (``layout``: the start offsets of self_speed,
     self_in_formation, prey_pos, prey_vel, formation_gaps, obstacles, others), written as
     actions: ``out_act`` (R, 2) float32 = ``sim.velocity_to_action`` of the command, and
     ``out_act64`` (R, 2) = that action in float64 after ``sim.clip_unit_disc`` (what the
-    simulator steps with). With ``has_residual``, ``residual`` (R, 2) (fractions of vi,
-    scaled back onto the unit disc) is added to the paper command before the safety filter,
-    the sum capped at vi (``robot_action='residual'``); a zero residual changes nothing."""
+    simulator steps with). ``action_mode`` (``guidance_params.ACTION_*``) says what
+    ``learner`` (R, 2) is — a learner's action, fractions of vi, scaled back onto the unit
+    disc — and ``ACTION_SCRIPTED`` that there is none (``learner`` is then not read):
+
+    - ``ACTION_RESIDUAL``: added to the paper command before the safety filter, the sum capped
+      at vi (``robot_action='residual'``); a zero residual changes nothing;
+    - ``ACTION_SHIELDED``: the command itself, in place of the paper's (the paper row is not
+      run), through the robust rule's separation filter whatever ``avoidance`` is
+      (``robot_action='shielded'``); an action the filter passes unchanged comes out as it
+      went in (on the unit disc, then float32). The memory is not advanced: ``out_*`` are the
+      memory ``m_*`` as given, with ``out_mode`` −1 (not driven by the controller).
+
+    The filter reads only the decoded other robots and obstacles (and d, vi, dt, the grid):
+    nothing the paper row computes."""
     _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
                    m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
-                   residual, has_residual, out_act, out_act64, out_mode, out_oside, out_aside,
+                   learner, action_mode, out_act, out_act64, out_mode, out_oside, out_aside,
                    out_partner, out_aspect, out_rate, out_seen, _scratch(n_others, k_obs),
                    np.zeros((k_obs, 2)), np.zeros(k_obs), np.zeros((n_others, 2)),
                    np.zeros((n_others, 2)), np.zeros(n_others, np.bool_),
@@ -174,7 +185,7 @@ def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_asi
 @njit(cache=True)
 def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
                    m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
-                   residual, has_residual, out_act, out_act64, out_mode, out_oside, out_aside,
+                   learner, action_mode, out_act, out_act64, out_mode, out_oside, out_aside,
                    out_partner, out_aspect, out_rate, out_seen, s, orel, orad, rel, vel, oinf,
                    olow):
     """``guidance_obs_rows``'s loop, scratch ``s`` and the decoded row's arrays (``orel`` …
@@ -199,23 +210,34 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
             rel[j, 0], rel[j, 1] = np.float64(o[b]) * big_l, np.float64(o[b + 1]) * big_l
             vel[j, 0], vel[j, 1] = np.float64(o[b + 2]) * vi, np.float64(o[b + 3]) * vi
             oinf[j], olow[j] = o[b + 4] > 0.5, o[b + 5] > 0.5
-        pvx, pvy = np.float64(o[o_pvel]) * vi, np.float64(o[o_pvel + 1]) * vi
-        cx, cy, mode, os_, as_, pt, asp, rate, seen = _paper_row(
-            np.float64(o[o_sp]) * vi, o[o_form] > 0.5, np.float64(o[o_prey]) * big_l,
-            np.float64(o[o_prey + 1]) * big_l, pvx, pvy, orel, orad, rel, vel, oinf, olow,
-            alpha[r], m_oside[r], m_aside[r], m_partner[r], m_aspect[r], m_rate[r], m_seen[r],
-            prm, tracking, avoidance, offsets, s)
-        if has_residual:
-            rx, ry = unit_disc(residual[r, 0], residual[r, 1])
-            rx, ry = rx * vi, ry * vi
-            if rx != 0 or ry != 0:  # untouched rows keep the controller's bits exactly
-                sx, sy = unit_disc((cx + rx) / vi, (cy + ry) / vi)
-                cx, cy = sx * vi, sy * vi
-        if avoidance == AVOID_ROBUST:
-            cx, cy = _separation_filter(cx, cy, rel, orel, orad, prm, grid, s.e, s.lim)
-        # sim.velocity_to_action (the command / vi on the unit disc, as float32), then
-        # sim.clip_unit_disc of that action in float64.
-        ux, uy = unit_disc(cx / vi, cy / vi)
+        if action_mode == ACTION_SHIELDED:
+            # The learner's command (its action on the unit disc × vi), the filter, and back to
+            # an action: a command the filter passes is the action itself (no ·vi/vi rounding).
+            ux, uy = unit_disc(learner[r, 0], learner[r, 1])
+            cx, cy = ux * vi, uy * vi
+            fx, fy = _separation_filter(cx, cy, rel, orel, orad, prm, grid, s.e, s.lim)
+            if fx != cx or fy != cy:
+                ux, uy = unit_disc(fx / vi, fy / vi)
+            mode, os_, as_, pt = -1, m_oside[r], m_aside[r], m_partner[r]
+            asp, rate, seen = m_aspect[r], m_rate[r], m_seen[r]
+        else:
+            pvx, pvy = np.float64(o[o_pvel]) * vi, np.float64(o[o_pvel + 1]) * vi
+            cx, cy, mode, os_, as_, pt, asp, rate, seen = _paper_row(
+                np.float64(o[o_sp]) * vi, o[o_form] > 0.5, np.float64(o[o_prey]) * big_l,
+                np.float64(o[o_prey + 1]) * big_l, pvx, pvy, orel, orad, rel, vel, oinf,
+                olow, alpha[r], m_oside[r], m_aside[r], m_partner[r], m_aspect[r],
+                m_rate[r], m_seen[r], prm, tracking, avoidance, offsets, s)
+            if action_mode == ACTION_RESIDUAL:
+                rx, ry = unit_disc(learner[r, 0], learner[r, 1])
+                rx, ry = rx * vi, ry * vi
+                if rx != 0 or ry != 0:  # untouched rows keep the controller's bits exactly
+                    sx, sy = unit_disc((cx + rx) / vi, (cy + ry) / vi)
+                    cx, cy = sx * vi, sy * vi
+            if avoidance == AVOID_ROBUST:
+                cx, cy = _separation_filter(cx, cy, rel, orel, orad, prm, grid, s.e, s.lim)
+            # sim.velocity_to_action: the command / vi on the unit disc.
+            ux, uy = unit_disc(cx / vi, cy / vi)
+        # As float32, then sim.clip_unit_disc of that action in float64.
         ax, ay = np.float32(ux), np.float32(uy)
         out_act[r, 0], out_act[r, 1] = ax, ay
         out_act64[r, 0], out_act64[r, 1] = unit_disc(np.float64(ax), np.float64(ay))

@@ -12,6 +12,7 @@ from numba import njit, prange
 
 from . import _cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
 from .events import update_events
+from .guidance_params import ACTION_SCRIPTED
 from .guidance_rows import guidance_obs_rows
 from .observe import observe
 from .physics import step_physics
@@ -80,17 +81,17 @@ def observe_chunks(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_ob
 @njit(cache=True, parallel=True)
 def guidance_obs_rows_chunks(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
                              m_partner, m_aspect, m_rate, m_seen, alpha, prm, tracking,
-                             avoidance, offsets, grid, residual, has_residual, out_act,
+                             avoidance, offsets, grid, learner, action_mode, out_act,
                              out_act64, out_mode, out_oside, out_aside, out_partner,
                              out_aspect, out_rate, out_seen, n_chunks):
     nr = obs.shape[0]
     for c in prange(n_chunks):
         lo, hi = nr * c // n_chunks, nr * (c + 1) // n_chunks
-        res = residual[lo:hi] if has_residual else residual[0:1]
+        res = learner[lo:hi] if action_mode != ACTION_SCRIPTED else learner[0:1]
         guidance_obs_rows(obs[lo:hi], layout, k_obs, n_others, length_scale, m_oside[lo:hi],
                           m_aside[lo:hi], m_partner[lo:hi], m_aspect[lo:hi], m_rate[lo:hi],
                           m_seen[lo:hi], alpha[lo:hi], prm, tracking, avoidance, offsets, grid,
-                          res, has_residual, out_act[lo:hi], out_act64[lo:hi],
+                          res, action_mode, out_act[lo:hi], out_act64[lo:hi],
                           out_mode[lo:hi], out_oside[lo:hi], out_aside[lo:hi],
                           out_partner[lo:hi], out_aspect[lo:hi], out_rate[lo:hi],
                           out_seen[lo:hi])
