@@ -158,15 +158,19 @@ class ObsController:
         return memory_rows(memory, rows)
 
     def __call__(self, obs: np.ndarray, memory, alpha_rows: np.ndarray,
-                 residual: np.ndarray | None = None, command: np.ndarray | None = None):
+                 residual: np.ndarray | None = None, command: np.ndarray | None = None,
+                 walls: np.ndarray | None = None):
         """(actions float32 (..., 2), actions float64 on the unit disc (..., 2), new
         GuidanceMemory (...)) for observations ``obs`` (..., D) and ``alpha_rows`` (R,) rad
         float64, C-contiguous (R = the rows of the leading shape); a learner's action (..., 2),
         at most one of: ``residual`` (``robot_action='residual'``) or ``command``
-        (``robot_action='shielded'``): see ``guidance_obs_rows``."""
+        (``robot_action='shielded'``), and with ``command`` the arena's ``walls`` (..., W, 2)
+        m (None: none): see ``guidance_obs_rows``."""
         if residual is not None and command is not None:
             raise ValueError("give a residual or a command (robot_action='residual' or "
                              "'shielded'), not both")
+        if walls is not None and command is None:
+            raise ValueError("walls are read by the shielded filter only: give a command")
         learner = residual if command is None else command
         action_mode = (ACTION_SCRIPTED if learner is None
                        else ACTION_RESIDUAL if command is None else ACTION_SHIELDED)
@@ -179,10 +183,13 @@ class ObsController:
         out = new_memory_rows((rows,))
         res = (_NO_LEARNER if learner is None
                else np.ascontiguousarray(learner, dtype=np.float64).reshape(rows, 2))
+        wall_rows = (np.empty((rows, 0, 2)) if walls is None
+                     else np.ascontiguousarray(walls, dtype=np.float64).reshape(rows, -1, 2))
         threads.run_guidance_obs_rows(
             flat, self.layout, self.k_obs, self.n_others, self.length_scale,
             *self._memory_rows(memory, rows), alpha_rows, self.prm, self.tracking,
-            self.avoidance, self.offsets, self.grid, res, action_mode, act, act64, *out)
+            self.avoidance, self.offsets, self.grid, res, action_mode, wall_rows, act, act64,
+            *out)
         fields = [o.reshape(lead) for o in out]
         new = GuidanceMemory(*fields)
         self._last = (new, fields[1:], out[1:])  # MEMORY_FIELDS: every field but ``mode``
@@ -259,7 +266,7 @@ def safety_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> np.nd
 
 def guidance_actions(obs: np.ndarray, memory: GuidanceMemory, alpha: np.ndarray,
                      cfg: HuntingConfig, residual: np.ndarray | None = None,
-                     command: np.ndarray | None = None
+                     command: np.ndarray | None = None, walls: np.ndarray | None = None
                      ) -> tuple[np.ndarray, np.ndarray, GuidanceMemory]:
     """``guidance_step`` on robot observations ``obs`` (..., D) (float32 or float64, the layout
     of ``observe.robot_obs_layout``), fused with ``decode_obs`` and ``sim.velocity_to_action``:
@@ -275,13 +282,36 @@ def guidance_actions(obs: np.ndarray, memory: GuidanceMemory, alpha: np.ndarray,
     ``residual``): replaces :func:`paper_command` — scaled back onto the unit disc,
     × robot_speed — and goes through the robust rule's separation filter whatever
     ``cfg.controller.avoidance`` is (:func:`safety_filter` under the robust rule); an action
-    the filter passes is returned as it was given (on the unit disc, as float32). The paper
+    the filter passes is returned as it was given (on the unit disc: the float64 actions are
+    then bit for bit ``sim.clip_unit_disc`` of it, what a 'direct' action steps with). The paper
     controller is not run: the memory comes back unchanged with ``mode`` −1 (not driven by
-    the controller)."""
+    the controller). ``walls`` (..., W, 2) m (with ``command`` only; None = no walls): each
+    robot's vector to the nearest point of each arena wall, egocentric
+    (:func:`wall_vectors`), which the filter keeps the robot off as it does obstacles."""
     obs = np.asarray(obs)
     lead = obs.shape[:-1]
     return obs_controller(cfg)(obs, memory, _alpha_rows(alpha, lead, math.prod(lead)),
-                               residual, command)
+                               residual, command, walls)
+
+
+def wall_vectors(robot_pos: np.ndarray, robot_heading: np.ndarray,
+                 arena: tuple[float, float, float, float] | None) -> np.ndarray | None:
+    """(..., 4, 2) m: each robot's vector from its centre to the nearest point of each wall of
+    ``arena`` (x_min, y_min, x_max, y_max; the order x_min, x_max, y_min, y_max), in its
+    egocentric frame, for ``robot_pos`` (..., 2) m and ``robot_heading`` (...) rad; None when
+    there is no arena. The robot observation has no walls (the paper's world is an open
+    plane): the shielded filter reads them here, from the robot's own pose — what a range
+    sensor gives a real robot."""
+    if arena is None:
+        return None
+    x, y = robot_pos[..., 0], robot_pos[..., 1]
+    zero = np.zeros_like(x)
+    x0, y0, x1, y1 = arena
+    world = np.stack((np.stack((x0 - x, zero), -1), np.stack((x1 - x, zero), -1),
+                      np.stack((zero, y0 - y), -1), np.stack((zero, y1 - y), -1)), axis=-2)
+    c, s = np.cos(robot_heading)[..., None], np.sin(robot_heading)[..., None]
+    wx, wy = world[..., 0], world[..., 1]
+    return np.stack((c * wx + s * wy, -s * wx + c * wy), axis=-1)
 
 
 def estimate_prey_turn_rate(view: LocalView, memory: GuidanceMemory, cfg: HuntingConfig

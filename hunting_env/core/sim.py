@@ -20,7 +20,7 @@ from .checks import check_action_array, check_seed, check_seeds  # noqa: F401 (a
 from .config import HuntingConfig
 from .events import StepEvents, update_formation, update_metrics
 from .geometry import angle_of
-from .guidance import guidance_actions, obs_controller
+from .guidance import guidance_actions, obs_controller, wall_vectors
 from .kernels.guidance_rows import prey_command_rows, unit_disc_rows
 from .observe import observe_all
 from .predictors import registered_prey
@@ -287,14 +287,19 @@ class HuntingSim:
                     residual: np.ndarray | None = None, command: np.ndarray | None = None
                     ) -> tuple[np.ndarray, np.ndarray, GuidanceMemory]:
         """(actions float32, the same on the unit disc float64, new memory) of the paper's
-        controller (plus ``residual``, or a learner's ``command`` in its place: see
-        ``guidance_actions``): decode → paper command → residual → safety filter →
-        velocity_to_action fused in one compiled call."""
+        controller (plus ``residual``, or a learner's ``command`` in its place, filtered with
+        the arena's walls from the robots' current poses: see ``guidance_actions``): decode →
+        paper command → residual → safety filter → velocity_to_action fused in one compiled
+        call."""
         obs = self.robot_obs if obs is None else np.asarray(obs)
         memory = self.memory if memory is None else memory
+        walls = None
+        if command is not None and self.state is not None:
+            walls = wall_vectors(self.state.robot_pos, self.state.robot_heading, self.cfg.arena)
         if obs.shape[:-1] != self.alpha.shape:  # not this simulator's batch: broadcast alpha
-            return guidance_actions(obs, memory, self.alpha, self.cfg, residual, command)
-        return self._guide(obs, memory, self._alpha_rows, residual, command)
+            return guidance_actions(obs, memory, self.alpha, self.cfg, residual, command,
+                                    walls)
+        return self._guide(obs, memory, self._alpha_rows, residual, command, walls)
 
     def prefetch_controller(self) -> None:
         """Start the paper's controller for the next step on :attr:`controller_worker` (if
@@ -322,7 +327,13 @@ class HuntingSim:
         unit disc) through the robust rule's separation filter, read from ``obs`` (None = the
         current :attr:`robot_obs`), whatever avoidance rule ``cfg.controller`` names. A command
         the filter passes comes back as given (as float32); one that could bring a robot into
-        contact within the step is the nearest that cannot."""
+        contact within the step is the nearest that cannot. The filter also keeps each robot
+        off the arena's walls (from its current pose: ``guidance.wall_vectors``), which the
+        observation does not carry."""
+        if obs is not None and np.shape(obs) != np.shape(self.robot_obs):
+            raise ValueError(f"obs has shape {np.shape(obs)}: allowed this simulator's robot "
+                             f"observations' {np.shape(self.robot_obs)} (the walls are read "
+                             "from its robots' poses)")
         act, _, _ = self._controller(obs, None, command=command)
         return act
 

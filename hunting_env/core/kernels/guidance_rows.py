@@ -152,7 +152,7 @@ def closing_rows(in_form, prey_rel, other_rel, other_inf, other_lower, prm, ring
 @njit(cache=True)
 def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
                       m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
-                      learner, action_mode, out_act, out_act64, out_mode, out_oside,
+                      learner, action_mode, walls, out_act, out_act64, out_mode, out_oside,
                       out_aside, out_partner, out_aspect, out_rate, out_seen):
     """The controller over R rows of robot observations ``obs`` (R, D) (float32 or float64),
     decoded as ``observe.decode_obs`` does (``layout``: the start offsets of self_speed,
@@ -167,30 +167,41 @@ def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_asi
       at vi (``robot_action='residual'``); a zero residual changes nothing;
     - ``ACTION_SHIELDED``: the command itself, in place of the paper's (the paper row is not
       run), through the robust rule's separation filter whatever ``avoidance`` is
-      (``robot_action='shielded'``); an action the filter passes unchanged comes out as it
-      went in (on the unit disc, then float32). The memory is not advanced: ``out_*`` are the
-      memory ``m_*`` as given, with ``out_mode`` −1 (not driven by the controller).
+      (``robot_action='shielded'``). An action the filter passes unchanged comes out as it
+      went in: ``out_act64`` is its ``sim.clip_unit_disc`` (the bits a 'direct' action steps
+      with), ``out_act`` that as float32; one the filter changed is written as the
+      controller's command is. The memory is not advanced: ``out_*`` are the memory ``m_*``
+      as given, with ``out_mode`` −1 (not driven by the controller).
 
     The filter reads only the decoded other robots and obstacles (and d, vi, dt, the grid):
-    nothing the paper row computes."""
+    nothing the paper row computes. ``walls`` (R, W, 2) m, read by ``ACTION_SHIELDED`` only:
+    each row's vector from the robot's centre to the nearest point of each of W arena walls,
+    in its egocentric frame (W = 0: none). The filter takes each wall as one more obstacle
+    (``_wall_disc``): without it a learner pressing a robot into a wall slides along it, a
+    motion the filter did not check, into the robot beside it (measured: 9 robots, 8
+    obstacles, a 30 m arena, random actions)."""
+    nk = k_obs + walls.shape[1]
     _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
                    m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
-                   learner, action_mode, out_act, out_act64, out_mode, out_oside, out_aside,
-                   out_partner, out_aspect, out_rate, out_seen, _scratch(n_others, k_obs),
-                   np.zeros((k_obs, 2)), np.zeros(k_obs), np.zeros((n_others, 2)),
-                   np.zeros((n_others, 2)), np.zeros(n_others, np.bool_),
-                   np.zeros(n_others, np.bool_))
+                   learner, action_mode, walls, out_act, out_act64, out_mode, out_oside,
+                   out_aside, out_partner, out_aspect, out_rate, out_seen,
+                   _scratch(n_others, k_obs), np.zeros((k_obs, 2)), np.zeros(k_obs),
+                   np.zeros((n_others, 2)), np.zeros((n_others, 2)),
+                   np.zeros(n_others, np.bool_), np.zeros(n_others, np.bool_),
+                   np.zeros((nk, 2)), np.zeros(nk), np.zeros((n_others + nk, 2)),
+                   np.zeros(n_others + nk))
 
 
 @njit(cache=True)
 def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
                    m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
-                   learner, action_mode, out_act, out_act64, out_mode, out_oside, out_aside,
-                   out_partner, out_aspect, out_rate, out_seen, s, orel, orad, rel, vel, oinf,
-                   olow):
+                   learner, action_mode, walls, out_act, out_act64, out_mode, out_oside,
+                   out_aside, out_partner, out_aspect, out_rate, out_seen, s, orel, orad, rel,
+                   vel, oinf, olow, sorel, sorad, se, slim):
     """``guidance_obs_rows``'s loop, scratch ``s`` and the decoded row's arrays (``orel`` …
-    ``olow``) given: its arguments (alive for the call) are ``borrowed`` for the row
-    functions."""
+    ``olow``) given, and the shielded filter's: the obstacles then the walls as discs
+    (``sorel``, ``sorad``), its scratch (``se``, ``slim``). Its arguments (alive for the call)
+    are ``borrowed`` for the row functions."""
     big_l, vi = length_scale, prm[PRM_VI]
     # layout[4] (formation_gaps) is not read: the law takes the members' gaps (_member_gaps).
     o_sp, o_form, o_prey, o_pvel, o_obs, o_oth = (layout[0], layout[1], layout[2], layout[3],
@@ -199,6 +210,8 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
     orel, orad, rel, vel = borrowed(orel), borrowed(orad), borrowed(rel), borrowed(vel)
     oinf, olow = borrowed(oinf), borrowed(olow)
     prm, offsets, grid = borrowed(prm), borrowed(offsets), borrowed(grid)
+    sorel, sorad, se, slim = borrowed(sorel), borrowed(sorad), borrowed(se), borrowed(slim)
+    n_walls = walls.shape[1]
     for r in range(obs.shape[0]):
         o = obs[r]
         for k in range(k_obs):
@@ -215,12 +228,19 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
             # an action: a command the filter passes is the action itself (no ·vi/vi rounding).
             ux, uy = unit_disc(learner[r, 0], learner[r, 1])
             cx, cy = ux * vi, uy * vi
-            fx, fy = _separation_filter(cx, cy, rel, orel, orad, prm, grid, s.e, s.lim)
-            if fx != cx or fy != cy:
+            for k in range(k_obs):
+                sorel[k, 0], sorel[k, 1], sorad[k] = orel[k, 0], orel[k, 1], orad[k]
+            for w in range(n_walls):
+                q = k_obs + w
+                sorel[q, 0], sorel[q, 1], sorad[q] = _wall_disc(walls[r, w, 0], walls[r, w, 1])
+            fx, fy = _separation_filter(cx, cy, rel, sorel, sorad, prm, grid, se, slim)
+            passed = fx == cx and fy == cy
+            if not passed:
                 ux, uy = unit_disc(fx / vi, fy / vi)
             mode, os_, as_, pt = -1, m_oside[r], m_aside[r], m_partner[r]
             asp, rate, seen = m_aspect[r], m_rate[r], m_seen[r]
         else:
+            passed = False
             pvx, pvy = np.float64(o[o_pvel]) * vi, np.float64(o[o_pvel + 1]) * vi
             cx, cy, mode, os_, as_, pt, asp, rate, seen = _paper_row(
                 np.float64(o[o_sp]) * vi, o[o_form] > 0.5, np.float64(o[o_prey]) * big_l,
@@ -237,12 +257,35 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
                 cx, cy = _separation_filter(cx, cy, rel, orel, orad, prm, grid, s.e, s.lim)
             # sim.velocity_to_action: the command / vi on the unit disc.
             ux, uy = unit_disc(cx / vi, cy / vi)
-        # As float32, then sim.clip_unit_disc of that action in float64.
+        # As float32, then sim.clip_unit_disc of that action in float64 — except a learner's
+        # command the shield passed: the simulator steps it as given (the direct action's bits).
         ax, ay = np.float32(ux), np.float32(uy)
         out_act[r, 0], out_act[r, 1] = ax, ay
-        out_act64[r, 0], out_act64[r, 1] = unit_disc(np.float64(ax), np.float64(ay))
+        if passed:
+            out_act64[r, 0], out_act64[r, 1] = ux, uy
+        else:
+            out_act64[r, 0], out_act64[r, 1] = unit_disc(np.float64(ax), np.float64(ay))
         out_mode[r], out_oside[r], out_aside[r], out_partner[r] = mode, os_, as_, pt
         out_aspect[r], out_rate[r], out_seen[r] = asp, rate, seen
+
+
+WALL_DISC_RADIUS = 1000.0
+"""m: the radius of the disc that stands for a wall in the shielded filter (``_wall_disc``)."""
+
+
+@njit(cache=True, inline="always")
+def _wall_disc(wx, wy):
+    """A wall as the separation filter's obstacle (x, y, radius): the disc of radius
+    ``WALL_DISC_RADIUS`` tangent to the wall at its nearest point (``wx``, ``wy``) (m,
+    egocentric), behind it. The filter bounds the velocity toward an obstacle's centre by its
+    gap: here the wall's normal and the robot's distance to the wall, exactly as a half-plane
+    (the disc's curvature is never read), to ~1e-13 m. A zero vector (the centre on the wall,
+    which the arena's free space excludes) is no disc (radius 0: absent)."""
+    dist = _norm(wx, wy)
+    if dist <= 0.0:
+        return 0.0, 0.0, 0.0
+    f = (dist + WALL_DISC_RADIUS) / dist
+    return wx * f, wy * f, WALL_DISC_RADIUS
 
 
 @njit(cache=True, inline="always")

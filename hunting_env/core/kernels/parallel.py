@@ -81,7 +81,7 @@ def observe_chunks(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_ob
 @njit(cache=True, parallel=True)
 def guidance_obs_rows_chunks(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
                              m_partner, m_aspect, m_rate, m_seen, alpha, prm, tracking,
-                             avoidance, offsets, grid, learner, action_mode, out_act,
+                             avoidance, offsets, grid, learner, action_mode, walls, out_act,
                              out_act64, out_mode, out_oside, out_aside, out_partner,
                              out_aspect, out_rate, out_seen, n_chunks):
     nr = obs.shape[0]
@@ -91,7 +91,7 @@ def guidance_obs_rows_chunks(obs, layout, k_obs, n_others, length_scale, m_oside
         guidance_obs_rows(obs[lo:hi], layout, k_obs, n_others, length_scale, m_oside[lo:hi],
                           m_aside[lo:hi], m_partner[lo:hi], m_aspect[lo:hi], m_rate[lo:hi],
                           m_seen[lo:hi], alpha[lo:hi], prm, tracking, avoidance, offsets, grid,
-                          res, action_mode, out_act[lo:hi], out_act64[lo:hi],
+                          res, action_mode, walls[lo:hi], out_act[lo:hi], out_act64[lo:hi],
                           out_mode[lo:hi], out_oside[lo:hi], out_aside[lo:hi],
                           out_partner[lo:hi], out_aspect[lo:hi], out_rate[lo:hi],
                           out_seen[lo:hi])
