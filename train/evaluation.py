@@ -12,8 +12,8 @@ from hunting_env.core.config import HuntingConfig
 
 def robots_config(cfg: HuntingConfig, robots: Any) -> HuntingConfig:
     """``cfg`` with the ``robot_action`` that the robot policy ``robots`` was trained with (its
-    ``robot_action`` attribute: 'residual' policies add to the paper's command); unchanged for
-    None (the built-in controller)."""
+    ``robot_action`` attribute: 'residual' policies add to the paper's command, 'shielded' ones
+    pass through its safety filter); unchanged for None (the built-in controller)."""
     mode = getattr(robots, "robot_action", "direct") if robots is not None else cfg.robot_action
     return cfg if mode == cfg.robot_action else cfg.replace(robot_action=mode)
 

@@ -23,10 +23,13 @@ less the episodes with a robot–robot or robot–obstacle contact, then the sho
 (episodes never enclosed count at max_cycles·dt).
 
 ``--robot-action residual`` trains a correction added to the paper controller's command, before
-its safety filter (``HuntingConfig.robot_action``). The shipped ``predators_residual.zip``, faster
-than the paper's controller with no contact, came from the env's reward reweighted for speed in
-training only (``--config reward_formation=0 reward_time=0.1 reward_capture=0``; the README's
-training section has the command and the runs).
+its safety filter (``HuntingConfig.robot_action``); ``--robot-action shielded`` trains direct
+commands (each robot from its own view, no paper controller) passed through that safety filter,
+so no robot–robot or robot–obstacle contact happens while it learns. The shipped
+``predators_residual.zip``, faster than the paper's controller with no contact, came from the
+env's reward reweighted for speed in training only (``--config reward_formation=0
+reward_time=0.1 reward_capture=0``; the README's training section has the command and the
+runs).
 
 ``--total-timesteps`` is the run's target total: ``--resume`` trains on from the checkpoint's
 step count up to it (by default, to the target the run was started with).
@@ -86,8 +89,9 @@ class PredatorArgs(TrainArgs):
     """More scripted prey to train against: the worlds split evenly between --prey and these."""
     shaping: float = 0.3
     """Weight w of the dense formation penalty added in training (FormationShaping; 0 = off)."""
-    robot_action: Literal["direct", "residual"] = "direct"
-    """'residual': actions add to the paper controller's command, before its safety filter."""
+    robot_action: Literal["direct", "residual", "shielded"] = "direct"
+    """'residual': actions add to the paper controller's command, before its safety filter;
+    'shielded': direct actions through that safety filter (no contact)."""
 
     def validate(self) -> None:
         # before the base class builds the HuntingConfig, so the error names --scenario
@@ -124,10 +128,16 @@ class PredatorArgs(TrainArgs):
         per_prey = [ignored_by_prey_model(p if p in PREY_MODELS else "learned")
                     for p in self.all_prey()]
         out.update({k: v for k, v in per_prey[0].items() if all(k in d for d in per_prey)})
-        if self.robot_action == "direct":  # residual actions add to the controller's command
+        if self.robot_action != "residual":  # residual actions add to the controller's command
             out.update({k: "the robots are the policy being trained, not the paper's controller "
-                        "(it runs under --robot-action residual)" for k in CONTROLLER_ONLY_FIELDS})
+                        "(it runs under --robot-action residual)" for k in CONTROLLER_ONLY_FIELDS
+                        if k not in self._filter_fields()})
         return out
+
+    def _filter_fields(self) -> tuple[str, ...]:
+        """Controller fields the shielded robots' safety filter reads (its candidate headings:
+        ``robust_step``); none for direct robots."""
+        return ("robust_step",) if self.robot_action == "shielded" else ()
 
     def model_attributes(self) -> dict[str, Any]:
         return {"robot_action": self.robot_action}

@@ -109,9 +109,12 @@ class PreyArgs(TrainArgs):
         out.update(ignored_by_prey_model("learned"))
         out.update({k: "it weighs a robot reward term; the prey's reward uses reward_time, "
                     "reward_enclose and reward_capture" for k in ROBOT_REWARD_FIELDS})
-        if self.predators and checkpoint_data(self.predators).get("robot_action") != "residual":
+        mode = (checkpoint_data(self.predators).get("robot_action", "direct") if self.predators
+                else "residual")  # no --predators: the paper's controller reads them all
+        if mode != "residual":  # a shielded policy's safety filter reads robust_step
             out.update({k: "the robots are the --predators policy, not the paper's controller"
-                        for k in CONTROLLER_ONLY_FIELDS})
+                        for k in CONTROLLER_ONLY_FIELDS
+                        if not (mode == "shielded" and k == "robust_step")})
         return out
 
     def default_name(self) -> str:

@@ -89,7 +89,7 @@ class OpponentPool:
     controller's memory, a scripted prey's clock) in the tuple returned as ``state``.
     """
 
-    robot_action = "direct"  # members are checked to be direct (not residual) robot policies
+    robot_action = "direct"  # members are checked to be direct (not residual/shielded) policies
 
     def __init__(self, members: Sequence[Any], rows_per_world: int,
                  labels: Sequence[str] = ()) -> None:
@@ -141,8 +141,8 @@ def robot_member(spec: str, cfg: HuntingConfig, device: str = "cpu", trust: bool
         return GuidancePolicy(cfg, tracking=cfg.controller.tracking)
     policy = load_policy(spec, device, trust)
     mode = getattr(policy, "robot_action", "direct")
-    check(mode == "direct", "robot_pool", "a direct robot policy (a residual one adds to the "
-          "controller's command and cannot share a pool)", spec)
+    check(mode == "direct", "robot_pool", "a direct robot policy (a residual or shielded one "
+          "needs its own robot_action and cannot share a pool)", spec)
     return policy
 
 
@@ -249,7 +249,7 @@ class SelfPlayArgs(TrainArgs):
             check(not v or _is_zip(v), name, "empty or an existing SB3 .zip", v)
         if self.robots_start:  # the rounds train direct robots (and pools mix direct ones)
             check(checkpoint_data(self.robots_start).get("robot_action", "direct") == "direct",
-                  "robots_start", "a direct robot policy, not a residual one",
+                  "robots_start", "a direct robot policy, not a residual or shielded one",
                   self.robots_start)
         check(not self.export, "export", "empty for selfplay (each round has its own folder)",
               self.export)

@@ -48,11 +48,12 @@ and both the scripted robots and a learner's robots get the same degradation.
     with its seed.
 ``control_delay_steps`` k
     A FIFO of k commands per robot: the command decided at step t (the paper controller's, a
-    learner's, a residual sum) is applied at step t + k. A command is stored as the world-frame
-    velocity it asks for (its egocentric direction taken at the heading it was decided at) and
-    applied in the robot's frame of the step it takes effect: the robot then moves with the
-    velocity it asked for k steps before (an egocentric FIFO would compound each turn onto a
-    heading the robot did not have when it decided). A reset fills the robot's FIFO with its
+    learner's, a residual sum, a shielded command as its filter left it) is applied at step
+    t + k. A command is stored as the world-frame velocity it asks for (its egocentric
+    direction taken at the heading it was decided at) and applied in the robot's frame of the
+    step it takes effect: the robot then moves with the velocity it asked for k steps before
+    (an egocentric FIFO would compound each turn onto a heading the robot did not have when it
+    decided). A reset fills the robot's FIFO with its
     start velocity (its start heading and speed): robots keep moving as they were for the
     first k steps (they start in motion at robot_speed, so "stop" would be a command nobody
     gave). The prey is not delayed.

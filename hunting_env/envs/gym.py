@@ -260,7 +260,9 @@ class PredatorsEnv(_HuntingGymEnv):
     ## Action Space
     ``Box(-1, 1, (2N,), float32)``: robot i's desired velocity at ``[2i, 2i + 2)``, in its own
     frame (x ahead, y to its left), as a fraction of ``robot_speed`` (m/s). A vector longer
-    than 1 is scaled back onto the unit disc.
+    than 1 is scaled back onto the unit disc. ``robot_action='residual'`` adds it to the paper
+    controller's command, ``'shielded'`` passes it through the controller's separation filter
+    first (the PettingZoo env's Action Space).
 
     ## Observation Space
     ``Box(low, high, (N·D,), float32)``: the N robots' local views concatenated (robot 0

@@ -75,6 +75,16 @@ class HuntingEnv(ParallelEnv):
     according to ``heading_gain`` and ``speed_gain`` (instantly by default); the prey turns at
     most ``prey_turn_rate`` rad/s. A zero vector stops the body and keeps its heading.
 
+    What a robot's action means is ``robot_action`` (``HuntingConfig.robot_action``):
+    ``'direct'`` (the default) is the desired velocity above, as it is; ``'residual'`` adds it
+    (same units) to the paper controller's command before the controller's last safety layer
+    (a zero action is the built-in controller); ``'shielded'`` is the desired velocity above
+    passed through that safety layer — the robust rule's separation filter, under every
+    ``avoidance`` rule — before the robot moves: a command that cannot bring the robot into
+    contact with another robot or an observed obstacle within the step passes unchanged,
+    another becomes the nearest velocity that cannot (safe-RL shielding: a learner's own
+    commands with no robot–robot or robot–obstacle contact, read from its own observation).
+
     ``step(actions)`` needs an action for every agent in ``env.agents``: a missing or unknown
     agent, an action that is not numeric (strings, complex and object arrays included), ragged,
     not of shape ``(2,)``, or contains NaN/inf raises ``ValueError`` naming the agent — before

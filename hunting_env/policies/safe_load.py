@@ -308,8 +308,9 @@ def safe_objects(path: str | Path, data: Mapping[str, Any], env: Any = None,
 
 def check_robot_action(model: Any, env_robot_action: str, label: str) -> None:
     """``ValueError`` naming both when a robot policy's saved ``robot_action`` (what its actions
-    mean: 'direct' commands or 'residual' corrections of the paper's controller) is not the
-    env's — such a policy runs without an error but drives the robots wrong."""
+    mean: 'direct' commands, 'residual' corrections of the paper's controller or 'shielded'
+    commands through its safety filter) is not the env's — such a policy runs without an
+    error but drives the robots wrong (a shielded policy on a direct env: unfiltered)."""
     mode = str(getattr(model, "robot_action", "direct"))
     if mode != env_robot_action:
         raise ValueError(f"robot policy {label!r} was trained with robot_action={mode!r} but the "
