@@ -272,3 +272,20 @@ def test_the_views_and_trainers_know_shielded() -> None:
 
     with pytest.raises(ValueError, match=r"robot_action='shielded'.*robot_action='direct'"):
         check_robot_action(Saved(), "direct", "policy.zip")
+
+
+def test_wall_vectors_are_each_walls_nearest_point_in_the_robots_frame() -> None:
+    """A robot at (1, 2) m facing +y in the arena (0, 0)–(10, 10): the walls x = 0, x = 10,
+    y = 0, y = 10 are 1 m to its left, 9 m to its right, 2 m behind and 8 m ahead; in a batch,
+    each robot's own; None without an arena."""
+    from hunting_env.core.guidance import wall_vectors
+
+    pos = np.array([[[1.0, 2.0], [5.0, 5.0]]])
+    heading = np.array([[math.pi / 2, 0.0]])
+    w = wall_vectors(pos, heading, (0.0, 0.0, 10.0, 10.0))
+    assert w is not None and w.shape == (1, 2, 4, 2)
+    np.testing.assert_allclose(w[0, 0], [[0.0, 1.0], [0.0, -9.0], [-2.0, 0.0], [8.0, 0.0]],
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(w[0, 1], [[-5.0, 0.0], [5.0, 0.0], [0.0, -5.0], [0.0, 5.0]],
+                               rtol=0, atol=1e-12)
+    assert wall_vectors(pos, heading, None) is None

@@ -305,13 +305,18 @@ def wall_vectors(robot_pos: np.ndarray, robot_heading: np.ndarray,
     if arena is None:
         return None
     x, y = robot_pos[..., 0], robot_pos[..., 1]
-    zero = np.zeros_like(x)
     x0, y0, x1, y1 = arena
-    world = np.stack((np.stack((x0 - x, zero), -1), np.stack((x1 - x, zero), -1),
-                      np.stack((zero, y0 - y), -1), np.stack((zero, y1 - y), -1)), axis=-2)
-    c, s = np.cos(robot_heading)[..., None], np.sin(robot_heading)[..., None]
-    wx, wy = world[..., 0], world[..., 1]
-    return np.stack((c * wx + s * wy, -s * wx + c * wy), axis=-1)
+    c, s = np.cos(robot_heading), np.sin(robot_heading)
+    neg_s = -s
+    out = np.empty(np.shape(robot_heading) + (4, 2))
+    # A world vector (dx, 0) is (c·dx, −s·dx) in the robot's frame; (0, dy) is (s·dy, c·dy).
+    for w, dx in ((0, x0 - x), (1, x1 - x)):
+        np.multiply(c, dx, out=out[..., w, 0])
+        np.multiply(neg_s, dx, out=out[..., w, 1])
+    for w, dy in ((2, y0 - y), (3, y1 - y)):
+        np.multiply(s, dy, out=out[..., w, 0])
+        np.multiply(c, dy, out=out[..., w, 1])
+    return out
 
 
 def estimate_prey_turn_rate(view: LocalView, memory: GuidanceMemory, cfg: HuntingConfig
