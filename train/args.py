@@ -275,6 +275,11 @@ class TrainArgs:
         it: a predator policy's ``robot_action``."""
         return {}
 
+    def features_kwargs(self) -> dict[str, Any]:
+        """SB3 ``policy_kwargs`` entries that choose the policy's features extractor
+        (``features_extractor_class`` and its kwargs); empty: SB3's default (flat) one."""
+        return {}
+
     def run_dir(self) -> Path:
         """The resumed run's folder, else runs_dir/name."""
         if self.resume:

@@ -34,8 +34,9 @@ def load_policy(path: str, device: str = "cpu", trust: bool = False) -> Any:
 
 def make_model(args: TrainArgs, env: Any, run_dir: Path) -> Any:
     """The model a run trains: the ``--resume`` checkpoint loaded onto ``env`` (its
-    hyper-parameters kept, its step count continued), or a fresh PPO/SAC model from ``args``,
-    with the ``--init`` model's weights when given."""
+    hyper-parameters kept, its step count continued), or a fresh PPO/SAC model from ``args``
+    (its features extractor from ``args.features_kwargs()``: SB3's flat one by default), with
+    the ``--init`` model's weights when given."""
     from stable_baselines3 import PPO, SAC
 
     set_torch_threads(args.torch_threads)
@@ -52,7 +53,7 @@ def make_model(args: TrainArgs, env: Any, run_dir: Path) -> Any:
                                    training=True, tensorboard_log=tb)
         model.set_random_seed(args.seed + model.num_timesteps)
         return model
-    policy_kwargs: dict[str, Any] = {"net_arch": list(args.net_arch)}
+    policy_kwargs: dict[str, Any] = {"net_arch": list(args.net_arch), **args.features_kwargs()}
     lr: Any = args.learning_rate
     if args.lr_schedule == "linear":
         from stable_baselines3.common.utils import LinearSchedule
@@ -82,9 +83,11 @@ def make_model(args: TrainArgs, env: Any, run_dir: Path) -> Any:
         try:
             model.set_parameters(args.init, exact_match=True, device=args.device)
         except (RuntimeError, KeyError, ValueError) as exc:
+            features = getattr(args, "features", None)
+            same = f"--features {features}, " if features else ""
             raise ValueError(f"--init={args.init!r} is invalid: its weights do not fit this "
                              f"{args.algo} model (--net-arch {' '.join(map(str, args.net_arch))}"
-                             f", the same observations and actions): {exc}") from None
+                             f", {same}the same observations and actions): {exc}") from None
     return model
 
 

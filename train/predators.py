@@ -28,6 +28,13 @@ than the paper's controller with no contact, came from the env's reward reweight
 training only (``--config reward_formation=0 reward_time=0.1 reward_capture=0``; the README's
 training section has the command and the runs).
 
+``--features set`` reads the other robots and the obstacles as sets
+(``hunting_env.policies.features.RobotSetFeatures``: a shared network per robot and per
+obstacle, pooled by mean and max), so the trained policy runs at any N
+(``features.for_n_robots``; ``hunting-env evaluate`` and ``benchmark`` run it on every cell,
+whatever its N). The default ``mlp`` is SB3's MlpPolicy over the flat observation, for the N
+trained on only.
+
 ``--total-timesteps`` is the run's target total: ``--resume`` trains on from the checkpoint's
 step count up to it (by default, to the target the run was started with).
 """
@@ -59,6 +66,13 @@ from .evaluation import evaluate_matchup, predators_score
 from .models import fit, load_policy
 from .runs import prepare_run_dir
 
+FEATURES = ("mlp", "set")
+"""``--features``: SB3's flat MlpPolicy input (one N), or the set extractor (any N)."""
+SET_OTHER_HIDDEN = (32, 32)
+"""``--features set``: the layer sizes of φ, the network shared by every other robot."""
+SET_OBSTACLE_HIDDEN = (16, 16)
+"""``--features set``: the layer sizes of ψ, the network shared by every obstacle slot."""
+
 
 @dataclasses.dataclass
 class PredatorArgs(TrainArgs):
@@ -88,12 +102,15 @@ class PredatorArgs(TrainArgs):
     """Weight w of the dense formation penalty added in training (FormationShaping; 0 = off)."""
     robot_action: Literal["direct", "residual"] = "direct"
     """'residual': actions add to the paper controller's command, before its safety filter."""
+    features: Literal["mlp", "set"] = "mlp"
+    """'set': the other robots and obstacles pooled (RobotSetFeatures): one policy for any N."""
 
     def validate(self) -> None:
         # before the base class builds the HuntingConfig, so the error names --scenario
         check(self.robot_action in ROBOT_ACTIONS, "robot_action", f"one of {ROBOT_ACTIONS}",
               self.robot_action)
         check(self.scenario in SCENARIOS, "scenario", f"one of {SCENARIOS}", self.scenario)
+        check(self.features in FEATURES, "features", f"one of {FEATURES}", self.features)
         if self.prey not in PREY_MODELS:
             self.prey = shipped(self.prey, "prey")
         check(self.prey in PREY_MODELS or (self.prey.endswith(".zip")
@@ -131,6 +148,21 @@ class PredatorArgs(TrainArgs):
 
     def model_attributes(self) -> dict[str, Any]:
         return {"robot_action": self.robot_action}
+
+    def features_kwargs(self) -> dict[str, Any]:
+        """``--features set``: ``hunting_env.policies.features.RobotSetFeatures`` with every
+        argument written out (plain JSON: the saved model says its whole extractor, whatever
+        the class's defaults become), K = the world's ``obs_obstacles``; ``mlp``: none (SB3's
+        flat extractor, as before)."""
+        if self.features == "mlp":
+            return {}
+        from hunting_env.policies.features import RobotSetFeatures
+
+        return {"features_extractor_class": RobotSetFeatures,
+                "features_extractor_kwargs": {
+                    "n_obstacle_slots": self.hunting_config().obs_obstacles,
+                    "other_hidden": list(SET_OTHER_HIDDEN),
+                    "obstacle_hidden": list(SET_OBSTACLE_HIDDEN)}}
 
     def default_name(self) -> str:
         return f"predators_{self.algo}_seed{self.seed}"

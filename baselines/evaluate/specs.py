@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import os
 import stat
+import sys
 from collections import Counter
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
@@ -80,7 +81,8 @@ class Side:
     """seed → a fresh predictor (policies driven through ``PolicyRunner``)."""
     make_controller: Callable[[HuntingConfig, int], Any] | None = None
     """(the combination's config, seed) → a fresh predictor: a registered controller's
-    factory (built per config, so it fits every scenario), driven through ``PolicyRunner``."""
+    factory, or a policy for any N rebuilt for the config's N (:func:`_any_n_side`) — built per
+    config, so it fits every scenario — driven through ``PolicyRunner``."""
     robot_action: str = "direct"
     """``HuntingConfig.robot_action`` the predictor's actions mean (a policy trained with
     residual actions says so in its ``robot_action`` attribute, saved with the model)."""
@@ -194,13 +196,44 @@ def _resolve_policy(spec: Any, label: str | None, obs_dim: int | Sequence[int], 
                     robot_action=_robot_action(mlp, who, str(spec)))
     if _is_policy_file(spec) or _looks_like_path(spec):
         model = load_sb3(spec, trust=trust)
+        any_n = _any_n_side(model, label or Path(spec).stem, who, str(spec))
+        if any_n is not None:
+            return any_n
         _check_spaces(model, obs_dim, who, str(spec))
         return Side(label or Path(spec).stem, make_policy=lambda _seed: model,
                     robot_action=_robot_action(model, who, str(spec)))
     if not isinstance(spec, (str, Path)) and is_predictor(spec):
+        any_n = _any_n_side(spec, label or type(spec).__name__, who, type(spec).__name__)
+        if any_n is not None:
+            return any_n
         return Side(label or type(spec).__name__, make_policy=lambda _seed: spec,
                     robot_action=_robot_action(spec, who, type(spec).__name__))
     return None
+
+
+def _any_n_side(model: Any, label: str, who: str, name: str) -> Side | None:
+    """The side of a robot policy for any N (an SB3 model whose features extractor is
+    ``hunting_env.policies.features.RobotSetFeatures``, ``train predators --features set``):
+    its weights rebuilt for each combination's config (``features.for_n_robots``, once per N and
+    obstacle slots), so it runs every cell instead of the cells of its training N only; None
+    for any other side (then sized by :func:`_check_spaces`)."""
+    # such a model exists only once SB3 is imported: no torch import for any other predictor
+    if who != "robot" or "stable_baselines3" not in sys.modules:
+        return None
+    from hunting_env.policies.features import for_n_robots, is_any_n
+
+    if not is_any_n(model):
+        return None
+    _check_spaces(model, model.observation_space.shape[0], who, name)  # its actions
+    built: dict[tuple[int, int], Any] = {}
+
+    def make(cfg: HuntingConfig, _seed: int) -> Any:
+        key = (cfg.n_robots, cfg.obs_obstacles)
+        if key not in built:
+            built[key] = for_n_robots(model, cfg)
+        return built[key]
+
+    return Side(label, make_controller=make, robot_action=_robot_action(model, who, name))
 
 
 def _robot_action(policy: Any, who: str, label: str) -> str:
@@ -365,9 +398,9 @@ def _obs_shape(side: Side) -> tuple[int, ...] | None:
 
 
 def _fits(side: Side, cfg: HuntingConfig, who: str) -> bool:
-    """Whether ``side`` takes the observations of ``cfg`` (a built-in controller or scripted
-    prey always does; a policy with an observation space only of that size): a default cell
-    that changes N is skipped for a policy trained on another N."""
+    """Whether ``side`` takes the observations of ``cfg`` (a built-in controller, a scripted
+    prey or a policy for any N always does; a policy with an observation space only of that
+    size): a default cell that changes N is skipped for a policy trained on another N."""
     if side.make_policy is None:
         return True
     space = getattr(side.make_policy(0), "observation_space", None)

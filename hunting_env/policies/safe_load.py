@@ -27,8 +27,8 @@ by an object rebuilt here from the entry's readable fields (SB3 writes them besi
   does): decoded only when its pickle is plain data — its opcodes build numbers, strings,
   lists, tuples, dicts and sets and name globals, none calls anything (:data:`DATA_OPCODES`: no
   ``REDUCE``, ``BUILD``, ``NEWOBJ``, ``INST``, ``OBJ``), and every global it names is one of
-  :data:`DATA_GLOBALS` (torch optimizers and activation functions), imported from this
-  installation.
+  :data:`DATA_GLOBALS` (torch optimizers and activation functions, SB3's flat and this
+  package's set features extractor), imported from this installation.
 
 Anything else (a custom policy class, a lambda schedule, a pickle that calls or names anything
 else, a space other than a Box) is refused with :class:`UnsafeModelError` naming the file and
@@ -87,10 +87,13 @@ DATA_GLOBALS: frozenset[tuple[str, str]] = frozenset(
                                           ("rmsprop", "RMSprop"), ("sgd", "SGD"))]
     + [("torch.nn.modules.activation", c) for c in ("Tanh", "ReLU", "ELU", "LeakyReLU", "SiLU",
                                                      "GELU", "Sigmoid", "Softplus", "Mish")]
-    + [("stable_baselines3.common.torch_layers", "FlattenExtractor")])
+    + [("stable_baselines3.common.torch_layers", "FlattenExtractor"),
+       ("hunting_env.policies.features", "RobotSetFeatures")])
 """Classes a plain-data pickle may name (by reference, imported from this installation):
-the optimizers, activation functions and feature extractor an SB3 ``policy_kwargs`` holds (A2C
-saves ``optimizer_class=RMSprop``, a custom ``activation_fn`` pickles ``policy_kwargs``)."""
+the optimizers, activation functions and feature extractors an SB3 ``policy_kwargs`` holds (A2C
+saves ``optimizer_class=RMSprop``, a custom ``activation_fn`` pickles ``policy_kwargs``; a
+``--features set`` predators policy names ``hunting_env.policies.features.RobotSetFeatures``,
+whose arguments are plain numbers)."""
 
 SCHEDULE_KEYS = ("learning_rate", "lr_schedule", "clip_range", "clip_range_vf")
 DROPPED_KEYS = ("_last_obs", "_last_episode_starts", "_last_original_obs", "ep_info_buffer",
