@@ -42,9 +42,10 @@ from hunting_env.policies.features import (  # noqa: E402
 CFG = HuntingConfig(scenario="random", n_robots=4, n_obstacles=2, obs_obstacles=3)
 SET_KWARGS = {"n_obstacle_slots": CFG.obs_obstacles, "other_hidden": [32, 32],
               "obstacle_hidden": [16, 16]}
-# Float tolerance of the invariance: max is exact under permutation, but the mean sums the
-# others (≤ 7) in another order, which moves it by a few float32 ulps (≈ 1e-7 relative on
-# tanh outputs ≤ 1); through the two 64-unit layers that stays well below 1e-6 on an action.
+# Float tolerance of the invariance: the max is exact under permutation, but the mean sums
+# the others (≤ 7) in another order, which moves it by a few float32 ulps (≈ 1e-7 relative on
+# features of order 1); through the policy's two 64-unit tanh layers that stays well below
+# 1e-6 on an action (a bug, a slot read in order, moves actions by ≈ 1e-2: see the MLP check).
 ATOL = 1e-6
 
 

@@ -87,20 +87,33 @@ def _sizes(name: str, value: Any) -> list[int]:
 
 
 def _mlp(n_in: int, sizes: list[int]) -> nn.Sequential:
+    """Linear + ReLU layers: outputs ≥ 0, which the masked max relies on."""
     layers: list[nn.Module] = []
     for h in sizes:
-        layers += [nn.Linear(n_in, h), nn.Tanh()]
+        layers += [nn.Linear(n_in, h), nn.ReLU()]
         n_in = h
     return nn.Sequential(*layers)
 
 
-def _polar(x: torch.Tensor, y: torch.Tensor) -> tuple[torch.Tensor, ...]:
-    """(range, cos, sin) of the vectors (x, y); (0, 0, 0) at the origin."""
-    r = torch.sqrt(x * x + y * y)
-    safe = torch.clamp(r, min=_EPS)
-    near = r < _EPS
-    zero = torch.zeros_like(r)
-    return r, torch.where(near, zero, x / safe), torch.where(near, zero, y / safe)
+def _polar(xy: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """(range (..., 1), unit vector = (cos, sin) of the bearing (..., 2)) of vectors (..., 2);
+    the unit vector is (0, 0) at the origin (x = y = 0 there, divided by a positive floor)."""
+    r = torch.linalg.vector_norm(xy, dim=-1, keepdim=True)
+    return r, xy / r.clamp(min=_EPS)
+
+
+def _ego_slices(layout: dict[str, slice]) -> list[slice]:
+    """The layout's ego/prey slices (every slice but :data:`SET_SLICES`), adjacent ones merged
+    (one slice today: fewer ops per forward pass, the same values)."""
+    out: list[slice] = []
+    for name, sl in layout.items():
+        if name in SET_SLICES or sl.stop == sl.start:
+            continue
+        if out and out[-1].stop == sl.start:
+            out[-1] = slice(out[-1].start, sl.stop)
+        else:
+            out.append(sl)
+    return out
 
 
 class RobotSetFeatures(BaseFeaturesExtractor):
@@ -117,8 +130,8 @@ class RobotSetFeatures(BaseFeaturesExtractor):
         observation_space: a robot observation Box (D,) (``robot_obs_layout(N, K)``); N is
             read from its size.
         n_obstacle_slots: K, the observed obstacle slots (``HuntingConfig.obs_obstacles``).
-        other_hidden: φ's layer sizes (tanh), shared by every other robot.
-        obstacle_hidden: ψ's layer sizes (tanh), shared by every obstacle slot.
+        other_hidden: φ's layer sizes (ReLU), shared by every other robot.
+        obstacle_hidden: ψ's layer sizes (ReLU), shared by every obstacle slot.
     """
 
     def __init__(self, observation_space: spaces.Box, n_obstacle_slots: int = 2,
@@ -135,7 +148,7 @@ class RobotSetFeatures(BaseFeaturesExtractor):
         obstacle_sizes = _sizes("obstacle_hidden", obstacle_hidden)
         n = n_robots_from_obs(int(observation_space.shape[0]), n_obstacle_slots)
         layout = robot_obs_layout(n, n_obstacle_slots)
-        ego = [sl for name, sl in layout.items() if name not in SET_SLICES]
+        ego = _ego_slices(layout)
         ego_dim = sum(sl.stop - sl.start for sl in ego)
         super().__init__(observation_space,
                          ego_dim + 2 * other_sizes[-1] + 2 * obstacle_sizes[-1] + 1)
@@ -149,22 +162,25 @@ class RobotSetFeatures(BaseFeaturesExtractor):
     def forward(self, observations: torch.Tensor) -> torch.Tensor:
         obs = observations.float()
         b = obs.shape[0]
-        ego = torch.cat([obs[:, sl] for sl in self._ego], dim=1)
-        prey = obs[:, self._prey].unsqueeze(1)  # (B, 1, 2): the prey, in this robot's frame
-        return torch.cat([ego, self._others(obs, prey, b), *self._obstacles(obs, b)], dim=1)
+        ego = obs[:, self._ego[0]] if len(self._ego) == 1 else torch.cat(
+            [obs[:, sl] for sl in self._ego], dim=1)
+        return torch.cat([ego, self._others(obs, b), *self._obstacles(obs, b)], dim=1)
 
-    def _others(self, obs: torch.Tensor, prey: torch.Tensor, b: int) -> torch.Tensor:
+    def _others(self, obs: torch.Tensor, b: int) -> torch.Tensor:
         """Mean and max of φ over the other robots (B, 2·h)."""
         o = obs[:, self._layout["others"]].reshape(b, self.n_robots - 1, OTHER_FEATURES)
-        x, y = o[..., 0], o[..., 1]
-        r, c, s = _polar(x, y)
-        # around the prey: from this robot (at −prey) to the other (at other − prey)
-        px, py = prey[..., 0], prey[..., 1]
-        ox, oy = x - px, y - py
-        rp, _, _ = _polar(ox, oy)
-        dot, cross = (-px) * ox + (-py) * oy, (-px) * oy - (-py) * ox
-        _, ca, sa = _polar(dot, cross)
-        h = self.other_net(torch.cat([o, torch.stack([r, c, s, rp, ca, sa], dim=-1)], dim=-1))
+        xy = o[..., 0:2]
+        r, bearing = _polar(xy)
+        # around the prey: the other as seen from the prey (rel), in the frame whose x axis
+        # points from the prey to this robot (a = −prey / |prey|): the angle from this robot
+        # to the other there, as (cos, sin)
+        prey = obs[:, self._prey]
+        _, a = _polar(-prey)
+        rel = xy - prey.unsqueeze(1)
+        frame = torch.stack([a, torch.stack([-a[:, 1], a[:, 0]], dim=1)], dim=2)  # (B, 2, 2)
+        rp = torch.linalg.vector_norm(rel, dim=-1, keepdim=True)
+        _, angle = _polar(torch.bmm(rel, frame))
+        h = self.other_net(torch.cat([o, r, bearing, rp, angle], dim=-1))
         return torch.cat([h.mean(dim=1), h.amax(dim=1)], dim=1)
 
     def _obstacles(self, obs: torch.Tensor, b: int) -> list[torch.Tensor]:
@@ -174,15 +190,16 @@ class RobotSetFeatures(BaseFeaturesExtractor):
         if k == 0:
             return [obs.new_zeros(b, 2 * self._obstacle_out), obs.new_zeros(b, 1)]
         ob = obs[:, self._layout["obstacles"]].reshape(b, k, OBSTACLE_FEATURES)
-        x, y, radius, present = ob[..., 0], ob[..., 1], ob[..., 2], ob[..., 3] > 0.5
-        r, c, s = _polar(x, y)
-        h = self.obstacle_net(torch.stack([x, y, radius, r, r - radius, c, s], dim=-1))
-        mask = present.unsqueeze(-1)
-        count = present.sum(dim=1, keepdim=True)
-        mean = torch.where(mask, h, 0.0).sum(dim=1) / count.clamp(min=1)
-        top = torch.where(mask, h, float("-inf")).amax(dim=1)
-        seen = count > 0
-        return [torch.cat([mean, torch.where(seen, top, 0.0)], dim=1), seen.float()]
+        xy, radius = ob[..., 0:2], ob[..., 2:3]
+        mask = (ob[..., 3:4] > 0.5).float()  # (B, K, 1)
+        r, bearing = _polar(xy)
+        h = self.obstacle_net(torch.cat([xy, radius, r, r - radius, bearing], dim=-1))
+        count = mask.sum(dim=1)  # (B, 1)
+        kept = h * mask  # an absent slot's row is 0
+        # ψ ends in a ReLU (values ≥ 0): the 0 rows of absent slots change no max of present
+        # ones, and the max is 0 when none is present — exactly, without a fill value
+        mean = kept.sum(dim=1) / count.clamp(min=1.0)
+        return [torch.cat([mean, kept.amax(dim=1)], dim=1), (count > 0).float()]
 
 
 def is_any_n(model_or_policy: Any) -> bool:
