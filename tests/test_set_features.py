@@ -322,3 +322,25 @@ def test_the_cell_plan_keeps_a_set_policy_at_every_n() -> None:
         policy = side_robot_policy(side, cfg, 0)
         assert policy.features_extractor.n_robots == cfg.n_robots, name
         assert side_robot_policy(side, cfg, 1) is policy  # built once per N
+
+
+def test_the_example_reports_one_policy_at_every_n(trained: Path) -> None:
+    """``examples/set_policy_any_n.py``: one row per N and predator, the policy's rows those
+    of its weights rebuilt for that N (the N = 6 row equals a direct run)."""
+    import importlib.util
+
+    from hunting_env.train.evaluation import evaluate_matchup
+
+    path = Path(__file__).resolve().parents[1] / "examples" / "set_policy_any_n.py"
+    spec = importlib.util.spec_from_file_location("set_policy_any_n", path)
+    assert spec is not None and spec.loader is not None
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    model = safe_load.load_sb3(trained / "last.zip")
+    rows = example.report_any_n(model, (3, 6, 8), episodes=2, prey="straight", max_cycles=20)
+    assert [(r["N"], r["predators"]) for r in rows] == [
+        (n, who) for n in (3, 6, 8) for who in ("policy", "paper controller")]
+    cfg6 = HuntingConfig(scenario="random", prey="straight", max_cycles=20, n_robots=6)
+    direct = evaluate_matchup(cfg6, 2, 10_000, robot_policy=for_n_robots(model, cfg6))
+    assert {k: rows[2][k] for k in direct} == pytest.approx(direct, nan_ok=True)
+    assert example.markdown(rows).count("\n") == 2 + len(rows) - 1
