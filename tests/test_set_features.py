@@ -5,6 +5,7 @@ set``) and its evaluation at every N (``hunting-env evaluate``, the benchmark's 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import subprocess
 import sys
@@ -344,3 +345,22 @@ def test_the_example_reports_one_policy_at_every_n(trained: Path) -> None:
     direct = evaluate_matchup(cfg6, 2, 10_000, robot_policy=for_n_robots(model, cfg6))
     assert {k: rows[2][k] for k in direct} == pytest.approx(direct, nan_ok=True)
     assert example.markdown(rows).count("\n") == 2 + len(rows) - 1
+
+
+def test_init_carries_set_weights_to_a_run_of_another_n(trained: Path) -> None:
+    """``--init`` from the N = 4 set policy into an N = 6 run loads every weight exactly (the
+    shapes do not depend on N); a flat policy's ``--init`` into it is refused."""
+    args = predators.PredatorArgs(runs_dir=str(trained.parent), name="n6", features="set",
+                                  prey="straight", total_timesteps=64, progress_bar=False,
+                                  tensorboard=False, init=str(trained / "last.zip"),
+                                  config=("n_robots=6",))
+    model = models.make_model(args, predators.make_env(args, 0, None), trained.parent / "n6")
+    assert model.observation_space.shape == (obs_size(robot_obs_layout(6, 2)),)
+    saved = safe_load.load_sb3(trained / "last.zip").policy.state_dict()
+    assert all(torch.equal(v, saved[k]) for k, v in model.policy.state_dict().items())
+    flat = PPO("MlpPolicy", _env(HuntingConfig(n_robots=6)), n_steps=16, batch_size=48,
+               device="cpu")
+    flat.save(trained.parent / "flat6.zip")
+    bad = dataclasses.replace(args, init=str(trained.parent / "flat6.zip"))
+    with pytest.raises(ValueError, match="--init.*--features set"):
+        models.make_model(bad, predators.make_env(bad, 0, None), trained.parent / "n6")
