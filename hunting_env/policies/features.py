@@ -21,8 +21,10 @@ Why mean and max (not attention): both are exactly symmetric in their inputs, so
 do not depend on the order of the others (nor of the obstacle slots) by construction, and both
 are defined for any count; the mean keeps the team's average picture without growing with N (a
 sum would), the max keeps the extreme (the nearest robot, the one closest to the prey), which
-collision avoidance and formation need. Attention would add a quadratic, slower block to a
-policy that runs 10⁴ robot rows per second on two CPU cores, for N ≤ 8 where pooling already
+collision avoidance and formation need. φ and ψ end in a ReLU (outputs ≥ 0), so the masked max
+over obstacle slots is exact with the absent slots zeroed (and ReLU costs less than tanh on
+the CPU). Attention would add a pairwise, slower block to a policy trained at ≈ 5,000 robot
+rows per second on two CPU cores (the flat MLP: ≈ 10,000), for N ≤ 8 where pooling already
 sees every neighbour.
 
 No parameter's shape depends on N (nor on the number of obstacle slots K), so the same
