@@ -24,8 +24,8 @@ class UnsafeModelError(ValueError):
 FEATURES_EXTRACTORS: dict[str, str] = {
     "stable_baselines3.common.torch_layers:FlattenExtractor": "SB3's default: the observation "
                                                               "as it is",
-    # "hunting_env.policies.features:RobotSetFeatures": "the permutation-invariant any-N "
-    #     "extractor of robot observations" — the setpolicy branch registers its class here
+    "hunting_env.policies.features:RobotSetFeatures": "the permutation-invariant any-N "
+                                                      "extractor of robot observations",
 }
 """``module:qualname`` of the SB3 features-extractor classes a policy may use → a line about
 each: the allow-list of both a ``.zip``'s plain-data ``policy_kwargs`` pickle and an

@@ -27,8 +27,8 @@ by an object rebuilt here from the entry's readable fields (SB3 writes them besi
   does): decoded only when its pickle is plain data — its opcodes build numbers, strings,
   lists, tuples, dicts and sets and name globals, none calls anything (:data:`DATA_OPCODES`: no
   ``REDUCE``, ``BUILD``, ``NEWOBJ``, ``INST``, ``OBJ``), and every global it names is one of
-  :data:`DATA_GLOBALS` (torch optimizers and activation functions), imported from this
-  installation.
+  :data:`DATA_GLOBALS` (torch optimizers and activation functions, SB3's flat and this
+  package's set features extractor), imported from this installation.
 
 Anything else (a custom policy class, a lambda schedule, a pickle that calls or names anything
 else, a space other than a Box) is refused with :class:`UnsafeModelError` naming the file and
