@@ -1,5 +1,5 @@
-"""``hunting-env train prey|predators|selfplay|rllib [options]`` (``--help`` after the mode lists
-every option with its documentation and default).
+"""``hunting-env train prey|predators|selfplay|exploit|rllib [options]`` (``--help`` after the
+mode lists every option with its documentation and default).
 
 A bad argument stops with one message and exit status 2, never a traceback: tyro reports what
 it cannot parse or validate, and this dispatcher reports what a trainer refuses before it
@@ -21,6 +21,9 @@ MODES = {
     "selfplay": (
         "hunting_env.train.selfplay",
         "alternating rounds, each side against a pool of the other's (--no-pool: its latest)"),
+    "exploit": (
+        "hunting_env.train.exploit",
+        "best response against a frozen policy, its gain over the strongest scripted ones"),
     "rllib": (
         "hunting_env.train.rllib", "multi-agent PPO on RLlib (Ray), scales out: needs [rllib]"),
 }
