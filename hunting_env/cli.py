@@ -27,7 +27,7 @@ COMMANDS = {
     "sweep": ("hunting_env.analysis.sweep",
               "seeded sweep of random scenarios, paper vs robust rule"),
     "train": ("hunting_env.train.cli",
-              "train: prey | predators | selfplay (Stable-Baselines3) | rllib (RLlib)"),
+              "train: prey | predators | selfplay | exploit (Stable-Baselines3) | rllib"),
     "warm": ("hunting_env.core.warm", "compile the numba kernels into the disk cache now"),
 }
 
