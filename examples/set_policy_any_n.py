@@ -64,14 +64,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     from hunting_env.policies import safe_load
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("policy", help="a predators .zip trained with --features set")
+    p.add_argument("policy", help="a predators .zip or .npz trained with --features set")
     p.add_argument("--episodes", type=int, default=32)
     p.add_argument("--prey", default="apollonius")
     p.add_argument("--n", type=int, nargs="+", default=[3, 4, 5, 6, 7, 8])
     p.add_argument("--max-cycles", type=int, default=None)
+    p.add_argument("--seed", type=int, default=10_000,
+                   help="seed of the first episode (7000: the held-out range)")
     args = p.parse_args(argv)
     model = safe_load.load_sb3(args.policy)
-    print(markdown(report_any_n(model, args.n, args.episodes, args.prey,
+    print(markdown(report_any_n(model, args.n, args.episodes, args.prey, seed=args.seed,
                                 max_cycles=args.max_cycles)))
     return 0
 

@@ -45,14 +45,15 @@ def test_the_shipped_policies_are_package_data() -> None:
 
     folder = Path(baselines.__file__).parent / "policies"
     shipped = sorted(p.name for p in folder.iterdir() if p.is_file())
-    assert shipped == ["predators_residual.npz", "prey_ppo.npz"]  # code-free files only
+    # code-free files only
+    assert shipped == ["predators_residual.npz", "predators_shielded.npz", "prey_ppo.npz"]
 
 
 # -- the shipped policies by name (hunting_env.policies) ------------------------------------------
 def test_shipped_policies_by_name() -> None:
     from hunting_env import policies
 
-    assert policies.list() == ["predators_residual", "prey_ppo"]
+    assert policies.list() == ["predators_residual", "predators_shielded", "prey_ppo"]
     assert policies.list("prey") == ["prey_ppo"]
     assert policies.path("residual", "robot") == policies.path("predators_residual")
     assert policies.path("ppo", "prey").name == "prey_ppo.npz"
@@ -112,7 +113,7 @@ def test_a_built_wheel_holds_the_policies_and_the_one_version(tmp_path: Path) ->
     (wheel,) = (tmp_path / "dist").glob("hunting_env-*.whl")
     assert wheel.name.startswith(f"hunting_env-{hunting_env.__version__}-")
     names = zipfile.ZipFile(wheel).namelist()
-    for full in ("predators_residual", "prey_ppo"):
+    for full in ("predators_residual", "predators_shielded", "prey_ppo"):
         assert f"hunting_env/baselines/policies/{full}.npz" in names
     assert not [n for n in names if n.endswith(".zip")]  # no file that can carry code
     for module in ("policies/sb3_npz", "policies/allowlist", "policies/convert"):

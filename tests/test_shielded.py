@@ -254,9 +254,10 @@ def test_shielded_actions_refuses_observations_of_another_batch() -> None:
 def test_the_views_and_trainers_know_shielded() -> None:
     """The env views take the mode from the config; the trainer's --robot-action takes it and
     saves it with the model; a shielded policy is refused on a direct env, naming both."""
+    from hunting_env.train.predators import PredatorArgs
+
     from hunting_env.envs.pettingzoo import HuntingEnv
     from hunting_env.policies.safe_load import check_robot_action
-    from train.predators import PredatorArgs
 
     env = HuntingEnv(robot_action="shielded", n_obstacles=2)
     env.reset(seed=0)

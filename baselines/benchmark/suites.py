@@ -239,6 +239,8 @@ PREDATOR_ENTRIES: dict[str, Entry] = {e.name: e for e in (
              "robust avoidance"),
     _builtin("predator", "residual", "learned", "shipped residual PPO over the paper's "
              "controller (N = 4)"),
+    _builtin("predator", "shielded", "learned", "shipped PPO predators from scratch: any N "
+             "(set features), direct commands through the safety filter"),
     _builtin("predator", "encircle", "scripted", "the strong scripted predator: interception "
              "slots on an Apollonius-guarded ring (baselines/strong_predators.py)"),
 )}

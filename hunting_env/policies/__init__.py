@@ -3,7 +3,7 @@
 ::
 
     from hunting_env import policies
-    policies.list()                    # ['predators_residual', 'prey_ppo']
+    policies.list()           # ['predators_residual', 'predators_shielded', 'prey_ppo']
     policies.path("residual", "robot")  # …/hunting_env/baselines/policies/predators_residual.npz
     model = policies.load("prey_ppo")  # an SB3 PPO model; the file holds no code
 
@@ -11,14 +11,17 @@ and on the command line, wherever a policy file goes: ``hunting-env evaluate --p
 residual --prey ppo``, ``hunting-env train prey --predators residual``.
 
 Each policy has its full name (the file's stem) and a short name for its side: ``residual``
-as predators, ``ppo`` as prey. The files are Stable-Baselines3 PPO models in the code-free
+and ``shielded`` as predators, ``ppo`` as prey. The files are Stable-Baselines3 PPO models in
+the code-free
 ``.npz`` format of :mod:`hunting_env.policies.sb3_npz` (numeric arrays and one JSON string,
 read with ``np.load(allow_pickle=False)``; package data of ``hunting_env.baselines``): loading
 one cannot run code, whoever made the file.
 
 The from-scratch PPO predators (``predators_ppo``) are no longer shipped: they touch an
-obstacle in 73–82 % of episodes (``docs/training.md``); ``predators_residual`` corrects the
-paper's controller under its safety filter instead.
+obstacle in 73–82 % of episodes (``docs/training.md``). ``predators_residual`` corrects the
+paper's controller under its safety filter; ``predators_shielded`` is trained from scratch
+(``--robot-action shielded --features set``): each robot's own command through the same
+safety filter, one set of weights for any N (``hunting_env.policies.features.for_n_robots``).
 """
 
 from __future__ import annotations
@@ -32,6 +35,10 @@ SHIPPED: dict[str, dict[str, str]] = {
     "predators_residual": {"side": "robot", "short": "residual", "robot_action": "residual",
                            "about": "PPO predators whose actions correct the paper's "
                                     "controller (robot_action='residual')"},
+    "predators_shielded": {"side": "robot", "short": "shielded", "robot_action": "shielded",
+                           "about": "PPO predators from scratch, any N (set features), direct "
+                                    "commands through the safety filter "
+                                    "(robot_action='shielded')"},
     "prey_ppo": {"side": "prey", "short": "ppo", "robot_action": "direct",
                  "about": "PPO prey trained against the paper's controller"},
 }
