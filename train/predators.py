@@ -104,8 +104,7 @@ class PredatorArgs(TrainArgs):
     shaping: float = 0.3
     """Weight w of the dense formation penalty added in training (FormationShaping; 0 = off)."""
     robot_action: Literal["direct", "residual", "shielded"] = "direct"
-    """'residual': actions add to the paper controller's command, before its safety filter;
-    'shielded': direct actions through that safety filter (no contact)."""
+    """'residual': added to the paper controller's command; 'shielded': through its filter."""
     features: Literal["mlp", "set"] = "mlp"
     """'set': the other robots and obstacles pooled (RobotSetFeatures): one policy for any N."""
 
