@@ -34,7 +34,7 @@ ROOMS = {
     "hunting_env.envs": "what a user imports: PettingZoo, batch, Gymnasium, SB3",
     "hunting_env.render": "frames, GIF/MP4 (never imports an env)",
     "hunting_env.analysis": "paper figures, plots, the seeded sweep",
-    "hunting_env.policies": "shipped policies, .npz MLP format, safe SB3 loading",
+    "hunting_env.policies": "shipped policies, code-free .npz formats, safe loading, set features",
     "hunting_env.baselines.evaluate": "hunting-env evaluate",
     "hunting_env.baselines.benchmark": "hunting-env benchmark (tiers, paired statistics)",
     "hunting_env.baselines": "scripted controllers and prey (predict())",
