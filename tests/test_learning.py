@@ -70,3 +70,23 @@ def test_the_shipped_shielded_policy_runs_at_any_n_without_contacts(n: int) -> N
     m = evaluate_matchup(cfg, 8, 7000, robot_policy=for_n_robots(model, cfg))
     assert m["episodes"] == 8
     assert m["robot_contact_rate"] == 0.0 and m["obstacle_contact_rate"] == 0.0, m
+
+
+def test_evaluate_runs_the_shipped_shielded_policy_at_n3(tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]
+                                                         ) -> None:
+    """The shipped ``.npz`` (the code-free format) is run at every N like a set ``.zip``:
+    ``hunting-env evaluate --predators shielded`` on random-n3-fast (N = 3) runs, not skips."""
+    import json
+
+    from hunting_env.cli import main
+
+    rc = main(["evaluate", "--no-progress", "--predators", "shielded", "--prey", "straight",
+               "--scenarios", "random-n3-fast", "--episodes", "2", "--max-cycles", "30",
+               "--no-plots", "--no-gif", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 0 and "skipped" not in err, err
+    report = json.loads((tmp_path / "o" / "results.json").read_text())
+    assert report["settings"]["skipped"] == []
+    assert [(r["predator"], r["scenario"]) for r in report["results"]] == [
+        ("shielded", "random-n3-fast")]

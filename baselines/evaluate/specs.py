@@ -199,6 +199,9 @@ def _resolve_policy(spec: Any, label: str | None, obs_dim: int | Sequence[int], 
         side = sb3_npz.read_meta(spec)["side"]
         if side != who:
             raise ValueError(f"{who} policy {str(spec)!r} was exported for the {side} side")
+        any_n = _any_n_side(model, label or Path(spec).stem, who, str(spec))
+        if any_n is not None:
+            return any_n
         _check_spaces(model, obs_dim, who, str(spec))
         return Side(label or Path(spec).stem, make_policy=lambda _seed: model,
                     robot_action=_robot_action(model, who, str(spec)))
