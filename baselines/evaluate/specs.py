@@ -199,34 +199,33 @@ def _resolve_policy(spec: Any, label: str | None, obs_dim: int | Sequence[int], 
         side = sb3_npz.read_meta(spec)["side"]
         if side != who:
             raise ValueError(f"{who} policy {str(spec)!r} was exported for the {side} side")
-        any_n = _any_n_side(model, label or Path(spec).stem, who, str(spec))
-        if any_n is not None:
-            return any_n
-        _check_spaces(model, obs_dim, who, str(spec))
-        return Side(label or Path(spec).stem, make_policy=lambda _seed: model,
-                    robot_action=_robot_action(model, who, str(spec)))
+        return _model_side(model, label or Path(spec).stem, who, str(spec), obs_dim)
     if isinstance(spec, (str, Path)) and str(spec).endswith(".npz"):
         mlp = load_exported(spec)
         if mlp.side != who:
             raise ValueError(f"{who} policy {str(spec)!r} was exported for the {mlp.side} side")
-        _check_spaces(mlp, obs_dim, who, str(spec))
-        return Side(label or Path(spec).stem, make_policy=lambda _seed: mlp,
-                    robot_action=_robot_action(mlp, who, str(spec)))
+        return _model_side(mlp, label or Path(spec).stem, who, str(spec), obs_dim)
     if _is_policy_file(spec) or _looks_like_path(spec):
         model = load_sb3(spec, trust=trust)
-        any_n = _any_n_side(model, label or Path(spec).stem, who, str(spec))
-        if any_n is not None:
-            return any_n
-        _check_spaces(model, obs_dim, who, str(spec))
-        return Side(label or Path(spec).stem, make_policy=lambda _seed: model,
-                    robot_action=_robot_action(model, who, str(spec)))
+        return _model_side(model, label or Path(spec).stem, who, str(spec), obs_dim)
     if not isinstance(spec, (str, Path)) and is_predictor(spec):
-        any_n = _any_n_side(spec, label or type(spec).__name__, who, type(spec).__name__)
-        if any_n is not None:
-            return any_n
-        return Side(label or type(spec).__name__, make_policy=lambda _seed: spec,
-                    robot_action=_robot_action(spec, who, type(spec).__name__))
+        name = type(spec).__name__
+        return _model_side(spec, label or name, who, name, None)
     return None
+
+
+def _model_side(model: Any, label: str, who: str, name: str,
+                obs_dim: int | Sequence[int] | None) -> Side:
+    """The side of a loaded model or predictor: a policy for any N (:func:`_any_n_side`), else
+    the model as it is, its spaces checked against ``obs_dim`` (None: a predictor object,
+    which need not declare spaces)."""
+    any_n = _any_n_side(model, label, who, name)
+    if any_n is not None:
+        return any_n
+    if obs_dim is not None:
+        _check_spaces(model, obs_dim, who, name)
+    return Side(label, make_policy=lambda _seed: model,
+                robot_action=_robot_action(model, who, name))
 
 
 def _any_n_side(model: Any, label: str, who: str, name: str) -> Side | None:

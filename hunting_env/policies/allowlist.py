@@ -73,21 +73,16 @@ def class_name_of(cls: Any) -> str:
 
 def kwarg_class_json(key: str, value: Any) -> str | None:
     """The name a class-valued policy argument is written as, or None for another key."""
-    if key == "activation_fn":
+    if key in ("activation_fn", "optimizer_class"):
         import torch
 
-        if getattr(torch.nn, getattr(value, "__name__", ""), None) is not value or (
-                value.__name__ not in ACTIVATIONS):
-            raise ValueError(f"policy_kwargs.activation_fn={value!r}: allowed one of the torch.nn "
-                             f"activations {list(ACTIVATIONS)}")
-        return value.__name__
-    if key == "optimizer_class":
-        import torch
-
-        if getattr(torch.optim, getattr(value, "__name__", ""), None) is not value or (
-                value.__name__ not in OPTIMIZERS):
-            raise ValueError(f"policy_kwargs.optimizer_class={value!r}: allowed one of the "
-                             f"torch.optim classes {list(OPTIMIZERS)}")
+        where, allowed, what = ((torch.nn, ACTIVATIONS, "torch.nn activations")
+                                if key == "activation_fn"
+                                else (torch.optim, OPTIMIZERS, "torch.optim classes"))
+        if getattr(where, getattr(value, "__name__", ""), None) is not value or (
+                value.__name__ not in allowed):
+            raise ValueError(f"policy_kwargs.{key}={value!r}: allowed one of the {what} "
+                             f"{list(allowed)}")
         return value.__name__
     if key == "features_extractor_class":
         name = class_name_of(value) if isinstance(value, type) else repr(value)
