@@ -598,7 +598,8 @@ def test_residual_predators_say_so_in_the_model(tmp_path: Path) -> None:
 def test_init_from_a_policy_of_the_other_robot_action_is_refused(robot_ppo_files: dict
                                                                  ) -> None:
     """A residual policy's weights under direct actions (or the reverse) are refused up front,
-    naming both (read from the file's JSON: a .zip's data, an .npz's meta)."""
+    naming both (read from the file's JSON: a .zip's data, an .npz's meta); direct and
+    shielded ones start each other."""
     shipped = Path(predators.__file__).parent.parent / "baselines" / "policies"
     with pytest.raises(ValueError, match=r"--init=.*--robot-action direct.*--robot-action "
                                          r"residual"):
@@ -609,6 +610,13 @@ def test_init_from_a_policy_of_the_other_robot_action_is_refused(robot_ppo_files
             predators.PredatorArgs(init=str(direct), robot_action="residual")
     predators.PredatorArgs(init=str(shipped / "predators_residual.npz"),
                            robot_action="residual")  # the same: accepted
+    # direct and shielded actions mean the same command: either starts the other
+    predators.PredatorArgs(init=str(robot_ppo_files["npz"]), robot_action="shielded")
+    predators.PredatorArgs(init=str(shipped / "predators_shielded.npz"), robot_action="direct")
+    with pytest.raises(ValueError, match=r"--init=.*--robot-action residual.*--robot-"
+                                         r"action shielded"):
+        predators.PredatorArgs(init=str(shipped / "predators_shielded.npz"),
+                               robot_action="residual")
 
 
 def test_mixed_prey_env_is_its_parts_side_by_side(tmp_path: Path) -> None:

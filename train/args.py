@@ -237,10 +237,11 @@ class TrainArgs:
         self.hunting_config()  # a bad or ignored override fails now, naming the key
 
     def _check_init_robot_action(self) -> None:
-        """The ``--init`` model's saved ``robot_action`` must be this run's: a residual policy's
-        weights under direct actions (or the reverse) start from actions that meant something
-        else (read from the model's JSON, nothing unpickled); an ``.npz`` says its side and
-        algorithm too, which must be this run's."""
+        """The ``--init`` model's saved ``robot_action`` must mean what this run's does: a
+        residual policy's weights under direct or shielded actions (or the reverse) start from
+        actions that meant something else; direct and shielded ones mean the same command.
+        Read from the model's JSON, nothing unpickled; an ``.npz`` says its side and algorithm
+        too, which must be this run's."""
         if self.init.endswith(".npz"):
             from hunting_env.policies import sb3_npz
 
@@ -254,9 +255,12 @@ class TrainArgs:
         if want is None:
             return
         saved = saved_robot_action(self.init)
-        check(saved == want, "init", f"a model trained with --robot-action {want}, this run's "
-              f"(that one was trained with --robot-action {saved}: pass --robot-action {saved})",
-              self.init)
+        # direct and shielded actions mean the same command (the desired velocity; shielded
+        # only filters it), so either starts the other; a residual means a correction
+        meaning = {"shielded": "direct"}
+        check(meaning.get(saved, saved) == meaning.get(want, want), "init",
+              f"a model trained with --robot-action {want}, this run's (that one was trained "
+              f"with --robot-action {saved}: pass --robot-action {saved})", self.init)
 
     @classmethod
     def allowed_algos(cls) -> tuple[str, ...]:
