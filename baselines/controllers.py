@@ -145,7 +145,7 @@ def _resolve_alphas(alphas: Any, cfg: HuntingConfig) -> tuple[float, ...]:
                      "sequence of angles (rad)")
 
 
-def _as_bool_rows(episode_start: Any, lead: tuple[int, ...]) -> np.ndarray:
+def as_bool_rows(episode_start: Any, lead: tuple[int, ...]) -> np.ndarray:
     """``episode_start`` broadcast to the observation's leading shape ``lead``."""
     ep = np.asarray(episode_start, dtype=bool)
     if ep.shape == lead:
@@ -158,7 +158,7 @@ def _as_bool_rows(episode_start: Any, lead: tuple[int, ...]) -> np.ndarray:
                      "observation row), a scalar, or (B,) for (B, N, D) observations")
 
 
-def _split_obs(observation: Any, size: int, who: str) -> tuple[np.ndarray, bool]:
+def split_obs(observation: Any, size: int, who: str) -> tuple[np.ndarray, bool]:
     """(obs with at least one leading axis, whether it was a single observation)."""
     obs = np.asarray(observation)
     if obs.ndim == 0 or obs.shape[-1] != size:
@@ -255,7 +255,7 @@ class GuidancePolicy:
                 ) -> tuple[np.ndarray, GuidanceMemory]:
         """Actions (…, 2) float32 in [−1, 1]² (egocentric velocity / robot_speed) for robot
         observations (…, D), and the controller memory to pass back as ``state``."""
-        obs, single = _split_obs(observation, self.obs_size, type(self).__name__)
+        obs, single = split_obs(observation, self.obs_size, type(self).__name__)
         lead = obs.shape[:-1]
         alpha = self.row_alphas(lead, single)
         memory = self._memory(state, lead, episode_start)
@@ -283,7 +283,7 @@ class GuidancePolicy:
                              f"got {lead}; pass state=None to start fresh")
         if episode_start is None:
             return state
-        start = _as_bool_rows(episode_start, lead)
+        start = as_bool_rows(episode_start, lead)
         return GuidanceMemory(*(np.where(start, getattr(fresh, f.name), getattr(state, f.name))
                                 for f in fields(GuidanceMemory)))
 
@@ -432,7 +432,7 @@ class ScriptedPrey:
                 ) -> tuple[np.ndarray, PreyMemory]:
         """Actions (…, 2) float32 (desired velocity in the prey's frame / prey_speed) for prey
         observations (…, Dp), and the memory to pass back as ``state``."""
-        obs, single = _split_obs(observation, self.obs_size, f"ScriptedPrey({self.model!r})")
+        obs, single = split_obs(observation, self.obs_size, f"ScriptedPrey({self.model!r})")
         lead = obs.shape[:-1]
         flat = obs.reshape(-1, self.obs_size)
         rows = flat.shape[0]
@@ -462,7 +462,7 @@ class ScriptedPrey:
                              "pass state=None to start fresh")
         if episode_start is None:
             return state
-        start = _as_bool_rows(episode_start, lead).reshape(rows)
+        start = as_bool_rows(episode_start, lead).reshape(rows)
         return PreyMemory(np.where(start, 0.0, state.heading), np.where(start, 0.0, state.time))
 
 

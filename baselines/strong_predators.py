@@ -79,6 +79,8 @@ from hunting_env.core.observe import decode_obs, obs_size, robot_obs_layout
 from hunting_env.core.sim import velocity_to_action
 from hunting_env.core.steering import robust_clear
 
+from .controllers import as_bool_rows
+
 PREY_THREAT_HORIZON = 1.0
 """s: a ring member steers out of the prey's cone only if contact would come sooner than this
 (and the prey closes faster than the member's docking explains, by PREY_THREAT_SLACK)."""
@@ -367,11 +369,7 @@ class SlotEncirclement:
                              f"got {lead}; pass state=None to start fresh")
         if episode_start is None:
             return state
-        start = np.asarray(episode_start, dtype=bool)
-        if start.shape != lead and start.size != 1:
-            raise ValueError(f"episode_start has shape {start.shape}; expected {lead} (one "
-                             "flag per observation row) or a scalar")
-        start = np.broadcast_to(start.reshape(start.shape if start.shape == lead else ()), lead)
+        start = as_bool_rows(episode_start, lead)
         return StrongMemory(np.where(start, fresh.side, state.side).astype(np.int8),
                             np.where(start[..., None], 0.0, state.prey_vel_los),
                             np.where(start, False, state.seen))

@@ -34,7 +34,7 @@ from hunting_env.core.geometry import angle_of, wrap_angle
 from hunting_env.core.observe import OBSTACLE_FEATURES, obs_size, prey_obs_layout
 from hunting_env.core.prey import PREY_MARGIN
 
-from .controllers import _as_bool_rows, _split_obs
+from .controllers import as_bool_rows, split_obs
 
 __all__ = ["InterceptionMemory", "InterceptionPrey", "make_strong_prey", "ring_needs"]
 
@@ -296,7 +296,7 @@ class InterceptionPrey:
         """Actions (…, 2) float32 (unit vectors in the prey's frame: turn toward, full speed)
         for prey observations (…, Dp), and the memory to pass back as ``state``.
         ``deterministic`` is ignored: the policy is deterministic."""
-        obs, single = _split_obs(observation, self.obs_size, "InterceptionPrey")
+        obs, single = split_obs(observation, self.obs_size, "InterceptionPrey")
         lead = obs.shape[:-1]
         flat = np.asarray(obs, dtype=np.float64).reshape(-1, self.obs_size)
         if not np.all(np.isfinite(flat)):
@@ -342,7 +342,7 @@ class InterceptionPrey:
                              f"{rows}; pass state=None to start fresh")
         if episode_start is None:
             return state
-        start = _as_bool_rows(episode_start, lead).reshape(rows)
+        start = as_bool_rows(episode_start, lead).reshape(rows)
         return InterceptionMemory(state.walls, state.turn, state.valid & ~start)
 
 
