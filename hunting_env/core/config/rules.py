@@ -169,6 +169,20 @@ class Choice(Rule):
 
 
 @dataclass(frozen=True)
+class Flag(Rule):
+    """A switch → bool: ``True`` or ``False`` (NumPy booleans too; not 0/1 or strings, which
+    would hide a typo such as ``"False"``)."""
+
+    def allowed(self) -> str:
+        return "True or False"
+
+    def __call__(self, name: str, value: Any) -> bool:
+        if not isinstance(value, (bool, np.bool_)):
+            raise _wrong_type(name, self.allowed(), value)
+        return bool(value)
+
+
+@dataclass(frozen=True)
 class Instance(Rule):
     """An instance of ``cls``, kept as is."""
 
