@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hunting_env.core.config import make_config
 from hunting_env.core.guidance import (
     closing_robots,
     guidance_actions,
@@ -163,7 +164,9 @@ def test_prey_heading_command_equals_the_numpy_laws():
     assert worlds >= 10_000
 
 
-TRAJECTORY_CONFIGS = dict(mk.trajectory_configs())
+# The reference is v1's open-plane law: walls sensed (v2's default) would change the arena runs.
+TRAJECTORY_CONFIGS = {key: make_config(cfg, sense_walls=False)
+                      for key, cfg in mk.trajectory_configs()}
 
 
 @pytest.mark.parametrize("key", list(TRAJECTORY_CONFIGS))

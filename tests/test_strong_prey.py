@@ -196,9 +196,14 @@ def test_a_wall_ahead_turns_it_once_its_heading_is_known():
 
 def test_walls_keep_it_off_them_in_a_small_arena():
     """Walls are barriers: in a 24 m arena the prey is in contact with a wall on far fewer
-    steps than the same prey with its wall handling switched off (20 worlds, up to 30 s)."""
+    steps than the same prey with its wall handling switched off (20 worlds, up to 30 s).
+
+    The robots run v1's open-plane law (``sense_walls=False``): the measure is the prey's own
+    wall handling, and robots that sense walls pin a prey to a wall sooner, which shortens the
+    episodes of the prey without wall handling and so the share it spends on walls (measured:
+    0.134 against 0.222 with them; 0.158 against 0.361 without)."""
     cfg = HuntingConfig(arena=(-12.0, -12.0, 12.0, 12.0), n_obstacles=0, prey_heading=None,
-                        max_cycles=300)
+                        max_cycles=300).replace(sense_walls=False)
     lo, hi = np.array(cfg.arena[:2]), np.array(cfg.arena[2:])
     share = {}
     for walls in (True, False):

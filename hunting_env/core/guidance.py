@@ -164,13 +164,12 @@ class ObsController:
         GuidanceMemory (...)) for observations ``obs`` (..., D) and ``alpha_rows`` (R,) rad
         float64, C-contiguous (R = the rows of the leading shape); a learner's action (..., 2),
         at most one of: ``residual`` (``robot_action='residual'``) or ``command``
-        (``robot_action='shielded'``), and with ``command`` the arena's ``walls`` (..., W, 2)
-        m (None: none): see ``guidance_obs_rows``."""
+        (``robot_action='shielded'``); the arena's ``walls`` (..., W, 2) m (None: none), which
+        the shielded filter and the controller (``controller.sense_walls``) read: see
+        ``guidance_obs_rows``."""
         if residual is not None and command is not None:
             raise ValueError("give a residual or a command (robot_action='residual' or "
                              "'shielded'), not both")
-        if walls is not None and command is None:
-            raise ValueError("walls are read by the shielded filter only: give a command")
         learner = residual if command is None else command
         action_mode = (ACTION_SCRIPTED if learner is None
                        else ACTION_RESIDUAL if command is None else ACTION_SHIELDED)
@@ -285,9 +284,12 @@ def guidance_actions(obs: np.ndarray, memory: GuidanceMemory, alpha: np.ndarray,
     the filter passes is returned as it was given (on the unit disc: the float64 actions are
     then bit for bit ``sim.clip_unit_disc`` of it, what a 'direct' action steps with). The paper
     controller is not run: the memory comes back unchanged with ``mode`` −1 (not driven by
-    the controller). ``walls`` (..., W, 2) m (with ``command`` only; None = no walls): each
-    robot's vector to the nearest point of each arena wall, egocentric
-    (:func:`wall_vectors`), which the filter keeps the robot off as it does obstacles."""
+    the controller). ``walls`` (..., W, 2) m (None = no walls): each robot's vector to the
+    nearest point of each arena wall, egocentric (:func:`wall_vectors`), which the shielded
+    filter keeps the robot off as it does obstacles, and which the controller reads as
+    ``controller.sense_walls`` says (``guidance_obs_rows``); the caller decides whether to
+    give them (the simulator does when the config has an arena and, for the controller,
+    ``sense_walls``)."""
     obs = np.asarray(obs)
     lead = obs.shape[:-1]
     return obs_controller(cfg)(obs, memory, _alpha_rows(alpha, lead, math.prod(lead)),
@@ -300,8 +302,8 @@ def wall_vectors(robot_pos: np.ndarray, robot_heading: np.ndarray,
     ``arena`` (x_min, y_min, x_max, y_max; the order x_min, x_max, y_min, y_max), in its
     egocentric frame, for ``robot_pos`` (..., 2) m and ``robot_heading`` (...) rad; None when
     there is no arena. The robot observation has no walls (the paper's world is an open
-    plane): the shielded filter reads them here, from the robot's own pose — what a range
-    sensor gives a real robot."""
+    plane): the shielded filter and the wall-sensing controller (``controller.sense_walls``)
+    read them here, from the robot's own pose — what a range sensor gives a real robot."""
     if arena is None:
         return None
     x, y = robot_pos[..., 0], robot_pos[..., 1]

@@ -293,13 +293,20 @@ class HuntingSim:
         call."""
         obs = self.robot_obs if obs is None else np.asarray(obs)
         memory = self.memory if memory is None else memory
-        walls = None
-        if command is not None and self.state is not None:
-            walls = wall_vectors(self.state.robot_pos, self.state.robot_heading, self.cfg.arena)
+        walls = self._sensed_walls(command is not None)
         if obs.shape[:-1] != self.alpha.shape:  # not this simulator's batch: broadcast alpha
             return guidance_actions(obs, memory, self.alpha, self.cfg, residual, command,
                                     walls)
         return self._guide(obs, memory, self._alpha_rows, residual, command, walls)
+
+    def _sensed_walls(self, shielded: bool) -> np.ndarray | None:
+        """The arena walls (B, N, 4, 2) m each robot senses from its current pose
+        (``guidance.wall_vectors``) when they are read — by the shielded filter (``shielded``)
+        or by the controller (``controller.sense_walls``) — else None (no arena, or not read)."""
+        cfg = self.cfg
+        if self.state is None or cfg.arena is None or not (shielded or cfg.controller.sense_walls):
+            return None
+        return wall_vectors(self.state.robot_pos, self.state.robot_heading, cfg.arena)
 
     def prefetch_controller(self) -> None:
         """Start the paper's controller for the next step on :attr:`controller_worker` (if
@@ -308,7 +315,8 @@ class HuntingSim:
         unless the simulator changed in between (a reset, a step, new ``alpha``)."""
         worker = self.controller_worker
         if worker is not None and self.state is not None:
-            worker.submit(self.robot_obs, self.memory, self._alpha_rows, self._version)
+            worker.submit(self.robot_obs, self.memory, self._alpha_rows, self._version,
+                          self._sensed_walls(False))
 
     def residual_actions(self, residual: np.ndarray, obs: np.ndarray | None = None,
                          memory: GuidanceMemory | None = None

@@ -51,10 +51,13 @@ _FIELDS = tuple((name, dtype) for name, (_, dtype) in GuidanceMemory.FRESH.items
 _STOP = 0  # index of the stop flag in the shared "flags" array
 
 
-def _layout(b: int, n: int, d: int) -> tuple[list[tuple[str, tuple[int, ...], Any, int]], int]:
-    """The named arrays in the shared block: (name, shape, dtype, byte offset), and its size."""
+def _layout(b: int, n: int, d: int, w: int = 0
+            ) -> tuple[list[tuple[str, tuple[int, ...], Any, int]], int]:
+    """The named arrays in the shared block: (name, shape, dtype, byte offset), and its size;
+    ``w`` the walls each robot senses (4 in an arena with ``controller.sense_walls``, else 0)."""
     spec: list[tuple[str, tuple[int, ...], Any]] = [
-        ("flags", (1,), np.int64), ("obs", (b, n, d), np.float32), ("alpha", (b * n,), np.float64)]
+        ("flags", (1,), np.int64), ("obs", (b, n, d), np.float32), ("alpha", (b * n,), np.float64),
+        ("walls", (b, n, w, 2), np.float64)]
     spec += [("in_" + name, (b, n), dtype) for name, dtype in _FIELDS]
     spec += [("act", (b, n, 2), np.float32), ("act64", (b, n, 2), np.float64)]
     spec += [("out_" + name, (b, n), dtype) for name, dtype in _FIELDS]
@@ -99,7 +102,8 @@ def _serve(shm_name: str, layout: list, cfg: Any, go: Any, done: Any, ready: Any
         v = _arrays(shm.buf, layout)
         guide = obs_controller(cfg)
         memory, answer = _memory(v, "in_"), _memory(v, "out_")
-        guide(v["obs"], memory, v["alpha"], None)  # compiled or loaded before the first job
+        walls = v["walls"] if v["walls"].shape[2] else None
+        guide(v["obs"], memory, v["alpha"], None, None, walls)  # compiled before the first job
         ready.set()
         parent = multiprocessing.parent_process()
         while True:
@@ -110,7 +114,7 @@ def _serve(shm_name: str, layout: list, cfg: Any, go: Any, done: Any, ready: Any
                     return
             if v["flags"][_STOP]:
                 return
-            act, act64, new = guide(v["obs"], memory, v["alpha"], None)
+            act, act64, new = guide(v["obs"], memory, v["alpha"], None, None, walls)
             v["act"][...], v["act64"][...] = act, act64
             answer.put(slice(None), new)
             done.release()
@@ -190,7 +194,10 @@ class ControllerWorker:
 
     def __init__(self, cfg: Any, batch_size: int, obs_size: int) -> None:
         ctx = multiprocessing.get_context("spawn")  # no fork of a process holding threads
-        layout, size = _layout(batch_size, cfg.n_robots, obs_size)
+        sensed = 4 if cfg.arena is not None and cfg.controller.sense_walls else 0
+        self.walls_sensed = sensed > 0
+        """Whether the jobs carry the robots' sensed walls (an arena, ``sense_walls``)."""
+        layout, size = _layout(batch_size, cfg.n_robots, obs_size, sensed)
         self._shm = shared_memory.SharedMemory(create=True, size=size)
         self._key: Any = None  # the job in flight (None: none)
         self._is_ready = False
@@ -234,16 +241,19 @@ class ControllerWorker:
         return False
 
     def submit(self, obs: np.ndarray, memory: GuidanceMemory, alpha_rows: np.ndarray,
-               key: Any) -> None:
+               key: Any, walls: np.ndarray | None = None) -> None:
         """Start the job on robot observations ``obs`` (B, N, D) float32, ``memory`` and
-        ``alpha_rows`` (B·N,) rad, tagged ``key`` (a job still in flight is waited for and
-        dropped). Nothing happens before the worker is :attr:`ready`."""
+        ``alpha_rows`` (B·N,) rad, and the sensed ``walls`` (B, N, 4, 2) m (an arena with
+        ``controller.sense_walls``; None otherwise), tagged ``key`` (a job still in flight is
+        waited for and dropped). Nothing happens before the worker is :attr:`ready`."""
         if self._key is not None:
             self._answer()
         if not self.ready:
             return
         self._v["obs"][...] = obs
         self._v["alpha"][...] = alpha_rows
+        if walls is not None:
+            self._v["walls"][...] = walls
         _memory(self._v, "in_").put(slice(None), memory)  # (no lasting views: see _shut)
         self._key = key
         self._go.release()

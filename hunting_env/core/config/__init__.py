@@ -41,6 +41,7 @@ from .rules import (
     MAX_SPEED,
     MAX_WEIGHT,
     Choice,
+    Flag,
     Instance,
     Integer,
     NoneOr,
@@ -67,9 +68,9 @@ __all__ = [
     "AVOIDANCE_RULES", "CAPTURE_MODES", "CONFIG_RULES", "DEG", "GUIDANCE_RULES", "HOLD_MARGIN",
     "MAX_COORD", "MAX_CYCLES", "MAX_FIXED_OBSTACLES", "MAX_LENGTH", "MAX_OBSTACLES", "MAX_RATE",
     "MAX_ROBOTS", "MAX_SPEED", "MAX_WEIGHT", "PAPER_ALPHAS", "PREY_MODELS", "ROBOT_ACTIONS",
-    "SCENARIOS", "SCRIPTED_PREY", "TRACKING_LAWS", "Choice", "GuidanceParams", "HuntingConfig",
-    "Instance", "Integer", "NoneOr", "Param", "ParamValues", "Params", "Real", "Record",
-    "Registered", "Rule", "SequenceOf", "check_params", "make_config",
+    "SCENARIOS", "SCRIPTED_PREY", "TRACKING_LAWS", "Choice", "Flag", "GuidanceParams",
+    "HuntingConfig", "Instance", "Integer", "NoneOr", "Param", "ParamValues", "Params", "Real",
+    "Record", "Registered", "Rule", "SequenceOf", "check_params", "make_config",
 ]
 # Private helpers other modules import from here (kept on the old path).
 _PRIVATE = (_CONFIG_FIELDS, _GUIDANCE_FIELDS, _apply_rules, _check, _finite_pos, _fmt, _items,

@@ -5,7 +5,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .rules import MAX_LENGTH, MAX_RATE, MAX_ROBOTS, Choice, Real, Rule, SequenceOf, _apply_rules
+from .rules import (
+    MAX_LENGTH,
+    MAX_RATE,
+    MAX_ROBOTS,
+    Choice,
+    Flag,
+    Real,
+    Rule,
+    SequenceOf,
+    _apply_rules,
+)
 
 TRACKING_LAWS = ("deviated", "pure", "collision_course")
 AVOIDANCE_RULES = ("robust", "paper", "none")
@@ -51,6 +61,14 @@ class GuidanceParams:
     """Angular resolution of the robust variant's search over heading rotations (rad), in
     [π/180, π/6] (1°–30°): the search tries 2⌈π/step⌉ + 1 headings, so a finer step would
     cost memory and time without changing the behaviour measurably."""
+    sense_walls: bool = True
+    """In an arena, each robot senses the walls (its vector to the nearest point of each, from
+    its own pose: what a range sensor gives) and keeps off them as it keeps off obstacles —
+    tracking deflection, the formation robots' obstacle safety, the robust search and the last
+    safety layer take each wall as one more obstacle — and its formation law treats the arc of
+    the ring a wall cuts off as closed (the ring spreads over the rest). False: the paper's
+    open-plane law exactly (v1's controller, which walls only stop). No effect without an
+    arena. Not in the robot observation: a policy over observations alone does not see walls."""
 
     def __post_init__(self) -> None:
         _apply_rules(self, GUIDANCE_RULES)
@@ -71,5 +89,6 @@ GUIDANCE_RULES: dict[str, Rule] = {
     "formation_gain_radial": _GAIN,
     "formation_gain_angular": _GAIN,
     "robust_step": Real(DEG, 30 * DEG, "rad"),
+    "sense_walls": Flag(),
 }
 """The allowed values of every GuidanceParams field."""

@@ -42,6 +42,7 @@ from .guidance_params import (
     PRM_L0,
     PRM_MARGIN,
     PRM_OBSTACLE_RANGE,
+    PRM_PREY_R,
     PRM_PREY_TURN,
     PRM_VI,
     TIE_TOL,
@@ -152,6 +153,72 @@ def _member_gaps(prx, pry, rel, oinf, reach):
 
 
 @njit(cache=True, inline="always")
+def _wall_gaps(g_plus, g_minus, prx, pry, walls, ring, prm):
+    """(g⁺, g⁻) rad of ``_member_gaps`` with the arena's walls as closed arcs of the ring.
+
+    ``walls`` (W, 2) m: this robot's vector to the nearest point of each wall (egocentric;
+    W = 0: none, the gaps come back as given). A robot on the ring of radius ``ring`` m about
+    the prey at bearing θ keeps d + δ off wall w (outward normal n̂ at angle φ, the prey h m
+    from the wall) iff h − ring·cos(θ − φ) ≥ d + δ: the arc |θ − φ| < acos((h − d − δ)/ring)
+    is cut off (none if that ratio is ≥ 1). Each arc's edge counts as a mirror — the gap from
+    a robot to the edge counts twice — so the robots spread evenly over the free arc with half
+    a gap at each end (a robot at the edge stands where a mirrored neighbour would put it: the
+    ring closes on the wall). A robot inside a cut-off arc is sent out by its nearer edge (the
+    gap on the other side set to 0). Without walls the paper's law is unchanged."""
+    nw = walls.shape[0]
+    if nw == 0 or ring <= 0.0:
+        return g_plus, g_minus
+    clear = prm[PRM_D] + prm[PRM_MARGIN]
+    own = math.atan2(-pry, -prx)  # this robot's bearing from the prey
+    for w in range(nw):
+        wx, wy = walls[w, 0], walls[w, 1]
+        dist = _norm(wx, wy)
+        if dist <= 0.0:
+            continue
+        nx, ny = wx / dist, wy / dist
+        h = dist - (prx * nx + pry * ny)  # the prey's distance to the wall along its normal
+        ratio = (h - clear) / ring
+        if ratio >= 1.0:
+            continue
+        half = math.acos(max(ratio, -1.0))
+        phi = math.atan2(ny, nx)
+        off = _wrap(own - phi)
+        if abs(off) < half:  # inside the cut-off arc: out by the nearer edge
+            if off >= 0.0:
+                g_minus = 0.0
+            else:
+                g_plus = 0.0
+            continue
+        to_lo = _mod_two_pi((phi - half) - own)  # ccw to the arc's near edge
+        to_hi = _mod_two_pi(own - (phi + half))  # cw to its far edge
+        g_plus = min(g_plus, 2.0 * to_lo)
+        g_minus = min(g_minus, 2.0 * to_hi)
+    return g_plus, g_minus
+
+
+@njit(cache=True, inline="always")
+def _wall_stopped_velocity(pvx, pvy, prx, pry, walls, prm):
+    """The prey's velocity (m/s) as the walls let it move over the next step: for each sensed
+    wall (``walls`` (W, 2) m, egocentric), its component toward the wall cut so that the
+    prey's disc reaches the wall at most (the world stops a body at a wall and slides it
+    along: ``kernels.sweep``). The observation gives the prey's drive — heading × speed —
+    which a prey pressed into a wall keeps while it does not move; fed forward as it is, the
+    ring would drive into the wall beside it. Unchanged without walls or away from them."""
+    dt, rp = prm[PRM_DT], prm[PRM_PREY_R]
+    for w in range(walls.shape[0]):
+        wx, wy = walls[w, 0], walls[w, 1]
+        dist = _norm(wx, wy)
+        if dist <= 0.0:
+            continue
+        nx, ny = wx / dist, wy / dist
+        room = max(dist - (prx * nx + pry * ny) - rp, 0.0) / dt  # m/s toward the wall left
+        toward = pvx * nx + pvy * ny
+        if toward > room:
+            pvx, pvy = pvx - (toward - room) * nx, pvy - (toward - room) * ny
+    return pvx, pvy
+
+
+@njit(cache=True, inline="always")
 def _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, rate, target, prm):
     """u = v̂p + s·c, c = k_r(l*−ρ)ê_r + ρ ω ê_φ, ω = (k_φ/2)(g⁺ − g⁻) (m/s): v̂p the prey's
     mean velocity over the next step at turn ``rate`` rad/s (its chord / dt,
@@ -189,11 +256,14 @@ def _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, rate, target, prm):
 @njit(cache=True, inline="always")
 def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, olow, alpha,
                m_oside, m_aside, m_partner, m_aspect, m_rate, m_seen, prm, tracking, avoidance,
-               offsets, s):
+               offsets, s, walls):
     """One control step of the paper's controller for one robot's view (SI units, egocentric;
     ``orel``/``orad`` (K, 2)/(K,) obstacles, ``rel``/``vel``/``oinf``/``olow`` (J, ...) the other
     robots), *before* the last safety layer (``_separation_filter``). ``m_*``: the robot's
-    memory; ``s``: the ``Scratch`` arrays. Returns (cmd_x, cmd_y m/s egocentric, mode,
+    memory; ``s``: the ``Scratch`` arrays; ``walls`` (W, 2) m the sensed arena walls
+    (``controller.sense_walls``; W = 0: none), read by the formation law (``_wall_gaps``) —
+    the caller also lists them among ``orel``/``orad`` as discs, for every avoidance law.
+    Returns (cmd_x, cmd_y m/s egocentric, mode,
     obstacle_side, avoid_side, partner, prey_aspect rad, prey_turn_rate rad/s, prey_seen)."""
     vi, d, margin = prm[PRM_VI], prm[PRM_D], prm[PRM_MARGIN]
     nj, nk = rel.shape[0], orel.shape[0]
@@ -213,7 +283,9 @@ def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
         closing = _closing(in_form, prx, pry, rel, oinf, olow, prm, s.bear)
         target = 0.0 if closing else (prm[PRM_L0] if in_form else JOIN_TARGET * prm[PRM_L0])
         g_plus, g_minus = _member_gaps(prx, pry, rel, oinf, reach)
-        fx, fy = _formation_velocity(prx, pry, pvx, pvy, g_plus, g_minus, rate, target, prm)
+        g_plus, g_minus = _wall_gaps(g_plus, g_minus, prx, pry, walls, target, prm)
+        fvx, fvy = _wall_stopped_velocity(pvx, pvy, prx, pry, walls, prm)
+        fx, fy = _formation_velocity(prx, pry, fvx, fvy, g_plus, g_minus, rate, target, prm)
         # Formation robots keep off obstacles too, under every rule (their side is remembered
         # in obstacle_side, as a tracking robot's is). Their tracking laws would be discarded:
         # they are not evaluated (a ring member never yields, so no avoidance either).

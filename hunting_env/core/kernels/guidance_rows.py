@@ -75,7 +75,7 @@ def guidance_view_rows(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel
                     other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect, m_rate,
                     m_seen, alpha, prm, tracking, avoidance, offsets, grid, apply_filter,
                     out_cmd, out_mode, out_oside, out_aside, out_partner, out_aspect, out_rate,
-                    out_seen, _scratch(other_rel.shape[1], orel.shape[1]))
+                    out_seen, _scratch(other_rel.shape[1], orel.shape[1]), np.zeros((0, 2)))
 
 
 @njit(cache=True)
@@ -83,9 +83,9 @@ def _view_rows_loop(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, o
                     other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect, m_rate,
                     m_seen, alpha, prm, tracking, avoidance, offsets, grid, apply_filter,
                     out_cmd, out_mode, out_oside, out_aside, out_partner, out_aspect, out_rate,
-                    out_seen, s):
-    """``guidance_view_rows``'s loop, scratch ``s`` given: its arguments (alive for the call)
-    are ``borrowed`` for the row functions."""
+                    out_seen, s, no_walls):
+    """``guidance_view_rows``'s loop, scratch ``s`` and ``no_walls`` (0, 2) given: its
+    arguments (alive for the call) are ``borrowed`` for the row functions."""
     s = _borrowed_scratch(s)
     orel, orad, other_rel, other_vel = (borrowed(orel), borrowed(orad), borrowed(other_rel),
                                         borrowed(other_vel))
@@ -96,7 +96,7 @@ def _view_rows_loop(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, o
             speed[r], in_form[r], prey_rel[r, 0], prey_rel[r, 1], prey_vel[r, 0], prey_vel[r, 1],
             orel[r], orad[r], other_rel[r], other_vel[r], other_inf[r], other_lower[r],
             alpha[r], m_oside[r], m_aside[r], m_partner[r],
-            m_aspect[r], m_rate[r], m_seen[r], prm, tracking, avoidance, offsets, s)
+            m_aspect[r], m_rate[r], m_seen[r], prm, tracking, avoidance, offsets, s, no_walls)
         if apply_filter and avoidance == AVOID_ROBUST:
             cx, cy = _separation_filter(cx, cy, other_rel[r], orel[r], orad[r], prm, grid, s.e,
                                         s.lim)
@@ -174,18 +174,21 @@ def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_asi
       as given, with ``out_mode`` −1 (not driven by the controller).
 
     The filter reads only the decoded other robots and obstacles (and d, vi, dt, the grid):
-    nothing the paper row computes. ``walls`` (R, W, 2) m, read by ``ACTION_SHIELDED`` only:
-    each row's vector from the robot's centre to the nearest point of each of W arena walls,
-    in its egocentric frame (W = 0: none). The filter takes each wall as one more obstacle
-    (``_wall_disc``): without it a learner pressing a robot into a wall slides along it, a
-    motion the filter did not check, into the robot beside it (measured: 9 robots, 8
-    obstacles, a 30 m arena, random actions)."""
+    nothing the paper row computes. ``walls`` (R, W, 2) m: each row's vector from the robot's
+    centre to the nearest point of each of W arena walls, in its egocentric frame (W = 0:
+    none). The filter takes each wall as one more obstacle (``_wall_disc``): without it a
+    learner pressing a robot into a wall slides along it, a motion the filter did not check,
+    into the robot beside it (measured: 9 robots, 8 obstacles, a 30 m arena, random actions).
+    The controller (the paper row, when walls are given: ``controller.sense_walls``) takes
+    them the same way — as discs after the K obstacles, for its tracking deflection, its
+    formation robots' obstacle safety, the robust search and the filter — and its formation
+    law closes the arcs of the ring they cut off (``guidance._wall_gaps``)."""
     nk = k_obs + walls.shape[1]
     _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
                    m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
                    learner, action_mode, walls, out_act, out_act64, out_mode, out_oside,
                    out_aside, out_partner, out_aspect, out_rate, out_seen,
-                   _scratch(n_others, k_obs), np.zeros((k_obs, 2)), np.zeros(k_obs),
+                   _scratch(n_others, nk), np.zeros((k_obs, 2)), np.zeros(k_obs),
                    np.zeros((n_others, 2)), np.zeros((n_others, 2)),
                    np.zeros(n_others, np.bool_), np.zeros(n_others, np.bool_),
                    np.zeros((nk, 2)), np.zeros(nk), np.zeros((n_others + nk, 2)),
@@ -223,17 +226,22 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
             rel[j, 0], rel[j, 1] = np.float64(o[b]) * big_l, np.float64(o[b + 1]) * big_l
             vel[j, 0], vel[j, 1] = np.float64(o[b + 2]) * vi, np.float64(o[b + 3]) * vi
             oinf[j], olow[j] = o[b + 4] > 0.5, o[b + 5] > 0.5
-        if action_mode == ACTION_SHIELDED:
-            # The learner's command (its action on the unit disc × vi), the filter, and back to
-            # an action: a command the filter passes is the action itself (no ·vi/vi rounding).
-            ux, uy = unit_disc(learner[r, 0], learner[r, 1])
-            cx, cy = ux * vi, uy * vi
+        if n_walls > 0:  # the obstacles, then the walls as discs (filter and controller)
             for k in range(k_obs):
                 sorel[k, 0], sorel[k, 1], sorad[k] = orel[k, 0], orel[k, 1], orad[k]
             for w in range(n_walls):
                 q = k_obs + w
                 sorel[q, 0], sorel[q, 1], sorad[q] = _wall_disc(walls[r, w, 0], walls[r, w, 1])
-            fx, fy = _separation_filter(cx, cy, rel, sorel, sorad, prm, grid, se, slim)
+            sensed_rel, sensed_rad = sorel, sorad
+        else:
+            sensed_rel, sensed_rad = orel, orad
+        if action_mode == ACTION_SHIELDED:
+            # The learner's command (its action on the unit disc × vi), the filter, and back to
+            # an action: a command the filter passes is the action itself (no ·vi/vi rounding).
+            ux, uy = unit_disc(learner[r, 0], learner[r, 1])
+            cx, cy = ux * vi, uy * vi
+            fx, fy = _separation_filter(cx, cy, rel, sensed_rel, sensed_rad, prm, grid, se,
+                                        slim)
             passed = fx == cx and fy == cy
             if not passed:
                 ux, uy = unit_disc(fx / vi, fy / vi)
@@ -244,9 +252,9 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
             pvx, pvy = np.float64(o[o_pvel]) * vi, np.float64(o[o_pvel + 1]) * vi
             cx, cy, mode, os_, as_, pt, asp, rate, seen = _paper_row(
                 np.float64(o[o_sp]) * vi, o[o_form] > 0.5, np.float64(o[o_prey]) * big_l,
-                np.float64(o[o_prey + 1]) * big_l, pvx, pvy, orel, orad, rel, vel, oinf,
-                olow, alpha[r], m_oside[r], m_aside[r], m_partner[r], m_aspect[r],
-                m_rate[r], m_seen[r], prm, tracking, avoidance, offsets, s)
+                np.float64(o[o_prey + 1]) * big_l, pvx, pvy, orel, orad, rel, vel,
+                oinf, olow, alpha[r], m_oside[r], m_aside[r], m_partner[r], m_aspect[r],
+                m_rate[r], m_seen[r], prm, tracking, avoidance, offsets, s, walls[r])
             if action_mode == ACTION_RESIDUAL:
                 rx, ry = unit_disc(learner[r, 0], learner[r, 1])
                 rx, ry = rx * vi, ry * vi
@@ -254,7 +262,8 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
                     sx, sy = unit_disc((cx + rx) / vi, (cy + ry) / vi)
                     cx, cy = sx * vi, sy * vi
             if avoidance == AVOID_ROBUST:
-                cx, cy = _separation_filter(cx, cy, rel, orel, orad, prm, grid, s.e, s.lim)
+                cx, cy = _separation_filter(cx, cy, rel, sensed_rel, sensed_rad, prm, grid,
+                                            s.e, s.lim)
             # sim.velocity_to_action: the command / vi on the unit disc.
             ux, uy = unit_disc(cx / vi, cy / vi)
         # As float32, then sim.clip_unit_disc of that action in float64 — except a learner's
