@@ -59,6 +59,16 @@ def _records(kind: str) -> dict[str, dict[str, np.ndarray]]:
 VIEWS, PREY, TRAJECTORIES = _records("views"), _records("prey"), _records("trajectories")
 
 
+def _v1_law(cfg):
+    """The reference is v1's law: v2's wall sensing and keeping off the prey switched off
+    (they change the arena runs and the filter near the prey)."""
+    return make_config(cfg, sense_walls=False, keep_off_prey=False)
+
+
+def _view_configs():
+    return [(key, _v1_law(cfg)) for key, cfg in mk.view_configs()]
+
+
 def _memory_equal(key: str, got: GuidanceMemory, ref: dict[str, np.ndarray]) -> None:
     for f in fields(GuidanceMemory):
         g, r = np.asarray(getattr(got, f.name)), ref[f"mem_{f.name}"]
@@ -69,7 +79,7 @@ def _memory_equal(key: str, got: GuidanceMemory, ref: dict[str, np.ndarray]) -> 
 
 
 def test_views_cover_every_mode_and_enough_rows():
-    assert set(VIEWS) == {key for key, _ in mk.view_configs()}  # N = 1 included
+    assert set(VIEWS) == {key for key, _ in _view_configs()}  # N = 1 included
     modes = np.concatenate([r["mem_mode"] for r in VIEWS.values()])
     assert modes.size >= 10_000
     counts = np.bincount(modes, minlength=len(MODE_NAMES))
@@ -89,7 +99,7 @@ def test_contact_views_reach_the_closing_phase():
     """The contact-capture views exercise the final phase (all robots closing, and the lowest
     index alone where N robots do not fit around the prey)."""
     closing = {}
-    for key, cfg in mk.view_configs():
+    for key, cfg in _view_configs():
         if cfg.capture == "contact":
             obs, _, _ = mk.view_inputs(key, cfg)
             closing[cfg.n_robots] = closing.get(cfg.n_robots, 0) + int(
@@ -99,7 +109,7 @@ def test_contact_views_reach_the_closing_phase():
 
 def test_guidance_step_equals_the_numpy_laws_on_random_views():
     rows = bitwise = 0
-    for key, cfg in mk.view_configs():
+    for key, cfg in _view_configs():
         ref = VIEWS[key]
         obs, mem, alpha = mk.view_inputs(key, cfg)
         assert mk.digest(obs, alpha, *mk.memory_arrays(mem)) == str(ref["inputs_sha256"]), (
@@ -116,7 +126,7 @@ def test_guidance_step_equals_the_numpy_laws_on_random_views():
 def test_fused_observation_path_equals_guidance_step():
     """guidance_actions (observations → actions in one kernel) = decode_obs → guidance_step →
     velocity_to_action, and the memory is the same."""
-    for key, cfg in mk.view_configs():
+    for key, cfg in _view_configs():
         obs, mem, alpha = mk.view_inputs(key, cfg)
         act, act64, new = guidance_actions(obs, mem, alpha, cfg)
         cmd, ref_mem = guidance_step(decode_obs(obs, cfg), mem, alpha, cfg)
@@ -131,7 +141,7 @@ def test_fused_residual_path_equals_the_split_controller():
     residual added (each scaled back onto the unit disc, the sum capped at vi) →
     safety_filter → velocity_to_action; a zero residual row is the controller's own action."""
     rng = np.random.default_rng(4)
-    for key, cfg in mk.view_configs():
+    for key, cfg in _view_configs():
         obs, mem, alpha = mk.view_inputs(key, cfg)
         res = rng.uniform(-1.5, 1.5, (obs.shape[0], 2)) * (rng.random((obs.shape[0], 1)) < 0.8)
         act, act64, new = guidance_actions(obs, mem, alpha, cfg, residual=res)
@@ -164,9 +174,7 @@ def test_prey_heading_command_equals_the_numpy_laws():
     assert worlds >= 10_000
 
 
-# The reference is v1's open-plane law: walls sensed (v2's default) would change the arena runs.
-TRAJECTORY_CONFIGS = {key: make_config(cfg, sense_walls=False)
-                      for key, cfg in mk.trajectory_configs()}
+TRAJECTORY_CONFIGS = {key: _v1_law(cfg) for key, cfg in mk.trajectory_configs()}
 
 
 @pytest.mark.parametrize("key", list(TRAJECTORY_CONFIGS))

@@ -396,22 +396,54 @@ def test_separation_filter_keeps_every_pair_apart_whatever_each_commands(seed):
     cfg = make_config(scenario="random", n_robots=2, capture="contact")
     prm, _, _, _, grid = guidance_params.guidance_params(cfg)
     d, vi, dt = cfg.robot_radius, cfg.robot_speed, cfg.dt
-    e, lim = np.zeros((1, 2)), np.zeros(1)
+    e, lim = np.zeros((2, 2)), np.zeros(2)  # the robot, then the prey row (not used here)
     no_obs = np.zeros((0, 2)), np.zeros(0)
+    no_prey = (100.0, 0.0, 0.0)
     worst = math.inf
     for _ in range(2000):
         p = rng.uniform(-1, 1, 2)
         p *= rng.uniform(2 * d + 0.021, 1.4) / np.linalg.norm(p)  # robot j relative to i
         ci, cj = (unit(rng.uniform(-np.pi, np.pi)) * rng.uniform(0, vi) for _ in range(2))
         ui = guidance_avoid._separation_filter(ci[0], ci[1], p[None], *no_obs, prm, grid, e,
-                                                  lim)
+                                                  lim, *no_prey)
         uj = guidance_avoid._separation_filter(cj[0], cj[1], -p[None], *no_obs, prm, grid,
-                                                  e, lim)
+                                                  e, lim, *no_prey)
         rel_v = np.subtract(uj, ui)
         t = np.clip(-(p @ rel_v) / max(rel_v @ rel_v, 1e-12), 0.0, dt)  # closest in the step
         worst = min(worst, float(np.linalg.norm(p + rel_v * t)))
         assert np.hypot(*ui) <= vi + 1e-9 and np.hypot(*uj) <= vi + 1e-9
     assert worst >= 2 * d
+
+
+@pytest.mark.parametrize("keep_off", [True, False])
+def test_the_filter_keeps_a_robot_off_a_prey_running_at_it(keep_off):
+    """``controller.keep_off_prey`` (enclosure capture): a robot that filters an arbitrary
+    command never touches a prey that moves anywhere at up to its speed within the step (random
+    prey 0.9–2 m away, random commands and prey motions); without it (v1's filter) a command
+    straight at the prey touches it."""
+    rng = np.random.default_rng(3)
+    cfg = make_config(scenario="random", keep_off_prey=keep_off)
+    prm, _, _, _, grid = guidance_params.guidance_params(cfg)
+    d, rp, vi, vp, dt = (cfg.robot_radius, cfg.prey_radius, cfg.robot_speed, cfg.prey_speed,
+                         cfg.dt)
+    e, lim = np.zeros((1, 2)), np.zeros(1)
+    none = np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0)
+    worst = math.inf
+    for _ in range(3000):
+        p = unit(rng.uniform(-np.pi, np.pi)) * rng.uniform(d + rp + vp * dt + 0.01, 2.0)
+        c = -p / np.linalg.norm(p) * vi if rng.uniform() < 0.5 else (
+            unit(rng.uniform(-np.pi, np.pi)) * rng.uniform(0, vi))
+        u = guidance_avoid._separation_filter(c[0], c[1], *none, prm, grid, e, lim, p[0], p[1],
+                                              vp)
+        q = unit(rng.uniform(-np.pi, np.pi)) * rng.uniform(0, vp)  # the prey's velocity
+        q = -p / np.linalg.norm(p) * vp if rng.uniform() < 0.5 else q  # often straight at it
+        rel_v = q - np.asarray(u)
+        t = np.clip(-(p @ rel_v) / max(rel_v @ rel_v, 1e-12), 0.0, dt)
+        worst = min(worst, float(np.linalg.norm(p + rel_v * t)))
+    if keep_off:
+        assert worst >= d + rp
+    else:
+        assert worst < d + rp
 
 
 @pytest.mark.parametrize("n, d, margin", [(16, 0.3, 0.2), (10, 0.3, 0.2), (3, 0.5, 0.6),

@@ -243,8 +243,10 @@ def safety_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> np.nd
     the view's leading shape): under the robust rule, the separation filter, which makes a
     contact impossible within one step. Each robot takes half of the remaining gap to each
     nearby robot as its budget — its velocity toward robot j may close at most
-    (|Δp_j| − 2d − ε)/(2·dt), toward an obstacle at most (gap − d − ε)/dt — so a pair that both
-    obey stays ≥ 2d apart whatever each one chose. A command that obeys passes unchanged;
+    (|Δp_j| − 2d − ε)/(2·dt), toward an obstacle at most (gap − d − ε)/dt, and toward the prey
+    (``controller.keep_off_prey`` under enclosure capture) at most (gap − |v_p|·dt − ε)/dt —
+    so a pair that both obey stays ≥ 2d apart whatever each one chose, and no robot reaches
+    the prey within the step whatever the prey does. A command that obeys passes unchanged;
     others are projected onto the violated half-planes (cyclic projections, capped at vi,
     accepted within 1e-9 m/s), else the feasible candidate (headings every robust_step, 7
     speeds up to vi) nearest the command, or the least violating one. The other rules have no
@@ -258,6 +260,8 @@ def safety_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> np.nd
     separation_view_rows(rows_of(view.other_rel, rows, 2, np.float64),
                          rows_of(view.obstacle_rel, rows, 2, np.float64),
                          rows_of(view.obstacle_radius, rows, 1, np.float64),
+                         rows_of(view.prey_rel, rows, 1, np.float64),
+                         rows_of(view.prey_vel, rows, 1, np.float64),
                          rows_of(cmd, rows, 1, np.float64), prm, grid,
                          out.reshape(rows, 2))
     return out

@@ -69,6 +69,13 @@ class GuidanceParams:
     the ring a wall cuts off as closed (the ring spreads over the rest). False: the paper's
     open-plane law exactly (v1's controller, which walls only stop). No effect without an
     arena. Not in the robot observation: a policy over observations alone does not see walls."""
+    keep_off_prey: bool = True
+    """Under ``capture='enclosure'`` the last safety layer also keeps each robot off the prey:
+    its velocity toward the prey may close at most (gap − |v_p|·dt − ε)/dt, the prey taking
+    the rest of the gap (it may run at the robot at its full speed), so no step can bring a
+    robot into contact with it (whatever the prey does, unless the robot is held where it is).
+    False: v1's filter, which left the prey out. No effect under ``capture='contact'``, where
+    touching the prey is the goal."""
 
     def __post_init__(self) -> None:
         _apply_rules(self, GUIDANCE_RULES)
@@ -90,5 +97,6 @@ GUIDANCE_RULES: dict[str, Rule] = {
     "formation_gain_angular": _GAIN,
     "robust_step": Real(DEG, 30 * DEG, "rad"),
     "sense_walls": Flag(),
+    "keep_off_prey": Flag(),
 }
 """The allowed values of every GuidanceParams field."""

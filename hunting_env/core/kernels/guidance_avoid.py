@@ -19,8 +19,10 @@ from .guidance_params import (
     PRM_AVOID_RANGE,
     PRM_D,
     PRM_DT,
+    PRM_KEEP_OFF_PREY,
     PRM_MARGIN,
     PRM_OBSTACLE_RANGE,
+    PRM_PREY_R,
     PRM_VELOCITY_RANGE,
     PRM_VI,
     PROJECTION_SWEEPS,
@@ -328,14 +330,18 @@ def _formation_obstacle_safety(cx, cy, side, rel, vel, orel, orad, prm, offsets,
 
 # -- the separation filter (last layer of the robust rule) ----------------------------------------
 @njit(cache=True, inline="always")
-def _separation_filter(cx, cy, rel, orel, orad, prm, grid, e, lim):
+def _separation_filter(cx, cy, rel, orel, orad, prm, grid, e, lim, prx, pry, prey_speed):
     """Keep every contact impossible within one step: each robot closes at most half of the
-    remaining gap to a robot, (|Δp| − 2d − ε)/(2 dt), and at most (gap − d − ε)/dt toward an
-    obstacle. A command that obeys passes unchanged; otherwise cyclic projections onto the
-    violated half-planes (capped at vi), then the exact candidates (projections onto one
-    constraint line or the vertex of two, ``_vertex_candidate``), then the feasible ``grid``
-    candidate nearest the command, or the least violating one. ``e`` (J + K, 2), ``lim``
-    (J + K,) scratch.
+    remaining gap to a robot, (|Δp| − 2d − ε)/(2 dt), at most (gap − d − ε)/dt toward an
+    obstacle, and — with ``PRM_KEEP_OFF_PREY`` (``controller.keep_off_prey`` under enclosure
+    capture) — at most (gap − |v_p|·dt − ε)/dt toward the prey at (``prx``, ``pry``) m
+    moving at ``prey_speed`` m/s (the prey may close its whole reach). A command that obeys
+    passes unchanged; otherwise cyclic projections onto the violated half-planes (capped at
+    vi), then the exact candidates (projections onto one constraint line or the vertex of two,
+    ``_vertex_candidate``), then the feasible ``grid`` candidate nearest the command, or the
+    least violating one. ``e`` (J + K + 1, 2), ``lim`` (J + K + 1,) scratch (the last row:
+    the prey; lim = inf when it is not a constraint). Where no command obeys them all, the prey
+    row is dropped and the search rerun: robots and obstacles come first.
 
     The budget is absolute on purpose: one taken relative to a shared reference velocity (the
     prey's) cancels in a pair's closing speed only if both robots move as commanded, and a
@@ -360,11 +366,33 @@ def _separation_filter(cx, cy, rel, orel, orad, prm, grid, e, lim):
         inv = max(odist, 1e-9)
         e[nj + k, 0], e[nj + k, 1] = orel[k, 0] / inv, orel[k, 1] / inv
         lim[nj + k] = (ogap - SEPARATION_EPS) / dt if near else INF
+    q = nj + nk
+    pdist = _norm(prx, pry)
+    pgap = pdist - prm[PRM_PREY_R] - d - prey_speed * dt
+    near = prm[PRM_KEEP_OFF_PREY] > 0 and pgap < reach
+    any_near = any_near or near
+    inv = max(pdist, 1e-9)
+    e[q, 0], e[q, 1] = prx / inv, pry / inv
+    lim[q] = (pgap - SEPARATION_EPS) / dt if near else INF
     if not any_near or _worst_slack(cx, cy, e, lim) >= 0:
         return cx, cy
+    vx, vy, feasible = _filtered(cx, cy, e, lim, grid, vi)
+    if feasible or not lim[q] < INF:
+        return vx, vy
+    # No command keeps off the robots, the obstacles and the prey at once (a prey running at a
+    # robot held by an obstacle): the prey gives way — the robots and obstacles keep theirs.
+    lim[q] = INF
+    vx, vy, _ = _filtered(cx, cy, e, lim, grid, vi)
+    return vx, vy
+
+
+@njit(cache=True, inline="always")
+def _filtered(cx, cy, e, lim, grid, vi):
+    """``_separation_filter``'s search for constraints ``e``/``lim``: (vx, vy m/s, feasible
+    within PROJECTION_TOL)."""
     vx, vy = cx, cy
     for _ in range(PROJECTION_SWEEPS):
-        for q in range(nj + nk):
+        for q in range(lim.shape[0]):
             excess = vx * e[q, 0] + vy * e[q, 1] - lim[q]
             if excess > 0:
                 vx -= excess * e[q, 0]
@@ -374,14 +402,14 @@ def _separation_filter(cx, cy, rel, orel, orad, prm, grid, e, lim):
     # A projection lands on its constraint's line, where rounding alone decides the sign of the
     # slack: without the tolerance an ulp would send the row to the coarse grid below.
     if _worst_slack(vx, vy, e, lim) >= -PROJECTION_TOL:
-        return vx, vy
+        return vx, vy, True
     # Exact candidates next: the command projected onto one constraint line, or onto the
     # vertex of two (both active), capped at vi; the feasible one nearest the command. Cyclic
     # projections converge slowly in a narrow wedge — a joining robot between two ring robots
     # ahead of it — and the grid's 0.5 m/s speed steps then cost it its approach.
     vx, vy = _vertex_candidate(cx, cy, e, lim, vi)
     if not math.isnan(vx):
-        return vx, vy
+        return vx, vy, True
     # Grid fallback: the feasible candidate nearest the command, else the least violating one
     # (the command itself first, then speeds × headings).
     best_cost, best_c = INF, -1
@@ -396,8 +424,8 @@ def _separation_filter(cx, cy, rel, orel, orad, prm, grid, e, lim):
             best_w, best_wc = w, g
     pick = best_c if best_c >= 0 else best_wc
     if pick < 0:
-        return cx, cy
-    return grid[pick, 0], grid[pick, 1]
+        return cx, cy, False
+    return grid[pick, 0], grid[pick, 1], best_c >= 0
 
 
 @njit(cache=True, inline="always")

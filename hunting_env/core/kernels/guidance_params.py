@@ -41,8 +41,8 @@ JOIN_TARGET = 0.8  # × l0: a joining robot aims inside the ring, so it crosses 
 # Indices into the parameter array.
 (PRM_VI, PRM_D, PRM_MARGIN, PRM_OBSTACLE_RANGE, PRM_AVOID_RANGE, PRM_VELOCITY_RANGE, PRM_KR,
  PRM_KPHI, PRM_L0, PRM_DT, PRM_PREY_TURN, PRM_CLOSING, PRM_CLOSE_ALL, PRM_GAP_LIMIT,
- PRM_JOIN_REACH, PRM_PREY_R) = range(16)
-N_PRM = 16
+ PRM_JOIN_REACH, PRM_PREY_R, PRM_KEEP_OFF_PREY) = range(17)
+N_PRM = 17
 
 
 @lru_cache(maxsize=64)  # configs are frozen and hashable; the arrays are only read
@@ -74,6 +74,8 @@ def guidance_params(cfg) -> tuple[np.ndarray, int, int, np.ndarray, np.ndarray]:
     prm[PRM_GAP_LIMIT] = math.pi - CLOSING_GAP_MARGIN
     prm[PRM_JOIN_REACH] = join_reach(cfg)
     prm[PRM_PREY_R] = cfg.prey_radius
+    # The separation filter keeps robots off the prey where touching it is not the goal.
+    prm[PRM_KEEP_OFF_PREY] = 1.0 if p.keep_off_prey and cfg.capture == "enclosure" else 0.0
     k = int(math.ceil(math.pi / p.robust_step))
     steps = np.arange(1, k + 1, dtype=float) * p.robust_step
     offsets = np.concatenate(([0.0], np.stack((steps, -steps), axis=1).ravel()))

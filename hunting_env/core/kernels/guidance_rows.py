@@ -46,8 +46,8 @@ Scratch = namedtuple("Scratch",
 def _scratch(nj, nk):
     return Scratch(np.zeros(nk), np.zeros(nk, np.bool_), np.zeros(nk, np.bool_),
                    np.zeros(nj, np.bool_), np.zeros(nj), np.zeros(nj), np.zeros(nj),
-                   np.zeros(nj, np.bool_), np.zeros(nj, np.bool_), np.zeros((nj + nk, 2)),
-                   np.zeros(nj + nk), np.zeros(nj + 1))
+                   np.zeros(nj, np.bool_), np.zeros(nj, np.bool_), np.zeros((nj + nk + 1, 2)),
+                   np.zeros(nj + nk + 1), np.zeros(nj + 1))
 
 
 @njit(cache=True, inline="always")
@@ -99,29 +99,33 @@ def _view_rows_loop(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, o
             m_aspect[r], m_rate[r], m_seen[r], prm, tracking, avoidance, offsets, s, no_walls)
         if apply_filter and avoidance == AVOID_ROBUST:
             cx, cy = _separation_filter(cx, cy, other_rel[r], orel[r], orad[r], prm, grid, s.e,
-                                        s.lim)
+                                        s.lim, prey_rel[r, 0], prey_rel[r, 1],
+                                        _norm(prey_vel[r, 0], prey_vel[r, 1]))
         out_cmd[r, 0], out_cmd[r, 1] = cx, cy
         out_mode[r], out_oside[r], out_aside[r], out_partner[r] = mode, os_, as_, pt
         out_aspect[r], out_rate[r], out_seen[r] = asp, rate, seen
 
 
 @njit(cache=True)
-def separation_view_rows(other_rel, orel, orad, cmd, prm, grid, out_cmd):
+def separation_view_rows(other_rel, orel, orad, prey_rel, prey_vel, cmd, prm, grid, out_cmd):
     """The robust rule's separation filter alone over R rows: commands ``cmd`` (R, 2) m/s of
-    the views (other robots ``other_rel`` (R, J, 2), obstacles ``orel``/``orad``) into
-    ``out_cmd`` (R, 2)."""
+    the views (other robots ``other_rel`` (R, J, 2), obstacles ``orel``/``orad``, the prey
+    ``prey_rel``/``prey_vel`` (R, 2)) into ``out_cmd`` (R, 2)."""
     s = _scratch(other_rel.shape[1], orel.shape[1])
-    _separation_rows_loop(other_rel, orel, orad, cmd, prm, grid, out_cmd, s.e, s.lim)
+    _separation_rows_loop(other_rel, orel, orad, prey_rel, prey_vel, cmd, prm, grid, out_cmd,
+                          s.e, s.lim)
 
 
 @njit(cache=True)
-def _separation_rows_loop(other_rel, orel, orad, cmd, prm, grid, out_cmd, e, lim):
+def _separation_rows_loop(other_rel, orel, orad, prey_rel, prey_vel, cmd, prm, grid, out_cmd,
+                          e, lim):
     """``separation_view_rows``'s loop, scratch ``e``, ``lim`` given (``borrowed`` inside)."""
     other_rel, orel, orad = borrowed(other_rel), borrowed(orel), borrowed(orad)
     prm, grid, e, lim = borrowed(prm), borrowed(grid), borrowed(e), borrowed(lim)
     for r in range(cmd.shape[0]):
-        out_cmd[r, 0], out_cmd[r, 1] = _separation_filter(cmd[r, 0], cmd[r, 1], other_rel[r],
-                                                          orel[r], orad[r], prm, grid, e, lim)
+        out_cmd[r, 0], out_cmd[r, 1] = _separation_filter(
+            cmd[r, 0], cmd[r, 1], other_rel[r], orel[r], orad[r], prm, grid, e, lim,
+            prey_rel[r, 0], prey_rel[r, 1], _norm(prey_vel[r, 0], prey_vel[r, 1]))
 
 
 @njit(cache=True)
@@ -191,8 +195,8 @@ def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_asi
                    _scratch(n_others, nk), np.zeros((k_obs, 2)), np.zeros(k_obs),
                    np.zeros((n_others, 2)), np.zeros((n_others, 2)),
                    np.zeros(n_others, np.bool_), np.zeros(n_others, np.bool_),
-                   np.zeros((nk, 2)), np.zeros(nk), np.zeros((n_others + nk, 2)),
-                   np.zeros(n_others + nk))
+                   np.zeros((nk, 2)), np.zeros(nk), np.zeros((n_others + nk + 1, 2)),
+                   np.zeros(n_others + nk + 1))
 
 
 @njit(cache=True)
@@ -235,13 +239,16 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
             sensed_rel, sensed_rad = sorel, sorad
         else:
             sensed_rel, sensed_rad = orel, orad
+        prx, pry = np.float64(o[o_prey]) * big_l, np.float64(o[o_prey + 1]) * big_l
+        pvx, pvy = np.float64(o[o_pvel]) * vi, np.float64(o[o_pvel + 1]) * vi
+        prey_speed = _norm(pvx, pvy)
         if action_mode == ACTION_SHIELDED:
             # The learner's command (its action on the unit disc × vi), the filter, and back to
             # an action: a command the filter passes is the action itself (no ·vi/vi rounding).
             ux, uy = unit_disc(learner[r, 0], learner[r, 1])
             cx, cy = ux * vi, uy * vi
             fx, fy = _separation_filter(cx, cy, rel, sensed_rel, sensed_rad, prm, grid, se,
-                                        slim)
+                                        slim, prx, pry, prey_speed)
             passed = fx == cx and fy == cy
             if not passed:
                 ux, uy = unit_disc(fx / vi, fy / vi)
@@ -249,10 +256,9 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
             asp, rate, seen = m_aspect[r], m_rate[r], m_seen[r]
         else:
             passed = False
-            pvx, pvy = np.float64(o[o_pvel]) * vi, np.float64(o[o_pvel + 1]) * vi
             cx, cy, mode, os_, as_, pt, asp, rate, seen = _paper_row(
-                np.float64(o[o_sp]) * vi, o[o_form] > 0.5, np.float64(o[o_prey]) * big_l,
-                np.float64(o[o_prey + 1]) * big_l, pvx, pvy, orel, orad, rel, vel,
+                np.float64(o[o_sp]) * vi, o[o_form] > 0.5, prx, pry, pvx, pvy, orel, orad, rel,
+                vel,
                 oinf, olow, alpha[r], m_oside[r], m_aside[r], m_partner[r], m_aspect[r],
                 m_rate[r], m_seen[r], prm, tracking, avoidance, offsets, s, walls[r])
             if action_mode == ACTION_RESIDUAL:
@@ -263,7 +269,7 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
                     cx, cy = sx * vi, sy * vi
             if avoidance == AVOID_ROBUST:
                 cx, cy = _separation_filter(cx, cy, rel, sensed_rel, sensed_rad, prm, grid,
-                                            s.e, s.lim)
+                                            s.e, s.lim, prx, pry, prey_speed)
             # sim.velocity_to_action: the command / vi on the unit disc.
             ux, uy = unit_disc(cx / vi, cy / vi)
         # As float32, then sim.clip_unit_disc of that action in float64 — except a learner's
