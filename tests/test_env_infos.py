@@ -138,3 +138,33 @@ def test_the_fast_flattening_equals_the_general_rules(n_robots: int, n_obstacles
     assert info._plain_values(missing) is None
     with pytest.raises(ValueError, match="changed its keys"):
         info.flat(missing, 1)
+
+
+def test_robot_wall_contacts_are_episode_infos() -> None:
+    """``wall_collisions`` / ``time_to_wall_collision`` (robot–wall onsets, issue 22) reach
+    every agent's infos like the prey's wall contacts: 0 and NOT_HAPPENED with a 0 flag before
+    any episode ended; after an episode in which robot_0 drove from (3, 0) into the wall
+    x_max = 5 and stayed pressed into it, 1 onset at (5 − 3 − d) / v with a 1 flag."""
+    env = hunting_v2.parallel_env(n_robots=3, scenario="random", n_obstacles=0,
+                                  capture="contact", arena=(-5.0, -5.0, 5.0, 5.0), dt=0.5,
+                                  max_cycles=3)
+    _, infos = env.reset(seed=0, options={
+        "robot_pos": [[3.0, 0.0], [-3.0, 3.0], [0.0, 3.0]], "robot_heading": [0.0, 0.0, 0.0],
+        "prey_pos": [0.0, -2.0], "prey_heading": math.pi})
+    first = infos["robot_0"]
+    assert first["last_episode_wall_collisions"] == 0
+    assert type(first["last_episode_wall_collisions"]) is int
+    assert first["last_episode_time_to_wall_collision"] == NOT_HAPPENED
+    assert first["last_episode_time_to_wall_collision_valid"] == 0
+    while env.agents:
+        *_, infos = env.step({a: np.array([1.0, 0.0]) if a == "robot_0" else np.zeros(2)
+                              for a in env.agents})
+    cfg = env.config
+    for agent_info in infos.values():
+        check_flat(agent_info)
+        assert list(agent_info) == list(first)
+        assert agent_info["last_episode_wall_collisions"] == 1
+        assert agent_info["last_episode_obstacle_collisions"] == 0
+        assert agent_info["last_episode_time_to_wall_collision"] == pytest.approx(
+            (2.0 - cfg.robot_radius) / cfg.robot_speed, abs=1e-12)
+        assert agent_info["last_episode_time_to_wall_collision_valid"] == 1

@@ -79,7 +79,8 @@ def test_the_smoke_grid_runs_and_reports_every_cell(tmp_path, capsys):
     for r in rows[:2]:
         assert "refused" not in r and r["episodes"] == 1
         assert 0 <= r["enclosure_rate"] <= 1
-        assert {"robot_collisions", "obstacle_collisions", "prey_touches"} <= set(r["contacts"])
+        assert {"robot_collisions", "obstacle_collisions", "wall_collisions",
+                "prey_touches"} <= set(r["contacts"])
         assert set(r["contacts_in_hold"]) == set(r["contacts"])
         assert r["contacts_total"] == sum(r["contacts"].values()) + sum(
             r["contacts_in_hold"].values())
@@ -96,6 +97,7 @@ def test_the_smoke_grid_runs_and_reports_every_cell(tmp_path, capsys):
     assert "2 cells run, 1 refused by the config." in md
     assert "### The 2 worst cells" in md and "### Refused cells" in md
     assert md.count("| straight | off | robust |") == 4  # worst cells + every cell
+    assert md.count(" rw 0 ") == 8  # robot–wall contacts (none without an arena), both columns
     assert data["worst"][0].startswith("N=")
     out = capsys.readouterr()
     assert "deprecated" not in out.err

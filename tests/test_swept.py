@@ -19,6 +19,7 @@ from test_core_safety import _world as _safety_world  # the one world builder
 from hunting_env.core.config import make_config
 from hunting_env.core.events import update_formation, update_metrics
 from hunting_env.core.kernels.util import RESOLVE_TOL
+from hunting_env.core.sim import HuntingSim
 from hunting_env.core.state import Metrics, WorldState
 from hunting_env.core.world import step_world
 
@@ -127,7 +128,8 @@ def test_a_robot_driven_at_a_thin_obstacle_stops_at_it(dt, radius, substeps):
 @pytest.mark.parametrize("dt", DTS)
 def test_bodies_driven_at_a_wall_stop_on_it_and_the_prey_records_it(dt):
     """Straight at the wall x = 1 (arena (−50, −50, 1, 50)), reached within the first step:
-    both bodies end on it (x = 1 − radius), the prey's one wall contact at (1 − pr − x0) / vp."""
+    both bodies end on it (x = 1 − radius), one wall contact each, at (1 − radius − x0) /
+    speed (the robot's: ``wall_collisions``, not an obstacle collision)."""
     arena = (-50.0, -50.0, 1.0, 50.0)
     cfg = _cfg(dt, arena=arena)
     d, pr, v, vp = cfg.robot_radius, cfg.prey_radius, cfg.robot_speed, cfg.prey_speed
@@ -139,6 +141,8 @@ def test_bodies_driven_at_a_wall_stop_on_it_and_the_prey_records_it(dt):
     m = run.m.summary(0)
     assert m["prey_wall_collisions"] == 1 and m["prey_obstacle_collisions"] == 0
     assert m["time_to_prey_wall_collision"] == pytest.approx((1.0 - pr) / vp, abs=1e-12)
+    assert m["wall_collisions"] == 1 and m["obstacle_collisions"] == 0  # the robot's, likewise
+    assert m["time_to_wall_collision"] == pytest.approx((1.0 - d) / v, abs=1e-12)
 
 
 # -- grazing: a body that only touches is not stopped; a slide keeps its tangential progress ------
@@ -313,3 +317,137 @@ def test_random_thin_obstacles_are_never_crossed(seed):
                 assert (near > r_o).all(), "a path crossed an obstacle"
     contacts = run.m.obstacle_collisions[0] + run.m.prey_obstacle_collisions[0]
     assert contacts > 0  # the case does reach obstacles
+
+
+# -- robot–wall contact onsets, through the simulator from given starts ---------------------------
+# A box arena (−5, −5, 5, 5): a robot of radius d rests on wall x_max at x = 5 − d. The prey waits
+# motionless in a corner region, the robots are driven by direct actions (world-frame
+# velocities as fractions of robot_speed, turned into each robot's egocentric frame).
+
+BOX = (-5.0, -5.0, 5.0, 5.0)
+
+
+def _box_sim(dt: float, robot_pos, substeps: int = 1, obstacles=None) -> HuntingSim:
+    """One world in BOX, robots at ``robot_pos`` (N, 2) heading +x, the prey at rest at
+    (−3, −3); ``obstacles`` (K, 3) fill the config's K obstacle slots."""
+    n, k = len(robot_pos), 0 if obstacles is None else len(obstacles)
+    cfg = make_config(scenario="random", n_robots=n, capture="contact", n_obstacles=k, dt=dt,
+                      substeps=substeps, arena=BOX, max_cycles=100)
+    sim = HuntingSim(cfg, 1)
+    options = {"robot_pos": [robot_pos], "robot_heading": [[0.0] * n],
+               "prey_pos": [[-3.0, -3.0]], "prey_speed": [0.0]}
+    if obstacles is not None:
+        options["obstacles"] = [obstacles]
+    sim.reset(seed=0, options=options)
+    return sim
+
+
+def _go(sim: HuntingSim, vel) -> dict:
+    """One step with every robot driven at world-frame velocity ``vel`` ((2,) or (N, 2),
+    fractions of robot_speed), the prey held still; returns the metrics' summary."""
+    h = sim.state.robot_heading[0]
+    v = np.broadcast_to(np.asarray(vel, float), (len(h), 2))
+    c, s = np.cos(h), np.sin(h)
+    ego = np.stack([c * v[:, 0] + s * v[:, 1], -s * v[:, 0] + c * v[:, 1]], -1)
+    sim.step(ego[None], np.zeros((1, 2)))
+    return sim.metrics.summary(0)
+
+
+@pytest.mark.parametrize("dt", DTS)
+@pytest.mark.parametrize("substeps", [1, 4])
+def test_a_robot_driven_into_a_wall_counts_one_onset_at_its_exact_time(dt, substeps):
+    """From (3, 0) straight at wall x_max = 5: it touches at (5 − 3 − d) / v, reached in the
+    first or the second step, and stays pressed into it for 4 steps: one onset, at that time,
+    not an obstacle collision and not the prey's."""
+    sim = _box_sim(dt, [[3.0, 0.0]], substeps)
+    d, v = sim.cfg.robot_radius, sim.cfg.robot_speed
+    for _ in range(4):
+        m = _go(sim, (1.0, 0.0))
+    np.testing.assert_allclose(sim.state.robot_pos[0, 0], (5.0 - d, 0.0), rtol=0, atol=1e-12)
+    assert m["wall_collisions"] == 1
+    assert m["time_to_wall_collision"] == pytest.approx((2.0 - d) / v, rel=0, abs=1e-12)
+    assert m["obstacle_collisions"] == 0 and math.isnan(m["time_to_obstacle_collision"])
+    assert m["prey_wall_collisions"] == 0
+    assert sim.metrics.wall_contact[0, 0].tolist() == [False, True, False, False]
+
+
+def test_a_robot_resting_and_sliding_on_a_wall_is_no_new_onset():
+    """On wall x_max after one onset: pressed into it at 45° (it slides up at v/√2), then
+    driven along it both ways: still one onset, and it moved along the wall as the slide
+    says (x stays 5 − d)."""
+    dt = 0.5
+    sim = _box_sim(dt, [[3.0, 0.0]])
+    d, v = sim.cfg.robot_radius, sim.cfg.robot_speed
+    counts, ys = [], []
+    for vel in [(1.0, 0.0), (1.0, 0.0), (math.sqrt(0.5), math.sqrt(0.5)), (0.0, 1.0),
+                (0.0, -1.0), (1.0, 0.0)]:
+        counts.append(_go(sim, vel)["wall_collisions"])
+        ys.append(sim.state.robot_pos[0, 0, 1])
+        if len(counts) >= 2:
+            assert sim.state.robot_pos[0, 0, 0] == pytest.approx(5.0 - d, abs=1e-12)
+    assert counts == [0, 1, 1, 1, 1, 1]
+    slide = v * dt / math.sqrt(2.0)
+    np.testing.assert_allclose(ys, [0.0, 0.0, slide, slide + v * dt, slide, slide], rtol=0,
+                               atol=1e-12)
+    assert sim.metrics.time_to_wall_collision[0] == pytest.approx((2.0 - d) / v, abs=1e-12)
+
+
+def test_a_robot_that_leaves_a_wall_and_comes_back_counts_two_onsets():
+    """Onto wall x_max (onset 1 at (2 − d) / v), back 0.75 m, then at it again (onset 2, 0.25 s
+    into that step): two onsets, the first one's time kept."""
+    dt = 0.5
+    sim = _box_sim(dt, [[3.0, 0.0]])
+    d, v = sim.cfg.robot_radius, sim.cfg.robot_speed
+    counts = [_go(sim, vel)["wall_collisions"]
+              for vel in [(1.0, 0.0), (1.0, 0.0), (-0.5, 0.0), (1.0, 0.0), (1.0, 0.0)]]
+    assert counts == [0, 1, 1, 2, 2]
+    assert sim.metrics.time_to_wall_collision[0] == pytest.approx((2.0 - d) / v, abs=1e-12)
+    assert sim.metrics.obstacle_collisions[0] == 0
+
+
+@pytest.mark.parametrize("short", [0.01, 1e-6])
+def test_a_robot_that_stops_short_of_a_wall_counts_none(short):
+    """Driven at wall x_max and stopped ``short`` m before it (1.5 m, then the rest less
+    ``short``), then held still: no onset, no time, not in contact."""
+    dt = 0.5
+    sim = _box_sim(dt, [[3.0, 0.0]])
+    d, v = sim.cfg.robot_radius, sim.cfg.robot_speed
+    rest = 5.0 - d - short - 3.0 - v * dt
+    for vel in [(1.0, 0.0), (rest / (v * dt), 0.0), (0.0, 0.0), (0.0, 0.0)]:
+        m = _go(sim, vel)
+    assert sim.state.robot_pos[0, 0, 0] == pytest.approx(5.0 - d - short, abs=1e-12)
+    assert m["wall_collisions"] == 0 and math.isnan(m["time_to_wall_collision"])
+    assert not sim.metrics.wall_contact.any()
+
+
+@pytest.mark.parametrize("start", [(3.5, 3.5), (3.5, 4.0)])
+def test_a_robot_driven_into_a_corner_counts_both_walls(start):
+    """At 45° into the corner (5, 5) from ``start``: from (3.5, 3.5) it meets both walls at
+    once, at 1.2 √2 / v; from (3.5, 4) it meets y_max first, at 0.7 √2 / v, and slides along it
+    into x_max. Two onsets (x_max and y_max, each on its own), the robot in the corner, and
+    held there for two more steps no further one."""
+    sim = _box_sim(1.0, [start])
+    d, v = sim.cfg.robot_radius, sim.cfg.robot_speed
+    for _ in range(3):
+        m = _go(sim, (math.sqrt(0.5), math.sqrt(0.5)))
+    np.testing.assert_allclose(sim.state.robot_pos[0, 0], (5.0 - d, 5.0 - d), rtol=0,
+                               atol=1e-12)
+    assert m["wall_collisions"] == 2 and m["obstacle_collisions"] == 0
+    first = (5.0 - d - max(start)) * math.sqrt(2.0) / v
+    assert m["time_to_wall_collision"] == pytest.approx(first, rel=0, abs=1e-12)
+    assert sim.metrics.wall_contact[0, 0].tolist() == [False, True, False, True]
+
+
+def test_robot_wall_and_robot_obstacle_contacts_are_counted_apart():
+    """Robot 0 from (3, 0) into wall x_max, robot 1 from (−3, 0) back into an obstacle of
+    radius 0.2 at (−4, 0), both in the first step: one wall onset at (2 − d) / v and one
+    obstacle onset at (1 − 0.2 − d) / v, each in its own count and state."""
+    sim = _box_sim(1.0, [[3.0, 0.0], [-3.0, 0.0]], obstacles=[[-4.0, 0.0, 0.2]])
+    d, v = sim.cfg.robot_radius, sim.cfg.robot_speed
+    for _ in range(2):
+        m = _go(sim, [(1.0, 0.0), (-1.0, 0.0)])
+    assert m["wall_collisions"] == 1 and m["obstacle_collisions"] == 1
+    assert m["time_to_wall_collision"] == pytest.approx((2.0 - d) / v, abs=1e-12)
+    assert m["time_to_obstacle_collision"] == pytest.approx((0.8 - d) / v, abs=1e-12)
+    assert sim.metrics.wall_contact[0].tolist() == [[False, True, False, False], [False] * 4]
+    assert sim.metrics.obstacle_contact[0, :, 0].tolist() == [False, True]

@@ -95,7 +95,10 @@ def _cell_name(r: dict[str, Any]) -> str:
 
 
 def _contact_text(c: dict[str, int]) -> str:
-    short = {"robot_collisions": "rr", "obstacle_collisions": "ro", "prey_touches": "prey"}
+    """A cell's contact counts, ``kind count`` pairs: rr robot–robot, ro robot–obstacle, rw
+    robot–wall, prey robot–prey touches; other kinds by their key (``prey_wall``, …)."""
+    short = {"robot_collisions": "rr", "obstacle_collisions": "ro", "wall_collisions": "rw",
+             "prey_touches": "prey"}
     return " ".join(f"{short.get(k, k.removesuffix('_collisions'))} {v}" for k, v in c.items())
 
 

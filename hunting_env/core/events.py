@@ -3,12 +3,12 @@ contact capture, collisions, separation, obstacle clearance and path length.
 
 Every event is found on the paths the bodies swept during the step (``world.StepPaths``: within
 each sub-step segment every body moves at constant velocity) and carries its exact time within
-the step, not the step's end: entering l0, robot–prey contact, robot–robot and robot–obstacle
-contact onsets (a pass that touches and leaves within one step counts), the start and end of a
-containment and of a formation run. Distances to a threshold are quadratics in time, and so
-are the angular gaps crossing a threshold (two robots' directions from the prey at angle φ:
-cross(R(φ) a_i, a_j) = 0); the tests are evaluated once between consecutive closed-form roots,
-which gives their exact switching times (``kernels/events.update_events``).
+the step, not the step's end: entering l0, robot–prey contact, robot–robot, robot–obstacle and
+robot–wall contact onsets (a pass that touches and leaves within one step counts), the start
+and end of a containment and of a formation run. Distances to a threshold are quadratics in
+time, and so are the angular gaps crossing a threshold (two robots' directions from the prey at
+angle φ: cross(R(φ) a_i, a_j) = 0); the tests are evaluated once between consecutive
+closed-form roots, which gives their exact switching times (``kernels/events.update_events``).
 
 **Capture by enclosure** (``capture="enclosure"``, v2: *trapped and held*). With vi, vp the
 robots' and the prey's top speeds, λ = vi / vp, r_c = robot_radius + prey_radius and the band
@@ -151,9 +151,9 @@ def update_metrics(state: WorldState, metrics: Metrics, paths: StepPaths,
     Formation latch (also when r ≤ l0 only within the step) and time to l0; minimum separation
     (centre distance on the paths, contact below 2d) and contact onsets; minimum obstacle
     clearance (centre to surface, contact below d) and onsets; path lengths; first robot–prey
-    contact (≤ d + prey_radius); prey–obstacle and prey–wall contact onsets (the sweep's
-    exact times); the capture hold (trapped, held for hold_time_required: the enclosure), its
-    streaks; the formation test; the reward terms (``weights`` =
+    contact (≤ d + prey_radius); robot–wall, prey–obstacle and prey–wall contact onsets (the
+    sweep's exact times); the capture hold (trapped, held for hold_time_required: the
+    enclosure), its streaks; the formation test; the reward terms (``weights`` =
     (robot_weights(cfg), prey_weights(cfg)), computed if None). All times exact.
     """
     if weights is None:
@@ -191,10 +191,10 @@ def update_metrics(state: WorldState, metrics: Metrics, paths: StepPaths,
 def _surface_contacts(state: WorldState, mt: Metrics, paths: StepPaths, cfg: HuntingConfig
                       ) -> tuple[np.ndarray, np.ndarray]:
     """Fold the sweep's contact log (``paths.robot_touch``, ``paths.prey_touch``: exact
-    times) into ``mt`` before the event pass: prey–obstacle and prey–wall onsets and their
-    first times. Returns (the exact time of this step's first robot–obstacle onset, s after
-    the step's start, inf if none; ``time_to_obstacle_collision`` before the step), both (B,),
-    for ``kernels.contacts.exact_obstacle_onset`` after the event pass."""
+    times) into ``mt`` before the event pass: prey–obstacle, prey–wall and robot–wall onsets
+    and their first times. Returns (the exact time of this step's first robot–obstacle onset,
+    s after the step's start, inf if none; ``time_to_obstacle_collision`` before the step),
+    both (B,), for ``kernels.contacts.exact_obstacle_onset`` after the event pass."""
     b = state.batch_size
     first, before = np.empty(b), np.empty(b)
     arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
@@ -202,6 +202,8 @@ def _surface_contacts(state: WorldState, mt: Metrics, paths: StepPaths, cfg: Hun
                      cfg.prey_radius, arena, cfg.arena is not None, state.time, cfg.dt,
                      paths.prey_touch, mt.prey_surface_contact, mt.prey_obstacle_collisions,
                      mt.time_to_prey_obstacle_collision, mt.prey_wall_collisions,
-                     mt.time_to_prey_wall_collision, paths.robot_touch, mt.obstacle_contact,
-                     mt.time_to_obstacle_collision, first, before)
+                     mt.time_to_prey_wall_collision, state.robot_pos, cfg.robot_radius,
+                     paths.robot_touch, mt.obstacle_contact, mt.time_to_obstacle_collision,
+                     mt.wall_contact, mt.wall_collisions, mt.time_to_wall_collision, first,
+                     before)
     return first, before

@@ -222,6 +222,17 @@ class Metrics(_Arrays):
     """(B, N, N) bool: pairs in contact at the end of the last step (for onsets)."""
     obstacle_contact: np.ndarray
     """(B, N, M) bool."""
+    wall_collisions: np.ndarray
+    """(B,) int: robot–wall contact onsets, each robot × each of the four arena walls on its
+    own (a robot that touches a wall it was not resting on at the end of the last step: one
+    onset; resting on it or sliding along it afterwards is none; two walls at a corner: two),
+    from the sweep's exact contact log (``kernels.contacts.robot_wall_contacts``). Not part of
+    ``obstacle_collisions``; always 0 without an arena."""
+    time_to_wall_collision: np.ndarray
+    """(B,) s: first robot–wall contact onset (exact, from the swept motion)."""
+    wall_contact: np.ndarray
+    """(B, N, 4) bool: robot i touches wall w (x_min, x_max, y_min, y_max) at the end of the
+    last step (for onsets)."""
     prey_obstacle_collisions: np.ndarray
     """(B,) int: prey–obstacle contact onsets (the prey stops at an obstacle it runs into and
     slides along it; a touch while resting on it is not a new onset)."""
@@ -258,6 +269,9 @@ class Metrics(_Arrays):
         "time_to_obstacle_collision": (np.nan, np.float64),
         "robot_contact": (False, np.bool_),
         "obstacle_contact": (False, np.bool_),
+        "wall_collisions": (0, np.int64),
+        "time_to_wall_collision": (np.nan, np.float64),
+        "wall_contact": (False, np.bool_),
         "prey_obstacle_collisions": (0, np.int64),
         "time_to_prey_obstacle_collision": (np.nan, np.float64),
         "prey_wall_collisions": (0, np.int64),
@@ -271,6 +285,7 @@ class Metrics(_Arrays):
         shapes = dict.fromkeys(cls.FRESH, (batch,))
         shapes.update(path_length=(batch, n), time_to_l0=(batch, n),
                       robot_contact=(batch, n, n), obstacle_contact=(batch, n, m),
+                      wall_contact=(batch, n, 4),
                       prey_surface_contact=(batch, m + 4))
         return cls(**cls._fresh_fields(shapes))
 
@@ -282,8 +297,8 @@ class Metrics(_Arrays):
         ``time_to_contact``: first robot–prey contact; ``time_to_formation`` (s) and
         ``formation_radius_error`` (m) / ``formation_gap_error`` (rad) of the ring the last
         time it held the prey: the paper's geometric goal; separation, clearance, collision
-        counts and the first collisions' times (robot–robot, robot–obstacle, prey–obstacle,
-        prey–wall); path lengths; ``time_to_l0``."""
+        counts and the first collisions' times (robot–robot, robot–obstacle, robot–wall,
+        prey–obstacle, prey–wall); path lengths; ``time_to_l0``."""
         time_to_enclose, time_to_contact = float(self.time_to_enclose[b]), \
             float(self.time_to_contact[b])
         return {
@@ -302,6 +317,8 @@ class Metrics(_Arrays):
             "obstacle_collisions": int(self.obstacle_collisions[b]),
             "time_to_robot_collision": float(self.time_to_robot_collision[b]),
             "time_to_obstacle_collision": float(self.time_to_obstacle_collision[b]),
+            "wall_collisions": int(self.wall_collisions[b]),
+            "time_to_wall_collision": float(self.time_to_wall_collision[b]),
             "prey_obstacle_collisions": int(self.prey_obstacle_collisions[b]),
             "time_to_prey_obstacle_collision": float(self.time_to_prey_obstacle_collision[b]),
             "prey_wall_collisions": int(self.prey_wall_collisions[b]),

@@ -3,9 +3,10 @@
 Robots that ended a step overlapping each other are pushed apart and every robot is projected
 onto free space (``_resolve_world``: rounds of both, ``RESOLVE_ROUNDS``, more for a jam, robots
 sent back to their starts if it stays); free space is exact (``_project_free``, see the section
-comment). Also the event pass's surface contacts of the prey (``surface_contacts``,
-``prey_surface_contacts``) and the exact onset of a robot–obstacle contact
-(``exact_obstacle_onset``).
+comment). Also the event pass's surface contacts from the sweep's log (``surface_contacts``):
+the prey's obstacles and walls (``prey_surface_contacts``) and the robots' walls
+(``robot_wall_contacts``), both by one onset rule (``_surface_onsets``), and the exact onset of
+a robot–obstacle contact (``exact_obstacle_onset``).
 """
 
 from __future__ import annotations
@@ -257,57 +258,109 @@ def _resolve_world(b, rp, pp, op, orad, d, prey_r, arena, has_arena, rpath, ppat
         _project_free(pp[b], op[b], orad[b], prey_r, arena, has_arena, ppath[b, 0])
 
 
+@njit(cache=True, inline="always")
+def _surface_onsets(x, y, r, op, orad, b, arena, has_arena, dt, touch, contact, q_first):
+    """Surface contact onsets of one body of world b, a disc of radius r ending the step at
+    (x, y): the one onset rule of the sweep's contact log, for the prey's obstacles and walls
+    and the robots' walls alike. Surfaces q = ``q_first`` … M+3 (obstacle q < M, wall M + w:
+    x_min, x_max, y_min, y_max): an onset is a touch this step (``touch`` (M+4,): the body's
+    row of ``step_physics``'s log, s after the step's start, exact; inf: none), or an end
+    RESOLVE_TOL inside the surface without one (put out of it at the end: a bad start), of a
+    surface the body was not resting on at the end of the last step (``contact`` (M+4 −
+    ``q_first``,) bool, index q − ``q_first``; then set to the end of this step: within
+    RESOLVE_TOL of it). Returns (obstacle onsets, the first one's time, wall onsets, the first
+    one's time), times s after the step's start (inf: none)."""
+    m = op.shape[1]
+    n_o, first_o, n_w, first_w = 0, np.inf, 0, np.inf
+    for q in range(q_first, m + 4):
+        c = q - q_first
+        if q < m:
+            if not orad[b, q] > 0.0:
+                contact[c] = False
+                continue
+            ex, ey = x - op[b, q, 0], y - op[b, q, 1]
+            gap = math.sqrt(ex * ex + ey * ey) - orad[b, q] - r
+        elif has_arena:
+            axis, pos, out = _wall_line(q - m, r, arena)
+            gap = out * (pos - (x if axis == 0 else y))
+        else:
+            contact[c] = False
+            continue
+        t = touch[q]
+        if t == np.inf and gap < -RESOLVE_TOL:  # put out of it at the end (a bad start)
+            t = dt
+        if t < np.inf and not contact[c]:
+            if q < m:
+                n_o += 1
+                first_o = min(first_o, t)
+            else:
+                n_w += 1
+                first_w = min(first_w, t)
+        contact[c] = gap <= RESOLVE_TOL
+    return n_o, first_o, n_w, first_w
+
+
+@njit(cache=True, inline="always")
+def _fold_first(t_first, b, t0, first):
+    """``t_first[b]`` = t0 + first if it is still NaN and ``first`` < inf (an episode's first
+    onset, s since reset)."""
+    if first < np.inf and math.isnan(t_first[b]):
+        t_first[b] = t0 + first
+
+
 @njit(cache=True)
 def prey_surface_contacts(pp, op, orad, prey_r, arena, has_arena, time, dt, touch, contact,
                           obst_coll, t_ocoll, wall_coll, t_wcoll):
     """Fold one step's prey–obstacle and prey–wall contacts into the metrics of B worlds (in
-    place), as ``update_events`` does for robots and obstacles: an onset is a touch of a
-    surface this step (``touch`` (B, M+4): ``step_physics``'s ``out_ptouch``, s after the
-    step's start, exact) that the prey was not resting on at the end of the last step
-    (``contact`` (B, M+4) bool, then set to the end of this one: within RESOLVE_TOL of it).
+    place), as ``update_events`` does for robots and obstacles (``_surface_onsets``: an onset
+    is a touch of a surface this step, ``touch`` (B, M+4): ``step_physics``'s ``out_ptouch``,
+    that the prey was not resting on at the end of the last step, ``contact`` (B, M+4) bool).
     Counts in ``obst_coll`` / ``wall_coll`` (B,), the first onset's time (s since reset) in
     ``t_ocoll`` / ``t_wcoll`` (B,) if still NaN. ``time`` (B,): the step's end (s)."""
-    m = op.shape[1]
     for b in range(pp.shape[0]):
         t0 = time[b] - dt
-        first_o, first_w = np.inf, np.inf
-        for q in range(m + 4):
-            if q < m:
-                if not orad[b, q] > 0.0:
-                    contact[b, q] = False
-                    continue
-                ex, ey = pp[b, 0] - op[b, q, 0], pp[b, 1] - op[b, q, 1]
-                gap = math.sqrt(ex * ex + ey * ey) - orad[b, q] - prey_r
-            elif has_arena:
-                axis, pos, out = _wall_line(q - m, prey_r, arena)
-                gap = out * (pos - pp[b, axis])
-            else:
-                contact[b, q] = False
-                continue
-            t = touch[b, q]
-            if t == np.inf and gap < -RESOLVE_TOL:  # put out of it at the end (a bad start)
-                t = dt
-            if t < np.inf and not contact[b, q]:
-                if q < m:
-                    obst_coll[b] += 1
-                    first_o = min(first_o, t0 + t)
-                else:
-                    wall_coll[b] += 1
-                    first_w = min(first_w, t0 + t)
-            contact[b, q] = gap <= RESOLVE_TOL
-        if first_o < np.inf and math.isnan(t_ocoll[b]):
-            t_ocoll[b] = first_o
-        if first_w < np.inf and math.isnan(t_wcoll[b]):
-            t_wcoll[b] = first_w
+        n_o, first_o, n_w, first_w = _surface_onsets(pp[b, 0], pp[b, 1], prey_r, op, orad, b,
+                                                     arena, has_arena, dt, touch[b],
+                                                     contact[b], 0)
+        obst_coll[b] += n_o
+        wall_coll[b] += n_w
+        _fold_first(t_ocoll, b, t0, first_o)
+        _fold_first(t_wcoll, b, t0, first_w)
+
+
+@njit(cache=True)
+def robot_wall_contacts(rp, op, orad, d, arena, has_arena, time, dt, rtouch, wcontact,
+                        wall_coll, t_wcoll):
+    """Fold one step's robot–wall contacts into the metrics of B worlds (in place), by the
+    prey's rule (``_surface_onsets``): an onset is robot i touching wall w this step
+    (``rtouch[b, i, M + w]``, ``step_physics``'s ``out_rtouch`` (B, N, M+4), exact) while it
+    was not resting on it at the end of the last step (``wcontact`` (B, N, 4) bool, then set
+    to the end of this one), each robot × wall on its own; ``rp`` (B, N, 2): the resolved end
+    positions, ``d`` the robot radius (m). Counts in ``wall_coll`` (B,), the episode's first
+    onset (s since reset) in ``t_wcoll`` (B,) if still NaN. ``time`` (B,): the step's end
+    (s). Nothing without an arena (``has_arena`` False: no wall, every state False)."""
+    m = op.shape[1]
+    for b in range(rp.shape[0]):
+        t0 = time[b] - dt
+        first = np.inf
+        for i in range(rp.shape[1]):
+            _, _, n_w, first_w = _surface_onsets(rp[b, i, 0], rp[b, i, 1], d, op, orad, b,
+                                                 arena, has_arena, dt, rtouch[b, i],
+                                                 wcontact[b, i], m)
+            wall_coll[b] += n_w
+            first = min(first, first_w)
+        _fold_first(t_wcoll, b, t0, first)
 
 
 @njit(cache=True)
 def surface_contacts(pp, op, orad, prey_r, arena, has_arena, time, dt, ptouch, pcontact,
-                     obst_coll, t_ocoll, wall_coll, t_wcoll, rtouch, rcontact, t_rcoll,
-                     out_first, out_before):
+                     obst_coll, t_ocoll, wall_coll, t_wcoll, rp, d, rtouch, rcontact, t_rcoll,
+                     rwcontact, rwall_coll, t_rwcoll, out_first, out_before):
     """The sweep's contact log folded into the metrics of B worlds, before the event pass of
     the step: the prey's contacts (``prey_surface_contacts``, all arguments up to
-    ``t_wcoll``), and for the robots ``out_first`` (B,): the earliest exact time (s after the
+    ``t_wcoll``); the robots' wall contacts (``robot_wall_contacts``: robots at ``rp`` of
+    radius ``d``, ``rwcontact`` (B, N, 4), counts ``rwall_coll``, first time ``t_rwcoll``);
+    and for the robots' obstacles ``out_first`` (B,): the earliest exact time (s after the
     step's start; inf: none) at which a robot touched an obstacle it was not resting on at the
     end of the last step (``rcontact`` (B, N, M), the metrics' ``obstacle_contact`` before the
     event pass updates it), from ``rtouch`` (``step_physics``'s ``out_rtouch`` (B, N, M+4)),
@@ -317,6 +370,8 @@ def surface_contacts(pp, op, orad, prey_r, arena, has_arena, time, dt, ptouch, p
     the onset, its time comes from here."""
     prey_surface_contacts(pp, op, orad, prey_r, arena, has_arena, time, dt, ptouch, pcontact,
                           obst_coll, t_ocoll, wall_coll, t_wcoll)
+    robot_wall_contacts(rp, op, orad, d, arena, has_arena, time, dt, rtouch, rwcontact,
+                        rwall_coll, t_rwcoll)
     for b in range(rtouch.shape[0]):
         first = np.inf
         for i in range(rtouch.shape[1]):
