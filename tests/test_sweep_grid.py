@@ -98,6 +98,7 @@ def test_the_smoke_grid_runs_and_reports_every_cell(tmp_path, capsys):
     assert "### The 2 worst cells" in md and "### Refused cells" in md
     assert md.count("| straight | off | robust |") == 4  # worst cells + every cell
     assert md.count(" rw 0 ") == 8  # robot–wall contacts (none without an arena), both columns
+    assert "rw = robot–wall" in md
     assert data["worst"][0].startswith("N=")
     out = capsys.readouterr()
     assert "deprecated" not in out.err

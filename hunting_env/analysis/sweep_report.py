@@ -141,8 +141,9 @@ def grid_markdown(rows: Sequence[dict[str, Any]], full_limit: int = 300) -> str:
         out += [f"- N={r['n_robots']} l0={r['l0']}: {r['refused']}" for r in refused[:50]]
         if len(refused) > 50:
             out.append(f"- … and {len(refused) - 50} more (sweep.json)")
-    out += ["", "Contacts: rr = robot–robot, ro = robot–obstacle (onsets), prey = episodes with a "
-            "robot–prey touch; guards = robots within enclose_band × l0 of the prey; hold = "
-            "H (the capture rule's hold, hold_time_required) after the enclosure.", ""]
+    out += ["", "Contacts: rr = robot–robot, ro = robot–obstacle, rw = robot–wall, prey_obstacle "
+            "and prey_wall = the prey's (onsets), prey = episodes with a robot–prey touch; "
+            "guards = robots within enclose_band × l0 of the prey; hold = H (the capture rule's "
+            "hold, hold_time_required) after the enclosure.", ""]
     return "\n".join(out)
 
