@@ -46,7 +46,7 @@ def test_a_prey_pressed_into_a_wall_is_enclosed_by_a_ring_on_the_free_side() -> 
     m = got["summary"]
     assert got["prey_x"] == pytest.approx(HALF - 0.3, abs=1e-9)  # pressed into the wall
     assert m["enclosed"] and m["time_to_enclose"] < 10.0
-    assert m["robot_collisions"] == 0 and not m["captured"]
+    assert m["robot_collisions"] == 0 and m["wall_collisions"] == 0 and not m["captured"]
     # Every robot on the ring's free side (the wall is at bearing 0 from the prey) …
     assert (np.abs(got["bearing"]) > np.pi / 2).all(), np.degrees(got["bearing"])
     # … on the l0 ring, and never touching a wall (d + margin is kept off the wall).
@@ -57,7 +57,7 @@ def test_a_prey_pressed_into_a_wall_is_enclosed_by_a_ring_on_the_free_side() -> 
 def test_without_wall_sensing_the_ring_presses_into_the_wall_and_never_encloses() -> None:
     got = _pinned_run(False)
     assert not got["summary"]["enclosed"]
-    assert got["clearance"] < 1e-9  # robots resting on the wall
+    assert got["clearance"] < 1e-9 and got["summary"]["wall_collisions"] > 0  # on the wall
     assert (np.abs(got["bearing"]) < np.pi * 0.65).any()  # some beside the prey, at the wall
 
 
