@@ -198,7 +198,9 @@ class HuntingEnv(ParallelEnv):
     - every agent: ``last_episode_<metric>``, the metrics of the latest episode that ended
       (``Metrics.summary()`` flattened: ``enclosed``, ``time_to_enclose``, ``captured``,
       ``time_to_contact``, ``min_separation``, ``min_obstacle_clearance``,
-      ``robot_collisions``, ``obstacle_collisions``, ``path_length``, ``prey_path_length``,
+      ``robot_collisions``, ``obstacle_collisions``, ``wall_collisions``,
+      ``prey_obstacle_collisions``, ``prey_wall_collisions``, ``path_length``,
+      ``prey_path_length``,
       ``time_to_l0_<i>``, … in s, m and counts; bools 0/1). A metric that may not happen has a
       ``<key>_valid`` flag and the value −1.0 when it did not; ``last_episode_length`` is the
       episode's length in steps (0 before any episode has ended). They change on the step an
@@ -267,7 +269,11 @@ class HuntingEnv(ParallelEnv):
       the robots fit on (``min_formation_radius``); every body's path is swept against
       obstacles and walls (stopped and slid along them; prey–obstacle and prey–wall contacts
       are metrics); the formation law takes latecomers in (mode 4, *joining*) and has more
-      authority; ``reset(options=…)`` sets starts. Observations and actions unchanged.
+      authority; ``reset(options=…)`` sets starts; the built-in controller senses arena walls
+      from each robot's pose (``controller.sense_walls``: its safety layer keeps robots off
+      them, the ring spreads over the arc a wall leaves free) and keeps robots off the prey
+      under enclosure capture (``controller.keep_off_prey``); robot–wall contacts are metrics
+      (``wall_collisions``). Observations and actions unchanged.
     - v1: infos flat and numeric with the same keys from reset on (``last_episode_*`` replaces
       the final step's nested ``"episode"`` dict; ``mode`` is an int code, not a name; reward
       terms are ``reward_<term>`` keys); finite observation bounds with clipping beyond
