@@ -60,9 +60,9 @@ VIEWS, PREY, TRAJECTORIES = _records("views"), _records("prey"), _records("traje
 
 
 def _v1_law(cfg):
-    """The reference is v1's law: v2's wall sensing and keeping off the prey switched off
-    (they change the arena runs and the filter near the prey)."""
-    return make_config(cfg, sense_walls=False, keep_off_prey=False)
+    """The reference is v1's law: v2's wall sensing, keeping off the prey and the trapping ring
+    switched off (they change the arena runs, the filter near the prey, N = 3 rings)."""
+    return make_config(cfg, sense_walls=False, keep_off_prey=False, trap_ring=False)
 
 
 def _view_configs():

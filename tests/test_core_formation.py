@@ -466,3 +466,27 @@ def test_a_ring_the_robots_cannot_fit_on_is_refused(n, d, margin):
     # capture='contact' only closes in: no ring to fit.
     make_config(formation_radius=smallest - 0.002, capture="contact", **kw)
 
+
+
+def test_three_robots_close_their_ring_to_trap_a_fast_prey():
+    """``controller.trap_ring``: three robots evenly on the l0 = 2 m ring leave a prey at
+    vp/vi = 0.9 an escape through a gap's bisector (the capture rule's *guarded* needs
+    l0 ≤ r_c / (sin 60° − λ cos 60°) = 1.94 m), so v1's ring never encloses it; the trapping
+    ring (0.85 × 1.94 m) does, in every episode. With four robots every ring traps: l0 is kept."""
+    from hunting_env.analysis.sweep_run import cell_config, run_cell
+    from hunting_env.core.kernels.guidance import _ring_radius
+
+    rates = {}
+    for trap in (True, False):
+        cfg = make_config(cell_config(3, 2.0, 0, 0.9, "straight", False), trap_ring=trap)
+        rates[trap] = run_cell(cfg, 6)["enclosure_rate"]
+    assert rates == {True: 1.0, False: 0.0}
+    cfg = make_config(n_robots=3, formation_radius=2.0, prey_speed=2.7)
+    prm = guidance_params.guidance_params(cfg)[0]
+    lam, r_c = cfg.robot_speed / 2.7, cfg.robot_radius + cfg.prey_radius
+    largest = r_c / (math.sin(math.pi / 3) - lam * math.cos(math.pi / 3))
+    assert largest == pytest.approx(1.94, abs=0.01)
+    assert _ring_radius(2.7, 0.0, prm) == pytest.approx(0.85 * largest, rel=1e-12)
+    assert _ring_radius(2.0 * 0.5, 0.0, prm) == 2.0  # slow prey: l0
+    four = guidance_params.guidance_params(make_config(prey_speed=2.85))[0]
+    assert _ring_radius(0.0, 2.85, four) == 2.0

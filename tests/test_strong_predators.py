@@ -171,16 +171,21 @@ def norm_of(v: np.ndarray) -> float:
 
 def test_it_encloses_three_robot_fast_breakout_where_the_paper_controller_cannot():
     """Paired check on 40 fixed seeds (random-n3-fast, breakout prey at vp/vi = 0.9): the l0
-    ring of the paper's controller is no trap for three robots at this speed (its gaps are
-    not guarded); the strategy's guarded ring is. Measured: 40/40 against 0/40 (margin 40);
-    required: at least 30 more, and no contact of any kind."""
+    ring of the paper's controller (v1's law, ``trap_ring=False``) is no trap for three robots
+    at this speed (its gaps are not guarded); the strategy's guarded ring is. Measured: 40/40
+    against 0/40 (margin 40); required: at least 30 more, and no contact of any kind. v2's
+    controller closes its ring to a trapping radius (``controller.trap_ring``): 38/40 when
+    measured, slower (39.3 s mean against 27.0 s); the strategy encloses at least as many."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         cfg = scenario_config("random-n3-fast").replace(prey="breakout")
     ours = run_episodes(cfg, 40, 7000, robot_policy=SlotEncirclement(cfg)).records
-    paper = run_episodes(cfg, 40, 7000, robot_policy=DeviatedPursuit(cfg)).records
+    v1 = cfg.replace(trap_ring=False)
+    paper = run_episodes(v1, 40, 7000, robot_policy=DeviatedPursuit(v1)).records
     won = sum(r["enclosed"] for r in ours)
     assert won - sum(r["enclosed"] for r in paper) >= 30
+    v2 = run_episodes(cfg, 40, 7000, robot_policy=DeviatedPursuit(cfg)).records
+    assert won >= sum(r["enclosed"] for r in v2)
     assert sum(r["robot_collisions"] for r in ours) == 0
     assert sum(r["obstacle_collisions"] for r in ours) == 0
     assert not any(r["captured"] for r in ours)  # no robot–prey contact

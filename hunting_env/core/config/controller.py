@@ -76,6 +76,16 @@ class GuidanceParams:
     robot into contact with it (whatever the prey does, unless the robot is held where it is).
     False: v1's filter, which left the prey out. No effect under ``capture='contact'``, where
     touching the prey is the goal."""
+    trap_ring: bool = True
+    """Under ``capture='enclosure'``, a ring that cannot trap the prey shrinks until it can:
+    N robots evenly on a ring of radius ρ keep a prey running out through a gap's bisector
+    from crossing the fence before a robot reaches its run (the capture rule's *guarded*)
+    iff ρ·(sin θ − λ cos θ) ≤ d + r_p, θ = π/N, λ = vi/|v_p| (from the robot's view of the
+    prey). With λ > tan θ (every N ≥ 4 against a slower prey) every ring traps and l0 is kept;
+    otherwise the ring's radius is min(l0, 0.85 × the largest that traps) — e.g. N = 3 at
+    vp/vi = 0.9: l0 ≤ 1.94 m traps, the ring closes to 1.65 m. False: v1's ring at l0, which
+    three robots at vp/vi = 0.9 hold open for l0 > 1.94 m. The formation metrics still measure
+    the paper's l0 ring."""
 
     def __post_init__(self) -> None:
         _apply_rules(self, GUIDANCE_RULES)
@@ -98,5 +108,6 @@ GUIDANCE_RULES: dict[str, Rule] = {
     "robust_step": Real(DEG, 30 * DEG, "rad"),
     "sense_walls": Flag(),
     "keep_off_prey": Flag(),
+    "trap_ring": Flag(),
 }
 """The allowed values of every GuidanceParams field."""

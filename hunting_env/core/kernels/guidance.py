@@ -44,10 +44,13 @@ from .guidance_params import (
     PRM_OBSTACLE_RANGE,
     PRM_PREY_R,
     PRM_PREY_TURN,
+    PRM_RING_HALF,
+    PRM_TRAP_RING,
     PRM_VI,
     TIE_TOL,
     TRACK_COLLISION_COURSE,
     TRACK_PURE,
+    TRAP_FACTOR,
     TURN_ITERATIONS,
 )
 from .util import PI, TWO_PI, _clip, _mod_two_pi, _norm, _wrap
@@ -197,6 +200,24 @@ def _wall_gaps(g_plus, g_minus, prx, pry, walls, ring, prm):
 
 
 @njit(cache=True, inline="always")
+def _ring_radius(pvx, pvy, prm):
+    """The radius (m) of the ring the formation law aims at: l0, or — with ``PRM_TRAP_RING``
+    (``controller.trap_ring``) where N evenly spaced robots at l0 cannot trap a prey this fast
+    — TRAP_FACTOR × the largest radius that does, r_c / (sin θ − λ cos θ) (θ = π/N, λ = vi /
+    |v_p|, r_c = d + r_p: the capture rule's *guarded* for an escape through a gap's
+    bisector, which crosses the fence at ρ cos θ, ρ sin θ from both robots)."""
+    l0 = prm[PRM_L0]
+    vp = _norm(pvx, pvy)
+    if prm[PRM_TRAP_RING] <= 0 or vp <= MOVING_SPEED:
+        return l0
+    theta = prm[PRM_RING_HALF]
+    slack = math.sin(theta) - (prm[PRM_VI] / vp) * math.cos(theta)
+    if slack <= 0:
+        return l0
+    return min(l0, TRAP_FACTOR * (prm[PRM_D] + prm[PRM_PREY_R]) / slack)
+
+
+@njit(cache=True, inline="always")
 def _wall_stopped_velocity(pvx, pvy, prx, pry, walls, prm):
     """The prey's velocity (m/s) as the walls let it move over the next step: for each sensed
     wall (``walls`` (W, 2) m, egocentric), its component toward the wall cut so that the
@@ -281,7 +302,8 @@ def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
         # A joining robot aims at JOIN_TARGET·l0: aiming at l0 it would approach it only
         # asymptotically and never enter formation mode (latched at r ≤ l0).
         closing = _closing(in_form, prx, pry, rel, oinf, olow, prm, s.bear)
-        target = 0.0 if closing else (prm[PRM_L0] if in_form else JOIN_TARGET * prm[PRM_L0])
+        ring = _ring_radius(pvx, pvy, prm)
+        target = 0.0 if closing else (ring if in_form else JOIN_TARGET * ring)
         g_plus, g_minus = _member_gaps(prx, pry, rel, oinf, reach)
         g_plus, g_minus = _wall_gaps(g_plus, g_minus, prx, pry, walls, target, prm)
         fvx, fvy = _wall_stopped_velocity(pvx, pvy, prx, pry, walls, prm)
