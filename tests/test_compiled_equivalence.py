@@ -51,6 +51,13 @@ COUNT_METRICS = ("robot_collisions", "obstacle_collisions")
 CHAOTIC_PREY = ("repulsive",)
 
 
+def _v1(cfg):
+    """The reference's configuration with the laws it pinned: without the prey's
+    surface-avoidance layer (``prey_avoid_surfaces``, v2's default, added after the fixture was
+    recorded; off = the models exactly as recorded)."""
+    return cfg.replace(prey_avoid_surfaces=False)
+
+
 def _records(kind: str) -> dict[str, dict[str, np.ndarray]]:
     return mk.unpack(REF, kind)
 
@@ -152,6 +159,7 @@ def test_fused_residual_path_equals_the_split_controller():
 def test_prey_heading_command_equals_the_numpy_laws():
     worlds = 0
     for key, cfg, m in mk.prey_configs():
+        cfg = _v1(cfg)
         ref = PREY[key]
         state = mk.prey_inputs(key, cfg, m)
         assert mk.digest(*(getattr(state, f.name) for f in fields(WorldState))) == str(
@@ -163,7 +171,7 @@ def test_prey_heading_command_equals_the_numpy_laws():
     assert worlds >= 10_000
 
 
-TRAJECTORY_CONFIGS = dict(mk.trajectory_configs())
+TRAJECTORY_CONFIGS = {key: _v1(cfg) for key, cfg in mk.trajectory_configs()}
 
 
 @pytest.mark.parametrize("key", list(TRAJECTORY_CONFIGS))

@@ -1,6 +1,8 @@
 """The hard scripted prey (core/prey.py): 'jink' at its turn limit and 'breakout' through the
 ring before it closes — each law checked on constructed states, and each against the paper's
-controller where it should be harder than the gap prey it extends."""
+controller where it should be harder than the gap prey it extends; and the safety layer every
+scripted prey passes its heading through (``prey_avoid_surfaces``): off obstacles and walls,
+out of a corner, and no change at all in open space."""
 
 from __future__ import annotations
 
@@ -9,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from hunting_env.core.config import make_config
+from hunting_env.core.config import PREY_MODELS, make_config
 from hunting_env.core.geometry import angle_of, unit, wrap_angle
 from hunting_env.core.prey import (
     BREAKOUT_LEAD,
@@ -123,3 +125,105 @@ def test_breakout_no_longer_beats_the_paper_controller():
     assert rates["gap", "deviated"] >= 0.9
     assert rates["breakout", "deviated"] >= 0.9
     assert rates["breakout", "pure"] >= 0.9
+
+
+# -- the surface-avoidance layer (prey_avoid_surfaces) -----------------------------------------
+STILL_ROBOTS = np.array([[-40.0, 0.0], [-40.0, 3.0], [-40.0, -3.0], [-43.0, 0.0]])
+"""Far behind the prey, held still (zero actions): they never come near it."""
+ARENA = (-12.0, -12.0, 12.0, 12.0)
+CORNER_ROBOTS = np.array([[-10.0, -10.0], [-7.0, -10.0], [-10.0, -7.0], [-7.0, -7.0]])
+
+
+def _prey_run(avoid: bool, dt: float, seconds: float, prey_pos=(0.0, 0.0),
+              prey_heading: float = 0.0, obstacles=None, robots=STILL_ROBOTS, prey="straight",
+              **overrides):
+    """One world from a constructed start (``reset(options=…)``), the robots still: the
+    prey's metrics and its path (T + 1, 2) m over ``seconds``."""
+    cfg = make_config(scenario="random", prey=prey, dt=dt, max_cycles=10**6,
+                      prey_avoid_surfaces=avoid,
+                      n_obstacles=0 if obstacles is None else len(obstacles), **overrides)
+    sim = HuntingSim(cfg, 1)
+    options = {"prey_pos": [list(prey_pos)], "prey_heading": [prey_heading],
+               "robot_pos": np.asarray(robots, float)[None], "robot_speed": np.zeros((1, 4))}
+    if obstacles is not None:
+        options["obstacles"] = np.asarray(obstacles, float)[None]
+    sim.reset(seed=0, options=options)
+    path = [sim.state.prey_pos[0].copy()]
+    for _ in range(int(round(seconds / dt))):
+        sim.step(np.zeros((1, 4, 2)))
+        path.append(sim.state.prey_pos[0].copy())
+    return sim.metrics, np.array(path)
+
+
+@pytest.mark.parametrize("dt", [0.1, 0.5])
+@pytest.mark.parametrize("radius", [0.05, 1.0])
+def test_straight_prey_aimed_at_an_obstacle_keeps_off_it(radius, dt):
+    """A straight prey aimed at the centre of an obstacle 3 m ahead (surface to surface), its
+    v1 collision-cone deflection given a 0.3 m detection range (``obstacle_range``, shared
+    with the robots), so that it acts too late: without the layer it runs into the obstacle,
+    with it (look-ahead vp/ω + vp·dt from the kinematics, whatever obstacle_range is) it
+    records no contact and goes on past the obstacle."""
+    obstacle = [3.0 + radius + 0.3, 0.0, radius]
+    runs = {avoid: _prey_run(avoid, dt, 6.0, obstacles=[obstacle], obstacle_range=0.3)
+            for avoid in (False, True)}
+    assert runs[False][0].prey_obstacle_collisions[0] >= 1
+    metrics, path = runs[True]
+    assert metrics.prey_obstacle_collisions[0] == 0
+    gap = np.hypot(*(path - obstacle[:2]).T) - radius - 0.3
+    assert gap.min() > 0.0 and path[-1, 0] > obstacle[0] + radius + 1.0  # past it
+
+
+@pytest.mark.parametrize("dt", [0.1, 0.5])
+@pytest.mark.parametrize(("start", "heading"), [((0.0, 0.0), 0.0), ((-10.0, 11.0), 0.05)],
+                         ids=["head-on", "grazing"])
+def test_straight_prey_keeps_off_the_arena_walls(start, heading, dt):
+    """At an arena wall head-on (12 m ahead) and at a grazing 0.05 rad (0.7 m from the wall,
+    14 m to go): a wall contact without the layer, none with it, and the prey keeps moving
+    (it runs along the wall or away from it, never stops)."""
+    runs = {avoid: _prey_run(avoid, dt, 10.0, prey_pos=start, prey_heading=heading,
+                             robots=CORNER_ROBOTS, arena=ARENA) for avoid in (False, True)}
+    assert runs[False][0].prey_wall_collisions[0] >= 1
+    metrics, path = runs[True]
+    assert metrics.prey_wall_collisions[0] == 0 and metrics.prey_obstacle_collisions[0] == 0
+    steps = np.hypot(*np.diff(path, axis=0).T)
+    np.testing.assert_allclose(steps, 2.0 * dt, rtol=0.05)  # full speed (arcs: chords)
+    inner = np.array(ARENA) + np.array([1, 1, -1, -1]) * 0.3
+    assert (path[:, 0] > inner[0]).all() and (path[:, 0] < inner[2]).all()
+    assert (path[:, 1] > inner[1]).all() and (path[:, 1] < inner[3]).all()
+
+
+@pytest.mark.parametrize("dt", [0.1, 0.5])
+def test_prey_wedged_into_a_corner_turns_out_of_it(dt):
+    """Heading into a corner 0.7 m from both walls (inside its turning radius vp/ω = 1.27 m,
+    so it cannot help touching): with the layer it slides along the walls while it turns,
+    moves on every step, and leaves the corner; without it, it stays pinned there."""
+    start, corner = (11.0, 11.0), np.array([11.7, 11.7])  # the centre's corner position
+    runs = {avoid: _prey_run(avoid, dt, 6.0, prey_pos=start, prey_heading=math.pi / 4,
+                             robots=CORNER_ROBOTS, arena=ARENA) for avoid in (False, True)}
+    _, pinned = runs[False]
+    assert np.hypot(*(pinned[-1] - corner)) < 1e-9
+    metrics, path = runs[True]
+    assert np.isfinite(path).all()
+    assert (np.hypot(*np.diff(path, axis=0).T) > 0.05 * 2.0 * dt).all()  # never stuck
+    assert np.hypot(*(path[-1] - corner)) > 3.0
+    assert metrics.prey_wall_collisions[0] <= runs[False][0].prey_wall_collisions[0]
+
+
+@pytest.mark.parametrize("prey", PREY_MODELS)
+def test_in_open_space_the_layer_changes_nothing(prey):
+    """No obstacle, no arena: every heading is free, so every scripted model moves exactly as
+    with the switch off — the whole closed loop (the paper's controller chasing it), bit for
+    bit, until the episodes end."""
+    out = {}
+    for avoid in (False, True):
+        cfg = make_config(scenario="random", n_obstacles=0, prey=prey,
+                          prey_avoid_surfaces=avoid, max_cycles=150)
+        sim = HuntingSim(cfg, 4)
+        sim.reset(seed=7)
+        rows = []
+        for _ in range(150):
+            sim.step()
+            rows.append(np.concatenate([sim.state.prey_pos.ravel(), sim.state.prey_heading,
+                                        sim.state.robot_pos.ravel()]))
+        out[avoid] = np.array(rows)
+    np.testing.assert_array_equal(out[True], out[False])

@@ -36,6 +36,7 @@ from hunting_env.core.config import (
     CONFIG_RULES,
     GUIDANCE_RULES,
     Choice,
+    Flag,
     GuidanceParams,
     HuntingConfig,
     Instance,
@@ -99,6 +100,9 @@ def _invalid(rule: Rule) -> st.SearchStrategy[tuple[Any, type]]:
                          .map(lambda v: (v, ValueError)),
                          st.integers().map(lambda v: (v, TypeError)),
                          wrong.filter(lambda p: not isinstance(p[0], str)))
+    if isinstance(rule, Flag):  # a bool is the one right type
+        return st.one_of(wrong.filter(lambda p: not isinstance(p[0], (bool, np.bool_))),
+                         st.sampled_from([0, 1, 1.0, np.int64(1)]).map(lambda v: (v, TypeError)))
     if isinstance(rule, Instance):
         return st.one_of(wrong, st.just(("robust", TypeError)))
     if isinstance(rule, NoneOr):
@@ -173,6 +177,8 @@ def _valid(rule: Rule) -> st.SearchStrategy[Any]:
         return st.integers(rule.lo, rule.hi)
     if isinstance(rule, Choice):
         return st.sampled_from(rule.options)
+    if isinstance(rule, Flag):
+        return st.sampled_from([True, False, np.bool_(True), np.bool_(False)])
     if isinstance(rule, NoneOr):
         return st.one_of(st.none(), _valid(rule.rule))
     if isinstance(rule, Record):

@@ -5,16 +5,21 @@ Non-accelerating ('straight'), accelerating ('sinusoid', 'turn'), smart ('apollo
 separates controllers). Every model returns a desired heading; the world limits the turn rate.
 Models other than Apollonius (which accounts for obstacles and walls in its run lengths) are
 deflected around obstacles (inflated by prey radius + PREY_MARGIN) by the same collision-cone
-rule the robots use. No model draws random numbers: each is a function of the world state
-(positions, velocities, formation flags, time), so a prey rebuilt from its observation
-(``baselines.controllers.ScriptedPrey``) follows it too.
+rule the robots use. With ``prey_avoid_surfaces`` (v2's default) every model's heading then
+passes one safety layer (``kernels/prey.py``'s ``_keep_off_surfaces``): a heading whose path
+would bring the prey's disc onto an obstacle it observes (its ``obs_obstacles`` nearest) or an
+arena wall within the step and the look-ahead ``avoid_lookahead`` becomes the nearest reachable
+heading that does not — a free heading is never changed. No model draws random numbers: each
+is a function of the world state (positions, velocities, formation flags, time), so a prey
+rebuilt from its observation (``baselines.controllers.ScriptedPrey``) follows it too.
 
 The models are compiled (``kernels/prey.py``, one world per iteration), proven equal — bit for
 bit with the same C library — to the NumPy implementation they replaced by
-tests/test_compiled_equivalence.py; ``PreyHeadings`` runs them (through ``threads``: chunked
-when threads are on). The kernels never call back here (``tests/test_layout.py``). The
-functions below other than ``prey_heading_command`` give one model's heading before the
-obstacle deflection (not wrapped), for any configuration.
+tests/test_compiled_equivalence.py (with the layer off); ``PreyHeadings`` runs them (through
+``threads``: chunked when threads are on). The kernels never call back here
+(``tests/test_layout.py``). The functions below other than ``prey_heading_command`` give one
+model's heading before the obstacle deflection and the safety layer (not wrapped), for any
+configuration.
 """
 
 from __future__ import annotations
@@ -25,12 +30,19 @@ import numpy as np
 
 from . import threads
 from .config import HuntingConfig
-from .kernels.prey import BREAKOUT_LEAD, JINK_AMPLITUDE, PREY_CODES, PREY_MARGIN, prey_params
+from .kernels.prey import (
+    BREAKOUT_LEAD,
+    JINK_AMPLITUDE,
+    PREY_CODES,
+    PREY_MARGIN,
+    avoid_lookahead,
+    prey_params,
+)
 from .state import WorldState
 
 __all__ = ["BREAKOUT_LEAD", "JINK_AMPLITUDE", "PREY_MARGIN", "apollonius_heading",
-           "breakout_heading", "gap_heading", "jink_heading", "prey_heading_command",
-           "repulsive_heading"]
+           "avoid_lookahead", "breakout_heading", "gap_heading", "jink_heading",
+           "prey_heading_command", "repulsive_heading"]
 
 
 class PreyHeadings:
@@ -42,7 +54,8 @@ class PreyHeadings:
 
     def __call__(self, state, model: str | None = None, raw: bool = False) -> np.ndarray:
         """Desired prey heading (B,) rad of ``model`` (a PREY_CODES name; None = the
-        configuration's), ``raw`` = before the obstacle deflection and not wrapped."""
+        configuration's), ``raw`` = before the obstacle deflection and the surface-avoidance
+        layer, and not wrapped."""
         code = self.code if model is None else PREY_CODES[model]
         out = np.empty(state.prey_pos.shape[0])
         f = np.ascontiguousarray

@@ -41,6 +41,7 @@ from .rules import (
     MAX_SPEED,
     MAX_WEIGHT,
     Choice,
+    Flag,
     Instance,
     Integer,
     NoneOr,
@@ -64,7 +65,8 @@ from .rules import (
 )
 
 __all__ = [
-    "AVOIDANCE_RULES", "CAPTURE_MODES", "CONFIG_RULES", "DEG", "GUIDANCE_RULES", "HOLD_MARGIN",
+    "AVOIDANCE_RULES", "CAPTURE_MODES", "CONFIG_RULES", "DEG", "Flag", "GUIDANCE_RULES",
+    "HOLD_MARGIN",
     "MAX_COORD", "MAX_CYCLES", "MAX_FIXED_OBSTACLES", "MAX_LENGTH", "MAX_OBSTACLES", "MAX_RATE",
     "MAX_ROBOTS", "MAX_SPEED", "MAX_WEIGHT", "PAPER_ALPHAS", "PREY_MODELS", "ROBOT_ACTIONS",
     "SCENARIOS", "SCRIPTED_PREY", "TRACKING_LAWS", "Choice", "GuidanceParams", "HuntingConfig",

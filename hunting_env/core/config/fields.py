@@ -37,6 +37,7 @@ from .rules import (
     MAX_SPEED,
     MAX_WEIGHT,
     Choice,
+    Flag,
     Instance,
     Integer,
     NoneOr,
@@ -147,6 +148,15 @@ class HuntingConfig:
     """ω of the constant-turn prey θp = θ0 + ωt (rad/s), in [−1000, 1000]."""
     apollonius_headings: int = 48
     """Candidate headings the Apollonius prey evaluates (count), 4–720."""
+    prey_avoid_surfaces: bool = True
+    """True (v2's default) or False: every built-in scripted prey passes its desired heading
+    through one safety layer that keeps its disc off the obstacles it observes (its
+    ``obs_obstacles`` nearest) and the arena walls: a heading whose path would touch one within
+    the step and the look-ahead vp/prey_turn_rate + vp·dt beyond it becomes the nearest
+    reachable heading (within prey_turn_rate·dt) that does not, or the one with the longest
+    free run (``core.kernels.prey._keep_off_surfaces``). A free heading is never changed.
+    False = the v1 laws exactly (the models ignore the walls; all but 'apollonius' only deflect
+    around obstacles). Registered (predictor) prey models are not affected."""
     scenario: str = "random"
     """Where an episode starts: a name in ``hunting_env.registry.scenarios``
     (``register_scenario`` adds families; ``hunting_env.core.scenarios`` documents the
@@ -423,6 +433,7 @@ CONFIG_RULES: dict[str, Rule] = {
     "sinusoid_frequency": Real(0.0, MAX_RATE, "rad/s", lo_open=True),
     "turn_rate": Real(-MAX_RATE, MAX_RATE, "rad/s"),
     "apollonius_headings": Integer(4, 720),
+    "prey_avoid_surfaces": Flag(),
     "scenario": Registered(registry.scenarios),
     "scenario_params": Params("the scenario"),
     "n_obstacles": NoneOr(Integer(0, MAX_OBSTACLES)),

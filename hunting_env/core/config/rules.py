@@ -153,6 +153,20 @@ class Integer(Rule):
 
 
 @dataclass(frozen=True)
+class Flag(Rule):
+    """A switch: a bool or NumPy bool (not an int: ``1`` is a mistake, not True) → bool."""
+
+    def allowed(self) -> str:
+        return "True or False"
+
+    def __call__(self, name: str, value: Any) -> bool:
+        v = value[()] if isinstance(value, np.ndarray) and value.ndim == 0 else value
+        if not isinstance(v, (bool, np.bool_)):
+            raise _wrong_type(name, self.allowed(), value)
+        return bool(v)
+
+
+@dataclass(frozen=True)
 class Choice(Rule):
     """One of a few names → str."""
 

@@ -6,6 +6,11 @@ alone held a B = 4096 ``Predators`` batch below VMAS's speed (benchmarks/). Here
 the same scalar formulas, in the same arithmetic order, in one loop. ``prey_params`` packs a
 configuration's parameters (``PP_*`` indices, the model's ``PREY_CODES`` code);
 ``core/prey.py`` (``PreyHeadings``) runs ``prey_heading_batch`` through ``threads``.
+
+With ``prey_avoid_surfaces`` every model's heading then passes one safety layer
+(``_keep_off_surfaces``): a heading whose path would bring the prey's disc onto an obstacle or a
+wall within the look-ahead (``avoid_lookahead``) becomes the nearest reachable one that does
+not (see there).
 """
 
 from __future__ import annotations
@@ -18,6 +23,7 @@ from numba import njit
 
 from . import _cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
 from .guidance_avoid import obstacle_deflection_row
+from .observe import _nearest
 from .ring import _gap_pair
 from .util import INF, TWO_PI, _norm, _wrap, borrowed
 
@@ -37,8 +43,33 @@ PREY_CODES = {"straight": PREY_STRAIGHT, "sinusoid": PREY_SINUSOID, "turn": PREY
 
 # Indices into the parameter array.
 (PP_VP, PP_VI, PP_PREY_R, PP_DT, PP_AMP, PP_FREQ, PP_TURN, PP_OBSTACLE_RANGE,
- PP_JINK_PERIOD) = range(9)
-N_PP = 9
+ PP_JINK_PERIOD, PP_AVOID, PP_TURN_STEP, PP_LOOKAHEAD, PP_K_OBS) = range(13)
+N_PP = 13
+
+AVOID_CLEARANCE = 1e-3
+"""m added to the prey's radius by the surface-avoidance layer: a path that only grazes a
+surface (to rounding) counts as blocked."""
+AVOID_CANDIDATES = 33
+"""Turns the surface-avoidance layer tries when the desired heading is blocked: evenly spaced
+over the reachable ±prey_turn_rate·dt (odd: "no turn" is one)."""
+ESCAPE_HEADINGS = 48
+"""Headings (evenly over the full turn, from the current one: 7.5° apart) the
+surface-avoidance layer measures when no reachable turn is free: the prey turns at its limit
+toward the free one nearest its own heading (the longest run, with none free)."""
+
+
+def avoid_lookahead(prey_speed: float, prey_turn_rate: float, dt: float) -> float:
+    """L (m): how far past this step's path the surface-avoidance layer needs a heading free,
+    vp/ω_max + vp·dt.
+
+    Why: the prey turns on exact arcs of radius R = vp/ω_max at its limit (the world spreads
+    the turn over the step). Heading at a flat wall at an angle α off its normal, a free ray of
+    length L ≥ R means the wall is at least R cos α ≥ R (1 − sin α) away, which is what the
+    turning circle advances toward it before the prey runs parallel — so the prey can still
+    turn clear, and each blocked step the layer takes the longest free run, which turns it
+    away. One step more (vp·dt) because the layer decides once per step, and a convex obstacle
+    or a corner, seen among the k nearest obstacles only, may come into view one step late."""
+    return prey_speed / prey_turn_rate + prey_speed * dt
 
 
 @lru_cache(maxsize=64)  # configs are frozen and hashable; the arrays are only read
@@ -55,6 +86,10 @@ def prey_params(cfg) -> tuple[np.ndarray, int, np.ndarray, bool, int]:
     prm[PP_OBSTACLE_RANGE] = cfg.controller.obstacle_range
     # T = 4A/ω_max: half a period swings the heading from −A to +A at the turn limit.
     prm[PP_JINK_PERIOD] = 4 * JINK_AMPLITUDE / cfg.prey_turn_rate
+    prm[PP_AVOID] = 1.0 if cfg.prey_avoid_surfaces else 0.0
+    prm[PP_TURN_STEP] = cfg.prey_turn_rate * cfg.dt
+    prm[PP_LOOKAHEAD] = avoid_lookahead(cfg.prey_speed, cfg.prey_turn_rate, cfg.dt)
+    prm[PP_K_OBS] = cfg.obs_obstacles
     arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
     return prm, PREY_CODES[cfg.prey], arena, cfg.arena is not None, cfg.apollonius_headings
 
@@ -81,6 +116,96 @@ def _ray_obstacles(ux, uy, ow):
         if disc > 0 and proj > 0:
             t = min(t, max(proj - math.sqrt(max(disc, 0.0)), 0.0))
     return t
+
+
+@njit(cache=True, inline="always")
+def _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt):
+    """(free length m, free) of the prey's path if it turns by ``delta`` rad this step: the
+    step's chord (the exact arc's, the disc widened by the largest arc's sagitta, as the world
+    moves it), then the ray along the new heading ph + delta from the chord's end, for the
+    look-ahead. ``ow`` (cnt, 4): the observed obstacles (``_ray_obstacles``, radii widened by
+    the sagitta too), ``oq`` (cnt, 4) scratch with column 3 the unwidened radii². Free = no
+    contact over the chord and the look-ahead; the length is capped there."""
+    r = prm[PP_PREY_R] + AVOID_CLEARANCE
+    turn = min(prm[PP_TURN_STEP], math.pi)
+    step = prm[PP_VP] * prm[PP_DT]
+    sag = step / turn * (1.0 - math.cos(0.5 * turn))  # the largest reachable arc's bulge
+    half = 0.5 * delta
+    chord = step * (math.sin(half) / half if half != 0.0 else 1.0)
+    ucx, ucy = math.cos(ph + half), math.sin(ph + half)
+    t = min(_ray_exit(px, py, ucx, ucy, arena, has_arena, r + sag), _ray_obstacles(ucx, ucy,
+                                                                                   ow[:cnt]))
+    if t < chord:
+        return t, False
+    cx, cy = chord * ucx, chord * ucy
+    for k in range(cnt):
+        wx, wy = ow[k, 0] - cx, ow[k, 1] - cy
+        oq[k, 0], oq[k, 1], oq[k, 2] = wx, wy, wx * wx + wy * wy
+    ux, uy = math.cos(ph + delta), math.sin(ph + delta)
+    t = min(_ray_exit(px + cx, py + cy, ux, uy, arena, has_arena, r),
+            _ray_obstacles(ux, uy, oq[:cnt]))
+    look = prm[PP_LOOKAHEAD]
+    return chord + min(t, look), t >= look
+
+
+@njit(cache=True)
+def _keep_off_surfaces(pp, ph, h, op, orad, prm, arena, has_arena, surf, used, nearest, ow,
+                       oq):
+    """The prey safety layer: desired heading ``h`` (rad) kept off the surfaces the prey sees
+    (its ``obs_obstacles`` nearest obstacles, as its observation holds them, and the walls).
+
+    The world turns the prey toward ``h`` by at most T = prey_turn_rate·dt this step. If that
+    path is free (``_path_run``: no contact over the step and the look-ahead beyond it),
+    ``h`` is returned unchanged — a prey in open space moves exactly as without the layer.
+    Else the prey turns by the free candidate turn (AVOID_CANDIDATES evenly over [−T, T])
+    nearest the desired one. With none free it heads for the straight path (of ESCAPE_HEADINGS
+    over the full turn) with the longest free run — free ones all equal, so the free one
+    nearest its own heading (then nearest the desired one) — which the world turns it toward
+    at its limit: searched over the full turn, not the reachable arc, so a prey wedged into a
+    corner (every reachable heading at zero run) still turns out of it; the nearest way out
+    by its own heading, so it keeps turning the way it began (ranked by the desired heading
+    it flipped side from step to step in front of a wall, and met it). Not wrapped."""
+    turn = min(prm[PP_TURN_STEP], math.pi)
+    want = min(max(_wrap(h - ph), -turn), turn)
+    px, py = pp[0], pp[1]
+    cnt = 0
+    k_obs = int(prm[PP_K_OBS])
+    if k_obs > 0 and op.shape[0] > 0:
+        _nearest(pp, op, orad, k_obs, surf, used, nearest)
+        step = prm[PP_VP] * prm[PP_DT]
+        sag = step / turn * (1.0 - math.cos(0.5 * turn))
+        r = prm[PP_PREY_R] + AVOID_CLEARANCE
+        for q in range(k_obs):
+            k = nearest[q]
+            if k < 0:
+                break
+            wx, wy = op[k, 0] - px, op[k, 1] - py
+            ow[cnt, 0], ow[cnt, 1], ow[cnt, 2] = wx, wy, wx * wx + wy * wy
+            ow[cnt, 3] = (orad[k] + r + sag) * (orad[k] + r + sag)
+            oq[cnt, 3] = (orad[k] + r) * (orad[k] + r)
+            cnt += 1
+    _, free = _path_run(px, py, ph, want, prm, arena, has_arena, ow, oq, cnt)
+    if free:
+        return h
+    best_free, free_gap = want, INF
+    for c in range(AVOID_CANDIDATES):
+        delta = turn * (2.0 * c / (AVOID_CANDIDATES - 1) - 1.0)
+        _, free = _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt)
+        gap = abs(delta - want)
+        if free and gap < free_gap:
+            best_free, free_gap = delta, gap
+    if free_gap < INF:
+        return ph + best_free
+    aim = _wrap(h - ph)
+    best, best_gap, longest = 0.0, INF, -INF
+    for c in range(ESCAPE_HEADINGS):  # straight paths, ranked (free run, −|turn|, −gap)
+        delta = _wrap(TWO_PI * c / ESCAPE_HEADINGS)
+        run, _ = _path_run(px, py, ph + delta, 0.0, prm, arena, has_arena, ow, oq, cnt)
+        gap = abs(_wrap(delta - aim))
+        if run > longest or (run == longest and (abs(delta) < abs(best) or (
+                abs(delta) == abs(best) and gap < best_gap))):
+            best, best_gap, longest = delta, gap, run
+    return ph + best
 
 
 @njit(cache=True)
@@ -183,9 +308,11 @@ def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm
     """Desired prey heading (rad, wrapped) of B worlds into ``out`` (B,): the scripted
     ``model`` (PREY_CODES); the time-varying laws at the step's end t + dt; models other than
     Apollonius deflected around obstacles by the robots' collision-cone rule (no side memory,
-    no admissibility limit). ``raw``: the model's heading alone (no deflection, not
-    wrapped)."""
+    no admissibility limit); then, with ``prm[PP_AVOID]``, every model through the safety layer
+    ``_keep_off_surfaces``. ``raw``: the model's heading alone (no deflection, no safety
+    layer, not wrapped)."""
     n, m = pr.shape[1], op.shape[1]
+    k_obs = int(prm[PP_K_OBS])
     rot = np.zeros((n_cand, 2))
     if model == PREY_APOLLONIUS:
         for c in range(n_cand):
@@ -193,22 +320,26 @@ def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm
     _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model, arena,
                has_arena, n_cand, raw, out, np.zeros((n, 3)), np.zeros(n), np.zeros((m, 4)),
                np.zeros(n), np.ones(n, np.bool_), np.zeros(n, np.bool_), np.zeros((m, 2)),
-               np.zeros(m), np.ones(m, np.bool_), rot)
+               np.zeros(m), np.ones(m, np.bool_), rot, np.zeros(m), np.zeros(m, np.bool_),
+               np.zeros(k_obs, np.int64), np.zeros((k_obs, 4)), np.zeros((k_obs, 4)))
 
 
 @njit(cache=True)
 def _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model, arena,
                has_arena, n_cand, raw, out, cw, crho, ow, bearing, ones, member, rel, infl,
-               considered, rot):
+               considered, rot, surf, used, nearest, sow, soq):
     """``prey_heading_batch``'s loop, its scratch given: the arguments (alive for the call)
     are ``borrowed`` for the per-world functions (no atomic reference counting per world)."""
     m = op.shape[1]
+    avoid = prm[PP_AVOID] != 0.0 and not raw
     pp, pr, op, orad, rh, rs = (borrowed(pp), borrowed(pr), borrowed(op), borrowed(orad),
                                 borrowed(rh), borrowed(rs))
     in_form, prm, arena, rot = borrowed(in_form), borrowed(prm), borrowed(arena), borrowed(rot)
     cw, crho, ow, bearing = borrowed(cw), borrowed(crho), borrowed(ow), borrowed(bearing)
     ones, member, rel = borrowed(ones), borrowed(member), borrowed(rel)
     infl, considered = borrowed(infl), borrowed(considered)
+    surf, used, nearest = borrowed(surf), borrowed(used), borrowed(nearest)
+    sow, soq = borrowed(sow), borrowed(soq)
     for b in range(pp.shape[0]):
         if model == PREY_APOLLONIUS:  # accounts for obstacles and walls in its run lengths
             if prm[PP_VP] / prm[PP_VI] < 1.0:
@@ -216,6 +347,9 @@ def _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model,
                                 n_cand, cw, crho, ow, rot)
             else:  # no Apollonius discs for a prey at least as fast: run from them instead
                 h = _repulsive(pp[b], pr[b])
+            if avoid:
+                h = _keep_off_surfaces(pp[b], ph[b], h, op[b], orad[b], prm, arena, has_arena,
+                                       surf, used, nearest, sow, soq)
             out[b] = h if raw else _wrap(h)
             continue
         t = time[b] + prm[PP_DT]
@@ -245,4 +379,7 @@ def _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model,
                 infl[k] = orad[b, k] + prm[PP_PREY_R] + PREY_MARGIN
             h, _, _, _ = obstacle_deflection_row(h, rel, infl, considered,
                                                  prm[PP_OBSTACLE_RANGE], 0, False, 0.0, 0.0)
+        if avoid:
+            h = _keep_off_surfaces(pp[b], ph[b], h, op[b], orad[b], prm, arena, has_arena,
+                                   surf, used, nearest, sow, soq)
         out[b] = _wrap(h)
