@@ -375,10 +375,12 @@ class ScriptedPrey:
       prey and ``episode_start`` marks each reset.
     - The world frame: the rebuilt world assumes θ0 = ``config.prey_heading`` and puts the prey
       at the origin (or, with an arena, where the wall distances say). Every model is invariant
-      to rotating the whole world except the wall-aware Apollonius run lengths, so with an arena
-      and a random scenario (θ0 drawn, unknown to the prey) Apollonius sees the walls rotated.
-    - Obstacles: the observation holds only the ``obs_obstacles`` nearest; the built-in prey
-      steers around all of them. Identical when there are no more obstacles than that (default:
+      to rotating the whole world except the wall-aware Apollonius run lengths and the
+      surface-avoidance layer's walls (``prey_avoid_surfaces``), so with an arena and a random
+      scenario (θ0 drawn, unknown to the prey) those see the walls rotated.
+    - Obstacles: the observation holds only the ``obs_obstacles`` nearest; the built-in prey's
+      collision-cone deflection steers around all of them (its surface-avoidance layer uses
+      the observed ones only). Identical when there are no more obstacles than that (default:
       2 and 2).
 
     The remaining difference is float32 rounding of the observation (≈1e-6 m): the headings of

@@ -227,3 +227,15 @@ def test_in_open_space_the_layer_changes_nothing(prey):
                                         sim.state.robot_pos.ravel()]))
         out[avoid] = np.array(rows)
     np.testing.assert_array_equal(out[True], out[False])
+
+
+def test_the_layer_sees_only_the_observed_obstacles():
+    """The layer works from what the prey observes: with ``obs_obstacles=0`` it sees no
+    obstacle (and there is no wall), so the prey aimed at one runs into it exactly as with the
+    switch off, bit for bit; with the default 2 observed it keeps off."""
+    obstacle = [3.5, 0.0, 0.2]
+    runs = {(avoid, k): _prey_run(avoid, 0.1, 4.0, obstacles=[obstacle], obstacle_range=0.3,
+                                  obs_obstacles=k) for avoid in (False, True) for k in (0, 2)}
+    np.testing.assert_array_equal(runs[True, 0][1], runs[False, 0][1])
+    assert runs[True, 0][0].prey_obstacle_collisions[0] >= 1
+    assert runs[True, 2][0].prey_obstacle_collisions[0] == 0

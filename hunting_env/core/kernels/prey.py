@@ -52,6 +52,9 @@ surface (to rounding) counts as blocked."""
 AVOID_CANDIDATES = 33
 """Turns the surface-avoidance layer tries when the desired heading is blocked: evenly spaced
 over the reachable ±prey_turn_rate·dt (odd: "no turn" is one)."""
+AVOID_MAX_TURN = math.pi - 1e-6
+"""rad: the largest turn the layer tries in one step (a turn rate·dt of π or more reaches every
+heading; exactly ±π would be the same heading, turned either way)."""
 ESCAPE_HEADINGS = 48
 """Headings (evenly over the full turn, from the current one: 7.5° apart) the
 surface-avoidance layer measures when no reachable turn is free: the prey turns at its limit
@@ -60,16 +63,18 @@ toward the free one nearest its own heading (the longest run, with none free).""
 
 def avoid_lookahead(prey_speed: float, prey_turn_rate: float, dt: float) -> float:
     """L (m): how far past this step's path the surface-avoidance layer needs a heading free,
-    vp/ω_max + vp·dt.
+    (1 + √2)·vp/ω_max + vp·dt.
 
     Why: the prey turns on exact arcs of radius R = vp/ω_max at its limit (the world spreads
-    the turn over the step). Heading at a flat wall at an angle α off its normal, a free ray of
-    length L ≥ R means the wall is at least R cos α ≥ R (1 − sin α) away, which is what the
-    turning circle advances toward it before the prey runs parallel — so the prey can still
-    turn clear, and each blocked step the layer takes the longest free run, which turns it
-    away. One step more (vp·dt) because the layer decides once per step, and a convex obstacle
-    or a corner, seen among the k nearest obstacles only, may come into view one step late."""
-    return prey_speed / prey_turn_rate + prey_speed * dt
+    the turn over the step). A flat wall alone needs L ≥ R: heading at it α off its normal, a
+    free ray of length R puts it R cos α ≥ R (1 − sin α) away, what the turning circle advances
+    toward it before the prey runs parallel. The arena's corners need more: run into one along
+    its bisector, the prey must turn 3π/4 to get out, and that circle reaches (1 + 1/√2)·R
+    toward the far wall, which the ray along the bisector meets √2 times farther away — so
+    it must see the wall at (√2 + 1)·R. One step more (vp·dt) because the layer decides once
+    per step. (Measured, 4 robots, the v2 grid: with L = R + vp·dt the prey still met the
+    walls in a third of the arena cells, nearly all in corners.)"""
+    return (1.0 + math.sqrt(2.0)) * prey_speed / prey_turn_rate + prey_speed * dt
 
 
 @lru_cache(maxsize=64)  # configs are frozen and hashable; the arrays are only read
@@ -127,7 +132,7 @@ def _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt):
     the sagitta too), ``oq`` (cnt, 4) scratch with column 3 the unwidened radii². Free = no
     contact over the chord and the look-ahead; the length is capped there."""
     r = prm[PP_PREY_R] + AVOID_CLEARANCE
-    turn = min(prm[PP_TURN_STEP], math.pi)
+    turn = min(prm[PP_TURN_STEP], AVOID_MAX_TURN)
     step = prm[PP_VP] * prm[PP_DT]
     sag = step / turn * (1.0 - math.cos(0.5 * turn))  # the largest reachable arc's bulge
     half = 0.5 * delta
@@ -165,8 +170,10 @@ def _keep_off_surfaces(pp, ph, h, op, orad, prm, arena, has_arena, surf, used, n
     corner (every reachable heading at zero run) still turns out of it; the nearest way out
     by its own heading, so it keeps turning the way it began (ranked by the desired heading
     it flipped side from step to step in front of a wall, and met it). Not wrapped."""
-    turn = min(prm[PP_TURN_STEP], math.pi)
-    want = min(max(_wrap(h - ph), -turn), turn)
+    turn = min(prm[PP_TURN_STEP], AVOID_MAX_TURN)
+    # The turn the world will make of the wrapped command, exactly as step_physics does: a
+    # difference of about ±π must not be checked on one side and turned on the other.
+    want = min(max(_wrap(_wrap(h) - ph), -turn), turn)
     px, py = pp[0], pp[1]
     cnt = 0
     k_obs = int(prm[PP_K_OBS])
