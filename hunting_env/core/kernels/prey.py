@@ -43,8 +43,8 @@ PREY_CODES = {"straight": PREY_STRAIGHT, "sinusoid": PREY_SINUSOID, "turn": PREY
 
 # Indices into the parameter array.
 (PP_VP, PP_VI, PP_PREY_R, PP_DT, PP_AMP, PP_FREQ, PP_TURN, PP_OBSTACLE_RANGE,
- PP_JINK_PERIOD, PP_AVOID, PP_TURN_STEP, PP_LOOKAHEAD, PP_K_OBS) = range(13)
-N_PP = 13
+ PP_JINK_PERIOD, PP_AVOID, PP_TURN_STEP, PP_LOOKAHEAD, PP_K_OBS, PP_SAGITTA) = range(14)
+N_PP = 14
 
 AVOID_CLEARANCE = 1e-3
 """m added to the prey's radius by the surface-avoidance layer: a path that only grazes a
@@ -92,9 +92,14 @@ def prey_params(cfg) -> tuple[np.ndarray, int, np.ndarray, bool, int]:
     # T = 4A/ω_max: half a period swings the heading from −A to +A at the turn limit.
     prm[PP_JINK_PERIOD] = 4 * JINK_AMPLITUDE / cfg.prey_turn_rate
     prm[PP_AVOID] = 1.0 if cfg.prey_avoid_surfaces else 0.0
-    prm[PP_TURN_STEP] = cfg.prey_turn_rate * cfg.dt
+    turn = min(cfg.prey_turn_rate * cfg.dt, AVOID_MAX_TURN)  # rad: what the layer tries
+    prm[PP_TURN_STEP] = turn
     prm[PP_LOOKAHEAD] = avoid_lookahead(cfg.prey_speed, cfg.prey_turn_rate, cfg.dt)
     prm[PP_K_OBS] = cfg.obs_obstacles
+    # m: the bulge of the step's arc at that turn over its chord, R (1 − cos(T/2)) with
+    # R = vp dt / T, as 2 vp dt sin²(T/4) / T (0 without a turn: a chord is the path).
+    step = cfg.prey_speed * cfg.dt
+    prm[PP_SAGITTA] = 2.0 * step * math.sin(0.25 * turn) ** 2 / turn if turn > 0.0 else 0.0
     arena = np.zeros(4) if cfg.arena is None else np.asarray(cfg.arena, dtype=float)
     return prm, PREY_CODES[cfg.prey], arena, cfg.arena is not None, cfg.apollonius_headings
 
@@ -132,9 +137,8 @@ def _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt):
     the sagitta too), ``oq`` (cnt, 4) scratch with column 3 the unwidened radii². Free = no
     contact over the chord and the look-ahead; the length is capped there."""
     r = prm[PP_PREY_R] + AVOID_CLEARANCE
-    turn = min(prm[PP_TURN_STEP], AVOID_MAX_TURN)
     step = prm[PP_VP] * prm[PP_DT]
-    sag = step / turn * (1.0 - math.cos(0.5 * turn))  # the largest reachable arc's bulge
+    sag = prm[PP_SAGITTA]  # the largest reachable arc's bulge
     half = 0.5 * delta
     chord = step * (math.sin(half) / half if half != 0.0 else 1.0)
     ucx, ucy = math.cos(ph + half), math.sin(ph + half)
@@ -169,8 +173,9 @@ def _keep_off_surfaces(pp, ph, h, op, orad, prm, arena, has_arena, surf, used, n
     at its limit: searched over the full turn, not the reachable arc, so a prey wedged into a
     corner (every reachable heading at zero run) still turns out of it; the nearest way out
     by its own heading, so it keeps turning the way it began (ranked by the desired heading
-    it flipped side from step to step in front of a wall, and met it). Not wrapped."""
-    turn = min(prm[PP_TURN_STEP], AVOID_MAX_TURN)
+    instead, it flipped sides from step to step in front of a wall and hit it). T is
+    ``PP_TURN_STEP`` (below π: ``AVOID_MAX_TURN``). Not wrapped."""
+    turn = prm[PP_TURN_STEP]
     # The turn the world will make of the wrapped command, exactly as step_physics does: a
     # difference of about ±π must not be checked on one side and turned on the other.
     want = min(max(_wrap(_wrap(h) - ph), -turn), turn)
@@ -179,8 +184,7 @@ def _keep_off_surfaces(pp, ph, h, op, orad, prm, arena, has_arena, surf, used, n
     k_obs = int(prm[PP_K_OBS])
     if k_obs > 0 and op.shape[0] > 0:
         _nearest(pp, op, orad, k_obs, surf, used, nearest)
-        step = prm[PP_VP] * prm[PP_DT]
-        sag = step / turn * (1.0 - math.cos(0.5 * turn))
+        sag = prm[PP_SAGITTA]
         r = prm[PP_PREY_R] + AVOID_CLEARANCE
         for q in range(k_obs):
             k = nearest[q]
