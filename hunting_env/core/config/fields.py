@@ -149,14 +149,9 @@ class HuntingConfig:
     apollonius_headings: int = 48
     """Candidate headings the Apollonius prey evaluates (count), 4–720."""
     prey_avoid_surfaces: bool = True
-    """True (v2's default) or False: every built-in scripted prey passes its desired heading
-    through one safety layer that keeps its disc off the obstacles it observes (its
-    ``obs_obstacles`` nearest) and the arena walls: a heading whose path would touch one within
-    the step and the look-ahead vp/prey_turn_rate + vp·dt beyond it becomes the nearest
-    reachable heading (within prey_turn_rate·dt) that does not, or the one with the longest
-    free run (``core.kernels.prey._keep_off_surfaces``). A free heading is never changed.
-    False = the v1 laws exactly (the models ignore the walls; all but 'apollonius' only deflect
-    around obstacles). Registered (predictor) prey models are not affected."""
+    """True (v2) or False (v1): every built-in scripted prey keeps its disc off the obstacles it
+    observes and the walls — a desired heading that would touch one within the step and a
+    look-ahead becomes the nearest reachable free one (``kernels.prey._keep_off_surfaces``)."""
     scenario: str = "random"
     """Where an episode starts: a name in ``hunting_env.registry.scenarios``
     (``register_scenario`` adds families; ``hunting_env.core.scenarios`` documents the

@@ -59,8 +59,8 @@ DEPENDS: dict[str, tuple[str, ...]] = {
     _K + "guidance.py": (_K + "guidance_avoid.py", _K + "guidance_params.py", _K + "util.py"),
     _K + "guidance_rows.py": (_K + "guidance.py", _K + "guidance_avoid.py",
                               _K + "guidance_params.py", _K + "util.py"),
-    _K + "prey.py": (_K + "guidance_avoid.py", _K + "guidance_params.py", _K + "ring.py",
-                     _K + "util.py"),
+    _K + "prey.py": (_K + "guidance_avoid.py", _K + "guidance_params.py", _K + "observe.py",
+                     _K + "ring.py", _K + "util.py"),
     _K + "parallel.py": tuple(_K + name for name in (
         "contacts.py", "events.py", "guidance.py", "guidance_avoid.py", "guidance_params.py",
         "guidance_rows.py", "observe.py", "physics.py", "prey.py", "ring.py", "sweep.py",
