@@ -29,7 +29,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hunting_env.core.config import make_config
 from hunting_env.core.guidance import (
     closing_robots,
     guidance_actions,
@@ -52,6 +51,16 @@ COUNT_METRICS = ("robot_collisions", "obstacle_collisions")
 CHAOTIC_PREY = ("repulsive",)
 
 
+def _v1(cfg):
+    """The reference's configuration with the laws it pinned: v2's switches added after the
+    fixture was recorded turned off — the prey's surface-avoidance layer
+    (``prey_avoid_surfaces``), the controller's wall sensing, keeping off the prey and the
+    trapping ring (they change the arena runs, the filter near the prey, N = 3 rings); off =
+    the laws exactly as recorded."""
+    return cfg.replace(prey_avoid_surfaces=False, sense_walls=False, keep_off_prey=False,
+                       trap_ring=False)
+
+
 def _records(kind: str) -> dict[str, dict[str, np.ndarray]]:
     return mk.unpack(REF, kind)
 
@@ -59,14 +68,8 @@ def _records(kind: str) -> dict[str, dict[str, np.ndarray]]:
 VIEWS, PREY, TRAJECTORIES = _records("views"), _records("prey"), _records("trajectories")
 
 
-def _v1_law(cfg):
-    """The reference is v1's law: v2's wall sensing, keeping off the prey and the trapping ring
-    switched off (they change the arena runs, the filter near the prey, N = 3 rings)."""
-    return make_config(cfg, sense_walls=False, keep_off_prey=False, trap_ring=False)
-
-
 def _view_configs():
-    return [(key, _v1_law(cfg)) for key, cfg in mk.view_configs()]
+    return [(key, _v1(cfg)) for key, cfg in mk.view_configs()]
 
 
 def _memory_equal(key: str, got: GuidanceMemory, ref: dict[str, np.ndarray]) -> None:
@@ -163,6 +166,7 @@ def test_fused_residual_path_equals_the_split_controller():
 def test_prey_heading_command_equals_the_numpy_laws():
     worlds = 0
     for key, cfg, m in mk.prey_configs():
+        cfg = _v1(cfg)
         ref = PREY[key]
         state = mk.prey_inputs(key, cfg, m)
         assert mk.digest(*(getattr(state, f.name) for f in fields(WorldState))) == str(
@@ -174,7 +178,7 @@ def test_prey_heading_command_equals_the_numpy_laws():
     assert worlds >= 10_000
 
 
-TRAJECTORY_CONFIGS = {key: _v1_law(cfg) for key, cfg in mk.trajectory_configs()}
+TRAJECTORY_CONFIGS = {key: _v1(cfg) for key, cfg in mk.trajectory_configs()}
 
 
 @pytest.mark.parametrize("key", list(TRAJECTORY_CONFIGS))

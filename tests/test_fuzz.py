@@ -100,9 +100,9 @@ def _invalid(rule: Rule) -> st.SearchStrategy[tuple[Any, type]]:
                          .map(lambda v: (v, ValueError)),
                          st.integers().map(lambda v: (v, TypeError)),
                          wrong.filter(lambda p: not isinstance(p[0], str)))
-    if isinstance(rule, Flag):  # 0/1, strings and None are not switches
-        return st.sampled_from([0, 1, 1.0, "True", "False", None, np.int64(1)]
-                               ).map(lambda v: (v, TypeError))
+    if isinstance(rule, Flag):  # a bool is the one right type
+        return st.one_of(wrong.filter(lambda p: not isinstance(p[0], (bool, np.bool_))),
+                         st.sampled_from([0, 1, 1.0, np.int64(1)]).map(lambda v: (v, TypeError)))
     if isinstance(rule, Instance):
         return st.one_of(wrong, st.just(("robust", TypeError)))
     if isinstance(rule, NoneOr):

@@ -23,8 +23,10 @@ PINNED = {"robot_pos": [[[0.0, 3.0], [0.0, -3.0], [-2.0, 0.0], [1.0, 6.0]]],
 
 
 def _pinned_run(sense: bool, steps: int = 600) -> dict:
+    # A prey that presses into the wall (as a learned prey may): the straight model without
+    # its surface-avoidance layer.
     cfg = make_config(n_robots=4, formation_radius=2.0, prey="straight", arena=ARENA,
-                      sense_walls=sense, max_cycles=steps)
+                      sense_walls=sense, max_cycles=steps, prey_avoid_surfaces=False)
     sim = HuntingSim(cfg, 1)
     sim.reset(seed=0, options=PINNED)
     clearance = np.inf

@@ -37,6 +37,7 @@ from .rules import (
     MAX_SPEED,
     MAX_WEIGHT,
     Choice,
+    Flag,
     Instance,
     Integer,
     NoneOr,
@@ -147,6 +148,10 @@ class HuntingConfig:
     """ω of the constant-turn prey θp = θ0 + ωt (rad/s), in [−1000, 1000]."""
     apollonius_headings: int = 48
     """Candidate headings the Apollonius prey evaluates (count), 4–720."""
+    prey_avoid_surfaces: bool = True
+    """True (v2) or False (v1): every built-in scripted prey keeps its disc off the obstacles it
+    observes and the walls — a desired heading that would touch one within the step and a
+    look-ahead becomes the nearest reachable free one (``kernels.prey._keep_off_surfaces``)."""
     scenario: str = "random"
     """Where an episode starts: a name in ``hunting_env.registry.scenarios``
     (``register_scenario`` adds families; ``hunting_env.core.scenarios`` documents the
@@ -423,6 +428,7 @@ CONFIG_RULES: dict[str, Rule] = {
     "sinusoid_frequency": Real(0.0, MAX_RATE, "rad/s", lo_open=True),
     "turn_rate": Real(-MAX_RATE, MAX_RATE, "rad/s"),
     "apollonius_headings": Integer(4, 720),
+    "prey_avoid_surfaces": Flag(),
     "scenario": Registered(registry.scenarios),
     "scenario_params": Params("the scenario"),
     "n_obstacles": NoneOr(Integer(0, MAX_OBSTACLES)),
