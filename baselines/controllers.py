@@ -103,7 +103,7 @@ from hunting_env.core.observe import (
     decode_obs,
     obs_size,
     prey_obs_layout,
-    robot_obs_layout,
+    robot_layout,
 )
 from hunting_env.core.prey import prey_heading_command
 from hunting_env.core.sim import velocity_to_action
@@ -209,7 +209,7 @@ class GuidancePolicy:
         self.robot_index = None if robot_index is None else int(robot_index)
         self.alphas = np.asarray(self.config.alphas, dtype=float)
         """(N,) rad: robot i's deviation angle."""
-        self.obs_size = obs_size(robot_obs_layout(n, self.config.obs_obstacles))
+        self.obs_size = obs_size(robot_layout(self.config))
 
     @property
     def params(self) -> GuidanceParams:

@@ -51,8 +51,10 @@ docking onto its slot moves straight at the prey's centre and the cone would hol
 slot) and the separation filter
 (``hunting_env.core.guidance.safety_filter``, the prey added as an obstacle where it is and
 where it will be after the step), which rules out robot–robot, robot–obstacle and robot–prey
-contacts within a step. Robots do not observe arena walls, so a robot the prey drives into a
-corner cannot get out of its way (see the arena cells of ``benchmarks/strong_predators_check.py``).
+contacts within a step. The filter also keeps each robot off the arena's walls where the
+observation carries them (``observe_walls``, which the benchmark's arena cells set: the view's
+``walls``, discs after the obstacles); without them a robot does not see the walls, and one the
+prey drives into a corner cannot get out of its way.
 
 Decentralized as the paper's: each row is one robot's own observation (``decode_obs``); the
 only memory is what each row keeps of its own past views (``StrongMemory``: the avoidance side
@@ -75,7 +77,7 @@ import numpy as np
 from hunting_env.core.config import HuntingConfig, make_config
 from hunting_env.core.geometry import TWO_PI, angle_of, norm, rotate, unit
 from hunting_env.core.guidance import safety_filter
-from hunting_env.core.observe import decode_obs, obs_size, robot_obs_layout
+from hunting_env.core.observe import decode_obs, obs_size, robot_layout
 from hunting_env.core.sim import velocity_to_action
 from hunting_env.core.steering import robust_clear
 
@@ -173,7 +175,7 @@ class SlotEncirclement:
         self.config: HuntingConfig = make_config(
             base, controller=replace(base.controller, avoidance="robust"))
         cfg = self.config
-        self.obs_size = obs_size(robot_obs_layout(cfg.n_robots, cfg.obs_obstacles))
+        self.obs_size = obs_size(robot_layout(cfg))
         self.contact = cfg.robot_radius + cfg.prey_radius
         floor = self.contact + self.prey_clearance + 0.4
         bound = guarded_radius(3 if guards == "three" else max(cfg.n_robots, 3),

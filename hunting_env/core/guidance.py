@@ -72,7 +72,8 @@ from .kernels.guidance_rows import (
     separation_view_rows,
     turn_rate_rows,
 )
-from .observe import LocalView, robot_obs_layout
+from .kernels.observe import N_WALLS, wall_vector_rows
+from .observe import LocalView, observes_walls, robot_layout
 from .state import GuidanceMemory
 
 # -- arrays in the kernels' layout ---------------------------------------------------------------
@@ -81,7 +82,7 @@ VIEW_FIELDS = (("speed", 0, np.float64), ("in_formation", 0, np.bool_),
                ("obstacle_rel", 2, np.float64), ("obstacle_radius", 1, np.float64),
                ("other_rel", 2, np.float64), ("other_vel", 2, np.float64),
                ("other_in_formation", 1, np.bool_), ("other_lower", 1, np.bool_),
-               ("gaps", 1, np.float64))
+               ("gaps", 1, np.float64), ("walls", 2, np.float64))
 """LocalView fields in the kernels' order: (name, trailing axes, dtype)."""
 MEMORY_FIELDS = (("obstacle_side", np.int8), ("avoid_side", np.int8),
                  ("avoid_partner", np.int8), ("prey_aspect", np.float64),
@@ -123,11 +124,22 @@ def view_rows(view, rows: int) -> list[np.ndarray]:
     return [rows_of(getattr(view, name), rows, tail, dt) for name, tail, dt in VIEW_FIELDS]
 
 
+def _view_walls(view, rows: int, cfg) -> np.ndarray:
+    """The walls (rows, W, 2) m the controller's view path reads: the view's own
+    (``LocalView.walls``, from the observation's ``walls`` field) under
+    ``controller.sense_walls``, else none (rows, 0, 2) — the rule ``ObsController`` follows
+    for the scripted controller."""
+    walls = view.walls
+    if np.shape(walls)[-2] == 0 or not cfg.controller.sense_walls:
+        return np.zeros((rows, 0, 2))
+    return rows_of(walls, rows, 2, np.float64)
+
+
 @lru_cache(maxsize=64)
 def obs_layout_offsets(cfg) -> np.ndarray:
     """Start offsets (int64) of the robot observation fields the kernels decode, in the order
-    ``guidance_obs_rows`` reads them (from ``observe.robot_obs_layout``: no magic numbers)."""
-    lay = robot_obs_layout(cfg.n_robots, cfg.obs_obstacles)
+    ``guidance_obs_rows`` reads them (from ``observe.robot_layout``: no magic numbers)."""
+    lay = robot_layout(cfg)
     names = ("self_speed", "self_in_formation", "prey_pos", "prey_vel", "formation_gaps",
              "obstacles", "others")
     return np.array([lay[k].start for k in names], dtype=np.int64)
@@ -146,6 +158,10 @@ class ObsController:
         self.layout = obs_layout_offsets(cfg)
         self.k_obs, self.n_others = cfg.obs_obstacles, cfg.n_robots - 1
         self.length_scale = cfg.obs_length_scale
+        walls = robot_layout(cfg).get("walls")
+        self.obs_walls: slice | None = walls
+        """The observation's ``walls`` field (``observe_walls`` in an arena), None without."""
+        self.sense_walls = bool(cfg.controller.sense_walls)
         self._last: tuple = ()  # (the last new memory, its fields, its kernel rows)
 
     def _memory_rows(self, memory, rows: int) -> list[np.ndarray]:
@@ -164,9 +180,11 @@ class ObsController:
         GuidanceMemory (...)) for observations ``obs`` (..., D) and ``alpha_rows`` (R,) rad
         float64, C-contiguous (R = the rows of the leading shape); a learner's action (..., 2),
         at most one of: ``residual`` (``robot_action='residual'``) or ``command``
-        (``robot_action='shielded'``); the arena's ``walls`` (..., W, 2) m (None: none), which
-        the shielded filter and the controller (``controller.sense_walls``) read: see
-        ``guidance_obs_rows``."""
+        (``robot_action='shielded'``); the arena's ``walls`` (..., W, 2) m, which the shielded
+        filter and the controller (``controller.sense_walls``) read: see
+        ``guidance_obs_rows``. ``walls`` None: the observations' own ``walls`` field where they
+        have one (``observe_walls`` in an arena; ``obs_walls``) — for the shielded filter, and
+        for the controller under ``sense_walls`` — else none."""
         if residual is not None and command is not None:
             raise ValueError("give a residual or a command (robot_action='residual' or "
                              "'shielded'), not both")
@@ -182,8 +200,12 @@ class ObsController:
         out = new_memory_rows((rows,))
         res = (_NO_LEARNER if learner is None
                else np.ascontiguousarray(learner, dtype=np.float64).reshape(rows, 2))
-        wall_rows = (np.empty((rows, 0, 2)) if walls is None
-                     else np.ascontiguousarray(walls, dtype=np.float64).reshape(rows, -1, 2))
+        if walls is not None:
+            wall_rows = np.ascontiguousarray(walls, dtype=np.float64).reshape(rows, -1, 2)
+        elif self.obs_walls is not None and (self.sense_walls or command is not None):
+            wall_rows = self.decode_walls(flat)
+        else:
+            wall_rows = np.empty((rows, 0, 2))
         threads.run_guidance_obs_rows(
             flat, self.layout, self.k_obs, self.n_others, self.length_scale,
             *self._memory_rows(memory, rows), alpha_rows, self.prm, self.tracking,
@@ -193,6 +215,13 @@ class ObsController:
         new = GuidanceMemory(*fields)
         self._last = (new, fields[1:], out[1:])  # MEMORY_FIELDS: every field but ``mode``
         return act.reshape(lead + (2,)), act64.reshape(lead + (2,)), new
+
+    def decode_walls(self, flat: np.ndarray) -> np.ndarray:
+        """(R, 4, 2) m float64: the ``walls`` field of observation rows ``flat`` (R, D) × L, as
+        ``decode_obs`` and the kernel decode every length (float64(value) × L)."""
+        assert self.obs_walls is not None
+        return np.multiply(flat[:, self.obs_walls], self.length_scale,
+                           dtype=np.float64).reshape(flat.shape[0], N_WALLS, 2)
 
 
 @lru_cache(maxsize=64)
@@ -213,7 +242,9 @@ def _run(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray, cfg: Huntin
     prm, tracking, avoidance, offsets, grid = guidance_params(cfg)
     cmd = np.empty(lead + (2,))
     out = new_memory_rows(lead)
-    guidance_view_rows(*view_rows(view, rows), *memory_rows(memory, rows),
+    fields = view_rows(view, rows)
+    fields[-1] = _view_walls(view, rows, cfg)  # the walls the controller reads (sense_walls)
+    guidance_view_rows(*fields, *memory_rows(memory, rows),
                        _alpha_rows(alpha, lead, rows), prm, tracking, avoidance, offsets,
                        grid, apply_filter, cmd.reshape(rows, 2),
                        *(o.reshape(rows) for o in out))
@@ -226,7 +257,10 @@ def guidance_step(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray,
 
     ``alpha`` has the view's leading shape (deviation angle per robot, rad; it broadcasts).
     Returns the commanded velocity (..., 2) m/s in each robot's egocentric frame and the new
-    memory: :func:`paper_command` passed through :func:`safety_filter`, in one pass.
+    memory: :func:`paper_command` passed through :func:`safety_filter`, in one pass. A view
+    with walls (``LocalView.walls``: ``observe_walls`` in an arena) is read as the fused path
+    reads the observation's: under ``controller.sense_walls``, by the formation law and as
+    discs after the obstacles in the filter.
     """
     return _run(view, memory, alpha, cfg, True)
 
@@ -234,7 +268,8 @@ def guidance_step(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray,
 def paper_command(view: LocalView, memory: GuidanceMemory, alpha: np.ndarray,
                   cfg: HuntingConfig) -> tuple[np.ndarray, GuidanceMemory]:
     """The paper controller's velocity command (..., 2) m/s and new memory for every robot in
-    ``view``, before its last safety layer (:func:`safety_filter`)."""
+    ``view``, before its last safety layer (:func:`safety_filter`); the view's walls as
+    :func:`guidance_step` reads them."""
     return _run(view, memory, alpha, cfg, False)
 
 
@@ -249,7 +284,9 @@ def safety_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> np.nd
     the prey within the step whatever the prey does. A command that obeys passes unchanged;
     others are projected onto the violated half-planes (cyclic projections, capped at vi,
     accepted within 1e-9 m/s), else the feasible candidate (headings every robust_step, 7
-    speeds up to vi) nearest the command, or the least violating one. The other rules have no
+    speeds up to vi) nearest the command, or the least violating one. The view's walls
+    (``LocalView.walls``, under ``controller.sense_walls``) are discs after the obstacles: the
+    velocity toward each wall closes at most (distance − d − ε)/dt. The other rules have no
     filter: ``cmd`` comes back as it is."""
     if cfg.controller.avoidance != "robust":
         return cmd
@@ -260,6 +297,7 @@ def safety_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> np.nd
     separation_view_rows(rows_of(view.other_rel, rows, 2, np.float64),
                          rows_of(view.obstacle_rel, rows, 2, np.float64),
                          rows_of(view.obstacle_radius, rows, 1, np.float64),
+                         _view_walls(view, rows, cfg),
                          rows_of(view.prey_rel, rows, 1, np.float64),
                          rows_of(view.prey_vel, rows, 1, np.float64),
                          rows_of(cmd, rows, 1, np.float64), prm, grid,
@@ -291,9 +329,11 @@ def guidance_actions(obs: np.ndarray, memory: GuidanceMemory, alpha: np.ndarray,
     the controller). ``walls`` (..., W, 2) m (None = no walls): each robot's vector to the
     nearest point of each arena wall, egocentric (:func:`wall_vectors`), which the shielded
     filter keeps the robot off as it does obstacles, and which the controller reads as
-    ``controller.sense_walls`` says (``guidance_obs_rows``); the caller decides whether to
-    give them (the simulator does when the config has an arena and, for the controller,
-    ``sense_walls``)."""
+    ``controller.sense_walls`` says (``guidance_obs_rows``). None: the observations' own
+    ``walls`` field when they carry one (``observe_walls`` in an arena: what a policy over
+    observations gets, so ``baselines.controllers.GuidancePolicy`` equals the built-in
+    controller bit for bit), else none. The simulator gives the state-sensed ones only where
+    the observation has no walls (``state_walls_read``)."""
     obs = np.asarray(obs)
     lead = obs.shape[:-1]
     return obs_controller(cfg)(obs, memory, _alpha_rows(alpha, lead, math.prod(lead)),
@@ -305,24 +345,30 @@ def wall_vectors(robot_pos: np.ndarray, robot_heading: np.ndarray,
     """(..., 4, 2) m: each robot's vector from its centre to the nearest point of each wall of
     ``arena`` (x_min, y_min, x_max, y_max; the order x_min, x_max, y_min, y_max), in its
     egocentric frame, for ``robot_pos`` (..., 2) m and ``robot_heading`` (...) rad; None when
-    there is no arena. The robot observation has no walls (the paper's world is an open
-    plane): the shielded filter and the wall-sensing controller (``controller.sense_walls``)
-    read them here, from the robot's own pose — what a range sensor gives a real robot."""
+    there is no arena. The same compiled formula (``kernels.observe.wall_vector``) as the
+    observation's ``walls`` field (``observe_walls``), which is this / obs_length_scale
+    rounded once to float32. Where the observation has no walls, the shielded filter and the
+    wall-sensing controller (``controller.sense_walls``) read them here, from the robot's own
+    pose — what a range sensor gives a real robot."""
     if arena is None:
         return None
-    x, y = robot_pos[..., 0], robot_pos[..., 1]
-    x0, y0, x1, y1 = arena
-    c, s = np.cos(robot_heading), np.sin(robot_heading)
-    neg_s = -s
-    out = np.empty(np.shape(robot_heading) + (4, 2))
-    # A world vector (dx, 0) is (c·dx, −s·dx) in the robot's frame; (0, dy) is (s·dy, c·dy).
-    for w, dx in ((0, x0 - x), (1, x1 - x)):
-        np.multiply(c, dx, out=out[..., w, 0])
-        np.multiply(neg_s, dx, out=out[..., w, 1])
-    for w, dy in ((2, y0 - y), (3, y1 - y)):
-        np.multiply(s, dy, out=out[..., w, 0])
-        np.multiply(c, dy, out=out[..., w, 1])
+    lead = np.shape(robot_heading)
+    rows = math.prod(lead)
+    out = np.empty(lead + (N_WALLS, 2))
+    wall_vector_rows(rows_of(robot_pos, rows, 1, np.float64),
+                     rows_of(robot_heading, rows, 0, np.float64),
+                     np.asarray(arena, dtype=np.float64), out.reshape(rows, N_WALLS, 2))
     return out
+
+
+def state_walls_read(cfg: HuntingConfig, shielded: bool = False) -> bool:
+    """Whether the simulator's controller reads the walls from the robots' poses
+    (``wall_vectors``): in an arena whose robot observations have no ``walls`` field
+    (``observe_walls`` off), by the shielded filter (``shielded``) or by the controller
+    (``controller.sense_walls``). With the field the controller reads the observation's (the
+    same vectors, float32-rounded: what a policy over observations gets)."""
+    return (cfg.arena is not None and not observes_walls(cfg)
+            and (shielded or bool(cfg.controller.sense_walls)))
 
 
 def estimate_prey_turn_rate(view: LocalView, memory: GuidanceMemory, cfg: HuntingConfig

@@ -4,6 +4,11 @@ The view is egocentric: x along the robot's own heading, y to its left. The obse
 view normalised (lengths / obs_length_scale, speeds / robot_speed) and flattened (built by the
 compiled ``kernels.observe.observe``, through ``threads``); ``decode_obs`` gives the view back,
 so the scripted controller and a policy over observations see exactly the same thing.
+
+With ``observe_walls`` in an arena the robot observation ends with the walls (``walls``: each
+wall's nearest point, egocentric); the layout without them is its exact prefix, so a model
+trained on the open plane's layout reads the same features from the first D values
+(``robot_layout``, ``observes_walls``).
 """
 
 from __future__ import annotations
@@ -16,10 +21,12 @@ import numpy as np
 from . import threads
 from .config import HuntingConfig
 from .geometry import TWO_PI
+from .kernels.observe import N_WALLS
 from .state import WorldState
 
 OBSTACLE_FEATURES = 4  # x, y, radius, present
 OTHER_FEATURES = 6  # x, y, vx, vy, in_formation, lower_index
+WALL_FEATURES = 2  # x, y: the vector to the wall's nearest point (N_WALLS walls)
 
 
 @dataclass
@@ -49,10 +56,22 @@ class LocalView:
     gaps: np.ndarray
     """(..., 2) rad: angular gaps (ccw, cw) around the prey from this robot to the nearest robots
     in formation; 2π where there is none."""
+    walls: np.ndarray
+    """(..., W, 2) m: the vector to the nearest point of each arena wall (x_min, x_max, y_min,
+    y_max: W = 4) with ``observe_walls`` in an arena; (..., 0, 2) otherwise (none sensed)."""
 
 
-def robot_obs_layout(n_robots: int, n_obstacles: int) -> dict[str, slice]:
-    """Named slices of a robot observation (no magic offsets)."""
+def observes_walls(cfg: HuntingConfig) -> bool:
+    """Whether ``cfg``'s robot observations carry the ``walls`` field: ``observe_walls`` and an
+    arena (without one there are no walls to see, and no dead inputs)."""
+    return bool(cfg.observe_walls) and cfg.arena is not None
+
+
+def robot_obs_layout(n_robots: int, n_obstacles: int, walls: bool = False
+                     ) -> dict[str, slice]:
+    """Named slices of a robot observation (no magic offsets); ``walls`` appends the ``walls``
+    field (``N_WALLS`` × (x, y) / obs_length_scale) last, so the layout without it is an exact
+    prefix. A configuration's own layout: ``robot_layout(cfg)``."""
     sizes = [
         ("self_speed", 1),
         ("self_in_formation", 1),
@@ -63,11 +82,18 @@ def robot_obs_layout(n_robots: int, n_obstacles: int) -> dict[str, slice]:
         ("obstacles", OBSTACLE_FEATURES * n_obstacles),
         ("others", OTHER_FEATURES * (n_robots - 1)),
     ]
+    if walls:
+        sizes.append(("walls", WALL_FEATURES * N_WALLS))
     out, start = {}, 0
     for name, size in sizes:
         out[name] = slice(start, start + size)
         start += size
     return out
+
+
+def robot_layout(cfg: HuntingConfig) -> dict[str, slice]:
+    """The robot observation layout of ``cfg`` (with ``walls`` when ``observes_walls(cfg)``)."""
+    return robot_obs_layout(cfg.n_robots, cfg.obs_obstacles, observes_walls(cfg))
 
 
 def prey_obs_layout(n_robots: int, n_obstacles: int) -> dict[str, slice]:
@@ -97,12 +123,12 @@ def local_view(state: WorldState, cfg: HuntingConfig) -> LocalView:
 def decode_obs(obs: np.ndarray, cfg: HuntingConfig) -> LocalView:
     """The view (SI units) encoded in observations ``obs`` (..., D)."""
     obs = np.asarray(obs, dtype=np.float64)
-    n, k = cfg.n_robots, cfg.obs_obstacles
-    lay = robot_obs_layout(n, k)
+    n, k, walls = cfg.n_robots, cfg.obs_obstacles, observes_walls(cfg)
+    lay = robot_obs_layout(n, k, walls)
     if obs.shape[-1] != obs_size(lay):
         raise ValueError(
             f"observation has {obs.shape[-1]} features; this configuration (n_robots={n}, "
-            f"obs_obstacles={k}) has {obs_size(lay)}"
+            f"obs_obstacles={k}, walls observed: {walls}) has {obs_size(lay)}"
         )
     L, V = cfg.obs_length_scale, cfg.robot_speed
     lead = obs.shape[:-1]
@@ -120,19 +146,22 @@ def decode_obs(obs: np.ndarray, cfg: HuntingConfig) -> LocalView:
         other_in_formation=ot[..., 4] > 0.5,
         other_lower=ot[..., 5] > 0.5,
         gaps=obs[..., lay["formation_gaps"]] * TWO_PI,
+        walls=(obs[..., lay["walls"]].reshape(lead + (N_WALLS, WALL_FEATURES)) * L if walls
+               else np.zeros(lead + (0, WALL_FEATURES))),
     )
 
 
 @lru_cache(maxsize=256)
-def _sizes(n: int, k: int) -> tuple[int, int]:
-    """(robot, prey) observation sizes for N robots and K observed obstacles."""
-    return obs_size(robot_obs_layout(n, k)), obs_size(prey_obs_layout(n, k))
+def _sizes(n: int, k: int, walls: bool) -> tuple[int, int]:
+    """(robot, prey) observation sizes for N robots, K observed obstacles, ``walls`` observed."""
+    return obs_size(robot_obs_layout(n, k, walls)), obs_size(prey_obs_layout(n, k))
 
 
 def _observe(state: WorldState, cfg: HuntingConfig, dtype: type = np.float64
              ) -> tuple[np.ndarray, np.ndarray]:
     b, n, k = state.batch_size, state.n_robots, cfg.obs_obstacles
-    d_robot, d_prey = _sizes(n, k)
+    walls = observes_walls(cfg)
+    d_robot, d_prey = _sizes(n, k, walls)
     # The kernel computes in float64 and rounds once when it stores into a float32 array:
     # exactly float64 observations .astype(float32), without the float64 copies.
     robot = np.empty((b, n, d_robot), dtype)
@@ -141,7 +170,7 @@ def _observe(state: WorldState, cfg: HuntingConfig, dtype: type = np.float64
     threads.run_observe(state.robot_pos, state.robot_heading, state.robot_speed, state.prey_pos,
             state.prey_heading, state.prey_speed, state.obstacle_pos, state.obstacle_radius,
             state.in_formation, cfg.obs_length_scale, cfg.robot_speed, cfg.prey_speed, k, arena,
-            cfg.arena is not None, robot, prey)
+            cfg.arena is not None, walls, robot, prey)
     return robot, prey
 
 
@@ -153,7 +182,7 @@ def observe_all(state: WorldState, cfg: HuntingConfig, dtype: type = np.float64
 
 
 def observe_robots(state: WorldState, cfg: HuntingConfig) -> np.ndarray:
-    """Robot observations (B, N, D) float64 (layout: ``robot_obs_layout``)."""
+    """Robot observations (B, N, D) float64 (layout: ``robot_layout(cfg)``)."""
     return _observe(state, cfg)[0]
 
 

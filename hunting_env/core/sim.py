@@ -20,7 +20,7 @@ from .checks import check_action_array, check_seed, check_seeds  # noqa: F401 (a
 from .config import HuntingConfig
 from .events import StepEvents, update_formation, update_metrics
 from .geometry import angle_of
-from .guidance import guidance_actions, obs_controller, wall_vectors
+from .guidance import guidance_actions, obs_controller, state_walls_read, wall_vectors
 from .kernels.guidance_rows import prey_command_rows, unit_disc_rows
 from .observe import observe_all
 from .predictors import registered_prey
@@ -301,12 +301,14 @@ class HuntingSim:
 
     def _sensed_walls(self, shielded: bool) -> np.ndarray | None:
         """The arena walls (B, N, 4, 2) m each robot senses from its current pose
-        (``guidance.wall_vectors``) when they are read — by the shielded filter (``shielded``)
-        or by the controller (``controller.sense_walls``) — else None (no arena, or not read)."""
-        cfg = self.cfg
-        if self.state is None or cfg.arena is None or not (shielded or cfg.controller.sense_walls):
+        (``guidance.wall_vectors``) when they are read from the state — by the shielded filter
+        (``shielded``) or by the controller (``controller.sense_walls``) in an arena whose
+        observations have no ``walls`` field (``guidance.state_walls_read``) — else None: no
+        arena, not read, or read from the observations (``observe_walls``: the controller
+        decodes their float32 ``walls`` field, the bits a policy over observations gets)."""
+        if self.state is None or not state_walls_read(self.cfg, shielded):
             return None
-        return wall_vectors(self.state.robot_pos, self.state.robot_heading, cfg.arena)
+        return wall_vectors(self.state.robot_pos, self.state.robot_heading, self.cfg.arena)
 
     def prefetch_controller(self) -> None:
         """Start the paper's controller for the next step on :attr:`controller_worker` (if
@@ -336,8 +338,8 @@ class HuntingSim:
         current :attr:`robot_obs`), whatever avoidance rule ``cfg.controller`` names. A command
         the filter passes comes back as given (as float32); one that could bring a robot into
         contact within the step is the nearest that cannot. The filter also keeps each robot
-        off the arena's walls (from its current pose: ``guidance.wall_vectors``), which the
-        observation does not carry."""
+        off the arena's walls: the observation's ``walls`` field with ``observe_walls``, else
+        from its current pose (``guidance.wall_vectors``)."""
         if obs is not None and np.shape(obs) != np.shape(self.robot_obs):
             raise ValueError(f"obs has shape {np.shape(obs)}: allowed this simulator's robot "
                              f"observations' {np.shape(self.robot_obs)} (the walls are read "

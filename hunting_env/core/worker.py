@@ -54,7 +54,8 @@ _STOP = 0  # index of the stop flag in the shared "flags" array
 def _layout(b: int, n: int, d: int, w: int = 0
             ) -> tuple[list[tuple[str, tuple[int, ...], Any, int]], int]:
     """The named arrays in the shared block: (name, shape, dtype, byte offset), and its size;
-    ``w`` the walls each robot senses (4 in an arena with ``controller.sense_walls``, else 0)."""
+    ``w`` the walls each robot senses from its pose (4 in an arena with
+    ``controller.sense_walls`` and no ``observe_walls``, else 0: ``guidance.state_walls_read``)."""
     spec: list[tuple[str, tuple[int, ...], Any]] = [
         ("flags", (1,), np.int64), ("obs", (b, n, d), np.float32), ("alpha", (b * n,), np.float64),
         ("walls", (b, n, w, 2), np.float64)]
@@ -194,9 +195,12 @@ class ControllerWorker:
 
     def __init__(self, cfg: Any, batch_size: int, obs_size: int) -> None:
         ctx = multiprocessing.get_context("spawn")  # no fork of a process holding threads
-        sensed = 4 if cfg.arena is not None and cfg.controller.sense_walls else 0
+        from .guidance import state_walls_read  # (imported when used, as in _serve)
+
+        sensed = 4 if state_walls_read(cfg) else 0
         self.walls_sensed = sensed > 0
-        """Whether the jobs carry the robots' sensed walls (an arena, ``sense_walls``)."""
+        """Whether the jobs carry the robots' state-sensed walls (an arena, ``sense_walls``,
+        no ``observe_walls``: with it the controller reads the walls in the observations)."""
         layout, size = _layout(batch_size, cfg.n_robots, obs_size, sensed)
         self._shm = shared_memory.SharedMemory(create=True, size=size)
         self._key: Any = None  # the job in flight (None: none)
@@ -243,9 +247,10 @@ class ControllerWorker:
     def submit(self, obs: np.ndarray, memory: GuidanceMemory, alpha_rows: np.ndarray,
                key: Any, walls: np.ndarray | None = None) -> None:
         """Start the job on robot observations ``obs`` (B, N, D) float32, ``memory`` and
-        ``alpha_rows`` (B·N,) rad, and the sensed ``walls`` (B, N, 4, 2) m (an arena with
-        ``controller.sense_walls``; None otherwise), tagged ``key`` (a job still in flight is
-        waited for and dropped). Nothing happens before the worker is :attr:`ready`."""
+        ``alpha_rows`` (B·N,) rad, and the state-sensed ``walls`` (B, N, 4, 2) m
+        (``guidance.state_walls_read``; None otherwise: the observations' own, if any), tagged
+        ``key`` (a job still in flight is waited for and dropped). Nothing happens before the
+        worker is :attr:`ready`."""
         if self._key is not None:
             self._answer()
         if not self.ready:

@@ -20,7 +20,7 @@ from gymnasium import logger
 from gymnasium.vector import AutoresetMode
 
 from ..core.config import HuntingConfig, make_config
-from ..core.observe import obs_size, prey_obs_layout, robot_obs_layout
+from ..core.observe import obs_size, prey_obs_layout, robot_layout
 from ..core.sim import HuntingSim, check_seeds
 from ..core.starts import StartOptions
 from ..core.state import rows_index
@@ -43,7 +43,7 @@ class BatchObs(NamedTuple):
     """Observations of B worlds (float32)."""
 
     robot: np.ndarray
-    """(B, N, D): every robot's local view (``core.observe.robot_obs_layout``)."""
+    """(B, N, D): every robot's local view (``core.observe.robot_layout(cfg)``)."""
     prey: np.ndarray
     """(B, Dp): the prey's view (``core.observe.prey_obs_layout``)."""
 
@@ -196,7 +196,7 @@ class HuntingBatchEnv:
         b, n = self.num_envs, self.n_robots
         self.bounds = ObservationBounds(self.cfg)
         """The finite observation bounds the returned observations are clipped into."""
-        self.robot_obs_size = obs_size(robot_obs_layout(n, self.cfg.obs_obstacles))
+        self.robot_obs_size = obs_size(robot_layout(self.cfg))
         self.prey_obs_size = obs_size(prey_obs_layout(n, self.cfg.obs_obstacles))
         self._prey_runner = (PolicyRunner(prey_obj, b, name="prey policy") if kind == "policy"
                              else None)

@@ -28,7 +28,7 @@ from gymnasium.spaces import Box
 from numba import njit
 
 from ..core.config import HuntingConfig
-from ..core.observe import obs_size, prey_obs_layout, robot_obs_layout
+from ..core.observe import obs_size, prey_obs_layout, robot_layout
 
 OBS_POSITION_LIMIT = 100.0
 """Relative positions, ranges, radii and wall distances are clipped to this (units of
@@ -51,6 +51,7 @@ def _blocks(cfg: HuntingConfig) -> tuple[dict, dict]:
         "formation_gaps": (unit, unit),
         "obstacles": obstacle,
         "others": (_PAIR, signed, signed, unit, unit),
+        "walls": (_PAIR,),  # observe_walls: a relative position, clipped as the others are
     }
     prey = {
         "self_speed": (unit,),
@@ -149,7 +150,8 @@ class ObservationBounds:
     def __init__(self, cfg: HuntingConfig) -> None:
         robot_blocks, prey_blocks = _blocks(cfg)
         n, k = cfg.n_robots, cfg.obs_obstacles
-        self.robot = _Bounds(*_layout_bounds(robot_obs_layout(n, k), robot_blocks))
-        """Bounds of one robot observation (``robot_obs_layout``)."""
+        self.robot = _Bounds(*_layout_bounds(robot_layout(cfg), robot_blocks))
+        """Bounds of one robot observation (``robot_layout(cfg)``: with the walls under
+        ``observe_walls`` in an arena)."""
         self.prey = _Bounds(*_layout_bounds(prey_obs_layout(n, k), prey_blocks))
         """Bounds of the prey's observation (``prey_obs_layout``)."""

@@ -37,6 +37,7 @@ from .rules import (
     MAX_SPEED,
     MAX_WEIGHT,
     Choice,
+    Flag,
     Instance,
     Integer,
     NoneOr,
@@ -223,6 +224,15 @@ class HuntingConfig:
     obs_length_scale: float = 10.0
     """Lengths in observations are divided by this (m), in [0.001, 1e6]: float32 observations
     stay finite and keep their resolution."""
+    observe_walls: bool = False
+    """True or False: in an arena, every robot observation ends with a ``walls`` field (after
+    ``others``; ``observe.robot_obs_layout``): the egocentric vector (x, y) / obs_length_scale
+    from the robot's centre to the nearest point of the x_min, x_max, y_min, y_max walls —
+    what a range sensor gives, so a policy over observations (``baselines`` GuidancePolicy,
+    encircle) keeps off the walls as the built-in controller does (``controller.sense_walls``,
+    which then reads these float32 vectors). Without an arena the field is absent (no dead
+    inputs) whatever this says. Off (v1): the observation is the open plane's, and the layout
+    with the field has the one without as its exact prefix."""
     # -- robotics realism (``hunting_env.core.realism``): every option off by default.
     sensing_range: float | None = None
     """R (m), in (0, 1000] or None = unlimited: a robot observes only the bodies whose nearest
@@ -440,6 +450,7 @@ CONFIG_RULES: dict[str, Rule] = {
     "max_cycles": Integer(1, MAX_CYCLES),
     "obs_obstacles": Integer(0, MAX_OBSTACLES),
     "obs_length_scale": Real(1e-3, 1e6, "m"),
+    "observe_walls": Flag(),
     "sensing_range": NoneOr(Real(0.0, MAX_LENGTH, "m", lo_open=True)),
     "obs_noise_std": Real(0.0, MAX_LENGTH, "m (positions) and m/s (velocities)"),
     "control_delay_steps": Integer(0, MAX_DELAY_STEPS, "steps"),

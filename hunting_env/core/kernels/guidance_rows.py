@@ -61,8 +61,8 @@ def _borrowed_scratch(s):
 
 @njit(cache=True)
 def guidance_view_rows(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
-                       other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect,
-                       m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
+                       other_inf, other_lower, gaps, walls, m_oside, m_aside, m_partner,
+                       m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
                        apply_filter, out_cmd, out_mode, out_oside, out_aside, out_partner,
                        out_aspect, out_rate, out_seen):
     """The controller over R rows of a decoded view (LocalView fields flattened to rows:
@@ -70,36 +70,43 @@ def guidance_view_rows(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel
     ``apply_filter``: pass the command through the last safety layer (the robust rule's
     separation filter); False gives the paper command alone. ``gaps`` (the view's observed
     formation gaps) is not read: the formation law takes the gaps to the ring's members,
-    joining robots included, from ``other_rel`` (``_member_gaps``)."""
+    joining robots included, from ``other_rel`` (``_member_gaps``). ``walls`` (R, W, 2) m: the
+    walls the controller reads (W = 0: none), as ``guidance_obs_rows`` reads its own — the
+    formation law's, and discs after the obstacles in the filter (``_with_wall_discs``)."""
+    nk = orel.shape[1] + walls.shape[1]
     _view_rows_loop(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
-                    other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect, m_rate,
-                    m_seen, alpha, prm, tracking, avoidance, offsets, grid, apply_filter,
+                    other_inf, other_lower, gaps, walls, m_oside, m_aside, m_partner, m_aspect,
+                    m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid, apply_filter,
                     out_cmd, out_mode, out_oside, out_aside, out_partner, out_aspect, out_rate,
-                    out_seen, _scratch(other_rel.shape[1], orel.shape[1]), np.zeros((0, 2)))
+                    out_seen, _scratch(other_rel.shape[1], nk), np.zeros((nk, 2)),
+                    np.zeros(nk))
 
 
 @njit(cache=True)
 def _view_rows_loop(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, other_vel,
-                    other_inf, other_lower, gaps, m_oside, m_aside, m_partner, m_aspect, m_rate,
-                    m_seen, alpha, prm, tracking, avoidance, offsets, grid, apply_filter,
+                    other_inf, other_lower, gaps, walls, m_oside, m_aside, m_partner, m_aspect,
+                    m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid, apply_filter,
                     out_cmd, out_mode, out_oside, out_aside, out_partner, out_aspect, out_rate,
-                    out_seen, s, no_walls):
-    """``guidance_view_rows``'s loop, scratch ``s`` and ``no_walls`` (0, 2) given: its
-    arguments (alive for the call) are ``borrowed`` for the row functions."""
+                    out_seen, s, sorel, sorad):
+    """``guidance_view_rows``'s loop, scratch ``s`` and the filter's obstacles-and-walls rows
+    (``sorel``, ``sorad``) given: its arguments (alive for the call) are ``borrowed`` for the
+    row functions."""
     s = _borrowed_scratch(s)
     orel, orad, other_rel, other_vel = (borrowed(orel), borrowed(orad), borrowed(other_rel),
                                         borrowed(other_vel))
-    other_inf, other_lower = borrowed(other_inf), borrowed(other_lower)
+    other_inf, other_lower, walls = borrowed(other_inf), borrowed(other_lower), borrowed(walls)
     prm, offsets, grid = borrowed(prm), borrowed(offsets), borrowed(grid)
+    sorel, sorad = borrowed(sorel), borrowed(sorad)
     for r in range(speed.shape[0]):
         cx, cy, mode, os_, as_, pt, asp, rate, seen = _paper_row(
             speed[r], in_form[r], prey_rel[r, 0], prey_rel[r, 1], prey_vel[r, 0], prey_vel[r, 1],
             orel[r], orad[r], other_rel[r], other_vel[r], other_inf[r], other_lower[r],
             alpha[r], m_oside[r], m_aside[r], m_partner[r],
-            m_aspect[r], m_rate[r], m_seen[r], prm, tracking, avoidance, offsets, s, no_walls)
+            m_aspect[r], m_rate[r], m_seen[r], prm, tracking, avoidance, offsets, s, walls[r])
         if apply_filter and avoidance == AVOID_ROBUST:
-            cx, cy = _separation_filter(cx, cy, other_rel[r], orel[r], orad[r], prm, grid, s.e,
-                                        s.lim, prey_rel[r, 0], prey_rel[r, 1],
+            sensed_rel, sensed_rad = _with_wall_discs(orel[r], orad[r], walls[r], sorel, sorad)
+            cx, cy = _separation_filter(cx, cy, other_rel[r], sensed_rel, sensed_rad, prm, grid,
+                                        s.e, s.lim, prey_rel[r, 0], prey_rel[r, 1],
                                         _norm(prey_vel[r, 0], prey_vel[r, 1]))
         out_cmd[r, 0], out_cmd[r, 1] = cx, cy
         out_mode[r], out_oside[r], out_aside[r], out_partner[r] = mode, os_, as_, pt
@@ -107,24 +114,31 @@ def _view_rows_loop(speed, in_form, prey_rel, prey_vel, orel, orad, other_rel, o
 
 
 @njit(cache=True)
-def separation_view_rows(other_rel, orel, orad, prey_rel, prey_vel, cmd, prm, grid, out_cmd):
+def separation_view_rows(other_rel, orel, orad, walls, prey_rel, prey_vel, cmd, prm, grid,
+                         out_cmd):
     """The robust rule's separation filter alone over R rows: commands ``cmd`` (R, 2) m/s of
-    the views (other robots ``other_rel`` (R, J, 2), obstacles ``orel``/``orad``, the prey
+    the views (other robots ``other_rel`` (R, J, 2), obstacles ``orel``/``orad``, the walls
+    ``walls`` (R, W, 2) m as discs after them (``_with_wall_discs``; W = 0: none), the prey
     ``prey_rel``/``prey_vel`` (R, 2)) into ``out_cmd`` (R, 2)."""
-    s = _scratch(other_rel.shape[1], orel.shape[1])
-    _separation_rows_loop(other_rel, orel, orad, prey_rel, prey_vel, cmd, prm, grid, out_cmd,
-                          s.e, s.lim)
+    nk = orel.shape[1] + walls.shape[1]
+    s = _scratch(other_rel.shape[1], nk)
+    _separation_rows_loop(other_rel, orel, orad, walls, prey_rel, prey_vel, cmd, prm, grid,
+                          out_cmd, s.e, s.lim, np.zeros((nk, 2)), np.zeros(nk))
 
 
 @njit(cache=True)
-def _separation_rows_loop(other_rel, orel, orad, prey_rel, prey_vel, cmd, prm, grid, out_cmd,
-                          e, lim):
-    """``separation_view_rows``'s loop, scratch ``e``, ``lim`` given (``borrowed`` inside)."""
-    other_rel, orel, orad = borrowed(other_rel), borrowed(orel), borrowed(orad)
+def _separation_rows_loop(other_rel, orel, orad, walls, prey_rel, prey_vel, cmd, prm, grid,
+                          out_cmd, e, lim, sorel, sorad):
+    """``separation_view_rows``'s loop, scratch ``e``, ``lim`` and the obstacles-and-walls rows
+    ``sorel``, ``sorad`` given (``borrowed`` inside)."""
+    other_rel, orel, orad, walls = (borrowed(other_rel), borrowed(orel), borrowed(orad),
+                                    borrowed(walls))
     prm, grid, e, lim = borrowed(prm), borrowed(grid), borrowed(e), borrowed(lim)
+    sorel, sorad = borrowed(sorel), borrowed(sorad)
     for r in range(cmd.shape[0]):
+        sensed_rel, sensed_rad = _with_wall_discs(orel[r], orad[r], walls[r], sorel, sorad)
         out_cmd[r, 0], out_cmd[r, 1] = _separation_filter(
-            cmd[r, 0], cmd[r, 1], other_rel[r], orel[r], orad[r], prm, grid, e, lim,
+            cmd[r, 0], cmd[r, 1], other_rel[r], sensed_rel, sensed_rad, prm, grid, e, lim,
             prey_rel[r, 0], prey_rel[r, 1], _norm(prey_vel[r, 0], prey_vel[r, 1]))
 
 
@@ -218,7 +232,7 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
     oinf, olow = borrowed(oinf), borrowed(olow)
     prm, offsets, grid = borrowed(prm), borrowed(offsets), borrowed(grid)
     sorel, sorad, se, slim = borrowed(sorel), borrowed(sorad), borrowed(se), borrowed(slim)
-    n_walls = walls.shape[1]
+    walls = borrowed(walls)
     for r in range(obs.shape[0]):
         o = obs[r]
         for k in range(k_obs):
@@ -230,15 +244,8 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
             rel[j, 0], rel[j, 1] = np.float64(o[b]) * big_l, np.float64(o[b + 1]) * big_l
             vel[j, 0], vel[j, 1] = np.float64(o[b + 2]) * vi, np.float64(o[b + 3]) * vi
             oinf[j], olow[j] = o[b + 4] > 0.5, o[b + 5] > 0.5
-        if n_walls > 0:  # the obstacles, then the walls as discs (filter and controller)
-            for k in range(k_obs):
-                sorel[k, 0], sorel[k, 1], sorad[k] = orel[k, 0], orel[k, 1], orad[k]
-            for w in range(n_walls):
-                q = k_obs + w
-                sorel[q, 0], sorel[q, 1], sorad[q] = _wall_disc(walls[r, w, 0], walls[r, w, 1])
-            sensed_rel, sensed_rad = sorel, sorad
-        else:
-            sensed_rel, sensed_rad = orel, orad
+        # the obstacles, then the walls as discs (the filter's)
+        sensed_rel, sensed_rad = _with_wall_discs(orel, orad, walls[r], sorel, sorad)
         prx, pry = np.float64(o[o_prey]) * big_l, np.float64(o[o_prey + 1]) * big_l
         pvx, pvy = np.float64(o[o_pvel]) * vi, np.float64(o[o_pvel + 1]) * vi
         prey_speed = _norm(pvx, pvy)
@@ -282,6 +289,24 @@ def _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside,
             out_act64[r, 0], out_act64[r, 1] = unit_disc(np.float64(ax), np.float64(ay))
         out_mode[r], out_oside[r], out_aside[r], out_partner[r] = mode, os_, as_, pt
         out_aspect[r], out_rate[r], out_seen[r] = asp, rate, seen
+
+
+@njit(cache=True, inline="always")
+def _with_wall_discs(orel, orad, walls, sorel, sorad):
+    """(centres (K + W, 2) m, radii (K + W,) m): the K obstacles ``orel``/``orad`` of one row,
+    then each of its W walls ``walls`` (W, 2) m as the filter's disc (``_wall_disc``), written
+    into ``sorel``/``sorad`` (K + W rows); with no wall (W = 0) the obstacles themselves. The
+    one place every entry point (observations, views, the shield) lists the walls."""
+    n_walls = walls.shape[0]
+    if n_walls == 0:
+        return orel, orad
+    k_obs = orel.shape[0]
+    for k in range(k_obs):
+        sorel[k, 0], sorel[k, 1], sorad[k] = orel[k, 0], orel[k, 1], orad[k]
+    for w in range(n_walls):
+        q = k_obs + w
+        sorel[q, 0], sorel[q, 1], sorad[q] = _wall_disc(walls[w, 0], walls[w, 1])
+    return sorel, sorad
 
 
 WALL_DISC_RADIUS = 1000.0

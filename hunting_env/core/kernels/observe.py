@@ -3,7 +3,9 @@
 ``observe`` writes robot observations (B, N, D) and prey observations (B, Dp) in the layouts of
 ``core/observe.py`` (``robot_obs_layout``), which calls it through ``threads`` and decodes them
 back (``decode_obs``): the nearest ``k_obs`` surfaces (obstacles and walls), the other robots,
-the formation gaps.
+the formation gaps, and (``observe_walls``) the arena's walls. ``wall_vector`` is the one
+formula of a robot's vector to a wall: the observation's ``walls`` field and the simulator's
+state-sensed walls (``guidance.wall_vectors``, through ``wall_vector_rows``) both use it.
 """
 
 from __future__ import annotations
@@ -17,29 +19,56 @@ from . import _cache  # noqa: F401  (before any @njit(cache=True): see its docst
 from .ring import _gap_pair
 from .util import TWO_PI, borrowed
 
+N_WALLS = 4
+"""The arena's walls, in the order x_min, x_max, y_min, y_max."""
+
+
+@njit(cache=True, inline="always")
+def wall_vector(px, py, c, s, arena, w):
+    """(x, y) m: the vector from a robot at (``px``, ``py``) m, heading cos ``c``, sin ``s``, to
+    the nearest point of wall ``w`` (0–3: x_min, x_max, y_min, y_max) of ``arena`` (x_min,
+    y_min, x_max, y_max) m, in the robot's egocentric frame (x ahead, y left). A world vector
+    (dx, 0) is (c·dx, −s·dx) there; (0, dy) is (s·dy, c·dy)."""
+    if w < 2:
+        dx = (arena[0] if w == 0 else arena[2]) - px
+        return c * dx, -s * dx
+    dy = (arena[1] if w == 2 else arena[3]) - py
+    return s * dy, c * dy
+
+
+@njit(cache=True)
+def wall_vector_rows(rp, rh, arena, out):
+    """``wall_vector`` of every robot (R rows: positions ``rp`` (R, 2) m, headings ``rh`` (R,)
+    rad) to each of the ``N_WALLS`` walls into ``out`` (R, 4, 2) m."""
+    for r in range(rh.shape[0]):
+        c, s = math.cos(rh[r]), math.sin(rh[r])
+        for w in range(N_WALLS):
+            out[r, w, 0], out[r, w, 1] = wall_vector(rp[r, 0], rp[r, 1], c, s, arena, w)
+
 
 @njit(cache=True)
 def observe(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, arena, has_arena,
-            robot_out, prey_out):
+            obs_walls, robot_out, prey_out):
     """Robot observations (B, N, D) and prey observations (B, Dp), layouts as in observe.py.
 
     Robot (egocentric, x along its heading): speed/V, in_formation, prey xy/L, prey range/L,
     prey velocity/V, formation gaps (ccw, cw)/2π, k_obs nearest obstacles (xy/L, radius/L,
-    present), the others in index order (xy/L, velocity/V, in_formation, lower index).
+    present), the others in index order (xy/L, velocity/V, in_formation, lower index), and
+    with ``obs_walls`` (``observe_walls`` in an arena) the 4 walls (``wall_vector``/L, last).
     Prey (its own frame): speed/vp_max, robots (xy/L, velocity/V, in_formation), k_obs nearest
     obstacles, wall distances/L (zeros without an arena).
     """
     n, m = rp.shape[1], op.shape[1]
     _observe_loop(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, arena,
-                  has_arena, robot_out, prey_out, np.empty(n), np.empty(n), np.empty(n),
-                  np.empty(n), np.empty(n), np.empty(m), np.zeros(m, dtype=np.bool_),
-                  np.empty(k_obs, dtype=np.int64))
+                  has_arena, obs_walls, robot_out, prey_out, np.empty(n), np.empty(n),
+                  np.empty(n), np.empty(n), np.empty(n), np.empty(m),
+                  np.zeros(m, dtype=np.bool_), np.empty(k_obs, dtype=np.int64))
 
 
 @njit(cache=True)
 def _observe_loop(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, arena,
-                  has_arena, robot_out, prey_out, bearing, cos_h, sin_h, vel_x, vel_y, surf,
-                  used, nearest):
+                  has_arena, obs_walls, robot_out, prey_out, bearing, cos_h, sin_h, vel_x,
+                  vel_y, surf, used, nearest):
     """``observe``'s loop, its scratch given (``bearing`` … ``nearest``)."""
     # The caller holds the arguments for the whole call: refcount-free views for the
     # per-world functions and row slices (no atomic increment per call; see ``borrowed``).
@@ -52,6 +81,7 @@ def _observe_loop(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs
     nb, n = rp.shape[0], rp.shape[1]
     o_obs = 9
     o_oth = o_obs + 4 * k_obs
+    o_wall = o_oth + 6 * (n - 1)
     for b in range(nb):
         pvx, pvy = ps[b] * math.cos(ph[b]), ps[b] * math.sin(ph[b])
         for i in range(n):
@@ -88,6 +118,11 @@ def _observe_loop(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs
                 o[base + 4] = 1.0 if in_form[b, j] else 0.0
                 o[base + 5] = 1.0 if j < i else 0.0
                 q += 1
+            if obs_walls:
+                for w in range(N_WALLS):
+                    wx, wy = wall_vector(rp[b, i, 0], rp[b, i, 1], c, s, arena, w)
+                    o[o_wall + 2 * w] = wx / L
+                    o[o_wall + 2 * w + 1] = wy / L
         # -- prey
         c, s = math.cos(ph[b]), math.sin(ph[b])
         o = prey_out[b]

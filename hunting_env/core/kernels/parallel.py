@@ -69,12 +69,12 @@ def update_events_chunks(rpath, ppath, rp, pp, op, orad, in_form, time, rlen, pl
 
 @njit(cache=True, parallel=True)
 def observe_chunks(rp, rh, rs, pp, ph, ps, op, orad, in_form, L, V, vp_max, k_obs, arena,
-                   has_arena, robot_out, prey_out, n_chunks):
+                   has_arena, obs_walls, robot_out, prey_out, n_chunks):
     nb = rp.shape[0]
     for c in prange(n_chunks):
         lo, hi = nb * c // n_chunks, nb * (c + 1) // n_chunks
         observe(rp[lo:hi], rh[lo:hi], rs[lo:hi], pp[lo:hi], ph[lo:hi], ps[lo:hi], op[lo:hi],
-                orad[lo:hi], in_form[lo:hi], L, V, vp_max, k_obs, arena, has_arena,
+                orad[lo:hi], in_form[lo:hi], L, V, vp_max, k_obs, arena, has_arena, obs_walls,
                 robot_out[lo:hi], prey_out[lo:hi])
 
 
