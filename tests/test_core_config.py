@@ -67,6 +67,7 @@ WRONG_TYPE = [
     ("arena", "box"), ("arena", (0.0, 0.0, "20", 20.0)),
     ("alphas", 0.1), ("alphas", "paper"), ("alphas", [None]), ("alphas", np.float64(0.1)),
     ("controller", "robust"), ("reward_time", np.bool_(True)), ("margin", [0.2]),
+    ("observe_walls", 1), ("observe_walls", "True"),
 ]
 
 

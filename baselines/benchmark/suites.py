@@ -46,6 +46,10 @@ ARENA_24 = (-12.0, -12.0, 12.0, 12.0)
 """m: a walled 24 m × 24 m square centred on the prey's start."""
 ARENA_18 = (-9.0, -9.0, 9.0, 9.0)
 """m: a walled 18 m × 18 m square (the robots' start ring shrinks to fit)."""
+WALLS = {"observe_walls": True}
+"""The arena cells' robots observe the walls (``observe_walls``): a policy over observations
+(``encircle``) keeps off them as the built-in controller does; a policy trained without the
+field runs on the observations' prefix (``envs.predictors.fit_robot_policy``)."""
 REALISM = {"sensing_range": 8.0, "obs_noise_std": 0.1, "control_delay_steps": 2}
 """The robotics-realism overrides of the ``fast-sensing`` cell (docs: *Robotics realism*): a
 robot sees 8 m, its observed positions/velocities carry σ = 0.1 noise, its commands act 2 steps
@@ -124,11 +128,11 @@ TIERS: dict[str, Tier] = {t.name: t for t in (
              _SCRIPTED_PREDATORS, "vp = 2.7 m/s, 8 obstacles"),
     )),
     Tier("hard", "walls, clutter, N = 3 and vp/vi up to 0.93", 3000, 100, (
-        Cell("arena-fast", "random-fast", {"n_obstacles": 4, "arena": ARENA_24},
+        Cell("arena-fast", "random-fast", {"n_obstacles": 4, "arena": ARENA_24, **WALLS},
              ("gap", "jink", "breakout", "interception"), (*_SCRIPTED_PREDATORS, "encircle"),
              "vp = 2.7 m/s, 24 m walled arena, 4 obstacles"),
         Cell("n3-arena", "random", {"n_robots": 3, "prey_speed": 2.4, "n_obstacles": 4,
-                                    "arena": ARENA_24},
+                                    "arena": ARENA_24, **WALLS},
              ("gap", "breakout", "interception"), (*_SCRIPTED_PREDATORS, "encircle"),
              "N = 3, vp = 2.4 m/s (0.8 vi), 24 m arena, 4 obstacles"),
         Cell("random-faster", "random-faster", {}, ("breakout", "interception"),
@@ -139,10 +143,11 @@ TIERS: dict[str, Tier] = {t.name: t for t in (
     )),
     Tier("expert", "a prey faster than the robots (vp = 3.3 > vi = 3 m/s) in arenas, and N = 3 "
                    "at vp/vi = 0.9", 4000, 100, (
-        Cell("x-arena", "random", {"prey_speed": 3.3, "n_obstacles": 4, "arena": ARENA_24},
+        Cell("x-arena", "random", {"prey_speed": 3.3, "n_obstacles": 4, "arena": ARENA_24,
+                                  **WALLS},
              ("gap", "jink", "breakout", "interception"), (*_SCRIPTED_PREDATORS, "encircle"),
              "vp = 3.3 m/s (1.1 vi), 24 m arena, 4 obstacles"),
-        Cell("x-arena-small", "random", {"prey_speed": 3.3, "arena": ARENA_18},
+        Cell("x-arena-small", "random", {"prey_speed": 3.3, "arena": ARENA_18, **WALLS},
              ("gap", "breakout", "interception"), (*_SCRIPTED_PREDATORS, "encircle"),
              "vp = 3.3 m/s, 18 m arena, 2 obstacles"),
         Cell("n3-fast", "random-n3-fast", {}, ("breakout", "interception"),

@@ -24,7 +24,7 @@ from hunting_env.core.config import HuntingConfig
 from hunting_env.core.rollout import Trajectory
 from hunting_env.core.rollout import run_episodes as run_batch
 from hunting_env.core.sim import check_seed
-from hunting_env.envs.predictors import PolicyRunner
+from hunting_env.envs.predictors import PolicyRunner, fit_robot_policy
 
 from .figures import check_figure_extras
 from .report import check_out, markdown_table, write_json, write_report
@@ -339,11 +339,13 @@ def combo_config(cfg: HuntingConfig, pred: Side, prey: Side) -> tuple[HuntingCon
 def side_robot_policy(pred: Side, cfg: HuntingConfig, seed: int) -> Any:
     """The predictor of a predator side on the combination's ``cfg`` (None: the compiled
     controller ``cfg.controller``): a policy file's, or a registered controller's factory
-    built on ``cfg`` (``hunting-env benchmark`` runs its sides through this too)."""
+    built on ``cfg`` (``hunting-env benchmark`` runs its sides through this too). A policy
+    trained without the ``walls`` field runs on the prefix of ``cfg``'s observations when they
+    carry it (``observe_walls``: ``envs.predictors.fit_robot_policy``)."""
     if pred.make_policy is not None:
-        return pred.make_policy(seed)
+        return fit_robot_policy(pred.make_policy(seed), cfg)
     if pred.make_controller is not None:
-        return pred.make_controller(cfg, seed)
+        return fit_robot_policy(pred.make_controller(cfg, seed), cfg)
     return None
 
 

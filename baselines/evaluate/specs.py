@@ -23,8 +23,8 @@ from typing import Any
 from hunting_env import policies as shipped
 from hunting_env import registry
 from hunting_env.core.config import PREY_MODELS, ROBOT_ACTIONS, GuidanceParams, HuntingConfig
-from hunting_env.core.observe import obs_size, prey_obs_layout, robot_obs_layout
-from hunting_env.envs.predictors import is_predictor
+from hunting_env.core.observe import obs_size, prey_obs_layout, robot_layout
+from hunting_env.envs.predictors import is_predictor, open_plane_size
 from hunting_env.extras import MissingExtraError, require
 from hunting_env.policies import sb3_npz
 from hunting_env.policies.sb3_npz import is_sb3_npz
@@ -267,9 +267,18 @@ def _robot_action(policy: Any, who: str, label: str) -> str:
     return str(mode)
 
 
+def _sizes_of(who: str, cfg: HuntingConfig) -> list[int]:
+    """The observation sizes a ``who`` policy may take on ``cfg``: its layout's, and for a
+    robot policy where the observations carry the walls (``observe_walls``) the size without
+    them too (such a policy is fed the prefix: ``envs.predictors.fit_robot_policy``)."""
+    if who != "robot":
+        return [obs_size(prey_obs_layout(cfg.n_robots, cfg.obs_obstacles))]
+    prefix = open_plane_size(cfg)
+    return [obs_size(robot_layout(cfg))] + ([] if prefix is None else [prefix])
+
+
 def _obs_sizes(who: str, configs: Sequence[HuntingConfig]) -> list[int]:
-    layout = robot_obs_layout if who == "robot" else prey_obs_layout
-    return sorted({obs_size(layout(c.n_robots, c.obs_obstacles)) for c in configs})
+    return sorted({size for c in configs for size in _sizes_of(who, c)})
 
 
 def _registered_side(name: str, label: str | None, cfg: HuntingConfig) -> Side:
@@ -423,6 +432,4 @@ def _fits(side: Side, cfg: HuntingConfig, who: str) -> bool:
     space = getattr(side.make_policy(0), "observation_space", None)
     if space is None:
         return True
-    layout = (robot_obs_layout if who == "robot" else prey_obs_layout)(cfg.n_robots,
-                                                                         cfg.obs_obstacles)
-    return tuple(space.shape or ()) == (obs_size(layout),)
+    return tuple(space.shape or ()) in [(size,) for size in _sizes_of(who, cfg)]

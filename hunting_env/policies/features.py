@@ -216,9 +216,11 @@ def for_n_robots(model_or_policy: Any, target: HuntingConfig | spaces.Box) -> Ba
     N: the model's policy rebuilt for ``target``'s observation space with the same constructor
     arguments, and its ``state_dict`` loaded strictly (every name, every shape).
 
-    ``target``: a ``HuntingConfig`` (its robot observation Box, ``envs.bounds``, and its
-    ``obs_obstacles`` as the extractor's ``n_obstacle_slots`` — the obstacles are pooled too, so
-    K may change with N) or a robot observation ``Box`` (K kept). The result carries the
+    ``target``: a ``HuntingConfig`` (its robot observation Box without the ``walls`` field,
+    ``envs.bounds`` — with ``observe_walls`` run it on the observations' prefix,
+    ``envs.predictors.fit_robot_policy`` —, and its ``obs_obstacles`` as the extractor's
+    ``n_obstacle_slots`` — the obstacles are pooled too, so K may change with N) or a robot
+    observation ``Box`` (K kept). The result carries the
     model's ``robot_action`` (what its actions mean) and acts deterministically like the model
     (``predict(obs, deterministic=True)``); for the training N its actions are the model's own.
 
@@ -235,7 +237,10 @@ def for_n_robots(model_or_policy: Any, target: HuntingConfig | spaces.Box) -> Ba
     if isinstance(target, HuntingConfig):
         from ..envs.bounds import ObservationBounds
 
-        space = ObservationBounds(target).robot.box()
+        # The set features have no wall input: the space is the layout without the walls
+        # field (``observe_walls``), whose observations are its exact prefix — the evaluation
+        # feeds the policy that prefix (``envs.predictors.fit_robot_policy``).
+        space = ObservationBounds(target.replace(observe_walls=False)).robot.box()
         k = target.obs_obstacles
     elif isinstance(target, spaces.Box):
         space = target

@@ -225,14 +225,8 @@ class HuntingConfig:
     """Lengths in observations are divided by this (m), in [0.001, 1e6]: float32 observations
     stay finite and keep their resolution."""
     observe_walls: bool = False
-    """True or False: in an arena, every robot observation ends with a ``walls`` field (after
-    ``others``; ``observe.robot_obs_layout``): the egocentric vector (x, y) / obs_length_scale
-    from the robot's centre to the nearest point of the x_min, x_max, y_min, y_max walls —
-    what a range sensor gives, so a policy over observations (``baselines`` GuidancePolicy,
-    encircle) keeps off the walls as the built-in controller does (``controller.sense_walls``,
-    which then reads these float32 vectors). Without an arena the field is absent (no dead
-    inputs) whatever this says. Off (v1): the observation is the open plane's, and the layout
-    with the field has the one without as its exact prefix."""
+    """True or False: in an arena, robot observations end with the walls, which the controllers
+    then read (absent without an arena; the layout without them is a prefix: core/observe.py)."""
     # -- robotics realism (``hunting_env.core.realism``): every option off by default.
     sensing_range: float | None = None
     """R (m), in (0, 1000] or None = unlimited: a robot observes only the bodies whose nearest
