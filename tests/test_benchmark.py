@@ -25,7 +25,7 @@ TINY = {"episodes": 2, "max_cycles": 30}
 def test_the_suite_definition_is_fixed() -> None:
     """A change to a cell, a suite, a seed or a default changes this digest: update it, the
     docs' table (next test) and the leaderboard together."""
-    assert suites.suite_digest() == "87ff880eaaca9b05"
+    assert suites.suite_digest() == "73b174c35be76d41"
 
 
 def test_tiers_seeds_and_cells_are_the_documented_ones() -> None:
