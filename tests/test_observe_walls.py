@@ -106,6 +106,24 @@ def test_observation_bounds_cover_the_walls_field() -> None:
     assert np.all(box.low[sl] == -OBS_POSITION_LIMIT) and np.all(box.high[sl] == OBS_POSITION_LIMIT)
 
 
+def test_the_env_spaces_follow_the_layout() -> None:
+    """PettingZoo and Gymnasium spaces are the layout's (the bounds build them), and the
+    returned observations are the simulator's, walls included."""
+    import gymnasium as gym
+
+    from hunting_env import hunting_v2
+
+    env = hunting_v2.parallel_env(arena=ARENA, observe_walls=True)
+    d = obs_size(robot_layout(env.config))
+    obs, _ = env.reset(seed=1)
+    assert env.observation_space("robot_0").shape == (d,) == obs["robot_0"].shape
+    np.testing.assert_array_equal(obs["robot_0"], env.sim.robot_obs[0, 0])
+    assert env.observation_space("robot_0").contains(obs["robot_0"])
+    pred = gym.make("hunting_env/Predators-v2", arena=ARENA, observe_walls=True)
+    assert pred.observation_space.shape == (4 * d,)
+    assert pred.observation_space.contains(pred.reset(seed=0)[0])
+
+
 def test_observe_walls_takes_a_bool_only() -> None:
     with pytest.raises(TypeError, match="observe_walls=1 is invalid: allowed True or False"):
         make_config(observe_walls=1)
@@ -279,3 +297,32 @@ def test_the_evaluation_accepts_both_sizes_on_an_arena_cell() -> None:
         assert _fits(side, cfg, "robot") is fits
     side = Side("x", make_policy=lambda _seed: _Recorder(d))
     assert not _fits(side, cfg.replace(observe_walls=False), "robot")
+
+
+def test_the_controller_worker_reads_the_observed_walls() -> None:
+    """``controller_process=True`` with ``observe_walls`` in a small arena: the jobs carry no
+    state-sensed walls (the observations have them) and every step's answer is the
+    simulator's own, bit for bit."""
+    pytest.importorskip("stable_baselines3")
+    from test_controller_worker import _assert_same, _count_local, _ready, _step_both
+    from test_env_refusals import assert_same_sim
+
+    from hunting_env.envs.sb3 import PreySB3VecEnv
+
+    kw = dict(num_envs=6, seed=3, arena=(-5.0, -5.0, 5.0, 5.0), n_obstacles=0,
+              observe_walls=True)
+    envs = [PreySB3VecEnv(**kw, controller_process=flag) for flag in (False, True)]
+    try:
+        _ready(envs[1].batch.sim)
+        for env in envs:
+            env.reset()
+        local = _count_local(envs[1].batch.sim)
+        rng = np.random.default_rng(0)
+        for _ in range(120):
+            _assert_same(_step_both(envs, rng.uniform(-1, 1, (6, 2)).astype(np.float32)))
+        assert_same_sim(*(env.batch.sim for env in envs))
+        assert local[0] == 0
+        assert not envs[1].batch.sim.controller_worker.walls_sensed
+    finally:
+        for env in envs:
+            env.close()
