@@ -54,7 +54,12 @@ where it will be after the step), which rules out robot–robot, robot–obstacl
 contacts within a step. The filter also keeps each robot off the arena's walls where the
 observation carries them (``observe_walls``, which the benchmark's arena cells set: the view's
 ``walls``, discs after the obstacles); without them a robot does not see the walls, and one the
-prey drives into a corner cannot get out of its way.
+prey drives into a corner cannot get out of its way. Where no command keeps off the prey, the
+walls and the robots at once (a robot the prey drives into a wall or a neighbour), a row whose
+filtered command breaks a wall's or a robot's budget is filtered again without the prey's two
+discs, as the built-in controller ranks the prey below walls and robots: measured on the
+benchmark's four arena cells (20 episodes per prey) 0 robot–robot and 0 robot–wall contacts,
+for more episodes with a robot–prey touch (e.g. arena-fast 13 → 30 of 80).
 
 Decentralized as the paper's: each row is one robot's own observation (``decode_obs``); the
 only memory is what each row keeps of its own past views (``StrongMemory``: the avoidance side
@@ -77,6 +82,7 @@ import numpy as np
 from hunting_env.core.config import HuntingConfig, make_config
 from hunting_env.core.geometry import TWO_PI, angle_of, norm, rotate, unit
 from hunting_env.core.guidance import safety_filter
+from hunting_env.core.kernels.guidance_params import SEPARATION_EPS
 from hunting_env.core.observe import decode_obs, obs_size, robot_layout
 from hunting_env.core.sim import velocity_to_action
 from hunting_env.core.steering import robust_clear
@@ -355,8 +361,32 @@ class SlotEncirclement:
             obstacle_radius=np.concatenate(
                 (view.obstacle_radius, np.full((len(r), 2), cfg.prey_radius
                                                + self.prey_clearance)), axis=1))
-        return safety_filter(guarded, cmd, cfg), StrongMemory(new_side, v_los,
-                                                              np.ones(len(r), bool))
+        out = safety_filter(guarded, cmd, cfg)
+        # Where no command keeps off the prey and a wall or a robot at once (a robot the prey
+        # drives into a wall or a neighbour), the filter's least violating one may break the
+        # wall's or the robot's budget: those rows drop the prey's discs (the controller's own
+        # prey row stays, dropped by the filter where it cannot hold), as the built-in
+        # controller ranks the prey below walls and robots.
+        bad = self._breaks_budget(view, out)
+        if bad.any():
+            out[bad] = safety_filter(_rows(view, bad), cmd[bad], cfg)
+        return out, StrongMemory(new_side, v_los, np.ones(len(r), bool))
+
+    def _breaks_budget(self, view: Any, cmd: np.ndarray) -> np.ndarray:
+        """(R,) bool: rows whose command ``cmd`` (R, 2) m/s closes on a wall of the view or on
+        another robot faster than the separation filter's budget allows within one step (a
+        wall: its gap − ε; a robot: half of the gap beyond 2d − ε)."""
+        cfg = self.config
+        d, dt, slack = cfg.robot_radius, cfg.dt, 1e-9
+        dist = norm(view.other_rel)  # (R, J) m
+        toward = np.einsum("rjk,rk->rj", view.other_rel, cmd) / np.maximum(dist, 1e-12)
+        bad = np.any(toward * 2 * dt > dist - 2 * d - SEPARATION_EPS + slack, axis=1)
+        walls = view.walls
+        if walls.shape[-2] > 0:
+            dist = norm(walls)  # (R, W) m to each wall's nearest point
+            toward = np.einsum("rwk,rk->rw", walls, cmd) / np.maximum(dist, 1e-12)
+            bad |= np.any(toward * dt > dist - d - SEPARATION_EPS + slack, axis=1)
+        return bad
 
     def _memory(self, state: StrongMemory | None, lead: tuple[int, ...],
                 episode_start: Any) -> StrongMemory:
@@ -375,6 +405,12 @@ class SlotEncirclement:
         return StrongMemory(np.where(start, fresh.side, state.side).astype(np.int8),
                             np.where(start[..., None], 0.0, state.prey_vel_los),
                             np.where(start, False, state.seen))
+
+
+def _rows(view: Any, rows: np.ndarray) -> Any:
+    """The rows ``rows`` (a bool mask) of a view with leading shape (R,)."""
+    return dataclasses.replace(view, **{f.name: getattr(view, f.name)[rows]
+                                        for f in dataclasses.fields(view)})
 
 
 def make_strong_predator(cfg: HuntingConfig | None = None) -> SlotEncirclement:

@@ -237,16 +237,19 @@ def test_encircle_with_observed_walls_never_touches_a_wall_by_a_pinned_prey() ->
 
 
 @pytest.mark.filterwarnings("ignore:prey_speed=3.3 >= robot_speed")
-@pytest.mark.parametrize(("tier", "cell"), [("hard", "n3-arena"), ("expert", "x-arena-small")])
-def test_encircle_on_benchmark_arena_cells_keeps_off_walls_and_robots(tier: str,
-                                                                      cell: str) -> None:
-    """The benchmark's cell (its seeds) against the gap-seeking prey, 10 episodes: with the
-    field no robot–robot and no robot–wall contact (measured: 11 and 26 wall onsets without)."""
+@pytest.mark.parametrize(("tier", "cell", "prey"), [("hard", "n3-arena", "gap"),
+                                                    ("expert", "x-arena-small", "gap"),
+                                                    ("hard", "arena-fast", "breakout")])
+def test_encircle_on_benchmark_arena_cells_keeps_off_walls_and_robots(tier: str, cell: str,
+                                                                      prey: str) -> None:
+    """The benchmark's cell (its seeds), 10 episodes: with the field no robot–robot and no
+    robot–wall contact (measured without: 11, 26 and 47 wall onsets; on arena-fast × breakout
+    also robot–robot ones)."""
     from hunting_env.baselines.benchmark.suites import TIERS
     from hunting_env.baselines.evaluate.run import run_episodes
 
     t = TIERS[tier]
-    base = t.cell(cell).config().replace(prey="gap")
+    base = t.cell(cell).config().replace(prey=prey)
     assert base.observe_walls  # the arena cells set it
     counts = {}
     for observe in (True, False):
