@@ -74,8 +74,11 @@ def test_without_an_arena_the_field_is_absent() -> None:
     assert decode_obs(sim.robot_obs, cfg).walls.shape == (2, 4, 0, 2)
 
 
-def test_decoded_walls_are_the_state_sensed_vectors_rounded_to_float32() -> None:
-    cfg = _cfg()
+@pytest.mark.parametrize("realism", [{}, {"sensing_range": 3.0, "obs_noise_std": 0.2}])
+def test_decoded_walls_are_the_state_sensed_vectors_rounded_to_float32(realism: dict) -> None:
+    """Exact, also with a sensing range and noise (which degrade the prey, the robots and the
+    obstacles seen, not the robot's own range to the arena's walls)."""
+    cfg = _cfg(**realism)
     sim = HuntingSim(cfg, 6)
     sim.reset(seed=7)
     for _ in range(25):
