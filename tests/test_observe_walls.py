@@ -332,3 +332,27 @@ def test_the_controller_worker_reads_the_observed_walls() -> None:
     finally:
         for env in envs:
             env.close()
+
+
+def test_a_set_features_policy_runs_on_the_prefix_of_an_arena_cell() -> None:
+    """``for_n_robots`` rebuilds a set-features policy for the layout without the walls (it has
+    no wall input), and the evaluation's fitting feeds it the prefix: the same actions as on
+    the observations without the field."""
+    pytest.importorskip("stable_baselines3")
+    from test_set_features import CFG, _act, _set_model
+
+    from hunting_env.policies.features import for_n_robots
+
+    model = _set_model()
+    cfg = CFG.replace(n_robots=5, arena=ARENA, observe_walls=True)
+    policy = for_n_robots(model, cfg)
+    d0 = obs_size(robot_obs_layout(5, cfg.obs_obstacles))
+    assert policy.observation_space.shape == (d0,)
+    fitted = fit_robot_policy(policy, cfg)
+    assert isinstance(fitted, ObsPrefix)
+    sim = HuntingSim(cfg, 3)
+    sim.reset(seed=4)
+    rows = sim.robot_obs.reshape(15, -1)
+    assert rows.shape[-1] == d0 + 8
+    np.testing.assert_array_equal(fitted.predict(rows, deterministic=True)[0],
+                                  _act(policy, rows[:, :d0]))
