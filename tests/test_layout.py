@@ -47,6 +47,10 @@ LONG_FILES_ALLOWED = {
     # RLlib's vector env over HuntingBatchEnv and the EnvRunner that steps it: one contract
     # with RLlib's EnvRunner (episode pieces, spaces, the batched fast path and its fallback).
     "train/rllib_vector.py": "the batched EnvRunner and its vector env, one RLlib contract",
+    # HuntingConfig: one frozen dataclass whose every field is documented where it is declared
+    # (the docstrings are the reference the docs and error messages point to), then the table
+    # of its rules beside it; v2's switches took it past the limit.
+    "hunting_env/core/config/fields.py": "HuntingConfig's documented fields and their rules",
 }
 """Source files (paths from the project root) allowed above MAX_LINES, each with why."""
 

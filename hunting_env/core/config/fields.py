@@ -228,6 +228,9 @@ class HuntingConfig:
     obs_length_scale: float = 10.0
     """Lengths in observations are divided by this (m), in [0.001, 1e6]: float32 observations
     stay finite and keep their resolution."""
+    observe_walls: bool = False
+    """True or False: in an arena, robot observations end with the walls, which the controllers
+    then read (absent without an arena; the layout without them is a prefix: core/observe.py)."""
     # -- robotics realism (``hunting_env.core.realism``): every option off by default.
     sensing_range: float | None = None
     """R (m), in (0, 1000] or None = unlimited: a robot observes only the bodies whose nearest
@@ -446,6 +449,7 @@ CONFIG_RULES: dict[str, Rule] = {
     "max_cycles": Integer(1, MAX_CYCLES),
     "obs_obstacles": Integer(0, MAX_OBSTACLES),
     "obs_length_scale": Real(1e-3, 1e6, "m"),
+    "observe_walls": Flag(),
     "sensing_range": NoneOr(Real(0.0, MAX_LENGTH, "m", lo_open=True)),
     "obs_noise_std": Real(0.0, MAX_LENGTH, "m (positions) and m/s (velocities)"),
     "control_delay_steps": Integer(0, MAX_DELAY_STEPS, "steps"),
