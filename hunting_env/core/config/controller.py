@@ -63,12 +63,12 @@ class GuidanceParams:
     cost memory and time without changing the behaviour measurably."""
     sense_walls: bool = True
     """In an arena, each robot senses the walls (its vector to the nearest point of each, from
-    its own pose: what a range sensor gives) and keeps off them as it keeps off obstacles —
-    tracking deflection, the formation robots' obstacle safety, the robust search and the last
-    safety layer take each wall as one more obstacle — and its formation law treats the arc of
-    the ring a wall cuts off as closed (the ring spreads over the rest). False: the paper's
+    its own pose: what a range sensor gives; from the observation with ``observe_walls``): its
+    last safety layer takes each wall as one more obstacle (no step brings it into a wall), its
+    formation law treats the arc of the ring a wall cuts off as closed (the ring spreads over
+    the rest), and the prey's velocity it feeds forward is cut at a wall. False: the paper's
     open-plane law exactly (v1's controller, which walls only stop). No effect without an
-    arena. Not in the robot observation: a policy over observations alone does not see walls."""
+    arena. A policy over observations sees the walls only with ``observe_walls``."""
     keep_off_prey: bool = True
     """Under ``capture='enclosure'`` the last safety layer also keeps each robot off the prey:
     its velocity toward the prey may close at most (gap − |v_p|·dt − ε)/dt, the prey taking

@@ -197,10 +197,12 @@ def guidance_obs_rows(obs, layout, k_obs, n_others, length_scale, m_oside, m_asi
     none). The filter takes each wall as one more obstacle (``_wall_disc``): without it a
     learner pressing a robot into a wall slides along it, a motion the filter did not check,
     into the robot beside it (measured: 9 robots, 8 obstacles, a 30 m arena, random actions).
-    The controller (the paper row, when walls are given: ``controller.sense_walls``) takes
-    them the same way — as discs after the K obstacles, for its tracking deflection, its
-    formation robots' obstacle safety, the robust search and the filter — and its formation
-    law closes the arcs of the ring they cut off (``guidance._wall_gaps``)."""
+    The controller (when walls are given: ``controller.sense_walls``) takes them the same way
+    in its last safety layer — as discs after the K obstacles, in the separation filter only
+    (as tracking obstacles their collision cones turned robots along a wall beside a prey
+    pinned to it, never letting them close in) — and its formation law closes the arcs of the
+    ring they cut off (``guidance._wall_gaps``) and cuts the prey's velocity fed forward at a
+    wall (``guidance._wall_stopped_velocity``)."""
     nk = k_obs + walls.shape[1]
     _obs_rows_loop(obs, layout, k_obs, n_others, length_scale, m_oside, m_aside, m_partner,
                    m_aspect, m_rate, m_seen, alpha, prm, tracking, avoidance, offsets, grid,
