@@ -195,6 +195,33 @@ def test_a_tight_moving_ring_holds_while_a_fifth_robot_lags_12_m_behind():
     assert m["longest_contained"] == 0.0 and not m["enclosed"]
 
 
+def test_an_obstacle_inside_the_ring_does_not_open_it():
+    """Fourteen robots evenly on a 5 m ring about the prey and an obstacle (radius 0.3 m) 1 m
+    from the prey, between it and the ring: trapped (the guards alone trap it; a barrier only
+    blocks escapes). Taken as an element of the fence, the obstacle's edge points near the
+    prey left the gaps beside it unguarded (the test with the barriers alone says not
+    trapped), which kept such rings from ever holding a slow prey among obstacles (issue-22
+    grid: 45–65 % enclosed)."""
+    from hunting_env.core.kernels.trap import EL_COLS, _heads_table, _trap, _trap_elements
+
+    cfg = free(n_robots=14, formation_radius=5.0, prey_speed=1.5)
+    q = ring(14, 5.0, phase=0.1)
+    op, orad = np.array([[1.0, 0.0]]), np.array([0.3])
+    band = cfg.enclose_band * cfg.formation_radius
+    args = (q[:, 0].copy(), q[:, 1].copy(), 14, 0.0, 0.0, op, orad, np.zeros(4), False,
+            cfg.prey_radius, band, math.pi - cfg.enclose_gap_margin,
+            cfg.robot_speed / cfg.prey_speed, cfg.robot_radius + cfg.prey_radius,
+            _heads_table(cfg.enclose_escape_headings), np.empty((20, EL_COLS)), np.empty(14),
+            np.empty(14))
+    with_barriers, _, used = _trap_elements(*args, True)
+    assert used == 1 and not with_barriers
+    assert _trap(*args)[0]
+    # The same ring without its robots on the far side is no trap, obstacle or not.
+    half = q[np.cos(np.arctan2(q[:, 1], q[:, 0])) > 0]
+    args_half = (half[:, 0].copy(), half[:, 1].copy(), len(half)) + args[3:]
+    assert not _trap(*args_half)[0]
+
+
 def test_the_built_in_controller_encloses_a_straight_prey_from_the_l0_ring():
     """Defaults (vp = 2 < vi = 3), the controller and the straight prey, from the l0 ring:
     enclosed, the hold started within the first seconds."""

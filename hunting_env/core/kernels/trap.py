@@ -36,11 +36,12 @@ point at its start edge (x, y) and at its end edge (x, y), relative to the prey 
 
 
 @njit(cache=True)
-def _trap(qx, qy, n, px, py, op_b, orad_b, arena, has_arena, prey_r, band_r, gap_lim, lam, rc,
-          heads, el, gx, gy):
-    """(trapped, guard bitmask) of one world with robots at ``qx``, ``qy`` relative to the prey
-    at (``px``, ``py``) (m); ``op_b``, ``orad_b`` its obstacles; ``lam`` = vi / vp; ``rc`` the
-    contact distance robot_radius + prey_radius; ``heads`` (M, 2) the unit escape headings;
+def _trap_elements(qx, qy, n, px, py, op_b, orad_b, arena, has_arena, prey_r, band_r, gap_lim,
+                   lam, rc, heads, el, gx, gy, barriers):
+    """(trapped, guard bitmask, barriers used) of one world with robots at ``qx``, ``qy``
+    relative to the prey at (``px``, ``py``) (m), the barriers left out unless ``barriers``;
+    ``op_b``, ``orad_b`` its obstacles; ``lam`` = vi / vp; ``rc`` the contact distance
+    robot_radius + prey_radius; ``heads`` (M, 2) the unit escape headings;
     ``el``, ``gx``, ``gy`` scratch (rows ≥ N + M_obstacles + 4, and N).
 
     Barriers: an obstacle (c, R) at D = |c − p| blocks the bearings whose ray from the prey meets
@@ -66,9 +67,9 @@ def _trap(qx, qy, n, px, py, op_b, orad_b, arena, has_arena, prey_r, band_r, gap
                 el[k, 2], el[k, 3], el[k, 4], el[k, 5] = x, y, x, y
                 k += 1
     if ng == 0:
-        return False, mask
+        return False, mask, 0
     nbar = 0
-    for q in range(op_b.shape[0]):
+    for q in range(op_b.shape[0] if barriers else 0):
         cx, cy = op_b[q, 0] - px, op_b[q, 1] - py
         rho = orad_b[q] + prey_r
         dist = math.sqrt(cx * cx + cy * cy)
@@ -89,7 +90,7 @@ def _trap(qx, qy, n, px, py, op_b, orad_b, arena, has_arena, prey_r, band_r, gap
         el[k, 4], el[k, 5] = se * math.cos(c + th), se * math.sin(c + th)
         k += 1
         nbar += 1
-    if has_arena:
+    if has_arena and barriers:
         for wall in range(4):
             if wall == 0:
                 w, c = px - arena[0], PI
@@ -109,7 +110,7 @@ def _trap(qx, qy, n, px, py, op_b, orad_b, arena, has_arena, prey_r, band_r, gap
             k += 1
             nbar += 1
     if ng < 3 and nbar == 0:  # two points leave a gap ≥ π
-        return False, mask
+        return False, mask, 0
     # Start the sweep at an element whose start no other element covers (a run's start).
     i0 = -1
     for i in range(k):
@@ -124,7 +125,7 @@ def _trap(qx, qy, n, px, py, op_b, orad_b, arena, has_arena, prey_r, band_r, gap
             i0 = i
             break
     if i0 < 0:  # the barriers cover every bearing
-        return True, mask
+        return True, mask, nbar
     s0 = el[i0, 0]
     # Sort the elements by their start relative to s0 (insertion sort, ≤ N + M + 4 rows).
     for i in range(k):
@@ -152,16 +153,36 @@ def _trap(qx, qy, n, px, py, op_b, orad_b, arena, has_arena, prey_r, band_r, gap
             if gap > 0.0:
                 if phase == 0:
                     if gap >= gap_lim:
-                        return False, mask
+                        return False, mask, nbar
                 else:
                     jj = 0 if last else j
                     if not _gap_guarded(s0 + cur_e, gap, el[end_el, 4], el[end_el, 5],
                                         el[jj, 2], el[jj, 3], gx, gy, ng, lam, kk, rc, heads,
                                         dphi):
-                        return False, mask
+                        return False, mask, nbar
             if not last:
                 cur_e, end_el = r_j + el[j, 1], j
-    return True, mask
+    return True, mask, nbar
+
+
+@njit(cache=True)
+def _trap(qx, qy, n, px, py, op_b, orad_b, arena, has_arena, prey_r, band_r, gap_lim, lam, rc,
+          heads, el, gx, gy):
+    """(trapped, guard bitmask) of one world (``_trap_elements``): trapped with the barriers, or
+    by the guards alone. A barrier only blocks escapes, so guards that trap the prey on the open
+    plane trap it whatever the barriers; but a barrier inside the ring (an obstacle between the
+    prey and its guards) becomes an element of the fence, whose edge point near the prey leaves
+    the gaps beside it unguarded although the prey crossing there is still inside the guards'
+    ring (measured: 14 robots holding a uniform 5 m ring about a prey at vp/vi = 0.5 among 4
+    obstacles, trapped in 81 % of the steps and never for the 10 s hold). Only a test that
+    fails with the barriers is repeated without them."""
+    tr, mask, nbar = _trap_elements(qx, qy, n, px, py, op_b, orad_b, arena, has_arena, prey_r,
+                                    band_r, gap_lim, lam, rc, heads, el, gx, gy, True)
+    if tr or nbar == 0:
+        return tr, mask
+    tr, _, _ = _trap_elements(qx, qy, n, px, py, op_b, orad_b, arena, has_arena, prey_r, band_r,
+                              gap_lim, lam, rc, heads, el, gx, gy, False)
+    return tr, mask
 
 
 @njit(cache=True, inline="always")
