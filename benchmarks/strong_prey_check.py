@@ -1,7 +1,8 @@
 """Does the strong prey beat every built-in prey against every scripted controller?
 
 Runs ``hunting_env.baselines.strong_prey.InterceptionPrey`` and every built-in scripted prey
-model against every scripted controller (``hunting_env.baselines.evaluate._CONTROLLERS``) on
+model against every scripted controller preset (the registered controllers with a tracking law:
+``hunting_env.registry.controllers``, ``baselines.controllers.preset_params``) on
 paired seeds (every prey of a cell meets the same worlds: episode b is seeded ``seed + b``), on
 the scenarios ``random``
 (vp = 2 m/s, vp/vi ≈ 0.67), ``random-fast``, ``chase-fast`` and ``random-n3-fast``
@@ -28,10 +29,17 @@ import time
 from pathlib import Path
 
 import numpy as np
-from hunting_env.baselines.evaluate import _CONTROLLERS, run_episodes, scenario_config
+from hunting_env.baselines.controllers import preset_params
+from hunting_env.baselines.evaluate import run_episodes, scenario_config
 from hunting_env.baselines.strong_prey import make_strong_prey
 
-from hunting_env.core.config import PAPER_ALPHAS, PREY_MODELS, GuidanceParams
+from hunting_env import registry
+from hunting_env.core.config import PREY_MODELS
+
+PRESETS = {name: registry.controllers.entry(name).meta
+           for name in registry.controllers.builtin_names()
+           if "tracking" in registry.controllers.entry(name).meta}
+"""The scripted controller presets by name: their tracking law and avoidance rule."""
 
 SCENARIOS = ("random", "random-fast", "chase-fast", "random-n3-fast")
 STRONG = "interception"
@@ -69,9 +77,7 @@ def paired_interval(diff: np.ndarray, resamples: int = 2000, seed: int = 0
 
 def run_cell(scenario: str, controller: str, prey: list[str], episodes: int, seed: int
              ) -> dict[str, dict]:
-    tracking, avoidance, _ = _CONTROLLERS[controller]
-    cfg = scenario_config(scenario).replace(
-        controller=GuidanceParams(tracking=tracking, avoidance=avoidance, alphas=PAPER_ALPHAS))
+    cfg = scenario_config(scenario).replace(controller=preset_params(**PRESETS[controller]))
     episode_s = cfg.max_cycles * cfg.dt
     out = {}
     for name in prey:
@@ -98,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=7000)
     p.add_argument("--scenarios", nargs="+", default=list(SCENARIOS))
-    p.add_argument("--controllers", nargs="+", default=list(_CONTROLLERS))
+    p.add_argument("--controllers", nargs="+", default=list(PRESETS))
     p.add_argument("--prey", nargs="+", default=list(PREY_MODELS),
                    help="built-in prey to compare with")
     p.add_argument("--smoke", action="store_true",
