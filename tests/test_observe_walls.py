@@ -305,35 +305,6 @@ def test_the_evaluation_accepts_both_sizes_on_an_arena_cell() -> None:
     assert not _fits(side, cfg.replace(observe_walls=False), "robot")
 
 
-def test_the_controller_worker_reads_the_observed_walls() -> None:
-    """``controller_process=True`` with ``observe_walls`` in a small arena: the jobs carry no
-    state-sensed walls (the observations have them) and every step's answer is the
-    simulator's own, bit for bit."""
-    pytest.importorskip("stable_baselines3")
-    from test_controller_worker import _assert_same, _count_local, _ready, _step_both
-    from test_env_refusals import assert_same_sim
-
-    from hunting_env.envs.sb3 import PreySB3VecEnv
-
-    kw = dict(num_envs=6, seed=3, arena=(-5.0, -5.0, 5.0, 5.0), n_obstacles=0,
-              observe_walls=True)
-    envs = [PreySB3VecEnv(**kw, controller_process=flag) for flag in (False, True)]
-    try:
-        _ready(envs[1].batch.sim)
-        for env in envs:
-            env.reset()
-        local = _count_local(envs[1].batch.sim)
-        rng = np.random.default_rng(0)
-        for _ in range(120):
-            _assert_same(_step_both(envs, rng.uniform(-1, 1, (6, 2)).astype(np.float32)))
-        assert_same_sim(*(env.batch.sim for env in envs))
-        assert local[0] == 0
-        assert not envs[1].batch.sim.controller_worker.walls_sensed
-    finally:
-        for env in envs:
-            env.close()
-
-
 def test_a_set_features_policy_runs_on_the_prefix_of_an_arena_cell() -> None:
     """``for_n_robots`` rebuilds a set-features policy for the layout without the walls (it has
     no wall input), and the evaluation's fitting feeds it the prefix: the same actions as on

@@ -84,17 +84,20 @@ def test_away_from_the_walls_sensing_changes_nothing_bit_for_bit(prey: str) -> N
     np.testing.assert_array_equal(on, off)
 
 
-def test_the_controller_worker_senses_the_same_walls() -> None:
+@pytest.mark.parametrize("observed", [False, True])
+def test_the_controller_worker_senses_the_same_walls(observed: bool) -> None:
     """``controller_process=True`` in a small arena (walls within reach from the start): every
-    step takes the worker's answer, and it is the simulator's own, bit for bit (the sensed
-    walls travel with the job)."""
+    step takes the worker's answer, and it is the simulator's own, bit for bit — the walls
+    sensed from the state travel with the job, or (``observe_walls``) the worker reads the
+    walls in the observations and its jobs carry none."""
     pytest.importorskip("stable_baselines3")
     from test_controller_worker import _assert_same, _count_local, _ready, _step_both
     from test_env_refusals import assert_same_sim
 
     from hunting_env.envs.sb3 import PreySB3VecEnv
 
-    kw = dict(num_envs=6, seed=3, arena=(-5.0, -5.0, 5.0, 5.0), n_obstacles=0)
+    kw = dict(num_envs=6, seed=3, arena=(-5.0, -5.0, 5.0, 5.0), n_obstacles=0,
+              observe_walls=observed)
     envs = [PreySB3VecEnv(**kw, controller_process=flag) for flag in (False, True)]
     try:
         _ready(envs[1].batch.sim)
@@ -106,7 +109,7 @@ def test_the_controller_worker_senses_the_same_walls() -> None:
             _assert_same(_step_both(envs, rng.uniform(-1, 1, (6, 2)).astype(np.float32)))
         assert_same_sim(*(env.batch.sim for env in envs))
         assert local[0] == 0
-        assert envs[1].batch.sim.controller_worker.walls_sensed
+        assert envs[1].batch.sim.controller_worker.walls_sensed is not observed
     finally:
         for env in envs:
             env.close()
