@@ -156,6 +156,19 @@ def _member_gaps(prx, pry, rel, oinf, reach):
 
 
 @njit(cache=True, inline="always")
+def _prey_to_wall(wx, wy, prx, pry):
+    """(n̂x, n̂y, h): a sensed wall's outward unit normal and the prey's distance to it along
+    that normal (m), from the robot's vector to the wall's nearest point (``wx``, ``wy``) and
+    the prey relative to the robot (egocentric); h = −1 for a zero vector (no wall: the
+    arena's free space excludes a robot centre on a wall)."""
+    dist = _norm(wx, wy)
+    if dist <= 0.0:
+        return 0.0, 0.0, -1.0
+    nx, ny = wx / dist, wy / dist
+    return nx, ny, dist - (prx * nx + pry * ny)
+
+
+@njit(cache=True, inline="always")
 def _wall_gaps(g_plus, g_minus, prx, pry, walls, ring, prm):
     """(g⁺, g⁻) rad of ``_member_gaps`` with the arena's walls as closed arcs of the ring.
 
@@ -174,12 +187,9 @@ def _wall_gaps(g_plus, g_minus, prx, pry, walls, ring, prm):
     clear = prm[PRM_D] + prm[PRM_MARGIN]
     own = math.atan2(-pry, -prx)  # this robot's bearing from the prey
     for w in range(nw):
-        wx, wy = walls[w, 0], walls[w, 1]
-        dist = _norm(wx, wy)
-        if dist <= 0.0:
+        nx, ny, h = _prey_to_wall(walls[w, 0], walls[w, 1], prx, pry)
+        if h < 0.0:
             continue
-        nx, ny = wx / dist, wy / dist
-        h = dist - (prx * nx + pry * ny)  # the prey's distance to the wall along its normal
         ratio = (h - clear) / ring
         if ratio >= 1.0:
             continue
@@ -227,12 +237,10 @@ def _wall_stopped_velocity(pvx, pvy, prx, pry, walls, prm):
     ring would drive into the wall beside it. Unchanged without walls or away from them."""
     dt, rp = prm[PRM_DT], prm[PRM_PREY_R]
     for w in range(walls.shape[0]):
-        wx, wy = walls[w, 0], walls[w, 1]
-        dist = _norm(wx, wy)
-        if dist <= 0.0:
+        nx, ny, h = _prey_to_wall(walls[w, 0], walls[w, 1], prx, pry)
+        if h < 0.0:
             continue
-        nx, ny = wx / dist, wy / dist
-        room = max(dist - (prx * nx + pry * ny) - rp, 0.0) / dt  # m/s toward the wall left
+        room = max(h - rp, 0.0) / dt  # m/s toward the wall left
         toward = pvx * nx + pvy * ny
         if toward > room:
             pvx, pvy = pvx - (toward - room) * nx, pvy - (toward - room) * ny
