@@ -196,8 +196,9 @@ class ControllerWorker:
     def __init__(self, cfg: Any, batch_size: int, obs_size: int) -> None:
         ctx = multiprocessing.get_context("spawn")  # no fork of a process holding threads
         from .guidance import state_walls_read  # (imported when used, as in _serve)
+        from .kernels.observe import N_WALLS
 
-        sensed = 4 if state_walls_read(cfg) else 0
+        sensed = N_WALLS if state_walls_read(cfg) else 0
         self.walls_sensed = sensed > 0
         """Whether the jobs carry the robots' state-sensed walls (an arena, ``sense_walls``,
         no ``observe_walls``: with it the controller reads the walls in the observations)."""
