@@ -239,3 +239,50 @@ def test_the_layer_sees_only_the_observed_obstacles():
     np.testing.assert_array_equal(runs[True, 0][1], runs[False, 0][1])
     assert runs[True, 0][0].prey_obstacle_collisions[0] >= 1
     assert runs[True, 2][0].prey_obstacle_collisions[0] == 0
+
+
+# -- keeping off the robots (prey_avoid_robots) ---------------------------------------------------
+def _touched(metrics) -> bool:
+    return bool(metrics.summary(0)["captured"])
+
+
+@pytest.mark.parametrize("dt", [0.1, 0.5])
+def test_fast_prey_aimed_at_a_still_robot_keeps_off_it(dt):
+    """A straight prey at vp = 2.85 m/s (turning radius vp/ω = 1.8 m) aimed at a robot held
+    still 2.5 m ahead: without the robot check it runs into the robot (a touch: centres within
+    the two radii), with it it turns away in time (``robot_lookahead``), never touches, and
+    goes on at full speed."""
+    robots = np.array([[2.5 + 0.6, 0.0], [-40.0, 3.0], [-40.0, -3.0], [-43.0, 0.0]])
+    runs = {on: _prey_run(True, dt, 4.0, robots=robots, prey_speed=2.85,
+                          prey_avoid_robots=on) for on in (False, True)}
+    assert _touched(runs[False][0])
+    metrics, path = runs[True]
+    assert not _touched(metrics)
+    gap = np.hypot(*(path - robots[0]).T) - 0.6
+    assert gap.min() > 0.0
+    np.testing.assert_allclose(np.hypot(*np.diff(path, axis=0).T), 2.85 * dt, rtol=0.05)
+
+
+def test_prey_sliding_along_a_wall_keeps_off_a_robot_held_at_it():
+    """The v2 grid's touch (16 robots, arena): the prey slides along a wall (0.8 m from it,
+    grazing toward it) into a robot held still against the wall 3 m ahead. Without the robot
+    check it touches the robot; with it, it turns off the wall in time and touches neither the
+    robot nor the wall — the surfaces come first, so it never buys the robot's clearance with
+    a wall contact."""
+    robots = np.array([[11.68, 3.0], [-10.0, -10.0], [-7.0, -10.0], [-10.0, -7.0]])
+    runs = {on: _prey_run(True, 0.1, 4.0, prey_pos=(11.2, 0.0), prey_heading=math.pi / 2 - 0.05,
+                          robots=robots, arena=ARENA, prey_speed=1.5, prey_avoid_robots=on)
+            for on in (False, True)}
+    assert _touched(runs[False][0])
+    metrics, _ = runs[True]
+    assert not _touched(metrics)
+    assert metrics.prey_wall_collisions[0] == 0 and metrics.prey_obstacle_collisions[0] == 0
+
+
+@pytest.mark.parametrize("prey", ["straight", "breakout"])
+def test_robots_out_of_reach_change_nothing(prey):
+    """Robots held still 40 m behind never come within the check's reach: the prey moves
+    exactly as with the switch off, bit for bit (a free heading is never changed)."""
+    runs = {on: _prey_run(True, 0.1, 6.0, prey=prey, prey_avoid_robots=on)
+            for on in (False, True)}
+    np.testing.assert_array_equal(runs[True][1], runs[False][1])

@@ -152,6 +152,12 @@ class HuntingConfig:
     """True (v2) or False (v1): every built-in scripted prey keeps its disc off the obstacles it
     observes and the walls — a desired heading that would touch one within the step and a
     look-ahead becomes the nearest reachable free one (``kernels.prey._keep_off_surfaces``)."""
+    prey_avoid_robots: bool = True
+    """True (v2) or False (v1): every built-in scripted prey keeps its disc off the robots — a
+    desired heading whose step would touch a robot (each robot keeping its velocity over the
+    step) becomes the nearest reachable one that does not, in the same safety layer as
+    ``prey_avoid_surfaces``. A prey does not run into a predator; a robot touching the prey is
+    then the robot's doing, which the controller's ``keep_off_prey`` answers for."""
     scenario: str = "random"
     """Where an episode starts: a name in ``hunting_env.registry.scenarios``
     (``register_scenario`` adds families; ``hunting_env.core.scenarios`` documents the
@@ -432,6 +438,7 @@ CONFIG_RULES: dict[str, Rule] = {
     "turn_rate": Real(-MAX_RATE, MAX_RATE, "rad/s"),
     "apollonius_headings": Integer(4, 720),
     "prey_avoid_surfaces": Flag(),
+    "prey_avoid_robots": Flag(),
     "scenario": Registered(registry.scenarios),
     "scenario_params": Params("the scenario"),
     "n_obstacles": NoneOr(Integer(0, MAX_OBSTACLES)),

@@ -43,8 +43,9 @@ PREY_CODES = {"straight": PREY_STRAIGHT, "sinusoid": PREY_SINUSOID, "turn": PREY
 
 # Indices into the parameter array.
 (PP_VP, PP_VI, PP_PREY_R, PP_DT, PP_AMP, PP_FREQ, PP_TURN, PP_OBSTACLE_RANGE,
- PP_JINK_PERIOD, PP_AVOID, PP_TURN_STEP, PP_LOOKAHEAD, PP_K_OBS, PP_SAGITTA) = range(14)
-N_PP = 14
+ PP_JINK_PERIOD, PP_AVOID, PP_TURN_STEP, PP_LOOKAHEAD, PP_K_OBS, PP_SAGITTA, PP_AVOID_ROBOTS,
+ PP_ROBOT_R, PP_ROBOT_LOOKAHEAD) = range(17)
+N_PP = 17
 
 AVOID_CLEARANCE = 1e-3
 """m added to the prey's radius by the surface-avoidance layer: a path that only grazes a
@@ -55,6 +56,10 @@ over the reachable ±prey_turn_rate·dt (odd: "no turn" is one)."""
 AVOID_MAX_TURN = math.pi - 1e-6
 """rad: the largest turn the layer tries in one step (a turn rate·dt of π or more reaches every
 heading; exactly ±π would be the same heading, turned either way)."""
+AVOID_ROBOT_MARGIN = 0.05
+"""m added to the prey's and a robot's radii by the layer's robot check (``_robot_contact``): a
+robot's velocity over the coming step is guessed from its last one, and the controller may
+change it (measured: 4 mm in a step along a wall, enough to turn a grazing miss into a touch)."""
 ESCAPE_HEADINGS = 48
 """Headings (evenly over the full turn, from the current one: 7.5° apart) the
 surface-avoidance layer measures when no reachable turn is free: the prey turns at its limit
@@ -77,6 +82,24 @@ def avoid_lookahead(prey_speed: float, prey_turn_rate: float, dt: float) -> floa
     return (1.0 + math.sqrt(2.0)) * prey_speed / prey_turn_rate + prey_speed * dt
 
 
+def robot_lookahead(prey_speed: float, prey_turn_rate: float, dt: float, contact: float
+                    ) -> float:
+    """L_r (m): how far past this step's chord the surface-avoidance layer looks for robots,
+    √(2Rρ + ρ²) + vp·dt with R = vp/ω_max and ρ = ``contact`` + AVOID_ROBOT_MARGIN (the
+    prey's and a robot's radii).
+
+    Why: a robot held still dead ahead must be seen where turning away at the limit still
+    clears it — the turning circle of radius R clears a disc of radius ρ at distance D ahead
+    iff (R + ρ)² ≤ R² + D², i.e. D ≥ √(2Rρ + ρ²) — plus one step because the layer decides
+    once per step. Checked with the one-chord test alone, a prey at vp/vi = 0.95 (R = 1.8 m)
+    still ran into the robots an obstacle or a wall held (the v2 grid's remaining touches).
+    Shorter than the surfaces' look-ahead: a robot's course over it is a guess (its velocity
+    kept), so farther robots would only bend the prey's path for nothing."""
+    rho = contact + AVOID_ROBOT_MARGIN
+    turn_radius = prey_speed / prey_turn_rate
+    return math.sqrt(2.0 * turn_radius * rho + rho * rho) + prey_speed * dt
+
+
 @lru_cache(maxsize=64)  # configs are frozen and hashable; the arrays are only read
 def prey_params(cfg) -> tuple[np.ndarray, int, np.ndarray, bool, int]:
     """(parameters, model code, arena (4,), has_arena, Apollonius headings) of ``cfg``."""
@@ -92,6 +115,10 @@ def prey_params(cfg) -> tuple[np.ndarray, int, np.ndarray, bool, int]:
     # T = 4A/ω_max: half a period swings the heading from −A to +A at the turn limit.
     prm[PP_JINK_PERIOD] = 4 * JINK_AMPLITUDE / cfg.prey_turn_rate
     prm[PP_AVOID] = 1.0 if cfg.prey_avoid_surfaces else 0.0
+    prm[PP_AVOID_ROBOTS] = 1.0 if cfg.prey_avoid_robots else 0.0
+    prm[PP_ROBOT_R] = cfg.robot_radius
+    prm[PP_ROBOT_LOOKAHEAD] = robot_lookahead(cfg.prey_speed, cfg.prey_turn_rate, cfg.dt,
+                                              cfg.prey_radius + cfg.robot_radius)
     turn = min(cfg.prey_turn_rate * cfg.dt, AVOID_MAX_TURN)  # rad: what the layer tries
     prm[PP_TURN_STEP] = turn
     prm[PP_LOOKAHEAD] = avoid_lookahead(cfg.prey_speed, cfg.prey_turn_rate, cfg.dt)
@@ -129,13 +156,47 @@ def _ray_obstacles(ux, uy, ow):
 
 
 @njit(cache=True, inline="always")
-def _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt):
-    """(free length m, free) of the prey's path if it turns by ``delta`` rad this step: the
-    step's chord (the exact arc's, the disc widened by the largest arc's sagitta, as the world
-    moves it), then the ray along the new heading ph + delta from the chord's end, for the
+def _robot_contact(px, py, dx, dy, t0, span, pr, rv, prm):
+    """The fraction s ∈ [0, 1] of a straight leg of the prey's path — from (``px``, ``py``) m
+    at time ``t0`` s after this step's start, by (``dx``, ``dy``) m over ``span`` s — at which
+    its disc first comes within touching distance of a robot's (radii + AVOID_ROBOT_MARGIN +
+    the arc's sagitta), each robot keeping its velocity ``rv`` (N, 2) m/s from ``pr`` (N, 2)
+    m; 2.0 if it never does. Swept exactly (the relative segment against the disc); a pair
+    already that close counts (s = 0) only while it still closes: a prey touching a robot may
+    always move away."""
+    reach = prm[PP_PREY_R] + prm[PP_ROBOT_R] + AVOID_ROBOT_MARGIN + prm[PP_SAGITTA]
+    first = 2.0
+    for j in range(pr.shape[0]):
+        wx, wy = px - (pr[j, 0] + rv[j, 0] * t0), py - (pr[j, 1] + rv[j, 1] * t0)
+        ex, ey = dx - rv[j, 0] * span, dy - rv[j, 1] * span
+        closing = wx * ex + wy * ey  # < 0: the relative path heads toward the robot
+        if closing >= 0.0:
+            continue
+        ee = ex * ex + ey * ey
+        c = wx * wx + wy * wy - reach * reach
+        if c <= 0.0:
+            return 0.0
+        disc = closing * closing - ee * c  # |w + s e|² = reach²: ee s² + 2 closing s + c = 0
+        if disc > 0.0:
+            s = (-closing - math.sqrt(disc)) / ee
+            if s <= 1.0:
+                first = min(first, s)
+    return first
+
+
+@njit(cache=True, inline="always")
+def _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt, pr, rv):
+    """(free length m, free, robot run m) of the prey's path if it turns by ``delta`` rad this
+    step: the step's chord (the exact arc's, the disc widened by the largest arc's sagitta, as
+    the world moves it), then the ray along the new heading ph + delta from the chord's end, for the
     look-ahead. ``ow`` (cnt, 4): the observed obstacles (``_ray_obstacles``, radii widened by
     the sagitta too), ``oq`` (cnt, 4) scratch with column 3 the unwidened radii². Free = no
-    contact over the chord and the look-ahead; the length is capped there."""
+    contact over the chord and the look-ahead; the length is capped there. With robots
+    ``pr``/``rv`` (N, 2) m, m/s (N = 0: none), each keeping its velocity: the third value is
+    the length m along the same path (chord, then ray) before the first robot contact
+    (``_robot_contact``), INF if none within the chord and ``PP_ROBOT_LOOKAHEAD`` beyond it
+    (``robot_lookahead``, shorter than the surfaces': a robot's course is a guess, a wall's
+    is not); not checked where the chord meets a surface."""
     r = prm[PP_PREY_R] + AVOID_CLEARANCE
     step = prm[PP_VP] * prm[PP_DT]
     sag = prm[PP_SAGITTA]  # the largest reachable arc's bulge
@@ -145,8 +206,21 @@ def _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt):
     t = min(_ray_exit(px, py, ucx, ucy, arena, has_arena, r + sag), _ray_obstacles(ucx, ucy,
                                                                                    ow[:cnt]))
     if t < chord:
-        return t, False
+        return t, False, INF
     cx, cy = chord * ucx, chord * ucy
+    dt = prm[PP_DT]
+    rob = INF  # m along the path before a robot
+    if pr.shape[0] > 0:
+        s = _robot_contact(px, py, cx, cy, 0.0, dt, pr, rv, prm)
+        if s <= 1.0:
+            rob = s * chord
+        else:
+            ahead = prm[PP_ROBOT_LOOKAHEAD]
+            s = _robot_contact(px + cx, py + cy, ahead * math.cos(ph + delta),
+                               ahead * math.sin(ph + delta), dt, ahead / prm[PP_VP], pr, rv,
+                               prm)
+            if s <= 1.0:
+                rob = chord + s * ahead
     for k in range(cnt):
         wx, wy = ow[k, 0] - cx, ow[k, 1] - cy
         oq[k, 0], oq[k, 1], oq[k, 2] = wx, wy, wx * wx + wy * wy
@@ -154,14 +228,16 @@ def _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt):
     t = min(_ray_exit(px + cx, py + cy, ux, uy, arena, has_arena, r),
             _ray_obstacles(ux, uy, oq[:cnt]))
     look = prm[PP_LOOKAHEAD]
-    return chord + min(t, look), t >= look
+    return chord + min(t, look), t >= look, rob
 
 
 @njit(cache=True)
 def _keep_off_surfaces(pp, ph, h, op, orad, prm, arena, has_arena, surf, used, nearest, ow,
-                       oq):
+                       oq, pr, rv):
     """The prey safety layer: desired heading ``h`` (rad) kept off the surfaces the prey sees
-    (its ``obs_obstacles`` nearest obstacles, as its observation holds them, and the walls).
+    (with ``PP_AVOID``: its ``obs_obstacles`` nearest obstacles, as its observation holds them,
+    and the walls) and, with ``PP_AVOID_ROBOTS``, off the robots ``pr``/``rv`` (N, 2) m, m/s
+    (over this step's chord only, each robot keeping its velocity: ``_robot_contact``).
 
     The world turns the prey toward ``h`` by at most T = prey_turn_rate·dt this step. If that
     path is free (``_path_run``: no contact over the step and the look-ahead beyond it),
@@ -181,7 +257,10 @@ def _keep_off_surfaces(pp, ph, h, op, orad, prm, arena, has_arena, surf, used, n
     want = min(max(_wrap(_wrap(h) - ph), -turn), turn)
     px, py = pp[0], pp[1]
     cnt = 0
-    k_obs = int(prm[PP_K_OBS])
+    k_obs = int(prm[PP_K_OBS]) if prm[PP_AVOID] != 0.0 else 0
+    has_arena = has_arena and prm[PP_AVOID] != 0.0
+    if prm[PP_AVOID_ROBOTS] == 0.0:
+        pr = pr[:0]
     if k_obs > 0 and op.shape[0] > 0:
         _nearest(pp, op, orad, k_obs, surf, used, nearest)
         sag = prm[PP_SAGITTA]
@@ -195,23 +274,30 @@ def _keep_off_surfaces(pp, ph, h, op, orad, prm, arena, has_arena, surf, used, n
             ow[cnt, 3] = (orad[k] + r + sag) * (orad[k] + r + sag)
             oq[cnt, 3] = (orad[k] + r) * (orad[k] + r)
             cnt += 1
-    _, free = _path_run(px, py, ph, want, prm, arena, has_arena, ow, oq, cnt)
-    if free:
+    _, free, rob = _path_run(px, py, ph, want, prm, arena, has_arena, ow, oq, cnt, pr, rv)
+    if free and rob == INF:
         return h
     best_free, free_gap = want, INF
+    best_off, off_rob, off_gap = want, -INF, INF  # free of surfaces, the farthest from robots
     for c in range(AVOID_CANDIDATES):
         delta = turn * (2.0 * c / (AVOID_CANDIDATES - 1) - 1.0)
-        _, free = _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt)
+        _, free, rob = _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt, pr,
+                                 rv)
         gap = abs(delta - want)
-        if free and gap < free_gap:
+        if free and rob == INF and gap < free_gap:
             best_free, free_gap = delta, gap
+        if free and (rob > off_rob or (rob == off_rob and gap < off_gap)):
+            best_off, off_rob, off_gap = delta, rob, gap
     if free_gap < INF:
         return ph + best_free
+    if off_rob > -INF:  # the surfaces first: a robot may still give way, a wall will not
+        return ph + best_off
     aim = _wrap(h - ph)
     best, best_gap, longest = 0.0, INF, -INF
     for c in range(ESCAPE_HEADINGS):  # straight paths, ranked (free run, −|turn|, −gap)
         delta = _wrap(TWO_PI * c / ESCAPE_HEADINGS)
-        run, _ = _path_run(px, py, ph + delta, 0.0, prm, arena, has_arena, ow, oq, cnt)
+        run, _, _ = _path_run(px, py, ph + delta, 0.0, prm, arena, has_arena, ow, oq, cnt,
+                              pr, rv)
         gap = abs(_wrap(delta - aim))
         if run > longest or (run == longest and (abs(delta) < abs(best) or (
                 abs(delta) == abs(best) and gap < best_gap))):
@@ -319,9 +405,9 @@ def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm
     """Desired prey heading (rad, wrapped) of B worlds into ``out`` (B,): the scripted
     ``model`` (PREY_CODES); the time-varying laws at the step's end t + dt; models other than
     Apollonius deflected around obstacles by the robots' collision-cone rule (no side memory,
-    no admissibility limit); then, with ``prm[PP_AVOID]``, every model through the safety layer
-    ``_keep_off_surfaces``. ``raw``: the model's heading alone (no deflection, no safety
-    layer, not wrapped)."""
+    no admissibility limit); then, with ``prm[PP_AVOID]`` or ``prm[PP_AVOID_ROBOTS]``, every
+    model through the safety layer ``_keep_off_surfaces``. ``raw``: the model's heading alone
+    (no deflection, no safety layer, not wrapped)."""
     n, m = pr.shape[1], op.shape[1]
     k_obs = int(prm[PP_K_OBS])
     rot = np.zeros((n_cand, 2))
@@ -332,17 +418,18 @@ def prey_heading_batch(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm
                has_arena, n_cand, raw, out, np.zeros((n, 3)), np.zeros(n), np.zeros((m, 4)),
                np.zeros(n), np.ones(n, np.bool_), np.zeros(n, np.bool_), np.zeros((m, 2)),
                np.zeros(m), np.ones(m, np.bool_), rot, np.zeros(m), np.zeros(m, np.bool_),
-               np.zeros(k_obs, np.int64), np.zeros((k_obs, 4)), np.zeros((k_obs, 4)))
+               np.zeros(k_obs, np.int64), np.zeros((k_obs, 4)), np.zeros((k_obs, 4)),
+               np.zeros((n, 2)))
 
 
 @njit(cache=True)
 def _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model, arena,
                has_arena, n_cand, raw, out, cw, crho, ow, bearing, ones, member, rel, infl,
-               considered, rot, surf, used, nearest, sow, soq):
+               considered, rot, surf, used, nearest, sow, soq, rvel):
     """``prey_heading_batch``'s loop, its scratch given: the arguments (alive for the call)
     are ``borrowed`` for the per-world functions (no atomic reference counting per world)."""
-    m = op.shape[1]
-    avoid = prm[PP_AVOID] != 0.0 and not raw
+    m, n = op.shape[1], pr.shape[1]
+    avoid = (prm[PP_AVOID] != 0.0 or prm[PP_AVOID_ROBOTS] != 0.0) and not raw
     pp, pr, op, orad, rh, rs = (borrowed(pp), borrowed(pr), borrowed(op), borrowed(orad),
                                 borrowed(rh), borrowed(rs))
     in_form, prm, arena, rot = borrowed(in_form), borrowed(prm), borrowed(arena), borrowed(rot)
@@ -350,8 +437,12 @@ def _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model,
     ones, member, rel = borrowed(ones), borrowed(member), borrowed(rel)
     infl, considered = borrowed(infl), borrowed(considered)
     surf, used, nearest = borrowed(surf), borrowed(used), borrowed(nearest)
-    sow, soq = borrowed(sow), borrowed(soq)
+    sow, soq, rvel = borrowed(sow), borrowed(soq), borrowed(rvel)
     for b in range(pp.shape[0]):
+        if avoid:
+            for j in range(n):
+                rvel[j, 0] = rs[b, j] * math.cos(rh[b, j])
+                rvel[j, 1] = rs[b, j] * math.sin(rh[b, j])
         if model == PREY_APOLLONIUS:  # accounts for obstacles and walls in its run lengths
             if prm[PP_VP] / prm[PP_VI] < 1.0:
                 h = _apollonius(pp[b], ph[b], pr[b], op[b], orad[b], prm, arena, has_arena,
@@ -360,7 +451,7 @@ def _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model,
                 h = _repulsive(pp[b], pr[b])
             if avoid:
                 h = _keep_off_surfaces(pp[b], ph[b], h, op[b], orad[b], prm, arena, has_arena,
-                                       surf, used, nearest, sow, soq)
+                                       surf, used, nearest, sow, soq, pr[b], rvel)
             out[b] = h if raw else _wrap(h)
             continue
         t = time[b] + prm[PP_DT]
@@ -392,5 +483,5 @@ def _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model,
                                                  prm[PP_OBSTACLE_RANGE], 0, False, 0.0, 0.0)
         if avoid:
             h = _keep_off_surfaces(pp[b], ph[b], h, op[b], orad[b], prm, arena, has_arena,
-                                   surf, used, nearest, sow, soq)
+                                   surf, used, nearest, sow, soq, pr[b], rvel)
         out[b] = _wrap(h)
