@@ -446,6 +446,40 @@ def test_the_filter_keeps_a_robot_off_a_prey_running_at_it(keep_off):
         assert worst < d + rp
 
 
+def test_a_robot_that_cannot_keep_off_the_prey_closes_on_it_as_little_as_it_can():
+    """Where the prey row cannot hold with the others (a robot between a fast prey 0.61 m away
+    and an obstacle, a neighbour above it), the filter relaxes the prey row only as far as the
+    robot and obstacle rows force: its closing speed on the prey is within the bisection's
+    resolution (vi/2^PREY_RELAX_STEPS) of the least any velocity obeying those rows has
+    (searched on a fine polar grid), whatever the command — v2's first filter dropped the row
+    and passed a command straight at the prey (closing ≈ vi)."""
+    cfg = make_config(scenario="random", prey_speed=2.85)
+    prm, _, _, _, grid = guidance_params.guidance_params(cfg)
+    d, vi, dt = cfg.robot_radius, cfg.robot_speed, cfg.dt
+    prey = np.array([0.25, -0.555])  # 0.609 m: inside one step of the prey's reach
+    others = np.array([[-0.1, 0.66]])  # a neighbour 0.67 m away, above
+    obst, orad = np.array([[0.9, 0.0]]), np.array([0.58])  # 0.02 m off its surface, right
+    e, lim = np.zeros((3, 2)), np.zeros(3)
+    eu = prey / np.linalg.norm(prey)
+    ang, spd = np.meshgrid(np.linspace(-np.pi, np.pi, 1441), np.linspace(0, vi, 301))
+    v = np.stack((spd * np.cos(ang), spd * np.sin(ang)), axis=-1).reshape(-1, 2)
+    nb = others[0] / np.linalg.norm(others[0])
+    ob = obst[0] / np.linalg.norm(obst[0])
+    ok = ((v @ nb <= (np.linalg.norm(others[0]) - 2 * d - guidance_params.SEPARATION_EPS)
+           / (2 * dt)) & (v @ ob <= (np.linalg.norm(obst[0]) - orad[0] - d
+                                     - guidance_params.SEPARATION_EPS) / dt))
+    least = float((v[ok] @ eu).min())
+    step = (vi - (np.linalg.norm(prey) - d - cfg.prey_radius - 2.85 * dt
+                  - guidance_params.SEPARATION_EPS) / dt) / 2 ** guidance_params.PREY_RELAX_STEPS
+    for command in ([0.0, -vi], [vi, 0.0], [0.0, 0.0], [-vi, 0.0]):
+        u = np.asarray(guidance_avoid._separation_filter(
+            command[0], command[1], others, obst, orad, prm, grid, e, lim, prey[0], prey[1],
+            2.85))
+        assert u @ nb <= (np.linalg.norm(others[0]) - 2 * d) / (2 * dt)  # still off the robot
+        assert u @ ob <= (np.linalg.norm(obst[0]) - orad[0] - d) / dt  # and the obstacle
+        assert u @ eu <= least + step + 1e-6, (command, u @ eu, least)
+
+
 @pytest.mark.parametrize("n, d, margin", [(16, 0.3, 0.2), (10, 0.3, 0.2), (3, 0.5, 0.6),
                                           (12, 0.2, 0.5)])
 def test_a_ring_the_robots_cannot_fit_on_is_refused(n, d, margin):

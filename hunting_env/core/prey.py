@@ -9,9 +9,13 @@ rule the robots use. With ``prey_avoid_surfaces`` (v2's default) every model's h
 passes one safety layer (``kernels/prey.py``'s ``_keep_off_surfaces``): a heading whose path
 would bring the prey's disc onto an obstacle it observes (its ``obs_obstacles`` nearest) or an
 arena wall within the step and the look-ahead ``avoid_lookahead`` becomes the nearest reachable
-heading that does not — a free heading is never changed. No model draws random numbers: each
-is a function of the world state (positions, velocities, formation flags, time), so a prey
-rebuilt from its observation (``baselines.controllers.ScriptedPrey``) follows it too.
+heading that does not — a free heading is never changed. With ``prey_avoid_robots`` (v2's
+default) the same layer keeps the prey off the robots too: each robot moving on at its
+velocity, over this step and the shorter look-ahead ``robot_lookahead`` (the surfaces first:
+where no turn is free of both, the one free of the surfaces that meets a robot last). No
+model draws random numbers: each is a function of the world state (positions, velocities,
+formation flags, time), so a prey rebuilt from its observation
+(``baselines.controllers.ScriptedPrey``) follows it too.
 
 The models are compiled (``kernels/prey.py``, one world per iteration), proven equal — bit for
 bit with the same C library — to the NumPy implementation they replaced by
@@ -37,12 +41,13 @@ from .kernels.prey import (
     PREY_MARGIN,
     avoid_lookahead,
     prey_params,
+    robot_lookahead,
 )
 from .state import WorldState
 
 __all__ = ["BREAKOUT_LEAD", "JINK_AMPLITUDE", "PREY_MARGIN", "apollonius_heading",
            "avoid_lookahead", "breakout_heading", "gap_heading", "jink_heading",
-           "prey_heading_command", "repulsive_heading"]
+           "prey_heading_command", "repulsive_heading", "robot_lookahead"]
 
 
 class PreyHeadings:

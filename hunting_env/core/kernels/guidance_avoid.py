@@ -16,6 +16,7 @@ from numba import njit
 from . import _cache  # noqa: F401  (before any @njit(cache=True): see its docstring)
 from .guidance_params import (
     EPS_ANGLE,
+    PREY_RELAX_STEPS,
     PRM_AVOID_RANGE,
     PRM_D,
     PRM_DT,
@@ -341,7 +342,8 @@ def _separation_filter(cx, cy, rel, orel, orad, prm, grid, e, lim, prx, pry, pre
     ``_vertex_candidate``), then the feasible ``grid`` candidate nearest the command, or the
     least violating one. ``e`` (J + K + 1, 2), ``lim`` (J + K + 1,) scratch (the last row:
     the prey; lim = inf when it is not a constraint). Where no command obeys them all, the prey
-    row is dropped and the search rerun: robots and obstacles come first.
+    row is relaxed just enough for the others to hold (bisection on its limit): robots and
+    obstacles come first, and the robot closes on the prey as little as they let it.
 
     The budget is absolute on purpose: one taken relative to a shared reference velocity (the
     prey's) cancels in a pair's closing speed only if both robots move as commanded, and a
@@ -380,9 +382,24 @@ def _separation_filter(cx, cy, rel, orel, orad, prm, grid, e, lim, prx, pry, pre
     if feasible or not lim[q] < INF:
         return vx, vy
     # No command keeps off the robots, the obstacles and the prey at once (a prey running at a
-    # robot held by an obstacle): the prey gives way — the robots and obstacles keep theirs.
+    # robot held by an obstacle): the prey's row gives way — the robots and obstacles keep
+    # theirs — but only as far as it must: the least closing toward the prey the other rows
+    # allow (bisected to within (vi − lim)/2^PREY_RELAX_STEPS), not the command's own, which
+    # may run straight at it.
+    lo = lim[q]
     lim[q] = INF
-    vx, vy, _ = _filtered(cx, cy, e, lim, grid, vi)
+    vx, vy, feasible = _filtered(cx, cy, e, lim, grid, vi)
+    if not feasible:
+        return vx, vy
+    hi = vi  # |v| ≤ vi: a row allowing vi closing binds nothing
+    for _ in range(PREY_RELAX_STEPS):
+        mid = 0.5 * (lo + hi)
+        lim[q] = mid
+        wx, wy, ok = _filtered(cx, cy, e, lim, grid, vi)
+        if ok:
+            hi, vx, vy = mid, wx, wy
+        else:
+            lo = mid
     return vx, vy
 
 

@@ -19,6 +19,7 @@ TIE_TOL = 1e-5  # relative: ranges closer than this count as equal in the priori
 SEPARATION_EPS = 0.02  # m kept free beyond contact by the separation filter (float32 views)
 PROJECTION_SWEEPS = 4  # cyclic projections of the separation filter before its grid fallback
 PROJECTION_TOL = 1e-9  # m/s: a projected velocity this close to its constraints is feasible
+PREY_RELAX_STEPS = 8  # bisections of the prey row's limit where it cannot hold (≈ vi/256 m/s)
 
 MODE_TRACKING, MODE_OBSTACLE, MODE_AVOIDANCE, MODE_FORMATION, MODE_JOINING = 0, 1, 2, 3, 4
 TRACK_DEVIATED, TRACK_PURE, TRACK_COLLISION_COURSE = 0, 1, 2

@@ -10,7 +10,8 @@ configuration's parameters (``PP_*`` indices, the model's ``PREY_CODES`` code);
 With ``prey_avoid_surfaces`` every model's heading then passes one safety layer
 (``_keep_off_surfaces``): a heading whose path would bring the prey's disc onto an obstacle or a
 wall within the look-ahead (``avoid_lookahead``) becomes the nearest reachable one that does
-not (see there).
+not (see there); with ``prey_avoid_robots`` the same layer keeps it off the robots, each moving
+on at its velocity, over the step and ``robot_lookahead``.
 """
 
 from __future__ import annotations
