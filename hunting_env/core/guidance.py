@@ -284,7 +284,9 @@ def safety_filter(view: LocalView, cmd: np.ndarray, cfg: HuntingConfig) -> np.nd
     the prey within the step whatever the prey does. A command that obeys passes unchanged;
     others are projected onto the violated half-planes (cyclic projections, capped at vi,
     accepted within 1e-9 m/s), else the feasible candidate (headings every robust_step, 7
-    speeds up to vi) nearest the command, or the least violating one. The view's walls
+    speeds up to vi) nearest the command, or the least violating one. Where no command keeps
+    off the prey as well as the robots and obstacles, the prey's bound is relaxed only as far
+    as those rows force (the robot closes on the prey as little as they let it). The view's walls
     (``LocalView.walls``, under ``controller.sense_walls``) are discs after the obstacles: the
     velocity toward each wall closes at most (distance − d − ε)/dt. The other rules have no
     filter: ``cmd`` comes back as it is."""
