@@ -286,3 +286,13 @@ def test_robots_out_of_reach_change_nothing(prey):
     runs = {on: _prey_run(True, 0.1, 6.0, prey=prey, prey_avoid_robots=on)
             for on in (False, True)}
     np.testing.assert_array_equal(runs[True][1], runs[False][1])
+
+
+def test_under_contact_capture_the_prey_does_not_keep_off_the_robots():
+    """capture='contact': a touch is the capture, so the prey aimed at a robot held still runs
+    into it whatever ``prey_avoid_robots`` says — bit for bit the same path."""
+    robots = np.array([[2.5 + 0.6, 0.0], [-40.0, 3.0], [-40.0, -3.0], [-43.0, 0.0]])
+    runs = {on: _prey_run(True, 0.1, 1.5, robots=robots, prey_speed=2.85, capture="contact",
+                          prey_avoid_robots=on) for on in (False, True)}
+    np.testing.assert_array_equal(runs[True][1], runs[False][1])
+    assert _touched(runs[True][0])

@@ -153,11 +153,13 @@ class HuntingConfig:
     observes and the walls — a desired heading that would touch one within the step and a
     look-ahead becomes the nearest reachable free one (``kernels.prey._keep_off_surfaces``)."""
     prey_avoid_robots: bool = True
-    """True (v2) or False (v1): every built-in scripted prey keeps its disc off the robots — a
-    desired heading whose step would touch a robot (each robot keeping its velocity over the
-    step) becomes the nearest reachable one that does not, in the same safety layer as
-    ``prey_avoid_surfaces``. A prey does not run into a predator; a robot touching the prey is
-    then the robot's doing, which the controller's ``keep_off_prey`` answers for."""
+    """True (v2) or False (v1): under enclosure capture every built-in scripted prey keeps its
+    disc off the robots — a desired heading whose step or short look-ahead would touch a robot
+    (each robot keeping its velocity) becomes the nearest reachable one that does not, in the
+    same safety layer as ``prey_avoid_surfaces`` (``kernels.prey.robot_lookahead``). A prey
+    does not run into a predator; a robot touching the prey is then the robot's doing, which
+    the controller's ``keep_off_prey`` answers for. No effect under contact capture (a touch
+    is the capture there)."""
     scenario: str = "random"
     """Where an episode starts: a name in ``hunting_env.registry.scenarios``
     (``register_scenario`` adds families; ``hunting_env.core.scenarios`` documents the

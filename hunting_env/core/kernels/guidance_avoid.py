@@ -382,12 +382,9 @@ def _separation_filter(cx, cy, rel, orel, orad, prm, grid, e, lim, prx, pry, pre
     if feasible or not lim[q] < INF:
         return vx, vy
     # No command keeps off the robots, the obstacles and the prey at once (a prey running at a
-    # robot held by an obstacle): the prey's row gives way — the robots and obstacles keep
-    # theirs — but only as far as it must: the least closing toward the prey the other rows
-    # allow (bisected to within (vi − lim)/2^PREY_RELAX_STEPS), not the command's own, which
-    # may run straight at it.
-    lo = lim[q]
-    lim[q] = INF
+    # robot held by an obstacle): the prey's row gives way only as far as the others force —
+    # the least closing they allow, bisected (not the command's own: it may run at the prey).
+    lo, lim[q] = lim[q], INF
     vx, vy, feasible = _filtered(cx, cy, e, lim, grid, vi)
     if not feasible:
         return vx, vy

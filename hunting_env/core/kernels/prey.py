@@ -116,7 +116,9 @@ def prey_params(cfg) -> tuple[np.ndarray, int, np.ndarray, bool, int]:
     # T = 4A/ω_max: half a period swings the heading from −A to +A at the turn limit.
     prm[PP_JINK_PERIOD] = 4 * JINK_AMPLITUDE / cfg.prey_turn_rate
     prm[PP_AVOID] = 1.0 if cfg.prey_avoid_surfaces else 0.0
-    prm[PP_AVOID_ROBOTS] = 1.0 if cfg.prey_avoid_robots else 0.0
+    # Under contact capture a touch is the robots' goal, not a contact to avoid (as the
+    # controller's keep_off_prey): the prey keeps off the robots only under enclosure capture.
+    prm[PP_AVOID_ROBOTS] = 1.0 if cfg.prey_avoid_robots and cfg.capture == "enclosure" else 0.0
     prm[PP_ROBOT_R] = cfg.robot_radius
     prm[PP_ROBOT_LOOKAHEAD] = robot_lookahead(cfg.prey_speed, cfg.prey_turn_rate, cfg.dt,
                                               cfg.prey_radius + cfg.robot_radius)
