@@ -54,11 +54,11 @@ CHAOTIC_PREY = ("repulsive",)
 def _v1(cfg):
     """The reference's configuration with the laws it pinned: v2's switches added after the
     fixture was recorded turned off — the prey's surface-avoidance layer
-    (``prey_avoid_surfaces``), the controller's wall sensing, keeping off the prey and the
-    trapping ring (they change the arena runs, the filter near the prey, N = 3 rings); off =
-    the laws exactly as recorded."""
+    (``prey_avoid_surfaces``), the controller's wall sensing, keeping off the prey, the
+    trapping ring (they change the arena runs, the filter near the prey, N = 3 rings) and the
+    ring's obstacle arcs (rings beside an obstacle); off = the laws exactly as recorded."""
     return cfg.replace(prey_avoid_surfaces=False, sense_walls=False, keep_off_prey=False,
-                       trap_ring=False)
+                       trap_ring=False, obstacle_arcs=False)
 
 
 def _records(kind: str) -> dict[str, dict[str, np.ndarray]]:

@@ -86,6 +86,19 @@ class GuidanceParams:
     vp/vi = 0.9: l0 ≤ 1.94 m traps, the ring closes to 1.65 m. False: v1's ring at l0, which
     three robots at vp/vi = 0.9 hold open for l0 > 1.94 m. The formation metrics still measure
     the paper's l0 ring."""
+    obstacle_arcs: bool = True
+    """With N ≥ 5 robots, the formation law keeps the arc of the ring that an obstacle cuts
+    off (the ring's points within R_o + d + δ of the obstacle's centre) empty: a robot inside
+    it leaves by its nearer edge and none turns into it; an arc that fits inside a gap of the
+    uniform ring leaves the paper's law as it is (the ring turns until the arc lies in a gap),
+    a wider one holds the robots beside it at its edges with the others spread evenly between
+    (``kernels.guidance._obstacle_gaps``). False, or N ≤ 4: v1's law, which keeps every slot
+    of the uniform ring — a slot inside an obstacle next to the prey is unreachable, its robot
+    is pushed around the obstacle and out of the capture band, and each time a founder leaves
+    the band the capture rule's hold starts over (issue 22: a slow prey circling an obstacle,
+    trapped for most of a 60 s episode and never held for the 4 s). Rings of three or four
+    robots have no robot to spare for an arc's edge (each shift opens a gap the prey uses:
+    measured on the issue-22 grid), so they keep v1's law."""
 
     def __post_init__(self) -> None:
         _apply_rules(self, GUIDANCE_RULES)
@@ -109,5 +122,6 @@ GUIDANCE_RULES: dict[str, Rule] = {
     "sense_walls": Flag(),
     "keep_off_prey": Flag(),
     "trap_ring": Flag(),
+    "obstacle_arcs": Flag(),
 }
 """The allowed values of every GuidanceParams field."""

@@ -42,7 +42,9 @@ JOIN_TARGET = 0.8  # × l0: a joining robot aims inside the ring, so it crosses 
 (PRM_VI, PRM_D, PRM_MARGIN, PRM_OBSTACLE_RANGE, PRM_AVOID_RANGE, PRM_VELOCITY_RANGE, PRM_KR,
  PRM_KPHI, PRM_L0, PRM_DT, PRM_PREY_TURN, PRM_CLOSING, PRM_CLOSE_ALL, PRM_GAP_LIMIT,
  PRM_JOIN_REACH, PRM_PREY_R, PRM_KEEP_OFF_PREY, PRM_TRAP_RING, PRM_RING_HALF) = range(19)
-N_PRM = 19
+PRM_OBSTACLE_ARCS = 19  # controller.obstacle_arcs (its own line: other switches may follow)
+N_PRM = 20
+ARCS_MIN_ROBOTS = 5  # controller.obstacle_arcs: smaller rings keep v1's uniform slots (measured)
 TRAP_FACTOR = 0.85  # the trapping ring's radius: this share of the largest that traps
 
 
@@ -79,6 +81,7 @@ def guidance_params(cfg) -> tuple[np.ndarray, int, int, np.ndarray, np.ndarray]:
     prm[PRM_KEEP_OFF_PREY] = 1.0 if p.keep_off_prey and cfg.capture == "enclosure" else 0.0
     prm[PRM_TRAP_RING] = 1.0 if p.trap_ring and cfg.capture == "enclosure" else 0.0
     prm[PRM_RING_HALF] = math.pi / max(cfg.n_robots, 1)  # half the gap of a uniform ring, rad
+    prm[PRM_OBSTACLE_ARCS] = 1.0 if p.obstacle_arcs and cfg.n_robots >= ARCS_MIN_ROBOTS else 0.0
     k = int(math.ceil(math.pi / p.robust_step))
     steps = np.arange(1, k + 1, dtype=float) * p.robust_step
     offsets = np.concatenate(([0.0], np.stack((steps, -steps), axis=1).ravel()))
