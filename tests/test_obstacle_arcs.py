@@ -23,12 +23,15 @@ def _prm(**kw) -> np.ndarray:
 
 
 def _gaps(own: float, centre: tuple[float, float], radius: float, g_plus: float,
-          g_minus: float, prm: np.ndarray, ring: float = 2.0) -> tuple[float, float]:
+          g_minus: float, prm: np.ndarray, ring: float = 2.0,
+          prey_vel: tuple[float, float] = (0.0, 0.0)) -> tuple[float, float]:
     """_obstacle_gaps for a robot on the ``ring`` m circle at bearing ``own`` rad from the prey,
-    one obstacle at ``centre`` (relative to the prey, m) of ``radius`` m."""
+    one obstacle at ``centre`` (relative to the prey, m) of ``radius`` m, the prey moving at
+    ``prey_vel`` m/s."""
     prx, pry = -ring * math.cos(own), -ring * math.sin(own)  # the prey relative to the robot
     orel = np.array([[centre[0] + prx, centre[1] + pry]])
-    return _obstacle_gaps(g_plus, g_minus, prx, pry, orel, np.array([radius]), ring, prm)
+    return _obstacle_gaps(g_plus, g_minus, prx, pry, prey_vel[0], prey_vel[1], orel,
+                          np.array([radius]), ring, prm)
 
 
 # The obstacle of seed 9 of the cell (5, 2 m, 4 obstacles, vp/vi 0.5, repulsive, arena): R = 1.3
@@ -51,6 +54,21 @@ def test_a_wide_arc_stops_the_robot_beside_it_at_its_edge():
     # mirrored: the arc on the robot's cw side
     gp, gm = _gaps(90 * DEG, (1.8, 0.0), 1.3, 70 * DEG, 150 * DEG, prm)
     assert (gp, gm) == (70 * DEG, pytest.approx(70 * DEG + (90 * DEG - HALF), abs=1e-12))
+
+
+def test_an_arc_turning_about_the_prey_moves_its_edge_robot_with_it():
+    """A prey running at 1.5 m/s past the obstacle (bearing 0, 1.8 m: the arc turns at
+    −1.5/1.8 rad/s, cw toward a robot on its cw side): the robot 10° from the edge must turn
+    away (cw) already — the cap on g⁺ − g⁻ is its angle to the edge plus (2/k_φ)·φ̇ < 0."""
+    prm = _prm()
+    turn = -1.5 / 1.8  # rad/s: (c − p) × (−v_p) / D² with c − p = (1.8, 0), v_p = (0, 1.5)
+    own = -HALF - 10 * DEG
+    gp, gm = _gaps(own, (1.8, 0.0), 1.3, 72 * DEG, 72 * DEG, prm, prey_vel=(0.0, 1.5))
+    assert gp - gm == pytest.approx(10 * DEG + 2.0 * turn, abs=1e-12)
+    assert gp - gm < 0
+    # the prey running the other way turns the arc away: the paper's law again
+    assert _gaps(own, (1.8, 0.0), 1.3, 72 * DEG, 72 * DEG, prm,
+                 prey_vel=(0.0, -1.5)) == (72 * DEG, 72 * DEG)
 
 
 def test_an_arc_that_fits_in_a_gap_leaves_the_paper_law():

@@ -54,7 +54,7 @@ from .guidance_params import (
     TRAP_FACTOR,
     TURN_ITERATIONS,
 )
-from .util import PI, TWO_PI, _clip, _mod_two_pi, _norm, _wrap
+from .util import INF, PI, TWO_PI, _clip, _mod_two_pi, _norm, _wrap
 
 
 # -- formation (spec §5) with the prey's turn fed forward ----------------------------------------
@@ -211,32 +211,37 @@ def _wall_gaps(g_plus, g_minus, prx, pry, walls, ring, prm):
 
 
 @njit(cache=True, inline="always")
-def _obstacle_gaps(g_plus, g_minus, prx, pry, orel, orad, ring, prm):
+def _obstacle_gaps(g_plus, g_minus, prx, pry, pvx, pvy, orel, orad, ring, prm):
     """(g⁺, g⁻) rad with the arcs of the ring that the sensed obstacles cut off kept empty
     (``PRM_OBSTACLE_ARCS``: ``controller.obstacle_arcs``; off: returned as given).
 
+    ``pvx, pvy`` m/s: the prey's velocity as fed forward (``_wall_stopped_velocity``);
     ``orel``/``orad`` (K, 2)/(K,) m: the obstacles' centres relative to this robot and their
     radii (0: no obstacle). The ring of radius ρ = ``ring`` m about the prey passes within
     R_k + d + δ of obstacle k (centre at D m from the prey, bearing φ) on the arc
     |θ − φ| < acos((ρ² + D² − (R_k + d + δ)²) / (2ρD)): no robot can hold a slot there (one
     that tries is pushed around the obstacle, out of the capture band). The arc is a
     constraint on the paper's gap law, not a wall: a robot inside it leaves by its nearer edge
-    (the gap on the other side set to 0), and one outside turns toward it at most as fast as
-    its angle to the edge allows — g⁺ ≤ g⁻ + (ccw angle to the nearest arc), g⁻ ≤ g⁺ + (cw
-    angle) — so it stops at the edge and never enters. Where the arc fits inside a gap of the
-    uniform ring (width ≤ 2π/N) the law is the paper's: the ring turns until the arc lies in a
-    gap. A wider arc holds the robots beside it at its edges and the others spread evenly
-    between: gaps of (2π − arc)/(N − 1), the least widest gap a ring with the arc empty can
-    have. (A wall's arc is mirrored instead, ``_wall_gaps``: half a gap at each edge, the wall
-    bounding the gap beside it; around a disc the prey can run, that would leave the arc plus
-    a whole gap open — 195° for N = 3 beside a 110° arc.) An obstacle clear of the ring
-    circle (ratio ≥ 1: the ring passes outside or inside it) changes nothing, nor one that
-    covers the whole ring (ratio ≤ −1)."""
+    (the gap on the other side set to 0); one outside, at angle a to an edge, turns toward
+    that edge no faster than (k_φ/2)·a plus the edge's own turn about the prey (φ̇ = (c − p) ×
+    (−v_p) / D²: the obstacle stands, the prey moves — a prey circling an obstacle turns its
+    arc at v_p/D), so the angle to the edge shrinks at most at rate k_φ/2 and the robot never
+    enters: g⁺ ≤ g⁻ + a_ccw + (2/k_φ) φ̇, g⁻ ≤ g⁺ + a_cw − (2/k_φ) φ̇. Where the arc fits
+    inside a gap of the uniform ring (width ≤ 2π/N) and stands, the law is the paper's (the
+    ring turns until the arc lies in a gap); a wider arc holds the robots beside it at its
+    edges and the others spread evenly between: gaps of (2π − arc)/(N − 1), the least widest
+    gap a ring with the arc empty can have. (A wall's arc is mirrored instead,
+    ``_wall_gaps``: half a gap at each edge, the wall bounding the gap beside it; around a
+    disc the prey can run, that would leave the arc plus a whole gap open — 195° for N = 3
+    beside a 110° arc.) An obstacle clear of the ring circle (ratio ≥ 1: the ring passes
+    outside or inside it) changes nothing, nor one that covers the whole ring
+    (ratio ≤ −1)."""
     if prm[PRM_OBSTACLE_ARCS] <= 0 or ring <= 0.0:
         return g_plus, g_minus
     clear = prm[PRM_D] + prm[PRM_MARGIN]
     own = math.atan2(-pry, -prx)  # this robot's bearing from the prey
-    to_lo, to_hi = TWO_PI, TWO_PI  # to the nearest arc's edge, ccw and cw (rad)
+    lead = 2.0 / prm[PRM_KPHI]  # s: the gap law turns at (k_φ/2)·(g⁺ − g⁻)
+    lo, hi = INF, INF  # the caps on g⁺ − g⁻ and g⁻ − g⁺ (rad)
     inside, out_ccw = False, False
     for k in range(orel.shape[0]):
         if orad[k] <= 0.0:
@@ -256,11 +261,13 @@ def _obstacle_gaps(g_plus, g_minus, prx, pry, orel, orad, ring, prm):
             if not inside:
                 inside, out_ccw = True, off >= 0.0
             continue
-        to_lo = min(to_lo, _mod_two_pi((phi - half) - own))  # ccw to the arc's near edge
-        to_hi = min(to_hi, _mod_two_pi(own - (phi + half)))  # cw to its far edge
+        # the arc's turn about the prey (rad/s): the obstacle stands, the prey moves
+        turn = (cy * pvx - cx * pvy) / (dist * dist)
+        lo = min(lo, _mod_two_pi((phi - half) - own) + lead * turn)  # ccw edge ahead
+        hi = min(hi, _mod_two_pi(own - (phi + half)) - lead * turn)  # cw edge behind
     if inside:
         return (g_plus, 0.0) if out_ccw else (0.0, g_minus)
-    return min(g_plus, g_minus + to_lo), min(g_minus, g_plus + to_hi)
+    return min(g_plus, g_minus + lo), min(g_minus, g_plus + hi)
 
 
 @njit(cache=True, inline="always")
@@ -368,8 +375,9 @@ def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
         target = 0.0 if closing else (ring if in_form else JOIN_TARGET * ring)
         g_plus, g_minus = _member_gaps(prx, pry, rel, oinf, reach)
         g_plus, g_minus = _wall_gaps(g_plus, g_minus, prx, pry, walls, target, prm)
-        g_plus, g_minus = _obstacle_gaps(g_plus, g_minus, prx, pry, orel, orad, target, prm)
         fvx, fvy = _wall_stopped_velocity(pvx, pvy, prx, pry, walls, prm)
+        g_plus, g_minus = _obstacle_gaps(g_plus, g_minus, prx, pry, fvx, fvy, orel, orad,
+                                         target, prm)
         fx, fy = _formation_velocity(prx, pry, fvx, fvy, g_plus, g_minus, rate, target, prm)
         # Formation robots keep off obstacles too, under every rule (their side is remembered
         # in obstacle_side, as a tracking robot's is). Their tracking laws would be discarded:
