@@ -352,7 +352,8 @@ def _paper_row(speed, in_form, prx, pry, pvx, pvy, orel, orad, rel, vel, oinf, o
     robots), *before* the last safety layer (``_separation_filter``). ``m_*``: the robot's
     memory; ``s``: the ``Scratch`` arrays; ``walls`` (W, 2) m the sensed arena walls
     (``controller.sense_walls``; W = 0: none), read by the formation law (``_wall_gaps``) —
-    the caller also lists them among ``orel``/``orad`` as discs, for every avoidance law.
+    the caller also lists them among ``orel``/``orad`` as discs, for every avoidance law; the
+    formation law keeps the obstacles' arcs of the ring empty too (``_obstacle_gaps``).
     Returns (cmd_x, cmd_y m/s egocentric, mode,
     obstacle_side, avoid_side, partner, prey_aspect rad, prey_turn_rate rad/s, prey_seen)."""
     vi, d, margin = prm[PRM_VI], prm[PRM_D], prm[PRM_MARGIN]
