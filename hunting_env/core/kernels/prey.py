@@ -240,7 +240,9 @@ def _keep_off_surfaces(pp, ph, h, op, orad, prm, arena, has_arena, surf, used, n
     """The prey safety layer: desired heading ``h`` (rad) kept off the surfaces the prey sees
     (with ``PP_AVOID``: its ``obs_obstacles`` nearest obstacles, as its observation holds them,
     and the walls) and, with ``PP_AVOID_ROBOTS``, off the robots ``pr``/``rv`` (N, 2) m, m/s
-    (over this step's chord only, each robot keeping its velocity: ``_robot_contact``).
+    (this step's chord and ``robot_lookahead`` beyond it, each robot keeping its velocity:
+    ``_robot_contact``; the surfaces first — with no turn free of both, the one free of the
+    surfaces that meets a robot last; the escape below ranks the surfaces alone).
 
     The world turns the prey toward ``h`` by at most T = prey_turn_rate·dt this step. If that
     path is free (``_path_run``: no contact over the step and the look-ahead beyond it),
@@ -300,7 +302,7 @@ def _keep_off_surfaces(pp, ph, h, op, orad, prm, arena, has_arena, surf, used, n
     for c in range(ESCAPE_HEADINGS):  # straight paths, ranked (free run, −|turn|, −gap)
         delta = _wrap(TWO_PI * c / ESCAPE_HEADINGS)
         run, _, _ = _path_run(px, py, ph + delta, 0.0, prm, arena, has_arena, ow, oq, cnt,
-                              pr, rv)
+                              pr[:0], rv)  # the run is the surfaces' alone: no robot sweep
         gap = abs(_wrap(delta - aim))
         if run > longest or (run == longest and (abs(delta) < abs(best) or (
                 abs(delta) == abs(best) and gap < best_gap))):
@@ -442,7 +444,7 @@ def _prey_loop(pp, ph, ps, th0, time, pr, rh, rs, in_form, op, orad, prm, model,
     surf, used, nearest = borrowed(surf), borrowed(used), borrowed(nearest)
     sow, soq, rvel = borrowed(sow), borrowed(soq), borrowed(rvel)
     for b in range(pp.shape[0]):
-        if avoid:
+        if avoid and prm[PP_AVOID_ROBOTS] != 0.0:
             for j in range(n):
                 rvel[j, 0] = rs[b, j] * math.cos(rh[b, j])
                 rvel[j, 1] = rs[b, j] * math.sin(rh[b, j])
