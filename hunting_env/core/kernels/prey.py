@@ -199,7 +199,8 @@ def _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt, pr, rv):
     the length m along the same path (chord, then ray) before the first robot contact
     (``_robot_contact``), INF if none within the chord and ``PP_ROBOT_LOOKAHEAD`` beyond it
     (``robot_lookahead``, shorter than the surfaces': a robot's course is a guess, a wall's
-    is not); not checked where the chord meets a surface."""
+    is not); INF, unchecked, where the path is not free of the surfaces (the caller reads it
+    only where it is)."""
     r = prm[PP_PREY_R] + AVOID_CLEARANCE
     step = prm[PP_VP] * prm[PP_DT]
     sag = prm[PP_SAGITTA]  # the largest reachable arc's bulge
@@ -211,19 +212,6 @@ def _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt, pr, rv):
     if t < chord:
         return t, False, INF
     cx, cy = chord * ucx, chord * ucy
-    dt = prm[PP_DT]
-    rob = INF  # m along the path before a robot
-    if pr.shape[0] > 0:
-        s = _robot_contact(px, py, cx, cy, 0.0, dt, pr, rv, prm)
-        if s <= 1.0:
-            rob = s * chord
-        else:
-            ahead = prm[PP_ROBOT_LOOKAHEAD]
-            s = _robot_contact(px + cx, py + cy, ahead * math.cos(ph + delta),
-                               ahead * math.sin(ph + delta), dt, ahead / prm[PP_VP], pr, rv,
-                               prm)
-            if s <= 1.0:
-                rob = chord + s * ahead
     for k in range(cnt):
         wx, wy = ow[k, 0] - cx, ow[k, 1] - cy
         oq[k, 0], oq[k, 1], oq[k, 2] = wx, wy, wx * wx + wy * wy
@@ -231,7 +219,20 @@ def _path_run(px, py, ph, delta, prm, arena, has_arena, ow, oq, cnt, pr, rv):
     t = min(_ray_exit(px + cx, py + cy, ux, uy, arena, has_arena, r),
             _ray_obstacles(ux, uy, oq[:cnt]))
     look = prm[PP_LOOKAHEAD]
-    return chord + min(t, look), t >= look, rob
+    free = t >= look
+    rob = INF  # m along the path before a robot: read only where the surfaces are free
+    if free and pr.shape[0] > 0:
+        dt = prm[PP_DT]
+        s = _robot_contact(px, py, cx, cy, 0.0, dt, pr, rv, prm)
+        if s <= 1.0:
+            rob = s * chord
+        else:
+            ahead = prm[PP_ROBOT_LOOKAHEAD]
+            s = _robot_contact(px + cx, py + cy, ahead * ux, ahead * uy, dt,
+                               ahead / prm[PP_VP], pr, rv, prm)
+            if s <= 1.0:
+                rob = chord + s * ahead
+    return chord + min(t, look), free, rob
 
 
 @njit(cache=True)
